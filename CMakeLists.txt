@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.20)
+project(quadtrack VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(QUADTRACK_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+
+# Every binary lands in <build>/bin (the CLI contract: <build>/bin/quadtrack).
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+add_subdirectory(src)
+add_subdirectory(apps/quadtrack)
+
+if(QUADTRACK_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(QUADTRACK_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,98 @@
+// quadtrack — command-line front end. I/O, the clock and process exit codes live here and in io/;
+// the library layers below stay pure.
+//
+// Exit codes: 0 the command completed (a diverged run is a completed run: see its status),
+//             2 invalid input (scenario, option, override), 1 internal failure.
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "io/build.hpp"
+#include "io/outputs.hpp"
+#include "io/scenario_loader.hpp"
+
+namespace qt = quadtrack;
+
+namespace {
+
+int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets) {
+  const qt::Scenario s = qt::load_scenario(file, sets);
+  const qt::RunOutput run = qt::run_scenario(s);
+  const std::string dir = out.empty() ? ("results/" + s.name) : out;
+  qt::write_run_directory(dir, run);
+  std::cout << s.name << ": " << qt::to_string(run.sim.status.code);
+  if (!run.sim.status.reason.empty())
+    std::cout << " (" << run.sim.status.reason << " at t = " << run.sim.status.time_s << " s)";
+  std::cout << ", wall time " << run.wall_time_s << " s\n  ISE";
+  for (int i = 0; i < 6; ++i) std::cout << "  " << qt::kStateNames[i] << " " << run.metrics.ise[i];
+  std::cout << "\n  wrote " << dir << "/{trajectory.csv,metrics.json,scenario.yaml}\n";
+  return 0;
+}
+
+int cmd_validate(const std::string& file, const std::vector<std::string>& sets) {
+  const qt::Scenario s = qt::load_scenario(file, sets);
+  // Build everything a run builds (DARE, gains, reference) so that validate catches what run would.
+  const auto reference = qt::make_reference(s.reference);
+  const auto controller = qt::make_controller(s, *reference);
+  std::cout << file << ": ok (" << s.name << ", " << qt::to_string(s.reference.type) << ", "
+            << s.duration_s << " s)\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"quadtrack: robust quadrotor path tracking (Raffo, Ortega, Rubio: MPCxy + underactuated "
+               "nonlinear H-infinity), simulated, measured and compared."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "quadtrack 0.1.0");
+
+  std::string file, out;
+  std::vector<std::string> sets;
+
+  auto* run = app.add_subcommand("run", "Simulate one scenario; writes DIR/trajectory.csv, DIR/metrics.json, "
+                                        "DIR/scenario.yaml (the resolved scenario).");
+  run->add_option("scenario", file, "Scenario YAML file")->required();
+  run->add_option("--out", out, "Output directory (default: results/<scenario name>)");
+  run->add_option("--set", sets, "Override a scenario key: KEY=VALUE with a dotted key, e.g. "
+                                 "controller.inner.omega3=0 (repeatable)");
+
+  auto* validate = app.add_subcommand("validate", "Check a scenario (and its overrides) without running it.");
+  validate->add_option("scenario", file, "Scenario YAML file")->required();
+  validate->add_option("--set", sets, "Override a scenario key: KEY=VALUE (repeatable)");
+
+  qt::ReproduceOptions rep;
+  auto* reproduce = app.add_subcommand(
+      "reproduce", "Run every paper experiment the project has, draw the paper's figures and write "
+                   "RESULTS.md (into --out, and into --docs when given).");
+  reproduce->add_option("--out", rep.out_dir, "Results directory")->capture_default_str();
+  reproduce->add_option("--docs", rep.docs_dir, "Also write DIR/RESULTS.md and DIR/figures/ (e.g. docs)");
+  reproduce->add_option("--scenarios", rep.scenario_dir, "Where the paper scenarios are")->capture_default_str();
+  reproduce->add_flag("--no-figures", rep.no_figures, "Skip the matplotlib figures");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    if (*run) return cmd_run(file, out, sets);
+    if (*validate) return cmd_validate(file, sets);
+    if (*reproduce) return qt::cmd_reproduce(rep);
+  } catch (const qt::ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,27 @@
+# One target per layer; dependencies point one way:
+#   math <- model <- {trajectory, control} <- sim <- {metrics, io} <- app
+add_library(qt_math math/rotations.cpp math/dare.cpp)
+target_include_directories(qt_math PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(qt_math PUBLIC Eigen3::Eigen)
+
+add_library(qt_model model/vehicle.cpp model/lagrangian.cpp model/plant.cpp model/actuator.cpp
+                     model/disturbance.cpp)
+target_link_libraries(qt_model PUBLIC qt_math)
+
+add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp
+                          trajectory/virtual_vehicle.cpp)
+target_link_libraries(qt_trajectory PUBLIC qt_model)
+
+add_library(qt_control control/hinf_gains.cpp control/underactuated_hinf.cpp control/mpc.cpp
+                       control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp)
+target_link_libraries(qt_control PUBLIC qt_model qt_trajectory)
+
+add_library(qt_sim sim/simulator.cpp)
+target_link_libraries(qt_sim PUBLIC qt_control)
+
+add_library(qt_metrics metrics/metrics.cpp)
+target_link_libraries(qt_metrics PUBLIC qt_sim)
+
+add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp
+                  io/build.cpp io/report.cpp)
+target_link_libraries(qt_io PUBLIC qt_metrics yaml-cpp nlohmann_json::nlohmann_json)

@@ -1,0 +1,32 @@
+#pragma once
+// The interface every closed-loop controller implements, so the simulator, the CLI and the contract
+// tests treat them alike. A controller is called at its own rate by the simulator; it owns its runtime
+// state and never throws from `update`: a non-finite measurement is rejected (flagged) and the last
+// command is held.
+#include <string>
+
+#include "model/vehicle.hpp"
+
+namespace quadtrack {
+
+struct ControlOutput {
+  GeneralizedForce command = GeneralizedForce::Zero();  ///< Γ_a = [U1 τ_φ τ_θ τ_ψ] requested
+  Vector3d position_ref = Vector3d::Zero();             ///< ξ_d at this time
+  Vector3d euler_ref = Vector3d::Zero();                ///< [φ_d θ_d ψ_d] given to the attitude loop
+  bool tilt_clamped = false;                            ///< the outer loop hit its tilt limit
+  bool input_rejected = false;                          ///< non-finite measurement: command held
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  /// Clears integrators and filters; `s` is the state at `t_s` (initialises setpoint filters).
+  virtual void reset(const VehicleState& s, double t_s) = 0;
+  /// One step at the controller's rate.
+  virtual ControlOutput update(const VehicleState& s, double t_s) = 0;
+  /// Period at which `update` must be called [s].
+  virtual double period_s() const = 0;
+  virtual std::string name() const = 0;
+};
+
+}  // namespace quadtrack

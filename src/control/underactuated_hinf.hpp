@@ -1,0 +1,57 @@
+#pragma once
+// Inner loop: the underactuated nonlinear H∞ controller of section 4 on the active coordinates
+// q_a = [z φ θ ψ].
+//
+//  1. Error x_a = [q̇_a − q̇_a^d; q_a − q_a^d; ∫(q_a − q_a^d)dt] (eq. 13), ψ error wrapped to (−π, π].
+//  2. Control acceleration (eq. 27, error rate per IMPLEMENTATION_NOTES §2.1):
+//        q̈_c = q̈_a^d − K_D (q̇_a − q̇_a^d) − K_P q̃_a − K_I ∫q̃_a dt,   gains at the current state.
+//  3. Applied forces (eq. 29, general partitioned form):
+//        Γ_a = (I_aa − I_ap I_pp⁻¹ I_pa) q̈_c + b_a − I_ap I_pp⁻¹ b_p
+//     which equals U1 = m (z̈_c + g)/(cφ cθ), τ_η = M(η) η̈_c + C(η, η̇) η̇ (IMPLEMENTATION_NOTES §2.4).
+// Uses the nominal model only. The integral is advanced by forward Euler after the law is evaluated.
+#include "control/hinf_gains.hpp"
+#include "model/lagrangian.hpp"
+#include "model/vehicle.hpp"
+
+namespace quadtrack {
+
+struct InnerParams {
+  HinfWeights weights;
+  double rate_hz = 1000.0;  ///< inner-loop rate [Hz]
+};
+
+/// Desired active coordinates [z φ θ ψ] and their first two derivatives.
+struct ActiveReference {
+  Vector4d q = Vector4d::Zero();
+  Vector4d q_dot = Vector4d::Zero();
+  Vector4d q_ddot = Vector4d::Zero();
+};
+
+struct InnerOutput {
+  GeneralizedForce gamma_a = GeneralizedForce::Zero();  ///< [U1 τ_φ τ_θ τ_ψ]
+  Vector4d q_ddot_c = Vector4d::Zero();                 ///< control acceleration of eq. 27
+  Vector4d error = Vector4d::Zero();                    ///< q_a − q_a^d
+};
+
+/// Eq. 29 in its general form. `q_ddot_c` are the control accelerations of the active coordinates.
+GeneralizedForce applied_forces_eq29(const PartitionedModel& pm, const VehicleState& s,
+                                     const Vector4d& q_ddot_c);
+
+class UnderactuatedHinf {
+ public:
+  UnderactuatedHinf(const VehicleParams& nominal, const InnerParams& params);
+
+  /// One inner-loop step of length dt_s [s]: evaluates the law, then advances ∫q̃_a.
+  InnerOutput update(const VehicleState& s, const ActiveReference& r, double dt_s);
+
+  void reset() { error_integral_.setZero(); }
+  const Vector4d& error_integral() const { return error_integral_; }
+  const HinfDesign& design() const { return design_; }
+
+ private:
+  VehicleParams nominal_;
+  HinfDesign design_;
+  Vector4d error_integral_ = Vector4d::Zero();
+};
+
+}  // namespace quadtrack

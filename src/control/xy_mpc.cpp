@@ -1,0 +1,125 @@
+#include "control/xy_mpc.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "math/dare.hpp"
+#include "trajectory/virtual_vehicle.hpp"
+
+namespace quadtrack {
+
+void OuterParams::validate() const {
+  std::ostringstream os;
+  if (!std::isfinite(dt_s) || dt_s <= 0) {
+    os << "dt_s = " << dt_s << ": expected a finite time > 0";
+  } else if (control_horizon_Nu < 1) {
+    os << "control_horizon_Nu = " << control_horizon_Nu << ": expected an integer >= 1";
+  } else if (horizon_N2 < control_horizon_Nu) {
+    os << "horizon_N2 = " << horizon_N2 << ": expected an integer >= control_horizon_Nu = "
+       << control_horizon_Nu;
+  } else if (horizon_N2 > 200) {
+    os << "horizon_N2 = " << horizon_N2 << ": expected at most 200 steps";
+  } else if (!Q_diag.allFinite() || Q_diag.minCoeff() <= 0) {
+    os << "Q_diag = [" << Q_diag.transpose() << "]: expected six finite numbers > 0";
+  } else if (!R_diag.allFinite() || R_diag.minCoeff() <= 0) {
+    os << "R_diag = [" << R_diag.transpose() << "]: expected two finite numbers > 0";
+  } else if (!std::isfinite(max_tilt_rad) || max_tilt_rad <= 0 || max_tilt_rad >= std::numbers::pi / 2) {
+    os << "max_tilt_rad = " << max_tilt_rad << ": expected an angle in (0, pi/2)";
+  } else if (!std::isfinite(prefilter_bandwidth_radps) || prefilter_bandwidth_radps <= 0) {
+    os << "prefilter_bandwidth_radps = " << prefilter_bandwidth_radps << ": expected a finite number > 0";
+  } else {
+    return;
+  }
+  throw std::invalid_argument(os.str());
+}
+
+AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw, double max_tilt) {
+  AttitudeSetpoint out;
+  const double horizontal = std::hypot(u_x, u_y);
+  const double limit = std::sin(max_tilt);
+  if (horizontal > limit) {
+    u_x *= limit / horizontal;
+    u_y *= limit / horizontal;
+    out.clamped = true;
+  }
+  const double cp = std::cos(yaw), sp = std::sin(yaw);
+  const double a = u_x * sp - u_y * cp;
+  out.roll_rad = std::asin(std::clamp(a, -1.0, 1.0));
+  const double b = (u_x * cp + u_y * sp) / std::cos(out.roll_rad);
+  out.clamped |= std::abs(b) > 1.0;
+  out.pitch_rad = std::asin(std::clamp(b, -1.0, 1.0));
+  return out;
+}
+
+Eigen::MatrixXd xy_error_model_A(double dt) {
+  Eigen::MatrixXd a = Eigen::MatrixXd::Identity(6, 6);
+  for (int c = 0; c < 2; ++c) {
+    a(3 * c, 3 * c + 1) = dt;  // x̃ += Δt ũ0
+    a(3 * c + 2, 3 * c) = dt;  // ∫x̃ += Δt x̃
+  }
+  return a;
+}
+
+Eigen::MatrixXd xy_error_model_B(double dt, double thrust_n, double mass_kg) {
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(6, 2);
+  b(1, 0) = dt * thrust_n / mass_kg;
+  b(4, 1) = dt * thrust_n / mass_kg;
+  return b;
+}
+
+Eigen::MatrixXd terminal_weight(TerminalWeight kind, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                                const Eigen::VectorXd& Q_diag, const Eigen::VectorXd& R_diag) {
+  switch (kind) {
+    case TerminalWeight::none: return Eigen::MatrixXd::Zero(A.rows(), A.rows());
+    case TerminalWeight::Q: return Q_diag.asDiagonal();
+    case TerminalWeight::dare: break;
+  }
+  return solve_dare(A, B, Q_diag.asDiagonal(), R_diag.asDiagonal()).X;
+}
+
+namespace {
+MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
+  p.validate();
+  MpcProblem pr;
+  pr.A = xy_error_model_A(p.dt_s);
+  pr.Q_diag = p.Q_diag;
+  pr.R_diag = p.R_diag;
+  pr.P = terminal_weight(p.terminal, pr.A,
+                         xy_error_model_B(p.dt_s, nominal.mass_kg * nominal.gravity_mps2, nominal.mass_kg),
+                         pr.Q_diag, pr.R_diag);
+  pr.N2 = p.horizon_N2;
+  pr.Nu = p.control_horizon_Nu;
+  return pr;
+}
+}  // namespace
+
+XyMpc::XyMpc(const VehicleParams& nominal, const OuterParams& params)
+    : nominal_(nominal), params_(params), terminal_(make_problem(nominal, params).P),
+      mpc_(make_problem(nominal, params)), B_(Eigen::MatrixXd::Zero(6, 2)) {}
+
+OuterOutput XyMpc::update(const VehicleState& s, double t, const Reference& reference) {
+  const ReferenceSample r = reference.sample(t);
+  error_ << s.position_m.x() - r.position[0].x(), s.velocity_mps.x() - r.position[1].x(), integral_.x(),
+      s.position_m.y() - r.position[0].y(), s.velocity_mps.y() - r.position[1].y(), integral_.y();
+  const double gain = params_.dt_s / nominal_.mass_kg;
+  for (int j = 0; j < params_.horizon_N2; ++j) {
+    const double thrust =
+        j == 0 ? virtual_reference(r, nominal_).thrust_n
+               : virtual_reference(reference.sample(t + j * params_.dt_s), nominal_).thrust_n;
+    B_(1, 0) = gain * thrust;
+    B_(4, 1) = gain * thrust;
+    mpc_.set_input_matrix(j, B_);
+  }
+  OuterOutput out;
+  out.u_tilde = mpc_.solve(error_);
+  const VirtualReference vr = virtual_reference(r, nominal_);
+  out.u_c = out.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
+  out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
+  integral_ += params_.dt_s * Eigen::Vector2d(error_[0], error_[3]);
+  return out;
+}
+
+}  // namespace quadtrack

@@ -1,0 +1,77 @@
+#pragma once
+// Outer loop: the integral MPC on the xy error model (paper section 5, eqs. 36–46), and the inversion
+// of eq. 34 for the attitude setpoints.
+//
+// Error state x̃ = [x̃ ũ0 ∫x̃ ỹ ṽ0 ∫ỹ] (eq. 37), input ũ = [ũx ũy] (deviation of the thrust directions of
+// eq. 32 from the reference ones). Ā and B̄(k) of eq. 39, with B̄(k+j) built from the known future
+// reference thrust U1d(k+j) and the nominal mass. u^c = ũ(k|k) + u_d(k) (eq. 46).
+#include <Eigen/Dense>
+
+#include "control/mpc.hpp"
+#include "model/vehicle.hpp"
+#include "trajectory/reference.hpp"
+
+namespace quadtrack {
+
+enum class TerminalWeight { dare, none, Q };
+
+struct OuterParams {
+  double dt_s = 0.1;  ///< MPC sampling time Δt [s] (reconstruction: not given by the paper)
+  int horizon_N2 = 6;
+  int control_horizon_Nu = 3;
+  Eigen::Matrix<double, 6, 1> Q_diag = (Eigen::Matrix<double, 6, 1>() << 5, 5, 10, 5, 5, 10).finished();
+  Eigen::Vector2d R_diag{65.0, 65.0};
+  TerminalWeight terminal = TerminalWeight::dare;
+  double max_tilt_rad = 0.6;                 ///< limit on the thrust-axis tilt acos(cφ cθ)
+  double prefilter_bandwidth_radps = 10.0;   ///< attitude-setpoint prefilter ω (reconstruction)
+
+  void validate() const;  ///< throws std::invalid_argument with the offending value
+};
+
+struct AttitudeSetpoint {
+  double roll_rad = 0.0;   ///< φ_d
+  double pitch_rad = 0.0;  ///< θ_d
+  bool clamped = false;    ///< the requested tilt exceeded the limit (or asin's domain)
+};
+
+/// Eq. 34 inverted for (φ_d, θ_d) given the measured yaw ψ:
+///   φ_d = asin(u_x sψ − u_y cψ),  θ_d = asin((u_x cψ + u_y sψ)/cφ_d),
+/// after scaling (u_x, u_y) so that the tilt does not exceed `max_tilt_rad`.
+AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw_rad, double max_tilt_rad);
+
+/// Ā of eq. 39 (6×6) and B̄ for a thrust U1 [N] and mass m [kg] (6×2).
+Eigen::MatrixXd xy_error_model_A(double dt_s);
+Eigen::MatrixXd xy_error_model_B(double dt_s, double thrust_n, double mass_kg);
+
+struct OuterOutput {
+  Eigen::Vector2d u_c = Eigen::Vector2d::Zero();      ///< [u_x^c u_y^c] of eq. 46
+  Eigen::Vector2d u_tilde = Eigen::Vector2d::Zero();  ///< MPC correction ũ(k|k)
+  AttitudeSetpoint attitude;
+};
+
+class XyMpc {
+ public:
+  XyMpc(const VehicleParams& nominal, const OuterParams& params);
+
+  /// One MPC step at time t [s]: error state from the measurement and the reference, prediction with
+  /// U1d(t + jΔt), eq. 45, eq. 46, eq. 34 inverted. Then advances ∫x̃, ∫ỹ by Δt·(x̃, ỹ).
+  OuterOutput update(const VehicleState& s, double t_s, const Reference& reference);
+
+  void reset() { integral_.setZero(); }
+  const Eigen::MatrixXd& terminal_weight() const { return terminal_; }
+
+ private:
+  VehicleParams nominal_;
+  OuterParams params_;
+  Eigen::MatrixXd terminal_;
+  TimeVaryingMpc mpc_;
+  Eigen::MatrixXd B_;
+  Eigen::Matrix<double, 6, 1> error_;
+  Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
+};
+
+/// Terminal weight P for the MPC (DARE of (Ā, B̄(hover)), none, or Q).
+Eigen::MatrixXd terminal_weight(TerminalWeight kind, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                                const Eigen::VectorXd& Q_diag, const Eigen::VectorXd& R_diag);
+
+}  // namespace quadtrack

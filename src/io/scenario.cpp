@@ -1,0 +1,12 @@
+#include "io/scenario.hpp"
+
+namespace quadtrack {
+
+std::string to_string(ControllerType t) {
+  switch (t) {
+    case ControllerType::underactuated_hinf: return "underactuated_hinf";
+  }
+  return "?";
+}
+
+}  // namespace quadtrack

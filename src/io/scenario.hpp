@@ -1,0 +1,54 @@
+#pragma once
+// A scenario: everything one run needs, in SI units, as loaded from YAML (io/scenario_loader.hpp) and
+// written back resolved (io/scenario_writer.hpp). The schema is documented in README.md.
+#include <string>
+#include <vector>
+
+#include "control/underactuated_hinf.hpp"
+#include "control/xy_mpc.hpp"
+#include "model/actuator.hpp"
+#include "model/disturbance.hpp"
+#include "model/vehicle.hpp"
+#include "sim/simulator.hpp"
+#include "trajectory/reference.hpp"
+
+namespace quadtrack {
+
+enum class ControllerType { underactuated_hinf };
+std::string to_string(ControllerType t);
+
+struct PlantSpec {
+  double mass_scale = 1.0;     ///< plant mass = mass_scale · vehicle.mass_kg
+  double inertia_scale = 1.0;  ///< plant diag(J) = inertia_scale · vehicle.inertia_kgm2
+  Vector3d cross_inertia_kgm2 = Vector3d::Zero();  ///< [xy xz yz] off-diagonal entries of J_p
+  ActuatorParams actuator;
+};
+
+struct Scenario {
+  std::string name = "unnamed";
+  std::string description;
+  double duration_s = 40.0;
+  VehicleParams vehicle;
+  PlantSpec plant;
+  VehicleState initial_state;
+  ReferenceParams reference;
+  ControllerType controller = ControllerType::underactuated_hinf;
+  InnerParams inner;
+  OuterParams outer;
+  std::vector<Disturbance> disturbances;
+  double sim_dt_s = 0.001;
+  double log_rate_hz = 100.0;
+  double max_position_error_m = 10.0;
+  double metrics_window_start_s = 0.0;
+  double metrics_window_end_s = -1.0;  ///< < 0: the end of the run
+
+  std::string source_file;  ///< where it was loaded from (for messages), not part of the schema
+
+  PlantParams plant_params() const {
+    return PlantParams::from_nominal(vehicle, plant.mass_scale, plant.inertia_scale, plant.cross_inertia_kgm2,
+                                     plant.actuator);
+  }
+  SimConfig sim_config() const { return SimConfig{sim_dt_s, duration_s, max_position_error_m}; }
+};
+
+}  // namespace quadtrack

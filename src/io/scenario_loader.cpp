@@ -1,0 +1,461 @@
+#include "io/scenario_loader.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include "control/cascade.hpp"
+
+namespace quadtrack {
+
+namespace {
+
+struct Context {
+  std::string file;
+  std::set<std::string> overridden;  ///< dotted keys set from the command line
+
+  std::string where(const YAML::Node& n, const std::string& key) const {
+    for (const std::string& o : overridden) {
+      if (key == o || key.rfind(o + ".", 0) == 0 || key.rfind(o + "[", 0) == 0) return "--set " + o;
+    }
+    std::ostringstream os;
+    os << file;
+    if (n.IsDefined() && n.Mark().line >= 0) os << ":" << n.Mark().line + 1 << ":" << n.Mark().column + 1;
+    return os.str();
+  }
+};
+
+std::string show(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return "null";
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+[[noreturn]] void fail(const Context& c, const YAML::Node& n, const std::string& key, const std::string& got,
+                       const std::string& expected) {
+  throw ConfigError(c.where(n, key) + ": " + key + ": got " + got + ", expected " + expected);
+}
+
+using Check = std::function<bool(double)>;
+const Check any_finite = [](double) { return true; };
+const Check positive = [](double v) { return v > 0; };
+const Check non_negative = [](double v) { return v >= 0; };
+
+/// Reads the keys of one YAML map and reports any it was not asked about.
+class MapReader {
+ public:
+  MapReader(const Context& c, YAML::Node node, std::string path) : c_(c), node_(node), path_(std::move(path)) {
+    if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap())
+      fail(c_, node_, path_.empty() ? "(top level)" : path_, show(node_), "a mapping of keys");
+  }
+
+  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  bool has(const std::string& k) {
+    used_.insert(k);
+    return node_.IsMap() && node_[k].IsDefined() && !node_[k].IsNull();
+  }
+  YAML::Node node(const std::string& k) {
+    used_.insert(k);
+    return node_.IsMap() ? node_[k] : YAML::Node();
+  }
+  const YAML::Node& self() const { return node_; }
+
+  double number(const std::string& k, double def, const Check& ok = any_finite,
+                const std::string& expected = "a finite number") {
+    if (!has(k)) return def;
+    return to_number(node(k), key(k), ok, expected);
+  }
+  int integer(const std::string& k, int def, int lo, int hi) {
+    if (!has(k)) return def;
+    const YAML::Node n = node(k);
+    const std::string exp = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    const double v = to_number(n, key(k), any_finite, exp);
+    if (v != std::floor(v) || v < lo || v > hi) fail(c_, n, key(k), show(n), exp);
+    return static_cast<int>(v);
+  }
+  std::string text(const std::string& k, const std::string& def) {
+    if (!has(k)) return def;
+    const YAML::Node n = node(k);
+    if (!n.IsScalar()) fail(c_, n, key(k), show(n), "a string");
+    return n.Scalar();
+  }
+  std::string choice(const std::string& k, const std::string& def, const std::vector<std::string>& options) {
+    const std::string v = text(k, def);
+    for (const std::string& o : options)
+      if (o == v) return v;
+    std::string list;
+    for (const std::string& o : options) list += (list.empty() ? "" : "|") + o;
+    fail(c_, node(k), key(k), "'" + v + "'", "one of " + list);
+  }
+  template <int N>
+  Eigen::Matrix<double, N, 1> vector(const std::string& k, const Eigen::Matrix<double, N, 1>& def,
+                                     const Check& ok = any_finite,
+                                     const std::string& expected = "finite numbers") {
+    if (!has(k)) return def;
+    const YAML::Node n = node(k);
+    const std::string exp = "a list of " + std::to_string(N) + " " + expected;
+    if (!n.IsSequence() || static_cast<int>(n.size()) != N) fail(c_, n, key(k), show(n), exp);
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v[i] = to_number(n[i], key(k) + "[" + std::to_string(i) + "]", ok, expected);
+    return v;
+  }
+  bool boolean(const std::string& k, bool def) {
+    if (!has(k)) return def;
+    const YAML::Node n = node(k);
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(c_, n, key(k), show(n), "true or false");
+    }
+  }
+
+  void finish() const {
+    if (!node_.IsMap()) return;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.as<std::string>();
+      if (!used_.count(k)) {
+        std::string known;
+        for (const std::string& u : used_) known += (known.empty() ? "" : ", ") + u;
+        fail(c_, kv.first, key(k), "an unknown key", "one of: " + known);
+      }
+    }
+  }
+
+  double to_number(const YAML::Node& n, const std::string& k, const Check& ok, const std::string& expected) const {
+    double v = 0.0;
+    bool parsed = n.IsScalar();
+    if (parsed) {
+      try {
+        v = n.as<double>();
+      } catch (const YAML::Exception&) {
+        parsed = false;
+      }
+    }
+    if (!parsed || !std::isfinite(v) || !ok(v)) fail(c_, n, k, show(n), expected);
+    return v;
+  }
+
+ private:
+  const Context& c_;
+  YAML::Node node_;
+  std::string path_;
+  std::set<std::string> used_;
+};
+
+void apply_override(YAML::Node& root, const std::string& assignment, Context& c) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set " + assignment + ": expected KEY=VALUE with a dotted key, e.g. plant.mass_scale=1.4");
+  const std::string key = assignment.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(assignment.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("--set " + key + ": value '" + assignment.substr(eq + 1) + "' is not valid YAML: " + e.msg);
+  }
+  std::vector<std::string> parts;
+  std::stringstream ss(key);
+  for (std::string p; std::getline(ss, p, '.');) {
+    if (p.empty()) throw ConfigError("--set " + key + ": empty segment in the dotted key");
+    parts.push_back(p);
+  }
+  YAML::Node cur = root;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    const bool last = i + 1 == parts.size();
+    if (cur.IsSequence()) {
+      std::size_t idx = 0;
+      try {
+        idx = std::stoul(p);
+      } catch (...) {
+        throw ConfigError("--set " + key + ": '" + p + "' must be an index into a list");
+      }
+      if (idx >= cur.size())
+        throw ConfigError("--set " + key + ": index " + p + " is past the end of a list of " +
+                          std::to_string(cur.size()));
+      if (last) {
+        cur[idx] = value;
+      } else {
+        YAML::Node next = cur[idx];
+        cur.reset(next);
+      }
+      continue;
+    }
+    if (cur.IsDefined() && !cur.IsNull() && !cur.IsMap())
+      throw ConfigError("--set " + key + ": '" + p + "' is below a value that is not a mapping");
+    if (last) {
+      cur[p] = value;
+    } else {
+      YAML::Node next = cur[p];
+      cur.reset(next);
+    }
+  }
+  c.overridden.insert(key);
+}
+
+Disturbance read_disturbance(const Context& c, YAML::Node n, const std::string& path) {
+  MapReader r(c, n, path);
+  Disturbance d;
+  const std::string type = r.choice("type", "step", {"step", "ramp", "pulse"});
+  d.type = type == "step" ? DisturbanceType::step : type == "ramp" ? DisturbanceType::ramp : DisturbanceType::pulse;
+  d.t_s = r.number("t_s", 0.0, non_negative, "a finite time >= 0 [s]");
+  if (d.type != DisturbanceType::step) {
+    if (!r.has("duration_s")) fail(c, n, r.key("duration_s"), "nothing", "a duration > 0 [s] for a " + type);
+    d.duration_s = r.number("duration_s", 0.0, positive, "a finite duration > 0 [s]");
+  } else if (r.has("duration_s")) {
+    fail(c, r.node("duration_s"), r.key("duration_s"), show(r.node("duration_s")),
+         "no duration for a step (it is persistent); use type: pulse");
+  }
+  d.force_n = r.vector<3>("force_n", Vector3d::Zero());
+  d.moment_nm = r.vector<3>("moment_nm", Vector3d::Zero());
+  r.finish();
+  return d;
+}
+
+Scenario read_scenario(const YAML::Node& root, Context& c) {
+  Scenario s;
+  s.source_file = c.file;
+  MapReader top(c, root, "");
+  if (!root.IsMap()) fail(c, root, "(top level)", show(root), "a mapping with the scenario keys");
+  s.name = top.text("name", "unnamed");
+  s.description = top.text("description", "");
+  s.duration_s = top.number("duration_s", s.duration_s, positive, "a finite duration > 0 [s]");
+
+  {
+    MapReader v(c, top.node("vehicle"), "vehicle");
+    s.vehicle.mass_kg = v.number("mass_kg", s.vehicle.mass_kg, positive, "a finite mass > 0 [kg]");
+    s.vehicle.arm_length_m = v.number("arm_length_m", s.vehicle.arm_length_m, positive, "a finite length > 0 [m]");
+    s.vehicle.gravity_mps2 = v.number("gravity_mps2", s.vehicle.gravity_mps2, positive, "a finite number > 0 [m/s^2]");
+    s.vehicle.inertia_kgm2 = v.vector<3>("inertia_kgm2", s.vehicle.inertia_kgm2, positive, "finite inertias > 0 [kg m^2]");
+    v.finish();
+  }
+  {
+    MapReader p(c, top.node("plant"), "plant");
+    s.plant.mass_scale = p.number("mass_scale", 1.0, positive, "a finite factor > 0");
+    s.plant.inertia_scale = p.number("inertia_scale", 1.0, positive, "a finite factor > 0");
+    if (p.has("cross_inertia_kgm2")) {
+      MapReader x(c, p.node("cross_inertia_kgm2"), "plant.cross_inertia_kgm2");
+      s.plant.cross_inertia_kgm2 = Vector3d(x.number("xy", 0.0), x.number("xz", 0.0), x.number("yz", 0.0));
+      x.finish();
+    } else {
+      p.node("cross_inertia_kgm2");
+    }
+    MapReader a(c, p.node("actuator"), "plant.actuator");
+    ActuatorParams& ap = s.plant.actuator;
+    const std::string mode = a.choice("mode", "wrench", {"wrench", "rotors"});
+    ap.mode = mode == "wrench" ? ActuatorMode::wrench : ActuatorMode::rotors;
+    if (ap.mode == ActuatorMode::wrench) {
+      ap.thrust_min_n = a.number("thrust_min_n", ap.thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
+      ap.thrust_max_n = a.number("thrust_max_n", ap.thrust_max_n, positive, "a finite thrust > 0 [N]");
+      if (ap.thrust_max_n <= ap.thrust_min_n)
+        fail(c, a.node("thrust_max_n"), a.key("thrust_max_n"), std::to_string(ap.thrust_max_n),
+             "a thrust above thrust_min_n = " + std::to_string(ap.thrust_min_n));
+      ap.torque_max_nm = a.vector<3>("torque_max_nm", ap.torque_max_nm, positive, "finite torques > 0 [N m]");
+    } else {
+      ap.layout = a.choice("layout", "plus", {"plus", "x"}) == "plus" ? RotorLayout::plus : RotorLayout::x;
+      ap.rotor_thrust_min_n = a.number("rotor_thrust_min_n", ap.rotor_thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
+      ap.rotor_thrust_max_n = a.number("rotor_thrust_max_n", ap.rotor_thrust_max_n, positive, "a finite thrust > 0 [N]");
+      if (ap.rotor_thrust_max_n <= ap.rotor_thrust_min_n)
+        fail(c, a.node("rotor_thrust_max_n"), a.key("rotor_thrust_max_n"), std::to_string(ap.rotor_thrust_max_n),
+             "a thrust above rotor_thrust_min_n");
+      ap.motor_time_constant_s = a.number("motor_time_constant_s", ap.motor_time_constant_s, non_negative, "a finite time >= 0 [s]");
+      ap.drag_to_thrust_m = a.number("drag_to_thrust_m", ap.drag_to_thrust_m, positive, "a finite ratio > 0 [m]");
+    }
+    a.finish();
+    p.finish();
+    try {
+      s.plant_params().validate();
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(c.where(top.node("plant"), "plant") + ": plant: " + e.what());
+    }
+  }
+  {
+    MapReader i(c, top.node("initial_state"), "initial_state");
+    s.initial_state.position_m = i.vector<3>("position_m", Vector3d::Zero());
+    s.initial_state.euler_rad = i.vector<3>("euler_rad", Vector3d::Zero(),
+                                            [](double v) { return std::abs(v) < std::numbers::pi / 2 + 2.0; },
+                                            "finite angles [rad]");
+    if (std::abs(s.initial_state.euler_rad.x()) >= std::numbers::pi / 2 ||
+        std::abs(s.initial_state.euler_rad.y()) >= std::numbers::pi / 2)
+      fail(c, i.node("euler_rad"), i.key("euler_rad"), show(i.node("euler_rad")),
+           "roll and pitch inside (-pi/2, pi/2)");
+    s.initial_state.velocity_mps = i.vector<3>("velocity_mps", Vector3d::Zero());
+    s.initial_state.euler_rate_radps = i.vector<3>("euler_rate_radps", Vector3d::Zero());
+    i.finish();
+  }
+  {
+    if (!top.has("reference")) fail(c, root, "reference", "nothing", "a reference with a type");
+    MapReader r(c, top.node("reference"), "reference");
+    ReferenceParams& rp = s.reference;
+    const std::string type = r.choice("type", "", {"helix", "circle3d", "lemniscate", "hover", "waypoints"});
+    rp.yaw_rad = r.number("yaw_rad", 0.0);
+    if (type == "helix" || type == "circle3d") {
+      rp.type = type == "helix" ? ReferenceType::helix : ReferenceType::circle3d;
+      rp.center_m = r.vector<2>("center_m", Eigen::Vector2d::Zero());
+      rp.radius_m = r.number("radius_m", rp.radius_m, non_negative, "a finite radius >= 0 [m]");
+      rp.angular_rate_radps = r.number("angular_rate_radps", rp.angular_rate_radps);
+      rp.z0_m = r.number("z0_m", rp.z0_m);
+      if (rp.type == ReferenceType::helix) {
+        rp.phase_rad = r.number("phase_rad", 0.0);
+        rp.climb_rate_mps = r.number("climb_rate_mps", 0.0);
+      } else {
+        rp.z_amplitude_m = r.number("z_amplitude_m", 0.0);
+      }
+    } else if (type == "lemniscate") {
+      rp.type = ReferenceType::lemniscate;
+      rp.center3_m = r.vector<3>("center_m", rp.center3_m);
+      rp.amplitude_m = r.vector<2>("amplitude_m", rp.amplitude_m);
+      rp.angular_rate_radps = r.number("angular_rate_radps", rp.angular_rate_radps);
+    } else if (type == "hover") {
+      rp.type = ReferenceType::hover;
+      rp.position_m = r.vector<3>("position_m", rp.position_m);
+    } else {
+      rp.type = ReferenceType::waypoints;
+      const YAML::Node pts = r.node("points");
+      if (!pts.IsSequence() || pts.size() == 0)
+        fail(c, pts, r.key("points"), show(pts), "a list of {t_s, position_m} with at least one point");
+      for (std::size_t k = 0; k < pts.size(); ++k) {
+        const std::string path = r.key("points") + "[" + std::to_string(k) + "]";
+        MapReader w(c, pts[k], path);
+        Waypoint wp;
+        if (!w.has("t_s")) fail(c, pts[k], path + ".t_s", "nothing", "a time [s]");
+        wp.t_s = w.number("t_s", 0.0);
+        if (k > 0 && !(wp.t_s > rp.points.back().t_s))
+          fail(c, w.node("t_s"), path + ".t_s", show(w.node("t_s")),
+               "a time after the previous point's " + std::to_string(rp.points.back().t_s) + " s");
+        if (!w.has("position_m")) fail(c, pts[k], path + ".position_m", "nothing", "a list of 3 numbers [m]");
+        wp.position_m = w.vector<3>("position_m", Vector3d::Zero());
+        w.finish();
+        rp.points.push_back(wp);
+      }
+    }
+    r.finish();
+  }
+  {
+    MapReader ctl(c, top.node("controller"), "controller");
+    ctl.choice("type", "underactuated_hinf", {"underactuated_hinf"});
+    s.controller = ControllerType::underactuated_hinf;
+    MapReader in(c, ctl.node("inner"), "controller.inner");
+    HinfWeights& w = s.inner.weights;
+    w.omega1 = in.number("omega1", w.omega1, positive, "a finite number > 0");
+    w.omega2 = in.number("omega2", w.omega2, non_negative, "a finite number >= 0");
+    w.omega3 = in.number("omega3", w.omega3, non_negative, "a finite number >= 0");
+    w.omega_u = in.number("omega_u", w.omega_u, positive, "a finite number > 0");
+    w.gamma = in.number("gamma", w.gamma, positive, "a finite number > omega_u");
+    if (w.gamma <= w.omega_u)
+      fail(c, in.node("gamma"), in.key("gamma"), std::to_string(w.gamma),
+           "a number > omega_u = " + std::to_string(w.omega_u) + " (the theorem needs gamma > sqrt(sigma_max(R)))");
+    s.inner.rate_hz = in.number("rate_hz", s.inner.rate_hz, positive, "a finite rate > 0 [Hz]");
+    in.finish();
+
+    MapReader out(c, ctl.node("outer"), "controller.outer");
+    OuterParams& o = s.outer;
+    o.dt_s = out.number("dt_s", o.dt_s, positive, "a finite time > 0 [s]");
+    o.control_horizon_Nu = out.integer("control_horizon_Nu", o.control_horizon_Nu, 1, 200);
+    o.horizon_N2 = out.integer("horizon_N2", o.horizon_N2, 1, 200);
+    if (o.horizon_N2 < o.control_horizon_Nu)
+      fail(c, out.node("horizon_N2"), out.key("horizon_N2"), std::to_string(o.horizon_N2),
+           "N2 >= control_horizon_Nu = " + std::to_string(o.control_horizon_Nu));
+    o.Q_diag = out.vector<6>("Q_diag", o.Q_diag, positive, "finite weights > 0");
+    o.R_diag = out.vector<2>("R_diag", o.R_diag, positive, "finite weights > 0");
+    const std::string term = out.choice("terminal", "dare", {"dare", "none", "Q"});
+    o.terminal = term == "dare" ? TerminalWeight::dare : term == "none" ? TerminalWeight::none : TerminalWeight::Q;
+    o.max_tilt_rad = out.number("max_tilt_rad", o.max_tilt_rad,
+                                [](double v) { return v > 0 && v < std::numbers::pi / 2; }, "an angle in (0, pi/2) [rad]");
+    o.prefilter_bandwidth_radps =
+        out.number("prefilter_bandwidth_radps", o.prefilter_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
+    try {
+      whole_ratio(o.dt_s, 1.0 / s.inner.rate_hz, "dt");
+    } catch (const std::invalid_argument&) {
+      fail(c, out.node("dt_s"), out.key("dt_s"), std::to_string(o.dt_s),
+           "a whole multiple of the inner period 1/rate_hz = " + std::to_string(1.0 / s.inner.rate_hz) + " s");
+    }
+    out.finish();
+    ctl.finish();
+  }
+  {
+    const YAML::Node ds = top.node("disturbances");
+    if (ds.IsDefined() && !ds.IsNull()) {
+      if (!ds.IsSequence()) fail(c, ds, "disturbances", show(ds), "a list of disturbances");
+      for (std::size_t k = 0; k < ds.size(); ++k)
+        s.disturbances.push_back(read_disturbance(c, ds[k], "disturbances[" + std::to_string(k) + "]"));
+    }
+  }
+  {
+    MapReader sim(c, top.node("simulation"), "simulation");
+    s.sim_dt_s = sim.number("dt_s", s.sim_dt_s, positive, "a finite step > 0 [s]");
+    s.log_rate_hz = sim.number("log_rate_hz", s.log_rate_hz, positive, "a finite rate > 0 [Hz]");
+    s.max_position_error_m = sim.number("max_position_error_m", s.max_position_error_m, positive, "a finite distance > 0 [m]");
+    try {
+      whole_ratio(1.0 / s.inner.rate_hz, s.sim_dt_s, "dt");
+    } catch (const std::invalid_argument&) {
+      fail(c, sim.node("dt_s"), sim.key("dt_s"), std::to_string(s.sim_dt_s),
+           "a step that divides the inner period 1/controller.inner.rate_hz = " +
+               std::to_string(1.0 / s.inner.rate_hz) + " s");
+    }
+    try {
+      whole_ratio(1.0 / s.log_rate_hz, s.sim_dt_s, "dt");
+    } catch (const std::invalid_argument&) {
+      fail(c, sim.node("log_rate_hz"), sim.key("log_rate_hz"), std::to_string(s.log_rate_hz),
+           "a rate whose period is a whole number of simulation steps (dt_s = " + std::to_string(s.sim_dt_s) + " s)");
+    }
+    if (s.duration_s / s.sim_dt_s > 1e8)
+      fail(c, top.node("duration_s"), "duration_s", std::to_string(s.duration_s), "at most 1e8 simulation steps");
+    sim.finish();
+  }
+  {
+    MapReader m(c, top.node("metrics"), "metrics");
+    if (m.has("window_s")) {
+      const Eigen::Vector2d w = m.vector<2>("window_s", Eigen::Vector2d::Zero(), non_negative, "times >= 0 [s]");
+      if (!(w[1] > w[0]) || w[0] >= s.duration_s)
+        fail(c, m.node("window_s"), m.key("window_s"), show(m.node("window_s")),
+             "[start, end] with start < end and start < duration_s");
+      s.metrics_window_start_s = w[0];
+      s.metrics_window_end_s = w[1];
+    }
+    m.finish();
+  }
+  top.finish();
+  return s;
+}
+
+Scenario load(YAML::Node root, Context& c, const std::vector<std::string>& overrides) {
+  if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  for (const std::string& o : overrides) apply_override(root, o, c);
+  return read_scenario(root, c);
+}
+
+}  // namespace
+
+Scenario load_scenario_text(const std::string& text, const std::string& label,
+                            const std::vector<std::string>& overrides) {
+  Context c;
+  c.file = label;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    std::ostringstream os;
+    os << label << ":" << e.mark.line + 1 << ":" << e.mark.column + 1 << ": malformed YAML: " << e.msg;
+    throw ConfigError(os.str());
+  }
+  return load(root, c, overrides);
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open the scenario file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return load_scenario_text(ss.str(), path, overrides);
+}
+
+}  // namespace quadtrack

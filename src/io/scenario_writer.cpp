@@ -1,0 +1,183 @@
+#include "io/scenario_writer.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+namespace quadtrack {
+
+namespace {
+
+template <class V>
+void seq(YAML::Emitter& e, const V& v) {
+  e << YAML::Flow << YAML::BeginSeq;
+  for (int i = 0; i < v.size(); ++i) e << v[i];
+  e << YAML::EndSeq;
+}
+
+const char* name(DisturbanceType t) {
+  switch (t) {
+    case DisturbanceType::step: return "step";
+    case DisturbanceType::ramp: return "ramp";
+    case DisturbanceType::pulse: return "pulse";
+  }
+  return "?";
+}
+
+const char* name(TerminalWeight t) {
+  switch (t) {
+    case TerminalWeight::dare: return "dare";
+    case TerminalWeight::none: return "none";
+    case TerminalWeight::Q: return "Q";
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string scenario_to_yaml(const Scenario& s) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << s.name;
+  if (!s.description.empty()) e << YAML::Key << "description" << YAML::Value << s.description;
+  e << YAML::Key << "duration_s" << YAML::Value << s.duration_s;
+
+  e << YAML::Key << "vehicle" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "mass_kg" << YAML::Value << s.vehicle.mass_kg;
+  e << YAML::Key << "arm_length_m" << YAML::Value << s.vehicle.arm_length_m;
+  e << YAML::Key << "gravity_mps2" << YAML::Value << s.vehicle.gravity_mps2;
+  e << YAML::Key << "inertia_kgm2" << YAML::Value;
+  seq(e, s.vehicle.inertia_kgm2);
+  e << YAML::EndMap;
+
+  e << YAML::Key << "plant" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "mass_scale" << YAML::Value << s.plant.mass_scale;
+  e << YAML::Key << "inertia_scale" << YAML::Value << s.plant.inertia_scale;
+  e << YAML::Key << "cross_inertia_kgm2" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  e << YAML::Key << "xy" << YAML::Value << s.plant.cross_inertia_kgm2[0];
+  e << YAML::Key << "xz" << YAML::Value << s.plant.cross_inertia_kgm2[1];
+  e << YAML::Key << "yz" << YAML::Value << s.plant.cross_inertia_kgm2[2];
+  e << YAML::EndMap;
+  const ActuatorParams& a = s.plant.actuator;
+  e << YAML::Key << "actuator" << YAML::Value << YAML::BeginMap;
+  if (a.mode == ActuatorMode::wrench) {
+    e << YAML::Key << "mode" << YAML::Value << "wrench";
+    e << YAML::Key << "thrust_min_n" << YAML::Value << a.thrust_min_n;
+    e << YAML::Key << "thrust_max_n" << YAML::Value << a.thrust_max_n;
+    e << YAML::Key << "torque_max_nm" << YAML::Value;
+    seq(e, a.torque_max_nm);
+  } else {
+    e << YAML::Key << "mode" << YAML::Value << "rotors";
+    e << YAML::Key << "layout" << YAML::Value << (a.layout == RotorLayout::plus ? "plus" : "x");
+    e << YAML::Key << "rotor_thrust_min_n" << YAML::Value << a.rotor_thrust_min_n;
+    e << YAML::Key << "rotor_thrust_max_n" << YAML::Value << a.rotor_thrust_max_n;
+    e << YAML::Key << "motor_time_constant_s" << YAML::Value << a.motor_time_constant_s;
+    e << YAML::Key << "drag_to_thrust_m" << YAML::Value << a.drag_to_thrust_m;
+  }
+  e << YAML::EndMap << YAML::EndMap;
+
+  e << YAML::Key << "initial_state" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "position_m" << YAML::Value;
+  seq(e, s.initial_state.position_m);
+  e << YAML::Key << "euler_rad" << YAML::Value;
+  seq(e, s.initial_state.euler_rad);
+  e << YAML::Key << "velocity_mps" << YAML::Value;
+  seq(e, s.initial_state.velocity_mps);
+  e << YAML::Key << "euler_rate_radps" << YAML::Value;
+  seq(e, s.initial_state.euler_rate_radps);
+  e << YAML::EndMap;
+
+  const ReferenceParams& r = s.reference;
+  e << YAML::Key << "reference" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "type" << YAML::Value << to_string(r.type);
+  switch (r.type) {
+    case ReferenceType::helix:
+    case ReferenceType::circle3d:
+      e << YAML::Key << "center_m" << YAML::Value;
+      seq(e, r.center_m);
+      e << YAML::Key << "radius_m" << YAML::Value << r.radius_m;
+      e << YAML::Key << "angular_rate_radps" << YAML::Value << r.angular_rate_radps;
+      e << YAML::Key << "z0_m" << YAML::Value << r.z0_m;
+      if (r.type == ReferenceType::helix) {
+        e << YAML::Key << "phase_rad" << YAML::Value << r.phase_rad;
+        e << YAML::Key << "climb_rate_mps" << YAML::Value << r.climb_rate_mps;
+      } else {
+        e << YAML::Key << "z_amplitude_m" << YAML::Value << r.z_amplitude_m;
+      }
+      break;
+    case ReferenceType::lemniscate:
+      e << YAML::Key << "center_m" << YAML::Value;
+      seq(e, r.center3_m);
+      e << YAML::Key << "amplitude_m" << YAML::Value;
+      seq(e, r.amplitude_m);
+      e << YAML::Key << "angular_rate_radps" << YAML::Value << r.angular_rate_radps;
+      break;
+    case ReferenceType::hover:
+      e << YAML::Key << "position_m" << YAML::Value;
+      seq(e, r.position_m);
+      break;
+    case ReferenceType::waypoints:
+      e << YAML::Key << "points" << YAML::Value << YAML::BeginSeq;
+      for (const Waypoint& w : r.points) {
+        e << YAML::Flow << YAML::BeginMap << YAML::Key << "t_s" << YAML::Value << w.t_s;
+        e << YAML::Key << "position_m" << YAML::Value;
+        seq(e, w.position_m);
+        e << YAML::EndMap;
+      }
+      e << YAML::EndSeq;
+      break;
+  }
+  e << YAML::Key << "yaw_rad" << YAML::Value << r.yaw_rad;
+  e << YAML::EndMap;
+
+  e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "type" << YAML::Value << to_string(s.controller);
+  e << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "omega1" << YAML::Value << s.inner.weights.omega1;
+  e << YAML::Key << "omega2" << YAML::Value << s.inner.weights.omega2;
+  e << YAML::Key << "omega3" << YAML::Value << s.inner.weights.omega3;
+  e << YAML::Key << "omega_u" << YAML::Value << s.inner.weights.omega_u;
+  e << YAML::Key << "gamma" << YAML::Value << s.inner.weights.gamma;
+  e << YAML::Key << "rate_hz" << YAML::Value << s.inner.rate_hz;
+  e << YAML::EndMap;
+  e << YAML::Key << "outer" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "dt_s" << YAML::Value << s.outer.dt_s;
+  e << YAML::Key << "horizon_N2" << YAML::Value << s.outer.horizon_N2;
+  e << YAML::Key << "control_horizon_Nu" << YAML::Value << s.outer.control_horizon_Nu;
+  e << YAML::Key << "Q_diag" << YAML::Value;
+  seq(e, s.outer.Q_diag);
+  e << YAML::Key << "R_diag" << YAML::Value;
+  seq(e, s.outer.R_diag);
+  e << YAML::Key << "terminal" << YAML::Value << name(s.outer.terminal);
+  e << YAML::Key << "max_tilt_rad" << YAML::Value << s.outer.max_tilt_rad;
+  e << YAML::Key << "prefilter_bandwidth_radps" << YAML::Value << s.outer.prefilter_bandwidth_radps;
+  e << YAML::EndMap << YAML::EndMap;
+
+  e << YAML::Key << "disturbances" << YAML::Value << YAML::BeginSeq;
+  for (const Disturbance& d : s.disturbances) {
+    e << YAML::Flow << YAML::BeginMap;
+    e << YAML::Key << "type" << YAML::Value << name(d.type);
+    e << YAML::Key << "t_s" << YAML::Value << d.t_s;
+    if (d.type != DisturbanceType::step) e << YAML::Key << "duration_s" << YAML::Value << d.duration_s;
+    e << YAML::Key << "force_n" << YAML::Value;
+    seq(e, d.force_n);
+    e << YAML::Key << "moment_nm" << YAML::Value;
+    seq(e, d.moment_nm);
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
+
+  e << YAML::Key << "simulation" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "dt_s" << YAML::Value << s.sim_dt_s;
+  e << YAML::Key << "log_rate_hz" << YAML::Value << s.log_rate_hz;
+  e << YAML::Key << "max_position_error_m" << YAML::Value << s.max_position_error_m;
+  e << YAML::EndMap;
+  if (s.metrics_window_end_s > 0) {
+    e << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap << YAML::Key << "window_s" << YAML::Value
+      << YAML::Flow << YAML::BeginSeq << s.metrics_window_start_s << s.metrics_window_end_s << YAML::EndSeq
+      << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace quadtrack

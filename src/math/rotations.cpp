@@ -1,0 +1,66 @@
+#include "math/rotations.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace quadtrack {
+
+Matrix3d rotation_body_to_inertial(const Vector3d& e) {
+  const double cf = std::cos(e.x()), sf = std::sin(e.x());
+  const double ct = std::cos(e.y()), st = std::sin(e.y());
+  const double cp = std::cos(e.z()), sp = std::sin(e.z());
+  Matrix3d r;
+  r << cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,  //
+      sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,   //
+      -st, ct * sf, ct * cf;
+  return r;
+}
+
+Matrix3d euler_rate_to_body_rate(const Vector3d& e) {
+  const double cf = std::cos(e.x()), sf = std::sin(e.x());
+  const double ct = std::cos(e.y()), st = std::sin(e.y());
+  Matrix3d w;
+  w << 1.0, 0.0, -st,  //
+      0.0, cf, sf * ct,  //
+      0.0, -sf, cf * ct;
+  return w;
+}
+
+Matrix3d body_rate_to_euler_rate(const Vector3d& e) {
+  const double cf = std::cos(e.x()), sf = std::sin(e.x());
+  const double ct = std::cos(e.y()), tt = std::tan(e.y());
+  Matrix3d wi;
+  wi << 1.0, sf * tt, cf * tt,  //
+      0.0, cf, -sf,             //
+      0.0, sf / ct, cf / ct;
+  return wi;
+}
+
+Matrix3d euler_rate_to_body_rate_dot(const Vector3d& e, const Vector3d& ed) {
+  const double cf = std::cos(e.x()), sf = std::sin(e.x());
+  const double ct = std::cos(e.y()), st = std::sin(e.y());
+  const double fd = ed.x(), td = ed.y();
+  Matrix3d wd;
+  wd << 0.0, 0.0, -ct * td,                              //
+      0.0, -sf * fd, cf * ct * fd - sf * st * td,        //
+      0.0, -cf * fd, -sf * ct * fd - cf * st * td;
+  return wd;
+}
+
+Matrix3d skew(const Vector3d& v) {
+  Matrix3d s;
+  s << 0.0, -v.z(), v.y(),  //
+      v.z(), 0.0, -v.x(),   //
+      -v.y(), v.x(), 0.0;
+  return s;
+}
+
+double wrap_angle(double a) {
+  constexpr double pi = std::numbers::pi;
+  if (!std::isfinite(a)) return a;
+  double r = std::remainder(a, 2.0 * pi);  // in [−π, π]
+  if (r <= -pi) r += 2.0 * pi;
+  return r;
+}
+
+}  // namespace quadtrack

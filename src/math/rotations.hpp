@@ -1,0 +1,33 @@
+#pragma once
+// Rotations and Euler-angle kinematics of the paper (section 2.2).
+//
+// Convention (see docs/conventions.md): inertial frame I and body frame B both z-up, right-handed.
+// η = [φ θ ψ]ᵀ (roll, pitch, yaw) [rad]; R_IB = Rz(ψ)·Ry(θ)·Rx(φ) maps body vectors to inertial (eq. 1).
+// Body rates ω_B = W(η)·η̇ with W = [[1, 0, −sθ], [0, cφ, sφcθ], [0, −sφ, cφcθ]]; W⁻¹ is eq. 3.
+// W is singular at θ = ±π/2 (the Euler singularity); callers must stay away from it.
+#include <Eigen/Dense>
+
+namespace quadtrack {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+/// R_IB of eq. 1 (body → inertial), from η = [φ θ ψ] [rad].
+Matrix3d rotation_body_to_inertial(const Vector3d& euler_rad);
+
+/// W(η): ω_B = W·η̇.
+Matrix3d euler_rate_to_body_rate(const Vector3d& euler_rad);
+
+/// W(η)⁻¹ of eq. 3: η̇ = W⁻¹·ω_B. Undefined at cos θ = 0.
+Matrix3d body_rate_to_euler_rate(const Vector3d& euler_rad);
+
+/// Ẇ = dW/dt along η̇.
+Matrix3d euler_rate_to_body_rate_dot(const Vector3d& euler_rad, const Vector3d& euler_rate_radps);
+
+/// [v]× such that skew(a)·b = a × b.
+Matrix3d skew(const Vector3d& v);
+
+/// Wraps an angle to (−π, π].
+double wrap_angle(double angle_rad);
+
+}  // namespace quadtrack

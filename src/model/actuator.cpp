@@ -1,0 +1,93 @@
+#include "model/actuator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "math/rotations.hpp"
+
+namespace quadtrack {
+
+namespace {
+[[noreturn]] void bad(const char* key, double v, const char* expected) {
+  std::ostringstream os;
+  os << "plant.actuator." << key << " = " << v << ": expected " << expected;
+  throw std::invalid_argument(os.str());
+}
+}  // namespace
+
+void ActuatorParams::validate() const {
+  if (mode == ActuatorMode::wrench) {
+    if (!std::isfinite(thrust_min_n) || thrust_min_n < 0) bad("thrust_min_n", thrust_min_n, "a finite number >= 0");
+    if (!std::isfinite(thrust_max_n) || thrust_max_n <= thrust_min_n)
+      bad("thrust_max_n", thrust_max_n, "a finite number > thrust_min_n");
+    for (int i = 0; i < 3; ++i)
+      if (!std::isfinite(torque_max_nm[i]) || torque_max_nm[i] <= 0)
+        bad("torque_max_nm", torque_max_nm[i], "finite numbers > 0");
+  } else {
+    if (!std::isfinite(rotor_thrust_min_n) || rotor_thrust_min_n < 0)
+      bad("rotor_thrust_min_n", rotor_thrust_min_n, "a finite number >= 0");
+    if (!std::isfinite(rotor_thrust_max_n) || rotor_thrust_max_n <= rotor_thrust_min_n)
+      bad("rotor_thrust_max_n", rotor_thrust_max_n, "a finite number > rotor_thrust_min_n");
+    if (!std::isfinite(motor_time_constant_s) || motor_time_constant_s < 0)
+      bad("motor_time_constant_s", motor_time_constant_s, "a finite number >= 0");
+    if (!std::isfinite(drag_to_thrust_m) || drag_to_thrust_m <= 0)
+      bad("drag_to_thrust_m", drag_to_thrust_m, "a finite number > 0");
+  }
+}
+
+Actuator::Actuator(const ActuatorParams& params, double arm_length_m) : params_(params) {
+  const double l = arm_length_m, c = params.drag_to_thrust_m;
+  const double base = params.layout == RotorLayout::plus ? 0.0 : std::numbers::pi / 4.0;
+  const std::array<double, 4> spin{-1.0, 1.0, -1.0, 1.0};
+  for (int i = 0; i < 4; ++i) {
+    const double a = base + i * std::numbers::pi / 2.0;
+    const Vector3d r(l * std::cos(a), l * std::sin(a), 0.0);
+    const Vector3d moment = r.cross(Vector3d::UnitZ());  // per unit thrust along body z
+    allocation_(0, i) = 1.0;
+    allocation_(1, i) = moment.x();
+    allocation_(2, i) = moment.y();
+    allocation_(3, i) = spin[i] * c;
+  }
+  allocation_inverse_ = allocation_.inverse();
+}
+
+ActuatorCommand Actuator::command(const GeneralizedForce& gamma, const Vector3d& euler) const {
+  ActuatorCommand out;
+  GeneralizedForce g = gamma;
+  for (int i = 0; i < 4; ++i) {
+    if (!std::isfinite(g[i])) {
+      g[i] = (i == 0) ? params_.thrust_min_n : 0.0;
+      out.saturated = true;
+    }
+  }
+  // τ_B = W⁻ᵀ τ_η (IMPLEMENTATION_NOTES §1).
+  const Matrix3d w = euler_rate_to_body_rate(euler);
+  if (params_.mode == ActuatorMode::wrench) {
+    out.thrust_n = std::clamp(g[0], params_.thrust_min_n, params_.thrust_max_n);
+    out.saturated |= out.thrust_n != g[0];
+    Vector3d tau_eta;
+    for (int i = 0; i < 3; ++i) {
+      tau_eta[i] = std::clamp(g[i + 1], -params_.torque_max_nm[i], params_.torque_max_nm[i]);
+      out.saturated |= tau_eta[i] != g[i + 1];
+    }
+    out.torque_body_nm = w.transpose().partialPivLu().solve(tau_eta);
+    return out;
+  }
+  Vector4d body;
+  body[0] = g[0];
+  body.tail<3>() = w.transpose().partialPivLu().solve(g.tail<3>());
+  const Vector4d f = allocation_inverse_ * body;
+  for (int i = 0; i < 4; ++i) {
+    out.rotor_thrust_cmd_n[i] = std::clamp(f[i], params_.rotor_thrust_min_n, params_.rotor_thrust_max_n);
+    out.saturated |= out.rotor_thrust_cmd_n[i] != f[i];
+  }
+  const Vector4d applied = allocation_ * out.rotor_thrust_cmd_n;
+  out.thrust_n = applied[0];
+  out.torque_body_nm = applied.tail<3>();
+  return out;
+}
+
+}  // namespace quadtrack

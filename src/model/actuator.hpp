@@ -1,0 +1,66 @@
+#pragma once
+// The actuator stage between the controllers' generalised forces and the rigid body.
+//
+//  * wrench (the paper's mode): U1 clamped to [thrust_min_n, thrust_max_n], each generalised torque τ_η,i
+//    clamped to ±torque_max_nm[i], then τ_B = W(η)⁻ᵀ·τ_η held until the next control update.
+//  * rotors: τ_B = W⁻ᵀ·τ_η, allocation [U1; τ_B] = A·f to four rotor thrusts f, each clipped to
+//    [rotor_thrust_min_n, rotor_thrust_max_n], then a first-order motor lag f' = (f_cmd − f)/T_m
+//    (integrated with the rigid body). Layout `plus`: rotors 1..4 on +x, +y, −x, −y; layout `x`: at
+//    45°, 135°, 225°, 315°. Reaction torque about body z is ±c·f_i (c = drag_to_thrust_m), rotors 1 and
+//    3 negative, 2 and 4 positive.
+#include <array>
+
+#include <Eigen/Dense>
+
+#include "model/vehicle.hpp"
+
+namespace quadtrack {
+
+enum class ActuatorMode { wrench, rotors };
+enum class RotorLayout { plus, x };
+
+struct ActuatorParams {
+  ActuatorMode mode = ActuatorMode::wrench;
+  // wrench mode
+  double thrust_min_n = 0.0;
+  double thrust_max_n = 20.0;
+  Vector3d torque_max_nm{2.0, 2.0, 2.0};
+  // rotors mode
+  RotorLayout layout = RotorLayout::plus;
+  double rotor_thrust_min_n = 0.0;
+  double rotor_thrust_max_n = 5.0;
+  double motor_time_constant_s = 0.02;  ///< 0 = no lag
+  double drag_to_thrust_m = 0.016;      ///< yaw reaction torque per unit thrust [N·m/N]
+
+  void validate() const;  ///< throws std::invalid_argument with the offending value
+};
+
+/// What the actuator stage hands the rigid body for one control period.
+struct ActuatorCommand {
+  double thrust_n = 0.0;                       ///< wrench mode: applied U1 [N]
+  Vector3d torque_body_nm = Vector3d::Zero();  ///< wrench mode: applied τ_B [N·m]
+  Vector4d rotor_thrust_cmd_n = Vector4d::Zero();  ///< rotors mode: clipped rotor commands [N]
+  bool saturated = false;                      ///< any limit was active
+};
+
+class Actuator {
+ public:
+  Actuator(const ActuatorParams& params, double arm_length_m);
+
+  /// Γ_a command (generalised) at attitude η → what is applied. Non-finite entries are replaced by
+  /// the hover-neutral value 0 torque / thrust_min and flagged as saturated.
+  ActuatorCommand command(const GeneralizedForce& gamma_cmd, const Vector3d& euler_rad) const;
+
+  /// [U1; τ_B] produced by rotor thrusts f (rotors mode).
+  Vector4d wrench_from_rotors(const Vector4d& rotor_thrust_n) const { return allocation_ * rotor_thrust_n; }
+
+  const ActuatorParams& params() const { return params_; }
+  const Eigen::Matrix4d& allocation() const { return allocation_; }
+
+ private:
+  ActuatorParams params_;
+  Eigen::Matrix4d allocation_;          ///< [U1; τ_B] = A f
+  Eigen::Matrix4d allocation_inverse_;  ///< f = A⁻¹ [U1; τ_B]
+};
+
+}  // namespace quadtrack

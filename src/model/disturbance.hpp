@@ -1,0 +1,29 @@
+#pragma once
+// External disturbances: forces in the inertial frame [N], moments about the body axes [N·m].
+//   step:  full value for t ≥ t_s (the paper's persistent steps, section 6)
+//   ramp:  rises linearly from 0 at t_s to the full value at t_s + duration_s, then holds
+//   pulse: full value for t_s ≤ t < t_s + duration_s
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace quadtrack {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;  ///< [F_x F_y F_z (inertial) M_x M_y M_z (body)]
+
+enum class DisturbanceType { step, ramp, pulse };
+
+struct Disturbance {
+  DisturbanceType type = DisturbanceType::step;
+  double t_s = 0.0;
+  double duration_s = 0.0;  ///< ramp, pulse
+  Eigen::Vector3d force_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d moment_nm = Eigen::Vector3d::Zero();
+
+  void validate() const;
+};
+
+/// Sum of all disturbances acting at time t. Allocation-free.
+Vector6d disturbance_at(const std::vector<Disturbance>& schedule, double t);
+
+}  // namespace quadtrack

@@ -1,0 +1,111 @@
+#include "model/plant.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "math/rotations.hpp"
+
+namespace quadtrack {
+
+PlantParams PlantParams::from_nominal(const VehicleParams& nominal, double mass_scale, double inertia_scale,
+                                      const Vector3d& cross, const ActuatorParams& actuator) {
+  PlantParams p;
+  p.mass_kg = mass_scale * nominal.mass_kg;
+  p.gravity_mps2 = nominal.gravity_mps2;
+  p.arm_length_m = nominal.arm_length_m;
+  p.inertia_kgm2 = (inertia_scale * nominal.inertia_kgm2).asDiagonal();
+  p.inertia_kgm2(0, 1) = p.inertia_kgm2(1, 0) = cross[0];
+  p.inertia_kgm2(0, 2) = p.inertia_kgm2(2, 0) = cross[1];
+  p.inertia_kgm2(1, 2) = p.inertia_kgm2(2, 1) = cross[2];
+  p.actuator = actuator;
+  return p;
+}
+
+void PlantParams::validate() const {
+  std::ostringstream os;
+  if (!std::isfinite(mass_kg) || mass_kg <= 0) {
+    os << "plant mass " << mass_kg << " kg: expected a finite mass > 0";
+  } else if (!inertia_kgm2.allFinite() || (inertia_kgm2 - inertia_kgm2.transpose()).norm() > 1e-15) {
+    os << "plant inertia tensor must be finite and symmetric";
+  } else if (Eigen::SelfAdjointEigenSolver<Matrix3d>(inertia_kgm2).eigenvalues().minCoeff() <= 0) {
+    os << "plant inertia tensor is not positive definite (eigenvalues "
+       << Eigen::SelfAdjointEigenSolver<Matrix3d>(inertia_kgm2).eigenvalues().transpose() << ")";
+  } else {
+    actuator.validate();
+    if (actuator.mode == ActuatorMode::rotors &&
+        4.0 * actuator.rotor_thrust_max_n <= mass_kg * gravity_mps2) {
+      std::ostringstream t;
+      t << "plant.actuator.rotor_thrust_max_n = " << actuator.rotor_thrust_max_n
+        << ": four rotors give " << 4.0 * actuator.rotor_thrust_max_n << " N, not more than the plant weight "
+        << mass_kg * gravity_mps2 << " N (thrust-to-weight must exceed 1)";
+      throw std::invalid_argument(t.str());
+    }
+    if (actuator.mode == ActuatorMode::wrench && actuator.thrust_max_n <= mass_kg * gravity_mps2) {
+      std::ostringstream t;
+      t << "plant.actuator.thrust_max_n = " << actuator.thrust_max_n << ": not more than the plant weight "
+        << mass_kg * gravity_mps2 << " N (thrust-to-weight must exceed 1)";
+      throw std::invalid_argument(t.str());
+    }
+    return;
+  }
+  throw std::invalid_argument(os.str());
+}
+
+QuadrotorPlant::QuadrotorPlant(const PlantParams& params)
+    : params_(params), actuator_(params.actuator, params.arm_length_m),
+      inertia_inverse_(params.inertia_kgm2.inverse()) {}
+
+Vector4d QuadrotorPlant::applied_body_wrench(const PlantVector& x, const ActuatorCommand& u) const {
+  if (params_.actuator.mode == ActuatorMode::wrench) {
+    Vector4d w;
+    w << u.thrust_n, u.torque_body_nm;
+    return w;
+  }
+  const Vector4d f = params_.actuator.motor_time_constant_s > 0 ? Vector4d(x.segment<4>(12))
+                                                                 : u.rotor_thrust_cmd_n;
+  return actuator_.wrench_from_rotors(f);
+}
+
+PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorCommand& u,
+                                       const Vector6d& d) const {
+  const Vector3d eta = x.segment<3>(6);
+  const Vector3d w = x.segment<3>(9);
+  const Vector4d wrench = applied_body_wrench(x, u);
+  const Matrix3d r = rotation_body_to_inertial(eta);
+  const Matrix3d& J = params_.inertia_kgm2;
+
+  PlantVector dx;
+  dx.segment<3>(0) = x.segment<3>(3);
+  dx.segment<3>(3) = (r.col(2) * wrench[0] + d.head<3>()) / params_.mass_kg -
+                     Vector3d(0.0, 0.0, params_.gravity_mps2);
+  dx.segment<3>(6) = body_rate_to_euler_rate(eta) * w;
+  dx.segment<3>(9) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));
+  if (params_.actuator.mode == ActuatorMode::rotors && params_.actuator.motor_time_constant_s > 0) {
+    dx.segment<4>(12) = (u.rotor_thrust_cmd_n - x.segment<4>(12)) / params_.actuator.motor_time_constant_s;
+  } else {
+    dx.segment<4>(12).setZero();
+  }
+  return dx;
+}
+
+VehicleState QuadrotorPlant::observe(const PlantVector& x) {
+  VehicleState s;
+  s.position_m = x.segment<3>(0);
+  s.velocity_mps = x.segment<3>(3);
+  s.euler_rad = x.segment<3>(6);
+  s.euler_rate_radps = body_rate_to_euler_rate(s.euler_rad) * x.segment<3>(9);
+  return s;
+}
+
+PlantVector QuadrotorPlant::from_state(const VehicleState& s, const Vector4d& rotor_thrust_n) {
+  PlantVector x;
+  x.segment<3>(0) = s.position_m;
+  x.segment<3>(3) = s.velocity_mps;
+  x.segment<3>(6) = s.euler_rad;
+  x.segment<3>(9) = euler_rate_to_body_rate(s.euler_rad) * s.euler_rate_radps;
+  x.segment<4>(12) = rotor_thrust_n;
+  return x;
+}
+
+}  // namespace quadtrack

@@ -1,0 +1,61 @@
+#pragma once
+// The simulated vehicle, the paper's "more accurate model" (section 6): a Newton–Euler rigid body with
+// its own mass and a full inertia tensor (cross terms), so that plant ≠ nominal model.
+//
+//   ξ̇ = v,            m_p v̇ = R_IB e3 U1 − m_p g e3 + F_d          (F_d inertial)
+//   η̇ = W(η)⁻¹ ω_B,   J_p ω̇_B + ω_B × J_p ω_B = τ_B + M_d          (M_d body)
+//   ḟ_i = (f_cmd,i − f_i)/T_m                                       (rotors mode with motor lag)
+//
+// The plant only computes derivatives; the simulator integrates them (sim/).
+#include <Eigen/Dense>
+
+#include "model/actuator.hpp"
+#include "model/disturbance.hpp"
+#include "model/vehicle.hpp"
+
+namespace quadtrack {
+
+/// Flat plant state: [ξ(3) v(3) η(3) ω_B(3) f(4)], SI units, rad.
+using PlantVector = Eigen::Matrix<double, 16, 1>;
+
+struct PlantParams {
+  double mass_kg = 0.74;
+  double gravity_mps2 = 9.81;
+  double arm_length_m = 0.21;
+  Matrix3d inertia_kgm2 = Vector3d(0.004, 0.004, 0.0084).asDiagonal();  ///< full, symmetric
+  ActuatorParams actuator;
+
+  /// Plant from the nominal vehicle: m_p = mass_scale·m, J_p = inertia_scale·diag(J) + cross terms
+  /// (J_p(0,1) = J_p(1,0) = xy, etc.; the cross terms are absolute, not scaled).
+  static PlantParams from_nominal(const VehicleParams& nominal, double mass_scale, double inertia_scale,
+                                  const Vector3d& cross_xy_xz_yz_kgm2, const ActuatorParams& actuator);
+
+  void validate() const;  ///< throws std::invalid_argument (mass > 0, J symmetric positive definite, ...)
+};
+
+class QuadrotorPlant {
+ public:
+  explicit QuadrotorPlant(const PlantParams& params);
+
+  /// ẋ at state x under actuator command u and disturbance d = [F_d; M_d].
+  PlantVector derivative(const PlantVector& x, const ActuatorCommand& u, const Vector6d& d) const;
+
+  /// [U1; τ_B] actually acting at state x (rotor states in rotors mode with lag).
+  Vector4d applied_body_wrench(const PlantVector& x, const ActuatorCommand& u) const;
+
+  /// The controllers' view of the state: η̇ = W⁻¹ ω_B.
+  static VehicleState observe(const PlantVector& x);
+
+  /// Plant state from an observed state (ω_B = W η̇); rotor states set to `rotor_thrust_n`.
+  static PlantVector from_state(const VehicleState& s, const Vector4d& rotor_thrust_n);
+
+  const PlantParams& params() const { return params_; }
+  const Actuator& actuator() const { return actuator_; }
+
+ private:
+  PlantParams params_;
+  Actuator actuator_;
+  Matrix3d inertia_inverse_;
+};
+
+}  // namespace quadtrack

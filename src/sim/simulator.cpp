@@ -1,0 +1,101 @@
+#include "sim/simulator.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "control/cascade.hpp"
+#include "math/rotations.hpp"
+
+namespace quadtrack {
+
+std::string to_string(ExitCode c) {
+  switch (c) {
+    case ExitCode::ok: return "ok";
+    case ExitCode::diverged: return "diverged";
+    case ExitCode::invalid_config: return "invalid_config";
+  }
+  return "?";
+}
+
+SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Reference& reference,
+                   const std::vector<Disturbance>& disturbances, const VehicleState& initial,
+                   const SimConfig& config) {
+  SimResult result;
+  int control_every = 0;
+  long steps = 0;
+  try {
+    if (!(config.dt_s > 0) || !(config.duration_s > 0) || !std::isfinite(config.duration_s))
+      throw std::invalid_argument("simulation.dt_s and duration_s must be finite and > 0");
+    control_every = whole_ratio(controller.period_s(), config.dt_s, "controller period");
+    steps = std::lround(config.duration_s / config.dt_s);
+  } catch (const std::invalid_argument& e) {
+    result.status = {ExitCode::invalid_config, e.what(), 0.0};
+    return result;
+  }
+  result.record.reserve(static_cast<std::size_t>(steps) + 1);
+
+  PlantVector x = QuadrotorPlant::from_state(initial, Vector4d::Zero());
+  controller.reset(initial, 0.0);
+  ControlOutput out;
+  ActuatorCommand act;
+  const bool rotors = plant.params().actuator.mode == ActuatorMode::rotors;
+
+  for (long k = 0; k <= steps; ++k) {
+    const double t = k * config.dt_s;
+    const VehicleState s = QuadrotorPlant::observe(x);
+    if (k % control_every == 0) {
+      out = controller.update(s, t);
+      act = plant.actuator().command(out.command, s.euler_rad);
+      if (k == 0 && rotors) x.segment<4>(12) = act.rotor_thrust_cmd_n;  // motors spun up at t = 0
+    }
+    Sample row;
+    row.t = t;
+    row.state = s;
+    row.position_ref = out.position_ref;
+    row.euler_ref = out.euler_ref;
+    row.command = out.command;
+    const Vector4d body = plant.applied_body_wrench(x, act);
+    row.applied[0] = body[0];
+    row.applied.tail<3>() = euler_rate_to_body_rate(s.euler_rad).transpose() * body.tail<3>();
+    row.disturbance = disturbance_at(disturbances, t);
+    row.rotor_thrust_n = rotors ? (plant.params().actuator.motor_time_constant_s > 0
+                                       ? Vector4d(x.segment<4>(12))
+                                       : act.rotor_thrust_cmd_n)
+                                : Vector4d::Zero();
+    row.saturated = act.saturated;
+    row.tilt_clamped = out.tilt_clamped;
+    row.input_rejected = out.input_rejected;
+    result.saturated_steps += act.saturated;
+    result.tilt_clamped_steps += out.tilt_clamped;
+    result.record.push_back(row);
+
+    // Divergence checks, in order of severity.
+    std::string reason;
+    if (!x.allFinite()) {
+      reason = "non-finite state";
+    } else if (std::abs(s.euler_rad.x()) >= std::numbers::pi / 2) {
+      reason = "|phi| reached pi/2";
+    } else if (std::abs(s.euler_rad.y()) >= std::numbers::pi / 2) {
+      reason = "|theta| reached pi/2";
+    } else if ((s.position_m - reference.sample(t).position[0]).norm() > config.max_position_error_m) {
+      std::ostringstream os;
+      os << "position error exceeded " << config.max_position_error_m << " m";
+      reason = os.str();
+    }
+    if (!reason.empty()) {
+      result.status = {ExitCode::diverged, reason, t};
+      return result;
+    }
+    if (k == steps) break;
+    auto f = [&](double tau, const PlantVector& xs) {
+      return plant.derivative(xs, act, disturbance_at(disturbances, tau));
+    };
+    x = rk4_step(f, t, x, config.dt_s);
+  }
+  result.status = {ExitCode::ok, "", steps * config.dt_s};
+  return result;
+}
+
+}  // namespace quadtrack

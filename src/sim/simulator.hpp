@@ -1,0 +1,70 @@
+#pragma once
+// Fixed-step closed-loop simulation. The plant gives derivatives; this loop integrates them with
+// classical RK4 at `dt_s`, calls the controller every `controller.period_s()` (a whole number of
+// steps), holds the actuator command in between (zero-order hold) and evaluates the disturbance at each
+// RK4 stage time. It records every step (the full-rate record the metrics use) into storage reserved
+// before the loop, so the loop does not allocate. It never throws once started: divergence ends the run
+// with a status.
+#include <string>
+#include <vector>
+
+#include "control/controller.hpp"
+#include "model/disturbance.hpp"
+#include "model/plant.hpp"
+#include "trajectory/reference.hpp"
+
+namespace quadtrack {
+
+struct SimConfig {
+  double dt_s = 0.001;                 ///< integration step [s]
+  double duration_s = 40.0;            ///< [s]
+  double max_position_error_m = 10.0;  ///< ‖ξ − ξ_d‖ beyond this ends the run as diverged
+};
+
+enum class ExitCode { ok, diverged, invalid_config };
+std::string to_string(ExitCode c);
+
+struct ExitStatus {
+  ExitCode code = ExitCode::ok;
+  std::string reason;   ///< empty when ok
+  double time_s = 0.0;  ///< when the run ended
+};
+
+/// One full-rate record row. Forces in N, torques in N·m (generalised τ_η), angles in rad.
+struct Sample {
+  double t = 0.0;
+  VehicleState state;
+  Vector3d position_ref = Vector3d::Zero();
+  Vector3d euler_ref = Vector3d::Zero();
+  GeneralizedForce command = GeneralizedForce::Zero();  ///< controller output
+  GeneralizedForce applied = GeneralizedForce::Zero();  ///< after the actuator stage, as τ_η
+  Vector6d disturbance = Vector6d::Zero();              ///< [F inertial; M body] acting at t
+  Vector4d rotor_thrust_n = Vector4d::Zero();           ///< rotors mode: actual rotor thrusts
+  bool saturated = false;
+  bool tilt_clamped = false;
+  bool input_rejected = false;
+};
+
+struct SimResult {
+  std::vector<Sample> record;  ///< one row per step, t = 0 .. end
+  ExitStatus status;
+  long saturated_steps = 0;
+  long tilt_clamped_steps = 0;
+};
+
+/// Runs the closed loop from `initial`. The controller is reset at t = 0.
+SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Reference& reference,
+                   const std::vector<Disturbance>& disturbances, const VehicleState& initial,
+                   const SimConfig& config);
+
+/// One classical RK4 step of ẋ = f(t, x).
+template <class Vec, class F>
+Vec rk4_step(const F& f, double t, const Vec& x, double h) {
+  const Vec k1 = f(t, x);
+  const Vec k2 = f(t + 0.5 * h, Vec(x + 0.5 * h * k1));
+  const Vec k3 = f(t + 0.5 * h, Vec(x + 0.5 * h * k2));
+  const Vec k4 = f(t + h, Vec(x + h * k3));
+  return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
+}  // namespace quadtrack

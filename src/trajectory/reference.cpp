@@ -1,0 +1,166 @@
+#include "trajectory/reference.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "trajectory/waypoints.hpp"
+
+namespace quadtrack {
+
+namespace {
+
+using Eigen::Vector3d;
+constexpr double kHalfPi = std::numbers::pi / 2.0;
+
+ReferenceSample constant_yaw(double yaw) {
+  ReferenceSample r;
+  for (int d = 0; d < 5; ++d) {
+    r.position[d].setZero();
+    r.yaw[d] = 0.0;
+  }
+  r.yaw[0] = yaw;
+  return r;
+}
+
+// d^k/dt^k cos(ωt + φ) = ω^k cos(ωt + φ + kπ/2), and likewise for sin.
+class Helix final : public Reference {
+ public:
+  explicit Helix(const ReferenceParams& p) : p_(p) {}
+  ReferenceSample sample(double t) const override {
+    ReferenceSample r = constant_yaw(p_.yaw_rad);
+    const double a = p_.angular_rate_radps * t + p_.phase_rad;
+    for (int k = 0; k < 5; ++k) {
+      const double wk = std::pow(p_.angular_rate_radps, k);
+      r.position[k].x() = p_.radius_m * wk * std::cos(a + k * kHalfPi);
+      r.position[k].y() = p_.radius_m * wk * std::sin(a + k * kHalfPi);
+    }
+    r.position[0].x() += p_.center_m.x();
+    r.position[0].y() += p_.center_m.y();
+    r.position[0].z() = p_.z0_m + p_.climb_rate_mps * t;
+    r.position[1].z() = p_.climb_rate_mps;
+    return r;
+  }
+
+ private:
+  ReferenceParams p_;
+};
+
+class Circle3d final : public Reference {
+ public:
+  explicit Circle3d(const ReferenceParams& p) : p_(p) {}
+  ReferenceSample sample(double t) const override {
+    ReferenceSample r = constant_yaw(p_.yaw_rad);
+    const double w = p_.angular_rate_radps, a = w * t;
+    for (int k = 0; k < 5; ++k) {
+      const double wk = std::pow(w, k);
+      r.position[k].x() = p_.radius_m * wk * std::cos(a + k * kHalfPi);
+      r.position[k].y() = p_.radius_m * wk * std::sin(a + k * kHalfPi);
+      r.position[k].z() = -p_.z_amplitude_m * wk * std::cos(a + k * kHalfPi);
+    }
+    r.position[0] += Vector3d(p_.center_m.x(), p_.center_m.y(), p_.z0_m);
+    return r;
+  }
+
+ private:
+  ReferenceParams p_;
+};
+
+class Lemniscate final : public Reference {
+ public:
+  explicit Lemniscate(const ReferenceParams& p) : p_(p) {}
+  ReferenceSample sample(double t) const override {
+    ReferenceSample r = constant_yaw(p_.yaw_rad);
+    const double w = p_.angular_rate_radps;
+    for (int k = 0; k < 5; ++k) {
+      r.position[k].x() = p_.amplitude_m.x() * std::pow(w, k) * std::sin(w * t + k * kHalfPi);
+      r.position[k].y() = p_.amplitude_m.y() * std::pow(2.0 * w, k) * std::sin(2.0 * w * t + k * kHalfPi);
+    }
+    r.position[0] += p_.center3_m;
+    return r;
+  }
+
+ private:
+  ReferenceParams p_;
+};
+
+class Hover final : public Reference {
+ public:
+  explicit Hover(const ReferenceParams& p) : p_(p) {}
+  ReferenceSample sample(double) const override {
+    ReferenceSample r = constant_yaw(p_.yaw_rad);
+    r.position[0] = p_.position_m;
+    return r;
+  }
+
+ private:
+  ReferenceParams p_;
+};
+
+[[noreturn]] void bad(const std::string& key, double v, const char* expected) {
+  std::ostringstream os;
+  os << "reference." << key << " = " << v << ": expected " << expected;
+  throw std::invalid_argument(os.str());
+}
+
+}  // namespace
+
+void ReferenceParams::validate() const {
+  if (!std::isfinite(yaw_rad)) bad("yaw_rad", yaw_rad, "a finite angle");
+  switch (type) {
+    case ReferenceType::helix:
+    case ReferenceType::circle3d:
+      if (!center_m.allFinite()) bad("center_m", center_m.norm(), "finite values");
+      if (!std::isfinite(radius_m) || radius_m < 0) bad("radius_m", radius_m, "a finite radius >= 0");
+      if (!std::isfinite(angular_rate_radps)) bad("angular_rate_radps", angular_rate_radps, "a finite rate");
+      if (!std::isfinite(phase_rad)) bad("phase_rad", phase_rad, "a finite angle");
+      if (!std::isfinite(z0_m)) bad("z0_m", z0_m, "a finite height");
+      if (!std::isfinite(climb_rate_mps)) bad("climb_rate_mps", climb_rate_mps, "a finite rate");
+      if (!std::isfinite(z_amplitude_m)) bad("z_amplitude_m", z_amplitude_m, "a finite amplitude");
+      break;
+    case ReferenceType::lemniscate:
+      if (!center3_m.allFinite()) bad("center_m", center3_m.norm(), "finite values");
+      if (!amplitude_m.allFinite()) bad("amplitude_m", amplitude_m.norm(), "finite values");
+      if (!std::isfinite(angular_rate_radps)) bad("angular_rate_radps", angular_rate_radps, "a finite rate");
+      break;
+    case ReferenceType::hover:
+      if (!position_m.allFinite()) bad("position_m", position_m.norm(), "finite values");
+      break;
+    case ReferenceType::waypoints:
+      if (points.empty()) throw std::invalid_argument("reference.points: expected at least one waypoint");
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const std::string key = "points[" + std::to_string(i) + "]";
+        if (!std::isfinite(points[i].t_s)) bad(key + ".t_s", points[i].t_s, "a finite time");
+        if (!points[i].position_m.allFinite()) bad(key + ".position_m", 0.0, "finite values");
+        if (i > 0 && !(points[i].t_s > points[i - 1].t_s))
+          bad(key + ".t_s", points[i].t_s, "times strictly increasing");
+      }
+      break;
+  }
+}
+
+std::unique_ptr<Reference> make_reference(const ReferenceParams& p) {
+  p.validate();
+  switch (p.type) {
+    case ReferenceType::helix: return std::make_unique<Helix>(p);
+    case ReferenceType::circle3d: return std::make_unique<Circle3d>(p);
+    case ReferenceType::lemniscate: return std::make_unique<Lemniscate>(p);
+    case ReferenceType::hover: return std::make_unique<Hover>(p);
+    case ReferenceType::waypoints: return std::make_unique<MinimumJerkSpline>(p.points, p.yaw_rad);
+  }
+  throw std::invalid_argument("unknown reference type");
+}
+
+std::string to_string(ReferenceType t) {
+  switch (t) {
+    case ReferenceType::helix: return "helix";
+    case ReferenceType::circle3d: return "circle3d";
+    case ReferenceType::lemniscate: return "lemniscate";
+    case ReferenceType::hover: return "hover";
+    case ReferenceType::waypoints: return "waypoints";
+  }
+  return "?";
+}
+
+}  // namespace quadtrack

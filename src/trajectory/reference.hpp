@@ -1,0 +1,59 @@
+#pragma once
+// Reference trajectories (paper section 3, "Trajectory Generator"): position and yaw with analytic
+// time derivatives up to 4th order. All types share one interface; `sample` is pure and allocation-free.
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace quadtrack {
+
+struct ReferenceSample {
+  std::array<Eigen::Vector3d, 5> position;  ///< ξ_d and its 1st..4th derivatives [m, m/s, ... m/s⁴]
+  std::array<double, 5> yaw;                ///< ψ_d and its 1st..4th derivatives [rad, rad/s, ...]
+};
+
+enum class ReferenceType { helix, circle3d, lemniscate, hover, waypoints };
+
+struct Waypoint {
+  double t_s = 0.0;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+};
+
+/// Parameters of every reference type (only the fields of `type` are used).
+struct ReferenceParams {
+  ReferenceType type = ReferenceType::hover;
+  double yaw_rad = 0.0;  ///< constant yaw, all types
+  // helix: x = cx + r cos(ωt + φ0), y = cy + r sin(ωt + φ0), z = z0 + c t
+  // circle3d: x = cx + r cos(ωt), y = cy + r sin(ωt), z = z0 − a cos(ωt)
+  Eigen::Vector2d center_m = Eigen::Vector2d::Zero();
+  double radius_m = 0.5;
+  double angular_rate_radps = 0.5;
+  double phase_rad = 0.0;
+  double z0_m = 1.0;
+  double climb_rate_mps = 0.0;
+  double z_amplitude_m = 0.0;
+  // lemniscate: x = cx + ax sin(ωt), y = cy + ay sin(2ωt), z = cz
+  Eigen::Vector3d center3_m = Eigen::Vector3d(0.0, 0.0, 1.0);
+  Eigen::Vector2d amplitude_m = Eigen::Vector2d(1.0, 0.5);
+  // hover
+  Eigen::Vector3d position_m = Eigen::Vector3d(0.0, 0.0, 1.0);
+  // waypoints: a C⁴ minimum-jerk spline through timed points, at rest at the first and last
+  std::vector<Waypoint> points;
+
+  void validate() const;  ///< throws std::invalid_argument naming the parameter
+};
+
+class Reference {
+ public:
+  virtual ~Reference() = default;
+  virtual ReferenceSample sample(double t_s) const = 0;
+};
+
+std::unique_ptr<Reference> make_reference(const ReferenceParams& params);
+
+std::string to_string(ReferenceType type);
+
+}  // namespace quadtrack
