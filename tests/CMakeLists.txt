@@ -1,1 +1,24 @@
+include(GoogleTest)
 
+# Unit and closed-loop tests of the library, one file per component.
+add_executable(quadtrack_tests
+  test_main.cpp
+  test_rotations.cpp test_lagrangian.cpp test_plant.cpp test_integrator.cpp test_reference.cpp
+  test_hinf.cpp test_mpc.cpp test_closed_loop.cpp test_scenario_io.cpp)
+target_link_libraries(quadtrack_tests PRIVATE qt_io GTest::gtest)
+target_compile_definitions(quadtrack_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(quadtrack_tests DISCOVERY_TIMEOUT 60)
+
+# Counts heap allocations with a replaced global operator new, so it has its own binary.
+add_executable(quadtrack_alloc_tests test_allocations.cpp)
+target_link_libraries(quadtrack_alloc_tests PRIVATE qt_io GTest::gtest GTest::gtest_main)
+target_compile_definitions(quadtrack_alloc_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(quadtrack_alloc_tests DISCOVERY_TIMEOUT 60)
+
+# The CLI contract, run against the built binary.
+add_executable(quadtrack_cli_tests test_cli.cpp)
+target_link_libraries(quadtrack_cli_tests PRIVATE qt_io GTest::gtest GTest::gtest_main)
+target_compile_definitions(quadtrack_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           QUADTRACK_BIN="$<TARGET_FILE:quadtrack>")
+add_dependencies(quadtrack_cli_tests quadtrack)
+gtest_discover_tests(quadtrack_cli_tests DISCOVERY_TIMEOUT 60)

@@ -77,7 +77,10 @@ Eigen::MatrixXd terminal_weight(TerminalWeight kind, const Eigen::MatrixXd& A, c
     case TerminalWeight::Q: return Q_diag.asDiagonal();
     case TerminalWeight::dare: break;
   }
-  return solve_dare(A, B, Q_diag.asDiagonal(), R_diag.asDiagonal()).X;
+  // The stage cost already weights x(k+N2) by Q, so P = X − Q makes the total terminal weight the DARE
+  // cost-to-go X: with Nu = N2 and a constant B̄ the MPC then equals the infinite-horizon LQR.
+  const Eigen::MatrixXd X = solve_dare(A, B, Q_diag.asDiagonal(), R_diag.asDiagonal()).X;
+  return X - Eigen::MatrixXd(Q_diag.asDiagonal());
 }
 
 namespace {

@@ -70,7 +70,9 @@ class XyMpc {
   Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
 };
 
-/// Terminal weight P for the MPC (DARE of (Ā, B̄(hover)), none, or Q).
+/// Terminal weight P for the MPC: `dare` gives P = X − Q with X the DARE solution of (Ā, B̄(hover), Q, R),
+/// so that Q + P = X on the last predicted step (the exact infinite-horizon cost-to-go); `none` gives 0;
+/// `Q` gives Q.
 Eigen::MatrixXd terminal_weight(TerminalWeight kind, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                                 const Eigen::VectorXd& Q_diag, const Eigen::VectorXd& R_diag);
 

@@ -82,7 +82,10 @@ AtomicDirectory::AtomicDirectory(fs::path target) : target_(std::move(target)) {
   if (target_.filename().empty()) target_ = target_.parent_path();
   const fs::path parent = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
   fs::create_directories(parent);
-  staging_ = parent / ("." + target_.filename().string() + ".partial-" + std::to_string(::getpid()));
+  std::string name = target_.filename().string();
+  name.insert(0, 1, '.');
+  name.append(".partial-").append(std::to_string(::getpid()));
+  staging_ = parent / name;
   fs::remove_all(staging_);
   fs::create_directory(staging_);
 }

@@ -1,0 +1,68 @@
+// No heap allocation inside the simulation loop.
+//
+// Method: a replaced global operator new counts allocations. simulate() allocates a fixed number of
+// times before its loop (the record's reserve, the controller's setup happens before the call), so a
+// run of 2 s and a run of 6 s must allocate exactly as often; any allocation inside the loop would make
+// the count grow with the number of steps (4000 more steps, 40 more MPC solves).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "io/build.hpp"
+#include "io/scenario_loader.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  ++g_allocations;
+  if (void* p = std::aligned_alloc(static_cast<std::size_t>(a), (n + static_cast<std::size_t>(a) - 1) /
+                                                                      static_cast<std::size_t>(a) *
+                                                                      static_cast<std::size_t>(a)))
+    return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace quadtrack {
+namespace {
+
+long allocations_of_simulate(const Scenario& s, double duration) {
+  const auto reference = make_reference(s.reference);
+  const auto controller = make_controller(s, *reference);
+  const QuadrotorPlant plant(s.plant_params());
+  SimConfig c = s.sim_config();
+  c.duration_s = duration;
+  const long before = g_allocations.load();
+  const SimResult r = simulate(plant, *controller, *reference, s.disturbances, s.initial_state, c);
+  const long after = g_allocations.load();
+  EXPECT_EQ(r.status.code, ExitCode::ok);
+  return after - before;
+}
+
+TEST(Allocations, SimulationLoopDoesNotAllocate) {
+  for (const char* f : {"paper_helix.yaml", "hover_rotors.yaml"}) {
+    const Scenario s = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/") + f);
+    const long short_run = allocations_of_simulate(s, 2.0);
+    const long long_run = allocations_of_simulate(s, 6.0);
+    EXPECT_EQ(long_run, short_run) << f;
+    EXPECT_LE(short_run, 2) << f;  // the record's reserve; nothing per step
+  }
+}
+
+}  // namespace
+}  // namespace quadtrack

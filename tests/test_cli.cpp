@@ -1,0 +1,150 @@
+// The command-line contract (README "Command line"), run against the built binary.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "io/scenario_loader.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;  // stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(QUADTRACK_BIN) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("quadtrack_cli_" + name);
+  fs::remove_all(p);
+  return p;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
+
+TEST(Cli, HelpForEveryCommand) {
+  for (const char* c : {"", "run", "validate", "reproduce"}) {
+    const Result r = run(std::string(c) + " --help");
+    EXPECT_EQ(r.code, 0) << c;
+    EXPECT_NE(r.output.find("--"), std::string::npos) << c;
+  }
+  EXPECT_NE(run("run --help").output.find("--set"), std::string::npos);
+}
+
+TEST(Cli, EveryShippedScenarioRunsAndWritesTheContractFiles) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(kScenarios)) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    const fs::path out = scratch("run_" + e.path().stem().string());
+    const Result r = run("run " + e.path().string() + " --out " + out.string());
+    ASSERT_EQ(r.code, 0) << e.path() << "\n" << r.output;
+    const std::string csv = read(out / "trajectory.csv");
+    const std::string header = csv.substr(0, csv.find('\n'));
+    for (const char* col : {"t", "x", "psi", "vx", "psi_dot", "x_ref", "psi_ref", "U1_cmd", "tau_psi_cmd", "U1",
+                            "tau_phi", "tau_psi", "dist_fx", "dist_mz"}) {
+      EXPECT_NE(("," + header + ",").find("," + std::string(col) + ","), std::string::npos) << col;
+    }
+    const nlohmann::json m = nlohmann::json::parse(read(out / "metrics.json"));
+    for (const char* k : {"scenario", "controller", "status", "status_reason", "duration_s", "ise", "iae", "rmse",
+                          "max_abs_error", "plant", "wall_time_s"})
+      EXPECT_TRUE(m.contains(k)) << k;
+    EXPECT_EQ(m["status"], "ok") << e.path();
+    EXPECT_EQ(m["plant"]["inertia_kgm2"].size(), 3u);
+    // One row per log step (100 Hz default) plus the header.
+    const double duration = m["duration_s"];
+    const long rows = std::count(csv.begin(), csv.end(), '\n') - 1;
+    EXPECT_EQ(rows, std::lround(duration * 100) + 1) << e.path();
+    // The resolved scenario runs again.
+    EXPECT_NO_THROW(quadtrack::load_scenario((out / "scenario.yaml").string()));
+    fs::remove_all(out);
+  }
+  EXPECT_GE(n, 3);
+}
+
+TEST(Cli, SetOverridesReachTheRunAndTheResolvedScenario) {
+  const fs::path out = scratch("set");
+  const Result r = run("run " + kScenarios + "paper_helix.yaml --out " + out.string() +
+                       " --set duration_s=2 --set controller.inner.omega3=0 --set plant.mass_scale=1.2");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const quadtrack::Scenario s = quadtrack::load_scenario((out / "scenario.yaml").string());
+  EXPECT_EQ(s.inner.weights.omega3, 0.0);
+  EXPECT_EQ(s.plant.mass_scale, 1.2);
+  const nlohmann::json m = nlohmann::json::parse(read(out / "metrics.json"));
+  EXPECT_NEAR(m["plant"]["mass_kg"].get<double>(), 1.2 * 0.74, 1e-12);
+  fs::remove_all(out);
+}
+
+TEST(Cli, BadInputExitsTwoWithAMessageAndWritesNothing) {
+  const fs::path dir = scratch("bad");
+  fs::create_directories(dir);
+  const fs::path bad = dir / "bad.yaml";
+  std::ofstream(bad) << "name: bad\nreference: {type: hover}\nvehicle:\n  mass_kg: -0.5\n";
+  const fs::path out = dir / "out";
+  Result r = run("run " + bad.string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("bad.yaml:4:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("vehicle.mass_kg"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+
+  r = run("validate " + bad.string());
+  EXPECT_EQ(r.code, 2);
+  r = run("run " + (dir / "missing.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("cannot open"), std::string::npos);
+  r = run("run " + kScenarios + "paper_helix.yaml --out " + out.string() + " --set controller.outer.horizon_N2=1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--set controller.outer.horizon_N2"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  r = run("frobnicate");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(run("validate " + kScenarios + "paper_helix.yaml").code, 0);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
+  const fs::path out = scratch("reproduce");
+  const fs::path docs = scratch("reproduce_docs");
+  const Result r = run("reproduce --out " + out.string() + " --docs " + docs.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* run_name : {"paper_helix", "paper_helix_no_integral"}) {
+    EXPECT_TRUE(fs::exists(out / run_name / "trajectory.csv"));
+    EXPECT_TRUE(fs::exists(out / run_name / "metrics.json"));
+  }
+  for (const char* fig : {"path3d", "positions", "position_errors", "angles", "angle_errors", "inputs"}) {
+    EXPECT_TRUE(fs::exists(out / "figures" / (std::string("helix_") + fig + ".png"))) << fig << "\n" << r.output;
+    EXPECT_TRUE(fs::exists(docs / "figures" / (std::string("helix_") + fig + ".png"))) << fig;
+  }
+  const std::string md = read(docs / "RESULTS.md");
+  EXPECT_EQ(md, read(out / "RESULTS.md"));
+  EXPECT_NE(md.find("Against the paper's text"), std::string::npos);
+  EXPECT_EQ(md.find("_Figures were not drawn"), std::string::npos);
+  fs::remove_all(out);
+  fs::remove_all(docs);
+}
+
+}  // namespace

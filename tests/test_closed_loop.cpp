@@ -1,0 +1,88 @@
+// Closed-loop behaviour on the paper's helix (Figs 4–7) and on hover, through the scenario files.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "io/build.hpp"
+#include "io/report.hpp"
+#include "io/scenario_loader.hpp"
+
+namespace quadtrack {
+namespace {
+
+const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
+
+const RunOutput& helix(bool integral) {
+  static const RunOutput with = run_scenario(load_scenario(kScenarios + "paper_helix.yaml"));
+  static const RunOutput without = run_scenario(load_scenario(kScenarios + "paper_helix_no_integral.yaml"));
+  return integral ? with : without;
+}
+
+TEST(ClosedLoop, PaperHelixWithIntegralActionReturnsEveryErrorNearZeroAfterEachDisturbance) {
+  const RunOutput& r = helix(true);
+  ASSERT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+  // The steps come at 5, 10, ..., 30 s; look at the last second before the next one (and 39–40 s).
+  for (double t_next : {10.0, 15.0, 20.0, 25.0, 30.0, 40.0}) {
+    for (int i = 0; i < 6; ++i) {
+      const WindowStats w = window_stats(r.sim.record, i, t_next - 1.0, t_next);
+      // xy: the helix moves at 0.25 m/s, so a few millimetres of lag remain (1 cm bound); z and the
+      // angles are integral-controlled at the inner rate and settle to well below these bounds.
+      const double bound = i < 2 ? 1e-2 : i == 2 ? 5e-3 : 1e-3;
+      EXPECT_LT(std::abs(w.mean), bound) << kStateNames[i] << " before t = " << t_next;
+    }
+  }
+}
+
+TEST(ClosedLoop, PaperHelixWithoutIntegralActionKeepsAConstantAltitudeOffsetAndAngleErrors) {
+  const RunOutput& r = helix(false);
+  ASSERT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+  // Predicted offset without integral action: e = ((m_n − m_p) g + A_z)/(m_n K_P,z), K_P,z = 30/(m_n·2.25).
+  const double mn = 0.74, mp = 1.4 * 0.74, kp = 30.0 / (mn * 2.25);
+  const double predicted = ((mn - mp) * 9.81 - 1.0) / (mn * kp);
+  const WindowStats late = window_stats(r.sim.record, 2, 15.0, 40.0);
+  // Hover approximation (tilt up to a few degrees): within 5 % of the prediction.
+  EXPECT_NEAR(late.mean, predicted, 0.05 * std::abs(predicted));
+  // "Constant during all the trajectory": no sample of 15–40 s strays more than 1 cm from the mean.
+  for (const Sample& s : r.sim.record)
+    if (s.t >= 15.0) {
+      ASSERT_NEAR(tracking_errors(s)[2], late.mean, 1e-2) << "t = " << s.t;
+    }
+  // Angle errors after each moment step: d·ωu²·ω1/ω2 = 0.075 rad (within 10 %: the attitude is not level).
+  EXPECT_NEAR(window_stats(r.sim.record, 5, 9, 10).mean, 0.075, 0.0075);
+  EXPECT_NEAR(window_stats(r.sim.record, 3, 19, 20).mean, 0.075, 0.0075);
+  EXPECT_NEAR(window_stats(r.sim.record, 4, 29, 30).mean, 0.075, 0.0075);
+  // The MPC's own integral action still nulls the xy error (Fig. 5).
+  EXPECT_LT(window_stats(r.sim.record, 0, 35, 40).max_abs, 1e-2);
+  EXPECT_LT(window_stats(r.sim.record, 1, 35, 40).max_abs, 1e-2);
+  // And the integral action is what makes the difference in ISE for z and the angles.
+  for (int i = 2; i < 6; ++i) EXPECT_GT(r.metrics.ise[i], 10 * helix(true).metrics.ise[i]) << kStateNames[i];
+}
+
+TEST(ClosedLoop, RunsAreDeterministic) {
+  const Scenario s = load_scenario(kScenarios + "paper_helix.yaml", {"duration_s=5"});
+  const RunOutput a = run_scenario(s), b = run_scenario(s);
+  ASSERT_EQ(a.sim.record.size(), b.sim.record.size());
+  for (std::size_t i = 0; i < a.sim.record.size(); ++i) {
+    ASSERT_EQ(a.sim.record[i].state.position_m, b.sim.record[i].state.position_m);
+    ASSERT_EQ(a.sim.record[i].command, b.sim.record[i].command);
+  }
+}
+
+TEST(ClosedLoop, HoverRejectsSixDofStepsInRotorMode) {
+  const RunOutput r = run_scenario(load_scenario(kScenarios + "hover_rotors.yaml"));
+  ASSERT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+  for (int i = 0; i < 6; ++i) EXPECT_LT(window_stats(r.sim.record, i, 29, 30).max_abs, 5e-3) << kStateNames[i];
+}
+
+TEST(ClosedLoop, ExcessiveDisturbanceIsReportedAsDivergedNotThrown) {
+  // A 30 N sideways push exceeds what a 0.6 rad tilt limit can balance: the run must end with a status.
+  const Scenario s = load_scenario(kScenarios + "paper_helix.yaml",
+                                   {"disturbances=[{type: step, t_s: 1, force_n: [30, 0, 0]}]", "duration_s=20"});
+  const RunOutput r = run_scenario(s);
+  EXPECT_EQ(r.sim.status.code, ExitCode::diverged);
+  EXPECT_FALSE(r.sim.status.reason.empty());
+  EXPECT_GT(r.sim.status.time_s, 1.0);
+}
+
+}  // namespace
+}  // namespace quadtrack

@@ -1,0 +1,192 @@
+// The simulated plant, the actuator stage and the disturbances.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "math/rotations.hpp"
+#include "model/plant.hpp"
+#include "sim/simulator.hpp"
+#include "test_support.hpp"
+
+namespace quadtrack {
+namespace {
+
+PlantParams paper_plant(ActuatorParams a = {}) {
+  return PlantParams::from_nominal(VehicleParams{}, 1.4, 1.4, Vector3d(1e-4, 8e-5, 6e-5), a);
+}
+
+TEST(Plant, HoverThrustEqualsPlantWeightIsAnEquilibrium) {
+  const QuadrotorPlant plant(paper_plant());
+  VehicleState s;
+  s.position_m = Vector3d(1, 2, 3);
+  s.euler_rad = Vector3d(0, 0, 1.0);
+  const PlantVector x = QuadrotorPlant::from_state(s, Vector4d::Zero());
+  ActuatorCommand u;
+  u.thrust_n = plant.params().mass_kg * plant.params().gravity_mps2;  // m_p g, not the nominal m g
+  EXPECT_LT(plant.derivative(x, u, Vector6d::Zero()).norm(), 1e-14);
+  u.thrust_n = VehicleParams{}.mass_kg * 9.81;  // the nominal weight is not enough for the heavier plant
+  EXPECT_NEAR(plant.derivative(x, u, Vector6d::Zero())[5], 9.81 * (1.0 / 1.4 - 1.0), 1e-12);
+}
+
+TEST(Plant, CrossInertiaAndScalingBuildTheFullTensor) {
+  const PlantParams p = paper_plant();
+  EXPECT_DOUBLE_EQ(p.mass_kg, 1.4 * 0.74);
+  EXPECT_DOUBLE_EQ(p.inertia_kgm2(0, 0), 1.4 * 0.004);
+  EXPECT_DOUBLE_EQ(p.inertia_kgm2(2, 2), 1.4 * 0.0084);
+  EXPECT_DOUBLE_EQ(p.inertia_kgm2(0, 1), 1e-4);
+  EXPECT_DOUBLE_EQ(p.inertia_kgm2(1, 0), 1e-4);
+  EXPECT_DOUBLE_EQ(p.inertia_kgm2(1, 2), 6e-5);
+  EXPECT_NO_THROW(p.validate());
+  // Products of inertia as large as the diagonal make J indefinite: rejected.
+  const PlantParams bad = PlantParams::from_nominal(VehicleParams{}, 1, 1, Vector3d(0.005, 0, 0), {});
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+TEST(Plant, GyroscopicTermConservesAngularMomentumInFreeRotation) {
+  // No torque: the inertial angular momentum R J ω is constant; the kinetic energy too.
+  ActuatorParams a;
+  const QuadrotorPlant plant(paper_plant(a));
+  VehicleState s;
+  s.euler_rad = Vector3d(0.1, 0.2, 0.3);
+  s.euler_rate_radps = Vector3d(1.0, -0.5, 2.0);
+  PlantVector x = QuadrotorPlant::from_state(s, Vector4d::Zero());
+  const Matrix3d& J = plant.params().inertia_kgm2;
+  auto momentum = [&](const PlantVector& v) {
+    return Vector3d(rotation_body_to_inertial(v.segment<3>(6)) * J * v.segment<3>(9));
+  };
+  auto energy = [&](const PlantVector& v) { return 0.5 * v.segment<3>(9).dot(J * v.segment<3>(9)); };
+  const Vector3d h0 = momentum(x);
+  const double e0 = energy(x);
+  ActuatorCommand u;  // zero thrust, zero torque: free fall and free rotation
+  auto f = [&](double, const PlantVector& v) { return plant.derivative(v, u, Vector6d::Zero()); };
+  for (int k = 0; k < 500; ++k) x = rk4_step(f, k * 1e-3, x, 1e-3);
+  // RK4 at 1 ms on rates of ~2 rad/s: relative drift ≪ 1e-9.
+  EXPECT_LT((momentum(x) - h0).norm(), 1e-9 * h0.norm());
+  EXPECT_NEAR(energy(x), e0, 1e-9 * e0);
+}
+
+TEST(Actuator, WrenchModeClampsToTheExactLimits) {
+  ActuatorParams a;
+  a.thrust_min_n = 1.0;
+  a.thrust_max_n = 15.0;
+  a.torque_max_nm = Vector3d(0.5, 0.6, 0.7);
+  const Actuator act(a, 0.21);
+  const ActuatorCommand big = act.command(GeneralizedForce(40, 3, -3, 3), Vector3d::Zero());
+  EXPECT_TRUE(big.saturated);
+  EXPECT_DOUBLE_EQ(big.thrust_n, 15.0);
+  // At η = 0, W = I so τ_B = τ_η: the clamped values pass through exactly.
+  EXPECT_DOUBLE_EQ(big.torque_body_nm.x(), 0.5);
+  EXPECT_DOUBLE_EQ(big.torque_body_nm.y(), -0.6);
+  EXPECT_DOUBLE_EQ(big.torque_body_nm.z(), 0.7);
+  const ActuatorCommand low = act.command(GeneralizedForce(-2, 0, 0, 0), Vector3d::Zero());
+  EXPECT_DOUBLE_EQ(low.thrust_n, 1.0);
+  const ActuatorCommand ok = act.command(GeneralizedForce(7, 0.1, 0.2, 0.3), Vector3d::Zero());
+  EXPECT_FALSE(ok.saturated);
+}
+
+TEST(Actuator, BodyTorqueIsInverseTransposeOfWTimesGeneralisedTorque) {
+  ActuatorParams a;
+  a.torque_max_nm = Vector3d(100, 100, 100);
+  const Actuator act(a, 0.21);
+  for (int i = 0; i < 50; ++i) {
+    const Vector3d e = test::random_euler();
+    const Vector3d tau_eta = test::random_vector(-1, 1);
+    const ActuatorCommand c = act.command(GeneralizedForce(5, tau_eta.x(), tau_eta.y(), tau_eta.z()), e);
+    // τ_η = Wᵀ τ_B: the power ω·τ_B equals η̇·τ_η for any η̇.
+    EXPECT_LT((euler_rate_to_body_rate(e).transpose() * c.torque_body_nm - tau_eta).norm(), 1e-12);
+  }
+}
+
+TEST(Actuator, NonFiniteCommandsAreReplacedAndFlagged) {
+  const Actuator act(ActuatorParams{}, 0.21);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const ActuatorCommand c = act.command(GeneralizedForce(nan, std::numeric_limits<double>::infinity(), 0, 0),
+                                        Vector3d::Zero());
+  EXPECT_TRUE(c.saturated);
+  EXPECT_TRUE(std::isfinite(c.thrust_n));
+  EXPECT_TRUE(c.torque_body_nm.allFinite());
+}
+
+TEST(Actuator, RotorAllocationRoundTripsAndHasTheRightSigns) {
+  for (RotorLayout layout : {RotorLayout::plus, RotorLayout::x}) {
+    ActuatorParams a;
+    a.mode = ActuatorMode::rotors;
+    a.layout = layout;
+    a.rotor_thrust_max_n = 100;
+    const Actuator act(a, 0.21);
+    EXPECT_LT((act.allocation() * act.allocation().inverse() - Eigen::Matrix4d::Identity()).norm(), 1e-12);
+    const GeneralizedForce want(8.0, 0.05, -0.03, 0.02);
+    const ActuatorCommand c = act.command(want, Vector3d::Zero());
+    EXPECT_FALSE(c.saturated);
+    EXPECT_LT((act.wrench_from_rotors(c.rotor_thrust_cmd_n) - want).norm(), 1e-12);
+    // Equal thrusts: pure thrust, no torque.
+    EXPECT_LT(act.wrench_from_rotors(Vector4d::Constant(2.0)).tail<3>().norm(), 1e-15);
+  }
+  // Plus layout: rotor 2 sits on +y, so more thrust there rolls positive (right-hand rule about x);
+  // rotor 1 sits on +x, so more thrust there pitches negative.
+  ActuatorParams a;
+  a.mode = ActuatorMode::rotors;
+  const Actuator plus(a, 0.2);
+  EXPECT_NEAR(plus.wrench_from_rotors(Vector4d(0, 1, 0, 0))[1], 0.2, 1e-15);
+  EXPECT_NEAR(plus.wrench_from_rotors(Vector4d(1, 0, 0, 0))[2], -0.2, 1e-15);
+}
+
+TEST(Actuator, RotorLimitsClipEachRotorAndFlagSaturation) {
+  ActuatorParams a;
+  a.mode = ActuatorMode::rotors;
+  a.rotor_thrust_max_n = 3.0;
+  const Actuator act(a, 0.21);
+  const ActuatorCommand c = act.command(GeneralizedForce(20.0, 0, 0, 0), Vector3d::Zero());
+  EXPECT_TRUE(c.saturated);
+  for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(c.rotor_thrust_cmd_n[i], 3.0);
+  const ActuatorCommand neg = act.command(GeneralizedForce(0.0, 0, 0, 0.5), Vector3d::Zero());
+  EXPECT_TRUE(neg.saturated);
+  EXPECT_GE(neg.rotor_thrust_cmd_n.minCoeff(), 0.0);
+}
+
+TEST(Actuator, MotorLagIsFirstOrderWithTheConfiguredTimeConstant) {
+  ActuatorParams a;
+  a.mode = ActuatorMode::rotors;
+  a.motor_time_constant_s = 0.05;
+  const QuadrotorPlant plant(PlantParams::from_nominal(VehicleParams{}, 1, 1, Vector3d::Zero(), a));
+  PlantVector x = QuadrotorPlant::from_state(VehicleState{}, Vector4d::Constant(1.0));
+  ActuatorCommand u;
+  u.rotor_thrust_cmd_n = Vector4d::Constant(2.0);
+  auto f = [&](double, const PlantVector& v) { return plant.derivative(v, u, Vector6d::Zero()); };
+  for (int k = 0; k < 50; ++k) x = rk4_step(f, k * 1e-3, x, 1e-3);  // one time constant
+  // f(T) = 2 − e⁻¹: RK4 at h = T/50 is accurate to ~1e-9.
+  EXPECT_NEAR(x[12], 2.0 - std::exp(-1.0), 1e-8);
+}
+
+TEST(Disturbance, StepRampAndPulseProfiles) {
+  std::vector<Disturbance> d(3);
+  d[0] = {DisturbanceType::step, 1.0, 0.0, Vector3d(1, 0, 0), Vector3d::Zero()};
+  d[1] = {DisturbanceType::ramp, 2.0, 2.0, Vector3d::Zero(), Vector3d(0, 0, 4)};
+  d[2] = {DisturbanceType::pulse, 3.0, 0.5, Vector3d(0, 2, 0), Vector3d::Zero()};
+  EXPECT_EQ(disturbance_at(d, 0.99).norm(), 0.0);
+  EXPECT_EQ(disturbance_at(d, 1.0)[0], 1.0);
+  EXPECT_DOUBLE_EQ(disturbance_at(d, 3.0)[5], 2.0);  // half-way up the ramp
+  EXPECT_DOUBLE_EQ(disturbance_at(d, 5.0)[5], 4.0);  // ramp holds
+  EXPECT_DOUBLE_EQ(disturbance_at(d, 3.2)[1], 2.0);  // inside the pulse
+  EXPECT_DOUBLE_EQ(disturbance_at(d, 3.5)[1], 0.0);  // the pulse has ended
+  EXPECT_DOUBLE_EQ(disturbance_at(d, 100.0)[0], 1.0);  // the step persists
+}
+
+TEST(Disturbance, BodyMomentActsAboutBodyAxes) {
+  // A moment about body x at yaw 90° still accelerates the roll rate p, not an inertial axis.
+  const QuadrotorPlant plant(PlantParams::from_nominal(VehicleParams{}, 1, 1, Vector3d::Zero(), {}));
+  VehicleState s;
+  s.euler_rad = Vector3d(0, 0, 1.5707963267948966);
+  const PlantVector x = QuadrotorPlant::from_state(s, Vector4d::Zero());
+  ActuatorCommand u;
+  u.thrust_n = 0.74 * 9.81;
+  Vector6d d = Vector6d::Zero();
+  d[3] = 1.0;
+  const PlantVector dx = plant.derivative(x, u, d);
+  EXPECT_NEAR(dx[9], 1.0 / 0.004, 1e-9);
+  EXPECT_NEAR(dx[10], 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace quadtrack

@@ -1,0 +1,145 @@
+// Scenario loading, validation messages, overrides and the resolved-scenario writer.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "io/outputs.hpp"
+#include "io/scenario_loader.hpp"
+#include "io/scenario_writer.hpp"
+
+namespace quadtrack {
+namespace {
+
+const std::string kMinimal = R"(name: t
+reference: {type: hover, position_m: [0, 0, 1]}
+)";
+
+// The message of the ConfigError thrown by loading `text` with `overrides`, or "" if it loaded.
+std::string error_of(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    load_scenario_text(text, "test.yaml", overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ScenarioIo, EveryShippedScenarioLoads) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(QUADTRACK_SOURCE_DIR "/scenarios")) {
+    if (e.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(load_scenario(e.path().string())) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 3);
+}
+
+TEST(ScenarioIo, DefaultsAreThePapersValues) {
+  const Scenario s = load_scenario_text(kMinimal, "t.yaml");
+  EXPECT_DOUBLE_EQ(s.vehicle.mass_kg, 0.74);
+  EXPECT_DOUBLE_EQ(s.vehicle.inertia_kgm2.z(), 0.0084);
+  EXPECT_DOUBLE_EQ(s.inner.weights.omega2, 3.0);
+  EXPECT_EQ(s.outer.horizon_N2, 6);
+  EXPECT_DOUBLE_EQ(s.outer.R_diag[0], 65.0);
+}
+
+TEST(ScenarioIo, ErrorsNameFileLineKeyValueAndExpectation) {
+  std::string m = error_of(kMinimal + "vehicle: {mass_kg: -1}\n");
+  EXPECT_NE(m.find("test.yaml:3:"), std::string::npos) << m;
+  EXPECT_NE(m.find("vehicle.mass_kg"), std::string::npos) << m;
+  EXPECT_NE(m.find("'-1'"), std::string::npos) << m;
+  EXPECT_NE(m.find("> 0"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "vehicle: {mas_kg: 1}\n");
+  EXPECT_NE(m.find("vehicle.mas_kg"), std::string::npos) << m;
+  EXPECT_NE(m.find("unknown key"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "controller: {inner: {omega3: fast}}\n");
+  EXPECT_NE(m.find("controller.inner.omega3"), std::string::npos) << m;
+  EXPECT_NE(m.find("'fast'"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "controller: {outer: {horizon_N2: 2, control_horizon_Nu: 3}}\n");
+  EXPECT_NE(m.find("controller.outer.horizon_N2"), std::string::npos) << m;
+  EXPECT_NE(m.find("control_horizon_Nu"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "controller: {outer: {dt_s: 0.0105}}\n");
+  EXPECT_NE(m.find("controller.outer.dt_s"), std::string::npos) << m;
+  EXPECT_NE(m.find("whole multiple"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "plant: {cross_inertia_kgm2: {xy: 0.01}}\n");
+  EXPECT_NE(m.find("positive definite"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "duration_s: .nan\n");
+  EXPECT_NE(m.find("duration_s"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "initial_state: {position_m: [0, 0]}\n");
+  EXPECT_NE(m.find("a list of 3"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "controller: {inner: {gamma: 1.0}}\n");
+  EXPECT_NE(m.find("omega_u"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "plant: {actuator: {mode: rotors, rotor_thrust_max_n: 1.0}}\n");
+  EXPECT_NE(m.find("thrust-to-weight"), std::string::npos) << m;
+
+  m = error_of("name: [unclosed\n");
+  EXPECT_NE(m.find("test.yaml:"), std::string::npos) << m;
+  EXPECT_NE(m.find("malformed YAML"), std::string::npos) << m;
+
+  m = error_of("name: x\n");
+  EXPECT_NE(m.find("reference"), std::string::npos) << m;
+
+  m = error_of(kMinimal + "disturbances: [{type: gust, t_s: 1}]\n");
+  EXPECT_NE(m.find("disturbances[0].type"), std::string::npos) << m;
+  EXPECT_NE(m.find("step|ramp|pulse"), std::string::npos) << m;
+}
+
+TEST(ScenarioIo, OverridesApplyAndAreNamedInErrors) {
+  const Scenario s = load_scenario_text(kMinimal, "t.yaml", {"controller.inner.omega3=0", "plant.mass_scale=1.4"});
+  EXPECT_EQ(s.inner.weights.omega3, 0.0);
+  EXPECT_EQ(s.plant.mass_scale, 1.4);
+  const std::string m = error_of(kMinimal, {"controller.inner.omega3=-2"});
+  EXPECT_NE(m.find("--set controller.inner.omega3"), std::string::npos) << m;
+  EXPECT_NE(error_of(kMinimal, {"controller.inner.omegga3=1"}).find("unknown key"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {"noequals"}).find("KEY=VALUE"), std::string::npos);
+  const Scenario d = load_scenario_text(kMinimal + "disturbances: [{t_s: 1, force_n: [1, 0, 0]}]\n", "t.yaml",
+                                        {"disturbances.0.t_s=4"});
+  EXPECT_EQ(d.disturbances[0].t_s, 4.0);
+}
+
+TEST(ScenarioIo, ResolvedScenarioRoundTrips) {
+  for (const char* f : {"paper_helix.yaml", "hover_rotors.yaml"}) {
+    const Scenario a = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/") + f);
+    const std::string ya = scenario_to_yaml(a);
+    const Scenario b = load_scenario_text(ya, "resolved.yaml");
+    EXPECT_EQ(scenario_to_yaml(b), ya) << f;
+    EXPECT_EQ(b.disturbances.size(), a.disturbances.size());
+    EXPECT_EQ(b.reference.yaw_rad, a.reference.yaw_rad);  // 17 digits: exact
+  }
+}
+
+TEST(ScenarioIo, AtomicDirectoryLeavesNothingWhenNotCommittedAndReplacesWhenCommitted) {
+  const std::filesystem::path root = std::filesystem::temp_directory_path() / "quadtrack_atomic_test";
+  std::filesystem::remove_all(root);
+  const std::filesystem::path target = root / "out";
+  {
+    AtomicDirectory d(target);
+    std::ofstream(d.staging() / "a.txt") << "half";
+  }  // not committed: as if the run failed
+  EXPECT_FALSE(std::filesystem::exists(target));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(root), {}), 0);
+  for (const char* content : {"first", "second"}) {
+    AtomicDirectory d(target);
+    std::ofstream(d.staging() / "a.txt") << content;
+    d.commit();
+  }
+  std::ifstream in(target / "a.txt");
+  std::string got;
+  in >> got;
+  EXPECT_EQ(got, "second");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(root), {}), 1);  // no staging left over
+  std::filesystem::remove_all(root);
+}
+
+}  // namespace
+}  // namespace quadtrack
