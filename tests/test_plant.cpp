@@ -190,3 +190,29 @@ TEST(Disturbance, BodyMomentActsAboutBodyAxes) {
 
 }  // namespace
 }  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+TEST(Actuator, RotorMixingGivesUpYawBeforeRollAndPitch) {
+  ActuatorParams a;
+  a.mode = ActuatorMode::rotors;
+  a.rotor_thrust_max_n = 5.0;
+  const Actuator act(a, 0.21);
+  // A yaw demand far beyond authority (c·ΣT ≈ 0.12 N·m) together with a feasible roll torque.
+  const ActuatorCommand c = act.command(GeneralizedForce(7.26, 0.1, 0.0, 4.0), Vector3d::Zero());
+  EXPECT_TRUE(c.saturated);
+  const Vector4d w = act.wrench_from_rotors(c.rotor_thrust_cmd_n);
+  EXPECT_NEAR(w[0], 7.26, 1e-12);  // thrust kept
+  EXPECT_NEAR(w[1], 0.1, 1e-12);   // roll kept
+  EXPECT_NEAR(w[2], 0.0, 1e-12);
+  EXPECT_GT(w[3], 0.0);            // as much yaw as fits, in the requested direction
+  EXPECT_LT(w[3], 0.13);
+  EXPECT_LE(c.rotor_thrust_cmd_n.maxCoeff(), 5.0);
+  EXPECT_GE(c.rotor_thrust_cmd_n.minCoeff(), 0.0);
+  // One rotor at its limit: the yaw scale is the largest that fits.
+  EXPECT_NEAR(std::max(c.rotor_thrust_cmd_n.maxCoeff() - 5.0, -c.rotor_thrust_cmd_n.minCoeff()), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace quadtrack

@@ -79,11 +79,27 @@ ActuatorCommand Actuator::command(const GeneralizedForce& gamma, const Vector3d&
   Vector4d body;
   body[0] = g[0];
   body.tail<3>() = w.transpose().partialPivLu().solve(g.tail<3>());
-  const Vector4d f = allocation_inverse_ * body;
-  for (int i = 0; i < 4; ++i) {
-    out.rotor_thrust_cmd_n[i] = std::clamp(f[i], params_.rotor_thrust_min_n, params_.rotor_thrust_max_n);
-    out.saturated |= out.rotor_thrust_cmd_n[i] != f[i];
-  }
+  // Priority mixing (thrust > roll/pitch > yaw), as autopilot mixers do: each lower-priority part is
+  // scaled by the largest factor in [0, 1] that keeps every rotor inside its limits.
+  const double lo = params_.rotor_thrust_min_n, hi = params_.rotor_thrust_max_n;
+  const double thrust = std::clamp(body[0], 4.0 * lo, 4.0 * hi);
+  const Vector4d base = allocation_inverse_.col(0) * thrust;
+  auto largest_scale = [&](const Vector4d& from, const Vector4d& dir) {
+    double s = 1.0;
+    for (int i = 0; i < 4; ++i) {
+      if (dir[i] > 0 && from[i] + dir[i] > hi) s = std::min(s, std::max(0.0, (hi - from[i]) / dir[i]));
+      if (dir[i] < 0 && from[i] + dir[i] < lo) s = std::min(s, std::max(0.0, (lo - from[i]) / dir[i]));
+    }
+    return s;
+  };
+  const Vector4d roll_pitch = allocation_inverse_.col(1) * body[1] + allocation_inverse_.col(2) * body[2];
+  const double s_rp = largest_scale(base, roll_pitch);
+  const Vector4d with_rp = base + s_rp * roll_pitch;
+  const Vector4d yaw = allocation_inverse_.col(3) * body[3];
+  const double s_y = largest_scale(with_rp, yaw);
+  const Vector4d f = with_rp + s_y * yaw;
+  out.saturated |= thrust != body[0] || s_rp < 1.0 || s_y < 1.0;
+  for (int i = 0; i < 4; ++i) out.rotor_thrust_cmd_n[i] = std::clamp(f[i], lo, hi);  // rounding only
   const Vector4d applied = allocation_ * out.rotor_thrust_cmd_n;
   out.thrust_n = applied[0];
   out.torque_body_nm = applied.tail<3>();

@@ -3,8 +3,12 @@
 //
 //  * wrench (the paper's mode): U1 clamped to [thrust_min_n, thrust_max_n], each generalised torque τ_η,i
 //    clamped to ±torque_max_nm[i], then τ_B = W(η)⁻ᵀ·τ_η held until the next control update.
-//  * rotors: τ_B = W⁻ᵀ·τ_η, allocation [U1; τ_B] = A·f to four rotor thrusts f, each clipped to
-//    [rotor_thrust_min_n, rotor_thrust_max_n], then a first-order motor lag f' = (f_cmd − f)/T_m
+//  * rotors: τ_B = W⁻ᵀ·τ_η, allocation [U1; τ_B] = A·f to four rotor thrusts f within
+//    [rotor_thrust_min_n, rotor_thrust_max_n] by priority mixing: the thrust is clamped to what four
+//    rotors give, then the roll/pitch torque and then the yaw torque are each scaled by the largest
+//    factor in [0, 1] that keeps every rotor inside its limits (yaw is given up first, as in autopilot
+//    mixers: losing roll/pitch authority to a yaw demand flips the vehicle). Then a first-order motor
+//    lag f' = (f_cmd − f)/T_m
 //    (integrated with the rigid body). Layout `plus`: rotors 1..4 on +x, +y, −x, −y; layout `x`: at
 //    45°, 135°, 225°, 315°. Reaction torque about body z is ±c·f_i (c = drag_to_thrust_m), rotors 1 and
 //    3 negative, 2 and 4 positive.
