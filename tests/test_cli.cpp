@@ -47,7 +47,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;
@@ -131,20 +131,46 @@ TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
   const fs::path docs = scratch("reproduce_docs");
   const Result r = run("reproduce --out " + out.string() + " --docs " + docs.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* run_name : {"paper_helix", "paper_helix_no_integral"}) {
+  for (const char* run_name : {"paper_helix", "paper_helix_no_integral", "paper_circle_nominal", "paper_circle_plus40",
+                               "paper_circle_minus40", "paper_circle_baseline_nominal", "paper_circle_baseline_plus40",
+                               "paper_circle_baseline_minus40"}) {
     EXPECT_TRUE(fs::exists(out / run_name / "trajectory.csv"));
     EXPECT_TRUE(fs::exists(out / run_name / "metrics.json"));
   }
-  for (const char* fig : {"path3d", "positions", "position_errors", "angles", "angle_errors", "inputs"}) {
-    EXPECT_TRUE(fs::exists(out / "figures" / (std::string("helix_") + fig + ".png"))) << fig << "\n" << r.output;
-    EXPECT_TRUE(fs::exists(docs / "figures" / (std::string("helix_") + fig + ".png"))) << fig;
+  for (const char* exp : {"helix_", "circle_"}) {
+    for (const char* fig : {"path3d", "positions", "position_errors", "angles", "angle_errors", "inputs"}) {
+      EXPECT_TRUE(fs::exists(out / "figures" / (std::string(exp) + fig + ".png"))) << fig << "\n" << r.output;
+      EXPECT_TRUE(fs::exists(docs / "figures" / (std::string(exp) + fig + ".png"))) << fig;
+    }
   }
+  const std::string table2 = read(out / "table2.md");
+  for (const char* state : {"| x |", "| y |", "| z |", "| phi |", "| theta |", "| psi |"})
+    EXPECT_NE(table2.find(state), std::string::npos) << state;
+  EXPECT_NE(table2.find("14.3968"), std::string::npos);  // the paper's column is there
+  // 16 vertices × 2 controllers plus the header.
+  const std::string vertices = read(out / "vertices.csv");
+  EXPECT_EQ(std::count(vertices.begin(), vertices.end(), '\n'), 33);
   const std::string md = read(docs / "RESULTS.md");
   EXPECT_EQ(md, read(out / "RESULTS.md"));
   EXPECT_NE(md.find("Against the paper's text"), std::string::npos);
+  EXPECT_NE(md.find("### Table 2"), std::string::npos);
   EXPECT_EQ(md.find("_Figures were not drawn"), std::string::npos);
   fs::remove_all(out);
   fs::remove_all(docs);
+}
+
+TEST(Cli, TuneBaselineJsonIsDeterministicAndNamesTheChosenWeight) {
+  const std::string args = "tune-baseline " + kScenarios + "paper_circle.yaml " + kScenarios +
+                           "paper_circle_baseline.yaml --json --set duration_s=10 --r-min 0.01 --r-max 1";
+  const Result a = run(args + " --threads 1"), b = run(args + " --threads 2");
+  ASSERT_EQ(a.code, 0) << a.output;
+  EXPECT_EQ(a.output, b.output);
+  const nlohmann::json j = nlohmann::json::parse(a.output);
+  EXPECT_GE(j["chosen_R_z"].get<double>(), 0.01);
+  EXPECT_LE(j["chosen_R_z"].get<double>(), 1.0);
+  EXPECT_EQ(j["evaluated"].size() >= 9, true);
+  // The wrong controller order is invalid input.
+  EXPECT_EQ(run("tune-baseline " + kScenarios + "paper_circle_baseline.yaml " + kScenarios + "paper_circle.yaml").code, 2);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #pragma once
 #include <string>
+#include <vector>
 
 namespace quadtrack {
 
@@ -9,7 +10,19 @@ struct ReproduceOptions {
   std::string scenario_dir = QUADTRACK_SOURCE_DIR "/scenarios";
   std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
   bool no_figures = false;
+  int threads = 2;
 };
+
+struct TuneOptions {
+  std::string proposed, baseline;
+  std::vector<std::string> sets;
+  double tolerance = 0.02;
+  double r_min = 1e-4, r_max = 1e3;
+  int threads = 2;
+  bool json = false;
+};
+
+int cmd_tune_baseline(const TuneOptions& options);
 
 int cmd_reproduce(const ReproduceOptions& options);
 

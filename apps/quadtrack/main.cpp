@@ -73,6 +73,23 @@ int main(int argc, char** argv) {
   reproduce->add_option("--docs", rep.docs_dir, "Also write DIR/RESULTS.md and DIR/figures/ (e.g. docs)");
   reproduce->add_option("--scenarios", rep.scenario_dir, "Where the paper scenarios are")->capture_default_str();
   reproduce->add_flag("--no-figures", rep.no_figures, "Skip the matplotlib figures");
+  reproduce->add_option("--threads", rep.threads, "Runs in parallel (results do not depend on it)")
+      ->capture_default_str()->check(CLI::Range(1, 256));
+
+  qt::TuneOptions tune;
+  auto* tune_cmd = app.add_subcommand(
+      "tune-baseline",
+      "The tuning protocol for the baseline's altitude weight R_z: on the nominal plant, match the "
+      "baseline's z ISE to the proposed controller's (grid over [R_min, R_max], then bisection).");
+  tune_cmd->add_option("proposed", tune.proposed, "Scenario flown by underactuated_hinf")->required();
+  tune_cmd->add_option("baseline", tune.baseline, "Scenario flown by fully_actuated_hinf_mpcxyz")->required();
+  tune_cmd->add_option("--set", tune.sets, "Override a key in both scenarios: KEY=VALUE (repeatable)");
+  tune_cmd->add_option("--tolerance", tune.tolerance, "Relative ISE match")->capture_default_str()->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--r-min", tune.r_min, "Smallest R_z searched")->capture_default_str()->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--r-max", tune.r_max, "Largest R_z searched")->capture_default_str()->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--threads", tune.threads, "Runs in parallel (results do not depend on it)")
+      ->capture_default_str()->check(CLI::Range(1, 256));
+  tune_cmd->add_flag("--json", tune.json, "Print the result as JSON");
 
   try {
     app.parse(argc, argv);
@@ -84,6 +101,7 @@ int main(int argc, char** argv) {
     if (*run) return cmd_run(file, out, sets);
     if (*validate) return cmd_validate(file, sets);
     if (*reproduce) return qt::cmd_reproduce(rep);
+    if (*tune_cmd) return qt::cmd_tune_baseline(tune);
   } catch (const qt::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -11,6 +11,9 @@
 #include "io/outputs.hpp"
 #include "io/report.hpp"
 #include "io/scenario_loader.hpp"
+#include "io/tuning.hpp"
+
+#include <nlohmann/json.hpp>
 
 namespace quadtrack {
 
@@ -41,63 +44,140 @@ std::string find_python(std::string& why) {
 
 }  // namespace
 
+namespace {
+
+/// Runs tools/plot_run.py; returns the figure prefix relative to the results directory, or "" with `note`.
+std::string draw(const std::string& python, const ReproduceOptions& o, const fs::path& staging,
+                 const std::string& prefix, const std::vector<std::pair<std::string, std::string>>& runs,
+                 std::string& note) {
+  if (python.empty()) return "";
+  fs::create_directories(staging / "figures");
+  std::string cmd = quote(python) + " " + quote(o.tools_dir + "/plot_run.py") + " --out " +
+                    quote((staging / "figures").string()) + " --prefix " + prefix;
+  for (const auto& [label, dir] : runs) cmd += " " + quote(label + "=" + (staging / dir / "trajectory.csv").string());
+  if (std::system(cmd.c_str()) != 0) {
+    note = "tools/plot_run.py failed (see its message above).";
+    return "";
+  }
+  return "figures/" + prefix;
+}
+
+std::string vertex_label(double m, const Vector3d& j) {
+  std::ostringstream os;
+  os << m << ", " << j.x() << ", " << j.y() << ", " << j.z();
+  return os.str();
+}
+
+}  // namespace
+
 int cmd_reproduce(const ReproduceOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const fs::path scen(o.scenario_dir);
-  struct Experiment {
-    std::string file;
-    RunOutput run;
+  const Scenario helix = load_scenario((scen / "paper_helix.yaml").string());
+  const Scenario helix0 = load_scenario((scen / "paper_helix_no_integral.yaml").string());
+  const Scenario circle = load_scenario((scen / "paper_circle.yaml").string());
+  const Scenario circle_b = load_scenario((scen / "paper_circle_baseline.yaml").string());
+
+  // Named runs whose records are kept (CSV, figures).
+  struct Named {
+    std::string dir;
+    Scenario scenario;
   };
-  std::vector<Experiment> runs;
-  for (const char* f : {"paper_helix.yaml", "paper_helix_no_integral.yaml"}) {
-    const Scenario s = load_scenario((scen / f).string());
-    runs.push_back({f, run_scenario(s)});
-    const RunOutput& r = runs.back().run;
-    std::cout << "  " << s.name << ": " << to_string(r.sim.status.code) << ", ISE z " << r.metrics.ise[2]
-              << ", wall time " << r.wall_time_s << " s\n";
+  std::vector<Named> named = {{"paper_helix", helix}, {"paper_helix_no_integral", helix0}};
+  const double lo = 0.6, hi = 1.4;
+  for (const auto& [suffix, m] : {std::pair<std::string, double>{"nominal", 1.0}, {"plus40", hi}, {"minus40", lo}}) {
+    for (const Scenario* s : {&circle, &circle_b}) {
+      Scenario v = suffix == "nominal" ? nominal_plant(*s) : scaled_plant(*s, m, Vector3d::Constant(m));
+      v.name = s->name + "_" + suffix;
+      named.push_back({v.name, v});
+    }
   }
+  std::vector<Scenario> batch;
+  for (const Named& n : named) batch.push_back(n.scenario);
+  const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, true);
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    std::cout << "  " << named[i].dir << ": " << to_string(runs[i].sim.status.code) << ", wall time "
+              << runs[i].wall_time_s << " s\n";
+
+  // The 16 vertices of the ±40 % box in (m, Ixx, Iyy, Izz), both controllers, metrics only.
+  std::vector<Scenario> vertex_batch;
+  std::vector<std::string> vertex_labels;
+  for (int k = 0; k < 16; ++k) {
+    const double m = (k & 1) ? hi : lo;
+    const Vector3d j((k & 2) ? hi : lo, (k & 4) ? hi : lo, (k & 8) ? hi : lo);
+    vertex_labels.push_back(vertex_label(m, j));
+    vertex_batch.push_back(scaled_plant(circle, m, j));
+    vertex_batch.push_back(scaled_plant(circle_b, m, j));
+  }
+  const std::vector<RunOutput> vertex_runs = run_scenarios(vertex_batch, o.threads, false);
+  std::vector<ComparisonCase> vertex_cases;
+  for (int k = 0; k < 16; ++k) vertex_cases.push_back({vertex_labels[k], &vertex_runs[2 * k], &vertex_runs[2 * k + 1]});
+
+  const BaselineTuning tuning = tune_baseline_z(circle, circle_b, 0.02, 1e-4, 1e3, o.threads);
+  std::cout << "  tune-baseline: R_z = " << tuning.chosen_R_z << ", z ISE " << tuning.achieved_ise_z << " vs target "
+            << tuning.target_ise_z << (tuning.matched ? " (matched)\n" : " (not matched: floor)\n");
 
   AtomicDirectory out(o.out_dir);
-  for (const Experiment& e : runs) {
-    fs::create_directories(out.staging() / e.run.scenario.name);
-    write_run_files(out.staging() / e.run.scenario.name, e.run);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    fs::create_directories(out.staging() / named[i].dir);
+    write_run_files(out.staging() / named[i].dir, runs[i]);
+  }
+  {
+    std::ostringstream csv;
+    csv << "vertex,mass_scale,Ixx_scale,Iyy_scale,Izz_scale,controller,status";
+    for (const char* n : kStateNames) csv << ",ise_" << n;
+    csv << "\n";
+    for (std::size_t i = 0; i < vertex_runs.size(); ++i) {
+      const Scenario& s = vertex_batch[i];
+      csv << i / 2 << "," << s.plant.mass_scale << "," << s.plant.inertia_scale.x() << "," << s.plant.inertia_scale.y()
+          << "," << s.plant.inertia_scale.z() << "," << to_string(s.controller) << ","
+          << to_string(vertex_runs[i].sim.status.code);
+      for (int k = 0; k < 6; ++k) csv << "," << vertex_runs[i].metrics.ise[k];
+      csv << "\n";
+    }
+    write_file_atomic(out.staging() / "vertices.csv", csv.str());
   }
 
-  std::string note, python, figure_prefix;
+  std::string note, python;
   if (o.no_figures) {
     note = "the run used --no-figures.";
   } else {
     python = find_python(note);
   }
-  if (!python.empty()) {
-    fs::create_directories(out.staging() / "figures");
-    const std::string cmd = quote(python) + " " + quote(o.tools_dir + "/plot_run.py") + " --out " +
-                            quote((out.staging() / "figures").string()) + " --prefix helix " +
-                            quote("ω3 = 9=" + (out.staging() / runs[0].run.scenario.name / "trajectory.csv").string()) +
-                            " " +
-                            quote("ω3 = 0=" + (out.staging() / runs[1].run.scenario.name / "trajectory.csv").string());
-    if (std::system(cmd.c_str()) == 0) {
-      figure_prefix = "figures/helix";
-    } else {
-      note = "tools/plot_run.py failed (see its message above).";
-    }
-  }
-  if (figure_prefix.empty()) std::cerr << "warning: figures skipped: " << note << "\n";
+  const std::string helix_fig =
+      draw(python, o, out.staging(), "helix", {{"ω3 = 9", "paper_helix"}, {"ω3 = 0", "paper_helix_no_integral"}}, note);
+  const std::string circle_fig =
+      draw(python, o, out.staging(), "circle",
+           {{"MPCxy + underactuated NL H∞", "paper_circle_plus40"}, {"MPCxyz + NL H∞ (baseline)", "paper_circle_baseline_plus40"}},
+           note);
+  if (helix_fig.empty() || circle_fig.empty()) std::cerr << "warning: figures skipped: " << note << "\n";
+
+  auto find = [&](const std::string& dir) -> const RunOutput& {
+    for (std::size_t i = 0; i < named.size(); ++i)
+      if (named[i].dir == dir) return runs[i];
+    throw std::logic_error("reproduce: no run " + dir);
+  };
+  const std::vector<ComparisonCase> cases = {
+      {"nominal", &find("paper_circle_nominal"), &find("paper_circle_baseline_nominal")},
+      {"+40 %", &find("paper_circle_plus40"), &find("paper_circle_baseline_plus40")},
+      {"−40 %", &find("paper_circle_minus40"), &find("paper_circle_baseline_minus40")}};
+  write_file_atomic(out.staging() / "table2.md", "# Table 2, reproduced\n\n" + table2_markdown(cases));
 
   std::ostringstream md;
   md << "# quadtrack results: reproducing Raffo, Ortega & Rubio\n\n"
         "Generated by `quadtrack reproduce --out results --docs docs` (the README's main command). Every "
-        "number below is computed from the runs in `results/`; nothing is typed in by hand. Choices the "
-        "paper leaves open are marked _reconstruction_ in the scenario files and listed in "
-        "[docs/reproduction.md](reproduction.md).\n\n"
-     << helix_report(runs[0].run, runs[1].run, figure_prefix, note);
+        "number below is computed from the runs in `results/`; nothing is typed in by hand except the "
+        "paper's own Table 2. Choices the paper leaves open are marked _reconstruction_ in the scenario "
+        "files and listed in [reproduction.md](reproduction.md).\n\n"
+     << helix_report(find("paper_helix"), find("paper_helix_no_integral"), helix_fig, note)
+     << circle_report(cases, tuning, circle_b.outer_z.R, ratio_spread(vertex_cases), circle_fig, note);
   write_file_atomic(out.staging() / "RESULTS.md", md.str());
   out.commit();
 
   if (!o.docs_dir.empty()) {
     const fs::path docs(o.docs_dir);
     fs::create_directories(docs / "figures");
-    if (!figure_prefix.empty()) {
+    if (fs::exists(fs::path(o.out_dir) / "figures")) {
       for (const auto& entry : fs::directory_iterator(fs::path(o.out_dir) / "figures")) {
         std::ifstream in(entry.path(), std::ios::binary);
         std::stringstream ss;
@@ -110,6 +190,41 @@ int cmd_reproduce(const ReproduceOptions& o) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << "wrote " << o.out_dir << "/RESULTS.md" << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/RESULTS.md")
             << " in " << wall << " s\n";
+  return 0;
+}
+
+int cmd_tune_baseline(const TuneOptions& o) {
+  const Scenario proposed = load_scenario(o.proposed, o.sets);
+  const Scenario baseline = load_scenario(o.baseline, o.sets);
+  const BaselineTuning t = tune_baseline_z(proposed, baseline, o.tolerance, o.r_min, o.r_max, o.threads);
+  if (o.json) {
+    nlohmann::json j;
+    j["target_ise_z"] = t.target_ise_z;
+    j["tolerance"] = t.tolerance;
+    j["range_R_z"] = {t.R_min, t.R_max};
+    j["Q_z_diag"] = {t.Q_z_diag[0], t.Q_z_diag[1], t.Q_z_diag[2]};
+    j["chosen_R_z"] = t.chosen_R_z;
+    j["achieved_ise_z"] = t.achieved_ise_z;
+    j["matched"] = t.matched;
+    j["floor_ise_z"] = t.floor_ise_z;
+    j["relative_gap"] = t.relative_gap();
+    nlohmann::json pts = nlohmann::json::array();
+    for (const TuningPoint& p : t.evaluated) pts.push_back({{"R_z", p.R_z}, {"ise_z", p.ise_z}, {"status", to_string(p.status)}});
+    j["evaluated"] = pts;
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "target: proposed controller's z ISE on the nominal plant = " << t.target_ise_z << "\n"
+            << "search: R_z in [" << t.R_min << ", " << t.R_max << "], Q_z = [" << t.Q_z_diag.transpose()
+            << "], tolerance " << 100 * t.tolerance << " %\n\n     R_z        z ISE   status\n";
+  for (const TuningPoint& p : t.evaluated) {
+    char line[128];
+    std::snprintf(line, sizeof line, "  %10.4g  %10.5g   %s\n", p.R_z, p.ise_z, to_string(p.status).c_str());
+    std::cout << line;
+  }
+  std::cout << "\nchosen R_z = " << t.chosen_R_z << " (z ISE " << t.achieved_ise_z << ", gap "
+            << 100 * t.relative_gap() << " %): " << (t.matched ? "matched" : "NOT matched; floor " + std::to_string(t.floor_ise_z))
+            << "\nfreeze it with: controller.outer.R_z: " << t.chosen_R_z << "\n";
   return 0;
 }
 

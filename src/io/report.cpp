@@ -103,7 +103,7 @@ std::string helix_report(const RunOutput& on, const RunOutput& off, const std::s
   os << "Scenarios: `scenarios/" << on.scenario.name << ".yaml` (ω3 = " << on.scenario.inner.weights.omega3
      << ") and `scenarios/" << off.scenario.name << ".yaml` (ω3 = " << off.scenario.inner.weights.omega3
      << ", the paper's ablation). Plant: mass " << fmt(on.plant.mass_kg) << " kg (" << fmt(s.plant.mass_scale)
-     << " × nominal), inertia " << fmt(s.plant.inertia_scale) << " × nominal with cross terms xy/xz/yz = "
+     << " × nominal), inertia " << fmt(s.plant.inertia_scale[0]) << " × nominal with cross terms xy/xz/yz = "
      << fmt(s.plant.cross_inertia_kgm2[0]) << "/" << fmt(s.plant.cross_inertia_kgm2[1]) << "/"
      << fmt(s.plant.cross_inertia_kgm2[2]) << " kg·m², actuator `wrench` with U1 ∈ ["
      << fmt(s.plant.actuator.thrust_min_n) << ", " << fmt(s.plant.actuator.thrust_max_n) << "] N and |τ| ≤ "
@@ -226,6 +226,176 @@ std::string helix_report(const RunOutput& on, const RunOutput& off, const std::s
         "initial x error "
      << fmt(window_stats(on.sim.record, 0, 0, 0).mean, "%+.2f") << " m; max abs x error over 2–5 s "
      << fmt(window_stats(on.sim.record, 0, 2, 5).max_abs, "%.3f") << " m; see Fig. 5 | qualitative |\n\n";
+  return os.str();
+}
+
+}  // namespace quadtrack
+
+namespace quadtrack {
+
+std::array<double, 6> ise_ratios(const ComparisonCase& c) {
+  std::array<double, 6> r{};
+  for (int i = 0; i < 6; ++i) r[i] = c.baseline->metrics.ise[i] / c.proposed->metrics.ise[i];
+  return r;
+}
+
+std::string table2_markdown(const std::vector<ComparisonCase>& cases) {
+  std::ostringstream os;
+  os << "| state | paper: proposed | paper: baseline | paper ratio |";
+  for (const ComparisonCase& c : cases) os << " ours " << c.label << ": proposed | baseline | ratio |";
+  os << "\n|---|---:|---:|---:|";
+  for (std::size_t i = 0; i < cases.size(); ++i) os << "---:|---:|---:|";
+  os << "\n";
+  for (int i = 0; i < 6; ++i) {
+    os << "| " << kStateNames[i] << " | " << fmt(kPaperTable2Proposed[i], "%.4f") << " | "
+       << fmt(kPaperTable2Baseline[i], "%.4f") << " | "
+       << fmt(kPaperTable2Baseline[i] / kPaperTable2Proposed[i], "%.3f") << " |";
+    for (const ComparisonCase& c : cases) {
+      os << " " << fmt(c.proposed->metrics.ise[i]) << " | " << fmt(c.baseline->metrics.ise[i]) << " | **"
+         << fmt(ise_ratios(c)[i], "%.3f") << "** |";
+    }
+    os << "\n";
+  }
+  os << "\nRatio = baseline ISE / proposed ISE (> 1: the proposed controller is better). ISE = ∫e²dt over "
+        "0–40 s from the full-rate record; the paper's normalisation is unknown, so compare ratios, not "
+        "absolute values.\n";
+  return os.str();
+}
+
+RatioSpread ratio_spread(const std::vector<ComparisonCase>& cases) {
+  RatioSpread s;
+  std::array<std::vector<std::pair<double, std::string>>, 6> v;
+  for (const ComparisonCase& c : cases) {
+    if (c.proposed->sim.status.code != ExitCode::ok || c.baseline->sim.status.code != ExitCode::ok) {
+      ++s.failed;
+      continue;
+    }
+    ++s.cases;
+    const std::array<double, 6> r = ise_ratios(c);
+    for (int i = 0; i < 6; ++i) v[i].emplace_back(r[i], c.label);
+  }
+  for (int i = 0; i < 6 && s.cases > 0; ++i) {
+    std::sort(v[i].begin(), v[i].end());
+    s.worst[i] = v[i].front().first;
+    s.worst_label[i] = v[i].front().second;
+    s.best[i] = v[i].back().first;
+    const std::size_t n = v[i].size();
+    s.median[i] = n % 2 ? v[i][n / 2].first : 0.5 * (v[i][n / 2 - 1].first + v[i][n / 2].first);
+  }
+  return s;
+}
+
+std::string circle_report(const std::vector<ComparisonCase>& cases, const BaselineTuning& t, double shipped_R_z,
+                          const RatioSpread& vertices, const std::string& figures, const std::string& figure_note) {
+  std::ostringstream os;
+  os << "## The comparison: circle experiment and Table 2 (paper section 6, Figs 8–13)\n\n"
+        "Scenarios: `scenarios/paper_circle.yaml` (proposed: MPCxy + underactuated NL H∞) and "
+        "`scenarios/paper_circle_baseline.yaml` (baseline: MPCxyz + fully actuated NL H∞, the paper's "
+        "reference [29] as reconstructed in docs/reproduction.md). Both have the same ω's, Q, R, N2, Nu, Δt "
+        "and the helix disturbance schedule. Plant cases: _nominal_ = exactly the nominal model (scales 1, "
+        "no cross inertia); _+40 %_ (the paper's headline row) and _−40 %_ = mass and inertia × 1.4 or × 0.6, "
+        "with the cross inertia terms.\n\n";
+
+  os << "### Tuning the baseline's altitude weights\n\n"
+        "`quadtrack tune-baseline scenarios/paper_circle.yaml scenarios/paper_circle_baseline.yaml` "
+        "(run again by `reproduce`): on the nominal plant, search R_z over ["
+     << fmt(t.R_min) << ", " << fmt(t.R_max) << "] (4 points per decade, then bisection) with Q_z = ["
+     << fmt(t.Q_z_diag[0]) << ", " << fmt(t.Q_z_diag[1]) << ", " << fmt(t.Q_z_diag[2])
+     << "], for the baseline's z ISE to match the proposed controller's within " << fmt(100 * t.tolerance)
+     << " %.\n\n"
+     << "| target (proposed, nominal) z ISE | chosen R_z | baseline z ISE there | gap | smallest z ISE in the range "
+        "(the floor) | matched? |\n|---:|---:|---:|---:|---:|---|\n"
+     << "| " << fmt(t.target_ise_z) << " | " << fmt(t.chosen_R_z) << " | " << fmt(t.achieved_ise_z) << " | "
+     << fmt(100 * t.relative_gap(), "%+.1f") << " % | " << fmt(t.floor_ise_z) << " | "
+     << (t.matched ? "yes" : "**no**") << " |\n\n";
+  if (!t.matched) {
+    os << "No weight in the range reaches the match: the baseline's thrust is computed by the MPC every "
+          "Δt and held in between, so its altitude error has a floor that smaller R_z cannot remove (the "
+          "ISE flattens at "
+       << fmt(t.floor_ise_z) << " as R_z → " << fmt(t.R_min)
+       << "), while the proposed controller's H∞ z channel acts at the inner rate. As the protocol says, we "
+          "take the closest weight and report the gap; the baseline's structure is not changed.\n\n";
+  }
+  const bool frozen_ok = std::abs(shipped_R_z / t.chosen_R_z - 1.0) < 1e-6;
+  os << "The shipped baseline scenario has R_z = " << fmt(shipped_R_z, "%.6g") << (frozen_ok ? " (= the protocol's result)." : " — **this differs from what the protocol gives now; update the scenario file**.") << "\n\n";
+
+  os << "### Table 2\n\n" << table2_markdown(cases) << "\n";
+
+  // Row-by-row discussion.
+  const ComparisonCase* headline = nullptr;
+  const ComparisonCase* nominal = nullptr;
+  for (const ComparisonCase& c : cases) {
+    if (c.label == "+40 %") headline = &c;
+    if (c.label == "nominal") nominal = &c;
+  }
+  if (headline && nominal) {
+    const std::array<double, 6> h = ise_ratios(*headline), n = ise_ratios(*nominal);
+    os << "| state | paper ratio | ours (+40 %) | ours (nominal) | agrees with the paper? | likely cause |\n"
+          "|---|---:|---:|---:|---|---|\n";
+    for (int i = 0; i < 6; ++i) {
+      const double p = kPaperTable2Baseline[i] / kPaperTable2Proposed[i];
+      const bool paper_better = p > 1.05, ours_better = h[i] > 1.05, ours_same = std::abs(h[i] - 1) <= 0.05;
+      const bool paper_same = std::abs(p - 1) <= 0.05;
+      const bool agrees = (paper_better && ours_better) || (paper_same && ours_same);
+      std::string cause;
+      if (i >= 3) {
+        cause = "The two structures share their attitude law: the torque rows of eq. 29 are exactly "
+                "τ_η = M·η̈_c + C·η̇ with the same gains (test `Baseline.AttitudeLawEqualsTheUnderactuatedTorqueRows`). "
+                "Angle errors differ only through the different trajectories, so the ratio stays near 1; "
+                "the paper's 2–3× in φ and θ cannot come from this structure.";
+      } else if (i == 2) {
+        cause = "The only place the structures differ: the proposed z channel is the H∞ law at 1 kHz, the "
+                "baseline's is the MPC's thrust held for Δt, with an ISE floor (above). The +40 % mass is "
+                "rejected by both integrators.";
+      } else {
+        cause = "x and y are flown by the same MPC in both; they differ through the thrust (held vs 1 kHz) "
+                "that scales the xy dynamics and through the altitude transients.";
+      }
+      os << "| " << kStateNames[i] << " | " << fmt(p, "%.3f") << " | " << fmt(h[i], "%.3f") << " | "
+         << fmt(n[i], "%.3f") << " | " << (agrees ? "yes" : "**no**") << " | " << cause << " |\n";
+    }
+    os << "\nThe paper's claim — the proposed structure has clearly lower ISE in x, y, z, φ, θ with 40 % "
+          "uncertainty and similar ISE with nominal parameters — ";
+    std::string better;
+    int agree = 0;
+    for (int i = 0; i < 5; ++i) {
+      if (h[i] > 1.05) {
+        better += std::string(better.empty() ? "" : ", ") + kStateNames[i];
+        ++agree;
+      }
+    }
+    os << (agree == 5 ? std::string("held in our reproduction.")
+                      : "did not hold in our reproduction: at +40 % the proposed controller's ISE is more than 5 % "
+                        "lower only in " + (better.empty() ? std::string("none of them") : better) + ".")
+       << " With nominal parameters the ratios are " ;
+    for (int i = 0; i < 6; ++i) os << kStateNames[i] << " " << fmt(n[i], "%.2f") << (i < 5 ? ", " : ".\n\n");
+  }
+
+  os << "### Beyond the paper's single run: all 16 vertices of the ±40 % box\n\n"
+        "Plant mass and each of Ixx, Iyy, Izz at 0.6 or 1.4 × nominal (cross terms kept), both controllers, "
+        "the same circle and disturbances. Ratio baseline/proposed per state; best = largest (the proposed "
+        "controller's biggest advantage), worst = smallest.\n\n"
+        "| state | best | median | worst | worst at (m, Ixx, Iyy, Izz) |\n|---|---:|---:|---:|---|\n";
+  for (int i = 0; i < 6; ++i) {
+    os << "| " << kStateNames[i] << " | " << fmt(vertices.best[i], "%.3f") << " | " << fmt(vertices.median[i], "%.3f")
+       << " | " << fmt(vertices.worst[i], "%.3f") << " | " << vertices.worst_label[i] << " |\n";
+  }
+  os << "\n" << vertices.cases << " vertices compared";
+  if (vertices.failed) os << "; " << vertices.failed << " left out because a run did not end `ok`";
+  os << ".\n\n";
+
+  os << "### Figures (+40 % case, both controllers)\n\n";
+  if (figures.empty()) {
+    os << "_Figures were not drawn: " << figure_note << "_\n\n";
+  } else {
+    const char* figs[6][2] = {{"path3d", "Fig. 8 — path following"},
+                              {"positions", "Fig. 9 — position (x, y, z)"},
+                              {"position_errors", "Fig. 10 — position error"},
+                              {"angles", "Fig. 11 — orientation (φ, θ, ψ)"},
+                              {"angle_errors", "Fig. 12 — orientation error"},
+                              {"inputs", "Fig. 13 — control inputs (U1, τ_φ, τ_θ, τ_ψ)"}};
+    for (const auto& f : figs) os << "**" << f[1] << "**\n\n![" << f[1] << "](" << figures << "_" << f[0] << ".png)\n\n";
+  }
   return os.str();
 }
 

@@ -28,3 +28,40 @@ std::string helix_report(const RunOutput& with_integral, const RunOutput& withou
                          const std::string& figure_note);
 
 }  // namespace quadtrack
+
+#include "io/tuning.hpp"
+
+namespace quadtrack {
+
+/// The paper's Table 2 (ISE; proposed = MPCxy + underactuated NL H∞, baseline = MPCxyz + NL H∞).
+inline constexpr std::array<double, 6> kPaperTable2Proposed{14.3968, 3.2658, 10.1827, 4.3876, 1.8097, 5.9508};
+inline constexpr std::array<double, 6> kPaperTable2Baseline{16.9365, 4.1275, 14.3379, 8.9109, 5.1237, 5.8488};
+
+/// One plant case of the circle comparison, flown by both controllers.
+struct ComparisonCase {
+  std::string label;  ///< e.g. "nominal", "+40 %"
+  const RunOutput* proposed = nullptr;
+  const RunOutput* baseline = nullptr;
+};
+
+/// Ratio baseline/proposed of each state's ISE.
+std::array<double, 6> ise_ratios(const ComparisonCase& c);
+
+/// results/table2.md: the paper's two columns and ratio, then our ratios per case.
+std::string table2_markdown(const std::vector<ComparisonCase>& cases);
+
+/// Best (largest), median and worst (smallest) ratio per state over many cases.
+struct RatioSpread {
+  std::array<double, 6> best{}, median{}, worst{};
+  std::array<std::string, 6> worst_label{};
+  int cases = 0;
+  int failed = 0;  ///< cases where a run did not end `ok` (left out of the spread)
+};
+RatioSpread ratio_spread(const std::vector<ComparisonCase>& cases);
+
+/// The circle section of RESULTS.md.
+std::string circle_report(const std::vector<ComparisonCase>& cases, const BaselineTuning& tuning,
+                          double shipped_R_z, const RatioSpread& vertices, const std::string& figures,
+                          const std::string& figure_note);
+
+}  // namespace quadtrack

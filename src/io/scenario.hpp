@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "control/baseline.hpp"
 #include "control/underactuated_hinf.hpp"
 #include "control/xy_mpc.hpp"
 #include "model/actuator.hpp"
@@ -14,12 +15,12 @@
 
 namespace quadtrack {
 
-enum class ControllerType { underactuated_hinf };
+enum class ControllerType { underactuated_hinf, fully_actuated_hinf_mpcxyz };
 std::string to_string(ControllerType t);
 
 struct PlantSpec {
   double mass_scale = 1.0;     ///< plant mass = mass_scale · vehicle.mass_kg
-  double inertia_scale = 1.0;  ///< plant diag(J) = inertia_scale · vehicle.inertia_kgm2
+  Vector3d inertia_scale = Vector3d::Ones();  ///< plant diag(J) = inertia_scale ∘ vehicle.inertia_kgm2
   Vector3d cross_inertia_kgm2 = Vector3d::Zero();  ///< [xy xz yz] off-diagonal entries of J_p
   ActuatorParams actuator;
 };
@@ -35,6 +36,7 @@ struct Scenario {
   ControllerType controller = ControllerType::underactuated_hinf;
   InnerParams inner;
   OuterParams outer;
+  ZWeights outer_z;  ///< baseline only: controller.outer.Q_z_diag, controller.outer.R_z
   std::vector<Disturbance> disturbances;
   double sim_dt_s = 0.001;
   double log_rate_hz = 100.0;

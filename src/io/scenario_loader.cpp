@@ -240,7 +240,11 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   {
     MapReader p(c, top.node("plant"), "plant");
     s.plant.mass_scale = p.number("mass_scale", 1.0, positive, "a finite factor > 0");
-    s.plant.inertia_scale = p.number("inertia_scale", 1.0, positive, "a finite factor > 0");
+    if (p.has("inertia_scale") && p.node("inertia_scale").IsSequence()) {
+      s.plant.inertia_scale = p.vector<3>("inertia_scale", Vector3d::Ones(), positive, "finite factors > 0");
+    } else {
+      s.plant.inertia_scale = Vector3d::Constant(p.number("inertia_scale", 1.0, positive, "a finite factor > 0 (or a list of 3)"));
+    }
     if (p.has("cross_inertia_kgm2")) {
       MapReader x(c, p.node("cross_inertia_kgm2"), "plant.cross_inertia_kgm2");
       s.plant.cross_inertia_kgm2 = Vector3d(x.number("xy", 0.0), x.number("xz", 0.0), x.number("yz", 0.0));
@@ -341,8 +345,10 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   }
   {
     MapReader ctl(c, top.node("controller"), "controller");
-    ctl.choice("type", "underactuated_hinf", {"underactuated_hinf"});
-    s.controller = ControllerType::underactuated_hinf;
+    const std::string type =
+        ctl.choice("type", "underactuated_hinf", {"underactuated_hinf", "fully_actuated_hinf_mpcxyz"});
+    s.controller = type == "underactuated_hinf" ? ControllerType::underactuated_hinf
+                                                : ControllerType::fully_actuated_hinf_mpcxyz;
     MapReader in(c, ctl.node("inner"), "controller.inner");
     HinfWeights& w = s.inner.weights;
     w.omega1 = in.number("omega1", w.omega1, positive, "a finite number > 0");
@@ -368,6 +374,10 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.R_diag = out.vector<2>("R_diag", o.R_diag, positive, "finite weights > 0");
     const std::string term = out.choice("terminal", "dare", {"dare", "none", "Q"});
     o.terminal = term == "dare" ? TerminalWeight::dare : term == "none" ? TerminalWeight::none : TerminalWeight::Q;
+    if (s.controller == ControllerType::fully_actuated_hinf_mpcxyz) {
+      s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag, positive, "finite weights > 0");
+      s.outer_z.R = out.number("R_z", s.outer_z.R, positive, "a finite weight > 0 [1/N^2]");
+    }
     o.max_tilt_rad = out.number("max_tilt_rad", o.max_tilt_rad,
                                 [](double v) { return v > 0 && v < std::numbers::pi / 2; }, "an angle in (0, pi/2) [rad]");
     o.prefilter_bandwidth_radps =

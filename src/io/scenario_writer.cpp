@@ -51,7 +51,12 @@ std::string scenario_to_yaml(const Scenario& s) {
 
   e << YAML::Key << "plant" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "mass_scale" << YAML::Value << s.plant.mass_scale;
-  e << YAML::Key << "inertia_scale" << YAML::Value << s.plant.inertia_scale;
+  e << YAML::Key << "inertia_scale" << YAML::Value;
+  if ((s.plant.inertia_scale.array() == s.plant.inertia_scale[0]).all()) {
+    e << s.plant.inertia_scale[0];
+  } else {
+    seq(e, s.plant.inertia_scale);
+  }
   e << YAML::Key << "cross_inertia_kgm2" << YAML::Value << YAML::Flow << YAML::BeginMap;
   e << YAML::Key << "xy" << YAML::Value << s.plant.cross_inertia_kgm2[0];
   e << YAML::Key << "xz" << YAML::Value << s.plant.cross_inertia_kgm2[1];
@@ -147,6 +152,11 @@ std::string scenario_to_yaml(const Scenario& s) {
   seq(e, s.outer.Q_diag);
   e << YAML::Key << "R_diag" << YAML::Value;
   seq(e, s.outer.R_diag);
+  if (s.controller == ControllerType::fully_actuated_hinf_mpcxyz) {
+    e << YAML::Key << "Q_z_diag" << YAML::Value;
+    seq(e, s.outer_z.Q_diag);
+    e << YAML::Key << "R_z" << YAML::Value << s.outer_z.R;
+  }
   e << YAML::Key << "terminal" << YAML::Value << name(s.outer.terminal);
   e << YAML::Key << "max_tilt_rad" << YAML::Value << s.outer.max_tilt_rad;
   e << YAML::Key << "prefilter_bandwidth_radps" << YAML::Value << s.outer.prefilter_bandwidth_radps;

@@ -8,13 +8,13 @@
 
 namespace quadtrack {
 
-PlantParams PlantParams::from_nominal(const VehicleParams& nominal, double mass_scale, double inertia_scale,
+PlantParams PlantParams::from_nominal(const VehicleParams& nominal, double mass_scale, const Vector3d& inertia_scale,
                                       const Vector3d& cross, const ActuatorParams& actuator) {
   PlantParams p;
   p.mass_kg = mass_scale * nominal.mass_kg;
   p.gravity_mps2 = nominal.gravity_mps2;
   p.arm_length_m = nominal.arm_length_m;
-  p.inertia_kgm2 = (inertia_scale * nominal.inertia_kgm2).asDiagonal();
+  p.inertia_kgm2 = inertia_scale.cwiseProduct(nominal.inertia_kgm2).asDiagonal();
   p.inertia_kgm2(0, 1) = p.inertia_kgm2(1, 0) = cross[0];
   p.inertia_kgm2(0, 2) = p.inertia_kgm2(2, 0) = cross[1];
   p.inertia_kgm2(1, 2) = p.inertia_kgm2(2, 1) = cross[2];

@@ -25,10 +25,14 @@ struct PlantParams {
   Matrix3d inertia_kgm2 = Vector3d(0.004, 0.004, 0.0084).asDiagonal();  ///< full, symmetric
   ActuatorParams actuator;
 
-  /// Plant from the nominal vehicle: m_p = mass_scale·m, J_p = inertia_scale·diag(J) + cross terms
-  /// (J_p(0,1) = J_p(1,0) = xy, etc.; the cross terms are absolute, not scaled).
-  static PlantParams from_nominal(const VehicleParams& nominal, double mass_scale, double inertia_scale,
+  /// Plant from the nominal vehicle: m_p = mass_scale·m, J_p = diag(inertia_scale ∘ [Ixx Iyy Izz]) + cross
+  /// terms (J_p(0,1) = J_p(1,0) = xy, etc.; the cross terms are absolute, not scaled).
+  static PlantParams from_nominal(const VehicleParams& nominal, double mass_scale, const Vector3d& inertia_scale,
                                   const Vector3d& cross_xy_xz_yz_kgm2, const ActuatorParams& actuator);
+  static PlantParams from_nominal(const VehicleParams& nominal, double mass_scale, double inertia_scale,
+                                  const Vector3d& cross_xy_xz_yz_kgm2, const ActuatorParams& actuator) {
+    return from_nominal(nominal, mass_scale, Vector3d::Constant(inertia_scale), cross_xy_xz_yz_kgm2, actuator);
+  }
 
   void validate() const;  ///< throws std::invalid_argument (mass > 0, J symmetric positive definite, ...)
 };

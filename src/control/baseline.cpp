@@ -1,0 +1,150 @@
+#include "control/baseline.hpp"
+
+#include <cmath>
+
+#include "control/cascade.hpp"
+#include "math/rotations.hpp"
+#include "model/lagrangian.hpp"
+#include "trajectory/virtual_vehicle.hpp"
+
+namespace quadtrack {
+
+FullyActuatedHinf::FullyActuatedHinf(const VehicleParams& nominal, const HinfWeights& weights)
+    : nominal_(nominal), design_(analytic_hinf_design(weights)) {}
+
+Vector3d FullyActuatedHinf::update(const VehicleState& s, const Vector3d& eta_d, const Vector3d& eta_d_dot,
+                                   const Vector3d& eta_d_ddot, double dt_s) {
+  Vector3d e = s.euler_rad - eta_d;
+  e.z() = wrap_angle(e.z());
+  const Vector3d e_dot = s.euler_rate_radps - eta_d_dot;
+  const Matrix3d M = inertia_matrix(s.euler_rad, nominal_.inertia_kgm2);
+  const Matrix3d C = coriolis_matrix(s.euler_rad, s.euler_rate_radps, nominal_.inertia_kgm2);
+  // The eq. 27 formulas are block-diagonal in the blocks of I_aa and C_aa (the T's are scalar multiples
+  // of the identity), so the 3×3 attitude gains are exactly the lower-right blocks of the 4×4 gains built
+  // with a unit z block: the same formulas with I_aa → M, C_aa → C.
+  Matrix4d I4 = Matrix4d::Identity(), C4 = Matrix4d::Zero();
+  I4.bottomRightCorner<3, 3>() = M;
+  C4.bottomRightCorner<3, 3>() = C;
+  const HinfGains k = hinf_gains(design_, I4, C4);
+  const Vector3d eta_c = eta_d_ddot - k.K_D.bottomRightCorner<3, 3>() * e_dot -
+                         k.K_P.bottomRightCorner<3, 3>() * e - k.K_I.bottomRightCorner<3, 3>() * error_integral_;
+  error_integral_ += dt_s * e;
+  return M * eta_c + C * s.euler_rate_radps;
+}
+
+Eigen::MatrixXd xyz_error_model_A(double dt) {
+  Eigen::MatrixXd a = Eigen::MatrixXd::Identity(9, 9);
+  for (int c = 0; c < 3; ++c) {
+    a(3 * c, 3 * c + 1) = dt;
+    a(3 * c + 2, 3 * c) = dt;
+  }
+  return a;
+}
+
+Eigen::MatrixXd xyz_error_model_B(double dt, double thrust_n, double tilt_cos, double mass_kg) {
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(9, 3);
+  b(1, 0) = dt * thrust_n / mass_kg;
+  b(4, 1) = dt * thrust_n / mass_kg;
+  b(7, 2) = dt * tilt_cos / mass_kg;
+  return b;
+}
+
+namespace {
+MpcProblem make_xyz_problem(const VehicleParams& nominal, const OuterParams& p, const ZWeights& z) {
+  p.validate();
+  MpcProblem pr;
+  pr.A = xyz_error_model_A(p.dt_s);
+  pr.Q_diag.resize(9);
+  pr.Q_diag << p.Q_diag, z.Q_diag;
+  pr.R_diag = Eigen::Vector3d(p.R_diag[0], p.R_diag[1], z.R);
+  pr.P = terminal_weight(p.terminal, pr.A,
+                         xyz_error_model_B(p.dt_s, nominal.mass_kg * nominal.gravity_mps2, 1.0, nominal.mass_kg),
+                         pr.Q_diag, pr.R_diag);
+  pr.N2 = p.horizon_N2;
+  pr.Nu = p.control_horizon_Nu;
+  return pr;
+}
+}  // namespace
+
+XyzMpc::XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZWeights& z)
+    : nominal_(nominal), params_(params), mpc_(make_xyz_problem(nominal, params, z)),
+      B_(Eigen::MatrixXd::Zero(9, 3)) {}
+
+XyzMpc::Output XyzMpc::update(const VehicleState& s, double t, const Reference& reference) {
+  const ReferenceSample r = reference.sample(t);
+  error_ << s.position_m.x() - r.position[0].x(), s.velocity_mps.x() - r.position[1].x(), integral_.x(),
+      s.position_m.y() - r.position[0].y(), s.velocity_mps.y() - r.position[1].y(), integral_.y(),
+      s.position_m.z() - r.position[0].z(), s.velocity_mps.z() - r.position[1].z(), integral_.z();
+  const double gain = params_.dt_s / nominal_.mass_kg;
+  const double tilt_cos = std::cos(s.euler_rad.x()) * std::cos(s.euler_rad.y());
+  const VirtualReference vr = virtual_reference(r, nominal_);
+  for (int j = 0; j < params_.horizon_N2; ++j) {
+    const double thrust = j == 0 ? vr.thrust_n
+                                 : virtual_reference(reference.sample(t + j * params_.dt_s), nominal_).thrust_n;
+    B_(1, 0) = gain * thrust;
+    B_(4, 1) = gain * thrust;
+    B_(7, 2) = gain * tilt_cos;
+    mpc_.set_input_matrix(j, B_);
+  }
+  const Eigen::VectorXd& u = mpc_.solve(error_);
+  Output out;
+  out.xy.u_tilde = u.head<2>();
+  out.xy.u_c = out.xy.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
+  out.xy.attitude = attitude_from_directions(out.xy.u_c.x(), out.xy.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
+  out.thrust_n = vr.thrust_n + u[2];
+  integral_ += params_.dt_s * Vector3d(error_[0], error_[3], error_[6]);
+  return out;
+}
+
+FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner,
+                                                 const OuterParams& outer, const ZWeights& z,
+                                                 const Reference& reference)
+    : nominal_(nominal), reference_(reference), inner_period_s_(1.0 / inner.rate_hz),
+      outer_every_(whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s")),
+      attitude_(nominal, inner.weights), outer_(nominal, outer, z),
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {}
+
+void FullyActuatedHinfMpcXyz::reset(const VehicleState& s, double) {
+  step_ = 0;
+  attitude_.reset();
+  outer_.reset();
+  attitude_target_ = s.euler_rad.head<2>();
+  prefilter_.reset(attitude_target_);
+  thrust_held_n_ = nominal_.mass_kg * nominal_.gravity_mps2;
+  tilt_clamped_ = false;
+  last_ = ControlOutput{};
+  last_.command[0] = thrust_held_n_;
+}
+
+ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, double t) {
+  if (!s.position_m.allFinite() || !s.velocity_mps.allFinite() || !s.euler_rad.allFinite() ||
+      !s.euler_rate_radps.allFinite() || !std::isfinite(t)) {
+    ControlOutput held = last_;
+    held.input_rejected = true;
+    return held;
+  }
+  if (step_ % outer_every_ == 0) {
+    const XyzMpc::Output o = outer_.update(s, t, reference_);
+    attitude_target_ << o.xy.attitude.roll_rad, o.xy.attitude.pitch_rad;
+    tilt_clamped_ = o.xy.attitude.clamped;
+    thrust_held_n_ = o.thrust_n;
+  }
+  ++step_;
+  const ReferenceSample r = reference_.sample(t);
+  const Vector3d eta_d(prefilter_.value().x(), prefilter_.value().y(), r.yaw[0]);
+  const Vector3d eta_d_dot(prefilter_.rate().x(), prefilter_.rate().y(), r.yaw[1]);
+  const Eigen::Vector2d acc = prefilter_.acceleration(attitude_target_);
+  const Vector3d eta_d_ddot(acc.x(), acc.y(), r.yaw[2]);
+  const Vector3d tau = attitude_.update(s, eta_d, eta_d_dot, eta_d_ddot, inner_period_s_);
+  prefilter_.step(attitude_target_);
+
+  ControlOutput out;
+  out.command << thrust_held_n_, tau;
+  out.position_ref = r.position[0];
+  out.euler_ref = eta_d;
+  out.tilt_clamped = tilt_clamped_;
+  if (out.command.allFinite()) last_ = out;
+  return out;
+}
+
+}  // namespace quadtrack

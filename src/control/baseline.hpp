@@ -1,0 +1,99 @@
+#pragma once
+// The comparison structure of the paper's section 6, "MPCxyz + NL H∞" (the authors' earlier design, the
+// paper's reference [29]), as reconstructed in IMPLEMENTATION_NOTES §6. The companion paper was not
+// available; every choice below is a reconstruction and is documented in docs/reproduction.md.
+//
+//  * Outer loop: the integral MPC of section 5 extended by a z block,
+//      x̃ = [x̃ ũ0 ∫x̃ ỹ ṽ0 ∫ỹ z̃ w̃0 ∫z̃],  ũ = [ũx ũy Ũ1],
+//      B̄_z(k) = [0, Δt·cφ(k)·cθ(k)/m, 0]ᵀ (measured attitude, constant over the horizon),
+//    with the same Q, R, N2, Nu as the proposed controller and its own z weights Q_z, R_z.
+//    The thrust U1 = U1d(k) + Ũ1(k|k) is held for Δt (zero-order hold at the MPC rate).
+//  * Inner loop: the fully actuated nonlinear H∞ law on η alone, τ_η = M(η) η̈_c + C(η, η̇) η̇, with η̈_c
+//    from eq. 27 and the same gain formulas with I_aa → M(η), C_aa → C(η, η̇).
+//
+// The torque rows of eq. 29 are exactly this law (IMPLEMENTATION_NOTES §2.4), so the two structures share
+// their attitude control and differ only in how U1 is made.
+#include "control/controller.hpp"
+#include "control/prefilter.hpp"
+#include "control/underactuated_hinf.hpp"
+#include "control/xy_mpc.hpp"
+#include "trajectory/reference.hpp"
+
+namespace quadtrack {
+
+/// The baseline's own z weights (controller.outer.Q_z_diag, controller.outer.R_z).
+struct ZWeights {
+  Vector3d Q_diag{5.0, 5.0, 10.0};  ///< on [z̃ w̃0 ∫z̃]
+  double R = 1.0;                   ///< on Ũ1 [1/N²]
+};
+
+/// Fully actuated nonlinear H∞ attitude law (3 DOF).
+class FullyActuatedHinf {
+ public:
+  FullyActuatedHinf(const VehicleParams& nominal, const HinfWeights& weights);
+
+  /// τ_η for attitude reference (η_d, η̇_d, η̈_d); advances ∫(η − η_d) by dt_s.
+  Vector3d update(const VehicleState& s, const Vector3d& eta_d, const Vector3d& eta_d_dot,
+                  const Vector3d& eta_d_ddot, double dt_s);
+  void reset() { error_integral_.setZero(); }
+
+ private:
+  VehicleParams nominal_;
+  HinfDesign design_;
+  Vector3d error_integral_ = Vector3d::Zero();
+};
+
+/// The 9-state integral MPC on x, y, z.
+class XyzMpc {
+ public:
+  XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZWeights& z);
+
+  struct Output {
+    OuterOutput xy;          ///< u^c and the attitude setpoint, as in XyMpc
+    double thrust_n = 0.0;   ///< U1 = U1d(k) + Ũ1(k|k)
+  };
+  Output update(const VehicleState& s, double t_s, const Reference& reference);
+  void reset() { integral_.setZero(); }
+
+  /// The underlying problem's matrices (for tests).
+  const TimeVaryingMpc& mpc() const { return mpc_; }
+
+ private:
+  VehicleParams nominal_;
+  OuterParams params_;
+  TimeVaryingMpc mpc_;
+  Eigen::MatrixXd B_;
+  Eigen::Matrix<double, 9, 1> error_;
+  Vector3d integral_ = Vector3d::Zero();
+};
+
+/// Ā (9×9) and B̄ (9×3) of the baseline's error model.
+Eigen::MatrixXd xyz_error_model_A(double dt_s);
+Eigen::MatrixXd xyz_error_model_B(double dt_s, double thrust_n, double tilt_cos, double mass_kg);
+
+class FullyActuatedHinfMpcXyz final : public Controller {
+ public:
+  FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
+                          const ZWeights& z, const Reference& reference);
+
+  void reset(const VehicleState& s, double t_s) override;
+  ControlOutput update(const VehicleState& s, double t_s) override;
+  double period_s() const override { return inner_period_s_; }
+  std::string name() const override { return "fully_actuated_hinf_mpcxyz"; }
+
+ private:
+  VehicleParams nominal_;
+  const Reference& reference_;
+  double inner_period_s_;
+  int outer_every_;
+  long step_ = 0;
+  FullyActuatedHinf attitude_;
+  XyzMpc outer_;
+  SecondOrderPrefilter prefilter_;
+  Eigen::Vector2d attitude_target_ = Eigen::Vector2d::Zero();
+  double thrust_held_n_ = 0.0;
+  bool tilt_clamped_ = false;
+  ControlOutput last_;
+};
+
+}  // namespace quadtrack
