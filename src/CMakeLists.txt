@@ -12,7 +12,7 @@ add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp
                           trajectory/virtual_vehicle.cpp)
 target_link_libraries(qt_trajectory PUBLIC qt_model)
 
-add_library(qt_control control/hinf_gains.cpp control/underactuated_hinf.cpp control/mpc.cpp
+add_library(qt_control control/hinf_gains.cpp control/underactuated_hinf.cpp
                        control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
                        control/baseline.cpp)
 target_link_libraries(qt_control PUBLIC qt_model qt_trajectory)

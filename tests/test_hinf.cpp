@@ -201,3 +201,34 @@ TEST(InnerLoop, IntegralActionRemovesAStepDisturbanceAndOmega3ZeroDoesNot) {
 
 }  // namespace
 }  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+TEST(InnerLoop, ControlAccelerationEqualsTheEq27GainFormula) {
+  // The update regroups eq. 27 to avoid forming K_D, K_P, K_I; both must give the same q̈_c.
+  const VehicleParams p;
+  for (int i = 0; i < 100; ++i) {
+    InnerParams ip;
+    ip.weights.omega3 = test::uniform(0, 10);
+    UnderactuatedHinf inner(p, ip);
+    const VehicleState s = test::random_state();
+    ActiveReference r;
+    r.q = Vector4d::Random();
+    r.q_dot = Vector4d::Random();
+    r.q_ddot = Vector4d::Random();
+    inner.update(s, r, 0.01);  // builds up an integral
+    const Vector4d integral = inner.error_integral();
+    const InnerOutput out = inner.update(s, r, 0.01);
+    const PartitionedModel pm = partitioned_model(s, p);
+    const HinfGains k = hinf_gains(inner.design(), pm.I_aa, pm.C_aa);
+    Vector4d q, qd;
+    q << s.position_m.z(), s.euler_rad;
+    qd << s.velocity_mps.z(), s.euler_rate_radps;
+    const Vector4d expected = r.q_ddot - k.K_D * (qd - r.q_dot) - k.K_P * out.error - k.K_I * integral;
+    EXPECT_LT((out.q_ddot_c - expected).norm(), 1e-10 * (1 + expected.norm()));
+  }
+}
+
+}  // namespace
+}  // namespace quadtrack

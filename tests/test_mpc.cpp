@@ -54,14 +54,14 @@ TEST(Dare, PaperErrorModelSolutionHasSmallResidualAndStableClosedLoop) {
 
 TEST(Mpc, PredictionMatrixReproducesADirectSimulationWithTimeVaryingB) {
   MpcProblem p = paper_problem(0.1, TerminalWeight::dare, 7, 3);
-  TimeVaryingMpc mpc(p);
+  TimeVaryingMpc<6, 2> mpc(p);
   std::vector<MatrixXd> B;
   for (int j = 0; j < p.N2; ++j) {
     B.push_back(xy_error_model_B(0.1, test::uniform(5, 10), 0.74));
     mpc.set_input_matrix(j, B.back());
   }
   const VectorXd x0 = VectorXd::Random(6);
-  mpc.solve(x0);
+  mpc.solve(Eigen::Matrix<double, 6, 1>(x0));
   const VectorXd u = VectorXd::Random(2 * p.Nu);
   const VectorXd stacked = mpc.prediction_matrix() * u;
   VectorXd x = x0;
@@ -77,10 +77,10 @@ TEST(Mpc, PredictionMatrixReproducesADirectSimulationWithTimeVaryingB) {
 TEST(Mpc, SolutionIsTheMinimiserOfTheCost) {
   // KKT for an unconstrained QP: the gradient vanishes, so every perturbation raises the cost.
   const MpcProblem p = paper_problem(0.1);
-  TimeVaryingMpc mpc(p);
+  TimeVaryingMpc<6, 2> mpc(p);
   for (int j = 0; j < p.N2; ++j) mpc.set_input_matrix(j, xy_error_model_B(0.1, 7.0 + 0.1 * j, 0.74));
   const VectorXd x0 = (VectorXd(6) << 0.3, -0.1, 0.05, -0.2, 0.4, 0.0).finished();
-  mpc.solve(x0);
+  mpc.solve(Eigen::Matrix<double, 6, 1>(x0));
   const VectorXd best = mpc.moves();
   auto cost = [&](const VectorXd& u) {
     VectorXd x = x0;
@@ -111,24 +111,24 @@ TEST(Mpc, WithDareTerminalAndTimeInvariantModelTheFirstMoveIsTheLqrGain) {
   // The DARE cost-to-go is exact, so any horizon with Nu = N2 gives u = −K x (an independent check).
   for (int N : {1, 3, 6}) {
     const MpcProblem p = paper_problem(0.1, TerminalWeight::dare, N, N);
-    TimeVaryingMpc mpc(p);
+    TimeVaryingMpc<6, 2> mpc(p);
     const MatrixXd B = xy_error_model_B(0.1, 0.74 * 9.81, 0.74);
     for (int j = 0; j < N; ++j) mpc.set_input_matrix(j, B);
     const DareResult d = solve_dare(p.A, B, p.Q_diag.asDiagonal(), p.R_diag.asDiagonal());
     const VectorXd x0 = VectorXd::Random(6);
-    EXPECT_LT((mpc.solve(x0) + d.K * x0).norm(), 1e-9 * (1 + (d.K * x0).norm())) << "N = " << N;
+    EXPECT_LT((mpc.solve(Eigen::Matrix<double, 6, 1>(x0)) + d.K * x0).norm(), 1e-9 * (1 + (d.K * x0).norm())) << "N = " << N;
   }
 }
 
 TEST(Mpc, ClosedLoopOnTheErrorModelConvergesToZero) {
   for (TerminalWeight t : {TerminalWeight::dare, TerminalWeight::Q}) {
     const MpcProblem p = paper_problem(0.1, t);
-    TimeVaryingMpc mpc(p);
+    TimeVaryingMpc<6, 2> mpc(p);
     const MatrixXd B = xy_error_model_B(0.1, 0.74 * 9.81, 0.74);
     for (int j = 0; j < p.N2; ++j) mpc.set_input_matrix(j, B);
     VectorXd x = (VectorXd(6) << 0.5, 0, 0, -0.3, 0.2, 0).finished();
     const int steps = t == TerminalWeight::dare ? 300 : 3000;  // 30 s with P = DARE; P = Q is far slower
-    for (int k = 0; k < steps; ++k) x = p.A * x + B * mpc.solve(x);
+    for (int k = 0; k < steps; ++k) x = p.A * x + B * mpc.solve(Eigen::Matrix<double, 6, 1>(x));
     EXPECT_LT(x.norm(), 1e-3) << (t == TerminalWeight::dare ? "dare" : "Q");
   }
 }

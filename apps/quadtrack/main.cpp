@@ -19,17 +19,17 @@ namespace qt = quadtrack;
 
 namespace {
 
-int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets) {
+int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets, bool no_log) {
   const qt::Scenario s = qt::load_scenario(file, sets);
-  const qt::RunOutput run = qt::run_scenario(s);
+  const qt::RunOutput run = qt::run_scenario(s, !no_log);
   const std::string dir = out.empty() ? ("results/" + s.name) : out;
-  qt::write_run_directory(dir, run);
+  qt::write_run_directory(dir, run, !no_log);
   std::cout << s.name << ": " << qt::to_string(run.sim.status.code);
   if (!run.sim.status.reason.empty())
     std::cout << " (" << run.sim.status.reason << " at t = " << run.sim.status.time_s << " s)";
   std::cout << ", wall time " << run.wall_time_s << " s\n  ISE";
   for (int i = 0; i < 6; ++i) std::cout << "  " << qt::kStateNames[i] << " " << run.metrics.ise[i];
-  std::cout << "\n  wrote " << dir << "/{trajectory.csv,metrics.json,scenario.yaml}\n";
+  std::cout << "\n  wrote " << dir << (no_log ? "/{metrics.json,scenario.yaml}\n" : "/{trajectory.csv,metrics.json,scenario.yaml}\n");
   return 0;
 }
 
@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
 
   std::string file, out;
   std::vector<std::string> sets;
+  bool no_log = false;
 
   auto* run = app.add_subcommand("run", "Simulate one scenario; writes DIR/trajectory.csv, DIR/metrics.json, "
                                         "DIR/scenario.yaml (the resolved scenario).");
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", out, "Output directory (default: results/<scenario name>)");
   run->add_option("--set", sets, "Override a scenario key: KEY=VALUE with a dotted key, e.g. "
                                  "controller.inner.omega3=0 (repeatable)");
+  run->add_flag("--no-log", no_log, "Do not write trajectory.csv (metrics still come from the full-rate record)");
 
   auto* validate = app.add_subcommand("validate", "Check a scenario (and its overrides) without running it.");
   validate->add_option("scenario", file, "Scenario YAML file")->required();
@@ -98,7 +100,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   try {
-    if (*run) return cmd_run(file, out, sets);
+    if (*run) return cmd_run(file, out, sets, no_log);
     if (*validate) return cmd_validate(file, sets);
     if (*reproduce) return qt::cmd_reproduce(rep);
     if (*tune_cmd) return qt::cmd_tune_baseline(tune);

@@ -68,7 +68,7 @@ MpcProblem make_xyz_problem(const VehicleParams& nominal, const OuterParams& p, 
 
 XyzMpc::XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZWeights& z)
     : nominal_(nominal), params_(params), mpc_(make_xyz_problem(nominal, params, z)),
-      B_(Eigen::MatrixXd::Zero(9, 3)) {}
+      B_(Eigen::Matrix<double, 9, 3>::Zero()) {}
 
 XyzMpc::Output XyzMpc::update(const VehicleState& s, double t, const Reference& reference) {
   const ReferenceSample r = reference.sample(t);
@@ -86,7 +86,7 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, double t, const Reference& 
     B_(7, 2) = gain * tilt_cos;
     mpc_.set_input_matrix(j, B_);
   }
-  const Eigen::VectorXd& u = mpc_.solve(error_);
+  const Eigen::Vector3d u = mpc_.solve(error_);
   Output out;
   out.xy.u_tilde = u.head<2>();
   out.xy.u_c = out.xy.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);

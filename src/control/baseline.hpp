@@ -56,13 +56,13 @@ class XyzMpc {
   void reset() { integral_.setZero(); }
 
   /// The underlying problem's matrices (for tests).
-  const TimeVaryingMpc& mpc() const { return mpc_; }
+  const TimeVaryingMpc<9, 3>& mpc() const { return mpc_; }
 
  private:
   VehicleParams nominal_;
   OuterParams params_;
-  TimeVaryingMpc mpc_;
-  Eigen::MatrixXd B_;
+  TimeVaryingMpc<9, 3> mpc_;
+  Eigen::Matrix<double, 9, 3> B_;
   Eigen::Matrix<double, 9, 1> error_;
   Vector3d integral_ = Vector3d::Zero();
 };

@@ -7,8 +7,11 @@
 // Stacked: x̂ = Φ x(k) + H u (eq. 41), Φ = [A; A²; ...; A^N2] (eq. 42), and H built with the last move held
 // from Nu−1 to N2−1 (eq. 44 with the β term as corrected in IMPLEMENTATION_NOTES §2.6). The minimiser is
 //   u* = −(Hᵀ Q̄ H + R̄)⁻¹ Hᵀ Q̄ Φ x(k)        (eq. 45 with x̃_r = 0, ũ_r = 0, IMPLEMENTATION_NOTES §4)
-// with Q̄ = blockdiag(Q, ..., Q, Q + P), R̄ = blockdiag(R, ..., R). All storage is allocated by the
-// constructor; `solve` does not allocate.
+// with Q̄ = blockdiag(Q, ..., Q, Q + P), R̄ = blockdiag(R, ..., R).
+//
+// N (states) and M (inputs) are compile-time sizes so the n×n and n×m blocks are fixed-size; the horizons
+// are run-time. All storage is allocated by the constructor; `solve` does not allocate.
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -24,31 +27,74 @@ struct MpcProblem {
   int Nu = 3;              ///< control horizon (moves), 1 ≤ Nu ≤ N2
 };
 
+template <int N, int M>
 class TimeVaryingMpc {
  public:
-  explicit TimeVaryingMpc(const MpcProblem& problem);
+  using StateMatrix = Eigen::Matrix<double, N, N>;
+  using InputMatrix = Eigen::Matrix<double, N, M>;
+  using State = Eigen::Matrix<double, N, 1>;
+  using Input = Eigen::Matrix<double, M, 1>;
 
-  int state_size() const { return n_; }
-  int input_size() const { return m_; }
+  explicit TimeVaryingMpc(const MpcProblem& p) : N2_(p.N2), Nu_(p.Nu) {
+    if (p.A.rows() != N || p.A.cols() != N || p.Q_diag.size() != N || p.R_diag.size() != M ||
+        p.P.rows() != N || p.P.cols() != N)
+      throw std::invalid_argument("TimeVaryingMpc: matrix sizes do not match the template sizes");
+    if (N2_ < 1 || Nu_ < 1 || Nu_ > N2_) throw std::invalid_argument("TimeVaryingMpc: need 1 <= Nu <= N2");
+    q_ = p.Q_diag;
+    r_ = p.R_diag;
+    terminal_ = StateMatrix(q_.asDiagonal()) + p.P;
+    A_pow_.assign(N2_ + 1, StateMatrix::Identity());
+    for (int i = 1; i <= N2_; ++i) A_pow_[i] = p.A * A_pow_[i - 1];
+    B_.assign(N2_, InputMatrix::Zero());
+    H_.setZero(N * N2_, M * Nu_);
+    QH_.setZero(N * N2_, M * Nu_);
+    hessian_.setZero(M * Nu_, M * Nu_);
+    free_.setZero(N * N2_);
+    gradient_.setZero(M * Nu_);
+    moves_.setZero(M * Nu_);
+    ldlt_ = Eigen::LDLT<Eigen::MatrixXd>(M * Nu_);
+  }
 
-  /// B(k+j), j = 0..N2−1 (n×m). Must be set for every j before `solve`.
-  void set_input_matrix(int j, const Eigen::Ref<const Eigen::MatrixXd>& B) { B_[j] = B; }
+  /// B(k+j), j = 0..N2−1. Must be set for every j before `solve`.
+  void set_input_matrix(int j, const InputMatrix& B) { B_[j] = B; }
 
-  /// Optimal move sequence for the current error x(k); returns the first move u(k|k) (size m).
-  const Eigen::VectorXd& solve(const Eigen::Ref<const Eigen::VectorXd>& x0);
+  /// Optimal move sequence for the current error x(k); returns the first move u(k|k).
+  Input solve(const State& x0) {
+    // H: block (i, j) = Σ_{l ≤ i, min(l, Nu−1) = j} A^{i−l} B(l), for the predicted step i+1.
+    H_.setZero();
+    for (int i = 0; i < N2_; ++i) {
+      for (int l = 0; l <= i; ++l) {
+        const int j = l < Nu_ - 1 ? l : Nu_ - 1;
+        H_.template block<N, M>(N * i, M * j) += A_pow_[i - l] * B_[l];
+      }
+      free_.template segment<N>(N * i) = A_pow_[i + 1] * x0;
+    }
+    for (int i = 0; i < N2_ - 1; ++i) QH_.middleRows(N * i, N) = q_.asDiagonal() * H_.middleRows(N * i, N);
+    QH_.middleRows(N * (N2_ - 1), N).noalias() = terminal_ * H_.middleRows(N * (N2_ - 1), N);
+    hessian_.noalias() = H_.transpose() * QH_;
+    for (int j = 0; j < Nu_; ++j)
+      for (int c = 0; c < M; ++c) hessian_(M * j + c, M * j + c) += r_[c];
+    gradient_.noalias() = QH_.transpose() * free_;
+    ldlt_.compute(hessian_);
+    moves_ = ldlt_.solve(gradient_);
+    moves_ *= -1.0;
+    return moves_.template head<M>();
+  }
 
-  /// The full optimal move sequence of the last solve (size m·Nu).
+  /// The full optimal move sequence of the last solve (size M·Nu).
   const Eigen::VectorXd& moves() const { return moves_; }
   /// The stacked prediction matrix H of the last solve.
   const Eigen::MatrixXd& prediction_matrix() const { return H_; }
 
  private:
-  MpcProblem p_;
-  int n_, m_;
-  std::vector<Eigen::MatrixXd> A_pow_;  ///< A^0 .. A^N2
-  std::vector<Eigen::MatrixXd> B_;      ///< B(k+j)
-  Eigen::MatrixXd H_, QH_, hessian_, terminal_;
-  Eigen::VectorXd free_, gradient_, moves_, first_;
+  int N2_, Nu_;
+  State q_;
+  Input r_;
+  StateMatrix terminal_;
+  std::vector<StateMatrix> A_pow_;  ///< A^0 .. A^N2
+  std::vector<InputMatrix> B_;      ///< B(k+j)
+  Eigen::MatrixXd H_, QH_, hessian_;
+  Eigen::VectorXd free_, gradient_, moves_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
 };
 

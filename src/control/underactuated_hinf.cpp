@@ -16,7 +16,9 @@ GeneralizedForce applied_forces_eq29(const PartitionedModel& pm, const VehicleSt
 }
 
 UnderactuatedHinf::UnderactuatedHinf(const VehicleParams& nominal, const InnerParams& params)
-    : nominal_(nominal), design_(analytic_hinf_design(params.weights)) {}
+    : nominal_(nominal), design_(analytic_hinf_design(params.weights)), t1_inverse_(design_.T1.inverse()),
+      p1_(design_.S1.transpose() + design_.T1), p2_(design_.S2.transpose() + design_.T2),
+      p3_(design_.S3.transpose() + design_.T3) {}
 
 InnerOutput UnderactuatedHinf::update(const VehicleState& s, const ActiveReference& r, double dt_s) {
   Vector4d q, q_dot;
@@ -28,8 +30,13 @@ InnerOutput UnderactuatedHinf::update(const VehicleState& s, const ActiveReferen
   const Vector4d error_rate = q_dot - r.q_dot;
 
   const PartitionedModel pm = partitioned_model(s, nominal_);
-  const HinfGains k = hinf_gains(design_, pm.I_aa, pm.C_aa);
-  out.q_ddot_c = r.q_ddot - k.K_D * error_rate - k.K_P * out.error - k.K_I * error_integral_;
+  const Vector4d& ei = error_integral_;
+  const Vector4d v1 = design_.T1 * error_rate + design_.T2 * out.error + design_.T3 * ei;
+  const Vector4d v2 = p1_ * error_rate + p2_ * out.error + p3_ * ei;
+  Vector4d w = pm.C_aa * v1 + design_.R_inverse * v2;
+  w[0] /= pm.I_aa(0, 0);  // I_aa is block-diagonal: scalar z block, M(η) for the angles
+  w.tail<3>() = pm.I_aa.bottomRightCorner<3, 3>().ldlt().solve(Vector3d(w.tail<3>()));
+  out.q_ddot_c = r.q_ddot - t1_inverse_ * (design_.T2 * error_rate + design_.T3 * out.error + w);
   out.gamma_a = applied_forces_eq29(pm, s, out.q_ddot_c);
   error_integral_ += dt_s * out.error;
   return out;

@@ -4,7 +4,11 @@
 //
 //  1. Error x_a = [q̇_a − q̇_a^d; q_a − q_a^d; ∫(q_a − q_a^d)dt] (eq. 13), ψ error wrapped to (−π, π].
 //  2. Control acceleration (eq. 27, error rate per IMPLEMENTATION_NOTES §2.1):
-//        q̈_c = q̈_a^d − K_D (q̇_a − q̇_a^d) − K_P q̃_a − K_I ∫q̃_a dt,   gains at the current state.
+//        q̈_c = q̈_a^d − K_D (q̇_a − q̇_a^d) − K_P q̃_a − K_I ∫q̃_a dt,   gains at the current state,
+//     evaluated without forming the gain matrices: with v1 = T1 ė + T2 e + T3 ∫e and
+//     v2 = (S1ᵀ+T1) ė + (S2ᵀ+T2) e + (S3ᵀ+T3) ∫e,
+//        q̈_c = q̈_a^d − T1⁻¹ [T2 ė + T3 e + I_aa⁻¹ (C_aa v1 + R⁻¹ v2)]
+//     (the same expression regrouped; a test checks it against the gains of hinf_gains()).
 //  3. Applied forces (eq. 29, general partitioned form):
 //        Γ_a = (I_aa − I_ap I_pp⁻¹ I_pa) q̈_c + b_a − I_ap I_pp⁻¹ b_p
 //     which equals U1 = m (z̈_c + g)/(cφ cθ), τ_η = M(η) η̈_c + C(η, η̇) η̇ (IMPLEMENTATION_NOTES §2.4).
@@ -51,6 +55,7 @@ class UnderactuatedHinf {
  private:
   VehicleParams nominal_;
   HinfDesign design_;
+  Matrix4d t1_inverse_, p1_, p2_, p3_;  ///< T1⁻¹ and S_iᵀ + T_i, fixed by the design
   Vector4d error_integral_ = Vector4d::Zero();
 };
 

@@ -101,7 +101,7 @@ MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
 
 XyMpc::XyMpc(const VehicleParams& nominal, const OuterParams& params)
     : nominal_(nominal), params_(params), terminal_(make_problem(nominal, params).P),
-      mpc_(make_problem(nominal, params)), B_(Eigen::MatrixXd::Zero(6, 2)) {}
+      mpc_(make_problem(nominal, params)), B_(Eigen::Matrix<double, 6, 2>::Zero()) {}
 
 OuterOutput XyMpc::update(const VehicleState& s, double t, const Reference& reference) {
   const ReferenceSample r = reference.sample(t);

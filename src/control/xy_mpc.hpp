@@ -64,8 +64,8 @@ class XyMpc {
   VehicleParams nominal_;
   OuterParams params_;
   Eigen::MatrixXd terminal_;
-  TimeVaryingMpc mpc_;
-  Eigen::MatrixXd B_;
+  TimeVaryingMpc<6, 2> mpc_;
+  Eigen::Matrix<double, 6, 2> B_;
   Eigen::Matrix<double, 6, 1> error_;
   Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
 };

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -23,17 +24,19 @@ const std::string& trajectory_csv_header() {
 
 void write_trajectory_csv(std::ostream& os, const SimResult& sim, long every) {
   os << trajectory_csv_header() << '\n';
+  // std::to_chars (shortest round-trip algorithms, no locale) is several times faster than printf.
   char buf[64];
   auto put = [&](double v) {
-    const int n = std::snprintf(buf, sizeof buf, ",%.9g", v);
-    os.write(buf, n);
+    buf[0] = ',';
+    const auto res = std::to_chars(buf + 1, buf + sizeof buf, v, std::chars_format::general, 9);
+    os.write(buf, res.ptr - buf);
   };
   const std::size_t n = sim.record.size();
   for (std::size_t i = 0; i < n; ++i) {
     if (i % static_cast<std::size_t>(every) != 0 && i + 1 != n) continue;
     const Sample& s = sim.record[i];
-    const int len = std::snprintf(buf, sizeof buf, "%.6f", s.t);
-    os.write(buf, len);
+    const auto res = std::to_chars(buf, buf + sizeof buf, s.t, std::chars_format::fixed, 6);
+    os.write(buf, res.ptr - buf);
     for (int k = 0; k < 3; ++k) put(s.state.position_m[k]);
     for (int k = 0; k < 3; ++k) put(s.state.euler_rad[k]);
     for (int k = 0; k < 3; ++k) put(s.state.velocity_mps[k]);
@@ -123,9 +126,9 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
   fs::rename(tmp, path);
 }
 
-void write_run_files(const fs::path& dir, const RunOutput& run) {
+void write_run_files(const fs::path& dir, const RunOutput& run, bool with_log) {
   const long every = std::max(1L, std::lround(1.0 / (run.scenario.log_rate_hz * run.scenario.sim_dt_s)));
-  {
+  if (with_log) {
     std::ofstream f(dir / "trajectory.csv", std::ios::binary);
     std::vector<char> buffer(1 << 20);
     f.rdbuf()->pubsetbuf(buffer.data(), static_cast<std::streamsize>(buffer.size()));
@@ -137,9 +140,9 @@ void write_run_files(const fs::path& dir, const RunOutput& run) {
   write_file_atomic(dir / "scenario.yaml", scenario_to_yaml(run.scenario));
 }
 
-void write_run_directory(const fs::path& dir, const RunOutput& run) {
+void write_run_directory(const fs::path& dir, const RunOutput& run, bool with_log) {
   AtomicDirectory out(dir);
-  write_run_files(out.staging(), run);
+  write_run_files(out.staging(), run, with_log);
   out.commit();
 }
 

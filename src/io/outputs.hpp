@@ -41,10 +41,11 @@ class AtomicDirectory {
 /// Writes a file in full (temp file + rename). Throws std::runtime_error on I/O failure.
 void write_file_atomic(const std::filesystem::path& path, const std::string& content);
 
-/// trajectory.csv, metrics.json and scenario.yaml of one run into `dir` (atomically).
-void write_run_directory(const std::filesystem::path& dir, const RunOutput& run);
+/// trajectory.csv (unless `with_log` is false), metrics.json and scenario.yaml of one run into `dir`
+/// (atomically).
+void write_run_directory(const std::filesystem::path& dir, const RunOutput& run, bool with_log = true);
 
-/// Writes the same three files into an existing directory (used inside a larger atomic directory).
-void write_run_files(const std::filesystem::path& dir, const RunOutput& run);
+/// Writes the same files into an existing directory (used inside a larger atomic directory).
+void write_run_files(const std::filesystem::path& dir, const RunOutput& run, bool with_log = true);
 
 }  // namespace quadtrack

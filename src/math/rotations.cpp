@@ -5,10 +5,20 @@
 
 namespace quadtrack {
 
-Matrix3d rotation_body_to_inertial(const Vector3d& e) {
-  const double cf = std::cos(e.x()), sf = std::sin(e.x());
-  const double ct = std::cos(e.y()), st = std::sin(e.y());
-  const double cp = std::cos(e.z()), sp = std::sin(e.z());
+EulerTrig::EulerTrig(const Vector3d& e)
+    : cf(std::cos(e.x())), sf(std::sin(e.x())), ct(std::cos(e.y())), st(std::sin(e.y())), cp(std::cos(e.z())),
+      sp(std::sin(e.z())) {}
+
+Matrix3d rotation_body_to_inertial(const Vector3d& e) { return rotation_body_to_inertial(EulerTrig(e)); }
+Matrix3d euler_rate_to_body_rate(const Vector3d& e) { return euler_rate_to_body_rate(EulerTrig(e)); }
+Matrix3d body_rate_to_euler_rate(const Vector3d& e) { return body_rate_to_euler_rate(EulerTrig(e)); }
+
+Vector3d thrust_direction(const EulerTrig& t) {
+  return Vector3d(t.cp * t.st * t.cf + t.sp * t.sf, t.sp * t.st * t.cf - t.cp * t.sf, t.ct * t.cf);
+}
+
+Matrix3d rotation_body_to_inertial(const EulerTrig& t) {
+  const double cf = t.cf, sf = t.sf, ct = t.ct, st = t.st, cp = t.cp, sp = t.sp;
   Matrix3d r;
   r << cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,  //
       sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,   //
@@ -16,9 +26,8 @@ Matrix3d rotation_body_to_inertial(const Vector3d& e) {
   return r;
 }
 
-Matrix3d euler_rate_to_body_rate(const Vector3d& e) {
-  const double cf = std::cos(e.x()), sf = std::sin(e.x());
-  const double ct = std::cos(e.y()), st = std::sin(e.y());
+Matrix3d euler_rate_to_body_rate(const EulerTrig& t) {
+  const double cf = t.cf, sf = t.sf, ct = t.ct, st = t.st;
   Matrix3d w;
   w << 1.0, 0.0, -st,  //
       0.0, cf, sf * ct,  //
@@ -26,9 +35,8 @@ Matrix3d euler_rate_to_body_rate(const Vector3d& e) {
   return w;
 }
 
-Matrix3d body_rate_to_euler_rate(const Vector3d& e) {
-  const double cf = std::cos(e.x()), sf = std::sin(e.x());
-  const double ct = std::cos(e.y()), tt = std::tan(e.y());
+Matrix3d body_rate_to_euler_rate(const EulerTrig& t) {
+  const double cf = t.cf, sf = t.sf, ct = t.ct, tt = t.st / t.ct;
   Matrix3d wi;
   wi << 1.0, sf * tt, cf * tt,  //
       0.0, cf, -sf,             //

@@ -12,6 +12,13 @@ namespace quadtrack {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
+/// The sines and cosines of η, computed once and shared by the functions below (the hot loop evaluates
+/// R, W, W⁻¹, M and C at the same η).
+struct EulerTrig {
+  double cf, sf, ct, st, cp, sp;
+  explicit EulerTrig(const Vector3d& euler_rad);
+};
+
 /// R_IB of eq. 1 (body → inertial), from η = [φ θ ψ] [rad].
 Matrix3d rotation_body_to_inertial(const Vector3d& euler_rad);
 
@@ -23,6 +30,12 @@ Matrix3d body_rate_to_euler_rate(const Vector3d& euler_rad);
 
 /// Ẇ = dW/dt along η̇.
 Matrix3d euler_rate_to_body_rate_dot(const Vector3d& euler_rad, const Vector3d& euler_rate_radps);
+
+Matrix3d rotation_body_to_inertial(const EulerTrig& t);
+Matrix3d euler_rate_to_body_rate(const EulerTrig& t);
+Matrix3d body_rate_to_euler_rate(const EulerTrig& t);
+/// Third column of R_IB: the thrust direction in the inertial frame.
+Vector3d thrust_direction(const EulerTrig& t);
 
 /// [v]× such that skew(a)·b = a × b.
 Matrix3d skew(const Vector3d& v);

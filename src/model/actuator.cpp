@@ -55,6 +55,10 @@ Actuator::Actuator(const ActuatorParams& params, double arm_length_m) : params_(
 }
 
 ActuatorCommand Actuator::command(const GeneralizedForce& gamma, const Vector3d& euler) const {
+  return command_given_w(gamma, euler_rate_to_body_rate(euler));
+}
+
+ActuatorCommand Actuator::command_given_w(const GeneralizedForce& gamma, const Matrix3d& w) const {
   ActuatorCommand out;
   GeneralizedForce g = gamma;
   for (int i = 0; i < 4; ++i) {
@@ -64,7 +68,6 @@ ActuatorCommand Actuator::command(const GeneralizedForce& gamma, const Vector3d&
     }
   }
   // τ_B = W⁻ᵀ τ_η (IMPLEMENTATION_NOTES §1).
-  const Matrix3d w = euler_rate_to_body_rate(euler);
   if (params_.mode == ActuatorMode::wrench) {
     out.thrust_n = std::clamp(g[0], params_.thrust_min_n, params_.thrust_max_n);
     out.saturated |= out.thrust_n != g[0];

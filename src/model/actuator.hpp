@@ -54,6 +54,8 @@ class Actuator {
   /// Γ_a command (generalised) at attitude η → what is applied. Non-finite entries are replaced by
   /// the hover-neutral value 0 torque / thrust_min and flagged as saturated.
   ActuatorCommand command(const GeneralizedForce& gamma_cmd, const Vector3d& euler_rad) const;
+  /// The same with W(η) already computed.
+  ActuatorCommand command_given_w(const GeneralizedForce& gamma_cmd, const Matrix3d& euler_rate_to_body_rate) const;
 
   /// [U1; τ_B] produced by rotor thrusts f (rotors mode).
   Vector4d wrench_from_rotors(const Vector4d& rotor_thrust_n) const { return allocation_ * rotor_thrust_n; }

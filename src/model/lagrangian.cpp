@@ -6,15 +6,20 @@
 
 namespace quadtrack {
 
-Matrix3d inertia_matrix(const Vector3d& e, const Vector3d& J) {
-  const Matrix3d w = euler_rate_to_body_rate(e);
+Matrix3d inertia_matrix(const Vector3d& e, const Vector3d& J) { return inertia_matrix(EulerTrig(e), J); }
+
+Matrix3d inertia_matrix(const EulerTrig& t, const Vector3d& J) {
+  const Matrix3d w = euler_rate_to_body_rate(t);
   return w.transpose() * J.asDiagonal() * w;
 }
 
 Matrix3d coriolis_matrix(const Vector3d& e, const Vector3d& ed, const Vector3d& J) {
+  return coriolis_matrix(EulerTrig(e), ed, J);
+}
+
+Matrix3d coriolis_matrix(const EulerTrig& t, const Vector3d& ed, const Vector3d& J) {
   const double Ixx = J.x(), Iyy = J.y(), Izz = J.z();
-  const double cf = std::cos(e.x()), sf = std::sin(e.x());
-  const double ct = std::cos(e.y()), st = std::sin(e.y());
+  const double cf = t.cf, sf = t.sf, ct = t.ct, st = t.st;
   const double fd = ed.x(), td = ed.y(), pd = ed.z();
   const double cf2 = cf * cf, sf2 = sf * sf, ct2 = ct * ct;
   Matrix3d c;
@@ -46,9 +51,9 @@ Vector3d rotational_acceleration(const Vector3d& e, const Vector3d& ed, const Ve
 }
 
 PartitionedModel partitioned_model(const VehicleState& s, const VehicleParams& p) {
-  const Vector3d& e = s.euler_rad;
+  const EulerTrig trig(s.euler_rad);
   const double m = p.mass_kg, g = p.gravity_mps2;
-  const Matrix3d r = rotation_body_to_inertial(e);
+  const Matrix3d r = rotation_body_to_inertial(trig);
   // Rows of eq. 10 are R_IBᵀ·(m ξ̈ + m g e3) = [0, 0, U1] stacked on eq. 7: the passive rows are body x
   // and y, the first active row is body z.
   PartitionedModel pm;
@@ -62,12 +67,12 @@ PartitionedModel partitioned_model(const VehicleState& s, const VehicleParams& p
   pm.I_ap(0, 1) = m * r(1, 2);
   pm.I_aa.setZero();
   pm.I_aa(0, 0) = m * r(2, 2);
-  pm.I_aa.bottomRightCorner<3, 3>() = inertia_matrix(e, p.inertia_kgm2);
+  pm.I_aa.bottomRightCorner<3, 3>() = inertia_matrix(trig, p.inertia_kgm2);
   pm.C_pp.setZero();
   pm.C_pa.setZero();
   pm.C_ap.setZero();
   pm.C_aa.setZero();
-  pm.C_aa.bottomRightCorner<3, 3>() = coriolis_matrix(e, s.euler_rate_radps, p.inertia_kgm2);
+  pm.C_aa.bottomRightCorner<3, 3>() = coriolis_matrix(trig, s.euler_rate_radps, p.inertia_kgm2);
   pm.G_p << m * g * r(2, 0), m * g * r(2, 1);
   pm.G_a << m * g * r(2, 2), 0.0, 0.0, 0.0;
   return pm;

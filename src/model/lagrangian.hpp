@@ -5,6 +5,7 @@
 // J = diag(Ixx, Iyy, Izz). All functions are pure and allocation-free.
 #include <Eigen/Dense>
 
+#include "math/rotations.hpp"
 #include "model/vehicle.hpp"
 
 namespace quadtrack {
@@ -22,6 +23,9 @@ Matrix3d inertia_matrix(const Vector3d& euler_rad, const Vector3d& inertia_diag_
 /// by a(η)·S(η̇) with S(η̇)·η̇ = 0 (IMPLEMENTATION_NOTES §1): same C·η̇, and Ṁ − 2C skew-symmetric.
 Matrix3d coriolis_matrix(const Vector3d& euler_rad, const Vector3d& euler_rate_radps,
                          const Vector3d& inertia_diag_kgm2);
+
+Matrix3d inertia_matrix(const EulerTrig& t, const Vector3d& inertia_diag_kgm2);
+Matrix3d coriolis_matrix(const EulerTrig& t, const Vector3d& euler_rate_radps, const Vector3d& inertia_diag_kgm2);
 
 /// Translational model, eq. 8: ξ̈ = (R_IB e3 U1 + A)/m − g e3, A = [A_x A_y A_z] inertial forces [N].
 Vector3d translational_acceleration(const Vector3d& euler_rad, double thrust_n, const Vector3d& force_n,

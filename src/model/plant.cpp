@@ -72,14 +72,14 @@ PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorComma
   const Vector3d eta = x.segment<3>(6);
   const Vector3d w = x.segment<3>(9);
   const Vector4d wrench = applied_body_wrench(x, u);
-  const Matrix3d r = rotation_body_to_inertial(eta);
+  const EulerTrig trig(eta);
   const Matrix3d& J = params_.inertia_kgm2;
 
   PlantVector dx;
   dx.segment<3>(0) = x.segment<3>(3);
-  dx.segment<3>(3) = (r.col(2) * wrench[0] + d.head<3>()) / params_.mass_kg -
+  dx.segment<3>(3) = (thrust_direction(trig) * wrench[0] + d.head<3>()) / params_.mass_kg -
                      Vector3d(0.0, 0.0, params_.gravity_mps2);
-  dx.segment<3>(6) = body_rate_to_euler_rate(eta) * w;
+  dx.segment<3>(6) = body_rate_to_euler_rate(trig) * w;
   dx.segment<3>(9) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));
   if (params_.actuator.mode == ActuatorMode::rotors && params_.actuator.motor_time_constant_s > 0) {
     dx.segment<4>(12) = (u.rotor_thrust_cmd_n - x.segment<4>(12)) / params_.actuator.motor_time_constant_s;

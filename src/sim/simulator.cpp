@@ -45,9 +45,10 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
   for (long k = 0; k <= steps; ++k) {
     const double t = k * config.dt_s;
     const VehicleState s = QuadrotorPlant::observe(x);
+    const Matrix3d w = euler_rate_to_body_rate(s.euler_rad);
     if (k % control_every == 0) {
       out = controller.update(s, t);
-      act = plant.actuator().command(out.command, s.euler_rad);
+      act = plant.actuator().command_given_w(out.command, w);
       if (k == 0 && rotors) x.segment<4>(12) = act.rotor_thrust_cmd_n;  // motors spun up at t = 0
     }
     Sample row;
@@ -58,7 +59,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     row.command = out.command;
     const Vector4d body = plant.applied_body_wrench(x, act);
     row.applied[0] = body[0];
-    row.applied.tail<3>() = euler_rate_to_body_rate(s.euler_rad).transpose() * body.tail<3>();
+    row.applied.tail<3>() = w.transpose() * body.tail<3>();
     row.disturbance = disturbance_at(disturbances, t);
     row.rotor_thrust_n = rotors ? (plant.params().actuator.motor_time_constant_s > 0
                                        ? Vector4d(x.segment<4>(12))

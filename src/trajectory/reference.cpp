@@ -24,17 +24,30 @@ ReferenceSample constant_yaw(double yaw) {
   return r;
 }
 
-// d^k/dt^k cos(ωt + φ) = ω^k cos(ωt + φ + kπ/2), and likewise for sin.
+// d^k/dt^k cos(ωt + φ) = ω^k cos(ωt + φ + kπ/2), and likewise for sin. Given (cos a, sin a), returns
+// (cos(a + kπ/2), sin(a + kπ/2)) exactly, without more trigonometry.
+Eigen::Vector2d rotate_quarter(double c, double s, int k) {
+  switch (k % 4) {
+    case 0: return {c, s};
+    case 1: return {-s, c};
+    case 2: return {-c, -s};
+    default: return {s, -c};
+  }
+}
+
 class Helix final : public Reference {
  public:
   explicit Helix(const ReferenceParams& p) : p_(p) {}
   ReferenceSample sample(double t) const override {
     ReferenceSample r = constant_yaw(p_.yaw_rad);
     const double a = p_.angular_rate_radps * t + p_.phase_rad;
+    const double c = std::cos(a), s = std::sin(a);
+    double wk = p_.radius_m;
     for (int k = 0; k < 5; ++k) {
-      const double wk = std::pow(p_.angular_rate_radps, k);
-      r.position[k].x() = p_.radius_m * wk * std::cos(a + k * kHalfPi);
-      r.position[k].y() = p_.radius_m * wk * std::sin(a + k * kHalfPi);
+      const Eigen::Vector2d cs = rotate_quarter(c, s, k);
+      r.position[k].x() = wk * cs[0];
+      r.position[k].y() = wk * cs[1];
+      wk *= p_.angular_rate_radps;
     }
     r.position[0].x() += p_.center_m.x();
     r.position[0].y() += p_.center_m.y();
@@ -53,11 +66,14 @@ class Circle3d final : public Reference {
   ReferenceSample sample(double t) const override {
     ReferenceSample r = constant_yaw(p_.yaw_rad);
     const double w = p_.angular_rate_radps, a = w * t;
+    const double c = std::cos(a), s = std::sin(a);
+    double wk = 1.0;
     for (int k = 0; k < 5; ++k) {
-      const double wk = std::pow(w, k);
-      r.position[k].x() = p_.radius_m * wk * std::cos(a + k * kHalfPi);
-      r.position[k].y() = p_.radius_m * wk * std::sin(a + k * kHalfPi);
-      r.position[k].z() = -p_.z_amplitude_m * wk * std::cos(a + k * kHalfPi);
+      const Eigen::Vector2d cs = rotate_quarter(c, s, k);
+      r.position[k].x() = p_.radius_m * wk * cs[0];
+      r.position[k].y() = p_.radius_m * wk * cs[1];
+      r.position[k].z() = -p_.z_amplitude_m * wk * cs[0];
+      wk *= w;
     }
     r.position[0] += Vector3d(p_.center_m.x(), p_.center_m.y(), p_.z0_m);
     return r;

@@ -1,0 +1,158 @@
+// Benchmarks of the hot kernels and of whole runs. Each benchmark states, as the counter `flop`, an
+// estimate of the floating-point operations of one iteration (counted from the code; see
+// docs/PERFORMANCE.md for the breakdown), so a median can be set against what the core could do.
+#include <benchmark/benchmark.h>
+
+#include "control/cascade.hpp"
+#include "io/build.hpp"
+#include "io/scenario_loader.hpp"
+#include "model/plant.hpp"
+#include "sim/simulator.hpp"
+
+namespace qt = quadtrack;
+
+namespace {
+
+const qt::Scenario& helix() {
+  static const qt::Scenario s = qt::load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/paper_helix.yaml");
+  return s;
+}
+
+qt::VehicleState flying_state() {
+  qt::VehicleState s;
+  s.position_m = {0.4, 0.2, 1.6};
+  s.velocity_mps = {-0.1, 0.2, 0.1};
+  s.euler_rad = {0.05, -0.04, 1.0};
+  s.euler_rate_radps = {0.1, -0.2, 0.05};
+  return s;
+}
+
+void BM_InnerUpdate(benchmark::State& st) {
+  qt::UnderactuatedHinf inner(helix().vehicle, helix().inner);
+  const qt::VehicleState s = flying_state();
+  qt::ActiveReference r;
+  r.q << 1.5, 0.04, -0.03, 1.047;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(inner.update(s, r, 1e-3));
+  }
+  st.counters["flop"] = 900;  // + 6 sin/cos; breakdown in docs/PERFORMANCE.md
+}
+BENCHMARK(BM_InnerUpdate);
+
+void BM_MpcStep(benchmark::State& st) {
+  const auto ref = qt::make_reference(helix().reference);
+  qt::XyMpc mpc(helix().vehicle, helix().outer);
+  const qt::VehicleState s = flying_state();
+  double t = 3.0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(mpc.update(s, t, *ref));
+    t += 0.1;
+  }
+  st.counters["flop"] = 7300;  // dense count, zeros included; + 12 sin/cos for the 6 reference samples
+}
+BENCHMARK(BM_MpcStep);
+
+void BM_PlantDerivative(benchmark::State& st) {
+  const qt::QuadrotorPlant plant(helix().plant_params());
+  const qt::PlantVector x = qt::QuadrotorPlant::from_state(flying_state(), qt::Vector4d::Zero());
+  qt::ActuatorCommand u;
+  u.thrust_n = 10.0;
+  u.torque_body_nm = {0.01, -0.02, 0.005};
+  const qt::Vector6d d = qt::Vector6d::Constant(0.1);
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(plant.derivative(x, u, d));
+  }
+  st.counters["flop"] = 100;  // + 6 sin/cos
+}
+BENCHMARK(BM_PlantDerivative);
+
+void BM_Rk4Step(benchmark::State& st) {
+  const qt::QuadrotorPlant plant(helix().plant_params());
+  qt::PlantVector x = qt::QuadrotorPlant::from_state(flying_state(), qt::Vector4d::Zero());
+  qt::ActuatorCommand u;
+  u.thrust_n = plant.params().mass_kg * 9.81;
+  const std::vector<qt::Disturbance>& dist = helix().disturbances;
+  double t = 0;
+  for (auto _ : st) {
+    auto f = [&](double tau, const qt::PlantVector& xs) { return plant.derivative(xs, u, qt::disturbance_at(dist, tau)); };
+    x = qt::rk4_step(f, t, x, 1e-3);
+    benchmark::DoNotOptimize(x);
+    t += 1e-3;
+  }
+  st.counters["flop"] = 800;  // 4 derivatives, 4 disturbance sums, the RK4 combination; + 24 sin/cos
+}
+BENCHMARK(BM_Rk4Step);
+
+// Whole closed-loop steps (plant RK4 + inner loop + MPC every 100th step + recording), from a 5 s run.
+void BM_ClosedLoopStep(benchmark::State& st) {
+  const qt::Scenario& s = helix();
+  const auto ref = qt::make_reference(s.reference);
+  const auto ctl = qt::make_controller(s, *ref);
+  const qt::QuadrotorPlant plant(s.plant_params());
+  qt::SimConfig c = s.sim_config();
+  c.duration_s = 5.0;
+  long steps = 0;
+  for (auto _ : st) {
+    const qt::SimResult r = qt::simulate(plant, *ctl, *ref, s.disturbances, s.initial_state, c);
+    steps += static_cast<long>(r.record.size());
+    benchmark::DoNotOptimize(r.record.back().state.position_m);
+  }
+  st.SetItemsProcessed(steps);
+  st.counters["ns_per_step"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate |
+                                                                                   benchmark::Counter::kInvert);
+  st.counters["flop"] = 1900;  // per step: inner + RK4 + MPC/100 + observe/actuator/record; + ~40 sin/cos
+}
+BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMillisecond);
+
+// One 40 s paper-helix run as `quadtrack run` does it (build, simulate, metrics), without file output.
+void BM_PaperHelixRun(benchmark::State& st) {
+  for (auto _ : st) {
+    const qt::RunOutput r = qt::run_scenario(helix(), true);
+    benchmark::DoNotOptimize(r.metrics.ise[0]);
+  }
+}
+BENCHMARK(BM_PaperHelixRun)->Unit(benchmark::kMillisecond);
+
+// Sweep throughput: independent 10 s runs on 1 or 2 threads, metrics only (a campaign's inner loop).
+void BM_SweepThroughput(benchmark::State& st) {
+  const int threads = static_cast<int>(st.range(0));
+  qt::Scenario s = helix();
+  s.duration_s = 10.0;
+  std::vector<qt::Scenario> batch;
+  for (int k = 0; k < 16; ++k) {
+    qt::Scenario v = s;
+    v.plant.mass_scale = 0.6 + 0.05 * k;
+    batch.push_back(v);
+  }
+  long runs = 0;
+  for (auto _ : st) {
+    const std::vector<qt::RunOutput> r = qt::run_scenarios(batch, threads, false);
+    runs += static_cast<long>(r.size());
+    benchmark::DoNotOptimize(r.back().metrics.ise[0]);
+  }
+  st.SetItemsProcessed(runs);
+}
+BENCHMARK(BM_SweepThroughput)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The campaign target, measured rather than extrapolated: 10,000 runs of 10 s on 2 threads.
+void BM_Sweep10000Runs(benchmark::State& st) {
+  qt::Scenario s = helix();
+  s.duration_s = 10.0;
+  std::vector<qt::Scenario> batch;
+  for (int k = 0; k < 10000; ++k) {
+    qt::Scenario v = s;
+    v.plant.mass_scale = 0.6 + 0.8 * (k % 100) / 99.0;
+    v.plant.inertia_scale = qt::Vector3d::Constant(0.6 + 0.8 * (k / 100) / 99.0);
+    batch.push_back(v);
+  }
+  for (auto _ : st) {
+    const std::vector<qt::RunOutput> r = qt::run_scenarios(batch, 2, false);
+    benchmark::DoNotOptimize(r.back().metrics.ise[0]);
+  }
+  st.SetItemsProcessed(static_cast<long>(batch.size()) * st.iterations());
+}
+BENCHMARK(BM_Sweep10000Runs)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Runs the benchmark suite (Release build) and the CLI timing of `quadtrack reproduce --no-figures`,
+# then writes docs/PERFORMANCE.md from the measurements. Not part of the tests. About two minutes.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+mkdir -p results/bench
+build/bin/quadtrack_bench --benchmark_repetitions=7 --benchmark_report_aggregates_only=false \
+  --benchmark_filter='^BM_(Inner|Mpc|Plant|Rk4|ClosedLoop|PaperHelix|SweepThroughput)' \
+  --benchmark_out=results/bench/kernels.json --benchmark_out_format=json
+build/bin/quadtrack_bench --benchmark_filter='^BM_Sweep10000Runs' \
+  --benchmark_out=results/bench/sweep10k.json --benchmark_out_format=json
+# Whole-command timing: 7 runs of reproduce without figures, and of one `run` of the paper helix.
+python3 - <<'PY'
+import json, subprocess, time
+def timed(cmd, n=7):
+    out = []
+    for _ in range(n):
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        out.append(time.perf_counter() - t)
+    return out
+json.dump({
+    "reproduce_no_figures_s": timed(["build/bin/quadtrack", "reproduce", "--no-figures", "--out", "results/bench/reproduce"]),
+    "run_paper_helix_s": timed(["build/bin/quadtrack", "run", "scenarios/paper_helix.yaml", "--out", "results/bench/run"]),
+    "run_paper_helix_no_log_s": timed(["build/bin/quadtrack", "run", "scenarios/paper_helix.yaml", "--no-log", "--out", "results/bench/run_nolog"]),
+}, open("results/bench/cli.json", "w"), indent=2)
+PY
+python3 tools/perf_report.py results/bench/kernels.json results/bench/sweep10k.json results/bench/cli.json > docs/PERFORMANCE.md
+echo "wrote docs/PERFORMANCE.md"
