@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job: set up, build, and reproduce the paper's experiments. Writes results/ (runs, figures,
-# RESULTS.md) and refreshes docs/RESULTS.md and docs/figures/.
+# RESULTS.md) and refreshes docs/RESULTS.md and docs/figures/; then measures the H∞ loop's L2 gain
+# (results/l2gain/, docs/HINF.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 build/bin/quadtrack reproduce --out results --docs docs "$@"
+build/bin/quadtrack l2gain scenarios/paper_helix.yaml --out results/l2gain --docs docs

@@ -1,6 +1,6 @@
 # One target per layer; dependencies point one way:
 #   math <- model <- {trajectory, control} <- sim <- {metrics, io} <- app
-add_library(qt_math math/rotations.cpp math/dare.cpp)
+add_library(qt_math math/rotations.cpp math/dare.cpp math/care.cpp)
 target_include_directories(qt_math PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(qt_math PUBLIC Eigen3::Eigen)
 
@@ -12,12 +12,12 @@ add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp
                           trajectory/virtual_vehicle.cpp)
 target_link_libraries(qt_trajectory PUBLIC qt_model)
 
-add_library(qt_control control/hinf_gains.cpp control/underactuated_hinf.cpp
+add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control/underactuated_hinf.cpp
                        control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
                        control/baseline.cpp)
 target_link_libraries(qt_control PUBLIC qt_model qt_trajectory)
 
-add_library(qt_sim sim/simulator.cpp)
+add_library(qt_sim sim/simulator.cpp sim/l2gain.cpp)
 target_link_libraries(qt_sim PUBLIC qt_control)
 
 add_library(qt_metrics metrics/metrics.cpp)

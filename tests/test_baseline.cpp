@@ -21,7 +21,7 @@ TEST(Baseline, AttitudeLawIsTheFullyActuatedFormula) {
   const VehicleParams p;
   const HinfWeights w;
   for (int i = 0; i < 200; ++i) {
-    FullyActuatedHinf law(p, w);
+    FullyActuatedHinf law(p, InnerParams{});
     const VehicleState s = test::random_state();
     const Vector3d ed = test::random_euler() * 0.5, edd = test::random_vector(-1, 1), eddd = test::random_vector(-5, 5);
     const Vector3d tau = law.update(s, ed, edd, eddd, 1e-3);
@@ -45,7 +45,7 @@ TEST(Baseline, AttitudeLawEqualsTheUnderactuatedTorqueRows) {
   // IMPLEMENTATION_NOTES §6: the torque rows of eq. 29 are the fully actuated law with the same gains,
   // step after step (integrals included). This is why the φ, θ, ψ ISE ratios of Table 2 stay near 1.
   const VehicleParams p;
-  FullyActuatedHinf fa(p, HinfWeights{});
+  FullyActuatedHinf fa(p, InnerParams{});
   UnderactuatedHinf ua(p, InnerParams{});
   for (int i = 0; i < 200; ++i) {
     const VehicleState s = test::random_state();

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <ostream>
 
 #include <nlohmann/json.hpp>
 
@@ -47,7 +48,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "l2gain"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;
@@ -155,6 +156,73 @@ TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
   EXPECT_NE(md.find("Against the paper's text"), std::string::npos);
   EXPECT_NE(md.find("### Table 2"), std::string::npos);
   EXPECT_EQ(md.find("_Figures were not drawn"), std::string::npos);
+  fs::remove_all(out);
+  fs::remove_all(docs);
+}
+
+TEST(Cli, GainsPrintsTheHoverTableOfImplementationNotes3) {
+  const Result r = run("gains " + kScenarios + "paper_helix.yaml --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_NEAR(j["channels"]["phi"]["K_D"].get<double>(), 144.0, 0.05);
+  EXPECT_NEAR(j["channels"]["phi"]["K_P"].get<double>(), 3741.5, 0.05);
+  EXPECT_NEAR(j["channels"]["psi"]["K_I"].get<double>(), 4761.9, 0.05);
+  EXPECT_NEAR(j["channels"]["z"]["K_P"].get<double>(), 109.7, 0.05);
+  EXPECT_NEAR(j["channels"]["z"]["poles"][2][0].get<double>(), -0.60, 0.005);
+  EXPECT_EQ(j["T"].size(), 4u);
+  EXPECT_EQ(j["T"][0].size(), 12u);
+  EXPECT_EQ(j["gamma"].get<double>(), 3.0);
+  EXPECT_EQ(j["theorem"], "all conditions of the Theorem hold");
+  // The ω3 = 0 ablation runs but is reported as outside the Theorem.
+  const nlohmann::json a = nlohmann::json::parse(run("gains " + kScenarios + "paper_helix_no_integral.yaml --json").output);
+  EXPECT_NE(a["theorem"].get<std::string>().find("outside the Theorem"), std::string::npos);
+  EXPECT_EQ(a["channels"]["phi"]["K_I"].get<double>(), 0.0);
+}
+
+TEST(Cli, GeneralWeightsInAScenarioAreSynthesisedOrRejected) {
+  const fs::path dir = scratch("weights");
+  fs::create_directories(dir);
+  auto matrix = [](int rows, int cols, auto entry) {
+    std::ostringstream os;
+    os << "[";
+    for (int i = 0; i < rows; ++i) {
+      os << (i ? ", [" : "[");
+      for (int j = 0; j < cols; ++j) os << (j ? ", " : "") << entry(i, j);
+      os << "]";
+    }
+    return os.str() + "]";
+  };
+  // The eq. 28 weights written out in general form must give the paper's gains.
+  const std::string Q = matrix(12, 12, [](int i, int j) { return i != j ? 0.0 : i < 4 ? 0.01 : i < 8 ? 9.0 : 81.0; });
+  const std::string S = matrix(12, 4, [](int, int) { return 0.0; });
+  const std::string R = matrix(4, 4, [](int i, int j) { return i == j ? 2.25 : 0.0; });
+  std::ofstream(dir / "w.yaml") << "name: w\nreference: {type: hover}\ncontroller:\n  inner:\n    weights: {Q: " << Q
+                                << ", S: " << S << ", R: " << R << ", gamma: 3}\n";
+  const Result r = run("gains " + (dir / "w.yaml").string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NEAR(nlohmann::json::parse(r.output)["channels"]["phi"]["K_P"].get<double>(), 3741.5, 0.05);
+  EXPECT_EQ(run("run " + (dir / "w.yaml").string() + " --out " + (dir / "out").string() + " --set duration_s=1").code, 0);
+  // γ below √σmax(R): rejected at load with the key and the failed condition.
+  std::ofstream(dir / "bad.yaml") << "name: w\nreference: {type: hover}\ncontroller:\n  inner:\n    weights: {Q: " << Q
+                                  << ", S: " << S << ", R: " << R << ", gamma: 1.2}\n";
+  const Result b = run("validate " + (dir / "bad.yaml").string());
+  EXPECT_EQ(b.code, 2);
+  EXPECT_NE(b.output.find("controller.inner.weights"), std::string::npos) << b.output;
+  EXPECT_NE(b.output.find("gamma > sqrt(sigma_max(R))"), std::string::npos) << b.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, L2gainWritesItsTableAndHinfMd) {
+  const fs::path out = scratch("l2"), docs = scratch("l2docs");
+  const Result r = run("l2gain " + kScenarios + "paper_helix.yaml --out " + out.string() + " --docs " + docs.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string csv = read(out / "l2gain.csv");
+  for (const char* f : {",step,", ",sine,", ",random,", ",worst-case,"}) EXPECT_NE(csv.find(f), std::string::npos) << f;
+  for (const char* s : {"\na,", "\na',", "\nb,"}) EXPECT_NE(csv.find(s), std::string::npos) << s;
+  const std::string md = read(docs / "HINF.md");
+  EXPECT_EQ(md.find("<!-- L2GAIN -->"), std::string::npos);
+  EXPECT_NE(md.find("worst measured gain"), std::string::npos);
+  EXPECT_TRUE(fs::exists(docs / "figures" / "l2gain.png"));
   fs::remove_all(out);
   fs::remove_all(docs);
 }

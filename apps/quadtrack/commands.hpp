@@ -24,6 +24,20 @@ struct TuneOptions {
 
 int cmd_tune_baseline(const TuneOptions& options);
 
+int cmd_gains(const std::string& file, const std::vector<std::string>& sets, bool json);
+
+struct L2Options {
+  std::string scenario;
+  std::vector<std::string> sets;
+  std::string out_dir = "results/l2gain";
+  std::string docs_dir;
+  std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
+  unsigned seed = 1;
+  bool no_figures = false;
+};
+
+int cmd_l2gain(const L2Options& options);
+
 int cmd_reproduce(const ReproduceOptions& options);
 
 }  // namespace quadtrack

@@ -93,6 +93,25 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::Range(1, 256));
   tune_cmd->add_flag("--json", tune.json, "Print the result as JSON");
 
+  bool gains_json = false;
+  auto* gains = app.add_subcommand("gains", "Print the H-infinity design of a scenario (T, X, Y, Z, gamma) and the hover "
+                                            "gains K_D, K_P, K_I per channel with the closed-loop poles.");
+  gains->add_option("scenario", file, "Scenario YAML file")->required();
+  gains->add_option("--set", sets, "Override a scenario key: KEY=VALUE (repeatable)");
+  gains->add_flag("--json", gains_json, "Print as JSON");
+
+  qt::L2Options l2;
+  auto* l2cmd = app.add_subcommand(
+      "l2gain", "Measure the L2 gain from d to the cost variable zeta (eq. 20) with steps, swept sinusoids, "
+                "band-limited noise and a worst-case search, for (a) the error dynamics of eq. 18 and (b) the "
+                "nonlinear loop; compare with gamma.");
+  l2cmd->add_option("scenario", l2.scenario, "Scenario YAML file (its vehicle and controller.inner)")->required();
+  l2cmd->add_option("--set", l2.sets, "Override a scenario key: KEY=VALUE (repeatable)");
+  l2cmd->add_option("--out", l2.out_dir, "Output directory")->capture_default_str();
+  l2cmd->add_option("--docs", l2.docs_dir, "Also write DIR/HINF.md and DIR/figures/l2gain.png");
+  l2cmd->add_option("--seed", l2.seed, "Seed of the random signals")->capture_default_str();
+  l2cmd->add_flag("--no-figures", l2.no_figures, "Skip the matplotlib figure");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -104,6 +123,8 @@ int main(int argc, char** argv) {
     if (*validate) return cmd_validate(file, sets);
     if (*reproduce) return qt::cmd_reproduce(rep);
     if (*tune_cmd) return qt::cmd_tune_baseline(tune);
+    if (*gains) return qt::cmd_gains(file, sets, gains_json);
+    if (*l2cmd) return qt::cmd_l2gain(l2);
   } catch (const qt::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

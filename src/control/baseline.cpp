@@ -9,8 +9,8 @@
 
 namespace quadtrack {
 
-FullyActuatedHinf::FullyActuatedHinf(const VehicleParams& nominal, const HinfWeights& weights)
-    : nominal_(nominal), design_(analytic_hinf_design(weights)) {}
+FullyActuatedHinf::FullyActuatedHinf(const VehicleParams& nominal, const InnerParams& params)
+    : nominal_(nominal), design_(inner_design(params)) {}
 
 Vector3d FullyActuatedHinf::update(const VehicleState& s, const Vector3d& eta_d, const Vector3d& eta_d_dot,
                                    const Vector3d& eta_d_ddot, double dt_s) {
@@ -19,9 +19,10 @@ Vector3d FullyActuatedHinf::update(const VehicleState& s, const Vector3d& eta_d,
   const Vector3d e_dot = s.euler_rate_radps - eta_d_dot;
   const Matrix3d M = inertia_matrix(s.euler_rad, nominal_.inertia_kgm2);
   const Matrix3d C = coriolis_matrix(s.euler_rad, s.euler_rate_radps, nominal_.inertia_kgm2);
-  // The eq. 27 formulas are block-diagonal in the blocks of I_aa and C_aa (the T's are scalar multiples
-  // of the identity), so the 3×3 attitude gains are exactly the lower-right blocks of the 4×4 gains built
-  // with a unit z block: the same formulas with I_aa → M, C_aa → C.
+  // With the eq. 28 weights the eq. 27 formulas are block-diagonal in the blocks of I_aa and C_aa (the
+  // T's are scalar multiples of the identity), so the 3×3 attitude gains are exactly the lower-right
+  // blocks of the 4×4 gains built with a unit z block: the same formulas with I_aa → M, C_aa → C. (With
+  // general weights that couple z to the angles this takes the angular block of the coupled design.)
   Matrix4d I4 = Matrix4d::Identity(), C4 = Matrix4d::Zero();
   I4.bottomRightCorner<3, 3>() = M;
   C4.bottomRightCorner<3, 3>() = C;
@@ -101,7 +102,7 @@ FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, c
                                                  const Reference& reference)
     : nominal_(nominal), reference_(reference), inner_period_s_(1.0 / inner.rate_hz),
       outer_every_(whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s")),
-      attitude_(nominal, inner.weights), outer_(nominal, outer, z),
+      attitude_(nominal, inner), outer_(nominal, outer, z),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {}
 
 void FullyActuatedHinfMpcXyz::reset(const VehicleState& s, double) {

@@ -30,7 +30,7 @@ struct ZWeights {
 /// Fully actuated nonlinear H∞ attitude law (3 DOF).
 class FullyActuatedHinf {
  public:
-  FullyActuatedHinf(const VehicleParams& nominal, const HinfWeights& weights);
+  FullyActuatedHinf(const VehicleParams& nominal, const InnerParams& params);
 
   /// τ_η for attitude reference (η_d, η̇_d, η̈_d); advances ∫(η − η_d) by dt_s.
   Vector3d update(const VehicleState& s, const Vector3d& eta_d, const Vector3d& eta_d_dot,

@@ -15,8 +15,12 @@ GeneralizedForce applied_forces_eq29(const PartitionedModel& pm, const VehicleSt
   return (pm.I_aa - pm.I_ap * ipp_inv * pm.I_pa) * q_ddot_c + b_a - pm.I_ap * (ipp_inv * b_p);
 }
 
+HinfDesign inner_design(const InnerParams& params) {
+  return params.general ? synthesize_hinf(*params.general).design : analytic_hinf_design(params.weights);
+}
+
 UnderactuatedHinf::UnderactuatedHinf(const VehicleParams& nominal, const InnerParams& params)
-    : nominal_(nominal), design_(analytic_hinf_design(params.weights)), t1_inverse_(design_.T1.inverse()),
+    : nominal_(nominal), design_(inner_design(params)), t1_inverse_(design_.T1.inverse()),
       p1_(design_.S1.transpose() + design_.T1), p2_(design_.S2.transpose() + design_.T2),
       p3_(design_.S3.transpose() + design_.T3) {}
 

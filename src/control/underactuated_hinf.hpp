@@ -13,16 +13,25 @@
 //        Γ_a = (I_aa − I_ap I_pp⁻¹ I_pa) q̈_c + b_a − I_ap I_pp⁻¹ b_p
 //     which equals U1 = m (z̈_c + g)/(cφ cθ), τ_η = M(η) η̈_c + C(η, η̇) η̇ (IMPLEMENTATION_NOTES §2.4).
 // Uses the nominal model only. The integral is advanced by forward Euler after the law is evaluated.
+#include <optional>
+
 #include "control/hinf_gains.hpp"
+#include "control/hinf_synthesis.hpp"
 #include "model/lagrangian.hpp"
 #include "model/vehicle.hpp"
 
 namespace quadtrack {
 
 struct InnerParams {
-  HinfWeights weights;
-  double rate_hz = 1000.0;  ///< inner-loop rate [Hz]
+  HinfWeights weights;                        ///< the eq. 28 weights (used when `general` is empty)
+  std::optional<HinfGeneralWeights> general;  ///< general W'W = [[Q, S], [S', R]] and γ (eqs. 21, 25)
+  double rate_hz = 1000.0;                    ///< inner-loop rate [Hz]
 };
+
+/// The design the inner loop uses: synthesised from `general` if given (throws HinfInfeasible), else the
+/// closed form for the eq. 28 weights (which also covers the paper's ω3 = 0 ablation, outside the
+/// Theorem's conditions).
+HinfDesign inner_design(const InnerParams& params);
 
 /// Desired active coordinates [z φ θ ψ] and their first two derivatives.
 struct ActiveReference {

@@ -201,6 +201,49 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
   c.overridden.insert(key);
 }
 
+template <int R, int C>
+Eigen::Matrix<double, R, C> read_matrix(const Context& c, const YAML::Node& n, const std::string& key) {
+  const std::string exp = "a " + std::to_string(R) + "x" + std::to_string(C) + " matrix as a list of " +
+                          std::to_string(R) + " rows of " + std::to_string(C) + " finite numbers";
+  if (!n.IsSequence() || static_cast<int>(n.size()) != R) fail(c, n, key, show(n), exp);
+  Eigen::Matrix<double, R, C> m;
+  for (int i = 0; i < R; ++i) {
+    if (!n[i].IsSequence() || static_cast<int>(n[i].size()) != C) fail(c, n[i], key + "[" + std::to_string(i) + "]", show(n[i]), exp);
+    for (int j = 0; j < C; ++j) {
+      double v = 0;
+      bool ok = n[i][j].IsScalar();
+      if (ok) {
+        try {
+          v = n[i][j].as<double>();
+        } catch (const YAML::Exception&) {
+          ok = false;
+        }
+      }
+      if (!ok || !std::isfinite(v)) fail(c, n[i][j], key + "[" + std::to_string(i) + "][" + std::to_string(j) + "]", show(n[i][j]), "a finite number");
+      m(i, j) = v;
+    }
+  }
+  return m;
+}
+
+HinfGeneralWeights read_general_weights(const Context& c, YAML::Node n, const std::string& path) {
+  MapReader r(c, n, path);
+  HinfGeneralWeights w;
+  for (const char* k : {"Q", "S", "R", "gamma"})
+    if (!r.has(k)) fail(c, n, r.key(k), "nothing", "Q (12x12), S (12x4), R (4x4) and gamma");
+  w.Q = read_matrix<12, 12>(c, r.node("Q"), r.key("Q"));
+  w.S = read_matrix<12, 4>(c, r.node("S"), r.key("S"));
+  w.R = read_matrix<4, 4>(c, r.node("R"), r.key("R"));
+  w.gamma = r.number("gamma", 0.0, positive, "a finite number > sqrt(sigma_max(R))");
+  r.finish();
+  try {
+    synthesize_hinf(w);
+  } catch (const HinfInfeasible& e) {
+    throw ConfigError(c.where(n, path) + ": " + path + ": " + e.what());
+  }
+  return w;
+}
+
 Disturbance read_disturbance(const Context& c, YAML::Node n, const std::string& path) {
   MapReader r(c, n, path);
   Disturbance d;
@@ -351,6 +394,14 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
                                                 : ControllerType::fully_actuated_hinf_mpcxyz;
     MapReader in(c, ctl.node("inner"), "controller.inner");
     HinfWeights& w = s.inner.weights;
+    if (in.has("weights")) {
+      for (const char* k : {"omega1", "omega2", "omega3", "omega_u", "gamma"})
+        if (in.has(k))
+          fail(c, in.node(k), in.key(k), show(in.node(k)),
+               "either the four omegas (eq. 28) or controller.inner.weights, not both");
+      s.inner.general = read_general_weights(c, in.node("weights"), in.key("weights"));
+    }
+    if (!s.inner.general) {
     w.omega1 = in.number("omega1", w.omega1, positive, "a finite number > 0");
     w.omega2 = in.number("omega2", w.omega2, non_negative, "a finite number >= 0");
     w.omega3 = in.number("omega3", w.omega3, non_negative, "a finite number >= 0");
@@ -359,6 +410,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     if (w.gamma <= w.omega_u)
       fail(c, in.node("gamma"), in.key("gamma"), std::to_string(w.gamma),
            "a number > omega_u = " + std::to_string(w.omega_u) + " (the theorem needs gamma > sqrt(sigma_max(R)))");
+    }
     s.inner.rate_hz = in.number("rate_hz", s.inner.rate_hz, positive, "a finite rate > 0 [Hz]");
     in.finish();
 

@@ -137,11 +137,30 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "type" << YAML::Value << to_string(s.controller);
   e << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "omega1" << YAML::Value << s.inner.weights.omega1;
-  e << YAML::Key << "omega2" << YAML::Value << s.inner.weights.omega2;
-  e << YAML::Key << "omega3" << YAML::Value << s.inner.weights.omega3;
-  e << YAML::Key << "omega_u" << YAML::Value << s.inner.weights.omega_u;
-  e << YAML::Key << "gamma" << YAML::Value << s.inner.weights.gamma;
+  if (s.inner.general) {
+    const HinfGeneralWeights& g = *s.inner.general;
+    auto matrix = [&](const char* key, const auto& m) {
+      e << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+      for (int i = 0; i < m.rows(); ++i) {
+        e << YAML::Flow << YAML::BeginSeq;
+        for (int j = 0; j < m.cols(); ++j) e << m(i, j);
+        e << YAML::EndSeq;
+      }
+      e << YAML::EndSeq;
+    };
+    e << YAML::Key << "weights" << YAML::Value << YAML::BeginMap;
+    matrix("Q", g.Q);
+    matrix("S", g.S);
+    matrix("R", g.R);
+    e << YAML::Key << "gamma" << YAML::Value << g.gamma;
+    e << YAML::EndMap;
+  } else {
+    e << YAML::Key << "omega1" << YAML::Value << s.inner.weights.omega1;
+    e << YAML::Key << "omega2" << YAML::Value << s.inner.weights.omega2;
+    e << YAML::Key << "omega3" << YAML::Value << s.inner.weights.omega3;
+    e << YAML::Key << "omega_u" << YAML::Value << s.inner.weights.omega_u;
+    e << YAML::Key << "gamma" << YAML::Value << s.inner.weights.gamma;
+  }
   e << YAML::Key << "rate_hz" << YAML::Value << s.inner.rate_hz;
   e << YAML::EndMap;
   e << YAML::Key << "outer" << YAML::Value << YAML::BeginMap;

@@ -1,0 +1,206 @@
+// `quadtrack gains` and `quadtrack l2gain`: the H∞ design of a scenario and a measured check of its L2-gain
+// promise (eq. 20).
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "control/hinf_synthesis.hpp"
+#include "io/outputs.hpp"
+#include "io/scenario_loader.hpp"
+#include "model/lagrangian.hpp"
+#include "sim/l2gain.hpp"
+
+namespace quadtrack {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+nlohmann::json rows(const Matrix4d& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) j.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return j;
+}
+
+std::vector<std::complex<double>> cubic_poles(double kd, double kp, double ki) {
+  Eigen::Matrix3d c;
+  c << -kd, -kp, -ki, 1, 0, 0, 0, 1, 0;
+  const Eigen::Vector3cd ev = c.eigenvalues();
+  std::vector<std::complex<double>> p(ev.data(), ev.data() + 3);
+  std::sort(p.begin(), p.end(), [](auto a, auto b) { return a.real() < b.real(); });
+  return p;
+}
+
+}  // namespace
+
+int cmd_gains(const std::string& file, const std::vector<std::string>& sets, bool json) {
+  const Scenario s = load_scenario(file, sets);
+  const HinfDesign d = inner_design(s.inner);
+  // The Theorem's conditions for the weights in use (the ω3 = 0 ablation does not meet them).
+  std::string theorem = "all conditions of the Theorem hold";
+  double residual = 0.0;
+  try {
+    const HinfSynthesis syn = synthesize_hinf(s.inner.general ? *s.inner.general : eq28_weights(s.inner.weights));
+    residual = syn.residual;
+  } catch (const HinfInfeasible& e) {
+    theorem = std::string("outside the Theorem: ") + e.what();
+  }
+  const PartitionedModel pm = partitioned_model(VehicleState{}, s.vehicle);
+  const HinfGains k = hinf_gains(d, pm.I_aa, pm.C_aa);
+  const char* names[4] = {"z", "phi", "theta", "psi"};
+  const bool coupled = (k.K_D - Matrix4d(k.K_D.diagonal().asDiagonal())).norm() > 1e-9 * k.K_D.norm() ||
+                       (k.K_P - Matrix4d(k.K_P.diagonal().asDiagonal())).norm() > 1e-9 * k.K_P.norm() ||
+                       (k.K_I - Matrix4d(k.K_I.diagonal().asDiagonal())).norm() > 1e-9 * (1 + k.K_I.norm());
+  // Closed-loop poles of ë = −K_D ė − K_P e − K_I ∫e (all 12; per channel when the gains are diagonal).
+  Eigen::Matrix<double, 12, 12> A = Eigen::Matrix<double, 12, 12>::Zero();
+  A.block<4, 4>(0, 0) = -k.K_D;
+  A.block<4, 4>(0, 4) = -k.K_P;
+  A.block<4, 4>(0, 8) = -k.K_I;
+  A.block<4, 4>(4, 0).setIdentity();
+  A.block<4, 4>(8, 4).setIdentity();
+  const Eigen::Matrix<std::complex<double>, 12, 1> all = A.eigenvalues();
+  if (json) {
+    nlohmann::json j;
+    j["gamma"] = d.gamma;
+    Eigen::Matrix<double, 4, 12> T;
+    T << d.T1, d.T2, d.T3;
+    nlohmann::json t = nlohmann::json::array();
+    for (int r = 0; r < 4; ++r) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int c = 0; c < 12; ++c) row.push_back(T(r, c));
+      t.push_back(row);
+    }
+    j["T"] = t;
+    j["X"] = rows(d.X);
+    j["Y"] = rows(d.Y);
+    j["Z"] = rows(d.Z);
+    j["theorem"] = theorem;
+    j["eq25_residual"] = residual;
+    j["coupled"] = coupled;
+    for (int i = 0; i < 4; ++i) {
+      nlohmann::json poles = nlohmann::json::array();
+      for (const auto& p : cubic_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) poles.push_back({p.real(), p.imag()});
+      j["channels"][names[i]] = {{"K_D", k.K_D(i, i)}, {"K_P", k.K_P(i, i)}, {"K_I", k.K_I(i, i)}, {"poles", poles}};
+    }
+    nlohmann::json ap = nlohmann::json::array();
+    for (int i = 0; i < 12; ++i) ap.push_back({all[i].real(), all[i].imag()});
+    j["all_poles"] = ap;
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << s.name << ": " << (s.inner.general ? "general weights (eq. 25 solved numerically)" : "eq. 28 weights (closed form)")
+            << ", gamma = " << d.gamma << "; " << theorem << "\n\nT1 =\n" << d.T1 << "\nT2 =\n" << d.T2 << "\nT3 =\n" << d.T3
+            << "\nX =\n" << d.X << "\nY =\n" << d.Y << "\nZ =\n" << d.Z << "\n\nhover gains (nominal vehicle, eta = eta_dot = 0)"
+            << (coupled ? " — the gains couple the channels; per-channel poles use the diagonal only" : "") << ":\n"
+            << "channel      K_D        K_P        K_I    closed-loop poles [rad/s]\n";
+  for (int i = 0; i < 4; ++i) {
+    char line[160];
+    std::snprintf(line, sizeof line, "%-7s %10.4g %10.5g %10.5g   ", names[i], k.K_D(i, i), k.K_P(i, i), k.K_I(i, i));
+    std::cout << line;
+    for (const auto& p : cubic_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) {
+      std::snprintf(line, sizeof line, " %.4g%s", p.real(), std::abs(p.imag()) > 1e-9 ? "±j·" : "");
+      std::cout << line;
+      if (std::abs(p.imag()) > 1e-9) std::cout << std::abs(p.imag());
+    }
+    std::cout << "\n";
+  }
+  return 0;
+}
+
+int cmd_l2gain(const L2Options& o) {
+  const Scenario s = load_scenario(o.scenario, o.sets);
+  L2GainOptions opt;
+  opt.seed = o.seed;
+  const L2GainReport r = measure_l2_gain(s.vehicle, s.inner, opt);
+  std::ostringstream csv, md, sig;
+  csv << "setting,family,signal,frequency_radps,gain,gamma,gain_over_gamma\n";
+  for (const L2Measurement& m : r.measurements)
+    csv << m.setting << "," << m.family << ",\"" << m.signal << "\"," << m.frequency_radps << "," << m.gain << "," << m.gamma
+        << "," << m.gain / m.gamma << "\n";
+  sig << "frequency_radps,sigma_max\n";
+  for (const auto& [w, v] : r.sigma_max_a) sig << w << "," << v << "\n";
+  auto worst = [&](const std::string& setting) {
+    double g = 0;
+    for (const L2Measurement& m : r.measurements)
+      if (m.setting == setting && std::isfinite(m.gain)) g = std::max(g, m.gain);
+    return g;
+  };
+  char buf[1024];
+  md << "| setting | family | signal | ω [rad/s] | measured gain | γ | gain/γ |\n|---|---|---|---:|---:|---:|---:|\n";
+  for (const L2Measurement& m : r.measurements) {
+    std::snprintf(buf, sizeof buf, "| %s | %s | %s | %s | %.4f | %.4g | %.3f |\n", m.setting.c_str(), m.family.c_str(),
+                  m.signal.c_str(), m.frequency_radps > 0 ? std::to_string(m.frequency_radps).substr(0, 7).c_str() : "—",
+                  m.gain, m.gamma, m.gain / m.gamma);
+    md << buf;
+  }
+  std::ostringstream summary;
+  std::snprintf(buf, sizeof buf,
+                "| setting | worst measured gain | γ | worst/γ |\n|---|---:|---:|---:|\n"
+                "| (a) error dynamics at hover | %.4f | %.4g | %.3f |\n"
+                "| (a′) error dynamics along an attitude motion | %.4f | %.4g | %.3f |\n"
+                "| (b) nonlinear loop, nominal model | %.4f | %.4g | %.3f |\n\n"
+                "H∞ norm of (a) from its frequency response: %.4f at ω = %.4g rad/s.\n",
+                worst("a"), r.gamma, worst("a") / r.gamma, worst("a'"), r.gamma, worst("a'") / r.gamma, worst("b"), r.gamma,
+                worst("b") / r.gamma, r.hinf_norm_a, r.hinf_norm_frequency_radps);
+  summary << buf;
+  // How the (a) system's H∞ norm moves with γ (the gains K do not; T, hence d = T1 δ_a and u, do).
+  if (!s.inner.general) {
+    summary << "\nThe (a) system's H∞ norm as γ varies (frequency domain, same ω weights; the gains K_D, K_P, K_I "
+               "do not change with γ):\n\n| γ / ωu | γ | H∞ norm of (a) | norm/γ |\n|---:|---:|---:|---:|\n";
+    for (double f : {1.05, 1.5, 2.0, 3.0, 5.0, 10.0}) {
+      InnerParams ip = s.inner;
+      ip.weights.gamma = f * s.inner.weights.omega_u;
+      const double nrm = hinf_norm_at_hover(s.vehicle, ip);
+      std::snprintf(buf, sizeof buf, "| %.2f | %.4g | %.4f | %.3f |\n", f, ip.weights.gamma, nrm, nrm / ip.weights.gamma);
+      summary << buf;
+    }
+  }
+  std::cout << summary.str();
+
+  AtomicDirectory out(o.out_dir);
+  write_file_atomic(out.staging() / "l2gain.csv", csv.str());
+  write_file_atomic(out.staging() / "sigma_max.csv", sig.str());
+  write_file_atomic(out.staging() / "l2gain.md", summary.str() + "\n" + md.str());
+  bool figure = false;
+  if (!o.no_figures) {
+    const std::string py = std::getenv("QUADTRACK_PYTHON") ? std::getenv("QUADTRACK_PYTHON") : "/usr/bin/python3";
+    const std::string cmd = "'" + py + "' '" + o.tools_dir + "/plot_l2gain.py' '" + out.staging().string() + "'";
+    figure = std::system(cmd.c_str()) == 0;
+    if (!figure) std::cerr << "warning: the L2-gain figure was not drawn (needs python3-matplotlib)\n";
+  }
+  out.commit();
+  if (!o.docs_dir.empty()) {
+    const fs::path docs(o.docs_dir);
+    fs::create_directories(docs / "figures");
+    if (figure) {
+      std::ifstream in(fs::path(o.out_dir) / "l2gain.png", std::ios::binary);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      write_file_atomic(docs / "figures" / "l2gain.png", ss.str());
+    }
+    std::ifstream tmpl(o.tools_dir + "/HINF.template.md");
+    std::stringstream t;
+    t << tmpl.rdbuf();
+    std::string text = t.str();
+    const std::string marker = "<!-- L2GAIN -->";
+    const auto pos = text.find(marker);
+    if (pos == std::string::npos) throw std::runtime_error(o.tools_dir + "/HINF.template.md has no " + marker + " marker");
+    std::string generated = "Measured by `quadtrack l2gain " + o.scenario + " --out " + o.out_dir + " --docs " + o.docs_dir +
+                            "` (seed " + std::to_string(o.seed) + ").\n\n" + summary.str() + "\n" +
+                            (figure ? "![measured gain vs frequency](figures/l2gain.png)\n\n" : "") + md.str();
+    text.replace(pos, marker.size(), generated);
+    write_file_atomic(docs / "HINF.md", text);
+  }
+  std::cout << "wrote " << o.out_dir << "/{l2gain.csv,l2gain.md,sigma_max.csv" << (figure ? ",l2gain.png" : "") << "}"
+            << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/HINF.md") << "\n";
+  return 0;
+}
+
+}  // namespace quadtrack
