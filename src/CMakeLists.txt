@@ -14,7 +14,8 @@ target_link_libraries(qt_trajectory PUBLIC qt_model)
 
 add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control/underactuated_hinf.cpp
                        control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
-                       control/baseline.cpp)
+                       control/baseline.cpp control/thrust_attitude.cpp control/cascade_pid.cpp
+                       control/geometric_se3.cpp)
 target_link_libraries(qt_control PUBLIC qt_model qt_trajectory)
 
 add_library(qt_sim sim/simulator.cpp sim/l2gain.cpp)
@@ -24,6 +25,6 @@ add_library(qt_metrics metrics/metrics.cpp)
 target_link_libraries(qt_metrics PUBLIC qt_sim)
 
 add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp
-                  io/build.cpp io/report.cpp io/tuning.cpp)
+                  io/build.cpp io/report.cpp io/tuning.cpp io/compare.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(qt_io PUBLIC qt_metrics yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)

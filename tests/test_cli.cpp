@@ -48,7 +48,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "l2gain"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "l2gain", "compare"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;
@@ -225,6 +225,23 @@ TEST(Cli, L2gainWritesItsTableAndHinfMd) {
   EXPECT_TRUE(fs::exists(docs / "figures" / "l2gain.png"));
   fs::remove_all(out);
   fs::remove_all(docs);
+}
+
+TEST(Cli, CompareRunsEveryControllerOnEveryScenario) {
+  const fs::path out = scratch("compare");
+  const Result r = run("compare " + kScenarios + "hover_steps.yaml " + kScenarios + "lemniscate.yaml --no-tune --no-figures --out " +
+                       out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string csv = read(out / "compare.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2 * 4);
+  for (const char* c : {"underactuated_hinf", "fully_actuated_hinf_mpcxyz", "cascade_pid", "geometric_se3"})
+    EXPECT_NE(csv.find(c), std::string::npos) << c;
+  const std::string md = read(out / "compare.md");
+  EXPECT_NE(md.find("**"), std::string::npos);
+  EXPECT_NE(md.find("Who wins where"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "runs" / "hover_steps__cascade_pid" / "trajectory.csv"));
+  EXPECT_EQ(run("compare " + kScenarios + "hover_steps.yaml --controllers pid_of_my_dreams --out " + out.string()).code, 2);
+  fs::remove_all(out);
 }
 
 TEST(Cli, TuneBaselineJsonIsDeterministicAndNamesTheChosenWeight) {

@@ -38,6 +38,22 @@ struct L2Options {
 
 int cmd_l2gain(const L2Options& options);
 
+struct CompareOptions {
+  std::vector<std::string> scenarios;
+  std::vector<std::string> sets;
+  std::string controllers = "underactuated_hinf,fully_actuated_hinf_mpcxyz,cascade_pid,geometric_se3";
+  std::string out_dir = "results/compare";
+  std::string docs_dir;
+  std::string scenario_dir = QUADTRACK_SOURCE_DIR "/scenarios";
+  std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
+  std::string tune_on = QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml";
+  bool no_tune = false;
+  bool no_figures = false;
+  int threads = 2;
+};
+
+int cmd_compare(const CompareOptions& options);
+
 int cmd_reproduce(const ReproduceOptions& options);
 
 }  // namespace quadtrack

@@ -112,6 +112,22 @@ int main(int argc, char** argv) {
   l2cmd->add_option("--seed", l2.seed, "Seed of the random signals")->capture_default_str();
   l2cmd->add_flag("--no-figures", l2.no_figures, "Skip the matplotlib figure");
 
+  qt::CompareOptions cmp;
+  auto* compare = app.add_subcommand(
+      "compare", "Fly every controller on every scenario with the same plant, actuator limits and disturbances; "
+                 "tune the field controllers' bandwidths first (see --no-tune); write compare.csv, compare.md, "
+                 "the runs and overlay figures.");
+  compare->add_option("scenarios", cmp.scenarios, "Scenario YAML files")->required();
+  compare->add_option("--controllers", cmp.controllers, "Comma-separated controller types")->capture_default_str();
+  compare->add_option("--set", cmp.sets, "Override a key in every scenario: KEY=VALUE (repeatable)");
+  compare->add_option("--out", cmp.out_dir, "Output directory")->capture_default_str();
+  compare->add_option("--docs", cmp.docs_dir, "Also write DIR/COMPARISON.md and DIR/figures/compare/");
+  compare->add_option("--tune-on", cmp.tune_on, "Scenario of the bandwidth-tuning protocol")->capture_default_str();
+  compare->add_flag("--no-tune", cmp.no_tune, "Use the scenarios' own bandwidths");
+  compare->add_flag("--no-figures", cmp.no_figures, "Skip the matplotlib figures");
+  compare->add_option("--threads", cmp.threads, "Runs in parallel (results do not depend on it)")
+      ->capture_default_str()->check(CLI::Range(1, 256));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -125,6 +141,7 @@ int main(int argc, char** argv) {
     if (*tune_cmd) return qt::cmd_tune_baseline(tune);
     if (*gains) return qt::cmd_gains(file, sets, gains_json);
     if (*l2cmd) return qt::cmd_l2gain(l2);
+    if (*compare) return qt::cmd_compare(cmp);
   } catch (const qt::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

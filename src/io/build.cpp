@@ -17,6 +17,8 @@ std::unique_ptr<Controller> make_controller(const Scenario& s, const Reference& 
       return std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer, reference);
     case ControllerType::fully_actuated_hinf_mpcxyz:
       return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, s.outer_z, reference);
+    case ControllerType::cascade_pid: return std::make_unique<CascadePid>(s.vehicle, s.cascade, reference);
+    case ControllerType::geometric_se3: return std::make_unique<GeometricSe3>(s.vehicle, s.se3, reference);
   }
   return nullptr;
 }

@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "control/baseline.hpp"
+#include "control/cascade_pid.hpp"
+#include "control/geometric_se3.hpp"
 #include "control/underactuated_hinf.hpp"
 #include "control/xy_mpc.hpp"
 #include "model/actuator.hpp"
@@ -15,8 +17,10 @@
 
 namespace quadtrack {
 
-enum class ControllerType { underactuated_hinf, fully_actuated_hinf_mpcxyz };
+enum class ControllerType { underactuated_hinf, fully_actuated_hinf_mpcxyz, cascade_pid, geometric_se3 };
 std::string to_string(ControllerType t);
+/// Parses a controller type name; throws std::invalid_argument listing the valid names.
+ControllerType controller_type_from_string(const std::string& name);
 
 struct PlantSpec {
   double mass_scale = 1.0;     ///< plant mass = mass_scale · vehicle.mass_kg
@@ -37,6 +41,8 @@ struct Scenario {
   InnerParams inner;
   OuterParams outer;
   ZWeights outer_z;  ///< baseline only: controller.outer.Q_z_diag, controller.outer.R_z
+  CascadePidParams cascade;  ///< controller.cascade_pid
+  GeometricSe3Params se3;    ///< controller.geometric_se3
   std::vector<Disturbance> disturbances;
   double sim_dt_s = 0.001;
   double log_rate_hz = 100.0;

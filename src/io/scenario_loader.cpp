@@ -388,10 +388,38 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   }
   {
     MapReader ctl(c, top.node("controller"), "controller");
-    const std::string type =
-        ctl.choice("type", "underactuated_hinf", {"underactuated_hinf", "fully_actuated_hinf_mpcxyz"});
-    s.controller = type == "underactuated_hinf" ? ControllerType::underactuated_hinf
-                                                : ControllerType::fully_actuated_hinf_mpcxyz;
+    const std::string type = ctl.choice("type", "underactuated_hinf",
+                                        {"underactuated_hinf", "fully_actuated_hinf_mpcxyz", "cascade_pid", "geometric_se3"});
+    s.controller = controller_type_from_string(type);
+    {
+      MapReader cp(c, ctl.node("cascade_pid"), "controller.cascade_pid");
+      CascadePidParams& k = s.cascade;
+      k.bandwidth_radps = cp.number("bandwidth_radps", k.bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
+      k.max_tilt_rad = cp.number("max_tilt_rad", k.max_tilt_rad, [](double v) { return v > 0 && v < std::numbers::pi / 2; },
+                                 "an angle in (0, pi/2) [rad]");
+      k.velocity_integral_limit_mps2 = cp.number("velocity_integral_limit_mps2", k.velocity_integral_limit_mps2, non_negative, "a finite number >= 0");
+      k.rate_integral_limit_radps2 = cp.number("rate_integral_limit_radps2", k.rate_integral_limit_radps2, non_negative, "a finite number >= 0");
+      k.rate_hz = cp.number("rate_hz", k.rate_hz, positive, "a finite rate > 0 [Hz]");
+      k.attitude_rate_hz = cp.number("attitude_rate_hz", k.attitude_rate_hz, positive, "a finite rate > 0 [Hz]");
+      k.position_rate_hz = cp.number("position_rate_hz", k.position_rate_hz, positive, "a finite rate > 0 [Hz]");
+      for (const char* key : {"attitude_rate_hz", "position_rate_hz"}) {
+        const double rate = std::string(key) == "attitude_rate_hz" ? k.attitude_rate_hz : k.position_rate_hz;
+        try {
+          whole_ratio(1.0 / rate, 1.0 / k.rate_hz, key);
+        } catch (const std::invalid_argument&) {
+          fail(c, cp.node(key), cp.key(key), std::to_string(rate), "a rate that divides rate_hz = " + std::to_string(k.rate_hz));
+        }
+      }
+      cp.finish();
+      MapReader g(c, ctl.node("geometric_se3"), "controller.geometric_se3");
+      GeometricSe3Params& e = s.se3;
+      e.attitude_bandwidth_radps = g.number("attitude_bandwidth_radps", e.attitude_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
+      e.position_bandwidth_radps = g.number("position_bandwidth_radps", e.position_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
+      e.integral = g.boolean("integral", e.integral);
+      e.integral_limit_n = g.number("integral_limit_n", e.integral_limit_n, non_negative, "a finite force >= 0 [N]");
+      e.rate_hz = g.number("rate_hz", e.rate_hz, positive, "a finite rate > 0 [Hz]");
+      g.finish();
+    }
     MapReader in(c, ctl.node("inner"), "controller.inner");
     HinfWeights& w = s.inner.weights;
     if (in.has("weights")) {
@@ -456,12 +484,14 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     s.sim_dt_s = sim.number("dt_s", s.sim_dt_s, positive, "a finite step > 0 [s]");
     s.log_rate_hz = sim.number("log_rate_hz", s.log_rate_hz, positive, "a finite rate > 0 [Hz]");
     s.max_position_error_m = sim.number("max_position_error_m", s.max_position_error_m, positive, "a finite distance > 0 [m]");
+    const double controller_rate = s.controller == ControllerType::cascade_pid     ? s.cascade.rate_hz
+                                   : s.controller == ControllerType::geometric_se3 ? s.se3.rate_hz
+                                                                                   : s.inner.rate_hz;
     try {
-      whole_ratio(1.0 / s.inner.rate_hz, s.sim_dt_s, "dt");
+      whole_ratio(1.0 / controller_rate, s.sim_dt_s, "dt");
     } catch (const std::invalid_argument&) {
       fail(c, sim.node("dt_s"), sim.key("dt_s"), std::to_string(s.sim_dt_s),
-           "a step that divides the inner period 1/controller.inner.rate_hz = " +
-               std::to_string(1.0 / s.inner.rate_hz) + " s");
+           "a step that divides the controller period 1/" + std::to_string(controller_rate) + " s");
     }
     try {
       whole_ratio(1.0 / s.log_rate_hz, s.sim_dt_s, "dt");

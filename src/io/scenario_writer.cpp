@@ -179,6 +179,22 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "terminal" << YAML::Value << name(s.outer.terminal);
   e << YAML::Key << "max_tilt_rad" << YAML::Value << s.outer.max_tilt_rad;
   e << YAML::Key << "prefilter_bandwidth_radps" << YAML::Value << s.outer.prefilter_bandwidth_radps;
+  e << YAML::EndMap;
+  e << YAML::Key << "cascade_pid" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "bandwidth_radps" << YAML::Value << s.cascade.bandwidth_radps;
+  e << YAML::Key << "max_tilt_rad" << YAML::Value << s.cascade.max_tilt_rad;
+  e << YAML::Key << "velocity_integral_limit_mps2" << YAML::Value << s.cascade.velocity_integral_limit_mps2;
+  e << YAML::Key << "rate_integral_limit_radps2" << YAML::Value << s.cascade.rate_integral_limit_radps2;
+  e << YAML::Key << "rate_hz" << YAML::Value << s.cascade.rate_hz;
+  e << YAML::Key << "attitude_rate_hz" << YAML::Value << s.cascade.attitude_rate_hz;
+  e << YAML::Key << "position_rate_hz" << YAML::Value << s.cascade.position_rate_hz;
+  e << YAML::EndMap;
+  e << YAML::Key << "geometric_se3" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "attitude_bandwidth_radps" << YAML::Value << s.se3.attitude_bandwidth_radps;
+  e << YAML::Key << "position_bandwidth_radps" << YAML::Value << s.se3.position_bandwidth_radps;
+  e << YAML::Key << "integral" << YAML::Value << s.se3.integral;
+  e << YAML::Key << "integral_limit_n" << YAML::Value << s.se3.integral_limit_n;
+  e << YAML::Key << "rate_hz" << YAML::Value << s.se3.rate_hz;
   e << YAML::EndMap << YAML::EndMap;
 
   e << YAML::Key << "disturbances" << YAML::Value << YAML::BeginSeq;

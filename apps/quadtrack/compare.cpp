@@ -1,0 +1,111 @@
+// `quadtrack compare`: every controller on every scenario, on equal terms.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "io/compare.hpp"
+#include "io/outputs.hpp"
+#include "io/scenario_loader.hpp"
+
+namespace quadtrack {
+
+namespace fs = std::filesystem;
+
+int cmd_compare(const CompareOptions& o) {
+  std::vector<ControllerType> controllers;
+  {
+    std::stringstream ss(o.controllers);
+    for (std::string name; std::getline(ss, name, ',');) controllers.push_back(controller_type_from_string(name));
+  }
+  std::vector<Scenario> scenarios;
+  for (const std::string& f : o.scenarios) scenarios.push_back(load_scenario(f, o.sets));
+  // The baseline's frozen altitude weights come from its shipped scenario (the tune-baseline result).
+  const Scenario baseline = load_scenario(o.scenario_dir + "/paper_circle_baseline.yaml");
+
+  std::vector<BandwidthTuning> tunings;
+  if (!o.no_tune) {
+    const Scenario tuning = load_scenario(o.tune_on, o.sets);
+    for (ControllerType c : controllers) {
+      if (c != ControllerType::cascade_pid && c != ControllerType::geometric_se3) continue;
+      tunings.push_back(tune_bandwidth(tuning, c, o.threads));
+      std::cout << "  tuned " << to_string(c) << ": " << tunings.back().chosen_radps << " rad/s\n";
+    }
+  }
+  auto bandwidth = [&](ControllerType c) {
+    for (const BandwidthTuning& t : tunings)
+      if (t.controller == c) return t.chosen_radps;
+    return 0.0;
+  };
+  std::vector<Scenario> batch;
+  std::vector<std::pair<std::string, ControllerType>> labels;
+  for (const Scenario& s : scenarios) {
+    for (ControllerType c : controllers) {
+      Scenario v = with_controller(s, c, bandwidth(c));
+      v.outer_z = baseline.outer_z;
+      batch.push_back(v);
+      labels.emplace_back(s.name, c);
+    }
+  }
+  const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, true);
+  std::vector<ComparisonRow> rows;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    rows.push_back({labels[i].first, labels[i].second, &runs[i]});
+    std::cout << "  " << labels[i].first << " / " << to_string(labels[i].second) << ": " << to_string(runs[i].sim.status.code)
+              << "\n";
+  }
+
+  AtomicDirectory out(o.out_dir);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const fs::path d = out.staging() / "runs" / (labels[i].first + "__" + to_string(labels[i].second));
+    fs::create_directories(d);
+    write_run_files(d, runs[i]);
+  }
+  std::string figures;
+  if (!o.no_figures) {
+    const std::string py = std::getenv("QUADTRACK_PYTHON") ? std::getenv("QUADTRACK_PYTHON") : "/usr/bin/python3";
+    bool ok = true;
+    for (const Scenario& s : scenarios) {
+      std::string cmd = "'" + py + "' '" + o.tools_dir + "/plot_run.py' --out '" + (out.staging() / "figures").string() +
+                        "' --prefix '" + s.name + "'";
+      for (ControllerType c : controllers)
+        cmd += " '" + to_string(c) + "=" + (out.staging() / "runs" / (s.name + "__" + to_string(c)) / "trajectory.csv").string() + "'";
+      ok = ok && std::system(cmd.c_str()) == 0;
+    }
+    if (ok) figures = "figures"; else std::cerr << "warning: figures not drawn (needs python3-matplotlib)\n";
+  }
+  const std::string md = compare_markdown(rows, tunings, figures);
+  write_file_atomic(out.staging() / "compare.csv", compare_csv(rows));
+  write_file_atomic(out.staging() / "compare.md", md);
+  out.commit();
+  if (!o.docs_dir.empty()) {
+    const fs::path docs(o.docs_dir);
+    fs::create_directories(docs / "figures" / "compare");
+    if (!figures.empty()) {
+      for (const auto& e : fs::directory_iterator(fs::path(o.out_dir) / "figures")) {
+        if (e.path().filename().string().find("_position_errors.png") == std::string::npos) continue;
+        std::ifstream in(e.path(), std::ios::binary);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        write_file_atomic(docs / "figures" / "compare" / e.path().filename(), ss.str());
+      }
+    }
+    std::ifstream tmpl(o.tools_dir + "/COMPARISON.template.md");
+    std::stringstream t;
+    t << tmpl.rdbuf();
+    std::string text = t.str();
+    const std::string marker = "<!-- COMPARE -->";
+    const auto pos = text.find(marker);
+    if (pos == std::string::npos) throw std::runtime_error(o.tools_dir + "/COMPARISON.template.md has no " + marker);
+    std::string body = compare_markdown(rows, tunings, figures.empty() ? "" : "figures/compare");
+    text.replace(pos, marker.size(), body);
+    write_file_atomic(docs / "COMPARISON.md", text);
+  }
+  std::cout << "wrote " << o.out_dir << "/{compare.csv,compare.md,runs/,figures/}"
+            << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/COMPARISON.md") << "\n";
+  return 0;
+}
+
+}  // namespace quadtrack

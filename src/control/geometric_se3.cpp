@@ -1,0 +1,93 @@
+#include "control/geometric_se3.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "control/thrust_attitude.hpp"
+#include "math/rotations.hpp"
+
+namespace quadtrack {
+
+void GeometricSe3Params::validate() const {
+  std::ostringstream os;
+  if (!(attitude_bandwidth_radps > 0) || !std::isfinite(attitude_bandwidth_radps))
+    os << "attitude_bandwidth_radps = " << attitude_bandwidth_radps << ": expected > 0";
+  else if (!(position_bandwidth_radps > 0) || !std::isfinite(position_bandwidth_radps))
+    os << "position_bandwidth_radps = " << position_bandwidth_radps << ": expected > 0";
+  else if (!(integral_limit_n >= 0)) os << "integral_limit_n = " << integral_limit_n << ": expected >= 0";
+  else return;
+  throw std::invalid_argument(os.str());
+}
+
+GeometricSe3::GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params, const Reference& reference)
+    : nominal_(nominal), p_(params), reference_(reference) {
+  params.validate();
+  const double m = nominal.mass_kg, wp = params.position_bandwidth_radps, wa = params.attitude_bandwidth_radps;
+  kx_ = m * wp * wp;
+  kv_ = 2.0 * m * wp;
+  ki_ = params.integral ? m * wp * wp * wp / 4.0 : 0.0;
+  kR_ = wa * wa;
+  kW_ = 2.0 * wa;
+}
+
+void GeometricSe3::reset(const VehicleState&, double) {
+  integral_.setZero();
+  last_ = ControlOutput{};
+  last_.command[0] = nominal_.mass_kg * nominal_.gravity_mps2;
+}
+
+ControlOutput GeometricSe3::update(const VehicleState& s, double t) {
+  if (!s.position_m.allFinite() || !s.velocity_mps.allFinite() || !s.euler_rad.allFinite() ||
+      !s.euler_rate_radps.allFinite() || !std::isfinite(t)) {
+    ControlOutput held = last_;
+    held.input_rejected = true;
+    return held;
+  }
+  const double dt = 1.0 / p_.rate_hz, m = nominal_.mass_kg;
+  const Vector3d g_e3(0, 0, nominal_.gravity_mps2);
+  const ReferenceSample r = reference_.sample(t);
+  const EulerTrig trig(s.euler_rad);
+  const Matrix3d R = rotation_body_to_inertial(trig);
+  const Matrix3d W = euler_rate_to_body_rate(trig);
+  const Vector3d omega = W * s.euler_rate_radps;
+  const Matrix3d J = nominal_.inertia_kgm2.asDiagonal();
+
+  const Vector3d e_x = s.position_m - r.position[0], e_v = s.velocity_mps - r.position[1];
+  const Vector3d F = -kx_ * e_x - kv_ * e_v - ki_ * integral_ + m * (g_e3 + r.position[2]);
+  if (ki_ > 0) {
+    integral_ += dt * e_x;
+    const double lim = p_.integral_limit_n / ki_;
+    integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
+  }
+  const Matrix3d Rd = attitude_from_thrust(F, r.yaw[0]);
+
+  // Feed-forward Ω_d, Ω̇_d: R_d along F(t ± ε) ≈ F ± ε Ḟ + ½ ε² F̈ with Ḟ = m ξ⃛_d, F̈ = m ξ⁗_d.
+  const double eps = 1e-3;
+  auto Rd_at = [&](double e) {
+    const Vector3d Fe = F + e * m * r.position[3] + 0.5 * e * e * m * r.position[4];
+    return attitude_from_thrust(Fe, r.yaw[0] + e * r.yaw[1] + 0.5 * e * e * r.yaw[2]);
+  };
+  const Matrix3d Rp = Rd_at(eps), Rm = Rd_at(-eps);
+  const Vector3d Wd = vee(Rd.transpose() * (Rp - Rm) / (2 * eps));
+  const Vector3d Wp = vee(Rp.transpose() * (Rd_at(2 * eps) - Rd) / (2 * eps));
+  const Vector3d Wm = vee(Rm.transpose() * (Rd - Rd_at(-2 * eps)) / (2 * eps));
+  const Vector3d Wd_dot = (Wp - Wm) / (2 * eps);
+
+  const Vector3d e_R = so3_error(R, Rd);
+  const Matrix3d RtRd = R.transpose() * Rd;
+  const Vector3d e_W = omega - RtRd * Wd;
+  const Vector3d tau_b = J * (-kR_ * e_R - kW_ * e_W) + omega.cross(J * omega) -
+                         J * (skew(omega) * RtRd * Wd - RtRd * Wd_dot);
+
+  ControlOutput out;
+  out.command[0] = std::max(0.0, F.dot(R.col(2)));
+  out.command.tail<3>() = W.transpose() * tau_b;
+  out.position_ref = r.position[0];
+  out.euler_ref << std::atan2(Rd(2, 1), Rd(2, 2)), -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)), r.yaw[0];
+  if (out.command.allFinite()) last_ = out;
+  return out;
+}
+
+}  // namespace quadtrack

@@ -1,0 +1,52 @@
+#pragma once
+// `geometric_se3`: the tracking controller on SE(3) of T. Lee, M. Leok and N. H. McClamroch, "Geometric
+// tracking control of a quadrotor UAV on SE(3)", CDC 2010 (written here with z up):
+//   e_x = ξ − ξ_d,  e_v = ξ̇ − ξ̇_d
+//   F   = −k_x e_x − k_v e_v − k_i ∫e_x + m g e3 + m ξ̈_d,      U1 = F · R e3
+//   R_d from b3_d = F/‖F‖ and ψ_d (control/thrust_attitude.hpp)
+//   e_R = ½ vee(R_dᵀR − RᵀR_d),  e_Ω = Ω − Rᵀ R_d Ω_d
+//   τ_B = J (−k_R e_R − k_Ω e_Ω) + Ω × JΩ − J (Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d)
+// The attitude gains are normalised by J and the position gains by m, so one set scales across vehicles.
+// Ω_d and Ω̇_d are the feed-forward terms: computed from the reference (F's feed-forward part m ξ̈_d and
+// its derivatives m ξ⃛_d, m ξ⁗_d, and ψ_d's), by central differences of R_d along them; the feedback
+// part of Ḟ is left out, as implementations usually do. The integral term k_i is our extension
+// for sustained disturbances (the original has none; k_i = 0 recovers it), with its state clamped.
+// Gains from bandwidths: attitude k_R = ω_a², k_Ω = 2 ω_a; position k_x = m ω_p², k_v = 2 m ω_p,
+// k_i = m ω_p³ / 4 (the closed loop's integral pole at about ω_p/4).
+#include <cmath>
+
+#include "control/controller.hpp"
+#include "trajectory/reference.hpp"
+
+namespace quadtrack {
+
+struct GeometricSe3Params {
+  /// ω_a and ω_p = ω_a/12. Default: the result of compare's tuning protocol for the Table 1 vehicle (grid
+  /// point 10·40^(8/24) rad/s; a test checks it is still the protocol's choice).
+  double attitude_bandwidth_radps = 10.0 * std::pow(40.0, 8.0 / 24.0);         // ≈ 34.2
+  double position_bandwidth_radps = 10.0 * std::pow(40.0, 8.0 / 24.0) / 12.0;  // ≈ 2.85
+  bool integral = true;                    ///< the k_i extension
+  double integral_limit_n = 5.0;           ///< |k_i ∫e_x| per axis
+  double rate_hz = 1000.0;
+
+  void validate() const;
+};
+
+class GeometricSe3 final : public Controller {
+ public:
+  GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params, const Reference& reference);
+  void reset(const VehicleState& s, double t_s) override;
+  ControlOutput update(const VehicleState& s, double t_s) override;
+  double period_s() const override { return 1.0 / p_.rate_hz; }
+  std::string name() const override { return "geometric_se3"; }
+
+ private:
+  VehicleParams nominal_;
+  GeometricSe3Params p_;
+  const Reference& reference_;
+  double kx_, kv_, ki_, kR_, kW_;
+  Vector3d integral_ = Vector3d::Zero();
+  ControlOutput last_;
+};
+
+}  // namespace quadtrack

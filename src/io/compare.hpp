@@ -1,0 +1,41 @@
+#pragma once
+// Fair comparison of controllers on the same plants, references and disturbances (`quadtrack compare`).
+//
+// Tuning protocol for the field's controllers (cascade_pid, geometric_se3): each has one bandwidth
+// scalar (cascade_pid: the rate-loop ω_r of its gain rule; geometric_se3: the attitude bandwidth ω_a with
+// ω_p = ω_a/12). On the tuning scenario with its plant made exactly nominal and no disturbances, the scalar
+// is chosen on a log grid over [10, 400] rad/s (25 points) so that the position ISE (x + y + z) is
+// closest to the paper controller's on the same run. Every controller then flies every scenario with
+// the same actuator limits.
+#include <string>
+#include <vector>
+
+#include "io/build.hpp"
+
+namespace quadtrack {
+
+struct BandwidthTuning {
+  ControllerType controller;
+  double target_position_ise = 0.0;
+  double chosen_radps = 0.0;
+  double achieved_position_ise = 0.0;
+  std::vector<std::pair<double, double>> grid;  ///< (bandwidth, position ISE)
+};
+
+/// Sets the controller type (and, for the field controllers, the bandwidth) of a scenario.
+Scenario with_controller(Scenario s, ControllerType type, double bandwidth_radps = 0.0);
+
+BandwidthTuning tune_bandwidth(const Scenario& tuning_scenario, ControllerType type, int threads);
+
+struct ComparisonRow {
+  std::string scenario;
+  ControllerType controller;
+  const RunOutput* run = nullptr;
+};
+
+/// compare.csv and compare.md from finished runs.
+std::string compare_csv(const std::vector<ComparisonRow>& rows);
+std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings,
+                             const std::string& figures_dir);
+
+}  // namespace quadtrack

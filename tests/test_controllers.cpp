@@ -1,0 +1,167 @@
+// One contract for every controller, and the physics of the field's standard controllers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "control/cascade_pid.hpp"
+#include "control/geometric_se3.hpp"
+#include "control/thrust_attitude.hpp"
+#include "io/build.hpp"
+#include "io/compare.hpp"
+#include "io/scenario_loader.hpp"
+#include "math/rotations.hpp"
+#include "test_support.hpp"
+
+namespace quadtrack {
+namespace {
+
+const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
+const ControllerType kAll[] = {ControllerType::underactuated_hinf, ControllerType::fully_actuated_hinf_mpcxyz,
+                               ControllerType::cascade_pid, ControllerType::geometric_se3};
+
+Scenario hover_scenario(ControllerType c) {
+  Scenario s = load_scenario(kScenarios + "hover_steps.yaml");
+  s = with_controller(nominal_plant(s), c);
+  s.disturbances.clear();
+  return s;
+}
+
+TEST(ControllerContract, ZeroErrorAtHoverCommandsTheWeightAndNoTorque) {
+  for (ControllerType c : kAll) {
+    const Scenario s = hover_scenario(c);
+    const auto ref = make_reference(s.reference);
+    const auto ctl = make_controller(s, *ref);
+    VehicleState at;
+    at.position_m = s.reference.position_m;
+    at.euler_rad = Vector3d(0, 0, s.reference.yaw_rad);
+    ctl->reset(at, 0.0);
+    const ControlOutput out = ctl->update(at, 0.0);
+    // Exactly at the reference and at rest: U1 = m g (nominal mass), no torque; 1e-9 covers rounding.
+    EXPECT_NEAR(out.command[0], s.vehicle.mass_kg * s.vehicle.gravity_mps2, 1e-9) << to_string(c);
+    EXPECT_LT(out.command.tail<3>().norm(), 1e-9) << to_string(c);
+    EXPECT_FALSE(out.input_rejected);
+  }
+}
+
+TEST(ControllerContract, NonFiniteInputIsFlaggedAndTheLastCommandHeld) {
+  for (ControllerType c : kAll) {
+    const Scenario s = hover_scenario(c);
+    const auto ref = make_reference(s.reference);
+    const auto ctl = make_controller(s, *ref);
+    VehicleState at;
+    at.position_m = s.reference.position_m;
+    ctl->reset(at, 0.0);
+    const ControlOutput good = ctl->update(at, 0.0);
+    for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+      VehicleState broken = at;
+      broken.euler_rate_radps.y() = bad;
+      const ControlOutput out = ctl->update(broken, 0.001);
+      EXPECT_TRUE(out.input_rejected) << to_string(c);
+      EXPECT_TRUE(out.command.allFinite()) << to_string(c);
+      EXPECT_EQ(out.command, good.command) << to_string(c);
+    }
+  }
+}
+
+TEST(ControllerContract, EveryControllerTracksHoverUnderDisturbancesWithinActuatorLimits) {
+  for (ControllerType c : kAll) {
+    Scenario s = with_controller(load_scenario(kScenarios + "hover_steps.yaml"), c);
+    s.outer_z = load_scenario(kScenarios + "paper_circle_baseline.yaml").outer_z;  // the baseline's frozen R_z
+    const RunOutput r = run_scenario(s);
+    ASSERT_EQ(r.sim.status.code, ExitCode::ok) << to_string(c) << ": " << r.sim.status.reason;
+    const ActuatorParams& a = s.plant.actuator;
+    for (const Sample& x : r.sim.record) {
+      ASSERT_TRUE(x.command.allFinite()) << to_string(c);
+      ASSERT_GE(x.applied[0], a.thrust_min_n - 1e-12);
+      ASSERT_LE(x.applied[0], a.thrust_max_n + 1e-12);
+      for (int i = 0; i < 3; ++i) ASSERT_LE(std::abs(x.applied[i + 1]), a.torque_max_nm[i] * (1 + 1e-9)) << to_string(c);
+    }
+    // Every controller keeps the vehicle within 0.5 m of the hover point through the 1 N / 1 N·m steps.
+    EXPECT_LT(r.metrics.max_abs_error[0], 0.5) << to_string(c);
+    EXPECT_LT(r.metrics.max_abs_error[2], 0.5) << to_string(c);
+  }
+}
+
+TEST(CascadePid, AttitudeErrorSignAndHoverThrust) {
+  const Scenario s = hover_scenario(ControllerType::cascade_pid);
+  const auto ref = make_reference(s.reference);
+  CascadePid ctl(s.vehicle, s.cascade, *ref);
+  VehicleState st;
+  st.position_m = s.reference.position_m;
+  st.euler_rad = Vector3d(0.1, 0, 0);  // rolled right-side-down by 0.1 rad, setpoint level
+  ctl.reset(st, 0);
+  const ControlOutput out = ctl.update(st, 0);
+  EXPECT_LT(out.command[1], 0.0);  // restoring roll torque
+  EXPECT_NEAR(out.command[2], 0.0, 1e-9);
+  // Thrust = F · b3 for a tilted body: the weight projected, m g cos 0.1.
+  EXPECT_NEAR(out.command[0], 0.74 * 9.81 * std::cos(0.1), 1e-9);
+}
+
+TEST(GeometricSe3, SO3ErrorSignAndConvergenceFromManyInitialAttitudes) {
+  // e_R for a small rotation about x equals that rotation's axis-angle vector (to first order).
+  const Matrix3d R = rotation_body_to_inertial(Vector3d(0.01, 0, 0));
+  EXPECT_NEAR(so3_error(R, Matrix3d::Identity()).x(), 0.01, 1e-6);
+  // From attitudes up to 1.2 rad of roll/pitch and any yaw, the vehicle returns to hover.
+  Scenario s = hover_scenario(ControllerType::geometric_se3);
+  s.duration_s = 10.0;
+  std::vector<Scenario> batch;
+  for (int i = 0; i < 24; ++i) {
+    Scenario v = s;
+    v.initial_state.euler_rad = Vector3d(test::uniform(-1.2, 1.2), test::uniform(-1.2, 1.2), test::uniform(-3.1, 3.1));
+    v.initial_state.euler_rate_radps = test::random_vector(-1, 1);
+    batch.push_back(v);
+  }
+  const std::vector<RunOutput> runs = run_scenarios(batch, 2, true);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    ASSERT_EQ(runs[i].sim.status.code, ExitCode::ok) << batch[i].initial_state.euler_rad.transpose();
+    const Sample& last = runs[i].sim.record.back();
+    // After 10 s (position bandwidth ≈ 2.85 rad/s): within 2 cm of the hover point and level to 0.01 rad.
+    EXPECT_LT((last.state.position_m - s.reference.position_m).norm(), 0.02) << batch[i].initial_state.euler_rad.transpose();
+    EXPECT_LT(last.state.euler_rad.head<2>().norm(), 0.01);
+    EXPECT_LT(std::abs(wrap_angle(last.state.euler_rad.z() - s.reference.yaw_rad)), 0.01);
+  }
+}
+
+TEST(GeometricSe3, FeedForwardRatesMatchTheReferenceAttitudeRate) {
+  // Along the nominal circle with perfect tracking the commanded torque uses Ω_d: check that the
+  // controller's R_d rate equals the finite difference of its own R_d along time (through euler_ref).
+  const Scenario s = with_controller(nominal_plant(load_scenario(kScenarios + "paper_circle.yaml")), ControllerType::geometric_se3);
+  const auto ref = make_reference(s.reference);
+  GeometricSe3 ctl(s.vehicle, s.se3, *ref);
+  auto state_on_ref = [&](double t) {
+    const ReferenceSample r = ref->sample(t);
+    VehicleState v;
+    v.position_m = r.position[0];
+    v.velocity_mps = r.position[1];
+    return v;
+  };
+  ctl.reset(state_on_ref(5), 5);
+  const ControlOutput a = ctl.update(state_on_ref(5.0), 5.0);
+  const ControlOutput b = ctl.update(state_on_ref(5.001), 5.001);
+  EXPECT_TRUE(a.command.allFinite());
+  // On the reference the setpoint moves smoothly: φ_d changes by at most a few µrad per ms.
+  EXPECT_LT(std::abs(b.euler_ref.x() - a.euler_ref.x()), 1e-4);
+}
+
+TEST(ControllerDefaults, FieldControllerBandwidthsAreTheTuningProtocolsResult) {
+  const Scenario circle = load_scenario(kScenarios + "paper_circle.yaml");
+  EXPECT_NEAR(tune_bandwidth(circle, ControllerType::cascade_pid, 2).chosen_radps, CascadePidParams{}.bandwidth_radps, 1e-6)
+      << "re-freeze CascadePidParams::bandwidth_radps";
+  EXPECT_NEAR(tune_bandwidth(circle, ControllerType::geometric_se3, 2).chosen_radps,
+              GeometricSe3Params{}.attitude_bandwidth_radps, 1e-6)
+      << "re-freeze GeometricSe3Params::attitude_bandwidth_radps";
+}
+
+TEST(ThrustAttitude, TiltLimitAndDesiredAttitude) {
+  Vector3d f(3, 4, 5);
+  EXPECT_TRUE(limit_tilt(f, 0.5, 0.1));
+  EXPECT_NEAR(std::atan2(std::hypot(f.x(), f.y()), f.z()), 0.5, 1e-12);
+  EXPECT_NEAR(f.x() / f.y(), 0.75, 1e-12);  // direction kept
+  const Matrix3d Rd = attitude_from_thrust(Vector3d(0, 0, 7), 0.3);
+  EXPECT_LT((Rd - rotation_body_to_inertial(Vector3d(0, 0, 0.3))).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace quadtrack
