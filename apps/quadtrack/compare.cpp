@@ -86,22 +86,11 @@ int cmd_compare(const CompareOptions& o) {
     if (!figures.empty()) {
       for (const auto& e : fs::directory_iterator(fs::path(o.out_dir) / "figures")) {
         if (e.path().filename().string().find("_position_errors.png") == std::string::npos) continue;
-        std::ifstream in(e.path(), std::ios::binary);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        write_file_atomic(docs / "figures" / "compare" / e.path().filename(), ss.str());
+        copy_file_atomic(e.path(), docs / "figures" / "compare" / e.path().filename());
       }
     }
-    std::ifstream tmpl(o.tools_dir + "/COMPARISON.template.md");
-    std::stringstream t;
-    t << tmpl.rdbuf();
-    std::string text = t.str();
-    const std::string marker = "<!-- COMPARE -->";
-    const auto pos = text.find(marker);
-    if (pos == std::string::npos) throw std::runtime_error(o.tools_dir + "/COMPARISON.template.md has no " + marker);
-    std::string body = compare_markdown(rows, tunings, figures.empty() ? "" : "figures/compare");
-    text.replace(pos, marker.size(), body);
-    write_file_atomic(docs / "COMPARISON.md", text);
+    write_from_template(o.tools_dir + "/COMPARISON.template.md", "<!-- COMPARE -->",
+                        compare_markdown(rows, tunings, figures.empty() ? "" : "figures/compare"), docs / "COMPARISON.md");
   }
   std::cout << "wrote " << o.out_dir << "/{compare.csv,compare.md,runs/,figures/}"
             << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/COMPARISON.md") << "\n";

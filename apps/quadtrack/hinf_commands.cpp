@@ -180,23 +180,12 @@ int cmd_l2gain(const L2Options& o) {
     const fs::path docs(o.docs_dir);
     fs::create_directories(docs / "figures");
     if (figure) {
-      std::ifstream in(fs::path(o.out_dir) / "l2gain.png", std::ios::binary);
-      std::stringstream ss;
-      ss << in.rdbuf();
-      write_file_atomic(docs / "figures" / "l2gain.png", ss.str());
+      copy_file_atomic(fs::path(o.out_dir) / "l2gain.png", docs / "figures" / "l2gain.png");
     }
-    std::ifstream tmpl(o.tools_dir + "/HINF.template.md");
-    std::stringstream t;
-    t << tmpl.rdbuf();
-    std::string text = t.str();
-    const std::string marker = "<!-- L2GAIN -->";
-    const auto pos = text.find(marker);
-    if (pos == std::string::npos) throw std::runtime_error(o.tools_dir + "/HINF.template.md has no " + marker + " marker");
-    std::string generated = "Measured by `quadtrack l2gain " + o.scenario + " --out " + o.out_dir + " --docs " + o.docs_dir +
-                            "` (seed " + std::to_string(o.seed) + ").\n\n" + summary.str() + "\n" +
-                            (figure ? "![measured gain vs frequency](figures/l2gain.png)\n\n" : "") + md.str();
-    text.replace(pos, marker.size(), generated);
-    write_file_atomic(docs / "HINF.md", text);
+    const std::string generated = "Measured by `quadtrack l2gain " + o.scenario + " --out " + o.out_dir + " --docs " +
+                                  o.docs_dir + "` (seed " + std::to_string(o.seed) + ").\n\n" + summary.str() + "\n" +
+                                  (figure ? "![measured gain vs frequency](figures/l2gain.png)\n\n" : "") + md.str();
+    write_from_template(o.tools_dir + "/HINF.template.md", "<!-- L2GAIN -->", generated, docs / "HINF.md");
   }
   std::cout << "wrote " << o.out_dir << "/{l2gain.csv,l2gain.md,sigma_max.csv" << (figure ? ",l2gain.png" : "") << "}"
             << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/HINF.md") << "\n";

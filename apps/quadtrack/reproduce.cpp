@@ -179,10 +179,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
     fs::create_directories(docs / "figures");
     if (fs::exists(fs::path(o.out_dir) / "figures")) {
       for (const auto& entry : fs::directory_iterator(fs::path(o.out_dir) / "figures")) {
-        std::ifstream in(entry.path(), std::ios::binary);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        write_file_atomic(docs / "figures" / entry.path().filename(), ss.str());
+        copy_file_atomic(entry.path(), docs / "figures" / entry.path().filename());
       }
     }
     write_file_atomic(docs / "RESULTS.md", md.str());

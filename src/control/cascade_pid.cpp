@@ -46,8 +46,7 @@ void CascadePid::reset(const VehicleState& s, double) {
 }
 
 ControlOutput CascadePid::update(const VehicleState& s, double t) {
-  if (!s.position_m.allFinite() || !s.velocity_mps.allFinite() || !s.euler_rad.allFinite() ||
-      !s.euler_rate_radps.allFinite() || !std::isfinite(t)) {
+  if (!is_finite(s) || !std::isfinite(t)) {
     ControlOutput held = last_;
     held.input_rejected = true;
     return held;

@@ -17,6 +17,12 @@ struct ControlOutput {
   bool input_rejected = false;                          ///< non-finite measurement: command held
 };
 
+/// True when every entry of the measured state is finite (the controllers' input check).
+inline bool is_finite(const VehicleState& s) {
+  return s.position_m.allFinite() && s.velocity_mps.allFinite() && s.euler_rad.allFinite() &&
+         s.euler_rate_radps.allFinite();
+}
+
 class Controller {
  public:
   virtual ~Controller() = default;

@@ -126,6 +126,25 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
   fs::rename(tmp, path);
 }
 
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void copy_file_atomic(const fs::path& from, const fs::path& to) { write_file_atomic(to, read_file(from)); }
+
+void write_from_template(const fs::path& template_file, const std::string& marker, const std::string& body,
+                         const fs::path& to) {
+  std::string text = read_file(template_file);
+  const auto pos = text.find(marker);
+  if (pos == std::string::npos) throw std::runtime_error(template_file.string() + " has no " + marker + " marker");
+  text.replace(pos, marker.size(), body);
+  write_file_atomic(to, text);
+}
+
 void write_run_files(const fs::path& dir, const RunOutput& run, bool with_log) {
   const long every = std::max(1L, std::lround(1.0 / (run.scenario.log_rate_hz * run.scenario.sim_dt_s)));
   if (with_log) {

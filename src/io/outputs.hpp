@@ -41,6 +41,16 @@ class AtomicDirectory {
 /// Writes a file in full (temp file + rename). Throws std::runtime_error on I/O failure.
 void write_file_atomic(const std::filesystem::path& path, const std::string& content);
 
+/// The whole content of a file; throws std::runtime_error if it cannot be read.
+std::string read_file(const std::filesystem::path& path);
+
+/// Copies a file in full (read, then write_file_atomic).
+void copy_file_atomic(const std::filesystem::path& from, const std::filesystem::path& to);
+
+/// A generated page: the template file with `marker` replaced by `body`, written atomically to `to`.
+void write_from_template(const std::filesystem::path& template_file, const std::string& marker,
+                         const std::string& body, const std::filesystem::path& to);
+
 /// trajectory.csv (unless `with_log` is false), metrics.json and scenario.yaml of one run into `dir`
 /// (atomically).
 void write_run_directory(const std::filesystem::path& dir, const RunOutput& run, bool with_log = true);
