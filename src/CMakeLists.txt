@@ -25,6 +25,6 @@ add_library(qt_metrics metrics/metrics.cpp)
 target_link_libraries(qt_metrics PUBLIC qt_sim)
 
 add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp
-                  io/build.cpp io/report.cpp io/tuning.cpp io/compare.cpp)
+                  io/build.cpp io/report.cpp io/tuning.cpp io/compare.cpp io/sweep.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(qt_io PUBLIC qt_metrics yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)

@@ -48,7 +48,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "l2gain", "compare"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "l2gain", "compare", "sweep", "merge"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;
@@ -242,6 +242,25 @@ TEST(Cli, CompareRunsEveryControllerOnEveryScenario) {
   EXPECT_TRUE(fs::exists(out / "runs" / "hover_steps__cascade_pid" / "trajectory.csv"));
   EXPECT_EQ(run("compare " + kScenarios + "hover_steps.yaml --controllers pid_of_my_dreams --out " + out.string()).code, 2);
   fs::remove_all(out);
+}
+
+TEST(Cli, ShardedSweepMergesIntoExactlyTheUnshardedOutputs) {
+  const fs::path root = scratch("sweep");
+  const std::string base = "sweep " + kScenarios + "circle_uncertainty.yaml --set duration_s=2 --samples 9 --no-figures";
+  ASSERT_EQ(run(base + " --threads 2 --out " + (root / "all").string()).code, 0);
+  ASSERT_EQ(run(base + " --threads 1 --shard 1/2 --out " + (root / "s1").string()).code, 0);
+  ASSERT_EQ(run(base + " --threads 1 --shard 2/2 --out " + (root / "s2").string()).code, 0);
+  const Result m = run("merge " + (root / "s2").string() + " " + (root / "s1").string() + " --out " + (root / "merged").string());
+  ASSERT_EQ(m.code, 0) << m.output;
+  EXPECT_EQ(read(root / "merged" / "runs.csv"), read(root / "all" / "runs.csv"));
+  EXPECT_EQ(read(root / "merged" / "summary.json"), read(root / "all" / "summary.json"));
+  const std::string csv = read(root / "all" / "runs.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 10);  // header + 9 runs
+  // Merging a shard twice is an error, not a silently doubled campaign.
+  EXPECT_EQ(run("merge " + (root / "s1").string() + " " + (root / "s1").string() + " --out " + (root / "bad").string()).code, 2);
+  EXPECT_EQ(run("sweep " + kScenarios + "paper_helix.yaml --out " + (root / "none").string()).code, 2);  // no uncertainty
+  EXPECT_EQ(run(base + " --shard 3/2 --out " + (root / "x").string()).code, 2);
+  fs::remove_all(root);
 }
 
 TEST(Cli, TuneBaselineJsonIsDeterministicAndNamesTheChosenWeight) {

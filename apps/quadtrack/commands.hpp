@@ -54,6 +54,22 @@ struct CompareOptions {
 
 int cmd_compare(const CompareOptions& options);
 
+struct SweepOptions {
+  std::string scenario;
+  std::vector<std::string> sets;
+  int samples = 0;          ///< 0: the scenario's
+  std::string sampling;     ///< empty: the scenario's
+  long seed = -1;           ///< < 0: the scenario's
+  int threads = 2;
+  std::string shard = "1/1";
+  std::string out_dir = "results/sweep";
+  std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
+  bool no_figures = false;
+};
+
+int cmd_sweep(const SweepOptions& options);
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir);
+
 int cmd_reproduce(const ReproduceOptions& options);
 
 }  // namespace quadtrack

@@ -128,6 +128,29 @@ int main(int argc, char** argv) {
   compare->add_option("--threads", cmp.threads, "Runs in parallel (results do not depend on it)")
       ->capture_default_str()->check(CLI::Range(1, 256));
 
+  qt::SweepOptions sw;
+  auto* sweep = app.add_subcommand(
+      "sweep", "Run a scenario's uncertainty campaign (its `uncertainty` section) on T threads; writes runs.csv, "
+               "summary.json (mean, median, P95, worst, CVaR95 per state; failures with a Clopper-Pearson 95 % "
+               "interval), sweep.yaml and figures. Results are bit-identical for a seed whatever T or the shards. "
+               "Ctrl-C stops cleanly, keeping the finished runs (exit 130).");
+  sweep->add_option("scenario", sw.scenario, "Scenario YAML file with an uncertainty section")->required();
+  sweep->add_option("--set", sw.sets, "Override a scenario key: KEY=VALUE (repeatable)");
+  sweep->add_option("--samples", sw.samples, "Number of samples (lhs, monte_carlo)")->check(CLI::Range(1, 10000000));
+  sweep->add_option("--sampling", sw.sampling, "vertices, lhs or monte_carlo");
+  sweep->add_option("--seed", sw.seed, "Seed of the sample draw")->check(CLI::Range(0L, 2147483647L));
+  sweep->add_option("--threads", sw.threads, "Worker threads")->capture_default_str()->check(CLI::Range(1, 256));
+  sweep->add_option("--shard", sw.shard, "Run the K-th of N disjoint slices (K/N), for job arrays")->capture_default_str();
+  sweep->add_option("--out", sw.out_dir, "Output directory")->capture_default_str();
+  sweep->add_flag("--no-figures", sw.no_figures, "Skip the figures");
+
+  std::vector<std::string> merge_dirs;
+  std::string merge_out = "results/sweep";
+  auto* merge = app.add_subcommand("merge", "Combine the outputs of sweep shards into the runs.csv and summary.json one "
+                                            "unsharded sweep gives.");
+  merge->add_option("dirs", merge_dirs, "Shard output directories")->required();
+  merge->add_option("--out", merge_out, "Output directory")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -142,6 +165,8 @@ int main(int argc, char** argv) {
     if (*gains) return qt::cmd_gains(file, sets, gains_json);
     if (*l2cmd) return qt::cmd_l2gain(l2);
     if (*compare) return qt::cmd_compare(cmp);
+    if (*sweep) return qt::cmd_sweep(sw);
+    if (*merge) return qt::cmd_merge(merge_dirs, merge_out);
   } catch (const qt::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -1,6 +1,7 @@
 #pragma once
 // A scenario: everything one run needs, in SI units, as loaded from YAML (io/scenario_loader.hpp) and
 // written back resolved (io/scenario_writer.hpp). The schema is documented in README.md.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,22 @@ enum class ControllerType { underactuated_hinf, fully_actuated_hinf_mpcxyz, casc
 std::string to_string(ControllerType t);
 /// Parses a controller type name; throws std::invalid_argument listing the valid names.
 ControllerType controller_type_from_string(const std::string& name);
+
+/// Parameters a campaign can vary; each is a factor on the scenario's own value.
+inline constexpr std::array<const char*, 7> kUncertainParameters{
+    "mass", "Ixx", "Iyy", "Izz", "cross_inertia", "motor_time_constant", "drag_to_thrust"};
+
+enum class Sampling { vertices, lhs, monte_carlo };
+std::string to_string(Sampling s);
+
+struct UncertaintySet {
+  std::vector<std::string> names;               ///< subset of kUncertainParameters, in file order
+  std::vector<std::pair<double, double>> ranges;  ///< [lo, hi] factors
+  Sampling sampling = Sampling::lhs;
+  int samples = 100;  ///< ignored for vertices
+  unsigned long seed = 1;
+  bool empty() const { return names.empty(); }
+};
 
 struct PlantSpec {
   double mass_scale = 1.0;     ///< plant mass = mass_scale · vehicle.mass_kg
@@ -47,6 +64,7 @@ struct Scenario {
   double sim_dt_s = 0.001;
   double log_rate_hz = 100.0;
   double max_position_error_m = 10.0;
+  UncertaintySet uncertainty;  ///< optional campaign definition (quadtrack sweep, compare)
   double metrics_window_start_s = 0.0;
   double metrics_window_end_s = -1.0;  ///< < 0: the end of the run
 

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -502,6 +503,28 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     if (s.duration_s / s.sim_dt_s > 1e8)
       fail(c, top.node("duration_s"), "duration_s", std::to_string(s.duration_s), "at most 1e8 simulation steps");
     sim.finish();
+  }
+  if (top.has("uncertainty")) {
+    MapReader u(c, top.node("uncertainty"), "uncertainty");
+    UncertaintySet& us = s.uncertainty;
+    const YAML::Node params = u.node("parameters");
+    if (!params.IsMap() || params.size() == 0)
+      fail(c, params, u.key("parameters"), show(params), "a mapping of parameter: [lo, hi] factors");
+    MapReader pr(c, params, u.key("parameters"));
+    for (const auto& kv : params) {
+      const std::string name = kv.first.as<std::string>();
+      if (std::find(kUncertainParameters.begin(), kUncertainParameters.end(), name) == kUncertainParameters.end()) continue;
+      const Eigen::Vector2d r = pr.vector<2>(name, Eigen::Vector2d::Ones(), positive, "factors > 0");
+      if (!(r[1] >= r[0])) fail(c, pr.node(name), pr.key(name), show(pr.node(name)), "[lo, hi] with lo <= hi");
+      us.names.push_back(name);
+      us.ranges.emplace_back(r[0], r[1]);
+    }
+    pr.finish();  // reports any name that is not a known parameter
+    const std::string sampling = u.choice("sampling", "lhs", {"vertices", "lhs", "monte_carlo"});
+    us.sampling = sampling == "vertices" ? Sampling::vertices : sampling == "lhs" ? Sampling::lhs : Sampling::monte_carlo;
+    us.samples = u.integer("samples", us.samples, 1, 10000000);
+    us.seed = static_cast<unsigned long>(u.integer("seed", 1, 0, 2147483647));
+    u.finish();
   }
   {
     MapReader m(c, top.node("metrics"), "metrics");

@@ -216,6 +216,20 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "log_rate_hz" << YAML::Value << s.log_rate_hz;
   e << YAML::Key << "max_position_error_m" << YAML::Value << s.max_position_error_m;
   e << YAML::EndMap;
+  if (!s.uncertainty.empty()) {
+    const UncertaintySet& u = s.uncertainty;
+    e << YAML::Key << "uncertainty" << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "parameters" << YAML::Value << YAML::BeginMap;
+    for (std::size_t i = 0; i < u.names.size(); ++i)
+      e << YAML::Key << u.names[i] << YAML::Value << YAML::Flow << YAML::BeginSeq << u.ranges[i].first << u.ranges[i].second
+        << YAML::EndSeq;
+    e << YAML::EndMap;
+    e << YAML::Key << "sampling" << YAML::Value
+      << (u.sampling == Sampling::vertices ? "vertices" : u.sampling == Sampling::lhs ? "lhs" : "monte_carlo");
+    e << YAML::Key << "samples" << YAML::Value << u.samples;
+    e << YAML::Key << "seed" << YAML::Value << u.seed;
+    e << YAML::EndMap;
+  }
   if (s.metrics_window_end_s > 0) {
     e << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap << YAML::Key << "window_s" << YAML::Value
       << YAML::Flow << YAML::BeginSeq << s.metrics_window_start_s << s.metrics_window_end_s << YAML::EndSeq

@@ -1,0 +1,68 @@
+#pragma once
+// Uncertainty campaigns (`quadtrack sweep`, `quadtrack merge`).
+//
+// A scenario's `uncertainty` section names relative factors on plant parameters, each with a range
+// [lo, hi], and a sampling plan: `vertices` (every corner of the box, 2^P runs), `lhs` (Latin hypercube:
+// each parameter's range cut into N equal strata, each stratum used once, a uniform point inside it) or
+// `monte_carlo` (independent uniform draws). All samples are drawn up front from the seed, so a sample's
+// parameters depend only on (seed, plan, its index) — never on threads or shards — and every run is
+// deterministic; hence a sweep's outputs are bit-identical for any thread count, and the union of its
+// shards is the unsharded sweep.
+#include <array>
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "io/build.hpp"
+
+namespace quadtrack {
+
+struct UncertaintySample {
+  int index = 0;
+  std::vector<double> factors;  ///< one per UncertaintySet::names
+};
+
+/// Every sample of the plan, in index order.
+std::vector<UncertaintySample> draw_samples(const UncertaintySet& u);
+
+/// The scenario with one sample's factors applied to its plant.
+Scenario apply_sample(const Scenario& s, const UncertaintySet& u, const UncertaintySample& sample);
+
+struct SweepRow {
+  int index = 0;
+  std::vector<double> factors;
+  ExitCode status = ExitCode::ok;
+  std::array<double, 6> ise{}, iae{}, rmse{};
+};
+
+struct StateSummary {
+  double mean = 0, median = 0, p95 = 0, worst = 0, cvar95 = 0;
+};
+
+struct SweepSummary {
+  std::array<StateSummary, 6> ise;  ///< over the runs that ended ok
+  int runs = 0, failures = 0;
+  double failure_rate_ci_low = 0, failure_rate_ci_high = 0;  ///< Clopper–Pearson 95 %
+};
+
+/// Exact (Clopper–Pearson) 95 % interval for k failures in n runs.
+std::pair<double, double> clopper_pearson_95(int k, int n);
+
+/// Mean of the worst 5 % (at least one value), the conditional value at risk at 95 %.
+double cvar95(std::vector<double> values);
+
+SweepSummary summarise(const std::vector<SweepRow>& rows);
+
+/// Runs the samples with index % shard_count == shard_index (0-based) on `threads` threads; stops early
+/// (returning the finished rows, in index order) when `stop` becomes true. `progress` counts finished runs.
+std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, const std::vector<UncertaintySample>& samples,
+                                int threads, int shard_index, int shard_count, const std::atomic<bool>& stop,
+                                std::atomic<int>& progress);
+
+/// runs.csv text (full round-trip precision) and its parser (for `merge`).
+std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows);
+std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::string>& names, const std::string& label);
+
+std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>& rows, bool interrupted);
+
+}  // namespace quadtrack

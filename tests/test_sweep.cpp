@@ -1,0 +1,116 @@
+// Uncertainty campaigns: sampling plans, statistics, determinism.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <set>
+
+#include "io/scenario_loader.hpp"
+#include "io/sweep.hpp"
+
+namespace quadtrack {
+namespace {
+
+UncertaintySet box(Sampling s, int n) {
+  UncertaintySet u;
+  u.names = {"mass", "Ixx", "Izz"};
+  u.ranges = {{0.6, 1.4}, {0.5, 1.5}, {0.9, 1.1}};
+  u.sampling = s;
+  u.samples = n;
+  u.seed = 7;
+  return u;
+}
+
+TEST(Sweep, VerticesAreEveryCornerOfTheBox) {
+  const std::vector<UncertaintySample> v = draw_samples(box(Sampling::vertices, 0));
+  ASSERT_EQ(v.size(), 8u);
+  std::set<std::vector<double>> corners;
+  for (const UncertaintySample& s : v) corners.insert(s.factors);
+  EXPECT_EQ(corners.size(), 8u);
+  for (const UncertaintySample& s : v) {
+    EXPECT_TRUE(s.factors[0] == 0.6 || s.factors[0] == 1.4);
+    EXPECT_TRUE(s.factors[2] == 0.9 || s.factors[2] == 1.1);
+  }
+}
+
+TEST(Sweep, LatinHypercubeUsesEveryStratumOnceAndIsSeeded) {
+  const int n = 50;
+  const std::vector<UncertaintySample> a = draw_samples(box(Sampling::lhs, n));
+  for (std::size_t p = 0; p < 3; ++p) {
+    const auto [lo, hi] = box(Sampling::lhs, n).ranges[p];
+    std::set<int> strata;
+    for (const UncertaintySample& s : a) strata.insert(static_cast<int>((s.factors[p] - lo) / (hi - lo) * n));
+    EXPECT_EQ(strata.size(), static_cast<std::size_t>(n)) << "parameter " << p;
+  }
+  const std::vector<UncertaintySample> b = draw_samples(box(Sampling::lhs, n));
+  for (int i = 0; i < n; ++i) EXPECT_EQ(a[i].factors, b[i].factors);  // same seed, same draw
+  UncertaintySet other = box(Sampling::lhs, n);
+  other.seed = 8;
+  EXPECT_NE(draw_samples(other)[0].factors, a[0].factors);
+}
+
+TEST(Sweep, ClopperPearsonMatchesKnownIntervals) {
+  // 0 of 10: [0, 1 − 0.025^(1/10)] = [0, 0.3085]; 5 of 100: [0.01643, 0.11284] (exact binomial interval).
+  auto [l0, h0] = clopper_pearson_95(0, 10);
+  EXPECT_EQ(l0, 0.0);
+  EXPECT_NEAR(h0, 1 - std::pow(0.025, 0.1), 1e-9);
+  auto [l5, h5] = clopper_pearson_95(5, 100);
+  EXPECT_NEAR(l5, 0.01643, 5e-5);
+  EXPECT_NEAR(h5, 0.11284, 5e-5);
+  auto [ln, hn] = clopper_pearson_95(10, 10);
+  EXPECT_EQ(hn, 1.0);
+  EXPECT_NEAR(ln, std::pow(0.025, 0.1), 1e-9);
+}
+
+TEST(Sweep, SummaryStatistics) {
+  std::vector<SweepRow> rows;
+  for (int i = 1; i <= 40; ++i) {
+    SweepRow r;
+    r.index = i;
+    r.ise.fill(static_cast<double>(i));
+    r.status = i == 40 ? ExitCode::diverged : ExitCode::ok;
+    rows.push_back(r);
+  }
+  const SweepSummary s = summarise(rows);
+  EXPECT_EQ(s.runs, 40);
+  EXPECT_EQ(s.failures, 1);
+  EXPECT_DOUBLE_EQ(s.ise[0].mean, 20.0);    // 1..39
+  EXPECT_DOUBLE_EQ(s.ise[0].median, 20.0);
+  EXPECT_DOUBLE_EQ(s.ise[0].worst, 39.0);
+  EXPECT_DOUBLE_EQ(s.ise[0].cvar95, 38.5);  // the worst ceil(0.05·39) = 2 values: 39, 38
+  EXPECT_NEAR(s.ise[0].p95, 1 + 0.95 * 38, 1e-12);
+}
+
+TEST(Sweep, ResultsAreBitIdenticalWhateverTheThreadCount) {
+  Scenario s = load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/circle_uncertainty.yaml", {"duration_s=2"});
+  s.uncertainty.samples = 12;
+  const std::vector<UncertaintySample> samples = draw_samples(s.uncertainty);
+  std::atomic<bool> stop{false};
+  std::atomic<int> p1{0}, p2{0};
+  const std::vector<SweepRow> one = run_sweep(s, s.uncertainty, samples, 1, 0, 1, stop, p1);
+  const std::vector<SweepRow> two = run_sweep(s, s.uncertainty, samples, 2, 0, 1, stop, p2);
+  ASSERT_EQ(one.size(), 12u);
+  EXPECT_EQ(runs_csv(s.uncertainty, one), runs_csv(s.uncertainty, two));
+  EXPECT_EQ(p1.load(), 12);
+  // A stop request ends the sweep with only finished runs, in index order.
+  std::atomic<bool> stopped{true};
+  std::atomic<int> p3{0};
+  EXPECT_TRUE(run_sweep(s, s.uncertainty, samples, 2, 0, 1, stopped, p3).empty());
+  // runs.csv round-trips exactly (what `merge` relies on).
+  std::vector<std::string> names;
+  const std::vector<SweepRow> parsed = parse_runs_csv(runs_csv(s.uncertainty, one), names, "runs.csv");
+  EXPECT_EQ(names, s.uncertainty.names);
+  EXPECT_EQ(runs_csv(s.uncertainty, parsed), runs_csv(s.uncertainty, one));
+}
+
+TEST(Sweep, UnknownUncertainParametersAreRejectedAtLoad) {
+  try {
+    load_scenario_text("name: u\nreference: {type: hover}\nuncertainty: {parameters: {mass: [0.6, 1.4], wingspan: [1, 2]}}\n",
+                       "u.yaml");
+    FAIL() << "accepted an unknown parameter";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("uncertainty.parameters.wingspan"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace quadtrack
