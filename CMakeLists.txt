@@ -10,6 +10,11 @@ endif()
 
 option(QUADTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QUADTRACK_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+option(QUADTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(QUADTRACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Every binary lands in <build>/bin (the CLI contract: <build>/bin/quadtrack).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

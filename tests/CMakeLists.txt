@@ -5,7 +5,7 @@ add_executable(quadtrack_tests
   test_main.cpp
   test_rotations.cpp test_lagrangian.cpp test_plant.cpp test_integrator.cpp test_reference.cpp
   test_hinf.cpp test_mpc.cpp test_closed_loop.cpp test_scenario_io.cpp test_baseline.cpp
-  test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp)
+  test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp test_wind.cpp)
 target_link_libraries(quadtrack_tests PRIVATE qt_io GTest::gtest)
 target_compile_definitions(quadtrack_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(quadtrack_tests DISCOVERY_TIMEOUT 60)
@@ -23,3 +23,10 @@ target_compile_definitions(quadtrack_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${P
                            QUADTRACK_BIN="$<TARGET_FILE:quadtrack>")
 add_dependencies(quadtrack_cli_tests quadtrack)
 gtest_discover_tests(quadtrack_cli_tests DISCOVERY_TIMEOUT 60)
+
+# Randomised tests of the loader and the controllers; scripts/test.sh also builds and runs them under
+# AddressSanitizer + UndefinedBehaviorSanitizer (-DQUADTRACK_SANITIZE=ON).
+add_executable(quadtrack_fuzz_tests test_fuzz.cpp)
+target_link_libraries(quadtrack_fuzz_tests PRIVATE qt_io GTest::gtest GTest::gtest_main)
+target_compile_definitions(quadtrack_fuzz_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(quadtrack_fuzz_tests DISCOVERY_TIMEOUT 60)

@@ -143,7 +143,12 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, double t) {
   out.position_ref = r.position[0];
   out.euler_ref = eta_d;
   out.tilt_clamped = tilt_clamped_;
-  if (out.command.allFinite()) last_ = out;
+  if (!out.command.allFinite()) {  // a non-finite result (e.g. overflow on absurd input): hold, and say so
+    ControlOutput held = last_;
+    held.input_rejected = true;
+    return held;
+  }
+  last_ = out;
   return out;
 }
 

@@ -61,7 +61,12 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, double t) 
   out.position_ref = r.position[0];
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.tilt_clamped = tilt_clamped_;
-  if (out.command.allFinite()) last_ = out;
+  if (!out.command.allFinite()) {  // a non-finite result (e.g. overflow on absurd input): hold, and say so
+    ControlOutput held = last_;
+    held.input_rejected = true;
+    return held;
+  }
+  last_ = out;
   return out;
 }
 

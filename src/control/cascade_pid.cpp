@@ -94,7 +94,12 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
   const Matrix3d& Rd = R_d_;
   out.euler_ref << std::atan2(Rd(2, 1), Rd(2, 2)), -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)), r.yaw[0];
   out.tilt_clamped = limited_;
-  if (out.command.allFinite()) last_ = out;
+  if (!out.command.allFinite()) {  // a non-finite result (e.g. overflow on absurd input): hold, and say so
+    ControlOutput held = last_;
+    held.input_rejected = true;
+    return held;
+  }
+  last_ = out;
   return out;
 }
 

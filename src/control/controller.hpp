@@ -1,8 +1,8 @@
 #pragma once
 // The interface every closed-loop controller implements, so the simulator, the CLI and the contract
 // tests treat them alike. A controller is called at its own rate by the simulator; it owns its runtime
-// state and never throws from `update`: a non-finite measurement is rejected (flagged) and the last
-// command is held.
+// state and never throws from `update`: a non-finite measurement, or a result that is not finite, is
+// rejected (flagged) and the last good command is held — the output is always finite.
 #include <string>
 
 #include "model/vehicle.hpp"
@@ -14,7 +14,7 @@ struct ControlOutput {
   Vector3d position_ref = Vector3d::Zero();             ///< ξ_d at this time
   Vector3d euler_ref = Vector3d::Zero();                ///< [φ_d θ_d ψ_d] given to the attitude loop
   bool tilt_clamped = false;                            ///< the outer loop hit its tilt limit
-  bool input_rejected = false;                          ///< non-finite measurement: command held
+  bool input_rejected = false;  ///< non-finite measurement (or a non-finite result): the last command held
 };
 
 /// True when every entry of the measured state is finite (the controllers' input check).

@@ -11,6 +11,7 @@
 //
 // N (states) and M (inputs) are compile-time sizes so the n×n and n×m blocks are fixed-size; the horizons
 // are run-time. All storage is allocated by the constructor; `solve` does not allocate.
+#include <algorithm>
 #include <stdexcept>
 #include <vector>
 
@@ -35,7 +36,9 @@ class TimeVaryingMpc {
   using State = Eigen::Matrix<double, N, 1>;
   using Input = Eigen::Matrix<double, M, 1>;
 
-  explicit TimeVaryingMpc(const MpcProblem& p) : N2_(p.N2), Nu_(p.Nu) {
+  // ldlt_ is sized here, not assigned later: Eigen's sized LDLT constructor leaves its status field
+  // uninitialised, and copying that (by assignment) is undefined behaviour (found by UBSan).
+  explicit TimeVaryingMpc(const MpcProblem& p) : N2_(p.N2), Nu_(p.Nu), ldlt_(M * std::max(1, p.Nu)) {
     if (p.A.rows() != N || p.A.cols() != N || p.Q_diag.size() != N || p.R_diag.size() != M ||
         p.P.rows() != N || p.P.cols() != N)
       throw std::invalid_argument("TimeVaryingMpc: matrix sizes do not match the template sizes");
@@ -52,7 +55,6 @@ class TimeVaryingMpc {
     free_.setZero(N * N2_);
     gradient_.setZero(M * Nu_);
     moves_.setZero(M * Nu_);
-    ldlt_ = Eigen::LDLT<Eigen::MatrixXd>(M * Nu_);
   }
 
   /// B(k+j), j = 0..N2−1. Must be set for every j before `solve`.

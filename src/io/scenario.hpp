@@ -43,6 +43,7 @@ struct PlantSpec {
   double mass_scale = 1.0;     ///< plant mass = mass_scale · vehicle.mass_kg
   Vector3d inertia_scale = Vector3d::Ones();  ///< plant diag(J) = inertia_scale ∘ vehicle.inertia_kgm2
   Vector3d cross_inertia_kgm2 = Vector3d::Zero();  ///< [xy xz yz] off-diagonal entries of J_p
+  Vector3d linear_drag_nspm = Vector3d::Zero();    ///< D in F = D ⊙ (wind − ξ̇)
   ActuatorParams actuator;
 };
 
@@ -61,6 +62,7 @@ struct Scenario {
   CascadePidParams cascade;  ///< controller.cascade_pid
   GeometricSe3Params se3;    ///< controller.geometric_se3
   std::vector<Disturbance> disturbances;
+  SensorModel sensors;
   double sim_dt_s = 0.001;
   double log_rate_hz = 100.0;
   double max_position_error_m = 10.0;
@@ -71,10 +73,12 @@ struct Scenario {
   std::string source_file;  ///< where it was loaded from (for messages), not part of the schema
 
   PlantParams plant_params() const {
-    return PlantParams::from_nominal(vehicle, plant.mass_scale, plant.inertia_scale, plant.cross_inertia_kgm2,
-                                     plant.actuator);
+    PlantParams p = PlantParams::from_nominal(vehicle, plant.mass_scale, plant.inertia_scale, plant.cross_inertia_kgm2,
+                                              plant.actuator);
+    p.linear_drag_nspm = plant.linear_drag_nspm;
+    return p;
   }
-  SimConfig sim_config() const { return SimConfig{sim_dt_s, duration_s, max_position_error_m}; }
+  SimConfig sim_config() const { return SimConfig{sim_dt_s, duration_s, max_position_error_m, sensors}; }
 };
 
 }  // namespace quadtrack

@@ -248,9 +248,25 @@ HinfGeneralWeights read_general_weights(const Context& c, YAML::Node n, const st
 Disturbance read_disturbance(const Context& c, YAML::Node n, const std::string& path) {
   MapReader r(c, n, path);
   Disturbance d;
-  const std::string type = r.choice("type", "step", {"step", "ramp", "pulse"});
-  d.type = type == "step" ? DisturbanceType::step : type == "ramp" ? DisturbanceType::ramp : DisturbanceType::pulse;
+  const std::string type = r.choice("type", "step", {"step", "ramp", "pulse", "one_minus_cosine", "dryden"});
+  d.type = type == "step"               ? DisturbanceType::step
+           : type == "ramp"             ? DisturbanceType::ramp
+           : type == "pulse"            ? DisturbanceType::pulse
+           : type == "one_minus_cosine" ? DisturbanceType::one_minus_cosine
+                                        : DisturbanceType::dryden;
   d.t_s = r.number("t_s", 0.0, non_negative, "a finite time >= 0 [s]");
+  if (d.type == DisturbanceType::dryden) {
+    d.duration_s = r.number("duration_s", 0.0, non_negative, "a finite duration >= 0 [s] (0: to the end)");
+    d.airspeed_mps = r.number("airspeed_mps", d.airspeed_mps, positive, "a finite airspeed > 0 [m/s]");
+    d.altitude_m = r.number("altitude_m", d.altitude_m, positive, "a finite altitude > 0 [m] (low-altitude forms: < 300 m)");
+    if (d.altitude_m > 304.8) fail(c, r.node("altitude_m"), r.key("altitude_m"), std::to_string(d.altitude_m), "at most 304.8 m (1000 ft)");
+    d.wind_speed_20ft_mps = r.number("wind_speed_20ft_mps", d.wind_speed_20ft_mps, non_negative, "a finite speed >= 0 [m/s]");
+    d.seed = static_cast<unsigned long>(r.integer("seed", 1, 0, 2147483647));
+    for (const char* k : {"force_n", "moment_nm"})
+      if (r.has(k)) fail(c, r.node(k), r.key(k), show(r.node(k)), "no force or moment: Dryden turbulence acts through plant.linear_drag_nspm");
+    r.finish();
+    return d;
+  }
   if (d.type != DisturbanceType::step) {
     if (!r.has("duration_s")) fail(c, n, r.key("duration_s"), "nothing", "a duration > 0 [s] for a " + type);
     d.duration_s = r.number("duration_s", 0.0, positive, "a finite duration > 0 [s]");
@@ -284,6 +300,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   {
     MapReader p(c, top.node("plant"), "plant");
     s.plant.mass_scale = p.number("mass_scale", 1.0, positive, "a finite factor > 0");
+    s.plant.linear_drag_nspm = p.vector<3>("linear_drag_nspm", Vector3d::Zero(), non_negative, "finite coefficients >= 0 [N s/m]");
     if (p.has("inertia_scale") && p.node("inertia_scale").IsSequence()) {
       s.plant.inertia_scale = p.vector<3>("inertia_scale", Vector3d::Ones(), positive, "finite factors > 0");
     } else {
@@ -481,6 +498,17 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     }
   }
   {
+    MapReader sn(c, top.node("sensors"), "sensors");
+    SensorModel& m = s.sensors;
+    m.position_noise_m = sn.number("position_noise_m", 0.0, non_negative, "a standard deviation >= 0 [m]");
+    m.velocity_noise_mps = sn.number("velocity_noise_mps", 0.0, non_negative, "a standard deviation >= 0 [m/s]");
+    m.euler_noise_rad = sn.number("euler_noise_rad", 0.0, non_negative, "a standard deviation >= 0 [rad]");
+    m.euler_rate_noise_radps = sn.number("euler_rate_noise_radps", 0.0, non_negative, "a standard deviation >= 0 [rad/s]");
+    m.delay_s = sn.number("delay_s", 0.0, non_negative, "a delay >= 0 [s]");
+    m.seed = static_cast<unsigned long>(sn.integer("seed", 1, 0, 2147483647));
+    sn.finish();
+  }
+  {
     MapReader sim(c, top.node("simulation"), "simulation");
     s.sim_dt_s = sim.number("dt_s", s.sim_dt_s, positive, "a finite step > 0 [s]");
     s.log_rate_hz = sim.number("log_rate_hz", s.log_rate_hz, positive, "a finite rate > 0 [Hz]");
@@ -499,6 +527,12 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     } catch (const std::invalid_argument&) {
       fail(c, sim.node("log_rate_hz"), sim.key("log_rate_hz"), std::to_string(s.log_rate_hz),
            "a rate whose period is a whole number of simulation steps (dt_s = " + std::to_string(s.sim_dt_s) + " s)");
+    }
+    if (s.sensors.delay_s > 0) {
+      const double steps = s.sensors.delay_s / s.sim_dt_s;
+      if (std::abs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps) || steps > 1e6)
+        fail(c, top.node("sensors"), "sensors.delay_s", std::to_string(s.sensors.delay_s),
+             "a whole number of simulation steps (dt_s = " + std::to_string(s.sim_dt_s) + " s), at most 1e6");
     }
     if (s.duration_s / s.sim_dt_s > 1e8)
       fail(c, top.node("duration_s"), "duration_s", std::to_string(s.duration_s), "at most 1e8 simulation steps");
@@ -545,7 +579,16 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
 Scenario load(YAML::Node root, Context& c, const std::vector<std::string>& overrides) {
   if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   for (const std::string& o : overrides) apply_override(root, o, c);
-  return read_scenario(root, c);
+  try {
+    return read_scenario(root, c);
+  } catch (const YAML::Exception& e) {
+    // A value of a shape no reader expected (e.g. a mapping used as a key): still the file's fault.
+    std::ostringstream os;
+    os << c.file;
+    if (e.mark.line >= 0) os << ":" << e.mark.line + 1 << ":" << e.mark.column + 1;
+    os << ": invalid scenario: " << e.msg;
+    throw ConfigError(os.str());
+  }
 }
 
 }  // namespace

@@ -18,6 +18,8 @@ const char* name(DisturbanceType t) {
     case DisturbanceType::step: return "step";
     case DisturbanceType::ramp: return "ramp";
     case DisturbanceType::pulse: return "pulse";
+    case DisturbanceType::one_minus_cosine: return "one_minus_cosine";
+    case DisturbanceType::dryden: return "dryden";
   }
   return "?";
 }
@@ -57,6 +59,8 @@ std::string scenario_to_yaml(const Scenario& s) {
   } else {
     seq(e, s.plant.inertia_scale);
   }
+  e << YAML::Key << "linear_drag_nspm" << YAML::Value;
+  seq(e, s.plant.linear_drag_nspm);
   e << YAML::Key << "cross_inertia_kgm2" << YAML::Value << YAML::Flow << YAML::BeginMap;
   e << YAML::Key << "xy" << YAML::Value << s.plant.cross_inertia_kgm2[0];
   e << YAML::Key << "xz" << YAML::Value << s.plant.cross_inertia_kgm2[1];
@@ -203,13 +207,29 @@ std::string scenario_to_yaml(const Scenario& s) {
     e << YAML::Key << "type" << YAML::Value << name(d.type);
     e << YAML::Key << "t_s" << YAML::Value << d.t_s;
     if (d.type != DisturbanceType::step) e << YAML::Key << "duration_s" << YAML::Value << d.duration_s;
-    e << YAML::Key << "force_n" << YAML::Value;
-    seq(e, d.force_n);
-    e << YAML::Key << "moment_nm" << YAML::Value;
-    seq(e, d.moment_nm);
+    if (d.type == DisturbanceType::dryden) {
+      e << YAML::Key << "airspeed_mps" << YAML::Value << d.airspeed_mps;
+      e << YAML::Key << "altitude_m" << YAML::Value << d.altitude_m;
+      e << YAML::Key << "wind_speed_20ft_mps" << YAML::Value << d.wind_speed_20ft_mps;
+      e << YAML::Key << "seed" << YAML::Value << d.seed;
+    } else {
+      e << YAML::Key << "force_n" << YAML::Value;
+      seq(e, d.force_n);
+      e << YAML::Key << "moment_nm" << YAML::Value;
+      seq(e, d.moment_nm);
+    }
     e << YAML::EndMap;
   }
   e << YAML::EndSeq;
+
+  e << YAML::Key << "sensors" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "position_noise_m" << YAML::Value << s.sensors.position_noise_m;
+  e << YAML::Key << "velocity_noise_mps" << YAML::Value << s.sensors.velocity_noise_mps;
+  e << YAML::Key << "euler_noise_rad" << YAML::Value << s.sensors.euler_noise_rad;
+  e << YAML::Key << "euler_rate_noise_radps" << YAML::Value << s.sensors.euler_rate_noise_radps;
+  e << YAML::Key << "delay_s" << YAML::Value << s.sensors.delay_s;
+  e << YAML::Key << "seed" << YAML::Value << s.sensors.seed;
+  e << YAML::EndMap;
 
   e << YAML::Key << "simulation" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "dt_s" << YAML::Value << s.sim_dt_s;

@@ -58,6 +58,10 @@ std::vector<UncertaintySample> draw_samples(const UncertaintySet& u) {
 
 Scenario apply_sample(const Scenario& base, const UncertaintySet& u, const UncertaintySample& sample) {
   Scenario s = base;
+  // Each sample flies its own turbulence and sensor-noise realisation (seeds offset by the sample index).
+  for (Disturbance& d : s.disturbances)
+    if (d.type == DisturbanceType::dryden) d.seed += 7919ul * static_cast<unsigned long>(sample.index);
+  s.sensors.seed += 104729ul * static_cast<unsigned long>(sample.index);
   for (std::size_t p = 0; p < u.names.size(); ++p) {
     const std::string& n = u.names[p];
     const double f = sample.factors[p];

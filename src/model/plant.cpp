@@ -26,6 +26,8 @@ void PlantParams::validate() const {
   std::ostringstream os;
   if (!std::isfinite(mass_kg) || mass_kg <= 0) {
     os << "plant mass " << mass_kg << " kg: expected a finite mass > 0";
+  } else if (!linear_drag_nspm.allFinite() || linear_drag_nspm.minCoeff() < 0) {
+    os << "plant.linear_drag_nspm: expected finite coefficients >= 0";
   } else if (!inertia_kgm2.allFinite() || (inertia_kgm2 - inertia_kgm2.transpose()).norm() > 1e-15) {
     os << "plant inertia tensor must be finite and symmetric";
   } else if (Eigen::SelfAdjointEigenSolver<Matrix3d>(inertia_kgm2).eigenvalues().minCoeff() <= 0) {
@@ -67,8 +69,8 @@ Vector4d QuadrotorPlant::applied_body_wrench(const PlantVector& x, const Actuato
   return actuator_.wrench_from_rotors(f);
 }
 
-PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorCommand& u,
-                                       const Vector6d& d) const {
+PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorCommand& u, const Vector6d& d,
+                                       const Vector3d& wind) const {
   const Vector3d eta = x.segment<3>(6);
   const Vector3d w = x.segment<3>(9);
   const Vector4d wrench = applied_body_wrench(x, u);
@@ -77,7 +79,8 @@ PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorComma
 
   PlantVector dx;
   dx.segment<3>(0) = x.segment<3>(3);
-  dx.segment<3>(3) = (thrust_direction(trig) * wrench[0] + d.head<3>()) / params_.mass_kg -
+  const Vector3d drag = params_.linear_drag_nspm.cwiseProduct(wind - x.segment<3>(3));
+  dx.segment<3>(3) = (thrust_direction(trig) * wrench[0] + d.head<3>() + drag) / params_.mass_kg -
                      Vector3d(0.0, 0.0, params_.gravity_mps2);
   dx.segment<3>(6) = body_rate_to_euler_rate(trig) * w;
   dx.segment<3>(9) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));

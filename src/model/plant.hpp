@@ -24,6 +24,7 @@ struct PlantParams {
   double arm_length_m = 0.21;
   Matrix3d inertia_kgm2 = Vector3d(0.004, 0.004, 0.0084).asDiagonal();  ///< full, symmetric
   ActuatorParams actuator;
+  Vector3d linear_drag_nspm = Vector3d::Zero();  ///< F_drag = D ⊙ (wind − ξ̇), inertial axes [N·s/m]
 
   /// Plant from the nominal vehicle: m_p = mass_scale·m, J_p = diag(inertia_scale ∘ [Ixx Iyy Izz]) + cross
   /// terms (J_p(0,1) = J_p(1,0) = xy, etc.; the cross terms are absolute, not scaled).
@@ -41,8 +42,10 @@ class QuadrotorPlant {
  public:
   explicit QuadrotorPlant(const PlantParams& params);
 
-  /// ẋ at state x under actuator command u and disturbance d = [F_d; M_d].
-  PlantVector derivative(const PlantVector& x, const ActuatorCommand& u, const Vector6d& d) const;
+  /// ẋ at state x under actuator command u, disturbance d = [F_d; M_d] and wind velocity [m/s]
+  /// (acting through the linear drag).
+  PlantVector derivative(const PlantVector& x, const ActuatorCommand& u, const Vector6d& d,
+                         const Vector3d& wind_mps = Vector3d::Zero()) const;
 
   /// [U1; τ_B] actually acting at state x (rotor states in rotors mode with lag).
   Vector4d applied_body_wrench(const PlantVector& x, const ActuatorCommand& u) const;

@@ -7,6 +7,9 @@
 
 #include "control/cascade.hpp"
 #include "math/rotations.hpp"
+#include "model/wind.hpp"
+
+#include <random>
 
 namespace quadtrack {
 
@@ -35,6 +38,14 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     return result;
   }
   result.record.reserve(static_cast<std::size_t>(steps) + 1);
+  // Everything the loop needs is allocated here: the wind series, the delay line, the noise generator.
+  const WindSeries wind(disturbances, config.dt_s, config.duration_s);
+  const SensorModel& sm = config.sensors;
+  const long delay_steps = std::lround(sm.delay_s / config.dt_s);
+  std::vector<VehicleState> delay_line(static_cast<std::size_t>(delay_steps) + 1);
+  std::mt19937_64 noise_gen(sm.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  auto noisy = [&](double std_dev) { return std_dev > 0 ? std_dev * gauss(noise_gen) : 0.0; };
 
   PlantVector x = QuadrotorPlant::from_state(initial, Vector4d::Zero());
   controller.reset(initial, 0.0);
@@ -46,8 +57,19 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     const double t = k * config.dt_s;
     const VehicleState s = QuadrotorPlant::observe(x);
     const Matrix3d w = euler_rate_to_body_rate(s.euler_rad);
+    // The measurement: the state of delay_steps ago (the initial state before that), plus noise.
+    delay_line[static_cast<std::size_t>(k % (delay_steps + 1))] = s;
+    VehicleState meas = k >= delay_steps ? delay_line[static_cast<std::size_t>((k - delay_steps) % (delay_steps + 1))] : initial;
+    if (!sm.ideal()) {
+      for (int i = 0; i < 3; ++i) {
+        meas.position_m[i] += noisy(sm.position_noise_m);
+        meas.velocity_mps[i] += noisy(sm.velocity_noise_mps);
+        meas.euler_rad[i] += noisy(sm.euler_noise_rad);
+        meas.euler_rate_radps[i] += noisy(sm.euler_rate_noise_radps);
+      }
+    }
     if (k % control_every == 0) {
-      out = controller.update(s, t);
+      out = controller.update(meas, t);
       act = plant.actuator().command_given_w(out.command, w);
       if (k == 0 && rotors) x.segment<4>(12) = act.rotor_thrust_cmd_n;  // motors spun up at t = 0
     }
@@ -91,7 +113,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     }
     if (k == steps) break;
     auto f = [&](double tau, const PlantVector& xs) {
-      return plant.derivative(xs, act, disturbance_at(disturbances, tau));
+      return plant.derivative(xs, act, disturbance_at(disturbances, tau), wind.at(tau));
     };
     x = rk4_step(f, t, x, config.dt_s);
   }

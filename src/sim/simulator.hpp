@@ -15,10 +15,23 @@
 
 namespace quadtrack {
 
+/// What the controllers see: the true state delayed by `delay_s` (a whole number of steps) plus seeded
+/// Gaussian noise of the given standard deviations on each component.
+struct SensorModel {
+  double position_noise_m = 0.0, velocity_noise_mps = 0.0, euler_noise_rad = 0.0, euler_rate_noise_radps = 0.0;
+  double delay_s = 0.0;
+  unsigned long seed = 1;
+  bool ideal() const {
+    return position_noise_m == 0 && velocity_noise_mps == 0 && euler_noise_rad == 0 && euler_rate_noise_radps == 0 &&
+           delay_s == 0;
+  }
+};
+
 struct SimConfig {
   double dt_s = 0.001;                 ///< integration step [s]
   double duration_s = 40.0;            ///< [s]
   double max_position_error_m = 10.0;  ///< ‖ξ − ξ_d‖ beyond this ends the run as diverged
+  SensorModel sensors;
 };
 
 enum class ExitCode { ok, diverged, invalid_config };

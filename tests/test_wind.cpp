@@ -1,0 +1,140 @@
+// Dryden turbulence against its analytic spectra, seeds, gusts, drag, and the sensor model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+#include "io/build.hpp"
+#include "io/scenario_loader.hpp"
+#include "model/plant.hpp"
+#include "model/wind.hpp"
+
+namespace quadtrack {
+namespace {
+
+// In-place iterative radix-2 FFT (test helper for the spectrum check).
+void fft(std::vector<std::complex<double>>& a) {
+  const std::size_t n = a.size();
+  for (std::size_t i = 1, j = 0; i < n; ++i) {
+    std::size_t bit = n >> 1;
+    for (; j & bit; bit >>= 1) j ^= bit;
+    j ^= bit;
+    if (i < j) std::swap(a[i], a[j]);
+  }
+  for (std::size_t len = 2; len <= n; len <<= 1) {
+    const std::complex<double> w = std::polar(1.0, -2 * std::numbers::pi / static_cast<double>(len));
+    for (std::size_t i = 0; i < n; i += len) {
+      std::complex<double> wk = 1;
+      for (std::size_t k = 0; k < len / 2; ++k, wk *= w) {
+        const std::complex<double> u = a[i + k], v = a[i + k + len / 2] * wk;
+        a[i + k] = u + v;
+        a[i + k + len / 2] = u - v;
+      }
+    }
+  }
+}
+
+// Welch estimate (Hann window, 50 % overlap) of the one-sided PSD in (units)²/(rad/s).
+std::vector<double> welch(const std::vector<double>& x, double dt, std::size_t seg) {
+  std::vector<double> win(seg), psd(seg / 2 + 1, 0.0);
+  double wss = 0;
+  for (std::size_t i = 0; i < seg; ++i) {
+    win[i] = 0.5 * (1 - std::cos(2 * std::numbers::pi * i / seg));
+    wss += win[i] * win[i];
+  }
+  int count = 0;
+  for (std::size_t start = 0; start + seg <= x.size(); start += seg / 2, ++count) {
+    std::vector<std::complex<double>> a(seg);
+    for (std::size_t i = 0; i < seg; ++i) a[i] = x[start + i] * win[i];
+    fft(a);
+    for (std::size_t k = 0; k <= seg / 2; ++k) psd[k] += std::norm(a[k]);
+  }
+  // One-sided per rad/s: 2·|X|²·dt/(Σw²) per Hz, divided by 2π.
+  for (double& p : psd) p *= 2.0 * dt / (wss * count) / (2 * std::numbers::pi);
+  return psd;
+}
+
+TEST(Dryden, SpectraMatchTheAnalyticFormsWithinOneDecibelOverTwoDecades) {
+  const DrydenScales s = dryden_scales(10.0, 8.0);
+  const double V = 20.0, dt = 0.01;
+  const std::size_t seg = 1 << 16;
+  for (int c : {0, 2}) {  // u (first-order form) and w (second-order form; v has the same form)
+    const double T = (c == 0 ? s.L_u_m : s.L_w_m) / V;
+    const std::vector<double> x = dryden_component(s, V, c, dt, seg * 64, 11 + c);
+    const std::vector<double> psd = welch(x, dt, seg);
+    const double dw = 2 * std::numbers::pi / (seg * dt);
+    double worst_db = 0;
+    for (int k = 0; k <= 20; ++k) {
+      const double w = (0.1 / T) * std::pow(100.0, k / 20.0);  // two decades, centred on the corner 1/T
+      // Average the bins within ±12 % of w (a smoothed estimate; the analytic PSD is smooth there).
+      double sum = 0, ref = 0;
+      int n = 0;
+      for (std::size_t b = 1; b < psd.size(); ++b) {
+        const double wb = b * dw;
+        if (wb < w / 1.12 || wb > w * 1.12) continue;
+        sum += psd[b];
+        ref += dryden_psd(s, V, c, wb);
+        ++n;
+      }
+      ASSERT_GT(n, 0);
+      worst_db = std::max(worst_db, std::abs(10 * std::log10(sum / ref)));
+    }
+    EXPECT_LT(worst_db, 1.0) << "component " << c;
+  }
+}
+
+TEST(Dryden, VarianceAndSeedReproducibility) {
+  const DrydenScales s = dryden_scales(10.0, 8.0);
+  const std::vector<double> a = dryden_component(s, 20.0, 1, 0.01, 200000, 5);
+  EXPECT_EQ(a, dryden_component(s, 20.0, 1, 0.01, 200000, 5));  // same seed: the same series, bit for bit
+  EXPECT_NE(a, dryden_component(s, 20.0, 1, 0.01, 200000, 6));
+  double var = 0;
+  for (double v : a) var += v * v;
+  var /= a.size();
+  // 2000 s is ~300 correlation times of the v form: the sample variance is within ~15 % of σ_v².
+  EXPECT_NEAR(std::sqrt(var), s.sigma_v_mps, 0.15 * s.sigma_v_mps);
+  // The low-altitude scales: L_w = h, σ_w = 0.1 W20.
+  EXPECT_NEAR(s.L_w_m, 10.0, 1e-12);
+  EXPECT_NEAR(s.sigma_w_mps, 0.8, 1e-12);
+}
+
+TEST(Disturbance, OneMinusCosineGustShape) {
+  const std::vector<Disturbance> d = {{DisturbanceType::one_minus_cosine, 2.0, 4.0, Vector3d(3, 0, 0), Vector3d::Zero()}};
+  EXPECT_DOUBLE_EQ(disturbance_at(d, 1.9)[0], 0.0);
+  EXPECT_NEAR(disturbance_at(d, 4.0)[0], 3.0, 1e-12);  // the peak at mid-gust
+  EXPECT_NEAR(disturbance_at(d, 3.0)[0], 1.5, 1e-12);
+  EXPECT_DOUBLE_EQ(disturbance_at(d, 6.1)[0], 0.0);
+}
+
+TEST(Drag, LinearDragOpposesVelocityRelativeToTheWind) {
+  PlantParams p = PlantParams::from_nominal(VehicleParams{}, 1, 1, Vector3d::Zero(), {});
+  p.linear_drag_nspm = Vector3d(0.3, 0.3, 0.1);
+  const QuadrotorPlant plant(p);
+  VehicleState s;
+  s.velocity_mps = Vector3d(2, 0, 0);
+  const PlantVector x = QuadrotorPlant::from_state(s, Vector4d::Zero());
+  ActuatorCommand u;
+  u.thrust_n = 0.74 * 9.81;
+  EXPECT_NEAR(plant.derivative(x, u, Vector6d::Zero())[3], -0.3 * 2 / 0.74, 1e-12);
+  EXPECT_NEAR(plant.derivative(x, u, Vector6d::Zero(), Vector3d(2, 0, 0))[3], 0.0, 1e-12);  // moving with the wind
+}
+
+TEST(Sensors, DelayAndNoiseReachTheControllerNotTheRecord) {
+  const std::string dir = QUADTRACK_SOURCE_DIR "/scenarios/";
+  const RunOutput clean = run_scenario(load_scenario(dir + "paper_helix.yaml", {"duration_s=3"}));
+  const RunOutput late = run_scenario(load_scenario(dir + "paper_helix.yaml", {"duration_s=3", "sensors.delay_s=0.02"}));
+  const RunOutput noisy = run_scenario(load_scenario(dir + "paper_helix.yaml", {"duration_s=3", "sensors.euler_noise_rad=0.002"}));
+  const RunOutput again = run_scenario(load_scenario(dir + "paper_helix.yaml", {"duration_s=3", "sensors.euler_noise_rad=0.002"}));
+  ASSERT_EQ(late.sim.status.code, ExitCode::ok);
+  // The first 20 ms the controller sees the initial state in both: the same commands.
+  EXPECT_EQ(clean.sim.record[0].command, late.sim.record[0].command);
+  EXPECT_NE(clean.sim.record[100].command, late.sim.record[100].command);
+  // The record holds the true state: its first sample is the initial state exactly, noise or not.
+  EXPECT_EQ(noisy.sim.record[0].state.euler_rad, clean.sim.record[0].state.euler_rad);
+  EXPECT_NE(noisy.sim.record[500].command, clean.sim.record[500].command);
+  EXPECT_EQ(noisy.sim.record.back().state.position_m, again.sim.record.back().state.position_m);  // seeded
+}
+
+}  // namespace
+}  // namespace quadtrack
