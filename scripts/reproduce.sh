@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job: set up, build, and reproduce the paper's experiments. Writes results/ (runs, figures,
 # RESULTS.md) and refreshes docs/RESULTS.md and docs/figures/; then measures the H∞ loop's L2 gain
-# (results/l2gain/, docs/HINF.md) and compares every controller (results/compare/, docs/COMPARISON.md).
+# (results/l2gain/, docs/HINF.md), compares every controller (results/compare/, docs/COMPARISON.md) and
+# runs the robustness campaigns (results/robustness/, docs/ROBUSTNESS.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -9,3 +10,4 @@ build/bin/quadtrack reproduce --out results --docs docs "$@"
 build/bin/quadtrack l2gain scenarios/paper_helix.yaml --out results/l2gain --docs docs
 build/bin/quadtrack compare scenarios/paper_helix.yaml scenarios/paper_circle.yaml scenarios/lemniscate.yaml \
   scenarios/hover_steps.yaml --out results/compare --docs docs
+bash scripts/robustness.sh

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The robustness campaigns of docs/ROBUSTNESS.md: the paper's circle over the ±40 % box (16 vertices and
+# 1,000 Latin-hypercube samples) for the proposed controller and the baseline, and the helix in Dryden
+# turbulence with sensor noise and delay (200 Monte Carlo samples) for both. Then writes the page.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ -x build/bin/quadtrack ] || bash scripts/setup.sh
+q=build/bin/quadtrack
+out=results/robustness
+base=(--set controller.type=fully_actuated_hinf_mpcxyz --set controller.outer.R_z=0.0001)  # the frozen tune-baseline result
+for ctl in proposed baseline; do
+  extra=(); [ "$ctl" = baseline ] && extra=("${base[@]}")
+  $q sweep scenarios/circle_uncertainty.yaml --sampling vertices "${extra[@]}" --out "$out/circle_vertices_$ctl"
+  $q sweep scenarios/circle_uncertainty.yaml --sampling lhs --samples 1000 "${extra[@]}" --out "$out/circle_lhs_$ctl"
+  $q sweep scenarios/helix_turbulence.yaml "${extra[@]}" --out "$out/helix_turbulence_$ctl"
+done
+mkdir -p docs/figures/robustness
+for d in "$out"/*/; do
+  n=$(basename "$d")
+  [ -f "$d/figures/ise_distributions.png" ] && cp "$d/figures/ise_distributions.png" "docs/figures/robustness/${n}_ise.png"
+done
+python3 tools/robustness_report.py "$out" > docs/ROBUSTNESS.md
+echo "wrote docs/ROBUSTNESS.md"
