@@ -113,16 +113,11 @@ void FullyActuatedHinfMpcXyz::reset(const VehicleState& s, double) {
   prefilter_.reset(attitude_target_);
   thrust_held_n_ = nominal_.mass_kg * nominal_.gravity_mps2;
   tilt_clamped_ = false;
-  last_ = ControlOutput{};
-  last_.command[0] = thrust_held_n_;
+  hold_.reset(thrust_held_n_);
 }
 
 ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) {
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
+  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
   if (step_ % outer_every_ == 0) {
     const XyzMpc::Output o = outer_.update(s, t, reference_);
     attitude_target_ << o.xy.attitude.roll_rad, o.xy.attitude.pitch_rad;
@@ -143,13 +138,7 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, double t) {
   out.position_ref = r.position[0];
   out.euler_ref = eta_d;
   out.tilt_clamped = tilt_clamped_;
-  if (!out.command.allFinite()) {  // a non-finite result (e.g. overflow on absurd input): hold, and say so
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
-  last_ = out;
-  return out;
+  return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 
 }  // namespace quadtrack

@@ -93,7 +93,7 @@ class FullyActuatedHinfMpcXyz final : public Controller {
   Eigen::Vector2d attitude_target_ = Eigen::Vector2d::Zero();
   double thrust_held_n_ = 0.0;
   bool tilt_clamped_ = false;
-  ControlOutput last_;
+  CommandHold hold_;
 };
 
 }  // namespace quadtrack

@@ -31,16 +31,11 @@ void UnderactuatedHinfCascade::reset(const VehicleState& s, double) {
   attitude_target_ = s.euler_rad.head<2>();
   prefilter_.reset(attitude_target_);
   tilt_clamped_ = false;
-  last_ = ControlOutput{};
-  last_.command[0] = nominal_.mass_kg * nominal_.gravity_mps2;
+  hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
 }
 
 ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) {
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
+  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
   if (step_ % outer_every_ == 0) {
     const OuterOutput o = outer_.update(s, t, reference_);
     attitude_target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
@@ -61,13 +56,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, double t) 
   out.position_ref = r.position[0];
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.tilt_clamped = tilt_clamped_;
-  if (!out.command.allFinite()) {  // a non-finite result (e.g. overflow on absurd input): hold, and say so
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
-  last_ = out;
-  return out;
+  return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 
 }  // namespace quadtrack

@@ -40,7 +40,7 @@ class UnderactuatedHinfCascade final : public Controller {
   SecondOrderPrefilter prefilter_;
   Eigen::Vector2d attitude_target_ = Eigen::Vector2d::Zero();
   bool tilt_clamped_ = false;
-  ControlOutput last_;
+  CommandHold hold_;
 };
 
 /// Inner steps per outer step; throws std::invalid_argument unless outer_dt is a whole multiple of

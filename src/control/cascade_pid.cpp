@@ -41,16 +41,11 @@ void CascadePid::reset(const VehicleState& s, double) {
   R_d_ = rotation_body_to_inertial(s.euler_rad);
   rate_sp_.setZero();
   limited_ = false;
-  last_ = ControlOutput{};
-  last_.command[0] = force_.z();
+  hold_.reset(force_.z());
 }
 
 ControlOutput CascadePid::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) {
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
+  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
   const double dt = 1.0 / p_.rate_hz;
   const ReferenceSample r = reference_.sample(t);
   const EulerTrig trig(s.euler_rad);
@@ -94,13 +89,7 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
   const Matrix3d& Rd = R_d_;
   out.euler_ref << std::atan2(Rd(2, 1), Rd(2, 2)), -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)), r.yaw[0];
   out.tilt_clamped = limited_;
-  if (!out.command.allFinite()) {  // a non-finite result (e.g. overflow on absurd input): hold, and say so
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
-  last_ = out;
-  return out;
+  return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 
 }  // namespace quadtrack

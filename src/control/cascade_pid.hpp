@@ -51,7 +51,7 @@ class CascadePid final : public Controller {
   Vector3d force_ = Vector3d::Zero(), rate_sp_ = Vector3d::Zero();
   Matrix3d R_d_ = Matrix3d::Identity();
   bool limited_ = false;
-  ControlOutput last_;
+  CommandHold hold_;
 };
 
 }  // namespace quadtrack

@@ -23,6 +23,30 @@ inline bool is_finite(const VehicleState& s) {
          s.euler_rate_radps.allFinite();
 }
 
+/// The last good command of a controller, so that it never emits a non-finite one.
+class CommandHold {
+ public:
+  void reset(double hover_thrust_n) {
+    last_ = ControlOutput{};
+    last_.command[0] = hover_thrust_n;
+  }
+  /// The held command, flagged (for a rejected input).
+  ControlOutput rejected() const {
+    ControlOutput held = last_;
+    held.input_rejected = true;
+    return held;
+  }
+  /// A finite output passes (and is remembered); a non-finite one is replaced by the held one, flagged.
+  ControlOutput pass(const ControlOutput& out) {
+    if (!out.command.allFinite()) return rejected();
+    last_ = out;
+    return out;
+  }
+
+ private:
+  ControlOutput last_;
+};
+
 class Controller {
  public:
   virtual ~Controller() = default;

@@ -34,16 +34,11 @@ GeometricSe3::GeometricSe3(const VehicleParams& nominal, const GeometricSe3Param
 
 void GeometricSe3::reset(const VehicleState&, double) {
   integral_.setZero();
-  last_ = ControlOutput{};
-  last_.command[0] = nominal_.mass_kg * nominal_.gravity_mps2;
+  hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
 }
 
 ControlOutput GeometricSe3::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) {
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
+  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
   const double dt = 1.0 / p_.rate_hz, m = nominal_.mass_kg;
   const Vector3d g_e3(0, 0, nominal_.gravity_mps2);
   const ReferenceSample r = reference_.sample(t);
@@ -85,13 +80,7 @@ ControlOutput GeometricSe3::update(const VehicleState& s, double t) {
   out.command.tail<3>() = W.transpose() * tau_b;
   out.position_ref = r.position[0];
   out.euler_ref << std::atan2(Rd(2, 1), Rd(2, 2)), -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)), r.yaw[0];
-  if (!out.command.allFinite()) {  // a non-finite result (e.g. overflow on absurd input): hold, and say so
-    ControlOutput held = last_;
-    held.input_rejected = true;
-    return held;
-  }
-  last_ = out;
-  return out;
+  return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 
 }  // namespace quadtrack

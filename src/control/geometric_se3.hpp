@@ -46,7 +46,7 @@ class GeometricSe3 final : public Controller {
   const Reference& reference_;
   double kx_, kv_, ki_, kR_, kW_;
   Vector3d integral_ = Vector3d::Zero();
-  ControlOutput last_;
+  CommandHold hold_;
 };
 
 }  // namespace quadtrack
