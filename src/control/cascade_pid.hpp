@@ -1,13 +1,14 @@
 #pragma once
-// `cascade_pid`: the usual autopilot cascade (PX4's multicopter position and attitude controllers are
+// `cascade_pid`: the usual autopilot cascade, with PI where PX4 has PID (the D terms are still to come) (PX4's multicopter position and attitude controllers are
 // the model), each loop at its own rate:
 //   position P (position_rate_hz):  v_sp = v_d + K_p,pos (ξ_d − ξ)
-//   velocity PID (position_rate_hz): a_sp = a_d + K_p,vel e_v + K_i,vel ∫e_v + K_d,vel ė_v,
-//       with conditional-integration anti-windup (the integral stops while the thrust vector is limited)
+//   velocity PI (position_rate_hz): a_sp = a_d + K_p,vel e_v + K_i,vel ∫e_v (the reference acceleration is
+//       the feed-forward), with conditional-integration anti-windup (the integral stops while the thrust
+//       vector is limited). PX4's velocity D term is not implemented yet.
 //   thrust vector: F = m (a_sp + g e3), tilt-limited; R_d from F and ψ_d; U1 = F · (R e3) (every step)
 //   attitude P (attitude_rate_hz): quaternion error q_e = q⁻¹ q_d, ω_sp = 2 K_att sgn(q_e,w) q_e,vec
 //       + the yaw-rate feed-forward
-//   body-rate PID (rate_hz): τ_B = J (K_p,rate e_ω + K_i,rate ∫e_ω + K_d,rate ė_ω) + ω × J ω,
+//   body-rate PI (rate_hz): τ_B = J (K_p,rate e_ω + K_i,rate ∫e_ω) + ω × J ω (no D term yet),
 //   and τ_η = Wᵀ τ_B for the plant interface.
 // Gains from one bandwidth (`bandwidth_radps` = the rate loop's ω_r; see docs/COMPARISON.md): rate
 // K_p = ω_r, K_i = ω_r²/8; attitude ω_r/4; velocity K_p = ω_r/16, K_i = K_p²/4; position ω_r/64. The
