@@ -108,17 +108,16 @@ OuterOutput XyMpc::update(const VehicleState& s, double t, const Reference& refe
   error_ << s.position_m.x() - r.position[0].x(), s.velocity_mps.x() - r.position[1].x(), integral_.x(),
       s.position_m.y() - r.position[0].y(), s.velocity_mps.y() - r.position[1].y(), integral_.y();
   const double gain = params_.dt_s / nominal_.mass_kg;
+  const VirtualReference vr = virtual_reference(r, nominal_);
   for (int j = 0; j < params_.horizon_N2; ++j) {
     const double thrust =
-        j == 0 ? virtual_reference(r, nominal_).thrust_n
-               : virtual_reference(reference.sample(t + j * params_.dt_s), nominal_).thrust_n;
+        j == 0 ? vr.thrust_n : virtual_reference(reference.sample(t + j * params_.dt_s), nominal_).thrust_n;
     B_(1, 0) = gain * thrust;
     B_(4, 1) = gain * thrust;
     mpc_.set_input_matrix(j, B_);
   }
   OuterOutput out;
   out.u_tilde = mpc_.solve(error_);
-  const VirtualReference vr = virtual_reference(r, nominal_);
   out.u_c = out.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
   out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
   integral_ += params_.dt_s * Eigen::Vector2d(error_[0], error_[3]);
