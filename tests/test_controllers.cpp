@@ -2,6 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
 #include <limits>
 #include <numbers>
 
@@ -97,6 +101,78 @@ TEST(CascadePid, AttitudeErrorSignAndHoverThrust) {
   EXPECT_NEAR(out.command[2], 0.0, 1e-9);
   // Thrust = F · b3 for a tilted body: the weight projected, m g cos 0.1.
   EXPECT_NEAR(out.command[0], 0.74 * 9.81 * std::cos(0.1), 1e-9);
+}
+
+// Minimum damping ratio −Re p/|p| over the roots of the loop 1/(s(τs+1)) under the PID with its D filter:
+// τ_f τ s⁴ + (τ_f + τ) s³ + (1 + K_d + K_p τ_f) s² + (K_p + K_i τ_f) s + K_i (leading zeros dropped).
+double min_damping(const PidGains& g, double lag) {
+  std::vector<double> c{g.filter_s * lag, g.filter_s + lag, 1 + g.kd + g.kp * g.filter_s, g.kp + g.ki * g.filter_s, g.ki};
+  while (std::abs(c.front()) < 1e-300) c.erase(c.begin());
+  const int n = static_cast<int>(c.size()) - 1;
+  Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i) companion(0, i) = -c[i + 1] / c[0];
+  for (int i = 1; i < n; ++i) companion(i, i - 1) = 1.0;
+  const Eigen::EigenSolver<Eigen::MatrixXd> roots(companion);
+  double z = 1.0;
+  for (const std::complex<double>& p : roots.eigenvalues())
+    z = std::min(z, -p.real() / std::abs(p));
+  return z;
+}
+
+TEST(CascadePid, TriplePoleRulePlacesThePolesAndVanishesForShortLags) {
+  for (double w : {5.0, 40.0, 300.0}) {
+    for (double lag : {0.0, 0.0005, 0.005, 0.02, 0.06}) {
+      const PidGains g = triple_pole_pid(w, lag);
+      if (3 * lag * w >= 1) {
+        // τs³ + (1+K_d)s² + K_p s + K_i = τ(s + ω)³, coefficient by coefficient (relative 1e-12: rounding).
+        EXPECT_NEAR((1 + g.kd) / (3 * lag * w), 1.0, 1e-12);
+        EXPECT_NEAR(g.kp / (3 * lag * w * w), 1.0, 1e-12);
+        EXPECT_NEAR(g.ki / (lag * w * w * w), 1.0, 1e-12);
+        EXPECT_NEAR(g.filter_s, 0.1 / w, 1e-15);
+      } else {
+        EXPECT_EQ(g.kd, 0.0);  // no lead needed: a PI loop
+        EXPECT_DOUBLE_EQ(g.kp, w);
+        EXPECT_DOUBLE_EQ(g.ki, w * w / 3);
+      }
+      // With the D filter the design model is no longer exact; it still keeps every pole well damped
+      // (the rule's worst case over this grid is ≈ 0.87; 0.8 leaves room, a bad filter choice falls far below).
+      EXPECT_GT(min_damping(g, lag), 0.8) << "w " << w << " lag " << lag;
+    }
+  }
+  // Continuous across the boundary 3τω = 1 (1e-6 relative: the two sides are 1e-9 apart in τ).
+  const PidGains a = triple_pole_pid(40.0, 1.0 / 120.0 - 1e-9), b = triple_pole_pid(40.0, 1.0 / 120.0 + 1e-9);
+  EXPECT_NEAR(a.kp / b.kp, 1.0, 1e-6);
+  EXPECT_NEAR(a.ki / b.ki, 1.0, 1e-6);
+  EXPECT_NEAR(b.kd, 0.0, 1e-6);
+}
+
+TEST(CascadePid, DTermsWhereTheLoopsHaveLag) {
+  // Table 1 defaults in wrench mode: the horizontal velocity loop sits behind the attitude loop and gets a
+  // D term; thrust acts at once, so the vertical loop is PI; the rate loop has no actuator lag, so PI too.
+  CascadePidParams p;
+  CascadePidGains g = cascade_pid_gains(p);
+  EXPECT_GT(g.velocity_xy.kd, 0.3);
+  EXPECT_EQ(g.velocity_z.kd, 0.0);
+  EXPECT_EQ(g.rate.kd, 0.0);
+  // The loader designs the rate loop against the motors of a `rotors` plant.
+  const Scenario rotors = with_controller(load_scenario(kScenarios + "hover_rotors.yaml"), ControllerType::cascade_pid);
+  EXPECT_EQ(rotors.cascade.actuator_lag_s, rotors.plant.actuator.motor_time_constant_s);
+  EXPECT_GT(cascade_pid_gains(rotors.cascade).rate.kd, 0.5);
+}
+
+TEST(CascadePid, RateDTermDampsTheMotorLag) {
+  // On the rotor plant (20 ms motors) the rate loop designed against the lag (PID) tracks attitude better
+  // through the disturbance steps than the same loop designed as if there were no lag (PI). Measured ratio
+  // of the attitude ISEs ≈ 0.55; 0.8 asserts a clear improvement without depending on the exact value.
+  Scenario with_d = with_controller(load_scenario(kScenarios + "hover_rotors.yaml"), ControllerType::cascade_pid, 40.0);
+  Scenario without_d = with_d;
+  without_d.cascade.actuator_lag_s = 0.0;
+  ASSERT_EQ(cascade_pid_gains(without_d.cascade).rate.kd, 0.0);
+  const RunOutput a = run_scenario(with_d, false), b = run_scenario(without_d, false);
+  ASSERT_EQ(a.sim.status.code, ExitCode::ok);
+  ASSERT_EQ(b.sim.status.code, ExitCode::ok);
+  const double att_a = a.metrics.ise[3] + a.metrics.ise[4], att_b = b.metrics.ise[3] + b.metrics.ise[4];
+  EXPECT_LT(att_a, 0.8 * att_b);
 }
 
 TEST(GeometricSe3, SO3ErrorSignAndConvergenceFromManyInitialAttitudes) {

@@ -15,28 +15,66 @@ void CascadePidParams::validate() const {
   std::ostringstream os;
   if (!std::isfinite(bandwidth_radps) || bandwidth_radps <= 0) os << "bandwidth_radps = " << bandwidth_radps << ": expected > 0";
   else if (!(max_tilt_rad > 0 && max_tilt_rad < 1.5707963267948966)) os << "max_tilt_rad = " << max_tilt_rad << ": expected in (0, pi/2)";
+  else if (!std::isfinite(actuator_lag_s) || actuator_lag_s < 0) os << "actuator_lag_s = " << actuator_lag_s << ": expected >= 0";
   else return;
   throw std::invalid_argument(os.str());
 }
+
+PidGains triple_pole_pid(double w, double lag) {
+  PidGains g;
+  if (3.0 * lag * w >= 1.0) {
+    g.kd = 3.0 * lag * w - 1.0;
+    g.kp = 3.0 * lag * w * w;
+    g.ki = lag * w * w * w;
+    g.filter_s = g.kd > 0 ? 1.0 / (10.0 * w) : 0.0;
+  } else {
+    g.kp = w;
+    g.ki = w * w / 3.0;
+  }
+  return g;
+}
+
+CascadePidGains cascade_pid_gains(const CascadePidParams& p) {
+  CascadePidGains g;
+  const double wr = p.bandwidth_radps, wv = wr / 8.0;
+  g.attitude = wr / 4.0;
+  g.position = wv / 4.0;
+  g.rate_lag_s = p.actuator_lag_s + 0.5 / p.rate_hz;
+  g.velocity_xy_lag_s = 1.0 / g.attitude + 0.5 / p.position_rate_hz;
+  g.velocity_z_lag_s = 0.5 / p.position_rate_hz;
+  g.rate = triple_pole_pid(wr, g.rate_lag_s);
+  g.velocity_xy = triple_pole_pid(wv, g.velocity_xy_lag_s);
+  g.velocity_z = triple_pole_pid(wv, g.velocity_z_lag_s);
+  return g;
+}
+
+namespace {
+// Per-sample coefficient of the exact discretisation of a first-order low-pass (1 when there is none).
+double lowpass_alpha(double tau_s, double h_s) { return tau_s > 0 ? -std::expm1(-h_s / tau_s) : 1.0; }
+}  // namespace
 
 CascadePid::CascadePid(const VehicleParams& nominal, const CascadePidParams& params, const Reference& reference)
     : nominal_(nominal), p_(params), reference_(reference),
       pos_every_(whole_ratio(1.0 / params.position_rate_hz, 1.0 / params.rate_hz, "controller.cascade.position_rate_hz")),
       att_every_(whole_ratio(1.0 / params.attitude_rate_hz, 1.0 / params.rate_hz, "controller.cascade.attitude_rate_hz")) {
   params.validate();
-  const double wr = params.bandwidth_radps;
-  kp_rate_ = wr;
-  ki_rate_ = wr * wr / 8.0;
-  kp_att_ = wr / 4.0;
-  kp_vel_ = wr / 16.0;
-  ki_vel_ = kp_vel_ * kp_vel_ / 4.0;
-  kp_pos_ = wr / 64.0;
+  g_ = cascade_pid_gains(params);
+  kp_vel_ << g_.velocity_xy.kp, g_.velocity_xy.kp, g_.velocity_z.kp;
+  ki_vel_ << g_.velocity_xy.ki, g_.velocity_xy.ki, g_.velocity_z.ki;
+  kd_vel_ << g_.velocity_xy.kd, g_.velocity_xy.kd, g_.velocity_z.kd;
+  // One filter for the acceleration estimate (the z axis has no D term, so its filter does not matter).
+  vel_alpha_ = lowpass_alpha(g_.velocity_xy.filter_s, pos_every_ / params.rate_hz);
+  rate_alpha_ = lowpass_alpha(g_.rate.filter_s, 1.0 / params.rate_hz);
 }
 
 void CascadePid::reset(const VehicleState& s, double) {
   step_ = 0;
   vel_integral_.setZero();
   rate_integral_.setZero();
+  last_velocity_ = s.velocity_mps;
+  accel_est_.setZero();
+  last_omega_ = euler_rate_to_body_rate(EulerTrig(s.euler_rad)) * s.euler_rate_radps;
+  omega_dot_est_.setZero();
   force_ = Vector3d(0, 0, nominal_.mass_kg * nominal_.gravity_mps2);
   R_d_ = rotation_body_to_inertial(s.euler_rad);
   rate_sp_.setZero();
@@ -56,14 +94,17 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
 
   if (step_ % pos_every_ == 0) {
     const double h = dt * pos_every_;
-    const Vector3d v_sp = r.position[1] + kp_pos_ * (r.position[0] - s.position_m);
+    accel_est_ += vel_alpha_ * ((s.velocity_mps - last_velocity_) / h - accel_est_);
+    last_velocity_ = s.velocity_mps;
+    const Vector3d v_sp = r.position[1] + g_.position * (r.position[0] - s.position_m);
     const Vector3d e_v = v_sp - s.velocity_mps;
     if (!limited_) {
       vel_integral_ += h * e_v;
-      vel_integral_ = vel_integral_.cwiseMax(-p_.velocity_integral_limit_mps2 / ki_vel_)
-                          .cwiseMin(p_.velocity_integral_limit_mps2 / ki_vel_);
+      const Vector3d cap = p_.velocity_integral_limit_mps2 * ki_vel_.cwiseInverse();
+      vel_integral_ = vel_integral_.cwiseMax(-cap).cwiseMin(cap);
     }
-    const Vector3d a_sp = r.position[2] + kp_vel_ * e_v + ki_vel_ * vel_integral_;
+    const Vector3d a_sp = r.position[2] + kp_vel_.cwiseProduct(e_v) + ki_vel_.cwiseProduct(vel_integral_) +
+                          kd_vel_.cwiseProduct(r.position[2] - accel_est_);
     force_ = nominal_.mass_kg * (a_sp + Vector3d(0, 0, nominal_.gravity_mps2));
     limited_ = limit_tilt(force_, p_.max_tilt_rad, 0.1 * nominal_.mass_kg * nominal_.gravity_mps2);
     R_d_ = attitude_from_thrust(force_, r.yaw[0]);
@@ -72,14 +113,17 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
     const Eigen::Quaterniond q(R), qd(R_d_);
     const Eigen::Quaterniond qe = q.conjugate() * qd;
     const double sgn = qe.w() >= 0 ? 1.0 : -1.0;
-    rate_sp_ = 2.0 * kp_att_ * sgn * qe.vec() + R.transpose() * Vector3d(0, 0, r.yaw[1]);
+    rate_sp_ = 2.0 * g_.attitude * sgn * qe.vec() + R.transpose() * Vector3d(0, 0, r.yaw[1]);
   }
   ++step_;
+  omega_dot_est_ += rate_alpha_ * ((omega - last_omega_) / dt - omega_dot_est_);
+  last_omega_ = omega;
   const Vector3d e_w = rate_sp_ - omega;
+  const double cap = p_.rate_integral_limit_radps2 / g_.rate.ki;
   rate_integral_ += dt * e_w;
-  rate_integral_ = rate_integral_.cwiseMax(-p_.rate_integral_limit_radps2 / ki_rate_)
-                       .cwiseMin(p_.rate_integral_limit_radps2 / ki_rate_);
-  const Vector3d tau_b = J * (kp_rate_ * e_w + ki_rate_ * rate_integral_) + omega.cross(J * omega);
+  rate_integral_ = rate_integral_.cwiseMax(-cap).cwiseMin(cap);
+  const Vector3d tau_b = J * (g_.rate.kp * e_w + g_.rate.ki * rate_integral_ - g_.rate.kd * omega_dot_est_) +
+                         omega.cross(J * omega);
 
   ControlOutput out;
   out.command[0] = std::max(0.0, force_.dot(R.col(2)));

@@ -1,19 +1,24 @@
 #pragma once
-// `cascade_pid`: the usual autopilot cascade, with PI where PX4 has PID (the D terms are still to come) (PX4's multicopter position and attitude controllers are
-// the model), each loop at its own rate:
-//   position P (position_rate_hz):  v_sp = v_d + K_p,pos (ξ_d − ξ)
-//   velocity PI (position_rate_hz): a_sp = a_d + K_p,vel e_v + K_i,vel ∫e_v (the reference acceleration is
-//       the feed-forward), with conditional-integration anti-windup (the integral stops while the thrust
-//       vector is limited). PX4's velocity D term is not implemented yet.
+// `cascade_pid`: the usual autopilot cascade (PX4's multicopter position and attitude controllers are the
+// model), each loop at its own rate:
+//   position P (position_rate_hz):  v_sp = v_d + K_pos (ξ_d − ξ)
+//   velocity PID (position_rate_hz): a_sp = a_d + K_p e_v + K_i ∫e_v + K_d (a_d − â), per axis, with the
+//       reference acceleration as feed-forward, â the low-passed finite difference of the measured
+//       velocity, and conditional-integration anti-windup (the integral stops while the thrust vector is
+//       tilt-limited)
 //   thrust vector: F = m (a_sp + g e3), tilt-limited; R_d from F and ψ_d; U1 = F · (R e3) (every step)
 //   attitude P (attitude_rate_hz): quaternion error q_e = q⁻¹ q_d, ω_sp = 2 K_att sgn(q_e,w) q_e,vec
 //       + the yaw-rate feed-forward
-//   body-rate PI (rate_hz): τ_B = J (K_p,rate e_ω + K_i,rate ∫e_ω) + ω × J ω (no D term yet),
-//   and τ_η = Wᵀ τ_B for the plant interface.
-// Gains from one bandwidth (`bandwidth_radps` = the rate loop's ω_r; see docs/COMPARISON.md): rate
-// K_p = ω_r, K_i = ω_r²/8; attitude ω_r/4; velocity K_p = ω_r/16, K_i = K_p²/4; position ω_r/64. The
-// rule scales with the vehicle because the rate loop is normalised by the inertia J and the velocity loop
-// by the mass.
+//   body-rate PID (rate_hz): τ_B = J (K_p e_ω + K_i ∫e_ω − K_d ω̂̇) + ω × J ω, the D term on the low-passed
+//       finite difference of the measured rate (on the measurement, as PX4 does, so setpoint steps do not
+//       kick it), and τ_η = Wᵀ τ_B for the plant interface.
+//
+// Gains from one bandwidth ω_r (`bandwidth_radps`; see cascade_pid_gains and docs/COMPARISON.md). Each PID
+// loop is treated as an integrator behind a first-order lag τ, 1/(s(τs + 1)) — the velocity loop's lag is
+// the attitude loop (horizontal axes) or nothing but the sample hold (vertical), the rate loop's is the
+// actuator — and its three gains place the closed-loop poles in a triple pole at the loop's bandwidth
+// (triple_pole_pid). Where the lag is too short for that to need a D term, the loop is PI. The rule scales
+// with the vehicle because the rate loop is normalised by the inertia J and the velocity loop by the mass.
 #include <cmath>
 
 #include "control/controller.hpp"
@@ -23,15 +28,43 @@ namespace quadtrack {
 
 struct CascadePidParams {
   /// ω_r of the gain rule. Default: the result of compare's tuning protocol for the Table 1 vehicle
-  /// (grid point 10·40^(13/24) rad/s; a test checks it is still the protocol's choice).
-  double bandwidth_radps = 10.0 * std::pow(40.0, 13.0 / 24.0);  // ≈ 73.75
+  /// (grid point 10·40^(k/24) rad/s; a test checks it is still the protocol's choice).
+  double bandwidth_radps = 10.0 * std::pow(40.0, 9.0 / 24.0);  // ≈ 39.88
   double max_tilt_rad = 0.6;
-  double velocity_integral_limit_mps2 = 5.0;
-  double rate_integral_limit_radps2 = 50.0;
+  double velocity_integral_limit_mps2 = 8.0;  ///< 0.8 g: room for a 40 % mass error plus a 1 N force
+  double rate_integral_limit_radps2 = 500.0;  ///< the 2 N·m actuator limit over J_xx of Table 1: the integral may use the whole authority
   double position_rate_hz = 100.0, attitude_rate_hz = 250.0, rate_hz = 1000.0;
+  /// The actuator lag the rate loop is designed against [s]. The scenario loader defaults it to the
+  /// plant's motor time constant in `rotors` mode and to 0 in `wrench` mode.
+  double actuator_lag_s = 0.0;
 
   void validate() const;
 };
+
+/// PID gains of one loop: u = K_p e + K_i ∫e + K_d s/(τ_f s + 1) e.
+struct PidGains {
+  double kp = 0.0, ki = 0.0, kd = 0.0;
+  double filter_s = 0.0;  ///< τ_f of the D term's low-pass (0 when K_d = 0)
+};
+
+/// Gains for the plant 1/(s(τs + 1)) that make the closed loop τs³ + (1 + K_d)s² + K_p s + K_i (without
+/// the D filter) equal τ(s + ω)³: K_d = 3τω − 1, K_p = 3τω², K_i = τω³. That needs 3τω ≥ 1; for a shorter
+/// lag the D term is dropped and the gains are those at the boundary, K_p = ω, K_i = ω²/3 (continuous in
+/// τ). The D filter sits a decade above the poles, τ_f = 1/(10ω) (the textbook N = 10).
+PidGains triple_pole_pid(double omega_radps, double lag_s);
+
+/// Every gain of the cascade, from the bandwidth rule:
+///   rate loop poles at ω_r, lag = actuator_lag_s + half a rate period;
+///   attitude K_att = ω_r/4;
+///   velocity poles at ω_v = ω_r/8, lag = 1/K_att + half a position period horizontally (the attitude
+///   loop turns the thrust vector), half a position period vertically (thrust acts at once);
+///   position K_pos = ω_v/4.
+struct CascadePidGains {
+  double position = 0.0, attitude = 0.0;
+  PidGains velocity_xy, velocity_z, rate;
+  double velocity_xy_lag_s = 0.0, velocity_z_lag_s = 0.0, rate_lag_s = 0.0;  ///< the design lags
+};
+CascadePidGains cascade_pid_gains(const CascadePidParams& p);
 
 class CascadePid final : public Controller {
  public:
@@ -40,15 +73,20 @@ class CascadePid final : public Controller {
   ControlOutput update(const VehicleState& s, double t_s) override;
   double period_s() const override { return 1.0 / p_.rate_hz; }
   std::string name() const override { return "cascade_pid"; }
+  const CascadePidGains& gains() const { return g_; }
 
  private:
   VehicleParams nominal_;
   CascadePidParams p_;
   const Reference& reference_;
   int pos_every_, att_every_;
-  double kp_pos_, kp_vel_, ki_vel_, kp_att_, kp_rate_, ki_rate_;
+  CascadePidGains g_;
+  Vector3d kp_vel_, ki_vel_, kd_vel_;
+  double vel_alpha_, rate_alpha_;  ///< D-filter coefficients per loop sample
   long step_ = 0;
   Vector3d vel_integral_ = Vector3d::Zero(), rate_integral_ = Vector3d::Zero();
+  Vector3d last_velocity_ = Vector3d::Zero(), accel_est_ = Vector3d::Zero();
+  Vector3d last_omega_ = Vector3d::Zero(), omega_dot_est_ = Vector3d::Zero();
   Vector3d force_ = Vector3d::Zero(), rate_sp_ = Vector3d::Zero();
   Matrix3d R_d_ = Matrix3d::Identity();
   bool limited_ = false;

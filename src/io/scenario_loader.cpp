@@ -420,6 +420,9 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       k.rate_hz = cp.number("rate_hz", k.rate_hz, positive, "a finite rate > 0 [Hz]");
       k.attitude_rate_hz = cp.number("attitude_rate_hz", k.attitude_rate_hz, positive, "a finite rate > 0 [Hz]");
       k.position_rate_hz = cp.number("position_rate_hz", k.position_rate_hz, positive, "a finite rate > 0 [Hz]");
+      // The rate loop's design lag: the motors' time constant when the plant models them.
+      const double lag = s.plant.actuator.mode == ActuatorMode::rotors ? s.plant.actuator.motor_time_constant_s : 0.0;
+      k.actuator_lag_s = cp.number("actuator_lag_s", lag, non_negative, "a finite time >= 0 [s]");
       for (const char* key : {"attitude_rate_hz", "position_rate_hz"}) {
         const double rate = std::string(key) == "attitude_rate_hz" ? k.attitude_rate_hz : k.position_rate_hz;
         try {
