@@ -244,6 +244,29 @@ TEST(Cli, CompareRunsEveryControllerOnEveryScenario) {
   fs::remove_all(out);
 }
 
+TEST(Cli, CompareFliesTheVerticesOfAScenariosUncertaintySet) {
+  // circle_uncertainty has a 4-parameter box: the scenario as written plus 2^4 vertices, per controller.
+  const fs::path out = scratch("compare_vertices");
+  const std::string base = "compare " + kScenarios + "circle_uncertainty.yaml --set duration_s=2 --controllers "
+                           "underactuated_hinf,cascade_pid --no-tune --no-figures --out " + out.string();
+  const Result r = run(base);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string csv = read(out / "compare.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 17 * 2);
+  EXPECT_NE(csv.find("circle_uncertainty,vertex_15,mass=1.4;Ixx=1.4;Iyy=1.4;Izz=1.4,cascade_pid,ok"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("circle_uncertainty,vertex_00,mass=0.6;Ixx=0.6;Iyy=0.6;Izz=0.6,underactuated_hinf,ok"), std::string::npos);
+  const std::string md = read(out / "compare.md");
+  EXPECT_NE(md.find("Over the 16 vertices"), std::string::npos) << md;
+  EXPECT_NE(md.find("| circle_uncertainty (worst vertex) |"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "runs" / "circle_uncertainty__vertex_15__cascade_pid" / "trajectory.csv"));
+  // --no-vertices flies the scenario only as written.
+  ASSERT_EQ(run(base + " --no-vertices").code, 0);
+  const std::string csv2 = read(out / "compare.csv");
+  EXPECT_EQ(std::count(csv2.begin(), csv2.end(), '\n'), 1 + 2);
+  EXPECT_EQ(read(out / "compare.md").find("vertices"), std::string::npos);
+  fs::remove_all(out);
+}
+
 TEST(Cli, ShardedSweepMergesIntoExactlyTheUnshardedOutputs) {
   const fs::path root = scratch("sweep");
   const std::string base = "sweep " + kScenarios + "circle_uncertainty.yaml --set duration_s=2 --samples 9 --no-figures";

@@ -48,6 +48,7 @@ struct CompareOptions {
   std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
   std::string tune_on = QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml";
   bool no_tune = false;
+  bool no_vertices = false;
   bool no_figures = false;
   int threads = 2;
 };

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "commands.hpp"
@@ -40,26 +41,45 @@ int cmd_compare(const CompareOptions& o) {
     return 0.0;
   };
   std::vector<Scenario> batch;
-  std::vector<std::pair<std::string, ControllerType>> labels;
+  struct Label {
+    std::string scenario, variant, factors;
+    ControllerType controller;
+  };
+  std::vector<Label> labels;
   for (const Scenario& s : scenarios) {
-    for (ControllerType c : controllers) {
-      Scenario v = with_controller(s, c, bandwidth(c));
-      v.outer_z = baseline.outer_z;
-      batch.push_back(v);
-      labels.emplace_back(s.name, c);
+    const std::vector<ComparisonVariant> variants = comparison_variants(s, !o.no_vertices);
+    if (variants.size() > 1) std::cout << "  " << s.name << ": nominal and " << variants.size() - 1 << " vertices\n";
+    for (const ComparisonVariant& var : variants) {
+      for (ControllerType c : controllers) {
+        Scenario v = with_controller(var.scenario, c, bandwidth(c));
+        v.outer_z = baseline.outer_z;
+        batch.push_back(v);
+        labels.push_back({s.name, var.label, var.factors, c});
+      }
     }
   }
   const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, true);
   std::vector<ComparisonRow> rows;
+  std::map<std::string, std::pair<int, int>> vertex_ok;  // "scenario / controller" → (ok, all)
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    rows.push_back({labels[i].first, labels[i].second, &runs[i]});
-    std::cout << "  " << labels[i].first << " / " << to_string(labels[i].second) << ": " << to_string(runs[i].sim.status.code)
-              << "\n";
+    const Label& l = labels[i];
+    rows.push_back({l.scenario, l.controller, &runs[i], l.variant, l.factors});
+    const std::string key = l.scenario + " / " + to_string(l.controller);
+    if (l.variant == "nominal") {
+      std::cout << "  " << key << ": " << to_string(runs[i].sim.status.code) << "\n";
+    } else {
+      auto& [ok, all] = vertex_ok[key];
+      ok += runs[i].sim.status.code == ExitCode::ok;
+      ++all;
+    }
   }
+  for (const auto& [key, n] : vertex_ok) std::cout << "  " << key << " vertices: " << n.first << "/" << n.second << " ok\n";
 
   AtomicDirectory out(o.out_dir);
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const fs::path d = out.staging() / "runs" / (labels[i].first + "__" + to_string(labels[i].second));
+    const Label& l = labels[i];
+    const fs::path d = out.staging() / "runs" /
+                       (l.scenario + (l.variant == "nominal" ? "" : "__" + l.variant) + "__" + to_string(l.controller));
     fs::create_directories(d);
     write_run_files(d, runs[i]);
   }

@@ -114,9 +114,10 @@ int main(int argc, char** argv) {
 
   qt::CompareOptions cmp;
   auto* compare = app.add_subcommand(
-      "compare", "Fly every controller on every scenario with the same plant, actuator limits and disturbances; "
-                 "tune the field controllers' bandwidths first (see --no-tune); write compare.csv, compare.md, "
-                 "the runs and overlay figures.");
+      "compare", "Fly every controller on every scenario with the same plant, actuator limits and disturbances "
+                 "(as written and, where a scenario has an uncertainty set, at every vertex of it); tune the field "
+                 "controllers' bandwidths first (see --no-tune); write compare.csv, compare.md, the runs and "
+                 "overlay figures.");
   compare->add_option("scenarios", cmp.scenarios, "Scenario YAML files")->required();
   compare->add_option("--controllers", cmp.controllers, "Comma-separated controller types")->capture_default_str();
   compare->add_option("--set", cmp.sets, "Override a key in every scenario: KEY=VALUE (repeatable)");
@@ -124,6 +125,7 @@ int main(int argc, char** argv) {
   compare->add_option("--docs", cmp.docs_dir, "Also write DIR/COMPARISON.md and DIR/figures/compare/");
   compare->add_option("--tune-on", cmp.tune_on, "Scenario of the bandwidth-tuning protocol")->capture_default_str();
   compare->add_flag("--no-tune", cmp.no_tune, "Use the scenarios' own bandwidths");
+  compare->add_flag("--no-vertices", cmp.no_vertices, "Fly only the scenarios as written, not the vertices of their uncertainty sets");
   compare->add_flag("--no-figures", cmp.no_figures, "Skip the matplotlib figures");
   compare->add_option("--threads", cmp.threads, "Runs in parallel (results do not depend on it)")
       ->capture_default_str()->check(CLI::Range(1, 256));

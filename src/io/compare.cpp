@@ -19,6 +19,21 @@ Scenario with_controller(Scenario s, ControllerType type, double bw) {
   return s;
 }
 
+std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices) {
+  std::vector<ComparisonVariant> v{{"nominal", "", s}};
+  if (!vertices || s.uncertainty.empty()) return v;
+  UncertaintySet box = s.uncertainty;
+  box.sampling = Sampling::vertices;
+  for (const UncertaintySample& sample : draw_samples(box)) {
+    char label[32];
+    std::snprintf(label, sizeof label, "vertex_%02d", sample.index);
+    std::ostringstream f;
+    for (std::size_t p = 0; p < box.names.size(); ++p) f << (p ? ";" : "") << box.names[p] << "=" << sample.factors[p];
+    v.push_back({label, f.str(), apply_sample(s, box, sample)});
+  }
+  return v;
+}
+
 BandwidthTuning tune_bandwidth(const Scenario& tuning, ControllerType type, int threads) {
   BandwidthTuning t;
   t.controller = type;
@@ -48,13 +63,13 @@ BandwidthTuning tune_bandwidth(const Scenario& tuning, ControllerType type, int 
 
 std::string compare_csv(const std::vector<ComparisonRow>& rows) {
   std::ostringstream os;
-  os << "scenario,controller,status,status_reason";
+  os << "scenario,variant,factors,controller,status,status_reason";
   for (const char* n : kStateNames) os << ",ise_" << n;
   for (const char* n : kStateNames) os << ",rmse_" << n;
   os << "\n";
   os.precision(9);
   for (const ComparisonRow& r : rows) {
-    os << r.scenario << "," << to_string(r.controller) << "," << to_string(r.run->sim.status.code) << ",\""
+    os << r.scenario << "," << r.variant << "," << r.factors << "," << to_string(r.controller) << "," << to_string(r.run->sim.status.code) << ",\""
        << r.run->sim.status.reason << "\"";
     for (double v : r.run->metrics.ise) os << "," << v;
     for (double v : r.run->metrics.rmse) os << "," << v;
@@ -62,6 +77,67 @@ std::string compare_csv(const std::vector<ComparisonRow>& rows) {
   }
   return os.str();
 }
+
+namespace {
+
+const std::string kWorstVertex = " (worst vertex)";
+
+// Per controller, the worst ISE of each state over a scenario's vertices; bold marks the lowest worst
+// case among the controllers that finished every vertex (a failed vertex makes the worst case unbounded).
+template <class Fmt>
+void vertex_table(std::ostringstream& os, const std::vector<ComparisonRow>& rows, const std::string& sc,
+                  std::map<std::string, std::map<std::string, int>>& wins, Fmt& f) {
+  std::vector<std::string> ctls, variants, names;
+  std::map<std::string, std::array<double, 6>> worst;
+  std::map<std::string, int> ok, failed;
+  std::map<std::string, std::string> first_failure;
+  for (const ComparisonRow& r : rows) {
+    if (r.scenario != sc || r.variant == "nominal") continue;
+    const std::string c = to_string(r.controller);
+    if (!worst.count(c)) {
+      ctls.push_back(c);
+      worst[c].fill(0.0);
+    }
+    if (std::find(variants.begin(), variants.end(), r.variant) == variants.end()) variants.push_back(r.variant);
+    if (names.empty()) {
+      std::stringstream ss(r.factors);
+      for (std::string kv; std::getline(ss, kv, ';');) names.push_back(kv.substr(0, kv.find('=')));
+    }
+    if (r.run->sim.status.code == ExitCode::ok) {
+      ++ok[c];
+      for (int i = 0; i < 6; ++i) worst[c][i] = std::max(worst[c][i], r.run->metrics.ise[i]);
+    } else if (failed[c]++ == 0) {
+      first_failure[c] = r.variant + ": " + to_string(r.run->sim.status.code);
+    }
+  }
+  if (ctls.empty()) return;
+  std::array<double, 6> best;
+  best.fill(1e300);
+  for (const std::string& c : ctls)
+    if (failed[c] == 0)
+      for (int i = 0; i < 6; ++i) best[i] = std::min(best[i], worst[c][i]);
+  os << "Over the " << variants.size() << " vertices of the uncertainty box (";
+  for (std::size_t i = 0; i < names.size(); ++i) os << (i ? ", " : "") << names[i];
+  os << "; factors per vertex in compare.csv), worst ISE per state:\n\n| controller | vertices ok |";
+  for (const char* n : kStateNames) os << " worst ISE " << n << " |";
+  os << "\n|---|---|";
+  for (int i = 0; i < 6; ++i) os << "---:|";
+  os << "\n";
+  for (const std::string& c : ctls) {
+    os << "| " << c << " | " << ok[c] << "/" << variants.size()
+       << (failed[c] ? " (first failure " + first_failure[c] + ")" : "") << " |";
+    for (int i = 0; i < 6; ++i) {
+      const bool b = failed[c] == 0 && worst[c][i] == best[i];
+      if (b) ++wins[sc + kWorstVertex][c];
+      os << " " << (b ? "**" : "") << f(worst[c][i]) << (b ? "**" : "") << " |";
+    }
+    os << "\n";
+  }
+  os << "\nWorst over the vertices that ended ok; bold only among controllers that finished all of them.\n\n";
+  wins[sc + kWorstVertex];  // the row exists even if every controller failed somewhere
+}
+
+}  // namespace
 
 std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings,
                              const std::string& figures) {
@@ -86,7 +162,8 @@ std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::
   for (const std::string& sc : scenarios) {
     std::vector<const ComparisonRow*> rs;
     for (const ComparisonRow& r : rows)
-      if (r.scenario == sc) rs.push_back(&r);
+      if (r.scenario == sc && r.variant == "nominal") rs.push_back(&r);
+    wins[sc];
     os << "### " << sc << "\n\n| controller | status |";
     for (const char* n : kStateNames) os << " ISE " << n << " |";
     os << " RMSE x | RMSE y | RMSE z |\n|---|---|";
@@ -119,6 +196,7 @@ std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::
           "attitude setpoint.\n\n";
     if (!figures.empty())
       os << "![" << sc << " position errors](" << figures << "/" << sc << "_position_errors.png)\n\n";
+    vertex_table(os, rows, sc, wins, f);
   }
   os << "### Who wins where\n\nNumber of the six states in which each controller has the lowest ISE:\n\n| scenario |";
   std::vector<std::string> ctls;
@@ -129,9 +207,12 @@ std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::
   for (std::size_t i = 0; i < ctls.size(); ++i) os << "---:|";
   os << "\n";
   for (const std::string& sc : scenarios) {
-    os << "| " << sc << " |";
-    for (const std::string& c : ctls) os << " " << wins[sc][c] << " |";
-    os << "\n";
+    for (const std::string& key : {sc, sc + kWorstVertex}) {
+      if (!wins.count(key)) continue;
+      os << "| " << key << " |";
+      for (const std::string& c : ctls) os << " " << wins[key][c] << " |";
+      os << "\n";
+    }
   }
   return os.str();
 }

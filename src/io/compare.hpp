@@ -7,10 +7,15 @@
 // is chosen on a log grid over [10, 400] rad/s (25 points) so that the position ISE (x + y + z) is
 // closest to the paper controller's on the same run. Every controller then flies every scenario with
 // the same actuator limits.
+//
+// A scenario with an `uncertainty` section is flown as written ("nominal") and at every vertex of its
+// uncertainty box (whatever its own sampling plan); compare.md then adds, per controller, the worst ISE
+// over the vertices.
 #include <string>
 #include <vector>
 
 #include "io/build.hpp"
+#include "io/sweep.hpp"
 
 namespace quadtrack {
 
@@ -27,10 +32,22 @@ Scenario with_controller(Scenario s, ControllerType type, double bandwidth_radps
 
 BandwidthTuning tune_bandwidth(const Scenario& tuning_scenario, ControllerType type, int threads);
 
+/// One plant a scenario is flown on: as written ("nominal") or one vertex of its uncertainty box.
+struct ComparisonVariant {
+  std::string label;    ///< "nominal", "vertex_00", ...
+  std::string factors;  ///< "mass=0.6;Ixx=1.4;..." (empty for nominal)
+  Scenario scenario;
+};
+
+/// The scenario as written, then (unless `vertices` is false or it has no uncertainty set) every vertex.
+std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices);
+
 struct ComparisonRow {
   std::string scenario;
   ControllerType controller;
   const RunOutput* run = nullptr;
+  std::string variant = "nominal";
+  std::string factors;
 };
 
 /// compare.csv and compare.md from finished runs.
