@@ -8,6 +8,6 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 build/bin/quadtrack reproduce --out results --docs docs "$@"
 build/bin/quadtrack l2gain scenarios/paper_helix.yaml --out results/l2gain --docs docs
-build/bin/quadtrack compare scenarios/paper_helix.yaml scenarios/paper_circle.yaml scenarios/lemniscate.yaml \
-  scenarios/hover_steps.yaml --out results/compare --docs docs
+build/bin/quadtrack compare scenarios/paper_helix.yaml scenarios/paper_circle.yaml scenarios/circle_uncertainty.yaml \
+  scenarios/lemniscate.yaml scenarios/hover_steps.yaml --out results/compare --docs docs
 bash scripts/robustness.sh
