@@ -104,6 +104,27 @@ void BM_ClosedLoopStep(benchmark::State& st) {
 }
 BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMillisecond);
 
+// One Controller::update of each of the four controllers on the paper helix, from a state near the
+// reference, called at 1 kHz sim time so each structure's slower loops (the MPC every 100th call, the
+// cascade's position/attitude loops every 10th/4th) are amortised as in a run. Arg = ControllerType.
+void BM_ControllerUpdate(benchmark::State& st) {
+  const auto type = static_cast<qt::ControllerType>(st.range(0));
+  qt::Scenario s = helix();
+  s.controller = type;
+  const auto ref = qt::make_reference(s.reference);
+  const auto ctl = qt::make_controller(s, *ref);
+  qt::VehicleState x = flying_state();
+  ctl->reset(x, 0.0);
+  double t = 0.0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(ctl->update(x, t));
+    t += 1e-3;
+    if (t > 39.0) t = 0.0;  // stay inside the 40 s reference
+  }
+  st.SetLabel(qt::to_string(type));
+}
+BENCHMARK(BM_ControllerUpdate)->DenseRange(0, 3);
+
 // One 40 s paper-helix run as `quadtrack run` does it (build, simulate, metrics), without file output.
 void BM_PaperHelixRun(benchmark::State& st) {
   for (auto _ : st) {

@@ -79,8 +79,23 @@ for name in ["BM_InnerUpdate", "BM_MpcStep", "BM_PlantDerivative", "BM_Rk4Step",
     print(f"| {label} | {fmt(m)} | {fmt(lo)}–{fmt(hi)} | {target} | {met} | {flops} | "
           + (f"{gf:.2f} | {100 * gf / peak_sse2:.0f} % |" if flop else "— | — |"))
 
+print("\nSpeed levels on this virtual machine are bimodal over minutes: running the same binary's "
+      "`quadtrack_bench --benchmark_filter=BM_InnerUpdate --benchmark_repetitions=3` several times, interleaved "
+      "with a build of an older commit, the median alternated between ≈ 171 ns and ≈ 201 ns for both "
+      "(2026-12-13). A target within ~20 % of a median can therefore read \"no\" on one run and \"yes\" on "
+      "the next; compare ratios within one run.")
 print("\nThe paper helix run is 40 s at 1 kHz: its median corresponds to "
       f"{40.0 / (med('BM_PaperHelixRun') * ns('BM_PaperHelixRun') / 1e9):.0f}× real time (target ≥ 1,000×).\n")
+
+print("## The four controllers, per update\n")
+print("One `Controller::update` on the paper helix at 1 kHz, slower loops amortised (`BM_ControllerUpdate`):\n")
+print("| controller | median | min–max |\n|---|---:|---:|")
+for k in range(4):
+    name = f"BM_ControllerUpdate/{k}"
+    label = runs[name][0].get("label", name)
+    m, (lo, hi) = med(name) * ns(name), tuple(x * ns(name) for x in spread(name))
+    print(f"| {label} | {m:.0f} ns | {lo:.0f}–{hi:.0f} ns |")
+print()
 
 print("## Sweep throughput\n")
 s1 = statistics.median(r["items_per_second"] for r in runs["BM_SweepThroughput/1/real_time"])
