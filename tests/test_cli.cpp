@@ -160,6 +160,26 @@ TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
   fs::remove_all(docs);
 }
 
+TEST(Cli, GainsPrintsTheFieldControllersRuleGains) {
+  // The cascade on the rotor plant: every loop's gains from the rule, its D term designed against the
+  // 20 ms motors, and stable design-model poles.
+  const Result r = run("gains " + kScenarios + "hover_rotors.yaml --set controller.type=cascade_pid --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["controller"], "cascade_pid");
+  EXPECT_NEAR(j["loops"]["rate"]["design_lag_s"].get<double>(), 0.0205, 1e-12);
+  EXPECT_GT(j["loops"]["rate"]["K_d"].get<double>(), 0.0);
+  EXPECT_EQ(j["loops"]["velocity_z"]["K_d"].get<double>(), 0.0);
+  for (const char* loop : {"velocity_xy", "velocity_z", "rate"})
+    for (const auto& p : j["loops"][loop]["poles"]) EXPECT_LT(p[0].get<double>(), 0.0) << loop;
+  const Result se3 = run("gains " + kScenarios + "paper_circle.yaml --set controller.type=geometric_se3 "
+                         "--set controller.geometric_se3.attitude_bandwidth_radps=10 --json");
+  ASSERT_EQ(se3.code, 0) << se3.output;
+  const nlohmann::json k = nlohmann::json::parse(se3.output);
+  EXPECT_DOUBLE_EQ(k["k_R"].get<double>(), 100.0);  // ω_a²
+  EXPECT_DOUBLE_EQ(k["k_Omega"].get<double>(), 20.0);  // 2 ω_a
+}
+
 TEST(Cli, GainsPrintsTheHoverTableOfImplementationNotes3) {
   const Result r = run("gains " + kScenarios + "paper_helix.yaml --json");
   ASSERT_EQ(r.code, 0) << r.output;

@@ -4,8 +4,6 @@
 #include <cmath>
 #include <complex>
 #include <vector>
-
-#include <Eigen/Eigenvalues>
 #include <limits>
 #include <numbers>
 
@@ -103,19 +101,10 @@ TEST(CascadePid, AttitudeErrorSignAndHoverThrust) {
   EXPECT_NEAR(out.command[0], 0.74 * 9.81 * std::cos(0.1), 1e-9);
 }
 
-// Minimum damping ratio −Re p/|p| over the roots of the loop 1/(s(τs+1)) under the PID with its D filter:
-// τ_f τ s⁴ + (τ_f + τ) s³ + (1 + K_d + K_p τ_f) s² + (K_p + K_i τ_f) s + K_i (leading zeros dropped).
+// Minimum damping ratio −Re p/|p| over the design model's closed-loop poles, D filter included.
 double min_damping(const PidGains& g, double lag) {
-  std::vector<double> c{g.filter_s * lag, g.filter_s + lag, 1 + g.kd + g.kp * g.filter_s, g.kp + g.ki * g.filter_s, g.ki};
-  while (std::abs(c.front()) < 1e-300) c.erase(c.begin());
-  const int n = static_cast<int>(c.size()) - 1;
-  Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(n, n);
-  for (int i = 0; i < n; ++i) companion(0, i) = -c[i + 1] / c[0];
-  for (int i = 1; i < n; ++i) companion(i, i - 1) = 1.0;
-  const Eigen::EigenSolver<Eigen::MatrixXd> roots(companion);
   double z = 1.0;
-  for (const std::complex<double>& p : roots.eigenvalues())
-    z = std::min(z, -p.real() / std::abs(p));
+  for (const std::complex<double>& p : pid_loop_poles(g, lag)) z = std::min(z, -p.real() / std::abs(p));
   return z;
 }
 
@@ -139,6 +128,13 @@ TEST(CascadePid, TriplePoleRulePlacesThePolesAndVanishesForShortLags) {
       EXPECT_GT(min_damping(g, lag), 0.8) << "w " << w << " lag " << lag;
     }
   }
+  // Without the D filter the design model's poles are the triple pole itself. A triple root is found only to
+  // ≈ ε^(1/3) ≈ 6e-6 relative, hence 1e-4.
+  PidGains g = triple_pole_pid(40.0, 0.05);
+  g.filter_s = 0.0;
+  const auto poles = pid_loop_poles(g, 0.05);
+  ASSERT_EQ(poles.size(), 3u);
+  for (const auto& p : poles) EXPECT_LT(std::abs(p + 40.0), 1e-4 * 40.0) << p;
   // Continuous across the boundary 3τω = 1 (1e-6 relative: the two sides are 1e-9 apart in τ).
   const PidGains a = triple_pole_pid(40.0, 1.0 / 120.0 - 1e-9), b = triple_pole_pid(40.0, 1.0 / 120.0 + 1e-9);
   EXPECT_NEAR(a.kp / b.kp, 1.0, 1e-6);

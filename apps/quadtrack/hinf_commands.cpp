@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "control/cascade_pid.hpp"
+#include "control/geometric_se3.hpp"
 #include "control/hinf_synthesis.hpp"
 #include "io/outputs.hpp"
 #include "io/scenario_loader.hpp"
@@ -40,8 +42,64 @@ std::vector<std::complex<double>> cubic_poles(double kd, double kp, double ki) {
 
 }  // namespace
 
+// `gains` for the field controllers: every gain their bandwidth rule derives, and for the cascade the poles
+// of each loop's design model.
+static int field_controller_gains(const Scenario& s, bool json) {
+  nlohmann::json j;
+  std::ostringstream os;
+  j["controller"] = to_string(s.controller);
+  if (s.controller == ControllerType::cascade_pid) {
+    const CascadePidGains g = cascade_pid_gains(s.cascade);
+    j["bandwidth_radps"] = s.cascade.bandwidth_radps;
+    j["position_kp"] = g.position;
+    j["attitude_kp"] = g.attitude;
+    os << s.name << ": cascade_pid from bandwidth " << s.cascade.bandwidth_radps << " rad/s\n\nposition P "
+       << g.position << " 1/s, attitude P " << g.attitude << " 1/s\n\n"
+       << "loop          K_p        K_i        K_d      tau_f [s]  design lag [s]  closed-loop poles [rad/s]\n";
+    const struct {
+      const char* name;
+      const PidGains& g;
+      double lag;
+    } loops[] = {{"velocity_xy", g.velocity_xy, g.velocity_xy_lag_s}, {"velocity_z", g.velocity_z, g.velocity_z_lag_s},
+                 {"rate", g.rate, g.rate_lag_s}};
+    for (const auto& l : loops) {
+      nlohmann::json poles = nlohmann::json::array();
+      char line[160];
+      std::snprintf(line, sizeof line, "%-12s %9.4g %10.4g %10.4g %10.4g %12.4g    ", l.name, l.g.kp, l.g.ki, l.g.kd,
+                    l.g.filter_s, l.lag);
+      os << line;
+      for (const auto& p : pid_loop_poles(l.g, l.lag)) {
+        poles.push_back({p.real(), p.imag()});
+        std::snprintf(line, sizeof line, " %.4g%+.4gi", p.real(), p.imag());
+        os << line;
+      }
+      os << "\n";
+      j["loops"][l.name] = {{"K_p", l.g.kp}, {"K_i", l.g.ki}, {"K_d", l.g.kd}, {"tau_f_s", l.g.filter_s},
+                            {"design_lag_s", l.lag}, {"poles", poles}};
+    }
+    os << "\nRate-loop gains are normalised by the inertia (tau_B = J (...)); velocity-loop gains by the mass.\n";
+  } else {
+    const GeometricSe3Gains g = geometric_se3_gains(s.vehicle, s.se3);
+    j["attitude_bandwidth_radps"] = s.se3.attitude_bandwidth_radps;
+    j["position_bandwidth_radps"] = s.se3.position_bandwidth_radps;
+    j["k_x"] = g.kx;
+    j["k_v"] = g.kv;
+    j["k_i"] = g.ki;
+    j["k_R"] = g.kR;
+    j["k_Omega"] = g.kW;
+    os << s.name << ": geometric_se3 from bandwidths " << s.se3.attitude_bandwidth_radps << " (attitude), "
+       << s.se3.position_bandwidth_radps << " (position) rad/s\n\nk_x = " << g.kx << " N/m, k_v = " << g.kv
+       << " N s/m, k_i = " << g.ki << " N/(m s)" << (s.se3.integral ? "" : " (integral off)") << "\nk_R = " << g.kR
+       << ", k_Omega = " << g.kW << " (normalised by J: tau_B = J (-k_R e_R - k_Omega e_Omega) + ...)\n";
+  }
+  std::cout << (json ? j.dump(2) + "\n" : os.str());
+  return 0;
+}
+
 int cmd_gains(const std::string& file, const std::vector<std::string>& sets, bool json) {
   const Scenario s = load_scenario(file, sets);
+  if (s.controller == ControllerType::cascade_pid || s.controller == ControllerType::geometric_se3)
+    return field_controller_gains(s, json);
   const HinfDesign d = inner_design(s.inner);
   // The Theorem's conditions for the weights in use (the ω3 = 0 ablation does not meet them).
   std::string theorem = "all conditions of the Theorem hold";

@@ -95,7 +95,8 @@ int main(int argc, char** argv) {
 
   bool gains_json = false;
   auto* gains = app.add_subcommand("gains", "Print the H-infinity design of a scenario (T, X, Y, Z, gamma) and the hover "
-                                            "gains K_D, K_P, K_I per channel with the closed-loop poles.");
+                                            "gains K_D, K_P, K_I per channel with the closed-loop poles; for a cascade_pid or "
+                                            "geometric_se3 scenario, the gains its bandwidth rule derives.");
   gains->add_option("scenario", file, "Scenario YAML file")->required();
   gains->add_option("--set", sets, "Override a scenario key: KEY=VALUE (repeatable)");
   gains->add_flag("--json", gains_json, "Print as JSON");

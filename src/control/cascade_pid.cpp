@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
+
 #include "control/cascade.hpp"
 #include "control/thrust_attitude.hpp"
 #include "math/rotations.hpp"
@@ -32,6 +34,19 @@ PidGains triple_pole_pid(double w, double lag) {
     g.ki = w * w / 3.0;
   }
   return g;
+}
+
+std::vector<std::complex<double>> pid_loop_poles(const PidGains& g, double lag) {
+  std::vector<double> c{g.filter_s * lag, g.filter_s + lag, 1 + g.kd + g.kp * g.filter_s, g.kp + g.ki * g.filter_s, g.ki};
+  while (c.size() > 1 && c.front() == 0.0) c.erase(c.begin());
+  const int n = static_cast<int>(c.size()) - 1;
+  Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i) companion(0, i) = -c[i + 1] / c[0];
+  for (int i = 1; i < n; ++i) companion(i, i - 1) = 1.0;
+  const Eigen::EigenSolver<Eigen::MatrixXd> roots(companion, false);
+  std::vector<std::complex<double>> p(roots.eigenvalues().data(), roots.eigenvalues().data() + n);
+  std::sort(p.begin(), p.end(), [](auto a, auto b) { return a.real() < b.real(); });
+  return p;
 }
 
 CascadePidGains cascade_pid_gains(const CascadePidParams& p) {

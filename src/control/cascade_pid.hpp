@@ -20,6 +20,8 @@
 // (triple_pole_pid). Where the lag is too short for that to need a D term, the loop is PI. The rule scales
 // with the vehicle because the rate loop is normalised by the inertia J and the velocity loop by the mass.
 #include <cmath>
+#include <complex>
+#include <vector>
 
 #include "control/controller.hpp"
 #include "trajectory/reference.hpp"
@@ -52,6 +54,11 @@ struct PidGains {
 /// lag the D term is dropped and the gains are those at the boundary, K_p = ω, K_i = ω²/3 (continuous in
 /// τ). The D filter sits a decade above the poles, τ_f = 1/(10ω) (the textbook N = 10).
 PidGains triple_pole_pid(double omega_radps, double lag_s);
+
+/// Closed-loop poles of the design model 1/(s(τs + 1)) under the PID with its D filter: the roots of
+/// τ_f τ s⁴ + (τ_f + τ) s³ + (1 + K_d + K_p τ_f) s² + (K_p + K_i τ_f) s + K_i (fewer when τ or τ_f is 0),
+/// sorted by real part.
+std::vector<std::complex<double>> pid_loop_poles(const PidGains& g, double lag_s);
 
 /// Every gain of the cascade, from the bandwidth rule:
 ///   rate loop poles at ω_r, lag = actuator_lag_s + half a rate period;

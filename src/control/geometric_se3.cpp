@@ -21,15 +21,20 @@ void GeometricSe3Params::validate() const {
   throw std::invalid_argument(os.str());
 }
 
+GeometricSe3Gains geometric_se3_gains(const VehicleParams& nominal, const GeometricSe3Params& p) {
+  const double m = nominal.mass_kg, wp = p.position_bandwidth_radps, wa = p.attitude_bandwidth_radps;
+  return {m * wp * wp, 2.0 * m * wp, p.integral ? m * wp * wp * wp / 4.0 : 0.0, wa * wa, 2.0 * wa};
+}
+
 GeometricSe3::GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params, const Reference& reference)
     : nominal_(nominal), p_(params), reference_(reference) {
   params.validate();
-  const double m = nominal.mass_kg, wp = params.position_bandwidth_radps, wa = params.attitude_bandwidth_radps;
-  kx_ = m * wp * wp;
-  kv_ = 2.0 * m * wp;
-  ki_ = params.integral ? m * wp * wp * wp / 4.0 : 0.0;
-  kR_ = wa * wa;
-  kW_ = 2.0 * wa;
+  const GeometricSe3Gains g = geometric_se3_gains(nominal, params);
+  kx_ = g.kx;
+  kv_ = g.kv;
+  ki_ = g.ki;
+  kR_ = g.kR;
+  kW_ = g.kW;
 }
 
 void GeometricSe3::reset(const VehicleState&, double) {

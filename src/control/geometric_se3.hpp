@@ -32,6 +32,13 @@ struct GeometricSe3Params {
   void validate() const;
 };
 
+/// The law's gains from the two bandwidths: k_x = m ω_p², k_v = 2 m ω_p, k_i = m ω_p³/4 (0 without the
+/// integral), and, normalised by J, k_R = ω_a², k_Ω = 2 ω_a.
+struct GeometricSe3Gains {
+  double kx = 0, kv = 0, ki = 0, kR = 0, kW = 0;
+};
+GeometricSe3Gains geometric_se3_gains(const VehicleParams& nominal, const GeometricSe3Params& p);
+
 class GeometricSe3 final : public Controller {
  public:
   GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params, const Reference& reference);
@@ -44,7 +51,7 @@ class GeometricSe3 final : public Controller {
   VehicleParams nominal_;
   GeometricSe3Params p_;
   const Reference& reference_;
-  double kx_, kv_, ki_, kR_, kW_;
+  double kx_, kv_, ki_, kR_, kW_;  // geometric_se3_gains
   Vector3d integral_ = Vector3d::Zero();
   CommandHold hold_;
 };
