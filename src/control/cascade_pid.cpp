@@ -18,17 +18,19 @@ void CascadePidParams::validate() const {
   if (!std::isfinite(bandwidth_radps) || bandwidth_radps <= 0) os << "bandwidth_radps = " << bandwidth_radps << ": expected > 0";
   else if (!(max_tilt_rad > 0 && max_tilt_rad < 1.5707963267948966)) os << "max_tilt_rad = " << max_tilt_rad << ": expected in (0, pi/2)";
   else if (!std::isfinite(actuator_lag_s) || actuator_lag_s < 0) os << "actuator_lag_s = " << actuator_lag_s << ": expected >= 0";
+  else if (!std::isfinite(derivative_filter_ratio) || derivative_filter_ratio <= 0)
+    os << "derivative_filter_ratio = " << derivative_filter_ratio << ": expected > 0";
   else return;
   throw std::invalid_argument(os.str());
 }
 
-PidGains triple_pole_pid(double w, double lag) {
+PidGains triple_pole_pid(double w, double lag, double n) {
   PidGains g;
   if (3.0 * lag * w >= 1.0) {
     g.kd = 3.0 * lag * w - 1.0;
     g.kp = 3.0 * lag * w * w;
     g.ki = lag * w * w * w;
-    g.filter_s = g.kd > 0 ? 1.0 / (10.0 * w) : 0.0;
+    g.filter_s = g.kd > 0 ? 1.0 / (n * w) : 0.0;
   } else {
     g.kp = w;
     g.ki = w * w / 3.0;
@@ -57,9 +59,10 @@ CascadePidGains cascade_pid_gains(const CascadePidParams& p) {
   g.rate_lag_s = p.actuator_lag_s + 0.5 / p.rate_hz;
   g.velocity_xy_lag_s = 1.0 / g.attitude + 0.5 / p.position_rate_hz;
   g.velocity_z_lag_s = 0.5 / p.position_rate_hz;
-  g.rate = triple_pole_pid(wr, g.rate_lag_s);
-  g.velocity_xy = triple_pole_pid(wv, g.velocity_xy_lag_s);
-  g.velocity_z = triple_pole_pid(wv, g.velocity_z_lag_s);
+  const double n = p.derivative_filter_ratio;
+  g.rate = triple_pole_pid(wr, g.rate_lag_s, n);
+  g.velocity_xy = triple_pole_pid(wv, g.velocity_xy_lag_s, n);
+  g.velocity_z = triple_pole_pid(wv, g.velocity_z_lag_s, n);
   return g;
 }
 

@@ -39,6 +39,8 @@ struct CascadePidParams {
   /// The actuator lag the rate loop is designed against [s]. The scenario loader defaults it to the
   /// plant's motor time constant in `rotors` mode and to 0 in `wrench` mode.
   double actuator_lag_s = 0.0;
+  /// N of the D terms' low-pass, τ_f = 1/(N ω): the filter sits N times above the loop's poles.
+  double derivative_filter_ratio = 10.0;
 
   void validate() const;
 };
@@ -52,8 +54,8 @@ struct PidGains {
 /// Gains for the plant 1/(s(τs + 1)) that make the closed loop τs³ + (1 + K_d)s² + K_p s + K_i (without
 /// the D filter) equal τ(s + ω)³: K_d = 3τω − 1, K_p = 3τω², K_i = τω³. That needs 3τω ≥ 1; for a shorter
 /// lag the D term is dropped and the gains are those at the boundary, K_p = ω, K_i = ω²/3 (continuous in
-/// τ). The D filter sits a decade above the poles, τ_f = 1/(10ω) (the textbook N = 10).
-PidGains triple_pole_pid(double omega_radps, double lag_s);
+/// τ). The D filter sits `filter_ratio` times above the poles, τ_f = 1/(N ω) (default the textbook N = 10).
+PidGains triple_pole_pid(double omega_radps, double lag_s, double filter_ratio = 10.0);
 
 /// Closed-loop poles of the design model 1/(s(τs + 1)) under the PID with its D filter: the roots of
 /// τ_f τ s⁴ + (τ_f + τ) s³ + (1 + K_d + K_p τ_f) s² + (K_p + K_i τ_f) s + K_i (fewer when τ or τ_f is 0),

@@ -423,6 +423,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       // The rate loop's design lag: the motors' time constant when the plant models them.
       const double lag = s.plant.actuator.mode == ActuatorMode::rotors ? s.plant.actuator.motor_time_constant_s : 0.0;
       k.actuator_lag_s = cp.number("actuator_lag_s", lag, non_negative, "a finite time >= 0 [s]");
+      k.derivative_filter_ratio = cp.number("derivative_filter_ratio", k.derivative_filter_ratio, positive, "a finite ratio > 0");
       for (const char* key : {"attitude_rate_hz", "position_rate_hz"}) {
         const double rate = std::string(key) == "attitude_rate_hz" ? k.attitude_rate_hz : k.position_rate_hz;
         try {

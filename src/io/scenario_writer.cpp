@@ -193,6 +193,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "attitude_rate_hz" << YAML::Value << s.cascade.attitude_rate_hz;
   e << YAML::Key << "position_rate_hz" << YAML::Value << s.cascade.position_rate_hz;
   e << YAML::Key << "actuator_lag_s" << YAML::Value << s.cascade.actuator_lag_s;
+  e << YAML::Key << "derivative_filter_ratio" << YAML::Value << s.cascade.derivative_filter_ratio;
   e << YAML::EndMap;
   e << YAML::Key << "geometric_se3" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "attitude_bandwidth_radps" << YAML::Value << s.se3.attitude_bandwidth_radps;
