@@ -28,6 +28,17 @@ TEST(Rotations, RotationIsZyxComposition) {
   EXPECT_LT((rotation_body_to_inertial(e) - expected).norm(), kExact);
 }
 
+TEST(Rotations, RollPitchOfInvertsTheRotation) {
+  // random_euler keeps |φ|, |θ| ≤ 1.2 rad, away from the θ = ±π/2 singularity, so asin/atan2 recover
+  // them to rounding (1e-12 allows the conditioning of asin at |sin θ| ≈ 0.93).
+  for (int i = 0; i < 200; ++i) {
+    const Vector3d e = test::random_euler();
+    const Eigen::Vector2d rp = roll_pitch_of(rotation_body_to_inertial(e));
+    EXPECT_NEAR(rp.x(), e.x(), 1e-12);
+    EXPECT_NEAR(rp.y(), e.y(), 1e-12);
+  }
+}
+
 TEST(Rotations, InverseOfWIsEquation3) {
   for (int i = 0; i < 200; ++i) {
     const Vector3d e = test::random_euler();

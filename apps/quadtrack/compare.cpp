@@ -40,12 +40,9 @@ int cmd_compare(const CompareOptions& o) {
       if (t.controller == c) return t.chosen_radps;
     return 0.0;
   };
+  // One row per (scenario, variant, controller), in batch order; the run pointers are set once all ran.
   std::vector<Scenario> batch;
-  struct Label {
-    std::string scenario, variant, factors;
-    ControllerType controller;
-  };
-  std::vector<Label> labels;
+  std::vector<ComparisonRow> rows;
   for (const Scenario& s : scenarios) {
     const std::vector<ComparisonVariant> variants = comparison_variants(s, !o.no_vertices);
     if (variants.size() > 1) std::cout << "  " << s.name << ": nominal and " << variants.size() - 1 << " vertices\n";
@@ -54,18 +51,17 @@ int cmd_compare(const CompareOptions& o) {
         Scenario v = with_controller(var.scenario, c, bandwidth(c));
         v.outer_z = baseline.outer_z;
         batch.push_back(v);
-        labels.push_back({s.name, var.label, var.factors, c});
+        rows.push_back({s.name, c, nullptr, var.label, var.factors});
       }
     }
   }
   const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, true);
-  std::vector<ComparisonRow> rows;
   std::map<std::string, std::pair<int, int>> vertex_ok;  // "scenario / controller" → (ok, all)
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const Label& l = labels[i];
-    rows.push_back({l.scenario, l.controller, &runs[i], l.variant, l.factors});
-    const std::string key = l.scenario + " / " + to_string(l.controller);
-    if (l.variant == "nominal") {
+    ComparisonRow& row = rows[i];
+    row.run = &runs[i];
+    const std::string key = row.scenario + " / " + to_string(row.controller);
+    if (row.variant == "nominal") {
       std::cout << "  " << key << ": " << to_string(runs[i].sim.status.code) << "\n";
     } else {
       auto& [ok, all] = vertex_ok[key];
@@ -77,7 +73,7 @@ int cmd_compare(const CompareOptions& o) {
 
   AtomicDirectory out(o.out_dir);
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const Label& l = labels[i];
+    const ComparisonRow& l = rows[i];
     const fs::path d = out.staging() / "runs" /
                        (l.scenario + (l.variant == "nominal" ? "" : "__" + l.variant) + "__" + to_string(l.controller));
     fs::create_directories(d);

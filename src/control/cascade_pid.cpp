@@ -77,24 +77,28 @@ CascadePid::CascadePid(const VehicleParams& nominal, const CascadePidParams& par
       att_every_(whole_ratio(1.0 / params.attitude_rate_hz, 1.0 / params.rate_hz, "controller.cascade.attitude_rate_hz")) {
   params.validate();
   g_ = cascade_pid_gains(params);
+  J_ = nominal.inertia_kgm2.asDiagonal();
   kp_vel_ << g_.velocity_xy.kp, g_.velocity_xy.kp, g_.velocity_z.kp;
   ki_vel_ << g_.velocity_xy.ki, g_.velocity_xy.ki, g_.velocity_z.ki;
   kd_vel_ << g_.velocity_xy.kd, g_.velocity_xy.kd, g_.velocity_z.kd;
+  vel_integral_cap_ = params.velocity_integral_limit_mps2 * ki_vel_.cwiseInverse();
+  rate_integral_cap_ = params.rate_integral_limit_radps2 / g_.rate.ki;
   // One filter for the acceleration estimate (the z axis has no D term, so its filter does not matter).
   vel_alpha_ = lowpass_alpha(g_.velocity_xy.filter_s, pos_every_ / params.rate_hz);
   rate_alpha_ = lowpass_alpha(g_.rate.filter_s, 1.0 / params.rate_hz);
 }
 
 void CascadePid::reset(const VehicleState& s, double) {
+  const BodyFrame body(s);
   step_ = 0;
   vel_integral_.setZero();
   rate_integral_.setZero();
   last_velocity_ = s.velocity_mps;
   accel_est_.setZero();
-  last_omega_ = euler_rate_to_body_rate(EulerTrig(s.euler_rad)) * s.euler_rate_radps;
+  last_omega_ = body.omega;
   omega_dot_est_.setZero();
   force_ = Vector3d(0, 0, nominal_.mass_kg * nominal_.gravity_mps2);
-  R_d_ = rotation_body_to_inertial(s.euler_rad);
+  R_d_ = body.R;
   rate_sp_.setZero();
   limited_ = false;
   hold_.reset(force_.z());
@@ -104,11 +108,9 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
   if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
   const double dt = 1.0 / p_.rate_hz;
   const ReferenceSample r = reference_.sample(t);
-  const EulerTrig trig(s.euler_rad);
-  const Matrix3d R = rotation_body_to_inertial(trig);
-  const Matrix3d W = euler_rate_to_body_rate(trig);
-  const Vector3d omega = W * s.euler_rate_radps;
-  const Matrix3d J = nominal_.inertia_kgm2.asDiagonal();
+  const BodyFrame body(s);
+  const Matrix3d& R = body.R;
+  const Vector3d& omega = body.omega;
 
   if (step_ % pos_every_ == 0) {
     const double h = dt * pos_every_;
@@ -118,8 +120,7 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
     const Vector3d e_v = v_sp - s.velocity_mps;
     if (!limited_) {
       vel_integral_ += h * e_v;
-      const Vector3d cap = p_.velocity_integral_limit_mps2 * ki_vel_.cwiseInverse();
-      vel_integral_ = vel_integral_.cwiseMax(-cap).cwiseMin(cap);
+      vel_integral_ = vel_integral_.cwiseMax(-vel_integral_cap_).cwiseMin(vel_integral_cap_);
     }
     const Vector3d a_sp = r.position[2] + kp_vel_.cwiseProduct(e_v) + ki_vel_.cwiseProduct(vel_integral_) +
                           kd_vel_.cwiseProduct(r.position[2] - accel_est_);
@@ -137,19 +138,16 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
   omega_dot_est_ += rate_alpha_ * ((omega - last_omega_) / dt - omega_dot_est_);
   last_omega_ = omega;
   const Vector3d e_w = rate_sp_ - omega;
-  const double cap = p_.rate_integral_limit_radps2 / g_.rate.ki;
   rate_integral_ += dt * e_w;
-  rate_integral_ = rate_integral_.cwiseMax(-cap).cwiseMin(cap);
-  const Vector3d tau_b = J * (g_.rate.kp * e_w + g_.rate.ki * rate_integral_ - g_.rate.kd * omega_dot_est_) +
-                         omega.cross(J * omega);
+  rate_integral_ = rate_integral_.cwiseMax(-rate_integral_cap_).cwiseMin(rate_integral_cap_);
+  const Vector3d tau_b = J_ * (g_.rate.kp * e_w + g_.rate.ki * rate_integral_ - g_.rate.kd * omega_dot_est_) +
+                         omega.cross(J_ * omega);
 
   ControlOutput out;
   out.command[0] = std::max(0.0, force_.dot(R.col(2)));
-  out.command.tail<3>() = W.transpose() * tau_b;
+  out.command.tail<3>() = body.W.transpose() * tau_b;
   out.position_ref = r.position[0];
-  // The attitude setpoint as Euler angles (ZYX) for logging and metrics.
-  const Matrix3d& Rd = R_d_;
-  out.euler_ref << std::atan2(Rd(2, 1), Rd(2, 2)), -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)), r.yaw[0];
+  out.euler_ref << roll_pitch_of(R_d_), r.yaw[0];  // the attitude setpoint as Euler angles, for logs and metrics
   out.tilt_clamped = limited_;
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }

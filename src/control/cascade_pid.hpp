@@ -90,7 +90,10 @@ class CascadePid final : public Controller {
   const Reference& reference_;
   int pos_every_, att_every_;
   CascadePidGains g_;
-  Vector3d kp_vel_, ki_vel_, kd_vel_;
+  Matrix3d J_;                                    // the nominal inertia, diagonal
+  Vector3d kp_vel_, ki_vel_, kd_vel_;             // per axis: [xy, xy, z]
+  Vector3d vel_integral_cap_;                     // |∫e_v| per axis: the acceleration limit over K_i
+  double rate_integral_cap_;                      // |∫e_ω|: the angular-acceleration limit over K_i
   double vel_alpha_, rate_alpha_;  ///< D-filter coefficients per loop sample
   long step_ = 0;
   Vector3d vel_integral_ = Vector3d::Zero(), rate_integral_ = Vector3d::Zero();

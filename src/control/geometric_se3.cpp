@@ -27,7 +27,7 @@ GeometricSe3Gains geometric_se3_gains(const VehicleParams& nominal, const Geomet
 }
 
 GeometricSe3::GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params, const Reference& reference)
-    : nominal_(nominal), p_(params), reference_(reference) {
+    : nominal_(nominal), p_(params), reference_(reference), J_(nominal.inertia_kgm2.asDiagonal()) {
   params.validate();
   const GeometricSe3Gains g = geometric_se3_gains(nominal, params);
   kx_ = g.kx;
@@ -47,11 +47,9 @@ ControlOutput GeometricSe3::update(const VehicleState& s, double t) {
   const double dt = 1.0 / p_.rate_hz, m = nominal_.mass_kg;
   const Vector3d g_e3(0, 0, nominal_.gravity_mps2);
   const ReferenceSample r = reference_.sample(t);
-  const EulerTrig trig(s.euler_rad);
-  const Matrix3d R = rotation_body_to_inertial(trig);
-  const Matrix3d W = euler_rate_to_body_rate(trig);
-  const Vector3d omega = W * s.euler_rate_radps;
-  const Matrix3d J = nominal_.inertia_kgm2.asDiagonal();
+  const BodyFrame body(s);
+  const Matrix3d& R = body.R;
+  const Vector3d& omega = body.omega;
 
   const Vector3d e_x = s.position_m - r.position[0], e_v = s.velocity_mps - r.position[1];
   const Vector3d F = -kx_ * e_x - kv_ * e_v - ki_ * integral_ + m * (g_e3 + r.position[2]);
@@ -77,14 +75,14 @@ ControlOutput GeometricSe3::update(const VehicleState& s, double t) {
   const Vector3d e_R = so3_error(R, Rd);
   const Matrix3d RtRd = R.transpose() * Rd;
   const Vector3d e_W = omega - RtRd * Wd;
-  const Vector3d tau_b = J * (-kR_ * e_R - kW_ * e_W) + omega.cross(J * omega) -
-                         J * (skew(omega) * RtRd * Wd - RtRd * Wd_dot);
+  const Vector3d tau_b = J_ * (-kR_ * e_R - kW_ * e_W) + omega.cross(J_ * omega) -
+                         J_ * (skew(omega) * RtRd * Wd - RtRd * Wd_dot);
 
   ControlOutput out;
   out.command[0] = std::max(0.0, F.dot(R.col(2)));
-  out.command.tail<3>() = W.transpose() * tau_b;
+  out.command.tail<3>() = body.W.transpose() * tau_b;
   out.position_ref = r.position[0];
-  out.euler_ref << std::atan2(Rd(2, 1), Rd(2, 2)), -std::asin(std::clamp(Rd(2, 0), -1.0, 1.0)), r.yaw[0];
+  out.euler_ref << roll_pitch_of(Rd), r.yaw[0];
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 

@@ -51,6 +51,7 @@ class GeometricSe3 final : public Controller {
   VehicleParams nominal_;
   GeometricSe3Params p_;
   const Reference& reference_;
+  Matrix3d J_;                     // the nominal inertia, diagonal
   double kx_, kv_, ki_, kR_, kW_;  // geometric_se3_gains
   Vector3d integral_ = Vector3d::Zero();
   CommandHold hold_;

@@ -20,16 +20,16 @@ Scenario with_controller(Scenario s, ControllerType type, double bw) {
 }
 
 std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices) {
-  std::vector<ComparisonVariant> v{{"nominal", "", s}};
+  std::vector<ComparisonVariant> v{{"nominal", {}, s}};
   if (!vertices || s.uncertainty.empty()) return v;
   UncertaintySet box = s.uncertainty;
   box.sampling = Sampling::vertices;
   for (const UncertaintySample& sample : draw_samples(box)) {
     char label[32];
     std::snprintf(label, sizeof label, "vertex_%02d", sample.index);
-    std::ostringstream f;
-    for (std::size_t p = 0; p < box.names.size(); ++p) f << (p ? ";" : "") << box.names[p] << "=" << sample.factors[p];
-    v.push_back({label, f.str(), apply_sample(s, box, sample)});
+    VertexFactors f;
+    for (std::size_t p = 0; p < box.names.size(); ++p) f.emplace_back(box.names[p], sample.factors[p]);
+    v.push_back({label, f, apply_sample(s, box, sample)});
   }
   return v;
 }
@@ -69,7 +69,9 @@ std::string compare_csv(const std::vector<ComparisonRow>& rows) {
   os << "\n";
   os.precision(9);
   for (const ComparisonRow& r : rows) {
-    os << r.scenario << "," << r.variant << "," << r.factors << "," << to_string(r.controller) << "," << to_string(r.run->sim.status.code) << ",\""
+    os << r.scenario << "," << r.variant << ",";
+    for (std::size_t p = 0; p < r.factors.size(); ++p) os << (p ? ";" : "") << r.factors[p].first << "=" << r.factors[p].second;
+    os << "," << to_string(r.controller) << "," << to_string(r.run->sim.status.code) << ",\""
        << r.run->sim.status.reason << "\"";
     for (double v : r.run->metrics.ise) os << "," << v;
     for (double v : r.run->metrics.rmse) os << "," << v;
@@ -87,7 +89,8 @@ const std::string kWorstVertex = " (worst vertex)";
 template <class Fmt>
 void vertex_table(std::ostringstream& os, const std::vector<ComparisonRow>& rows, const std::string& sc,
                   std::map<std::string, std::map<std::string, int>>& wins, Fmt& f) {
-  std::vector<std::string> ctls, variants, names;
+  std::vector<std::string> ctls, variants;
+  const VertexFactors* factors = nullptr;  // the parameter names, from any vertex
   std::map<std::string, std::array<double, 6>> worst;
   std::map<std::string, int> ok, failed;
   std::map<std::string, std::string> first_failure;
@@ -99,10 +102,7 @@ void vertex_table(std::ostringstream& os, const std::vector<ComparisonRow>& rows
       worst[c].fill(0.0);
     }
     if (std::find(variants.begin(), variants.end(), r.variant) == variants.end()) variants.push_back(r.variant);
-    if (names.empty()) {
-      std::stringstream ss(r.factors);
-      for (std::string kv; std::getline(ss, kv, ';');) names.push_back(kv.substr(0, kv.find('=')));
-    }
+    factors = &r.factors;
     if (r.run->sim.status.code == ExitCode::ok) {
       ++ok[c];
       for (int i = 0; i < 6; ++i) worst[c][i] = std::max(worst[c][i], r.run->metrics.ise[i]);
@@ -117,7 +117,7 @@ void vertex_table(std::ostringstream& os, const std::vector<ComparisonRow>& rows
     if (failed[c] == 0)
       for (int i = 0; i < 6; ++i) best[i] = std::min(best[i], worst[c][i]);
   os << "Over the " << variants.size() << " vertices of the uncertainty box (";
-  for (std::size_t i = 0; i < names.size(); ++i) os << (i ? ", " : "") << names[i];
+  for (std::size_t i = 0; i < factors->size(); ++i) os << (i ? ", " : "") << (*factors)[i].first;
   os << "; factors per vertex in compare.csv), worst ISE per state:\n\n| controller | vertices ok |";
   for (const char* n : kStateNames) os << " worst ISE " << n << " |";
   os << "\n|---|---|";

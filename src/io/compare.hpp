@@ -32,10 +32,13 @@ Scenario with_controller(Scenario s, ControllerType type, double bandwidth_radps
 
 BandwidthTuning tune_bandwidth(const Scenario& tuning_scenario, ControllerType type, int threads);
 
+/// The uncertain parameters of one vertex and their factors (empty for the scenario as written).
+using VertexFactors = std::vector<std::pair<std::string, double>>;
+
 /// One plant a scenario is flown on: as written ("nominal") or one vertex of its uncertainty box.
 struct ComparisonVariant {
-  std::string label;    ///< "nominal", "vertex_00", ...
-  std::string factors;  ///< "mass=0.6;Ixx=1.4;..." (empty for nominal)
+  std::string label;  ///< "nominal", "vertex_00", ...
+  VertexFactors factors;
   Scenario scenario;
 };
 
@@ -47,7 +50,7 @@ struct ComparisonRow {
   ControllerType controller;
   const RunOutput* run = nullptr;
   std::string variant = "nominal";
-  std::string factors;
+  VertexFactors factors;  ///< written to compare.csv as "mass=0.6;Ixx=1.4;..."
 };
 
 /// compare.csv and compare.md from finished runs.

@@ -1,5 +1,6 @@
 #include "math/rotations.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -24,6 +25,10 @@ Matrix3d rotation_body_to_inertial(const EulerTrig& t) {
       sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,   //
       -st, ct * sf, ct * cf;
   return r;
+}
+
+Eigen::Vector2d roll_pitch_of(const Matrix3d& R) {
+  return {std::atan2(R(2, 1), R(2, 2)), -std::asin(std::clamp(R(2, 0), -1.0, 1.0))};
 }
 
 Matrix3d euler_rate_to_body_rate(const EulerTrig& t) {

@@ -37,6 +37,10 @@ Matrix3d body_rate_to_euler_rate(const EulerTrig& t);
 /// Third column of R_IB: the thrust direction in the inertial frame.
 Vector3d thrust_direction(const EulerTrig& t);
 
+/// Roll and pitch [φ θ] of R = Rz(ψ)·Ry(θ)·Rx(φ) (eq. 1), the inverse of rotation_body_to_inertial for
+/// |θ| < π/2; entries of R slightly outside [−1, 1] from rounding are clamped.
+Eigen::Vector2d roll_pitch_of(const Matrix3d& R);
+
 /// [v]× such that skew(a)·b = a × b.
 Matrix3d skew(const Vector3d& v);
 
