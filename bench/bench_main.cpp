@@ -94,8 +94,8 @@ void BM_ClosedLoopStep(benchmark::State& st) {
   long steps = 0;
   for (auto _ : st) {
     const qt::SimResult r = qt::simulate(plant, *ctl, *ref, s.disturbances, s.initial_state, c);
-    steps += static_cast<long>(r.record.size());
-    benchmark::DoNotOptimize(r.record.back().state.position_m);
+    steps += r.steps;
+    benchmark::DoNotOptimize(r.last.state.position_m);
   }
   st.SetItemsProcessed(steps);
   st.counters["ns_per_step"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate |
@@ -125,10 +125,11 @@ void BM_ControllerUpdate(benchmark::State& st) {
 }
 BENCHMARK(BM_ControllerUpdate)->DenseRange(0, 3);
 
-// One 40 s paper-helix run as `quadtrack run` does it (build, simulate, metrics), without file output.
+// One 40 s paper-helix run as `quadtrack run` does it (build, simulate, streaming metrics), without the
+// CSV log it streams beside.
 void BM_PaperHelixRun(benchmark::State& st) {
   for (auto _ : st) {
-    const qt::RunOutput r = qt::run_scenario(helix(), true);
+    const qt::RunOutput r = qt::run_scenario(helix(), qt::Record::none);
     benchmark::DoNotOptimize(r.metrics.ise[0]);
   }
 }
@@ -147,7 +148,7 @@ void BM_SweepThroughput(benchmark::State& st) {
   }
   long runs = 0;
   for (auto _ : st) {
-    const std::vector<qt::RunOutput> r = qt::run_scenarios(batch, threads, false);
+    const std::vector<qt::RunOutput> r = qt::run_scenarios(batch, threads, qt::Record::none);
     runs += static_cast<long>(r.size());
     benchmark::DoNotOptimize(r.back().metrics.ise[0]);
   }
@@ -167,7 +168,7 @@ void BM_Sweep10000Runs(benchmark::State& st) {
     batch.push_back(v);
   }
   for (auto _ : st) {
-    const std::vector<qt::RunOutput> r = qt::run_scenarios(batch, 2, false);
+    const std::vector<qt::RunOutput> r = qt::run_scenarios(batch, 2, qt::Record::none);
     benchmark::DoNotOptimize(r.back().metrics.ise[0]);
   }
   st.SetItemsProcessed(static_cast<long>(batch.size()) * st.iterations());

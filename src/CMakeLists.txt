@@ -25,7 +25,19 @@ target_link_libraries(qt_sim PUBLIC qt_control)
 add_library(qt_metrics metrics/metrics.cpp)
 target_link_libraries(qt_metrics PUBLIC qt_sim)
 
-add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp
+add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp io/process.cpp
                   io/build.cpp io/report.cpp io/tuning.cpp io/compare.cpp io/sweep.cpp)
+# The manifest of every result directory names the tool's version and the commit it was configured from.
+find_package(Git QUIET)
+set(QUADTRACK_BUILD_COMMIT "unknown")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE _commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+  if(_rc EQUAL 0 AND _commit)
+    set(QUADTRACK_BUILD_COMMIT "${_commit}")
+  endif()
+endif()
+set_source_files_properties(io/outputs.cpp PROPERTIES COMPILE_DEFINITIONS
+  "QUADTRACK_VERSION=\"${PROJECT_VERSION}\";QUADTRACK_BUILD_COMMIT=\"${QUADTRACK_BUILD_COMMIT}\"")
 find_package(Threads REQUIRED)
 target_link_libraries(qt_io PUBLIC qt_metrics yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)

@@ -91,7 +91,7 @@ TEST(Baseline, BothStructuresTrackTheCircleWithExactModelMatching) {
     v.disturbances.clear();
     s.push_back(v);
   }
-  for (const RunOutput& r : run_scenarios(s, 2, true)) {
+  for (const RunOutput& r : run_scenarios(s, 2, Record::full_rate)) {
     ASSERT_EQ(r.sim.status.code, ExitCode::ok);
     const TrackingMetrics m = compute_metrics(r.sim.record, 10.0, 40.0);
     // After the 0.5 m initial offset has gone, the circle (0.08 m/s horizontally) is tracked to a few

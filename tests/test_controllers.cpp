@@ -164,7 +164,7 @@ TEST(CascadePid, RateDTermDampsTheMotorLag) {
   Scenario without_d = with_d;
   without_d.cascade.actuator_lag_s = 0.0;
   ASSERT_EQ(cascade_pid_gains(without_d.cascade).rate.kd, 0.0);
-  const RunOutput a = run_scenario(with_d, false), b = run_scenario(without_d, false);
+  const RunOutput a = run_scenario(with_d, Record::none), b = run_scenario(without_d, Record::none);
   ASSERT_EQ(a.sim.status.code, ExitCode::ok);
   ASSERT_EQ(b.sim.status.code, ExitCode::ok);
   const double att_a = a.metrics.ise[3] + a.metrics.ise[4], att_b = b.metrics.ise[3] + b.metrics.ise[4];
@@ -185,7 +185,7 @@ TEST(GeometricSe3, SO3ErrorSignAndConvergenceFromManyInitialAttitudes) {
     v.initial_state.euler_rate_radps = test::random_vector(-1, 1);
     batch.push_back(v);
   }
-  const std::vector<RunOutput> runs = run_scenarios(batch, 2, true);
+  const std::vector<RunOutput> runs = run_scenarios(batch, 2, Record::full_rate);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     ASSERT_EQ(runs[i].sim.status.code, ExitCode::ok) << batch[i].initial_state.euler_rad.transpose();
     const Sample& last = runs[i].sim.record.back();

@@ -123,13 +123,13 @@ TEST(ScenarioIo, AtomicDirectoryLeavesNothingWhenNotCommittedAndReplacesWhenComm
   std::filesystem::remove_all(root);
   const std::filesystem::path target = root / "out";
   {
-    AtomicDirectory d(target);
+    AtomicDirectory d(target, "test");
     std::ofstream(d.staging() / "a.txt") << "half";
   }  // not committed: as if the run failed
   EXPECT_FALSE(std::filesystem::exists(target));
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(root), {}), 0);
   for (const char* content : {"first", "second"}) {
-    AtomicDirectory d(target);
+    AtomicDirectory d(target, "test");
     std::ofstream(d.staging() / "a.txt") << content;
     d.commit();
   }

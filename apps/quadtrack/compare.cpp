@@ -1,5 +1,5 @@
 // `quadtrack compare`: every controller on every scenario, on equal terms.
-#include <cstdlib>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "io/compare.hpp"
 #include "io/outputs.hpp"
+#include "io/process.hpp"
 #include "io/scenario_loader.hpp"
 
 namespace quadtrack {
@@ -19,10 +20,29 @@ int cmd_compare(const CompareOptions& o) {
   std::vector<ControllerType> controllers;
   {
     std::stringstream ss(o.controllers);
-    for (std::string name; std::getline(ss, name, ',');) controllers.push_back(controller_type_from_string(name));
+    for (std::string name; std::getline(ss, name, ',');) {
+      try {
+        const ControllerType c = controller_type_from_string(name);
+        if (std::find(controllers.begin(), controllers.end(), c) != controllers.end())
+          throw std::invalid_argument("'" + name + "' is named twice");
+        controllers.push_back(c);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("--controllers " + o.controllers + ": " + e.what());
+      }
+    }
+    if (controllers.empty())
+      throw std::invalid_argument("--controllers '" + o.controllers + "': name at least one controller, e.g. "
+                                  "underactuated_hinf,cascade_pid");
   }
   std::vector<Scenario> scenarios;
-  for (const std::string& f : o.scenarios) scenarios.push_back(load_scenario(f, o.sets));
+  for (const std::string& f : o.scenarios) {
+    scenarios.push_back(load_scenario(f, o.sets));
+    for (std::size_t i = 0; i + 1 < scenarios.size(); ++i)
+      if (scenarios[i].name == scenarios.back().name)
+        throw ConfigError(f + ": name '" + scenarios.back().name + "' is also the name of " + o.scenarios[i] +
+                          "; compare writes runs/<name>__<controller>, so each scenario needs its own name");
+  }
+  AtomicDirectory out(o.out_dir, "compare");  // refuses a directory that is not ours before any run
   // The baseline's frozen altitude weights come from its shipped scenario (the tune-baseline result).
   const Scenario baseline = load_scenario(o.scenario_dir + "/paper_circle_baseline.yaml");
 
@@ -55,7 +75,7 @@ int cmd_compare(const CompareOptions& o) {
       }
     }
   }
-  const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, true);
+  const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, Record::log_rate);
   std::map<std::string, std::pair<int, int>> vertex_ok;  // "scenario / controller" → (ok, all)
   for (std::size_t i = 0; i < runs.size(); ++i) {
     ComparisonRow& row = rows[i];
@@ -71,7 +91,6 @@ int cmd_compare(const CompareOptions& o) {
   }
   for (const auto& [key, n] : vertex_ok) std::cout << "  " << key << " vertices: " << n.first << "/" << n.second << " ok\n";
 
-  AtomicDirectory out(o.out_dir);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const ComparisonRow& l = rows[i];
     const fs::path d = out.staging() / "runs" /
@@ -81,14 +100,12 @@ int cmd_compare(const CompareOptions& o) {
   }
   std::string figures;
   if (!o.no_figures) {
-    const std::string py = std::getenv("QUADTRACK_PYTHON") ? std::getenv("QUADTRACK_PYTHON") : "/usr/bin/python3";
     bool ok = true;
     for (const Scenario& s : scenarios) {
-      std::string cmd = "'" + py + "' '" + o.tools_dir + "/plot_run.py' --out '" + (out.staging() / "figures").string() +
-                        "' --prefix '" + s.name + "'";
+      std::vector<std::string> args{"--out", (out.staging() / "figures").string(), "--prefix", s.name};
       for (ControllerType c : controllers)
-        cmd += " '" + to_string(c) + "=" + (out.staging() / "runs" / (s.name + "__" + to_string(c)) / "trajectory.csv").string() + "'";
-      ok = ok && std::system(cmd.c_str()) == 0;
+        args.push_back(to_string(c) + "=" + (out.staging() / "runs" / (s.name + "__" + to_string(c)) / "trajectory.csv").string());
+      ok = ok && run_python_tool(o.tools_dir + "/plot_run.py", args);
     }
     if (ok) figures = "figures"; else std::cerr << "warning: figures not drawn (needs python3-matplotlib)\n";
   }

@@ -15,6 +15,7 @@
 #include "control/geometric_se3.hpp"
 #include "control/hinf_synthesis.hpp"
 #include "io/outputs.hpp"
+#include "io/process.hpp"
 #include "io/scenario_loader.hpp"
 #include "model/lagrangian.hpp"
 #include "sim/l2gain.hpp"
@@ -174,6 +175,8 @@ int cmd_gains(const std::string& file, const std::vector<std::string>& sets, boo
 
 int cmd_l2gain(const L2Options& o) {
   const Scenario s = load_scenario(o.scenario, o.sets);
+  AtomicDirectory out(o.out_dir, "l2gain");  // refuses a directory that is not ours before measuring
+  out.manifest()["scenario"] = s.name;
   L2GainOptions opt;
   opt.seed = o.seed;
   const L2GainReport r = measure_l2_gain(s.vehicle, s.inner, opt);
@@ -222,15 +225,12 @@ int cmd_l2gain(const L2Options& o) {
   }
   std::cout << summary.str();
 
-  AtomicDirectory out(o.out_dir);
   write_file_atomic(out.staging() / "l2gain.csv", csv.str());
   write_file_atomic(out.staging() / "sigma_max.csv", sig.str());
   write_file_atomic(out.staging() / "l2gain.md", summary.str() + "\n" + md.str());
   bool figure = false;
   if (!o.no_figures) {
-    const std::string py = std::getenv("QUADTRACK_PYTHON") ? std::getenv("QUADTRACK_PYTHON") : "/usr/bin/python3";
-    const std::string cmd = "'" + py + "' '" + o.tools_dir + "/plot_l2gain.py' '" + out.staging().string() + "'";
-    figure = std::system(cmd.c_str()) == 0;
+    figure = run_python_tool(o.tools_dir + "/plot_l2gain.py", {out.staging().string()});
     if (!figure) std::cerr << "warning: the L2-gain figure was not drawn (needs python3-matplotlib)\n";
   }
   out.commit();

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,9 +22,17 @@ namespace {
 
 int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets, bool no_log) {
   const qt::Scenario s = qt::load_scenario(file, sets);
-  const qt::RunOutput run = qt::run_scenario(s, !no_log);
+  // The name was validated as a plain file name by the loader, so the default stays under results/.
   const std::string dir = out.empty() ? ("results/" + s.name) : out;
-  qt::write_run_directory(dir, run, !no_log);
+  qt::AtomicDirectory target(dir, "run");  // refuses a directory that is not ours before flying
+  // The log streams into the staging directory as the run goes: memory does not grow with the run.
+  std::optional<qt::CsvLogSink> log;
+  if (!no_log) log.emplace(target.staging() / "trajectory.csv", qt::log_every(s));
+  const qt::RunOutput run = qt::run_scenario(s, qt::Record::none, log ? &*log : nullptr);
+  if (log) log->close();
+  qt::write_run_files(target.staging(), run, false);
+  target.manifest() = qt::run_manifest(run, "run");
+  target.commit();
   std::cout << s.name << ": " << qt::to_string(run.sim.status.code);
   if (!run.sim.status.reason.empty())
     std::cout << " (" << run.sim.status.reason << " at t = " << run.sim.status.time_s << " s)";
@@ -38,6 +47,7 @@ int cmd_validate(const std::string& file, const std::vector<std::string>& sets) 
   // Build everything a run builds (DARE, gains, reference) so that validate catches what run would.
   const auto reference = qt::make_reference(s.reference);
   const auto controller = qt::make_controller(s, *reference);
+  (void)controller;
   std::cout << file << ": ok (" << s.name << ", " << qt::to_string(s.reference.type) << ", "
             << s.duration_s << " s)\n";
   return 0;
@@ -61,7 +71,8 @@ int main(int argc, char** argv) {
   run->add_option("--out", out, "Output directory (default: results/<scenario name>)");
   run->add_option("--set", sets, "Override a scenario key: KEY=VALUE with a dotted key, e.g. "
                                  "controller.inner.omega3=0 (repeatable)");
-  run->add_flag("--no-log", no_log, "Do not write trajectory.csv (metrics still come from the full-rate record)");
+  run->add_flag("--no-log", no_log, "Do not write trajectory.csv (the metrics are the same to the last bit: they are "
+                                   "accumulated from every integration step either way)");
 
   auto* validate = app.add_subcommand("validate", "Check a scenario (and its overrides) without running it.");
   validate->add_option("scenario", file, "Scenario YAML file")->required();
@@ -173,9 +184,15 @@ int main(int argc, char** argv) {
   } catch (const qt::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
+  } catch (const qt::OutputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
   } catch (const std::invalid_argument& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "error: " << e.what() << "\n";  // an I/O failure (disk full, permissions changed)
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";
     return 1;

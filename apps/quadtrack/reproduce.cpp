@@ -1,6 +1,5 @@
 // `quadtrack reproduce`: every paper experiment the project has, with figures and RESULTS.md.
 #include <chrono>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -9,6 +8,7 @@
 #include "commands.hpp"
 #include "io/build.hpp"
 #include "io/outputs.hpp"
+#include "io/process.hpp"
 #include "io/report.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/tuning.hpp"
@@ -21,41 +21,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-/// The first interpreter that imports matplotlib: $QUADTRACK_PYTHON, Debian's /usr/bin/python3, python3.
-std::string find_python(std::string& why) {
-  std::vector<std::string> candidates;
-  if (const char* env = std::getenv("QUADTRACK_PYTHON")) candidates.emplace_back(env);
-  candidates.emplace_back("/usr/bin/python3");
-  candidates.emplace_back("python3");
-  for (const std::string& py : candidates) {
-    const std::string cmd = quote(py) + " -c 'import matplotlib' >/dev/null 2>&1";
-    if (std::system(cmd.c_str()) == 0) return py;
-  }
-  why = "no Python interpreter with matplotlib was found (tried $QUADTRACK_PYTHON, /usr/bin/python3, python3); "
-        "install it with `apt-get install python3-matplotlib`.";
-  return "";
-}
-
-}  // namespace
-
-namespace {
-
 /// Runs tools/plot_run.py; returns the figure prefix relative to the results directory, or "" with `note`.
 std::string draw(const std::string& python, const ReproduceOptions& o, const fs::path& staging,
                  const std::string& prefix, const std::vector<std::pair<std::string, std::string>>& runs,
                  std::string& note) {
   if (python.empty()) return "";
   fs::create_directories(staging / "figures");
-  std::string cmd = quote(python) + " " + quote(o.tools_dir + "/plot_run.py") + " --out " +
-                    quote((staging / "figures").string()) + " --prefix " + prefix;
-  for (const auto& [label, dir] : runs) cmd += " " + quote(label + "=" + (staging / dir / "trajectory.csv").string());
-  if (std::system(cmd.c_str()) != 0) {
+  std::vector<std::string> args{"--out", (staging / "figures").string(), "--prefix", prefix};
+  for (const auto& [label, dir] : runs) args.push_back(label + "=" + (staging / dir / "trajectory.csv").string());
+  if (!run_python_tool(o.tools_dir + "/plot_run.py", args)) {
     note = "tools/plot_run.py failed (see its message above).";
     return "";
   }
@@ -77,6 +51,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
   const Scenario helix0 = load_scenario((scen / "paper_helix_no_integral.yaml").string());
   const Scenario circle = load_scenario((scen / "paper_circle.yaml").string());
   const Scenario circle_b = load_scenario((scen / "paper_circle_baseline.yaml").string());
+  AtomicDirectory out(o.out_dir, "reproduce");  // refuses a directory that is not ours before any run
 
   // Named runs whose records are kept (CSV, figures).
   struct Named {
@@ -94,7 +69,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
   }
   std::vector<Scenario> batch;
   for (const Named& n : named) batch.push_back(n.scenario);
-  const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, true);
+  const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, Record::full_rate);
   for (std::size_t i = 0; i < runs.size(); ++i)
     std::cout << "  " << named[i].dir << ": " << to_string(runs[i].sim.status.code) << ", wall time "
               << runs[i].wall_time_s << " s\n";
@@ -109,7 +84,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
     vertex_batch.push_back(scaled_plant(circle, m, j));
     vertex_batch.push_back(scaled_plant(circle_b, m, j));
   }
-  const std::vector<RunOutput> vertex_runs = run_scenarios(vertex_batch, o.threads, false);
+  const std::vector<RunOutput> vertex_runs = run_scenarios(vertex_batch, o.threads, Record::none);
   std::vector<ComparisonCase> vertex_cases;
   for (int k = 0; k < 16; ++k) vertex_cases.push_back({vertex_labels[k], &vertex_runs[2 * k], &vertex_runs[2 * k + 1]});
 
@@ -117,7 +92,6 @@ int cmd_reproduce(const ReproduceOptions& o) {
   std::cout << "  tune-baseline: R_z = " << tuning.chosen_R_z << ", z ISE " << tuning.achieved_ise_z << " vs target "
             << tuning.target_ise_z << (tuning.matched ? " (matched)\n" : " (not matched: floor)\n");
 
-  AtomicDirectory out(o.out_dir);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     fs::create_directories(out.staging() / named[i].dir);
     write_run_files(out.staging() / named[i].dir, runs[i]);
@@ -142,7 +116,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
   if (o.no_figures) {
     note = "the run used --no-figures.";
   } else {
-    python = find_python(note);
+    python = find_python(&note);
   }
   const std::string helix_fig =
       draw(python, o, out.staging(), "helix", {{"ω3 = 9", "paper_helix"}, {"ω3 = 0", "paper_helix_no_integral"}}, note);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -23,26 +25,41 @@ std::unique_ptr<Controller> make_controller(const Scenario& s, const Reference& 
   return nullptr;
 }
 
-RunOutput run_scenario(const Scenario& s, bool keep_record) {
+long log_every(const Scenario& s) { return std::max(1L, std::lround(1.0 / (s.log_rate_hz * s.sim_dt_s))); }
+
+RunOutput run_scenario(const Scenario& s, Record record, StepSink* log) {
   RunOutput out;
   out.scenario = s;
   out.plant = s.plant_params();
+  SimConfig config = s.sim_config();
+  config.record_every = record == Record::none ? 0 : record == Record::log_rate ? log_every(s) : 1;
+  if (config.record_every > 0) {
+    const double rows = s.duration_s / s.sim_dt_s / static_cast<double>(config.record_every) + 2;
+    const double bytes = rows * static_cast<double>(sizeof(Sample));
+    if (bytes > kRecordBudgetBytes) {
+      char msg[320];
+      std::snprintf(msg, sizeof msg,
+                    "%s: keeping this run's record (%.4g rows) needs %.4g MiB, over the %.4g MiB budget; shorten "
+                    "duration_s, lower simulation.log_rate_hz, or run without a log (--no-log)",
+                    s.name.c_str(), rows, bytes / 1048576.0, kRecordBudgetBytes / 1048576.0);
+      throw ResourceError(msg);
+    }
+  }
   const auto reference = make_reference(s.reference);
   const auto controller = make_controller(s, *reference);
   const QuadrotorPlant plant(out.plant);
-  const auto start = std::chrono::steady_clock::now();
-  out.sim = simulate(plant, *controller, *reference, s.disturbances, s.initial_state, s.sim_config());
-  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double t_end = s.metrics_window_end_s > 0 ? s.metrics_window_end_s : 1e300;
-  out.metrics = compute_metrics(out.sim.record, s.metrics_window_start_s, t_end);
-  if (!keep_record) {
-    out.sim.record.clear();
-    out.sim.record.shrink_to_fit();
-  }
+  MetricsAccumulator metrics(s.metrics_window_start_s, t_end);
+  std::vector<StepSink*> sinks{&metrics};
+  if (log) sinks.push_back(log);
+  const auto start = std::chrono::steady_clock::now();
+  out.sim = simulate(plant, *controller, *reference, s.disturbances, s.initial_state, config, sinks);
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.metrics = metrics.result();
   return out;
 }
 
-std::vector<RunOutput> run_scenarios(const std::vector<Scenario>& scenarios, int threads, bool keep_record) {
+std::vector<RunOutput> run_scenarios(const std::vector<Scenario>& scenarios, int threads, Record record) {
   std::vector<RunOutput> out(scenarios.size());
   std::atomic<std::size_t> next{0};
   std::exception_ptr error;
@@ -50,7 +67,7 @@ std::vector<RunOutput> run_scenarios(const std::vector<Scenario>& scenarios, int
   auto worker = [&] {
     for (std::size_t i = next++; i < scenarios.size(); i = next++) {
       try {
-        out[i] = run_scenario(scenarios[i], keep_record);
+        out[i] = run_scenario(scenarios[i], record);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();

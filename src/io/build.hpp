@@ -1,6 +1,6 @@
 #pragma once
 // From a validated Scenario to a finished run: builds the reference, plant and controller, simulates,
-// and computes the metrics from the full-rate record.
+// and accumulates the metrics from every step as the run goes (metrics/metrics.hpp), whatever is kept.
 #include <memory>
 
 #include "control/controller.hpp"
@@ -19,13 +19,35 @@ struct RunOutput {
   double wall_time_s = 0.0;
 };
 
-/// Runs a scenario (validated by the loader; a diverged run is a normal result). With
-/// `keep_record = false` the full-rate record is dropped once the metrics are computed (campaigns).
-RunOutput run_scenario(const Scenario& s, bool keep_record = true);
+/// What a run keeps in RunOutput::sim.record. The metrics never depend on it.
+enum class Record {
+  none,       ///< nothing: memory O(1) in the duration (campaigns, --no-log)
+  log_rate,   ///< the rows trajectory.csv holds (every 1/log_rate_hz, and the last)
+  full_rate,  ///< every integration step (reports that look inside windows, tests)
+};
+
+/// A kept record may use at most this much memory; a longer one is refused before the run
+/// (ResourceError) instead of failing with bad_alloc part-way. [bytes]
+inline constexpr double kRecordBudgetBytes = 2.0 * 1024 * 1024 * 1024;
+
+/// A request the machine cannot serve within a stated budget (a user's choice to change: exit 2).
+class ResourceError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+/// The stride between trajectory.csv rows, in integration steps.
+long log_every(const Scenario& s);
+
+/// Runs a scenario (validated by the loader; a diverged run is a normal result). Every step also goes
+/// to `log` when given (e.g. a CSV writer that streams to a file). Throws ResourceError if the kept
+/// record would exceed kRecordBudgetBytes.
+RunOutput run_scenario(const Scenario& s, Record record = Record::full_rate, StepSink* log = nullptr);
 
 /// Runs independent scenarios on up to `threads` threads. Results are in input order and identical to
-/// running them one by one (each run is deterministic and shares nothing).
-std::vector<RunOutput> run_scenarios(const std::vector<Scenario>& scenarios, int threads, bool keep_record);
+/// running them one by one (each run is deterministic and shares nothing). An exception in any run is
+/// rethrown here, after every worker has stopped.
+std::vector<RunOutput> run_scenarios(const std::vector<Scenario>& scenarios, int threads, Record record);
 
 /// The same scenario with the plant made exactly the nominal model: scales 1, no cross inertia.
 Scenario nominal_plant(Scenario s);

@@ -42,10 +42,10 @@ BandwidthTuning tune_bandwidth(const Scenario& tuning, ControllerType type, int 
   auto pos_ise = [](const RunOutput& r) {
     return r.sim.status.code == ExitCode::ok ? r.metrics.ise[0] + r.metrics.ise[1] + r.metrics.ise[2] : 1e300;
   };
-  t.target_position_ise = pos_ise(run_scenario(with_controller(base, ControllerType::underactuated_hinf), false));
+  t.target_position_ise = pos_ise(run_scenario(with_controller(base, ControllerType::underactuated_hinf), Record::none));
   std::vector<Scenario> grid;
   for (int k = 0; k < 25; ++k) grid.push_back(with_controller(base, type, 10.0 * std::pow(40.0, k / 24.0)));
-  const std::vector<RunOutput> runs = run_scenarios(grid, threads, false);
+  const std::vector<RunOutput> runs = run_scenarios(grid, threads, Record::none);
   double best = 1e300;
   for (std::size_t k = 0; k < runs.size(); ++k) {
     const double bw = type == ControllerType::cascade_pid ? grid[k].cascade.bandwidth_radps : grid[k].se3.attitude_bandwidth_radps;

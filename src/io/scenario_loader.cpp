@@ -1,29 +1,88 @@
 #include "io/scenario_loader.hpp"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "control/cascade.hpp"
+#include "io/build.hpp"
+#include "io/outputs.hpp"
 
 namespace quadtrack {
 
 namespace {
 
+/// Numbers in messages: integers as they are, reals with %g-style shortest forms (1e+300, 3e-07).
+template <class T>
+std::string num(T v) {
+  if constexpr (std::is_integral_v<T>) {
+    return std::to_string(v);
+  } else {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
+    return buf;
+  }
+}
+
+/// Text safe to print: control bytes and bytes that are not UTF-8 as \xNN, at most `max` bytes shown.
+std::string printable(const std::string& s, std::size_t max = 80) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (out.size() >= max) {
+      out += "... (" + std::to_string(s.size()) + " bytes)";
+      break;
+    }
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+      continue;
+    }
+    // A well-formed multi-byte UTF-8 sequence passes through whole.
+    const int len = c >= 0xf0 && c < 0xf5 ? 4 : c >= 0xe0 ? 3 : c >= 0xc2 && c < 0xe0 ? 2 : 0;
+    bool ok = len > 0 && i + len <= s.size() && c < 0xf5;
+    for (int k = 1; ok && k < len; ++k) ok = (static_cast<unsigned char>(s[i + k]) & 0xc0) == 0x80;
+    if (ok) {
+      out.append(s, i, static_cast<std::size_t>(len));
+      i += static_cast<std::size_t>(len - 1);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
+/// "a[0].b" → "a.0.b": the loader's key in the dotted form --set takes.
+std::string dotted(const std::string& key) {
+  std::string out;
+  for (char c : key) {
+    if (c == '[') out += '.';
+    else if (c != ']') out += c;
+  }
+  return out;
+}
+
 struct Context {
   std::string file;
-  std::set<std::string> overridden;  ///< dotted keys set from the command line
+  std::map<std::string, std::string> overridden;  ///< dotted key set from the command line → "--set KEY=VALUE"
 
   std::string where(const YAML::Node& n, const std::string& key) const {
-    for (const std::string& o : overridden) {
-      if (key == o || key.rfind(o + ".", 0) == 0 || key.rfind(o + "[", 0) == 0) return "--set " + o;
+    const std::string k = dotted(key);
+    for (const auto& [o, text] : overridden) {
+      // The key was set, lies below a key that was set, or (for a whole-section check) holds one.
+      if (k == o || k.rfind(o + ".", 0) == 0 || o.rfind(k + ".", 0) == 0) return text;
     }
     std::ostringstream os;
     os << file;
@@ -34,10 +93,12 @@ struct Context {
 
 std::string show(const YAML::Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "null";
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsScalar()) return "'" + printable(n.Scalar()) + "'";
+  if (n.IsSequence() && n.size() > 32) return "a list of " + num(n.size()) + " entries";
+  if (n.IsMap() && n.size() > 32) return "a mapping of " + num(n.size()) + " keys";
   YAML::Emitter e;
   e << YAML::Flow << n;
-  return e.c_str();
+  return printable(e.c_str());
 }
 
 [[noreturn]] void fail(const Context& c, const YAML::Node& n, const std::string& key, const std::string& got,
@@ -77,7 +138,7 @@ class MapReader {
   int integer(const std::string& k, int def, int lo, int hi) {
     if (!has(k)) return def;
     const YAML::Node n = node(k);
-    const std::string exp = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    const std::string exp = "an integer in [" + num(lo) + ", " + num(hi) + "]";
     const double v = to_number(n, key(k), any_finite, exp);
     if (v != std::floor(v) || v < lo || v > hi) fail(c_, n, key(k), show(n), exp);
     return static_cast<int>(v);
@@ -102,10 +163,10 @@ class MapReader {
                                      const std::string& expected = "finite numbers") {
     if (!has(k)) return def;
     const YAML::Node n = node(k);
-    const std::string exp = "a list of " + std::to_string(N) + " " + expected;
+    const std::string exp = "a list of " + num(N) + " " + expected;
     if (!n.IsSequence() || static_cast<int>(n.size()) != N) fail(c_, n, key(k), show(n), exp);
     Eigen::Matrix<double, N, 1> v;
-    for (int i = 0; i < N; ++i) v[i] = to_number(n[i], key(k) + "[" + std::to_string(i) + "]", ok, expected);
+    for (int i = 0; i < N; ++i) v[i] = to_number(n[i], key(k) + "[" + num(i) + "]", ok, expected);
     return v;
   }
   bool boolean(const std::string& k, bool def) {
@@ -118,6 +179,9 @@ class MapReader {
     }
   }
 
+  /// Keys this mapping accepts besides those read (for the "expected one of" list).
+  void allow(const std::string& k) { used_.insert(k); }
+
   void finish() const {
     if (!node_.IsMap()) return;
     for (const auto& kv : node_) {
@@ -125,7 +189,8 @@ class MapReader {
       if (!used_.count(k)) {
         std::string known;
         for (const std::string& u : used_) known += (known.empty() ? "" : ", ") + u;
-        fail(c_, kv.first, key(k), "an unknown key", "one of: " + known);
+        fail(c_, kv.first, key(printable(k)), "an unknown key",
+             known.empty() ? "no keys here (this mapping takes none)" : "one of: " + known);
       }
     }
   }
@@ -151,21 +216,87 @@ class MapReader {
   std::set<std::string> used_;
 };
 
+/// Parses `text` as YAML: its first document into `root`, and whether a second one follows (its line in
+/// `second_line`). yaml-cpp 0.7's LoadAll can loop for ever on some malformed input, so the documents are
+/// counted with the event parser, asked at most twice.
+bool has_second_document(const std::string& text, int& second_line) {
+  struct Events : YAML::EventHandler {
+    int doc_line = -1;
+    void OnDocumentStart(const YAML::Mark& m) override { doc_line = m.line; }
+    void OnDocumentEnd() override {}
+    void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+    void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+    void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+    void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+    void OnSequenceEnd() override {}
+    void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+    void OnMapEnd() override {}
+  } events;
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  if (!parser.HandleNextDocument(events)) return false;
+  if (!parser.HandleNextDocument(events)) return false;
+  second_line = events.doc_line;
+  return true;
+}
+
+/// Refuses what cannot be read one way only, anywhere in a document: a key given twice (yaml-cpp keeps
+/// the first and would never look at the second), a key present with no value (null: the default or an
+/// omission?), a key that is not a plain scalar. `where(node)` names the place in messages. Counts
+/// nodes so that an alias bomb is refused instead of walked for ever.
+template <class Where>
+void check_tree(const YAML::Node& n, const std::string& path, const Where& where, long* budget = nullptr) {
+  long local = 1000000;
+  long& left = budget ? *budget : local;
+  if (--left < 0)
+    throw ConfigError(where(n) + ": the document expands to more than 1,000,000 nodes (aliases?); a scenario is smaller");
+  if (n.IsMap()) {
+    std::map<std::string, int> first_line;
+    for (const auto& kv : n) {
+      if (!kv.first.IsScalar())
+        throw ConfigError(where(kv.first) + ": " + (path.empty() ? "(top level)" : path) + ": a key must be a plain name, got " + show(kv.first));
+      const std::string k = kv.first.Scalar();
+      const std::string full = path.empty() ? printable(k) : path + "." + printable(k);
+      const auto [it, inserted] = first_line.emplace(k, kv.first.Mark().line + 1);
+      if (!inserted)
+        throw ConfigError(where(kv.first) + ": " + full + ": given twice (first at line " + num(it->second) +
+                          "); a key may appear once");
+      if (!kv.second.IsDefined() || kv.second.IsNull())
+        throw ConfigError(where(kv.first) + ": " + full + ": present with no value; give a value, or remove the key to use its default");
+      check_tree(kv.second, full, where, &left);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string full = path + "[" + num(i) + "]";
+      if (!n[i].IsDefined() || n[i].IsNull())
+        throw ConfigError(where(n[i].IsDefined() ? n[i] : n) + ": " + full + ": an empty entry (null) in a list");
+      check_tree(n[i], full, where, &left);
+    }
+  }
+}
+
 void apply_override(YAML::Node& root, const std::string& assignment, Context& c) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ConfigError("--set " + assignment + ": expected KEY=VALUE with a dotted key, e.g. plant.mass_scale=1.4");
   const std::string key = assignment.substr(0, eq);
+  const std::string shown = "--set " + printable(key) + "=" + printable(assignment.substr(eq + 1), 60);
   YAML::Node value;
   try {
+    int line = 0;
+    if (has_second_document(assignment.substr(eq + 1), line))
+      throw ConfigError(shown + ": the value holds more than one YAML document");
     value = YAML::Load(assignment.substr(eq + 1));
   } catch (const YAML::Exception& e) {
-    throw ConfigError("--set " + key + ": value '" + assignment.substr(eq + 1) + "' is not valid YAML: " + e.msg);
+    throw ConfigError(shown + ": the value is not valid YAML: " + e.msg);
   }
+  if (!value.IsDefined() || value.IsNull())
+    throw ConfigError(shown + ": no value (null); to use the default, leave the key out");
+  check_tree(value, printable(key), [&](const YAML::Node&) { return shown; });
   std::vector<std::string> parts;
   std::stringstream ss(key);
   for (std::string p; std::getline(ss, p, '.');) {
-    if (p.empty()) throw ConfigError("--set " + key + ": empty segment in the dotted key");
+    if (p.empty()) throw ConfigError(shown + ": empty segment in the dotted key");
     parts.push_back(p);
   }
   YAML::Node cur = root;
@@ -177,11 +308,12 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
       try {
         idx = std::stoul(p);
       } catch (...) {
-        throw ConfigError("--set " + key + ": '" + p + "' must be an index into a list");
+        throw ConfigError(shown + ": '" + printable(p) + "' must be an index into a list");
       }
+      if (p.find_first_not_of("0123456789") != std::string::npos)
+        throw ConfigError(shown + ": '" + printable(p) + "' must be an index into a list");
       if (idx >= cur.size())
-        throw ConfigError("--set " + key + ": index " + p + " is past the end of a list of " +
-                          std::to_string(cur.size()));
+        throw ConfigError(shown + ": index " + p + " is past the end of a list of " + num(cur.size()));
       if (last) {
         cur[idx] = value;
       } else {
@@ -191,7 +323,7 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
       continue;
     }
     if (cur.IsDefined() && !cur.IsNull() && !cur.IsMap())
-      throw ConfigError("--set " + key + ": '" + p + "' is below a value that is not a mapping");
+      throw ConfigError(shown + ": '" + printable(p) + "' is below a value that is not a mapping");
     if (last) {
       cur[p] = value;
     } else {
@@ -199,17 +331,17 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
       cur.reset(next);
     }
   }
-  c.overridden.insert(key);
+  c.overridden[key] = shown;
 }
 
 template <int R, int C>
 Eigen::Matrix<double, R, C> read_matrix(const Context& c, const YAML::Node& n, const std::string& key) {
-  const std::string exp = "a " + std::to_string(R) + "x" + std::to_string(C) + " matrix as a list of " +
-                          std::to_string(R) + " rows of " + std::to_string(C) + " finite numbers";
+  const std::string exp = "a " + num(R) + "x" + num(C) + " matrix as a list of " +
+                          num(R) + " rows of " + num(C) + " finite numbers";
   if (!n.IsSequence() || static_cast<int>(n.size()) != R) fail(c, n, key, show(n), exp);
   Eigen::Matrix<double, R, C> m;
   for (int i = 0; i < R; ++i) {
-    if (!n[i].IsSequence() || static_cast<int>(n[i].size()) != C) fail(c, n[i], key + "[" + std::to_string(i) + "]", show(n[i]), exp);
+    if (!n[i].IsSequence() || static_cast<int>(n[i].size()) != C) fail(c, n[i], key + "[" + num(i) + "]", show(n[i]), exp);
     for (int j = 0; j < C; ++j) {
       double v = 0;
       bool ok = n[i][j].IsScalar();
@@ -220,7 +352,7 @@ Eigen::Matrix<double, R, C> read_matrix(const Context& c, const YAML::Node& n, c
           ok = false;
         }
       }
-      if (!ok || !std::isfinite(v)) fail(c, n[i][j], key + "[" + std::to_string(i) + "][" + std::to_string(j) + "]", show(n[i][j]), "a finite number");
+      if (!ok || !std::isfinite(v)) fail(c, n[i][j], key + "[" + num(i) + "][" + num(j) + "]", show(n[i][j]), "a finite number");
       m(i, j) = v;
     }
   }
@@ -259,7 +391,7 @@ Disturbance read_disturbance(const Context& c, YAML::Node n, const std::string& 
     d.duration_s = r.number("duration_s", 0.0, non_negative, "a finite duration >= 0 [s] (0: to the end)");
     d.airspeed_mps = r.number("airspeed_mps", d.airspeed_mps, positive, "a finite airspeed > 0 [m/s]");
     d.altitude_m = r.number("altitude_m", d.altitude_m, positive, "a finite altitude > 0 [m] (low-altitude forms: < 300 m)");
-    if (d.altitude_m > 304.8) fail(c, r.node("altitude_m"), r.key("altitude_m"), std::to_string(d.altitude_m), "at most 304.8 m (1000 ft)");
+    if (d.altitude_m > 304.8) fail(c, r.node("altitude_m"), r.key("altitude_m"), num(d.altitude_m), "at most 304.8 m (1000 ft)");
     d.wind_speed_20ft_mps = r.number("wind_speed_20ft_mps", d.wind_speed_20ft_mps, non_negative, "a finite speed >= 0 [m/s]");
     d.seed = static_cast<unsigned long>(r.integer("seed", 1, 0, 2147483647));
     for (const char* k : {"force_n", "moment_nm"})
@@ -286,6 +418,10 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   MapReader top(c, root, "");
   if (!root.IsMap()) fail(c, root, "(top level)", show(root), "a mapping with the scenario keys");
   s.name = top.text("name", "unnamed");
+  if (!valid_scenario_name(s.name))
+    fail(c, top.node("name"), "name", show(top.node("name")),
+         "a plain name: 1 to 100 letters, digits, '.', '_' or '-', starting with a letter or digit (it names "
+         "output directories such as results/<name>; put free text in description)");
   s.description = top.text("description", "");
   s.duration_s = top.number("duration_s", s.duration_s, positive, "a finite duration > 0 [s]");
 
@@ -321,15 +457,15 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       ap.thrust_min_n = a.number("thrust_min_n", ap.thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
       ap.thrust_max_n = a.number("thrust_max_n", ap.thrust_max_n, positive, "a finite thrust > 0 [N]");
       if (ap.thrust_max_n <= ap.thrust_min_n)
-        fail(c, a.node("thrust_max_n"), a.key("thrust_max_n"), std::to_string(ap.thrust_max_n),
-             "a thrust above thrust_min_n = " + std::to_string(ap.thrust_min_n));
+        fail(c, a.node("thrust_max_n"), a.key("thrust_max_n"), num(ap.thrust_max_n),
+             "a thrust above thrust_min_n = " + num(ap.thrust_min_n));
       ap.torque_max_nm = a.vector<3>("torque_max_nm", ap.torque_max_nm, positive, "finite torques > 0 [N m]");
     } else {
       ap.layout = a.choice("layout", "plus", {"plus", "x"}) == "plus" ? RotorLayout::plus : RotorLayout::x;
       ap.rotor_thrust_min_n = a.number("rotor_thrust_min_n", ap.rotor_thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
       ap.rotor_thrust_max_n = a.number("rotor_thrust_max_n", ap.rotor_thrust_max_n, positive, "a finite thrust > 0 [N]");
       if (ap.rotor_thrust_max_n <= ap.rotor_thrust_min_n)
-        fail(c, a.node("rotor_thrust_max_n"), a.key("rotor_thrust_max_n"), std::to_string(ap.rotor_thrust_max_n),
+        fail(c, a.node("rotor_thrust_max_n"), a.key("rotor_thrust_max_n"), num(ap.rotor_thrust_max_n),
              "a thrust above rotor_thrust_min_n");
       ap.motor_time_constant_s = a.number("motor_time_constant_s", ap.motor_time_constant_s, non_negative, "a finite time >= 0 [s]");
       ap.drag_to_thrust_m = a.number("drag_to_thrust_m", ap.drag_to_thrust_m, positive, "a finite ratio > 0 [m]");
@@ -388,14 +524,14 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       if (!pts.IsSequence() || pts.size() == 0)
         fail(c, pts, r.key("points"), show(pts), "a list of {t_s, position_m} with at least one point");
       for (std::size_t k = 0; k < pts.size(); ++k) {
-        const std::string path = r.key("points") + "[" + std::to_string(k) + "]";
+        const std::string path = r.key("points") + "[" + num(k) + "]";
         MapReader w(c, pts[k], path);
         Waypoint wp;
         if (!w.has("t_s")) fail(c, pts[k], path + ".t_s", "nothing", "a time [s]");
         wp.t_s = w.number("t_s", 0.0);
         if (k > 0 && !(wp.t_s > rp.points.back().t_s))
           fail(c, w.node("t_s"), path + ".t_s", show(w.node("t_s")),
-               "a time after the previous point's " + std::to_string(rp.points.back().t_s) + " s");
+               "a time after the previous point's " + num(rp.points.back().t_s) + " s");
         if (!w.has("position_m")) fail(c, pts[k], path + ".position_m", "nothing", "a list of 3 numbers [m]");
         wp.position_m = w.vector<3>("position_m", Vector3d::Zero());
         w.finish();
@@ -429,7 +565,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
         try {
           whole_ratio(1.0 / rate, 1.0 / k.rate_hz, key);
         } catch (const std::invalid_argument&) {
-          fail(c, cp.node(key), cp.key(key), std::to_string(rate), "a rate that divides rate_hz = " + std::to_string(k.rate_hz));
+          fail(c, cp.node(key), cp.key(key), num(rate), "a rate that divides rate_hz = " + num(k.rate_hz));
         }
       }
       cp.finish();
@@ -458,8 +594,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     w.omega_u = in.number("omega_u", w.omega_u, positive, "a finite number > 0");
     w.gamma = in.number("gamma", w.gamma, positive, "a finite number > omega_u");
     if (w.gamma <= w.omega_u)
-      fail(c, in.node("gamma"), in.key("gamma"), std::to_string(w.gamma),
-           "a number > omega_u = " + std::to_string(w.omega_u) + " (the theorem needs gamma > sqrt(sigma_max(R)))");
+      fail(c, in.node("gamma"), in.key("gamma"), num(w.gamma),
+           "a number > omega_u = " + num(w.omega_u) + " (the theorem needs gamma > sqrt(sigma_max(R)))");
     }
     s.inner.rate_hz = in.number("rate_hz", s.inner.rate_hz, positive, "a finite rate > 0 [Hz]");
     in.finish();
@@ -470,8 +606,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.control_horizon_Nu = out.integer("control_horizon_Nu", o.control_horizon_Nu, 1, 200);
     o.horizon_N2 = out.integer("horizon_N2", o.horizon_N2, 1, 200);
     if (o.horizon_N2 < o.control_horizon_Nu)
-      fail(c, out.node("horizon_N2"), out.key("horizon_N2"), std::to_string(o.horizon_N2),
-           "N2 >= control_horizon_Nu = " + std::to_string(o.control_horizon_Nu));
+      fail(c, out.node("horizon_N2"), out.key("horizon_N2"), num(o.horizon_N2),
+           "N2 >= control_horizon_Nu = " + num(o.control_horizon_Nu));
     o.Q_diag = out.vector<6>("Q_diag", o.Q_diag, positive, "finite weights > 0");
     o.R_diag = out.vector<2>("R_diag", o.R_diag, positive, "finite weights > 0");
     const std::string term = out.choice("terminal", "dare", {"dare", "none", "Q"});
@@ -487,8 +623,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     try {
       whole_ratio(o.dt_s, 1.0 / s.inner.rate_hz, "dt");
     } catch (const std::invalid_argument&) {
-      fail(c, out.node("dt_s"), out.key("dt_s"), std::to_string(o.dt_s),
-           "a whole multiple of the inner period 1/rate_hz = " + std::to_string(1.0 / s.inner.rate_hz) + " s");
+      fail(c, out.node("dt_s"), out.key("dt_s"), num(o.dt_s),
+           "a whole multiple of the inner period 1/rate_hz = " + num(1.0 / s.inner.rate_hz) + " s");
     }
     out.finish();
     ctl.finish();
@@ -498,7 +634,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     if (ds.IsDefined() && !ds.IsNull()) {
       if (!ds.IsSequence()) fail(c, ds, "disturbances", show(ds), "a list of disturbances");
       for (std::size_t k = 0; k < ds.size(); ++k)
-        s.disturbances.push_back(read_disturbance(c, ds[k], "disturbances[" + std::to_string(k) + "]"));
+        s.disturbances.push_back(read_disturbance(c, ds[k], "disturbances[" + num(k) + "]"));
     }
   }
   {
@@ -523,23 +659,23 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     try {
       whole_ratio(1.0 / controller_rate, s.sim_dt_s, "dt");
     } catch (const std::invalid_argument&) {
-      fail(c, sim.node("dt_s"), sim.key("dt_s"), std::to_string(s.sim_dt_s),
-           "a step that divides the controller period 1/" + std::to_string(controller_rate) + " s");
+      fail(c, sim.node("dt_s"), sim.key("dt_s"), num(s.sim_dt_s),
+           "a step that divides the controller period 1/" + num(controller_rate) + " s");
     }
     try {
       whole_ratio(1.0 / s.log_rate_hz, s.sim_dt_s, "dt");
     } catch (const std::invalid_argument&) {
-      fail(c, sim.node("log_rate_hz"), sim.key("log_rate_hz"), std::to_string(s.log_rate_hz),
-           "a rate whose period is a whole number of simulation steps (dt_s = " + std::to_string(s.sim_dt_s) + " s)");
+      fail(c, sim.node("log_rate_hz"), sim.key("log_rate_hz"), num(s.log_rate_hz),
+           "a rate whose period is a whole number of simulation steps (dt_s = " + num(s.sim_dt_s) + " s)");
     }
     if (s.sensors.delay_s > 0) {
       const double steps = s.sensors.delay_s / s.sim_dt_s;
       if (std::abs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps) || steps > 1e6)
-        fail(c, top.node("sensors"), "sensors.delay_s", std::to_string(s.sensors.delay_s),
-             "a whole number of simulation steps (dt_s = " + std::to_string(s.sim_dt_s) + " s), at most 1e6");
+        fail(c, top.node("sensors"), "sensors.delay_s", num(s.sensors.delay_s),
+             "a whole number of simulation steps (dt_s = " + num(s.sim_dt_s) + " s), at most 1e6");
     }
     if (s.duration_s / s.sim_dt_s > 1e8)
-      fail(c, top.node("duration_s"), "duration_s", std::to_string(s.duration_s), "at most 1e8 simulation steps");
+      fail(c, top.node("duration_s"), "duration_s", num(s.duration_s), "at most 1e8 simulation steps");
     sim.finish();
   }
   if (top.has("uncertainty")) {
@@ -549,6 +685,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     if (!params.IsMap() || params.size() == 0)
       fail(c, params, u.key("parameters"), show(params), "a mapping of parameter: [lo, hi] factors");
     MapReader pr(c, params, u.key("parameters"));
+    for (const char* known : kUncertainParameters) pr.allow(known);
     for (const auto& kv : params) {
       const std::string name = kv.first.as<std::string>();
       if (std::find(kUncertainParameters.begin(), kUncertainParameters.end(), name) == kUncertainParameters.end()) continue;
@@ -580,11 +717,31 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   return s;
 }
 
+/// Builds what a run builds from the controller section (the MPC's DARE, the H∞ gains, the reference) so
+/// that a design that cannot be built is a configuration error at load, named by its key, in every
+/// command alike — not an internal error once a run starts.
+void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
+  std::string key = "controller";
+  try {
+    const auto reference = make_reference(s.reference);
+    (void)make_controller(s, *reference);
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    if (what.find("dare") != std::string::npos) key = "controller.outer";
+    else if (what.find("care") != std::string::npos || what.find("hinf") != std::string::npos) key = "controller.inner";
+    const YAML::Node n = root.IsMap() && root["controller"].IsDefined() ? root["controller"] : root;
+    throw ConfigError(c.where(n, key) + ": " + key + ": the controller cannot be built from these settings: " + what);
+  }
+}
+
 Scenario load(YAML::Node root, Context& c, const std::vector<std::string>& overrides) {
   if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  check_tree(root, "", [&](const YAML::Node& n) { return c.where(n, ""); });
   for (const std::string& o : overrides) apply_override(root, o, c);
   try {
-    return read_scenario(root, c);
+    Scenario s = read_scenario(root, c);
+    check_design(s, root, c);
+    return s;
   } catch (const YAML::Exception& e) {
     // A value of a shape no reader expected (e.g. a mapping used as a key): still the file's fault.
     std::ostringstream os;
@@ -595,14 +752,54 @@ Scenario load(YAML::Node root, Context& c, const std::vector<std::string>& overr
   }
 }
 
+/// Line and column (1-based) of byte `at` of `text`.
+std::string position(const std::string& text, std::size_t at) {
+  std::size_t line = 1, col = 1;
+  for (std::size_t i = 0; i < at && i < text.size(); ++i) {
+    if (text[i] == '\n') ++line, col = 1;
+    else ++col;
+  }
+  return num(line) + ":" + num(col);
+}
+
+/// The offset of the first byte that is not part of well-formed UTF-8, or npos.
+std::size_t first_invalid_utf8(const std::string& s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    std::size_t len = c < 0x80 ? 1 : c >= 0xc2 && c < 0xe0 ? 2 : c >= 0xe0 && c < 0xf0 ? 3 : c >= 0xf0 && c < 0xf5 ? 4 : 0;
+    if (len == 0 || i + len > s.size()) return i;
+    for (std::size_t k = 1; k < len; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) & 0xc0) != 0x80) return i;
+    i += len;
+  }
+  return std::string::npos;
+}
+
 }  // namespace
+
+bool valid_scenario_name(const std::string& name) {
+  if (name.empty() || name.size() > 100 || !std::isalnum(static_cast<unsigned char>(name[0]))) return false;
+  for (char ch : name) {
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if (!(u < 0x80 && (std::isalnum(u) || ch == '.' || ch == '_' || ch == '-'))) return false;
+  }
+  return true;
+}
 
 Scenario load_scenario_text(const std::string& text, const std::string& label,
                             const std::vector<std::string>& overrides) {
   Context c;
   c.file = label;
+  if (const auto nul = text.find('\0'); nul != std::string::npos)
+    throw ConfigError(label + ":" + position(text, nul) + ": a NUL byte; a scenario is YAML text, not binary data");
+  if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
+    throw ConfigError(label + ":" + position(text, bad) + ": a byte that is not UTF-8; save the file as UTF-8 text");
   YAML::Node root;
   try {
+    int line = -1;
+    if (has_second_document(text, line))
+      throw ConfigError(label + (line >= 0 ? ":" + num(line + 1) : std::string()) +
+                        ": a second YAML document (after ---); a scenario file holds exactly one");
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     std::ostringstream os;
@@ -613,11 +810,13 @@ Scenario load_scenario_text(const std::string& text, const std::string& label,
 }
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open the scenario file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return load_scenario_text(ss.str(), path, overrides);
+  std::string text;
+  try {
+    text = read_file(path, kMaxScenarioBytes);
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(std::string(e.what()) + " (the scenario file)");
+  }
+  return load_scenario_text(text, path, overrides);
 }
 
 }  // namespace quadtrack

@@ -16,7 +16,17 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A scenario file may be at most this large (it is read whole; a larger one is refused). [bytes]
+inline constexpr std::size_t kMaxScenarioBytes = std::size_t{16} << 20;
+
+/// A scenario name is data, never a path: 1–100 of [A-Za-z0-9._-], starting with a letter or digit
+/// (so never "", ".", "..", "/abs", "../x", or anything a shell or a file system reads specially).
+bool valid_scenario_name(const std::string& name);
+
 /// Loads and validates a scenario file; `overrides` are "dotted.key=VALUE" strings (VALUE is YAML).
+/// Only a regular file of at most kMaxScenarioBytes is read. The file must hold one YAML document of
+/// UTF-8 text with no NUL byte, no key given twice and no key without a value. The controller is built
+/// once (DARE, H∞ gains), so a design that cannot be built is a ConfigError here.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// The same from text; `label` stands for the file name in messages.

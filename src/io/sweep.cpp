@@ -1,6 +1,8 @@
 #include "io/sweep.hpp"
 
 #include <algorithm>
+#include <charconv>
+#include <exception>
 #include <cmath>
 #include <mutex>
 #include <random>
@@ -137,8 +139,11 @@ double cvar95(std::vector<double> v) {
 SweepSummary summarise(const std::vector<SweepRow>& rows) {
   SweepSummary s;
   s.runs = static_cast<int>(rows.size());
-  for (const SweepRow& r : rows) s.failures += r.status != ExitCode::ok;
-  std::tie(s.failure_rate_ci_low, s.failure_rate_ci_high) = clopper_pearson_95(s.failures, s.runs);
+  for (const SweepRow& r : rows) {
+    s.invalid_configs += r.status == ExitCode::invalid_config;
+    s.failures += r.status == ExitCode::diverged;
+  }
+  std::tie(s.failure_rate_ci_low, s.failure_rate_ci_high) = clopper_pearson_95(s.failures, s.runs - s.invalid_configs);
   for (int i = 0; i < 6; ++i) {
     std::vector<double> v;
     for (const SweepRow& r : rows)
@@ -171,29 +176,93 @@ std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, cons
   std::vector<SweepRow> rows(mine.size());
   std::vector<char> done(mine.size(), 0);
   std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
   auto worker = [&] {
-    for (std::size_t i = next++; i < mine.size() && !stop.load(); i = next++) {
-      const RunOutput r = run_scenario(apply_sample(s, u, *mine[i]), false);
-      SweepRow& row = rows[i];
-      row.index = mine[i]->index;
-      row.factors = mine[i]->factors;
-      row.status = r.sim.status.code;
-      row.ise = r.metrics.ise;
-      row.iae = r.metrics.iae;
-      row.rmse = r.metrics.rmse;
-      done[i] = 1;
-      ++progress;
+    for (std::size_t i = next++; i < mine.size() && !stop.load() && !failed.load(); i = next++) {
+      try {
+        SweepRow& row = rows[i];
+        row.index = mine[i]->index;
+        row.factors = mine[i]->factors;
+        const Scenario sample = apply_sample(s, u, *mine[i]);
+        try {
+          sample.plant_params().validate();  // the same check the loader makes of a written plant
+        } catch (const std::invalid_argument& e) {
+          row.status = ExitCode::invalid_config;
+          row.reason = std::string("plant: ") + e.what();
+        }
+        if (row.status != ExitCode::invalid_config) {
+          const RunOutput r = run_scenario(sample, Record::none);
+          row.status = r.sim.status.code;
+          row.reason = r.sim.status.reason;
+          row.ise = r.metrics.ise;
+          row.iae = r.metrics.iae;
+          row.rmse = r.metrics.rmse;
+        }
+        done[i] = 1;
+        ++progress;
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        failed.store(true);
+      }
     }
   };
   std::vector<std::thread> pool;
   for (int t = 1; t < std::max(1, threads); ++t) pool.emplace_back(worker);
   worker();
   for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
   std::vector<SweepRow> finished;
   for (std::size_t i = 0; i < rows.size(); ++i)
     if (done[i]) finished.push_back(rows[i]);
   return finished;
 }
+
+namespace {
+
+std::string csv_quote(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c == '\n' || c == '\r' ? ' ' : c;
+  }
+  return q + "\"";
+}
+
+/// Splits one CSV line (RFC 4180 quotes, no embedded newlines).
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> f(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') f.back() += '"', ++i;
+      else if (c == '"') quoted = false;
+      else f.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      f.emplace_back();
+    } else {
+      f.back() += c;
+    }
+  }
+  return f;
+}
+
+/// A whole finite number, or throws.
+double strict_double(const std::string& s) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v))
+    throw std::invalid_argument("'" + s + "' is not a finite number");
+  return v;
+}
+
+}  // namespace
 
 std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows) {
   std::ostringstream os;
@@ -202,7 +271,7 @@ std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows)
   os << ",status";
   for (const char* m : {"ise", "iae", "rmse"})
     for (const char* n : kStateNames) os << "," << m << "_" << n;
-  os << "\n";
+  os << ",status_reason\n";
   char buf[40];
   auto put = [&](double v) {
     std::snprintf(buf, sizeof buf, ",%.17g", v);
@@ -212,10 +281,14 @@ std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows)
     os << r.index;
     for (double f : r.factors) put(f);
     os << "," << to_string(r.status);
-    for (double v : r.ise) put(v);
-    for (double v : r.iae) put(v);
-    for (double v : r.rmse) put(v);
-    os << "\n";
+    if (r.status == ExitCode::invalid_config) {
+      os << std::string(18, ',');  // not flown: no metrics
+    } else {
+      for (double v : r.ise) put(v);
+      for (double v : r.iae) put(v);
+      for (double v : r.rmse) put(v);
+    }
+    os << "," << csv_quote(r.reason) << "\n";
   }
   return os.str();
 }
@@ -224,36 +297,44 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
   std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line)) throw std::invalid_argument(label + ": empty runs.csv");
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    for (std::string f; std::getline(ss, f, ',');) header.push_back(f);
-  }
+  const std::vector<std::string> header = csv_fields(line);
   const auto st = std::find(header.begin(), header.end(), "status");
-  if (header.empty() || header[0] != "index" || st == header.end() || header.end() - st != 19)
-    throw std::invalid_argument(label + ": not a quadtrack runs.csv (header '" + line + "')");
+  if (header.empty() || header[0] != "index" || st == header.end() || header.end() - st != 20 ||
+      header.back() != "status_reason")
+    throw std::invalid_argument(label + ": not a quadtrack runs.csv (header '" + line.substr(0, 200) + "')");
   names.assign(header.begin() + 1, st);
   std::vector<SweepRow> rows;
   int lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty()) continue;
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (f.size() != header.size()) throw std::invalid_argument(label + ":" + std::to_string(lineno) + ": expected " +
-                                                               std::to_string(header.size()) + " fields");
+    const std::string where = label + ":" + std::to_string(lineno) + ": ";
+    const std::vector<std::string> f = csv_fields(line);
+    if (f.size() != header.size())
+      throw std::invalid_argument(where + "expected " + std::to_string(header.size()) + " fields, found " +
+                                  std::to_string(f.size()));
     SweepRow r;
+    std::size_t k = 0;
     try {
-      r.index = std::stoi(f[0]);
-      std::size_t k = 1;
-      for (std::size_t p = 0; p < names.size(); ++p) r.factors.push_back(std::stod(f[k++]));
-      const std::string status = f[k++];
-      r.status = status == "ok" ? ExitCode::ok : status == "diverged" ? ExitCode::diverged : ExitCode::invalid_config;
+      const double index = strict_double(f[k]);
+      if (index < 0 || index != std::floor(index) || index > 2147483647.0)
+        throw std::invalid_argument("'" + f[k] + "' is not a sample index (a whole number >= 0)");
+      r.index = static_cast<int>(index);
+      ++k;
+      for (std::size_t p = 0; p < names.size(); ++p, ++k) r.factors.push_back(strict_double(f[k]));
+      const std::string& status = f[k++];
+      if (status == "ok") r.status = ExitCode::ok;
+      else if (status == "diverged") r.status = ExitCode::diverged;
+      else if (status == "invalid_config") r.status = ExitCode::invalid_config;
+      else throw std::invalid_argument("status '" + status + "' is not one of ok, diverged, invalid_config");
       for (auto* arr : {&r.ise, &r.iae, &r.rmse})
-        for (int i = 0; i < 6; ++i) (*arr)[i] = std::stod(f[k++]);
-    } catch (const std::logic_error&) {
-      throw std::invalid_argument(label + ":" + std::to_string(lineno) + ": not a number in '" + line + "'");
+        for (int i = 0; i < 6; ++i, ++k) {
+          if (r.status == ExitCode::invalid_config && f[k].empty()) continue;
+          (*arr)[i] = strict_double(f[k]);
+        }
+      r.reason = f[k];
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + header[std::min(k, header.size() - 1)] + ": " + e.what());
     }
     rows.push_back(r);
   }
@@ -263,6 +344,7 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
 std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>&, bool interrupted) {
   nlohmann::json j;
   j["runs"] = s.runs;
+  j["invalid_configs"] = s.invalid_configs;
   j["failures"] = s.failures;
   j["failure_rate_ci95"] = {s.failure_rate_ci_low, s.failure_rate_ci_high};
   j["interrupted"] = interrupted;

@@ -32,7 +32,8 @@ struct SweepRow {
   int index = 0;
   std::vector<double> factors;
   ExitCode status = ExitCode::ok;
-  std::array<double, 6> ise{}, iae{}, rmse{};
+  std::string reason;  ///< why a run is not ok (invalid_config: which check the sampled plant failed)
+  std::array<double, 6> ise{}, iae{}, rmse{};  ///< not flown (zeros, empty in runs.csv) for invalid_config
 };
 
 struct StateSummary {
@@ -41,8 +42,10 @@ struct StateSummary {
 
 struct SweepSummary {
   std::array<StateSummary, 6> ise;  ///< over the runs that ended ok
-  int runs = 0, failures = 0;
-  double failure_rate_ci_low = 0, failure_rate_ci_high = 0;  ///< Clopper–Pearson 95 %
+  int runs = 0;             ///< every sample, flown or not
+  int invalid_configs = 0;  ///< samples whose plant failed validation: not flown, not controller failures
+  int failures = 0;         ///< flown runs that did not end ok (the controller's failures)
+  double failure_rate_ci_low = 0, failure_rate_ci_high = 0;  ///< Clopper–Pearson 95 % over the flown runs
 };
 
 /// Exact (Clopper–Pearson) 95 % interval for k failures in n runs.
@@ -55,11 +58,15 @@ SweepSummary summarise(const std::vector<SweepRow>& rows);
 
 /// Runs the samples with index % shard_count == shard_index (0-based) on `threads` threads; stops early
 /// (returning the finished rows, in index order) when `stop` becomes true. `progress` counts finished runs.
+/// Each sampled plant is validated like a written one: one that fails gets status invalid_config with the
+/// reason and is not flown. An exception in a worker stops the others and is rethrown here.
 std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, const std::vector<UncertaintySample>& samples,
                                 int threads, int shard_index, int shard_count, const std::atomic<bool>& stop,
                                 std::atomic<int>& progress);
 
-/// runs.csv text (full round-trip precision) and its parser (for `merge`).
+/// runs.csv text (full round-trip precision) and its parser (for `merge`). The parser refuses (with
+/// std::invalid_argument naming file:line) a header that is not ours, an index that is not a whole number
+/// >= 0, an unknown status, and a value that is not a finite number.
 std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows);
 std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::string>& names, const std::string& label);
 

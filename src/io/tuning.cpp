@@ -18,7 +18,7 @@ BaselineTuning tune_baseline_z(const Scenario& proposed, const Scenario& baselin
   t.R_min = R_min;
   t.R_max = R_max;
   t.Q_z_diag = baseline.outer_z.Q_diag;
-  t.target_ise_z = run_scenario(nominal_plant(proposed), false).metrics.ise[2];
+  t.target_ise_z = run_scenario(nominal_plant(proposed), Record::none).metrics.ise[2];
 
   const Scenario base = nominal_plant(baseline);
   auto with_r = [&](double r) {
@@ -30,7 +30,7 @@ BaselineTuning tune_baseline_z(const Scenario& proposed, const Scenario& baselin
   const int per_decade = 4;
   const int n = static_cast<int>(std::round(per_decade * std::log10(R_max / R_min)));
   for (int k = 0; k <= n; ++k) grid.push_back(with_r(R_min * std::pow(10.0, static_cast<double>(k) / per_decade)));
-  const std::vector<RunOutput> runs = run_scenarios(grid, threads, false);
+  const std::vector<RunOutput> runs = run_scenarios(grid, threads, Record::none);
   for (std::size_t k = 0; k < runs.size(); ++k)
     t.evaluated.push_back({grid[k].outer_z.R, runs[k].metrics.ise[2], runs[k].sim.status.code});
 
@@ -47,7 +47,7 @@ BaselineTuning tune_baseline_z(const Scenario& proposed, const Scenario& baselin
     if ((lo.ise_z - t.target_ise_z) * (hi.ise_z - t.target_ise_z) > 0) continue;
     for (int it = 0; it < 40 && miss(best) > tolerance; ++it) {
       const double mid_r = std::sqrt(lo.R_z * hi.R_z);
-      const RunOutput r = run_scenario(with_r(mid_r), false);
+      const RunOutput r = run_scenario(with_r(mid_r), Record::none);
       const TuningPoint mid{mid_r, r.metrics.ise[2], r.sim.status.code};
       t.evaluated.push_back(mid);
       if (miss(mid) < miss(best)) best = mid;

@@ -16,32 +16,35 @@ std::array<double, 6> tracking_errors(const Sample& s) {
   return e;
 }
 
-TrackingMetrics compute_metrics(const std::vector<Sample>& record, double t0, double t1) {
-  TrackingMetrics m;
-  bool first = true;
-  std::array<double, 6> prev{};
-  double t_prev = 0.0;
-  for (const Sample& s : record) {
-    if (s.t < t0 - 1e-12 || s.t > t1 + 1e-12) continue;
-    const std::array<double, 6> e = tracking_errors(s);
-    if (first) {
-      m.t_start_s = s.t;
-      first = false;
-    } else {
-      const double h = s.t - t_prev;
-      for (int i = 0; i < 6; ++i) {
-        m.ise[i] += 0.5 * h * (prev[i] * prev[i] + e[i] * e[i]);
-        m.iae[i] += 0.5 * h * (std::abs(prev[i]) + std::abs(e[i]));
-      }
+void MetricsAccumulator::on_step(long, const Sample& s) {
+  if (s.t < t0_ - 1e-12 || s.t > t1_ + 1e-12) return;
+  const std::array<double, 6> e = tracking_errors(s);
+  if (first_) {
+    m_.t_start_s = s.t;
+    first_ = false;
+  } else {
+    const double h = s.t - m_.t_end_s;
+    for (int i = 0; i < 6; ++i) {
+      m_.ise[i] += 0.5 * h * (prev_[i] * prev_[i] + e[i] * e[i]);
+      m_.iae[i] += 0.5 * h * (std::abs(prev_[i]) + std::abs(e[i]));
     }
-    for (int i = 0; i < 6; ++i) m.max_abs_error[i] = std::max(m.max_abs_error[i], std::abs(e[i]));
-    prev = e;
-    t_prev = s.t;
-    m.t_end_s = s.t;
   }
+  for (int i = 0; i < 6; ++i) m_.max_abs_error[i] = std::max(m_.max_abs_error[i], std::abs(e[i]));
+  prev_ = e;
+  m_.t_end_s = s.t;
+}
+
+TrackingMetrics MetricsAccumulator::result() const {
+  TrackingMetrics m = m_;
   const double T = m.t_end_s - m.t_start_s;
   for (int i = 0; i < 6; ++i) m.rmse[i] = T > 0 ? std::sqrt(m.ise[i] / T) : 0.0;
   return m;
+}
+
+TrackingMetrics compute_metrics(const std::vector<Sample>& record, double t0, double t1) {
+  MetricsAccumulator acc(t0, t1);
+  for (const Sample& s : record) acc.add(s);
+  return acc.result();
 }
 
 }  // namespace quadtrack

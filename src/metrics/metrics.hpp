@@ -1,8 +1,11 @@
 #pragma once
-// Tracking metrics from the full-rate record (never the decimated log), for x, y, z, φ, θ, ψ.
-// Errors: position − ξ_d; φ − φ_d and θ − θ_d against the (prefiltered) setpoints the attitude loop
-// was given; ψ − ψ_d wrapped to (−π, π]. Integrals by the trapezoidal rule over the record's steps.
+// Tracking metrics, accumulated from every integration step as the run goes (never from the decimated
+// log), for x, y, z, φ, θ, ψ. Errors: position − ξ_d; φ − φ_d and θ − θ_d against the (prefiltered)
+// setpoints the attitude loop was given; ψ − ψ_d wrapped to (−π, π]. Integrals by the trapezoidal rule
+// over the steps inside the window.
 //   ISE = ∫e² dt,  IAE = ∫|e| dt,  RMSE = √(ISE / T),  max |e|.
+// The accumulator holds O(1) state, so a run's metrics cost no memory that grows with its duration, and
+// they are the same to the last bit whether or not a log is written.
 #include <array>
 #include <string>
 #include <vector>
@@ -21,7 +24,23 @@ struct TrackingMetrics {
 /// Error of each of the six states at one record row.
 std::array<double, 6> tracking_errors(const Sample& s);
 
-/// Metrics over samples with t_start ≤ t ≤ t_end (defaults: the whole record).
+/// Streaming metrics over the rows with t_start ≤ t ≤ t_end (the scenario's metrics window).
+class MetricsAccumulator final : public StepSink {
+ public:
+  explicit MetricsAccumulator(double t_start_s = 0.0, double t_end_s = 1e300) : t0_(t_start_s), t1_(t_end_s) {}
+  void on_step(long step, const Sample& row) override;
+  void add(const Sample& row) { on_step(0, row); }
+  /// The metrics of the rows added so far (RMSE over the window they cover).
+  TrackingMetrics result() const;
+
+ private:
+  double t0_, t1_;
+  TrackingMetrics m_;
+  bool first_ = true;
+  std::array<double, 6> prev_{};
+};
+
+/// The same metrics over a stored record (tests, reports): feeds it through a MetricsAccumulator.
 TrackingMetrics compute_metrics(const std::vector<Sample>& record, double t_start_s = 0.0,
                                 double t_end_s = 1e300);
 

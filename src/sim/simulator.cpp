@@ -24,8 +24,9 @@ std::string to_string(ExitCode c) {
 
 SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Reference& reference,
                    const std::vector<Disturbance>& disturbances, const VehicleState& initial,
-                   const SimConfig& config) {
+                   const SimConfig& config, const std::vector<StepSink*>& sinks) {
   SimResult result;
+  result.record_every = config.record_every;
   int control_every = 0;
   long steps = 0;
   try {
@@ -37,7 +38,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     result.status = {ExitCode::invalid_config, e.what(), 0.0};
     return result;
   }
-  result.record.reserve(static_cast<std::size_t>(steps) + 1);
+  if (config.record_every > 0) result.record.reserve(static_cast<std::size_t>(steps / config.record_every) + 2);
   // Everything the loop needs is allocated here: the wind series, the delay line, the noise generator.
   const WindSeries wind(disturbances, config.dt_s, config.duration_s);
   const SensorModel& sm = config.sensors;
@@ -55,6 +56,11 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
 
   for (long k = 0; k <= steps; ++k) {
     const double t = k * config.dt_s;
+    // A blown-up state ends the run at the previous row, the last finite one.
+    if (!x.allFinite() || x.cwiseAbs().maxCoeff() > kBlowUpMagnitude) {
+      result.status = {ExitCode::diverged, "non-finite state (a component beyond 1e150)", t};
+      break;
+    }
     const VehicleState s = QuadrotorPlant::observe(x);
     const Matrix3d w = euler_rate_to_body_rate(s.euler_rad);
     // The measurement: the state of delay_steps ago (the initial state before that), plus noise.
@@ -92,13 +98,14 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     row.input_rejected = out.input_rejected;
     result.saturated_steps += act.saturated;
     result.tilt_clamped_steps += out.tilt_clamped;
-    result.record.push_back(row);
+    if (config.record_every > 0 && k % config.record_every == 0) result.record.push_back(row);
+    for (StepSink* sink : sinks) sink->on_step(k, row);
+    result.last = row;
+    result.steps = k + 1;
 
     // Divergence checks, in order of severity.
     std::string reason;
-    if (!x.allFinite()) {
-      reason = "non-finite state";
-    } else if (std::abs(s.euler_rad.x()) >= std::numbers::pi / 2) {
+    if (std::abs(s.euler_rad.x()) >= std::numbers::pi / 2) {
       reason = "|phi| reached pi/2";
     } else if (std::abs(s.euler_rad.y()) >= std::numbers::pi / 2) {
       reason = "|theta| reached pi/2";
@@ -109,15 +116,22 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     }
     if (!reason.empty()) {
       result.status = {ExitCode::diverged, reason, t};
-      return result;
+      break;
     }
-    if (k == steps) break;
+    if (k == steps) {
+      result.status = {ExitCode::ok, "", steps * config.dt_s};
+      break;
+    }
     auto f = [&](double tau, const PlantVector& xs) {
       return plant.derivative(xs, act, disturbance_at(disturbances, tau), wind.at(tau));
     };
     x = rk4_step(f, t, x, config.dt_s);
   }
-  result.status = {ExitCode::ok, "", steps * config.dt_s};
+  if (result.steps > 0) {
+    const long last_step = result.steps - 1;
+    if (config.record_every > 0 && last_step % config.record_every != 0) result.record.push_back(result.last);
+    for (StepSink* sink : sinks) sink->on_finish(last_step, result.last);
+  }
   return result;
 }
 

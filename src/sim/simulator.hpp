@@ -2,9 +2,11 @@
 // Fixed-step closed-loop simulation. The plant gives derivatives; this loop integrates them with
 // classical RK4 at `dt_s`, calls the controller every `controller.period_s()` (a whole number of
 // steps), holds the actuator command in between (zero-order hold) and evaluates the disturbance at each
-// RK4 stage time. It records every step (the full-rate record the metrics use) into storage reserved
-// before the loop, so the loop does not allocate. It never throws once started: divergence ends the run
-// with a status.
+// RK4 stage time. Every step's row goes to the sinks (the streaming metrics, a log writer) as it is
+// made, and every `record_every`-th row (and the last) into SimResult::record, reserved before the loop,
+// so the loop does not allocate and memory does not grow with the run unless a caller asks for a record.
+// It never throws once started: divergence ends the run with a status, at the last finite state (a row
+// that is not finite is never emitted).
 #include <string>
 #include <vector>
 
@@ -32,7 +34,12 @@ struct SimConfig {
   double duration_s = 40.0;            ///< [s]
   double max_position_error_m = 10.0;  ///< ‖ξ − ξ_d‖ beyond this ends the run as diverged
   SensorModel sensors;
+  long record_every = 1;  ///< keep every n-th step (and the last) in SimResult::record; 0 keeps none
 };
+
+/// A state component beyond this magnitude counts as blown up: the run ends `diverged` before the row
+/// is emitted, so squared errors (≤ 1e300) and their integrals stay finite in every metric.
+inline constexpr double kBlowUpMagnitude = 1e150;
 
 enum class ExitCode { ok, diverged, invalid_config };
 std::string to_string(ExitCode c);
@@ -58,17 +65,30 @@ struct Sample {
   bool input_rejected = false;
 };
 
-struct SimResult {
-  std::vector<Sample> record;  ///< one row per step, t = 0 .. end
-  ExitStatus status;
-  long saturated_steps = 0;
-  long tilt_clamped_steps = 0;
+/// Receives every row of a run, in order, at the full rate (step k at t = k·dt), as it is made.
+class StepSink {
+ public:
+  virtual ~StepSink() = default;
+  virtual void on_step(long step, const Sample& row) = 0;
+  /// After the last row (the run ended ok or diverged); `last` is that row. Not called if no row was made.
+  virtual void on_finish(long /*last_step*/, const Sample& /*last*/) {}
 };
 
-/// Runs the closed loop from `initial`. The controller is reset at t = 0.
+struct SimResult {
+  std::vector<Sample> record;  ///< every SimConfig::record_every-th row and the last (empty for 0)
+  long record_every = 1;       ///< the stride `record` was kept at
+  ExitStatus status;
+  long steps = 0;              ///< rows emitted (t = 0 .. last finite state)
+  Sample last;                 ///< the last row emitted
+  long saturated_steps = 0;
+  long tilt_clamped_steps = 0;
+  double duration_s() const { return steps > 0 ? last.t : 0.0; }
+};
+
+/// Runs the closed loop from `initial`. The controller is reset at t = 0. Each row goes to every sink.
 SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Reference& reference,
                    const std::vector<Disturbance>& disturbances, const VehicleState& initial,
-                   const SimConfig& config);
+                   const SimConfig& config, const std::vector<StepSink*>& sinks = {});
 
 /// One classical RK4 step of ẋ = f(t, x).
 template <class Vec, class F>

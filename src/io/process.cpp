@@ -1,0 +1,91 @@
+#include "io/process.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <mutex>
+#include <stdexcept>
+
+extern char** environ;
+
+namespace quadtrack {
+
+int run_process(const std::vector<std::string>& argv, const ProcessOptions& options) {
+  if (argv.empty()) throw std::invalid_argument("run_process: empty argv");
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  int pipe_fd[2] = {-1, -1};
+  if (options.output) {
+    if (::pipe2(pipe_fd, O_CLOEXEC) != 0) {
+      posix_spawn_file_actions_destroy(&actions);
+      return 127;
+    }
+    posix_spawn_file_actions_adddup2(&actions, pipe_fd[1], STDOUT_FILENO);
+    posix_spawn_file_actions_adddup2(&actions, pipe_fd[1], STDERR_FILENO);
+  } else if (options.quiet) {
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  }
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (options.output) {
+    ::close(pipe_fd[1]);
+    if (rc == 0) {
+      char buf[4096];
+      for (;;) {
+        const ssize_t n = ::read(pipe_fd[0], buf, sizeof buf);
+        if (n > 0) options.output->append(buf, static_cast<std::size_t>(n));
+        else if (n == 0 || errno != EINTR) break;
+      }
+    }
+    ::close(pipe_fd[0]);
+  }
+  if (rc != 0) return 127;
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return 127;
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 127;
+}
+
+std::string find_python(std::string* why) {
+  static std::once_flag once;
+  static std::string found;
+  std::call_once(once, [] {
+    std::vector<std::string> candidates;
+    if (const char* env = std::getenv("QUADTRACK_PYTHON"); env && *env) candidates.emplace_back(env);
+    candidates.emplace_back("/usr/bin/python3");
+    candidates.emplace_back("python3");
+    for (const std::string& py : candidates) {
+      if (run_process({py, "-c", "import matplotlib"}, {.quiet = true}) == 0) {
+        found = py;
+        return;
+      }
+    }
+  });
+  if (found.empty() && why)
+    *why = "no Python interpreter with matplotlib was found (tried $QUADTRACK_PYTHON, /usr/bin/python3, python3); "
+           "install it with `apt-get install python3-matplotlib`.";
+  return found;
+}
+
+bool run_python_tool(const std::string& script, const std::vector<std::string>& args) {
+  const std::string py = find_python();
+  if (py.empty()) return false;
+  std::vector<std::string> argv{py, script};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return run_process(argv) == 0;
+}
+
+}  // namespace quadtrack

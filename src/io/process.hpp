@@ -1,0 +1,30 @@
+#pragma once
+// Child processes without a shell. Every external tool quadtrack starts (the figure scripts, the Python
+// probe) goes through run_process: the program and its arguments are an argv array handed to
+// posix_spawnp, so no byte of a path, a scenario name or an option is ever parsed by /bin/sh. A path
+// with a space, an apostrophe or `$(...)` in it is just a path.
+#include <string>
+#include <vector>
+
+namespace quadtrack {
+
+struct ProcessOptions {
+  bool quiet = false;            ///< send the child's stdout and stderr to /dev/null
+  std::string* output = nullptr;  ///< if set, capture the child's stdout and stderr here instead
+};
+
+/// Runs argv[0] (looked up on PATH when it has no '/') with argv, waits for it and returns its exit
+/// code; 127 when it could not be started, 128 + N when it was killed by signal N. Never throws for a
+/// failing child; throws std::invalid_argument for an empty argv.
+int run_process(const std::vector<std::string>& argv, const ProcessOptions& options = {});
+
+/// The first interpreter that imports matplotlib: $QUADTRACK_PYTHON, Debian's /usr/bin/python3, then
+/// python3 on PATH (which may be a pyenv interpreter without numpy, hence last). Empty, with `why`
+/// set, when none does. The probe runs once per process; later calls return the cached answer.
+std::string find_python(std::string* why = nullptr);
+
+/// Runs `python script args...` (the figure tools); false, with a warning printed by the caller, if
+/// no Python was found or the script failed.
+bool run_python_tool(const std::string& script, const std::vector<std::string>& args);
+
+}  // namespace quadtrack
