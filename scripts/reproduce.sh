@@ -5,7 +5,7 @@
 # runs the robustness campaigns (results/robustness/, docs/ROBUSTNESS.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh quadtrack  # the binary only: no tests, fuzzers or benchmarks
 build/bin/quadtrack reproduce --out results --docs docs "$@"
 build/bin/quadtrack l2gain scenarios/paper_helix.yaml --out results/l2gain --docs docs
 build/bin/quadtrack compare scenarios/paper_helix.yaml scenarios/paper_circle.yaml scenarios/circle_uncertainty.yaml \

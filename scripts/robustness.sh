@@ -4,7 +4,7 @@
 # turbulence with sensor noise and delay (200 Monte Carlo samples) for both. Then writes the page.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ -x build/bin/quadtrack ] || bash scripts/setup.sh
+[ -x build/bin/quadtrack ] || bash scripts/setup.sh quadtrack
 q=build/bin/quadtrack
 out=results/robustness
 base=(--set controller.type=fully_actuated_hinf_mpcxyz --set controller.outer.R_z=0.0001)  # the frozen tune-baseline result
@@ -19,5 +19,5 @@ for d in "$out"/*/; do
   n=$(basename "$d")
   [ -f "$d/figures/ise_distributions.png" ] && cp "$d/figures/ise_distributions.png" "docs/figures/robustness/${n}_ise.png"
 done
-python3 tools/robustness_report.py "$out" > docs/ROBUSTNESS.md
+"${QUADTRACK_PYTHON:-/usr/bin/python3}" tools/robustness_report.py "$out" > docs/ROBUSTNESS.md
 echo "wrote docs/ROBUSTNESS.md"

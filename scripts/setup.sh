@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages quadtrack needs (only those missing), then configures and builds it in
-# ./build (Release). Used by scripts/reproduce.sh and scripts/test.sh; safe to run again.
+# ./build (Release): the targets given as arguments (reproduce.sh builds only `quadtrack`), or everything.
+# Used by scripts/reproduce.sh and scripts/test.sh; safe to run again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,4 +22,8 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
-cmake --build build -j"$(nproc)"
+if [ $# -gt 0 ]; then
+  cmake --build build -j"$(nproc)" --target "$@"
+else
+  cmake --build build -j"$(nproc)"
+fi

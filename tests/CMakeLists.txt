@@ -5,7 +5,7 @@ add_executable(quadtrack_tests
   test_main.cpp
   test_rotations.cpp test_lagrangian.cpp test_plant.cpp test_integrator.cpp test_reference.cpp
   test_hinf.cpp test_mpc.cpp test_closed_loop.cpp test_scenario_io.cpp test_baseline.cpp
-  test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp test_wind.cpp)
+  test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp test_wind.cpp test_outputs.cpp)
 target_link_libraries(quadtrack_tests PRIVATE qt_io GTest::gtest)
 target_compile_definitions(quadtrack_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(quadtrack_tests DISCOVERY_TIMEOUT 60)
@@ -17,12 +17,13 @@ target_compile_definitions(quadtrack_alloc_tests PRIVATE QUADTRACK_SOURCE_DIR="$
 gtest_discover_tests(quadtrack_alloc_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI contract, run against the built binary.
-add_executable(quadtrack_cli_tests test_cli.cpp)
+add_executable(quadtrack_cli_tests test_cli.cpp test_bad_inputs.cpp test_faults.cpp)
 target_link_libraries(quadtrack_cli_tests PRIVATE qt_io GTest::gtest GTest::gtest_main)
 target_compile_definitions(quadtrack_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            QUADTRACK_BIN="$<TARGET_FILE:quadtrack>")
 add_dependencies(quadtrack_cli_tests quadtrack)
-gtest_discover_tests(quadtrack_cli_tests DISCOVERY_TIMEOUT 60)
+# A hang (a FIFO read, a lost child) must fail the test, not stall CI.
+gtest_discover_tests(quadtrack_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Randomised tests of the loader and the controllers; scripts/test.sh also builds and runs them under
 # AddressSanitizer + UndefinedBehaviorSanitizer (-DQUADTRACK_SANITIZE=ON).

@@ -216,22 +216,37 @@ class MapReader {
   std::set<std::string> used_;
 };
 
-/// Parses `text` as YAML: its first document into `root`, and whether a second one follows (its line in
-/// `second_line`). yaml-cpp 0.7's LoadAll can loop for ever on some malformed input, so the documents are
-/// counted with the event parser, asked at most twice.
-bool has_second_document(const std::string& text, int& second_line) {
+/// Whether a second YAML document follows the first in `text` (its line in `second_line`), checking on
+/// the way that every quoted scalar is closed. yaml-cpp 0.7's LoadAll can loop for ever on some malformed
+/// input, so the documents are counted with the event parser, asked at most twice; and it accepts a
+/// quote left open at the end of the file, silently swallowing every key after it into one string.
+bool has_second_document(const std::string& text, int& second_line, const std::string& label) {
   struct Events : YAML::EventHandler {
+    const std::string& text;
+    const std::string& label;
     int doc_line = -1;
+    Events(const std::string& t, const std::string& l) : text(t), label(l) {}
     void OnDocumentStart(const YAML::Mark& m) override { doc_line = m.line; }
     void OnDocumentEnd() override {}
     void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
     void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-    void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+    void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override {
+      if (m.pos < 0 || static_cast<std::size_t>(m.pos) >= text.size()) return;
+      const char q = text[static_cast<std::size_t>(m.pos)];
+      if (q != '"' && q != '\'') return;
+      for (std::size_t i = static_cast<std::size_t>(m.pos) + 1; i < text.size(); ++i) {
+        if (q == '"' && text[i] == '\\') ++i;                                    // \" and \\ inside "..."
+        else if (q == '\'' && text[i] == '\'' && i + 1 < text.size() && text[i + 1] == '\'') ++i;  // '' inside '...'
+        else if (text[i] == q) return;
+      }
+      throw ConfigError(label + ":" + num(m.line + 1) + ":" + num(m.column + 1) +
+                        ": malformed YAML: a quoted string that is never closed");
+    }
     void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
     void OnSequenceEnd() override {}
     void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
     void OnMapEnd() override {}
-  } events;
+  } events(text, label);
   std::istringstream in(text);
   YAML::Parser parser(in);
   if (!parser.HandleNextDocument(events)) return false;
@@ -246,10 +261,10 @@ bool has_second_document(const std::string& text, int& second_line) {
 /// nodes so that an alias bomb is refused instead of walked for ever.
 template <class Where>
 void check_tree(const YAML::Node& n, const std::string& path, const Where& where, long* budget = nullptr) {
-  long local = 1000000;
+  long local = 10000000;
   long& left = budget ? *budget : local;
   if (--left < 0)
-    throw ConfigError(where(n) + ": the document expands to more than 1,000,000 nodes (aliases?); a scenario is smaller");
+    throw ConfigError(where(n) + ": the document expands to more than 10,000,000 nodes (aliases?); a scenario is smaller");
   if (n.IsMap()) {
     std::map<std::string, int> first_line;
     for (const auto& kv : n) {
@@ -284,7 +299,7 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
   YAML::Node value;
   try {
     int line = 0;
-    if (has_second_document(assignment.substr(eq + 1), line))
+    if (has_second_document(assignment.substr(eq + 1), line, shown))
       throw ConfigError(shown + ": the value holds more than one YAML document");
     value = YAML::Load(assignment.substr(eq + 1));
   } catch (const YAML::Exception& e) {
@@ -495,6 +510,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   {
     if (!top.has("reference")) fail(c, root, "reference", "nothing", "a reference with a type");
     MapReader r(c, top.node("reference"), "reference");
+    if (!r.has("type")) fail(c, top.node("reference"), "reference.type", "nothing", "one of helix|circle3d|lemniscate|hover|waypoints");
     ReferenceParams& rp = s.reference;
     const std::string type = r.choice("type", "", {"helix", "circle3d", "lemniscate", "hover", "waypoints"});
     rp.yaw_rad = r.number("yaw_rad", 0.0);
@@ -797,7 +813,7 @@ Scenario load_scenario_text(const std::string& text, const std::string& label,
   YAML::Node root;
   try {
     int line = -1;
-    if (has_second_document(text, line))
+    if (has_second_document(text, line, label))
       throw ConfigError(label + (line >= 0 ? ":" + num(line + 1) : std::string()) +
                         ": a second YAML document (after ---); a scenario file holds exactly one");
     root = YAML::Load(text);

@@ -1,0 +1,6 @@
+# expect: 2
+# command: validate
+# message: duration_s
+name: bad_case
+reference: {type: hover}
+duration_s: .nan

@@ -1,0 +1,8 @@
+# expect: 2
+# command: validate
+# message: vehicle.inertia_kgm2
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+vehicle:
+  inertia_kgm2: [0.01, .nan, 0.02]

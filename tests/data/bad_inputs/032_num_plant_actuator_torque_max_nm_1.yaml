@@ -1,0 +1,9 @@
+# expect: 2
+# command: validate
+# message: plant.actuator.torque_max_nm
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+plant:
+  actuator:
+    torque_max_nm: [0, 1, 1]

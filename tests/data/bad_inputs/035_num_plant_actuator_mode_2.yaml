@@ -1,0 +1,9 @@
+# expect: 2
+# command: validate
+# message: plant.actuator.mode
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+plant:
+  actuator:
+    mode: 3

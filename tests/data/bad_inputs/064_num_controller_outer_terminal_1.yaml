@@ -1,0 +1,9 @@
+# expect: 2
+# command: validate
+# message: controller.outer.terminal
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+controller:
+  outer:
+    terminal: dare_plus

@@ -1,0 +1,9 @@
+# expect: 2
+# command: validate
+# message: vehicle.mass_kg: given twice
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+vehicle:
+  mass_kg: 1
+  mass_kg: 2

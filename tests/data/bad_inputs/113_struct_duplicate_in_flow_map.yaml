@@ -1,0 +1,5 @@
+# expect: 2
+# command: validate
+# message: reference.type: given twice
+name: bad_case
+reference: {type: hover, type: helix}

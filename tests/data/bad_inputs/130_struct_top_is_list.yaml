@@ -1,0 +1,5 @@
+# expect: 2
+# command: validate
+# message: (top level)
+- name: x
+- reference: {type: hover}

@@ -1,0 +1,7 @@
+# expect: 2
+# command: validate
+# message: malformed YAML
+name: bad_case
+reference:
+  type: hover
+   radius_m: 1

@@ -1,0 +1,6 @@
+# expect: 2
+# command: validate
+# message: malformed YAML
+name: bad_case
+reference:
+	type: hover

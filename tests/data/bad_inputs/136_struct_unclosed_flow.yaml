@@ -1,0 +1,5 @@
+# expect: 2
+# command: validate
+# message: malformed YAML
+name: bad_case
+reference: {type: hover

@@ -1,0 +1,3 @@
+# expect: 2
+# command: validate
+# message: reference

@@ -1,0 +1,4 @@
+# expect: 2
+# command: validate
+# message: reference
+# nothing here

@@ -1,0 +1,5 @@
+# expect: 2
+# command: validate
+# message: name:
+name: "a\nb"
+reference: {type: hover}

@@ -1,0 +1,5 @@
+# expect: 2
+# command: validate
+# message: name:
+name: "x'; touch PWNED; echo '"
+reference: {type: hover}

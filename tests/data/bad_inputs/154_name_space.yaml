@@ -1,0 +1,5 @@
+# expect: 2
+# command: validate
+# message: name:
+name: "my run"
+reference: {type: hover}

@@ -1,0 +1,8 @@
+# expect: 2
+# command: validate
+# message: controller.outer.horizon_N2
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+controller:
+  outer: {control_horizon_Nu: 5, horizon_N2: 3}

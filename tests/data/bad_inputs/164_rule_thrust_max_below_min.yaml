@@ -1,0 +1,8 @@
+# expect: 2
+# command: validate
+# message: plant.actuator.thrust_max_n
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+plant:
+  actuator: {thrust_min_n: 10, thrust_max_n: 5}

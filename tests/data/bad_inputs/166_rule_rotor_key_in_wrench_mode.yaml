@@ -1,0 +1,8 @@
+# expect: 2
+# command: validate
+# message: plant.actuator.rotor_thrust_max_n
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+plant:
+  actuator: {rotor_thrust_max_n: 5}

@@ -1,0 +1,7 @@
+# expect: 2
+# command: validate
+# message: thrust-to-weight
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+vehicle: {mass_kg: 5}

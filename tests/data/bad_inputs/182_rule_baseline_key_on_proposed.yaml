@@ -1,0 +1,8 @@
+# expect: 2
+# command: validate
+# message: controller.outer.R_z
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+controller:
+  outer: {R_z: 0.001}
