@@ -330,8 +330,8 @@ TEST(Faults, NoLogWritesTheSameMetricsToTheLastBit) {
   EXPECT_GT(metrics_without_wall_time(root / "h")["saturated_fraction"].get<double>(), 0.0);
 }
 
-/// Peak resident memory [MiB] of one quadtrack run, from wait4's rusage.
-double peak_rss_mib(const std::vector<std::string>& args, int& code) {
+/// Starts quadtrack with `args` (stdout to /dev/null) without waiting for it.
+pid_t spawn_quadtrack(const std::vector<std::string>& args) {
   std::vector<std::string> argv{QUADTRACK_BIN};
   argv.insert(argv.end(), args.begin(), args.end());
   std::vector<char*> c;
@@ -343,6 +343,12 @@ double peak_rss_mib(const std::vector<std::string>& args, int& code) {
   pid_t pid = 0;
   EXPECT_EQ(posix_spawn(&pid, c[0], &fa, nullptr, c.data(), environ), 0);
   posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+/// Peak resident memory [MiB] of one quadtrack run, from wait4's rusage.
+double peak_rss_mib(const std::vector<std::string>& args, int& code) {
+  const pid_t pid = spawn_quadtrack(args);
   int status = 0;
   struct rusage ru {};
   wait4(pid, &status, 0, &ru);
@@ -450,16 +456,7 @@ TEST(Faults, KillNineDuringARunLeavesThePreviousResultAndTheNextRunCleansUp) {
   ASSERT_EQ(q({"run", hover, "--no-log", "--out", out.string()}).code, 0);
   const std::string before = read(out / "metrics.json");
   // A 2000 s run streaming its log takes about a second: killed a quarter of the way in.
-  std::vector<std::string> argv{QUADTRACK_BIN, "run", hover, "--set", "duration_s=2000", "--out", out.string()};
-  std::vector<char*> c;
-  for (std::string& a : argv) c.push_back(a.data());
-  c.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, c[0], &fa, nullptr, c.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = spawn_quadtrack({"run", hover, "--set", "duration_s=2000", "--out", out.string()});
   // Wait until its staging directory holds part of the log, then kill it.
   for (int i = 0; i < 500 && leftovers(root) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   std::this_thread::sleep_for(std::chrono::milliseconds(150));

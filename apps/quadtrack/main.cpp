@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,22 @@
 namespace qt = quadtrack;
 
 namespace {
+
+/// Numbers on the command line parse strictly: CLI11 alone reads "010" as octal 8 and "0x2" as hex.
+/// A whole number is decimal digits only; a real number is a plain decimal (with an optional exponent).
+const CLI::Validator kWholeNumber(
+    [](const std::string& v) {
+      const bool ok = !v.empty() && v.size() <= 12 && v.find_first_not_of("0123456789") == std::string::npos &&
+                      (v.size() == 1 || v[0] != '0');
+      return ok ? std::string() : "expected a whole decimal number, got '" + v + "'";
+    },
+    "UINT");
+const CLI::Validator kRealNumber(
+    [](const std::string& v) {
+      static const std::regex plain(R"([+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?)");
+      return std::regex_match(v, plain) ? std::string() : "expected a decimal number, got '" + v + "'";
+    },
+    "NUMBER");
 
 int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets, bool no_log) {
   const qt::Scenario s = qt::load_scenario(file, sets);
@@ -87,7 +104,7 @@ int main(int argc, char** argv) {
   reproduce->add_option("--scenarios", rep.scenario_dir, "Where the paper scenarios are")->capture_default_str();
   reproduce->add_flag("--no-figures", rep.no_figures, "Skip the matplotlib figures");
   reproduce->add_option("--threads", rep.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
 
   qt::TuneOptions tune;
   auto* tune_cmd = app.add_subcommand(
@@ -97,11 +114,11 @@ int main(int argc, char** argv) {
   tune_cmd->add_option("proposed", tune.proposed, "Scenario flown by underactuated_hinf")->required();
   tune_cmd->add_option("baseline", tune.baseline, "Scenario flown by fully_actuated_hinf_mpcxyz")->required();
   tune_cmd->add_option("--set", tune.sets, "Override a key in both scenarios: KEY=VALUE (repeatable)");
-  tune_cmd->add_option("--tolerance", tune.tolerance, "Relative ISE match")->capture_default_str()->check(CLI::PositiveNumber);
-  tune_cmd->add_option("--r-min", tune.r_min, "Smallest R_z searched")->capture_default_str()->check(CLI::PositiveNumber);
-  tune_cmd->add_option("--r-max", tune.r_max, "Largest R_z searched")->capture_default_str()->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--tolerance", tune.tolerance, "Relative ISE match")->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--r-min", tune.r_min, "Smallest R_z searched")->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--r-max", tune.r_max, "Largest R_z searched")->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
   tune_cmd->add_option("--threads", tune.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
   tune_cmd->add_flag("--json", tune.json, "Print the result as JSON");
 
   bool gains_json = false;
@@ -121,7 +138,7 @@ int main(int argc, char** argv) {
   l2cmd->add_option("--set", l2.sets, "Override a scenario key: KEY=VALUE (repeatable)");
   l2cmd->add_option("--out", l2.out_dir, "Output directory")->capture_default_str();
   l2cmd->add_option("--docs", l2.docs_dir, "Also write DIR/HINF.md and DIR/figures/l2gain.png");
-  l2cmd->add_option("--seed", l2.seed, "Seed of the random signals")->capture_default_str();
+  l2cmd->add_option("--seed", l2.seed, "Seed of the random signals")->capture_default_str()->check(kWholeNumber);
   l2cmd->add_flag("--no-figures", l2.no_figures, "Skip the matplotlib figure");
 
   qt::CompareOptions cmp;
@@ -140,7 +157,7 @@ int main(int argc, char** argv) {
   compare->add_flag("--no-vertices", cmp.no_vertices, "Fly only the scenarios as written, not the vertices of their uncertainty sets");
   compare->add_flag("--no-figures", cmp.no_figures, "Skip the matplotlib figures");
   compare->add_option("--threads", cmp.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
 
   qt::SweepOptions sw;
   auto* sweep = app.add_subcommand(
@@ -150,10 +167,10 @@ int main(int argc, char** argv) {
                "Ctrl-C stops cleanly, keeping the finished runs (exit 130).");
   sweep->add_option("scenario", sw.scenario, "Scenario YAML file with an uncertainty section")->required();
   sweep->add_option("--set", sw.sets, "Override a scenario key: KEY=VALUE (repeatable)");
-  sweep->add_option("--samples", sw.samples, "Number of samples (lhs, monte_carlo)")->check(CLI::Range(1, 10000000));
+  sweep->add_option("--samples", sw.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(CLI::Range(1, 10000000));
   sweep->add_option("--sampling", sw.sampling, "vertices, lhs or monte_carlo");
-  sweep->add_option("--seed", sw.seed, "Seed of the sample draw")->check(CLI::Range(0L, 2147483647L));
-  sweep->add_option("--threads", sw.threads, "Worker threads")->capture_default_str()->check(CLI::Range(1, 256));
+  sweep->add_option("--seed", sw.seed, "Seed of the sample draw")->check(kWholeNumber)->check(CLI::Range(0L, 2147483647L));
+  sweep->add_option("--threads", sw.threads, "Worker threads")->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
   sweep->add_option("--shard", sw.shard, "Run the K-th of N disjoint slices (K/N), for job arrays")->capture_default_str();
   sweep->add_option("--out", sw.out_dir, "Output directory")->capture_default_str();
   sweep->add_flag("--no-figures", sw.no_figures, "Skip the figures");
