@@ -5,6 +5,7 @@
 
 #include "control/cascade.hpp"
 #include "io/build.hpp"
+#include "sim/sampler.hpp"
 #include "io/scenario_loader.hpp"
 #include "model/plant.hpp"
 #include "sim/simulator.hpp"
@@ -44,8 +45,11 @@ void BM_MpcStep(benchmark::State& st) {
   qt::XyMpc mpc(helix().vehicle, helix().outer);
   const qt::VehicleState s = flying_state();
   double t = 3.0;
+  auto preview = std::make_unique<qt::SetpointPreview>();
   for (auto _ : st) {
-    benchmark::DoNotOptimize(mpc.update(s, t, *ref));
+    // As in a run: the sampler fills the horizon's preview, then the MPC step.
+    qt::fill_preview(*ref, t, mpc.preview_request(), *preview);
+    benchmark::DoNotOptimize(mpc.update(s, preview->at[0], preview.get()));
     t += 0.1;
   }
   st.counters["flop"] = 7300;  // dense count, zeros included; + 12 sin/cos for the 6 reference samples
@@ -87,7 +91,7 @@ BENCHMARK(BM_Rk4Step);
 void BM_ClosedLoopStep(benchmark::State& st) {
   const qt::Scenario& s = helix();
   const auto ref = qt::make_reference(s.reference);
-  const auto ctl = qt::make_controller(s, *ref);
+  const auto ctl = qt::make_controller(s);
   const qt::QuadrotorPlant plant(s.plant_params());
   qt::SimConfig c = s.sim_config();
   c.duration_s = 5.0;
@@ -112,12 +116,17 @@ void BM_ControllerUpdate(benchmark::State& st) {
   qt::Scenario s = helix();
   s.controller = type;
   const auto ref = qt::make_reference(s.reference);
-  const auto ctl = qt::make_controller(s, *ref);
+  const auto ctl = qt::make_controller(s);
   qt::VehicleState x = flying_state();
   ctl->reset(x, 0.0);
   double t = 0.0;
+  auto preview = std::make_unique<qt::SetpointPreview>();
   for (auto _ : st) {
-    benchmark::DoNotOptimize(ctl->update(x, t));
+    // As in a run: the sampler's setpoint (and the preview, at the MPC's steps), then the update.
+    const qt::Setpoint sp = qt::setpoint_at(*ref, t);
+    const qt::PreviewRequest wanted = ctl->preview_wanted(t);
+    if (wanted.count > 0) qt::fill_preview(*ref, t, wanted, *preview);
+    benchmark::DoNotOptimize(ctl->update(x, sp, wanted.count > 0 ? preview.get() : nullptr, t));
     t += 1e-3;
     if (t > 39.0) t = 0.0;  // stay inside the 40 s reference
   }

@@ -1,5 +1,6 @@
 # One target per layer; dependencies point one way:
-#   math <- model <- {trajectory, control} <- sim <- {metrics, io} <- app
+#   math <- model <- {trajectory, control} <- sim <- metrics <- io <- app
+# control/ never sees a trajectory: it is handed setpoints (control/setpoint.hpp) by sim/sampler.
 add_library(qt_math math/rotations.cpp math/dare.cpp math/care.cpp)
 target_include_directories(qt_math PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(qt_math PUBLIC Eigen3::Eigen)
@@ -9,18 +10,17 @@ add_library(qt_model model/vehicle.cpp model/lagrangian.cpp model/plant.cpp mode
                      model/wind.cpp)
 target_link_libraries(qt_model PUBLIC qt_math)
 
-add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp
-                          trajectory/virtual_vehicle.cpp)
+add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp)
 target_link_libraries(qt_trajectory PUBLIC qt_model)
 
 add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control/underactuated_hinf.cpp
                        control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
                        control/baseline.cpp control/thrust_attitude.cpp control/cascade_pid.cpp
-                       control/geometric_se3.cpp)
-target_link_libraries(qt_control PUBLIC qt_model qt_trajectory)
+                       control/geometric_se3.cpp control/virtual_vehicle.cpp control/controller.cpp)
+target_link_libraries(qt_control PUBLIC qt_model)  # setpoints in, body commands out: no trajectory
 
-add_library(qt_sim sim/simulator.cpp sim/l2gain.cpp)
-target_link_libraries(qt_sim PUBLIC qt_control)
+add_library(qt_sim sim/simulator.cpp sim/sampler.cpp sim/l2gain.cpp)
+target_link_libraries(qt_sim PUBLIC qt_control qt_trajectory)
 
 add_library(qt_metrics metrics/metrics.cpp)
 target_link_libraries(qt_metrics PUBLIC qt_sim)

@@ -43,7 +43,7 @@ namespace {
 
 long allocations_of_simulate(const Scenario& s, double duration) {
   const auto reference = make_reference(s.reference);
-  const auto controller = make_controller(s, *reference);
+  const auto controller = make_controller(s);
   const QuadrotorPlant plant(s.plant_params());
   SimConfig c = s.sim_config();
   c.duration_s = duration;

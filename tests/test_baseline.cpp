@@ -1,6 +1,8 @@
 // The baseline "MPCxyz + NL H∞" (IMPLEMENTATION_NOTES §6) and its tuning protocol.
 #include <gtest/gtest.h>
 
+#include "sim/sampler.hpp"
+
 #include <cmath>
 
 #include "control/baseline.hpp"
@@ -77,8 +79,10 @@ TEST(Baseline, NineStateMpcReducesToTheSixStateOneWithoutTheZBlock) {
     VehicleState s = test::random_state();
     s.euler_rad.head<2>() *= 0.2;
     const double t = 0.1 * k;
-    const OuterOutput a = six.update(s, t, *ref);
-    const XyzMpc::Output b = nine.update(s, t, *ref);
+    SetpointPreview preview;
+    fill_preview(*ref, t, six.preview_request(), preview);
+    const OuterOutput a = six.update(s, preview.at[0], &preview);
+    const XyzMpc::Output b = nine.update(s, preview.at[0], &preview);
     EXPECT_LT((a.u_tilde - b.xy.u_tilde).norm(), 1e-12);
     EXPECT_NEAR(a.attitude.roll_rad, b.xy.attitude.roll_rad, 1e-12);
   }

@@ -1,7 +1,9 @@
 // One contract for every controller, and the physics of the field's standard controllers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <complex>
 #include <vector>
 #include <limits>
@@ -11,9 +13,11 @@
 #include "control/geometric_se3.hpp"
 #include "control/thrust_attitude.hpp"
 #include "io/build.hpp"
+#include "model/plant.hpp"
 #include "io/compare.hpp"
 #include "io/scenario_loader.hpp"
 #include "math/rotations.hpp"
+#include "sim/sampler.hpp"
 #include "test_support.hpp"
 
 namespace quadtrack {
@@ -22,6 +26,14 @@ namespace {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 const ControllerType kAll[] = {ControllerType::underactuated_hinf, ControllerType::fully_actuated_hinf_mpcxyz,
                                ControllerType::cascade_pid, ControllerType::geometric_se3};
+
+/// One update as the simulator makes it: the sampler's setpoint and, when asked for, the preview.
+ControlOutput step(Controller& c, const VehicleState& estimate, const Reference& ref, double t) {
+  static SetpointPreview preview;
+  const PreviewRequest wanted = c.preview_wanted(t);
+  if (wanted.count > 0) fill_preview(ref, t, wanted, preview);
+  return c.update(estimate, setpoint_at(ref, t), wanted.count > 0 ? &preview : nullptr, t);
+}
 
 Scenario hover_scenario(ControllerType c) {
   Scenario s = load_scenario(kScenarios + "hover_steps.yaml");
@@ -34,15 +46,16 @@ TEST(ControllerContract, ZeroErrorAtHoverCommandsTheWeightAndNoTorque) {
   for (ControllerType c : kAll) {
     const Scenario s = hover_scenario(c);
     const auto ref = make_reference(s.reference);
-    const auto ctl = make_controller(s, *ref);
+    const auto ctl = make_controller(s);
     VehicleState at;
     at.position_m = s.reference.position_m;
     at.euler_rad = Vector3d(0, 0, s.reference.yaw_rad);
     ctl->reset(at, 0.0);
-    const ControlOutput out = ctl->update(at, 0.0);
+    const ControlOutput out = step(*ctl, at, *ref, 0.0);
     // Exactly at the reference and at rest: U1 = m g (nominal mass), no torque; 1e-9 covers rounding.
-    EXPECT_NEAR(out.command[0], s.vehicle.mass_kg * s.vehicle.gravity_mps2, 1e-9) << to_string(c);
-    EXPECT_LT(out.command.tail<3>().norm(), 1e-9) << to_string(c);
+    EXPECT_NEAR(out.command.thrust_n, s.vehicle.mass_kg * s.vehicle.gravity_mps2, 1e-9) << to_string(c);
+    EXPECT_LT(out.command.torque_nm.norm(), 1e-9) << to_string(c);
+    EXPECT_LT(out.generalized.tail<3>().norm(), 1e-9) << to_string(c);
     EXPECT_FALSE(out.input_rejected);
   }
 }
@@ -51,18 +64,25 @@ TEST(ControllerContract, NonFiniteInputIsFlaggedAndTheLastCommandHeld) {
   for (ControllerType c : kAll) {
     const Scenario s = hover_scenario(c);
     const auto ref = make_reference(s.reference);
-    const auto ctl = make_controller(s, *ref);
+    const auto ctl = make_controller(s);
     VehicleState at;
     at.position_m = s.reference.position_m;
     ctl->reset(at, 0.0);
-    const ControlOutput good = ctl->update(at, 0.0);
+    const ControlOutput good = step(*ctl, at, *ref, 0.0);
     for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
       VehicleState broken = at;
       broken.euler_rate_radps.y() = bad;
-      const ControlOutput out = ctl->update(broken, 0.001);
+      const ControlOutput out = step(*ctl, broken, *ref, 0.001);
       EXPECT_TRUE(out.input_rejected) << to_string(c);
       EXPECT_TRUE(out.command.allFinite()) << to_string(c);
-      EXPECT_EQ(out.command, good.command) << to_string(c);
+      EXPECT_EQ(out.command.thrust_n, good.command.thrust_n) << to_string(c);
+      EXPECT_EQ(out.command.torque_nm, good.command.torque_nm) << to_string(c);
+      // A broken setpoint (a user's planner) is rejected the same way.
+      Setpoint sp = setpoint_at(*ref, 0.001);
+      sp.acceleration_mps2.z() = bad;
+      const ControlOutput held = ctl->update(at, sp, 0.001);
+      EXPECT_TRUE(held.input_rejected) << to_string(c);
+      EXPECT_EQ(held.command.torque_nm, good.command.torque_nm) << to_string(c);
     }
   }
 }
@@ -89,16 +109,16 @@ TEST(ControllerContract, EveryControllerTracksHoverUnderDisturbancesWithinActuat
 TEST(CascadePid, AttitudeErrorSignAndHoverThrust) {
   const Scenario s = hover_scenario(ControllerType::cascade_pid);
   const auto ref = make_reference(s.reference);
-  CascadePid ctl(s.vehicle, s.cascade, *ref);
+  CascadePid ctl(s.vehicle, s.cascade);
   VehicleState st;
   st.position_m = s.reference.position_m;
   st.euler_rad = Vector3d(0.1, 0, 0);  // rolled right-side-down by 0.1 rad, setpoint level
   ctl.reset(st, 0);
-  const ControlOutput out = ctl.update(st, 0);
-  EXPECT_LT(out.command[1], 0.0);  // restoring roll torque
-  EXPECT_NEAR(out.command[2], 0.0, 1e-9);
+  const ControlOutput out = step(ctl, st, *ref, 0);
+  EXPECT_LT(out.command.torque_nm.x(), 0.0);  // restoring roll torque
+  EXPECT_NEAR(out.command.torque_nm.y(), 0.0, 1e-9);
   // Thrust = F · b3 for a tilted body: the weight projected, m g cos 0.1.
-  EXPECT_NEAR(out.command[0], 0.74 * 9.81 * std::cos(0.1), 1e-9);
+  EXPECT_NEAR(out.command.thrust_n, 0.74 * 9.81 * std::cos(0.1), 1e-9);
 }
 
 // Minimum damping ratio −Re p/|p| over the design model's closed-loop poles, D filter included.
@@ -201,7 +221,7 @@ TEST(GeometricSe3, FeedForwardRatesMatchTheReferenceAttitudeRate) {
   // controller's R_d rate equals the finite difference of its own R_d along time (through euler_ref).
   const Scenario s = with_controller(nominal_plant(load_scenario(kScenarios + "paper_circle.yaml")), ControllerType::geometric_se3);
   const auto ref = make_reference(s.reference);
-  GeometricSe3 ctl(s.vehicle, s.se3, *ref);
+  GeometricSe3 ctl(s.vehicle, s.se3);
   auto state_on_ref = [&](double t) {
     const ReferenceSample r = ref->sample(t);
     VehicleState v;
@@ -210,8 +230,8 @@ TEST(GeometricSe3, FeedForwardRatesMatchTheReferenceAttitudeRate) {
     return v;
   };
   ctl.reset(state_on_ref(5), 5);
-  const ControlOutput a = ctl.update(state_on_ref(5.0), 5.0);
-  const ControlOutput b = ctl.update(state_on_ref(5.001), 5.001);
+  const ControlOutput a = step(ctl, state_on_ref(5.0), *ref, 5.0);
+  const ControlOutput b = step(ctl, state_on_ref(5.001), *ref, 5.001);
   EXPECT_TRUE(a.command.allFinite());
   // On the reference the setpoint moves smoothly: φ_d changes by at most a few µrad per ms.
   EXPECT_LT(std::abs(b.euler_ref.x() - a.euler_ref.x()), 1e-4);
@@ -224,6 +244,95 @@ TEST(ControllerDefaults, FieldControllerBandwidthsAreTheTuningProtocolsResult) {
   EXPECT_NEAR(tune_bandwidth(circle, ControllerType::geometric_se3, 2).chosen_radps,
               GeometricSe3Params{}.attitude_bandwidth_radps, 1e-6)
       << "re-freeze GeometricSe3Params::attitude_bandwidth_radps";
+}
+
+/// Wraps a controller and hands it the estimate with a constant attitude bias: what a miscalibrated
+/// attitude estimator would give.
+class BiasedAttitude final : public Controller {
+ public:
+  BiasedAttitude(std::unique_ptr<Controller> inner, const Vector3d& bias) : inner_(std::move(inner)), bias_(bias) {}
+  void reset(const VehicleState& s, double t) override { inner_->reset(biased(s), t); }
+  PreviewRequest preview_wanted(double t) const override { return inner_->preview_wanted(t); }
+  using Controller::update;
+  ControlOutput update(const VehicleState& s, const Setpoint& sp, const SetpointPreview* p, double t) override {
+    return inner_->update(biased(s), sp, p, t);
+  }
+  double period_s() const override { return inner_->period_s(); }
+  std::string name() const override { return inner_->name(); }
+
+ private:
+  VehicleState biased(VehicleState s) const {
+    s.euler_rad += bias_;
+    return s;
+  }
+  std::unique_ptr<Controller> inner_;
+  Vector3d bias_;
+};
+
+TEST(ControllerContract, BodyTorquesComeFromTheControllersOwnAttitudeEstimateNotTheTruth) {
+  // Every controller flies 3 s of hover with its attitude estimate biased by (0.05, −0.04, 0.3) rad. The
+  // torque the plant receives must be the controller's own body request (limits wide, so none binds),
+  // and that request must be τ_B = W(η̂)⁻ᵀ τ_η with the *estimated* η̂ — the truth's W would give
+  // another torque (the old simulator converted with it: an oracle).
+  const Vector3d bias(0.05, -0.04, 0.3);
+  for (ControllerType c : kAll) {
+    Scenario s = hover_scenario(c);
+    s.duration_s = 3.0;
+    s.plant.actuator.torque_max_nm = Vector3d::Constant(1e3);
+    s.plant.actuator.thrust_max_n = 1e3;
+    const auto ref = make_reference(s.reference);
+    BiasedAttitude ctl(make_controller(s), bias);
+    SimConfig cfg = s.sim_config();
+    const SimResult r = simulate(QuadrotorPlant(s.plant_params()), ctl, *ref, s.disturbances, s.initial_state, cfg);
+    ASSERT_EQ(r.status.code, ExitCode::ok) << to_string(c) << ": " << r.status.reason;
+    double truth_would_differ = 0.0;
+    for (const Sample& x : r.record) {
+      ASSERT_FALSE(x.saturated) << to_string(c);
+      // The plant applies the request exactly (1e-9 N·m: the allocator's round trip through Wᵀ and back).
+      EXPECT_LT((x.applied_body_nm - x.command_body_nm).norm(), 1e-9) << to_string(c) << " at " << x.t;
+      const Vector3d tau_eta = x.command.tail<3>();
+      const Vector3d from_estimate = euler_rate_to_body_rate(x.state.euler_rad + bias).transpose().partialPivLu().solve(tau_eta);
+      const Vector3d from_truth = euler_rate_to_body_rate(x.state.euler_rad).transpose().partialPivLu().solve(tau_eta);
+      EXPECT_LT((x.command_body_nm - from_estimate).norm(), 1e-9) << to_string(c) << " at " << x.t;
+      truth_would_differ = std::max(truth_would_differ, (from_truth - from_estimate).norm());
+    }
+    // The check can fail: with this bias the truth's conversion differs measurably.
+    EXPECT_GT(truth_would_differ, 1e-4) << to_string(c);
+  }
+}
+
+TEST(ControllerContract, SlowLoopsRunOnTheirTimeGridWhateverSamplesAreRejected) {
+  // The MPC (Δt = 0.1 s), the cascade's position loop (100 Hz) and attitude loop run at the first update
+  // of each of their periods. NaN measurements at chosen 1 kHz steps — off the grid, and once exactly on
+  // it (t = 0.3 s) — must not shift the grid: before, each rejected sample delayed every later MPC step
+  // by one period of the inner loop.
+  const std::vector<int> nan_steps = {42, 150, 151, 152, 300, 555, 1234};
+  for (ControllerType c : {ControllerType::underactuated_hinf, ControllerType::fully_actuated_hinf_mpcxyz,
+                           ControllerType::cascade_pid}) {
+    const Scenario s = hover_scenario(c);
+    const auto ref = make_reference(s.reference);
+    const auto ctl = make_controller(s);
+    const double outer = c == ControllerType::cascade_pid ? 1.0 / s.cascade.position_rate_hz : s.outer.dt_s;
+    const int every = static_cast<int>(std::lround(outer / 1e-3));
+    VehicleState at;
+    at.position_m = s.reference.position_m;
+    ctl->reset(at, 0.0);
+    std::vector<int> ran;
+    for (int k = 0; k <= 2000; ++k) {
+      VehicleState meas = at;
+      if (std::find(nan_steps.begin(), nan_steps.end(), k) != nan_steps.end()) meas.position_m.x() = std::nan("");
+      const ControlOutput out = step(*ctl, meas, *ref, k * 1e-3);
+      if (out.outer_updated) ran.push_back(k);
+    }
+    std::vector<int> expected;
+    for (int k = 0; k <= 2000; k += every) {
+      // A period whose first sample was rejected runs at its next good sample, then the grid resumes.
+      int first = k;
+      while (std::find(nan_steps.begin(), nan_steps.end(), first) != nan_steps.end()) ++first;
+      expected.push_back(first);
+    }
+    EXPECT_EQ(ran, expected) << to_string(c);
+  }
 }
 
 TEST(ThrustAttitude, TiltLimitAndDesiredAttitude) {

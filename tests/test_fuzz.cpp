@@ -14,6 +14,7 @@
 #include "io/build.hpp"
 #include "io/compare.hpp"
 #include "io/scenario_loader.hpp"
+#include "sim/sampler.hpp"
 
 namespace quadtrack {
 namespace {
@@ -37,10 +38,11 @@ TEST(Fuzz, ControllersNeverEmitNonFiniteOrOutOfLimitCommands) {
                            ControllerType::cascade_pid, ControllerType::geometric_se3}) {
     const Scenario s = with_controller(load_scenario(kScenarios + "paper_helix.yaml"), c);
     const auto ref = make_reference(s.reference);
-    const auto ctl = make_controller(s, *ref);
+    const auto ctl = make_controller(s);
     const QuadrotorPlant plant(s.plant_params());
     const ActuatorParams& a = s.plant.actuator;
     ctl->reset(s.initial_state, 0.0);
+    const auto preview_buffer = std::make_unique<SetpointPreview>();
     std::uniform_real_distribution<double> coin(0.0, 1.0);
     for (int k = 0; k < 250000; ++k, ++inputs) {
       VehicleState st = s.initial_state;
@@ -60,7 +62,17 @@ TEST(Fuzz, ControllersNeverEmitNonFiniteOrOutOfLimitCommands) {
         v = nasty(g);
       }
       const double t = coin(g) < 0.001 ? nasty(g) : 1e-3 * k;
-      const ControlOutput out = ctl->update(st, t);
+      // The setpoint from the reference, sometimes with a nasty entry (a user's planner can send anything).
+      Setpoint sp = setpoint_at(*ref, std::isfinite(t) ? std::fmod(std::abs(t), 40.0) : 0.0);
+      if (coin(g) < 0.05) {
+        const int field = static_cast<int>(coin(g) * 6) % 6;
+        double& v = field < 3 ? sp.position_m[field] : field == 3 ? sp.acceleration_mps2.z() : field == 4 ? sp.yaw_rad : sp.snap_mps4.x();
+        v = nasty(g);
+      }
+      const PreviewRequest wanted = ctl->preview_wanted(t);
+      SetpointPreview& preview = *preview_buffer;
+      if (wanted.count > 0 && std::isfinite(t)) fill_preview(*ref, std::fmod(std::abs(t), 40.0), wanted, preview);
+      const ControlOutput out = ctl->update(st, sp, wanted.count > 0 && std::isfinite(t) ? &preview : nullptr, t);
       ASSERT_TRUE(out.command.allFinite()) << to_string(c) << " at input " << k;
       const Vector3d eta = st.euler_rad.allFinite() ? Vector3d(st.euler_rad) : Vector3d::Zero();
       const ActuatorCommand u = plant.actuator().command(out.command, eta);

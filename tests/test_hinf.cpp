@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "control/controller.hpp"
 #include "control/underactuated_hinf.hpp"
 #include "model/lagrangian.hpp"
 #include "model/plant.hpp"
@@ -178,7 +179,7 @@ Vector4d settled_error(double omega3) {
     const VehicleState s = QuadrotorPlant::observe(x);
     const InnerOutput o = inner.update(s, r, 1e-3);
     err = o.error;
-    const ActuatorCommand u = plant.actuator().command(o.gamma_a, s.euler_rad);
+    const ActuatorCommand u = plant.actuator().command(body_command_from_generalized(o.gamma_a, s.euler_rad), s.euler_rad);
     auto f = [&](double, const PlantVector& v) { return plant.derivative(v, u, d); };
     x = rk4_step(f, k * 1e-3, x, 1e-3);
   }

@@ -12,6 +12,9 @@
 namespace quadtrack {
 namespace {
 
+/// A body command [U1; τ_B].
+BodyCommand body(double thrust_n, double tx, double ty, double tz) { return {thrust_n, Vector3d(tx, ty, tz)}; }
+
 PlantParams paper_plant(ActuatorParams a = {}) {
   return PlantParams::from_nominal(VehicleParams{}, 1.4, 1.4, Vector3d(1e-4, 8e-5, 6e-5), a);
 }
@@ -72,37 +75,45 @@ TEST(Actuator, WrenchModeClampsToTheExactLimits) {
   a.thrust_max_n = 15.0;
   a.torque_max_nm = Vector3d(0.5, 0.6, 0.7);
   const Actuator act(a, 0.21);
-  const ActuatorCommand big = act.command(GeneralizedForce(40, 3, -3, 3), Vector3d::Zero());
+  const ActuatorCommand big = act.command(body(40, 3, -3, 3), Vector3d::Zero());
   EXPECT_TRUE(big.saturated);
   EXPECT_DOUBLE_EQ(big.thrust_n, 15.0);
-  // At η = 0, W = I so τ_B = τ_η: the clamped values pass through exactly.
+  // At η = 0, W = I so τ_η = τ_B: the clamped values pass through exactly.
   EXPECT_DOUBLE_EQ(big.torque_body_nm.x(), 0.5);
   EXPECT_DOUBLE_EQ(big.torque_body_nm.y(), -0.6);
   EXPECT_DOUBLE_EQ(big.torque_body_nm.z(), 0.7);
-  const ActuatorCommand low = act.command(GeneralizedForce(-2, 0, 0, 0), Vector3d::Zero());
+  const ActuatorCommand low = act.command(body(-2, 0, 0, 0), Vector3d::Zero());
   EXPECT_DOUBLE_EQ(low.thrust_n, 1.0);
-  const ActuatorCommand ok = act.command(GeneralizedForce(7, 0.1, 0.2, 0.3), Vector3d::Zero());
+  const ActuatorCommand ok = act.command(body(7, 0.1, 0.2, 0.3), Vector3d::Zero());
   EXPECT_FALSE(ok.saturated);
 }
 
-TEST(Actuator, BodyTorqueIsInverseTransposeOfWTimesGeneralisedTorque) {
+TEST(Actuator, WrenchLimitsApplyToTheGeneralisedTorquesAtThePlantsTrueAttitude) {
   ActuatorParams a;
   a.torque_max_nm = Vector3d(100, 100, 100);
-  const Actuator act(a, 0.21);
+  const Actuator wide(a, 0.21);
+  a.torque_max_nm = Vector3d(0.3, 0.3, 0.3);
+  const Actuator tight(a, 0.21);
   for (int i = 0; i < 50; ++i) {
     const Vector3d e = test::random_euler();
-    const Vector3d tau_eta = test::random_vector(-1, 1);
-    const ActuatorCommand c = act.command(GeneralizedForce(5, tau_eta.x(), tau_eta.y(), tau_eta.z()), e);
-    // τ_η = Wᵀ τ_B: the power ω·τ_B equals η̇·τ_η for any η̇.
-    EXPECT_LT((euler_rate_to_body_rate(e).transpose() * c.torque_body_nm - tau_eta).norm(), 1e-12);
+    const Matrix3d W = euler_rate_to_body_rate(e);
+    const Vector3d tau_b = test::random_vector(-1, 1);
+    // Inside the limits the body torque passes unchanged (a round trip through τ_η = Wᵀ τ_B; the
+    // tolerance covers the LU solve at |φ|, |θ| < 1.2 rad, where W is well conditioned).
+    const ActuatorCommand c = wide.command(body(5, tau_b.x(), tau_b.y(), tau_b.z()), e);
+    EXPECT_FALSE(c.saturated);
+    EXPECT_LT((c.torque_body_nm - tau_b).norm(), 1e-12);
+    // Beyond them, the generalised torques τ_η = Wᵀ τ_B are what is clamped (the paper's limits).
+    const ActuatorCommand t = tight.command(body(5, tau_b.x(), tau_b.y(), tau_b.z()), e);
+    const Vector3d want = (W.transpose() * tau_b).cwiseMax(-0.3).cwiseMin(0.3);
+    EXPECT_LT((W.transpose() * t.torque_body_nm - want).norm(), 1e-12);
   }
 }
 
 TEST(Actuator, NonFiniteCommandsAreReplacedAndFlagged) {
   const Actuator act(ActuatorParams{}, 0.21);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const ActuatorCommand c = act.command(GeneralizedForce(nan, std::numeric_limits<double>::infinity(), 0, 0),
-                                        Vector3d::Zero());
+  const ActuatorCommand c = act.command(body(nan, std::numeric_limits<double>::infinity(), 0, 0), Vector3d::Zero());
   EXPECT_TRUE(c.saturated);
   EXPECT_TRUE(std::isfinite(c.thrust_n));
   EXPECT_TRUE(c.torque_body_nm.allFinite());
@@ -116,8 +127,8 @@ TEST(Actuator, RotorAllocationRoundTripsAndHasTheRightSigns) {
     a.rotor_thrust_max_n = 100;
     const Actuator act(a, 0.21);
     EXPECT_LT((act.allocation() * act.allocation().inverse() - Eigen::Matrix4d::Identity()).norm(), 1e-12);
-    const GeneralizedForce want(8.0, 0.05, -0.03, 0.02);
-    const ActuatorCommand c = act.command(want, Vector3d::Zero());
+    const Vector4d want(8.0, 0.05, -0.03, 0.02);
+    const ActuatorCommand c = act.command(body(want[0], want[1], want[2], want[3]), Vector3d::Zero());
     EXPECT_FALSE(c.saturated);
     EXPECT_LT((act.wrench_from_rotors(c.rotor_thrust_cmd_n) - want).norm(), 1e-12);
     // Equal thrusts: pure thrust, no torque.
@@ -137,10 +148,10 @@ TEST(Actuator, RotorLimitsClipEachRotorAndFlagSaturation) {
   a.mode = ActuatorMode::rotors;
   a.rotor_thrust_max_n = 3.0;
   const Actuator act(a, 0.21);
-  const ActuatorCommand c = act.command(GeneralizedForce(20.0, 0, 0, 0), Vector3d::Zero());
+  const ActuatorCommand c = act.command(body(20.0, 0, 0, 0), Vector3d::Zero());
   EXPECT_TRUE(c.saturated);
   for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(c.rotor_thrust_cmd_n[i], 3.0);
-  const ActuatorCommand neg = act.command(GeneralizedForce(0.0, 0, 0, 0.5), Vector3d::Zero());
+  const ActuatorCommand neg = act.command(body(0.0, 0, 0, 0.5), Vector3d::Zero());
   EXPECT_TRUE(neg.saturated);
   EXPECT_GE(neg.rotor_thrust_cmd_n.minCoeff(), 0.0);
 }
@@ -200,7 +211,7 @@ TEST(Actuator, RotorMixingGivesUpYawBeforeRollAndPitch) {
   a.rotor_thrust_max_n = 5.0;
   const Actuator act(a, 0.21);
   // A yaw demand far beyond authority (c·ΣT ≈ 0.12 N·m) together with a feasible roll torque.
-  const ActuatorCommand c = act.command(GeneralizedForce(7.26, 0.1, 0.0, 4.0), Vector3d::Zero());
+  const ActuatorCommand c = act.command(body(7.26, 0.1, 0.0, 4.0), Vector3d::Zero());
   EXPECT_TRUE(c.saturated);
   const Vector4d w = act.wrench_from_rotors(c.rotor_thrust_cmd_n);
   EXPECT_NEAR(w[0], 7.26, 1e-12);  // thrust kept

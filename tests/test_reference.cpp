@@ -5,7 +5,8 @@
 #include <numbers>
 
 #include "trajectory/reference.hpp"
-#include "trajectory/virtual_vehicle.hpp"
+#include "control/virtual_vehicle.hpp"
+#include "sim/sampler.hpp"
 
 namespace quadtrack {
 namespace {
@@ -114,11 +115,11 @@ TEST(VirtualVehicle, HoverThrustAndDirectionsFollowEq31) {
   VehicleParams p;
   ReferenceParams o;
   o.type = ReferenceType::hover;
-  const VirtualReference v = virtual_reference(make_reference(o)->sample(0), p);
+  const VirtualReference v = virtual_reference(setpoint_at(*make_reference(o), 0), p);
   EXPECT_DOUBLE_EQ(v.thrust_n, p.mass_kg * p.gravity_mps2);
   EXPECT_EQ(v.u_x, 0.0);
   const ReferenceSample s = make_reference(every_type()[0])->sample(2.0);
-  const VirtualReference h = virtual_reference(s, p);
+  const VirtualReference h = virtual_reference(setpoint_at(*make_reference(every_type()[0]), 2.0), p);
   // Eq. 31: ẍ_d = u_xd U1d / m.
   EXPECT_NEAR(h.u_x * h.thrust_n / p.mass_kg, s.position[2].x(), 1e-15);
   EXPECT_NEAR(h.u_y * h.thrust_n / p.mass_kg, s.position[2].y(), 1e-15);

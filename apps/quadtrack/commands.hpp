@@ -4,11 +4,17 @@
 
 namespace quadtrack {
 
+/// Where the shipped scenarios/ and tools/ are: $QUADTRACK_DATA_DIR, else <dir of the binary>/../share/
+/// quadtrack (the installed layout, which the build tree mirrors with links). Empty if neither exists.
+std::string data_dir();
+/// data_dir()/sub, or "" when there is no data directory.
+std::string data_path(const std::string& sub);
+
 struct ReproduceOptions {
   std::string out_dir = "results";
   std::string docs_dir;  ///< empty: do not write docs
-  std::string scenario_dir = QUADTRACK_SOURCE_DIR "/scenarios";
-  std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
+  std::string scenario_dir = data_path("scenarios");
+  std::string tools_dir = data_path("tools");
   bool no_figures = false;
   int threads = 2;
 };
@@ -31,7 +37,7 @@ struct L2Options {
   std::vector<std::string> sets;
   std::string out_dir = "results/l2gain";
   std::string docs_dir;
-  std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
+  std::string tools_dir = data_path("tools");
   unsigned seed = 1;
   bool no_figures = false;
 };
@@ -44,9 +50,9 @@ struct CompareOptions {
   std::string controllers = "underactuated_hinf,fully_actuated_hinf_mpcxyz,cascade_pid,geometric_se3";
   std::string out_dir = "results/compare";
   std::string docs_dir;
-  std::string scenario_dir = QUADTRACK_SOURCE_DIR "/scenarios";
-  std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
-  std::string tune_on = QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml";
+  std::string scenario_dir = data_path("scenarios");
+  std::string tools_dir = data_path("tools");
+  std::string tune_on = data_path("scenarios/paper_circle.yaml");
   bool no_tune = false;
   bool no_vertices = false;
   bool no_figures = false;
@@ -64,7 +70,7 @@ struct SweepOptions {
   int threads = 2;
   std::string shard = "1/1";
   std::string out_dir = "results/sweep";
-  std::string tools_dir = QUADTRACK_SOURCE_DIR "/tools";
+  std::string tools_dir = data_path("tools");
   bool no_figures = false;
 };
 

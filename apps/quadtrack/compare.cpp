@@ -44,6 +44,9 @@ int cmd_compare(const CompareOptions& o) {
   }
   AtomicDirectory out(o.out_dir, "compare");  // refuses a directory that is not ours before any run
   // The baseline's frozen altitude weights come from its shipped scenario (the tune-baseline result).
+  if (o.scenario_dir.empty())
+    throw std::invalid_argument("cannot find the shipped scenarios (looked in $QUADTRACK_DATA_DIR and <bin>/../share/quadtrack); "
+                                "set QUADTRACK_DATA_DIR");
   const Scenario baseline = load_scenario(o.scenario_dir + "/paper_circle_baseline.yaml");
 
   std::vector<BandwidthTuning> tunings;

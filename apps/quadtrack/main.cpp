@@ -5,6 +5,7 @@
 //             2 invalid input (scenario, option, override), 1 internal failure.
 #include <CLI/CLI.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -18,6 +19,30 @@
 #include "io/scenario_loader.hpp"
 
 namespace qt = quadtrack;
+
+namespace quadtrack {
+
+std::string data_dir() {
+  static const std::string dir = [] {
+    namespace fs = std::filesystem;
+    if (const char* env = std::getenv("QUADTRACK_DATA_DIR"); env && *env) return std::string(env);
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+      const fs::path share = exe.parent_path().parent_path() / "share" / "quadtrack";
+      if (fs::is_directory(share / "scenarios", ec)) return share.string();
+    }
+    return std::string();
+  }();
+  return dir;
+}
+
+std::string data_path(const std::string& sub) {
+  const std::string d = data_dir();
+  return d.empty() ? std::string() : d + "/" + sub;
+}
+
+}  // namespace quadtrack
 
 namespace {
 
@@ -62,9 +87,7 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
 int cmd_validate(const std::string& file, const std::vector<std::string>& sets) {
   const qt::Scenario s = qt::load_scenario(file, sets);
   // Build everything a run builds (DARE, gains, reference) so that validate catches what run would.
-  const auto reference = qt::make_reference(s.reference);
-  const auto controller = qt::make_controller(s, *reference);
-  (void)controller;
+  // The loader has built the controller and the reference once already (DARE, gains, spline).
   std::cout << file << ": ok (" << s.name << ", " << qt::to_string(s.reference.type) << ", "
             << s.duration_s << " s)\n";
   return 0;

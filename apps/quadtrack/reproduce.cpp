@@ -46,6 +46,9 @@ std::string vertex_label(double m, const Vector3d& j) {
 
 int cmd_reproduce(const ReproduceOptions& o) {
   const auto start = std::chrono::steady_clock::now();
+  if (o.scenario_dir.empty())
+    throw std::invalid_argument("cannot find the shipped scenarios (looked in $QUADTRACK_DATA_DIR and <bin>/../share/quadtrack); "
+                                "pass --scenarios DIR or set QUADTRACK_DATA_DIR");
   const fs::path scen(o.scenario_dir);
   const Scenario helix = load_scenario((scen / "paper_helix.yaml").string());
   const Scenario helix0 = load_scenario((scen / "paper_helix_no_integral.yaml").string());

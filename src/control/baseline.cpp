@@ -5,7 +5,7 @@
 #include "control/cascade.hpp"
 #include "math/rotations.hpp"
 #include "model/lagrangian.hpp"
-#include "trajectory/virtual_vehicle.hpp"
+#include "control/virtual_vehicle.hpp"
 
 namespace quadtrack {
 
@@ -71,17 +71,15 @@ XyzMpc::XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZW
     : nominal_(nominal), params_(params), mpc_(make_xyz_problem(nominal, params, z)),
       B_(Eigen::Matrix<double, 9, 3>::Zero()) {}
 
-XyzMpc::Output XyzMpc::update(const VehicleState& s, double t, const Reference& reference) {
-  const ReferenceSample r = reference.sample(t);
-  error_ << s.position_m.x() - r.position[0].x(), s.velocity_mps.x() - r.position[1].x(), integral_.x(),
-      s.position_m.y() - r.position[0].y(), s.velocity_mps.y() - r.position[1].y(), integral_.y(),
-      s.position_m.z() - r.position[0].z(), s.velocity_mps.z() - r.position[1].z(), integral_.z();
+XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview) {
+  error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
+      s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y(),
+      s.position_m.z() - r.position_m.z(), s.velocity_mps.z() - r.velocity_mps.z(), integral_.z();
   const double gain = params_.dt_s / nominal_.mass_kg;
   const double tilt_cos = std::cos(s.euler_rad.x()) * std::cos(s.euler_rad.y());
   const VirtualReference vr = virtual_reference(r, nominal_);
   for (int j = 0; j < params_.horizon_N2; ++j) {
-    const double thrust = j == 0 ? vr.thrust_n
-                                 : virtual_reference(reference.sample(t + j * params_.dt_s), nominal_).thrust_n;
+    const double thrust = j == 0 ? vr.thrust_n : previewed_thrust(r, preview, j, params_.dt_s, nominal_);
     B_(1, 0) = gain * thrust;
     B_(4, 1) = gain * thrust;
     B_(7, 2) = gain * tilt_cos;
@@ -98,15 +96,19 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, double t, const Reference& 
 }
 
 FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner,
-                                                 const OuterParams& outer, const ZWeights& z,
-                                                 const Reference& reference)
-    : nominal_(nominal), reference_(reference), inner_period_s_(1.0 / inner.rate_hz),
-      outer_every_(whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s")),
+                                                 const OuterParams& outer, const ZWeights& z)
+    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_period_s_(outer.dt_s),
       attitude_(nominal, inner), outer_(nominal, outer, z),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {}
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
+  whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
+}
+
+PreviewRequest FullyActuatedHinfMpcXyz::preview_wanted(double t) const {
+  return period_index(t, outer_period_s_) != last_outer_period_ ? outer_.preview_request() : PreviewRequest{};
+}
 
 void FullyActuatedHinfMpcXyz::reset(const VehicleState& s, double) {
-  step_ = 0;
+  last_outer_period_ = -1;
   attitude_.reset();
   outer_.reset();
   attitude_target_ = s.euler_rad.head<2>();
@@ -116,26 +118,29 @@ void FullyActuatedHinfMpcXyz::reset(const VehicleState& s, double) {
   hold_.reset(thrust_held_n_);
 }
 
-ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
-  if (step_ % outer_every_ == 0) {
-    const XyzMpc::Output o = outer_.update(s, t, reference_);
+ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpoint& r,
+                                              const SetpointPreview* preview, double t) {
+  if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
+  ControlOutput out;
+  const long k = period_index(t, outer_period_s_);
+  if (k != last_outer_period_) {
+    const XyzMpc::Output o = outer_.update(s, r, preview);
     attitude_target_ << o.xy.attitude.roll_rad, o.xy.attitude.pitch_rad;
     tilt_clamped_ = o.xy.attitude.clamped;
     thrust_held_n_ = o.thrust_n;
+    last_outer_period_ = k;
+    out.outer_updated = true;
   }
-  ++step_;
-  const ReferenceSample r = reference_.sample(t);
-  const Vector3d eta_d(prefilter_.value().x(), prefilter_.value().y(), r.yaw[0]);
-  const Vector3d eta_d_dot(prefilter_.rate().x(), prefilter_.rate().y(), r.yaw[1]);
+  const Vector3d eta_d(prefilter_.value().x(), prefilter_.value().y(), r.yaw_rad);
+  const Vector3d eta_d_dot(prefilter_.rate().x(), prefilter_.rate().y(), r.yaw_rate_radps);
   const Eigen::Vector2d acc = prefilter_.acceleration(attitude_target_);
-  const Vector3d eta_d_ddot(acc.x(), acc.y(), r.yaw[2]);
+  const Vector3d eta_d_ddot(acc.x(), acc.y(), r.yaw_acceleration_radps2);
   const Vector3d tau = attitude_.update(s, eta_d, eta_d_dot, eta_d_ddot, inner_period_s_);
   prefilter_.step(attitude_target_);
 
-  ControlOutput out;
-  out.command << thrust_held_n_, tau;
-  out.position_ref = r.position[0];
+  out.generalized << thrust_held_n_, tau;
+  out.command = body_command_from_generalized(out.generalized, s.euler_rad);
+  out.position_ref = r.position_m;
   out.euler_ref = eta_d;
   out.tilt_clamped = tilt_clamped_;
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged

@@ -17,7 +17,6 @@
 #include "control/prefilter.hpp"
 #include "control/underactuated_hinf.hpp"
 #include "control/xy_mpc.hpp"
-#include "trajectory/reference.hpp"
 
 namespace quadtrack {
 
@@ -52,7 +51,10 @@ class XyzMpc {
     OuterOutput xy;          ///< u^c and the attitude setpoint, as in XyMpc
     double thrust_n = 0.0;   ///< U1 = U1d(k) + Ũ1(k|k)
   };
-  Output update(const VehicleState& s, double t_s, const Reference& reference);
+  /// One step from the estimate and the setpoint; U1d over the horizon from the preview (setpoints at
+  /// t + jΔt), or the setpoint's Taylor series without one.
+  Output update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview);
+  PreviewRequest preview_request() const { return {params_.horizon_N2, params_.dt_s}; }
   void reset() { integral_.setZero(); }
 
   /// The underlying problem's matrices (for tests).
@@ -74,19 +76,20 @@ Eigen::MatrixXd xyz_error_model_B(double dt_s, double thrust_n, double tilt_cos,
 class FullyActuatedHinfMpcXyz final : public Controller {
  public:
   FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
-                          const ZWeights& z, const Reference& reference);
+                          const ZWeights& z);
 
   void reset(const VehicleState& s, double t_s) override;
-  ControlOutput update(const VehicleState& s, double t_s) override;
+  PreviewRequest preview_wanted(double t_s) const override;
+  using Controller::update;
+  ControlOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
+                       double t_s) override;
   double period_s() const override { return inner_period_s_; }
   std::string name() const override { return "fully_actuated_hinf_mpcxyz"; }
 
  private:
   VehicleParams nominal_;
-  const Reference& reference_;
-  double inner_period_s_;
-  int outer_every_;
-  long step_ = 0;
+  double inner_period_s_, outer_period_s_;
+  long last_outer_period_ = -1;  ///< period index of the last MPC step (scheduled by time, as the cascade)
   FullyActuatedHinf attitude_;
   XyzMpc outer_;
   SecondOrderPrefilter prefilter_;

@@ -18,14 +18,19 @@ int whole_ratio(double outer, double inner, const char* what) {
 }
 
 UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal, const InnerParams& inner,
-                                                   const OuterParams& outer, const Reference& reference)
-    : nominal_(nominal), reference_(reference), inner_period_s_(1.0 / inner.rate_hz),
-      outer_every_(whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s")),
+                                                   const OuterParams& outer)
+    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_period_s_(outer.dt_s),
       inner_(nominal, inner), outer_(nominal, outer),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {}
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
+  whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
+}
+
+PreviewRequest UnderactuatedHinfCascade::preview_wanted(double t) const {
+  return period_index(t, outer_period_s_) != last_outer_period_ ? outer_.preview_request() : PreviewRequest{};
+}
 
 void UnderactuatedHinfCascade::reset(const VehicleState& s, double) {
-  step_ = 0;
+  last_outer_period_ = -1;
   inner_.reset();
   outer_.reset();
   attitude_target_ = s.euler_rad.head<2>();
@@ -34,26 +39,29 @@ void UnderactuatedHinfCascade::reset(const VehicleState& s, double) {
   hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
 }
 
-ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
-  if (step_ % outer_every_ == 0) {
-    const OuterOutput o = outer_.update(s, t, reference_);
+ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setpoint& r,
+                                               const SetpointPreview* preview, double t) {
+  if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
+  ControlOutput out;
+  const long k = period_index(t, outer_period_s_);
+  if (k != last_outer_period_) {
+    const OuterOutput o = outer_.update(s, r, preview);
     attitude_target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
     tilt_clamped_ = o.attitude.clamped;
+    last_outer_period_ = k;
+    out.outer_updated = true;
   }
-  ++step_;
 
-  const ReferenceSample r = reference_.sample(t);
   ActiveReference ar;
-  ar.q << r.position[0].z(), prefilter_.value(), r.yaw[0];
-  ar.q_dot << r.position[1].z(), prefilter_.rate(), r.yaw[1];
-  ar.q_ddot << r.position[2].z(), prefilter_.acceleration(attitude_target_), r.yaw[2];
+  ar.q << r.position_m.z(), prefilter_.value(), r.yaw_rad;
+  ar.q_dot << r.velocity_mps.z(), prefilter_.rate(), r.yaw_rate_radps;
+  ar.q_ddot << r.acceleration_mps2.z(), prefilter_.acceleration(attitude_target_), r.yaw_acceleration_radps2;
   const InnerOutput in = inner_.update(s, ar, inner_period_s_);
   prefilter_.step(attitude_target_);
 
-  ControlOutput out;
-  out.command = in.gamma_a;
-  out.position_ref = r.position[0];
+  out.generalized = in.gamma_a;
+  out.command = body_command_from_generalized(in.gamma_a, s.euler_rad);  // the estimate's W, not the truth's
+  out.position_ref = r.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.tilt_clamped = tilt_clamped_;
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged

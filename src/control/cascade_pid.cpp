@@ -71,8 +71,8 @@ namespace {
 double lowpass_alpha(double tau_s, double h_s) { return tau_s > 0 ? -std::expm1(-h_s / tau_s) : 1.0; }
 }  // namespace
 
-CascadePid::CascadePid(const VehicleParams& nominal, const CascadePidParams& params, const Reference& reference)
-    : nominal_(nominal), p_(params), reference_(reference),
+CascadePid::CascadePid(const VehicleParams& nominal, const CascadePidParams& params)
+    : nominal_(nominal), p_(params),
       pos_every_(whole_ratio(1.0 / params.position_rate_hz, 1.0 / params.rate_hz, "controller.cascade.position_rate_hz")),
       att_every_(whole_ratio(1.0 / params.attitude_rate_hz, 1.0 / params.rate_hz, "controller.cascade.attitude_rate_hz")) {
   params.validate();
@@ -90,7 +90,7 @@ CascadePid::CascadePid(const VehicleParams& nominal, const CascadePidParams& par
 
 void CascadePid::reset(const VehicleState& s, double) {
   const BodyFrame body(s);
-  step_ = 0;
+  last_pos_period_ = last_att_period_ = -1;
   vel_integral_.setZero();
   rate_integral_.setZero();
   last_velocity_ = s.velocity_mps;
@@ -104,37 +104,39 @@ void CascadePid::reset(const VehicleState& s, double) {
   hold_.reset(force_.z());
 }
 
-ControlOutput CascadePid::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
+ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const SetpointPreview*, double t) {
+  if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   const double dt = 1.0 / p_.rate_hz;
-  const ReferenceSample r = reference_.sample(t);
   const BodyFrame body(s);
   const Matrix3d& R = body.R;
   const Vector3d& omega = body.omega;
+  ControlOutput out;
 
-  if (step_ % pos_every_ == 0) {
+  if (const long k = period_index(t, 1.0 / p_.position_rate_hz); k != last_pos_period_) {
+    last_pos_period_ = k;
+    out.outer_updated = true;
     const double h = dt * pos_every_;
     accel_est_ += vel_alpha_ * ((s.velocity_mps - last_velocity_) / h - accel_est_);
     last_velocity_ = s.velocity_mps;
-    const Vector3d v_sp = r.position[1] + g_.position * (r.position[0] - s.position_m);
+    const Vector3d v_sp = r.velocity_mps + g_.position * (r.position_m - s.position_m);
     const Vector3d e_v = v_sp - s.velocity_mps;
     if (!limited_) {
       vel_integral_ += h * e_v;
       vel_integral_ = vel_integral_.cwiseMax(-vel_integral_cap_).cwiseMin(vel_integral_cap_);
     }
-    const Vector3d a_sp = r.position[2] + kp_vel_.cwiseProduct(e_v) + ki_vel_.cwiseProduct(vel_integral_) +
-                          kd_vel_.cwiseProduct(r.position[2] - accel_est_);
+    const Vector3d a_sp = r.acceleration_mps2 + kp_vel_.cwiseProduct(e_v) + ki_vel_.cwiseProduct(vel_integral_) +
+                          kd_vel_.cwiseProduct(r.acceleration_mps2 - accel_est_);
     force_ = nominal_.mass_kg * (a_sp + Vector3d(0, 0, nominal_.gravity_mps2));
     limited_ = limit_tilt(force_, p_.max_tilt_rad, 0.1 * nominal_.mass_kg * nominal_.gravity_mps2);
-    R_d_ = attitude_from_thrust(force_, r.yaw[0]);
+    R_d_ = attitude_from_thrust(force_, r.yaw_rad);
   }
-  if (step_ % att_every_ == 0) {
+  if (const long k = period_index(t, 1.0 / p_.attitude_rate_hz); k != last_att_period_) {
+    last_att_period_ = k;
     const Eigen::Quaterniond q(R), qd(R_d_);
     const Eigen::Quaterniond qe = q.conjugate() * qd;
     const double sgn = qe.w() >= 0 ? 1.0 : -1.0;
-    rate_sp_ = 2.0 * g_.attitude * sgn * qe.vec() + R.transpose() * Vector3d(0, 0, r.yaw[1]);
+    rate_sp_ = 2.0 * g_.attitude * sgn * qe.vec() + R.transpose() * Vector3d(0, 0, r.yaw_rate_radps);
   }
-  ++step_;
   omega_dot_est_ += rate_alpha_ * ((omega - last_omega_) / dt - omega_dot_est_);
   last_omega_ = omega;
   const Vector3d e_w = rate_sp_ - omega;
@@ -143,11 +145,11 @@ ControlOutput CascadePid::update(const VehicleState& s, double t) {
   const Vector3d tau_b = J_ * (g_.rate.kp * e_w + g_.rate.ki * rate_integral_ - g_.rate.kd * omega_dot_est_) +
                          omega.cross(J_ * omega);
 
-  ControlOutput out;
-  out.command[0] = std::max(0.0, force_.dot(R.col(2)));
-  out.command.tail<3>() = body.W.transpose() * tau_b;
-  out.position_ref = r.position[0];
-  out.euler_ref << roll_pitch_of(R_d_), r.yaw[0];  // the attitude setpoint as Euler angles, for logs and metrics
+  out.command.thrust_n = std::max(0.0, force_.dot(R.col(2)));
+  out.command.torque_nm = tau_b;
+  out.generalized << out.command.thrust_n, body.W.transpose() * tau_b;  // τ_η = Wᵀ τ_B with the estimate's W
+  out.position_ref = r.position_m;
+  out.euler_ref << roll_pitch_of(R_d_), r.yaw_rad;  // the attitude setpoint as Euler angles, for logs and metrics
   out.tilt_clamped = limited_;
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }

@@ -24,7 +24,6 @@
 #include <vector>
 
 #include "control/controller.hpp"
-#include "trajectory/reference.hpp"
 
 namespace quadtrack {
 
@@ -77,9 +76,11 @@ CascadePidGains cascade_pid_gains(const CascadePidParams& p);
 
 class CascadePid final : public Controller {
  public:
-  CascadePid(const VehicleParams& nominal, const CascadePidParams& params, const Reference& reference);
+  CascadePid(const VehicleParams& nominal, const CascadePidParams& params);
   void reset(const VehicleState& s, double t_s) override;
-  ControlOutput update(const VehicleState& s, double t_s) override;
+  using Controller::update;
+  ControlOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
+                       double t_s) override;
   double period_s() const override { return 1.0 / p_.rate_hz; }
   std::string name() const override { return "cascade_pid"; }
   const CascadePidGains& gains() const { return g_; }
@@ -87,15 +88,14 @@ class CascadePid final : public Controller {
  private:
   VehicleParams nominal_;
   CascadePidParams p_;
-  const Reference& reference_;
-  int pos_every_, att_every_;
+  int pos_every_, att_every_;  ///< rate-loop periods per position / attitude period (their nominal steps)
+  long last_pos_period_ = -1, last_att_period_ = -1;  ///< the loops are scheduled by time
   CascadePidGains g_;
   Matrix3d J_;                                    // the nominal inertia, diagonal
   Vector3d kp_vel_, ki_vel_, kd_vel_;             // per axis: [xy, xy, z]
   Vector3d vel_integral_cap_;                     // |∫e_v| per axis: the acceleration limit over K_i
   double rate_integral_cap_;                      // |∫e_ω|: the angular-acceleration limit over K_i
   double vel_alpha_, rate_alpha_;  ///< D-filter coefficients per loop sample
-  long step_ = 0;
   Vector3d vel_integral_ = Vector3d::Zero(), rate_integral_ = Vector3d::Zero();
   Vector3d last_velocity_ = Vector3d::Zero(), accel_est_ = Vector3d::Zero();
   Vector3d last_omega_ = Vector3d::Zero(), omega_dot_est_ = Vector3d::Zero();

@@ -1,21 +1,36 @@
 #pragma once
 // The interface every closed-loop controller implements, so the simulator, the CLI and the contract
-// tests treat them alike. A controller is called at its own rate by the simulator; it owns its runtime
-// state and never throws from `update`: a non-finite measurement, or a result that is not finite, is
-// rejected (flagged) and the last good command is held — the output is always finite.
+// tests treat them alike:
+//
+//   estimate (what the sensors give) + Setpoint (+ preview) ──update──▶ BodyCommand {thrust, τ_B}
+//
+// A controller is called at its own rate; it owns its runtime state, schedules its slower loops by time
+// (never by counting calls, so a rejected sample does not shift them), converts its law's coordinates to
+// body torques with its *own* attitude estimate (only the plant side may use the true state), and never
+// throws from `update`: a non-finite measurement or setpoint, or a result that is not finite, is rejected
+// (flagged) and the last good command is held — the output is always finite.
+#include <cmath>
 #include <string>
 
+#include "control/setpoint.hpp"
 #include "model/vehicle.hpp"
 
 namespace quadtrack {
 
 struct ControlOutput {
-  GeneralizedForce command = GeneralizedForce::Zero();  ///< Γ_a = [U1 τ_φ τ_θ τ_ψ] requested
-  Vector3d position_ref = Vector3d::Zero();             ///< ξ_d at this time
-  Vector3d euler_ref = Vector3d::Zero();                ///< [φ_d θ_d ψ_d] given to the attitude loop
-  bool tilt_clamped = false;                            ///< the outer loop hit its tilt limit
+  BodyCommand command;  ///< the request to the allocator
+  /// The same request as [U1 τ_η], the generalised torques τ_η = W(η̂)ᵀ τ_B of the paper's model with the
+  /// controller's own attitude estimate η̂ (the U1_cmd, tau_*_cmd log columns).
+  GeneralizedForce generalized = GeneralizedForce::Zero();
+  Vector3d position_ref = Vector3d::Zero();  ///< ξ_d at this time
+  Vector3d euler_ref = Vector3d::Zero();     ///< [φ_d θ_d ψ_d] given to the attitude loop
+  bool tilt_clamped = false;                 ///< the outer loop hit its tilt limit
   bool input_rejected = false;  ///< non-finite measurement (or a non-finite result): the last command held
+  bool outer_updated = false;   ///< the slower outer loop (MPC, position loop) ran at this update
 };
+
+/// The body command of generalised forces [U1 τ_η] at the estimated attitude: τ_B = W(η̂)⁻ᵀ τ_η.
+BodyCommand body_command_from_generalized(const GeneralizedForce& gamma, const Vector3d& euler_estimate_rad);
 
 /// True when every entry of the measured state is finite (the controllers' input check).
 inline bool is_finite(const VehicleState& s) {
@@ -23,22 +38,35 @@ inline bool is_finite(const VehicleState& s) {
          s.euler_rate_radps.allFinite();
 }
 
+/// True when every entry of a setpoint is finite.
+inline bool is_finite(const Setpoint& p) {
+  return p.position_m.allFinite() && p.velocity_mps.allFinite() && p.acceleration_mps2.allFinite() &&
+         p.jerk_mps3.allFinite() && p.snap_mps4.allFinite() && std::isfinite(p.yaw_rad) &&
+         std::isfinite(p.yaw_rate_radps) && std::isfinite(p.yaw_acceleration_radps2);
+}
+
+/// The index of the period of length `period_s` that contains t (t = k·period lands in period k even
+/// when k·period is not exactly representable): the clock of every time-scheduled loop.
+inline long period_index(double t_s, double period_s) { return static_cast<long>(std::floor(t_s / period_s + 1e-9)); }
+
 /// The last good command of a controller, so that it never emits a non-finite one.
 class CommandHold {
  public:
   void reset(double hover_thrust_n) {
     last_ = ControlOutput{};
-    last_.command[0] = hover_thrust_n;
+    last_.command.thrust_n = hover_thrust_n;
+    last_.generalized[0] = hover_thrust_n;
   }
   /// The held command, flagged (for a rejected input).
   ControlOutput rejected() const {
     ControlOutput held = last_;
     held.input_rejected = true;
+    held.outer_updated = false;
     return held;
   }
   /// A finite output passes (and is remembered); a non-finite one is replaced by the held one, flagged.
   ControlOutput pass(const ControlOutput& out) {
-    if (!out.command.allFinite()) return rejected();
+    if (!out.command.allFinite() || !out.generalized.allFinite()) return rejected();
     last_ = out;
     return out;
   }
@@ -50,10 +78,17 @@ class CommandHold {
 class Controller {
  public:
   virtual ~Controller() = default;
-  /// Clears integrators and filters; `s` is the state at `t_s` (initialises setpoint filters).
-  virtual void reset(const VehicleState& s, double t_s) = 0;
-  /// One step at the controller's rate.
-  virtual ControlOutput update(const VehicleState& s, double t_s) = 0;
+  /// Clears integrators and filters; `estimate` is the state at `t_s` (initialises setpoint filters).
+  virtual void reset(const VehicleState& estimate, double t_s) = 0;
+  /// The preview the next update at `t_s` wants (the MPC's horizon at its own steps; none otherwise).
+  virtual PreviewRequest preview_wanted(double /*t_s*/) const { return {}; }
+  /// One step at the controller's rate. `preview` (may be null) holds the setpoints at t + k·dt asked
+  /// for by preview_wanted(t); without it a predicting controller extrapolates `setpoint`.
+  virtual ControlOutput update(const VehicleState& estimate, const Setpoint& setpoint,
+                               const SetpointPreview* preview, double t_s) = 0;
+  ControlOutput update(const VehicleState& estimate, const Setpoint& setpoint, double t_s) {
+    return update(estimate, setpoint, nullptr, t_s);
+  }
   /// Period at which `update` must be called [s].
   virtual double period_s() const = 0;
   virtual std::string name() const = 0;

@@ -26,8 +26,8 @@ GeometricSe3Gains geometric_se3_gains(const VehicleParams& nominal, const Geomet
   return {m * wp * wp, 2.0 * m * wp, p.integral ? m * wp * wp * wp / 4.0 : 0.0, wa * wa, 2.0 * wa};
 }
 
-GeometricSe3::GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params, const Reference& reference)
-    : nominal_(nominal), p_(params), reference_(reference), J_(nominal.inertia_kgm2.asDiagonal()) {
+GeometricSe3::GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params)
+    : nominal_(nominal), p_(params), J_(nominal.inertia_kgm2.asDiagonal()) {
   params.validate();
   const GeometricSe3Gains g = geometric_se3_gains(nominal, params);
   kx_ = g.kx;
@@ -42,29 +42,28 @@ void GeometricSe3::reset(const VehicleState&, double) {
   hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
 }
 
-ControlOutput GeometricSe3::update(const VehicleState& s, double t) {
-  if (!is_finite(s) || !std::isfinite(t)) return hold_.rejected();
+ControlOutput GeometricSe3::update(const VehicleState& s, const Setpoint& r, const SetpointPreview*, double t) {
+  if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   const double dt = 1.0 / p_.rate_hz, m = nominal_.mass_kg;
   const Vector3d g_e3(0, 0, nominal_.gravity_mps2);
-  const ReferenceSample r = reference_.sample(t);
   const BodyFrame body(s);
   const Matrix3d& R = body.R;
   const Vector3d& omega = body.omega;
 
-  const Vector3d e_x = s.position_m - r.position[0], e_v = s.velocity_mps - r.position[1];
-  const Vector3d F = -kx_ * e_x - kv_ * e_v - ki_ * integral_ + m * (g_e3 + r.position[2]);
+  const Vector3d e_x = s.position_m - r.position_m, e_v = s.velocity_mps - r.velocity_mps;
+  const Vector3d F = -kx_ * e_x - kv_ * e_v - ki_ * integral_ + m * (g_e3 + r.acceleration_mps2);
   if (ki_ > 0) {
     integral_ += dt * e_x;
     const double lim = p_.integral_limit_n / ki_;
     integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
   }
-  const Matrix3d Rd = attitude_from_thrust(F, r.yaw[0]);
+  const Matrix3d Rd = attitude_from_thrust(F, r.yaw_rad);
 
   // Feed-forward Ω_d, Ω̇_d: R_d along F(t ± ε) ≈ F ± ε Ḟ + ½ ε² F̈ with Ḟ = m ξ⃛_d, F̈ = m ξ⁗_d.
   const double eps = 1e-3;
   auto Rd_at = [&](double e) {
-    const Vector3d Fe = F + e * m * r.position[3] + 0.5 * e * e * m * r.position[4];
-    return attitude_from_thrust(Fe, r.yaw[0] + e * r.yaw[1] + 0.5 * e * e * r.yaw[2]);
+    const Vector3d Fe = F + e * m * r.jerk_mps3 + 0.5 * e * e * m * r.snap_mps4;
+    return attitude_from_thrust(Fe, r.yaw_rad + e * r.yaw_rate_radps + 0.5 * e * e * r.yaw_acceleration_radps2);
   };
   const Matrix3d Rp = Rd_at(eps), Rm = Rd_at(-eps);
   const Vector3d Wd = vee(Rd.transpose() * (Rp - Rm) / (2 * eps));
@@ -79,10 +78,12 @@ ControlOutput GeometricSe3::update(const VehicleState& s, double t) {
                          J_ * (skew(omega) * RtRd * Wd - RtRd * Wd_dot);
 
   ControlOutput out;
-  out.command[0] = std::max(0.0, F.dot(R.col(2)));
-  out.command.tail<3>() = body.W.transpose() * tau_b;
-  out.position_ref = r.position[0];
-  out.euler_ref << roll_pitch_of(Rd), r.yaw[0];
+  out.outer_updated = true;  // one loop: the position law runs at every update
+  out.command.thrust_n = std::max(0.0, F.dot(R.col(2)));
+  out.command.torque_nm = tau_b;
+  out.generalized << out.command.thrust_n, body.W.transpose() * tau_b;  // τ_η = Wᵀ τ_B with the estimate's W
+  out.position_ref = r.position_m;
+  out.euler_ref << roll_pitch_of(Rd), r.yaw_rad;
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 

@@ -16,7 +16,6 @@
 #include <cmath>
 
 #include "control/controller.hpp"
-#include "trajectory/reference.hpp"
 
 namespace quadtrack {
 
@@ -41,16 +40,17 @@ GeometricSe3Gains geometric_se3_gains(const VehicleParams& nominal, const Geomet
 
 class GeometricSe3 final : public Controller {
  public:
-  GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params, const Reference& reference);
+  GeometricSe3(const VehicleParams& nominal, const GeometricSe3Params& params);
   void reset(const VehicleState& s, double t_s) override;
-  ControlOutput update(const VehicleState& s, double t_s) override;
+  using Controller::update;
+  ControlOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
+                       double t_s) override;
   double period_s() const override { return 1.0 / p_.rate_hz; }
   std::string name() const override { return "geometric_se3"; }
 
  private:
   VehicleParams nominal_;
   GeometricSe3Params p_;
-  const Reference& reference_;
   Matrix3d J_;                     // the nominal inertia, diagonal
   double kx_, kv_, ki_, kR_, kW_;  // geometric_se3_gains
   Vector3d integral_ = Vector3d::Zero();

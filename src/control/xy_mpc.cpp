@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "math/dare.hpp"
-#include "trajectory/virtual_vehicle.hpp"
+#include "control/virtual_vehicle.hpp"
 
 namespace quadtrack {
 
@@ -103,15 +103,19 @@ XyMpc::XyMpc(const VehicleParams& nominal, const OuterParams& params)
     : nominal_(nominal), params_(params), terminal_(make_problem(nominal, params).P),
       mpc_(make_problem(nominal, params)), B_(Eigen::Matrix<double, 6, 2>::Zero()) {}
 
-OuterOutput XyMpc::update(const VehicleState& s, double t, const Reference& reference) {
-  const ReferenceSample r = reference.sample(t);
-  error_ << s.position_m.x() - r.position[0].x(), s.velocity_mps.x() - r.position[1].x(), integral_.x(),
-      s.position_m.y() - r.position[0].y(), s.velocity_mps.y() - r.position[1].y(), integral_.y();
+double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,
+                        const VehicleParams& nominal) {
+  if (preview && j < preview->count) return virtual_reference(preview->at[static_cast<std::size_t>(j)], nominal).thrust_n;
+  return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;
+}
+
+OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview) {
+  error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
+      s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y();
   const double gain = params_.dt_s / nominal_.mass_kg;
   const VirtualReference vr = virtual_reference(r, nominal_);
   for (int j = 0; j < params_.horizon_N2; ++j) {
-    const double thrust =
-        j == 0 ? vr.thrust_n : virtual_reference(reference.sample(t + j * params_.dt_s), nominal_).thrust_n;
+    const double thrust = j == 0 ? vr.thrust_n : previewed_thrust(r, preview, j, params_.dt_s, nominal_);
     B_(1, 0) = gain * thrust;
     B_(4, 1) = gain * thrust;
     mpc_.set_input_matrix(j, B_);

@@ -9,7 +9,7 @@
 
 #include "control/mpc.hpp"
 #include "model/vehicle.hpp"
-#include "trajectory/reference.hpp"
+#include "control/setpoint.hpp"
 
 namespace quadtrack {
 
@@ -53,9 +53,12 @@ class XyMpc {
  public:
   XyMpc(const VehicleParams& nominal, const OuterParams& params);
 
-  /// One MPC step at time t [s]: error state from the measurement and the reference, prediction with
-  /// U1d(t + jΔt), eq. 45, eq. 46, eq. 34 inverted. Then advances ∫x̃, ∫ỹ by Δt·(x̃, ỹ).
-  OuterOutput update(const VehicleState& s, double t_s, const Reference& reference);
+  /// One MPC step: error state from the estimate and the setpoint, prediction with U1d(t + jΔt) from
+  /// the preview (setpoints at t + jΔt; without one, the setpoint's Taylor series), eq. 45, eq. 46,
+  /// eq. 34 inverted. Then advances ∫x̃, ∫ỹ by Δt·(x̃, ỹ).
+  OuterOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview);
+  /// What update wants as its preview: N2 setpoints Δt apart.
+  PreviewRequest preview_request() const { return {params_.horizon_N2, params_.dt_s}; }
 
   void reset() { integral_.setZero(); }
   const Eigen::MatrixXd& terminal_weight() const { return terminal_; }
@@ -69,6 +72,10 @@ class XyMpc {
   Eigen::Matrix<double, 6, 1> error_;
   Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
 };
+
+/// U1d at the j-th step of the horizon: from preview->at[j] when given, else the setpoint extrapolated.
+double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,
+                        const VehicleParams& nominal);
 
 /// Terminal weight P for the MPC: `dare` gives P = X − Q with X the DARE solution of (Ā, B̄(hover), Q, R),
 /// so that Q + P = X on the last predicted step (the exact infinite-horizon cost-to-go); `none` gives 0;

@@ -13,14 +13,14 @@
 
 namespace quadtrack {
 
-std::unique_ptr<Controller> make_controller(const Scenario& s, const Reference& reference) {
+std::unique_ptr<Controller> make_controller(const Scenario& s) {
   switch (s.controller) {
     case ControllerType::underactuated_hinf:
-      return std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer, reference);
+      return std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer);
     case ControllerType::fully_actuated_hinf_mpcxyz:
-      return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, s.outer_z, reference);
-    case ControllerType::cascade_pid: return std::make_unique<CascadePid>(s.vehicle, s.cascade, reference);
-    case ControllerType::geometric_se3: return std::make_unique<GeometricSe3>(s.vehicle, s.se3, reference);
+      return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, s.outer_z);
+    case ControllerType::cascade_pid: return std::make_unique<CascadePid>(s.vehicle, s.cascade);
+    case ControllerType::geometric_se3: return std::make_unique<GeometricSe3>(s.vehicle, s.se3);
   }
   return nullptr;
 }
@@ -46,7 +46,7 @@ RunOutput run_scenario(const Scenario& s, Record record, StepSink* log) {
     }
   }
   const auto reference = make_reference(s.reference);
-  const auto controller = make_controller(s, *reference);
+  const auto controller = make_controller(s);
   const QuadrotorPlant plant(out.plant);
   const double t_end = s.metrics_window_end_s > 0 ? s.metrics_window_end_s : 1e300;
   MetricsAccumulator metrics(s.metrics_window_start_s, t_end);

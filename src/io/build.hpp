@@ -9,7 +9,9 @@
 
 namespace quadtrack {
 
-std::unique_ptr<Controller> make_controller(const Scenario& s, const Reference& reference);
+/// The scenario's controller (its type, its nominal model, its parameters). It samples no reference:
+/// the simulator hands it setpoints.
+std::unique_ptr<Controller> make_controller(const Scenario& s);
 
 struct RunOutput {
   Scenario scenario;

@@ -131,7 +131,8 @@ const std::string& trajectory_csv_header() {
   static const std::string h =
       "t,x,y,z,phi,theta,psi,vx,vy,vz,phi_dot,theta_dot,psi_dot,x_ref,y_ref,z_ref,phi_ref,theta_ref,psi_ref,"
       "U1_cmd,tau_phi_cmd,tau_theta_cmd,tau_psi_cmd,U1,tau_phi,tau_theta,tau_psi,"
-      "dist_fx,dist_fy,dist_fz,dist_mx,dist_my,dist_mz,rotor_1,rotor_2,rotor_3,rotor_4,saturated,tilt_clamped";
+      "dist_fx,dist_fy,dist_fz,dist_mx,dist_my,dist_mz,rotor_1,rotor_2,rotor_3,rotor_4,saturated,tilt_clamped,"
+      "tau_body_x_cmd,tau_body_y_cmd,tau_body_z_cmd,tau_body_x,tau_body_y,tau_body_z";
   return h;
 }
 
@@ -158,7 +159,10 @@ void put_row(std::ostream& os, const Sample& s) {
   for (int k = 0; k < 4; ++k) put(s.applied[k]);
   for (int k = 0; k < 6; ++k) put(s.disturbance[k]);
   for (int k = 0; k < 4; ++k) put(s.rotor_thrust_n[k]);
-  os << ',' << int(s.saturated) << ',' << int(s.tilt_clamped) << '\n';
+  os << ',' << int(s.saturated) << ',' << int(s.tilt_clamped);
+  for (int k = 0; k < 3; ++k) put(s.command_body_nm[k]);
+  for (int k = 0; k < 3; ++k) put(s.applied_body_nm[k]);
+  os << '\n';
 }
 
 }  // namespace
@@ -285,7 +289,10 @@ AtomicDirectory::AtomicDirectory(fs::path target, const std::string& command) {
   std::random_device rd;
   char tag[16];
   std::snprintf(tag, sizeof tag, "%08x", static_cast<unsigned>(rd()));
-  staging_ = parent / ("." + target_.filename().string() + ".partial-" + std::to_string(::getpid()) + "-" + tag);
+  std::string name(1, '.');  // built in steps: GCC 12's -Wrestrict misfires on "." + std::string
+  name += target_.filename().string();
+  name += ".partial-" + std::to_string(::getpid()) + "-" + tag;
+  staging_ = parent / name;
   if (!fs::create_directory(staging_, ec) || ec)
     throw OutputError("cannot create " + quoted(staging_) + " beside the output directory: " +
                       (ec ? ec.message() : std::string("it exists")));

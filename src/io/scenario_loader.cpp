@@ -739,8 +739,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
 void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
   std::string key = "controller";
   try {
-    const auto reference = make_reference(s.reference);
-    (void)make_controller(s, *reference);
+    (void)make_reference(s.reference);
+    (void)make_controller(s);
   } catch (const std::exception& e) {
     const std::string what = e.what();
     if (what.find("dare") != std::string::npos) key = "controller.outer";

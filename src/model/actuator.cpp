@@ -54,34 +54,33 @@ Actuator::Actuator(const ActuatorParams& params, double arm_length_m) : params_(
   allocation_inverse_ = allocation_.inverse();
 }
 
-ActuatorCommand Actuator::command(const GeneralizedForce& gamma, const Vector3d& euler) const {
-  return command_given_w(gamma, euler_rate_to_body_rate(euler));
+ActuatorCommand Actuator::command(const BodyCommand& body_cmd, const Vector3d& euler) const {
+  return command_given_w(body_cmd, euler_rate_to_body_rate(euler));
 }
 
-ActuatorCommand Actuator::command_given_w(const GeneralizedForce& gamma, const Matrix3d& w) const {
+ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Matrix3d& w) const {
   ActuatorCommand out;
-  GeneralizedForce g = gamma;
+  Vector4d body;
+  body << body_cmd.thrust_n, body_cmd.torque_nm;
   for (int i = 0; i < 4; ++i) {
-    if (!std::isfinite(g[i])) {
-      g[i] = (i == 0) ? params_.thrust_min_n : 0.0;
+    if (!std::isfinite(body[i])) {
+      body[i] = (i == 0) ? params_.thrust_min_n : 0.0;
       out.saturated = true;
     }
   }
-  // τ_B = W⁻ᵀ τ_η (IMPLEMENTATION_NOTES §1).
   if (params_.mode == ActuatorMode::wrench) {
-    out.thrust_n = std::clamp(g[0], params_.thrust_min_n, params_.thrust_max_n);
-    out.saturated |= out.thrust_n != g[0];
+    // The paper's limits are on τ_η = Wᵀ τ_B (IMPLEMENTATION_NOTES §1), at the plant's true attitude.
+    const Vector3d requested = w.transpose() * body.tail<3>();
+    out.thrust_n = std::clamp(body[0], params_.thrust_min_n, params_.thrust_max_n);
+    out.saturated |= out.thrust_n != body[0];
     Vector3d tau_eta;
     for (int i = 0; i < 3; ++i) {
-      tau_eta[i] = std::clamp(g[i + 1], -params_.torque_max_nm[i], params_.torque_max_nm[i]);
-      out.saturated |= tau_eta[i] != g[i + 1];
+      tau_eta[i] = std::clamp(requested[i], -params_.torque_max_nm[i], params_.torque_max_nm[i]);
+      out.saturated |= tau_eta[i] != requested[i];
     }
     out.torque_body_nm = w.transpose().partialPivLu().solve(tau_eta);
     return out;
   }
-  Vector4d body;
-  body[0] = g[0];
-  body.tail<3>() = w.transpose().partialPivLu().solve(g.tail<3>());
   // Priority mixing (thrust > roll/pitch > yaw), as autopilot mixers do: each lower-priority part is
   // scaled by the largest factor in [0, 1] that keeps every rotor inside its limits.
   const double lo = params_.rotor_thrust_min_n, hi = params_.rotor_thrust_max_n;

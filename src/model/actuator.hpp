@@ -1,9 +1,11 @@
 #pragma once
-// The actuator stage between the controllers' generalised forces and the rigid body.
+// The actuator stage (the allocator) between the controllers' body commands {U1, τ_B} and the rigid body.
+// It belongs to the plant, so it may use the plant's true attitude η.
 //
-//  * wrench (the paper's mode): U1 clamped to [thrust_min_n, thrust_max_n], each generalised torque τ_η,i
-//    clamped to ±torque_max_nm[i], then τ_B = W(η)⁻ᵀ·τ_η held until the next control update.
-//  * rotors: τ_B = W⁻ᵀ·τ_η, allocation [U1; τ_B] = A·f to four rotor thrusts f within
+//  * wrench (the paper's mode): the paper's limits are on the generalised torques of its model, so the
+//    request is expressed as τ_η = W(η)ᵀ·τ_B, U1 is clamped to [thrust_min_n, thrust_max_n] and each τ_η,i
+//    to ±torque_max_nm[i], and τ_B = W(η)⁻ᵀ·τ_η is held until the next control update.
+//  * rotors: allocation [U1; τ_B] = A·f to four rotor thrusts f within
 //    [rotor_thrust_min_n, rotor_thrust_max_n] by priority mixing: the thrust is clamped to what four
 //    rotors give, then the roll/pitch torque and then the yaw torque are each scaled by the largest
 //    factor in [0, 1] that keeps every rotor inside its limits (yaw is given up first, as in autopilot
@@ -51,11 +53,11 @@ class Actuator {
  public:
   Actuator(const ActuatorParams& params, double arm_length_m);
 
-  /// Γ_a command (generalised) at attitude η → what is applied. Non-finite entries are replaced by
-  /// the hover-neutral value 0 torque / thrust_min and flagged as saturated.
-  ActuatorCommand command(const GeneralizedForce& gamma_cmd, const Vector3d& euler_rad) const;
-  /// The same with W(η) already computed.
-  ActuatorCommand command_given_w(const GeneralizedForce& gamma_cmd, const Matrix3d& euler_rate_to_body_rate) const;
+  /// Body command [U1; τ_B] at the plant's attitude η → what is applied. Non-finite entries are replaced
+  /// by the hover-neutral value 0 torque / thrust_min and flagged as saturated.
+  ActuatorCommand command(const BodyCommand& body_cmd, const Vector3d& euler_rad) const;
+  /// The same with the plant's W(η) already computed (only wrench mode uses it).
+  ActuatorCommand command_given_w(const BodyCommand& body_cmd, const Matrix3d& euler_rate_to_body_rate) const;
 
   /// [U1; τ_B] produced by rotor thrusts f (rotors mode).
   Vector4d wrench_from_rotors(const Vector4d& rotor_thrust_n) const { return allocation_ * rotor_thrust_n; }

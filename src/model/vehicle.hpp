@@ -1,5 +1,7 @@
 #pragma once
 // Nominal vehicle parameters (the controllers' model) and the signal types shared by every layer.
+#include <cmath>
+
 #include <Eigen/Dense>
 
 namespace quadtrack {
@@ -30,5 +32,13 @@ struct VehicleState {
 /// Generalised forces of the active coordinates, Γ_a = [U1 τ_φ τ_θ τ_ψ] (eq. 10):
 /// U1 [N] along body z, τ_η [N·m] generalised torques conjugate to η (τ_η = Wᵀ·τ_B).
 using GeneralizedForce = Vector4d;
+
+/// What a controller asks of the vehicle, in the body frame: collective thrust U1 [N] along body z and
+/// body torques τ_B [N·m]. A distinct type from GeneralizedForce, so the two cannot be mixed up.
+struct BodyCommand {
+  double thrust_n = 0.0;
+  Vector3d torque_nm = Vector3d::Zero();
+  bool allFinite() const { return std::isfinite(thrust_n) && torque_nm.allFinite(); }
+};
 
 }  // namespace quadtrack

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "control/cascade.hpp"
+#include "sim/sampler.hpp"
 #include "math/rotations.hpp"
 #include "model/wind.hpp"
 
@@ -52,6 +53,8 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
   controller.reset(initial, 0.0);
   ControlOutput out;
   ActuatorCommand act;
+  Setpoint setpoint;
+  SetpointPreview preview;  // fixed capacity, filled only when the controller asks (its MPC steps)
   const bool rotors = plant.params().actuator.mode == ActuatorMode::rotors;
 
   for (long k = 0; k <= steps; ++k) {
@@ -74,8 +77,12 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
         meas.euler_rate_radps[i] += noisy(sm.euler_rate_noise_radps);
       }
     }
-    if (k % control_every == 0) {
-      out = controller.update(meas, t);
+    const bool control_step = k % control_every == 0;
+    if (control_step) {
+      setpoint = setpoint_at(reference, t);
+      const PreviewRequest wanted = controller.preview_wanted(t);
+      if (wanted.count > 0) fill_preview(reference, t, wanted, preview);
+      out = controller.update(meas, setpoint, wanted.count > 0 ? &preview : nullptr, t);
       act = plant.actuator().command_given_w(out.command, w);
       if (k == 0 && rotors) x.segment<4>(12) = act.rotor_thrust_cmd_n;  // motors spun up at t = 0
     }
@@ -84,10 +91,12 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     row.state = s;
     row.position_ref = out.position_ref;
     row.euler_ref = out.euler_ref;
-    row.command = out.command;
+    row.command = out.generalized;
+    row.command_body_nm = out.command.torque_nm;
     const Vector4d body = plant.applied_body_wrench(x, act);
     row.applied[0] = body[0];
     row.applied.tail<3>() = w.transpose() * body.tail<3>();
+    row.applied_body_nm = body.tail<3>();
     row.disturbance = disturbance_at(disturbances, t);
     row.rotor_thrust_n = rotors ? (plant.params().actuator.motor_time_constant_s > 0
                                        ? Vector4d(x.segment<4>(12))
@@ -109,7 +118,8 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       reason = "|phi| reached pi/2";
     } else if (std::abs(s.euler_rad.y()) >= std::numbers::pi / 2) {
       reason = "|theta| reached pi/2";
-    } else if ((s.position_m - reference.sample(t).position[0]).norm() > config.max_position_error_m) {
+    } else if ((s.position_m - (control_step ? setpoint.position_m : reference.sample(t).position[0])).norm() >
+               config.max_position_error_m) {
       std::ostringstream os;
       os << "position error exceeded " << config.max_position_error_m << " m";
       reason = os.str();

@@ -1,7 +1,11 @@
 #pragma once
-// Fixed-step closed-loop simulation. The plant gives derivatives; this loop integrates them with
-// classical RK4 at `dt_s`, calls the controller every `controller.period_s()` (a whole number of
-// steps), holds the actuator command in between (zero-order hold) and evaluates the disturbance at each
+// Fixed-step closed-loop simulation, the pipeline of docs/ARCHITECTURE.md:
+//   Reference ──sampler──▶ Setpoint (+ preview) ─┐
+//   Plant ──sensors──▶ estimate ─────────────────┴─▶ Controller ──▶ BodyCommand ──▶ allocator ──▶ Plant
+// The plant gives derivatives; this loop integrates them with classical RK4 at `dt_s`, calls the
+// controller every `controller.period_s()` (a whole number of steps) with the sensors' estimate and the
+// sampled setpoint, hands its body command to the plant's allocator (the only stage besides the plant
+// that sees the true state), holds it in between (zero-order hold) and evaluates the disturbance at each
 // RK4 stage time. Every step's row goes to the sinks (the streaming metrics, a log writer) as it is
 // made, and every `record_every`-th row (and the last) into SimResult::record, reserved before the loop,
 // so the loop does not allocate and memory does not grow with the run unless a caller asks for a record.
@@ -56,8 +60,10 @@ struct Sample {
   VehicleState state;
   Vector3d position_ref = Vector3d::Zero();
   Vector3d euler_ref = Vector3d::Zero();
-  GeneralizedForce command = GeneralizedForce::Zero();  ///< controller output
-  GeneralizedForce applied = GeneralizedForce::Zero();  ///< after the actuator stage, as τ_η
+  GeneralizedForce command = GeneralizedForce::Zero();  ///< controller output as [U1 τ_η] (its own W(η̂))
+  GeneralizedForce applied = GeneralizedForce::Zero();  ///< after the actuator stage, as τ_η (true W(η))
+  Vector3d command_body_nm = Vector3d::Zero();          ///< the controller's body torque request τ_B
+  Vector3d applied_body_nm = Vector3d::Zero();          ///< the body torque the plant received
   Vector6d disturbance = Vector6d::Zero();              ///< [F inertial; M body] acting at t
   Vector4d rotor_thrust_n = Vector4d::Zero();           ///< rotors mode: actual rotor thrusts
   bool saturated = false;

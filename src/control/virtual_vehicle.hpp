@@ -3,8 +3,8 @@
 // without disturbances and with its attitude in steady state.
 //   U1d  = m (g + z̈_d)                 (hovering assumption of section 3)
 //   u_xd = m ẍ_d / U1d,  u_yd = m ÿ_d / U1d    (eq. 31 solved for the reference inputs)
+#include "control/setpoint.hpp"
 #include "model/vehicle.hpp"
-#include "trajectory/reference.hpp"
 
 namespace quadtrack {
 
@@ -14,6 +14,6 @@ struct VirtualReference {
   double u_y = 0.0;       ///< u_yd
 };
 
-VirtualReference virtual_reference(const ReferenceSample& r, const VehicleParams& nominal);
+VirtualReference virtual_reference(const Setpoint& r, const VehicleParams& nominal);
 
 }  // namespace quadtrack
