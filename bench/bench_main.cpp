@@ -5,6 +5,7 @@
 
 #include "control/cascade.hpp"
 #include "io/build.hpp"
+#include "io/controllers.hpp"
 #include "sim/sampler.hpp"
 #include "io/scenario_loader.hpp"
 #include "model/plant.hpp"
@@ -108,11 +109,11 @@ void BM_ClosedLoopStep(benchmark::State& st) {
 }
 BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMillisecond);
 
-// One Controller::update of each of the four controllers on the paper helix, from a state near the
+// One Controller::update of each registered controller on the paper helix, from a state near the
 // reference, called at 1 kHz sim time so each structure's slower loops (the MPC every 100th call, the
-// cascade's position/attitude loops every 10th/4th) are amortised as in a run. Arg = ControllerType.
+// cascade's position/attitude loops every 10th/4th) are amortised as in a run. Arg = registry index.
 void BM_ControllerUpdate(benchmark::State& st) {
-  const auto type = static_cast<qt::ControllerType>(st.range(0));
+  const std::string type = qt::controller_names().at(static_cast<std::size_t>(st.range(0)));
   qt::Scenario s = helix();
   s.controller = type;
   const auto ref = qt::make_reference(s.reference);
@@ -130,9 +131,9 @@ void BM_ControllerUpdate(benchmark::State& st) {
     t += 1e-3;
     if (t > 39.0) t = 0.0;  // stay inside the 40 s reference
   }
-  st.SetLabel(qt::to_string(type));
+  st.SetLabel(type);
 }
-BENCHMARK(BM_ControllerUpdate)->DenseRange(0, 3);
+BENCHMARK(BM_ControllerUpdate)->DenseRange(0, static_cast<int>(qt::controller_names().size()) - 1);
 
 // One 40 s paper-helix run as `quadtrack run` does it (build, simulate, streaming metrics), without the
 // CSV log it streams beside.

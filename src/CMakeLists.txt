@@ -25,7 +25,7 @@ target_link_libraries(qt_sim PUBLIC qt_control qt_trajectory)
 add_library(qt_metrics metrics/metrics.cpp)
 target_link_libraries(qt_metrics PUBLIC qt_sim)
 
-add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp io/process.cpp
+add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp io/process.cpp io/controllers.cpp io/gains.cpp
                   io/build.cpp io/report.cpp io/tuning.cpp io/compare.cpp io/sweep.cpp)
 # The manifest of every result directory names the tool's version and the commit it was configured from.
 find_package(Git QUIET)

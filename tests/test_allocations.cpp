@@ -11,6 +11,7 @@
 #include <new>
 
 #include "io/build.hpp"
+#include "io/controllers.hpp"
 #include "io/scenario_loader.hpp"
 
 namespace {
@@ -57,14 +58,13 @@ long allocations_of_simulate(const Scenario& s, double duration) {
 TEST(Allocations, NoControllerAllocatesInTheLoop) {
   // The same check for each of the four controllers on the paper helix: a fair comparison includes being
   // usable in a real-time loop.
-  for (ControllerType c : {ControllerType::underactuated_hinf, ControllerType::fully_actuated_hinf_mpcxyz,
-                           ControllerType::cascade_pid, ControllerType::geometric_se3}) {
+  for (const std::string& c : controller_names()) {  // every registered controller
     Scenario s = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/paper_helix.yaml"));
     s.controller = c;
     const long short_run = allocations_of_simulate(s, 2.0);
     const long long_run = allocations_of_simulate(s, 6.0);
-    EXPECT_EQ(long_run, short_run) << to_string(c);
-    EXPECT_LE(short_run, 2) << to_string(c);
+    EXPECT_EQ(long_run, short_run) << c;
+    EXPECT_LE(short_run, 2) << c;
   }
 }
 

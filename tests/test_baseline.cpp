@@ -100,8 +100,8 @@ TEST(Baseline, BothStructuresTrackTheCircleWithExactModelMatching) {
     const TrackingMetrics m = compute_metrics(r.sim.record, 10.0, 40.0);
     // After the 0.5 m initial offset has gone, the circle (0.08 m/s horizontally) is tracked to a few
     // millimetres RMS in position and a few milliradians in attitude by both.
-    for (int i = 0; i < 3; ++i) EXPECT_LT(m.rmse[i], 1e-2) << to_string(r.scenario.controller) << " " << kStateNames[i];
-    for (int i = 3; i < 6; ++i) EXPECT_LT(m.rmse[i], 1e-3) << to_string(r.scenario.controller) << " " << kStateNames[i];
+    for (int i = 0; i < 3; ++i) EXPECT_LT(m.rmse[i], 1e-2) << r.scenario.controller << " " << kStateNames[i];
+    for (int i = 3; i < 6; ++i) EXPECT_LT(m.rmse[i], 1e-3) << r.scenario.controller << " " << kStateNames[i];
   }
 }
 

@@ -13,6 +13,7 @@
 #include "control/geometric_se3.hpp"
 #include "control/thrust_attitude.hpp"
 #include "io/build.hpp"
+#include "io/controllers.hpp"
 #include "model/plant.hpp"
 #include "io/compare.hpp"
 #include "io/scenario_loader.hpp"
@@ -24,8 +25,6 @@ namespace quadtrack {
 namespace {
 
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
-const ControllerType kAll[] = {ControllerType::underactuated_hinf, ControllerType::fully_actuated_hinf_mpcxyz,
-                               ControllerType::cascade_pid, ControllerType::geometric_se3};
 
 /// One update as the simulator makes it: the sampler's setpoint and, when asked for, the preview.
 ControlOutput step(Controller& c, const VehicleState& estimate, const Reference& ref, double t) {
@@ -35,7 +34,7 @@ ControlOutput step(Controller& c, const VehicleState& estimate, const Reference&
   return c.update(estimate, setpoint_at(ref, t), wanted.count > 0 ? &preview : nullptr, t);
 }
 
-Scenario hover_scenario(ControllerType c) {
+Scenario hover_scenario(std::string c) {
   Scenario s = load_scenario(kScenarios + "hover_steps.yaml");
   s = with_controller(nominal_plant(s), c);
   s.disturbances.clear();
@@ -43,7 +42,7 @@ Scenario hover_scenario(ControllerType c) {
 }
 
 TEST(ControllerContract, ZeroErrorAtHoverCommandsTheWeightAndNoTorque) {
-  for (ControllerType c : kAll) {
+  for (const std::string& c : controller_names()) {  // every registered controller
     const Scenario s = hover_scenario(c);
     const auto ref = make_reference(s.reference);
     const auto ctl = make_controller(s);
@@ -53,15 +52,15 @@ TEST(ControllerContract, ZeroErrorAtHoverCommandsTheWeightAndNoTorque) {
     ctl->reset(at, 0.0);
     const ControlOutput out = step(*ctl, at, *ref, 0.0);
     // Exactly at the reference and at rest: U1 = m g (nominal mass), no torque; 1e-9 covers rounding.
-    EXPECT_NEAR(out.command.thrust_n, s.vehicle.mass_kg * s.vehicle.gravity_mps2, 1e-9) << to_string(c);
-    EXPECT_LT(out.command.torque_nm.norm(), 1e-9) << to_string(c);
-    EXPECT_LT(out.generalized.tail<3>().norm(), 1e-9) << to_string(c);
+    EXPECT_NEAR(out.command.thrust_n, s.vehicle.mass_kg * s.vehicle.gravity_mps2, 1e-9) << c;
+    EXPECT_LT(out.command.torque_nm.norm(), 1e-9) << c;
+    EXPECT_LT(out.generalized.tail<3>().norm(), 1e-9) << c;
     EXPECT_FALSE(out.input_rejected);
   }
 }
 
 TEST(ControllerContract, NonFiniteInputIsFlaggedAndTheLastCommandHeld) {
-  for (ControllerType c : kAll) {
+  for (const std::string& c : controller_names()) {  // every registered controller
     const Scenario s = hover_scenario(c);
     const auto ref = make_reference(s.reference);
     const auto ctl = make_controller(s);
@@ -73,41 +72,41 @@ TEST(ControllerContract, NonFiniteInputIsFlaggedAndTheLastCommandHeld) {
       VehicleState broken = at;
       broken.euler_rate_radps.y() = bad;
       const ControlOutput out = step(*ctl, broken, *ref, 0.001);
-      EXPECT_TRUE(out.input_rejected) << to_string(c);
-      EXPECT_TRUE(out.command.allFinite()) << to_string(c);
-      EXPECT_EQ(out.command.thrust_n, good.command.thrust_n) << to_string(c);
-      EXPECT_EQ(out.command.torque_nm, good.command.torque_nm) << to_string(c);
+      EXPECT_TRUE(out.input_rejected) << c;
+      EXPECT_TRUE(out.command.allFinite()) << c;
+      EXPECT_EQ(out.command.thrust_n, good.command.thrust_n) << c;
+      EXPECT_EQ(out.command.torque_nm, good.command.torque_nm) << c;
       // A broken setpoint (a user's planner) is rejected the same way.
       Setpoint sp = setpoint_at(*ref, 0.001);
       sp.acceleration_mps2.z() = bad;
       const ControlOutput held = ctl->update(at, sp, 0.001);
-      EXPECT_TRUE(held.input_rejected) << to_string(c);
-      EXPECT_EQ(held.command.torque_nm, good.command.torque_nm) << to_string(c);
+      EXPECT_TRUE(held.input_rejected) << c;
+      EXPECT_EQ(held.command.torque_nm, good.command.torque_nm) << c;
     }
   }
 }
 
 TEST(ControllerContract, EveryControllerTracksHoverUnderDisturbancesWithinActuatorLimits) {
-  for (ControllerType c : kAll) {
+  for (const std::string& c : controller_names()) {  // every registered controller
     Scenario s = with_controller(load_scenario(kScenarios + "hover_steps.yaml"), c);
     s.outer_z = load_scenario(kScenarios + "paper_circle_baseline.yaml").outer_z;  // the baseline's frozen R_z
     const RunOutput r = run_scenario(s);
-    ASSERT_EQ(r.sim.status.code, ExitCode::ok) << to_string(c) << ": " << r.sim.status.reason;
+    ASSERT_EQ(r.sim.status.code, ExitCode::ok) << c << ": " << r.sim.status.reason;
     const ActuatorParams& a = s.plant.actuator;
     for (const Sample& x : r.sim.record) {
-      ASSERT_TRUE(x.command.allFinite()) << to_string(c);
+      ASSERT_TRUE(x.command.allFinite()) << c;
       ASSERT_GE(x.applied[0], a.thrust_min_n - 1e-12);
       ASSERT_LE(x.applied[0], a.thrust_max_n + 1e-12);
-      for (int i = 0; i < 3; ++i) ASSERT_LE(std::abs(x.applied[i + 1]), a.torque_max_nm[i] * (1 + 1e-9)) << to_string(c);
+      for (int i = 0; i < 3; ++i) ASSERT_LE(std::abs(x.applied[i + 1]), a.torque_max_nm[i] * (1 + 1e-9)) << c;
     }
     // Every controller keeps the vehicle within 0.5 m of the hover point through the 1 N / 1 N·m steps.
-    EXPECT_LT(r.metrics.max_abs_error[0], 0.5) << to_string(c);
-    EXPECT_LT(r.metrics.max_abs_error[2], 0.5) << to_string(c);
+    EXPECT_LT(r.metrics.max_abs_error[0], 0.5) << c;
+    EXPECT_LT(r.metrics.max_abs_error[2], 0.5) << c;
   }
 }
 
 TEST(CascadePid, AttitudeErrorSignAndHoverThrust) {
-  const Scenario s = hover_scenario(ControllerType::cascade_pid);
+  const Scenario s = hover_scenario("cascade_pid");
   const auto ref = make_reference(s.reference);
   CascadePid ctl(s.vehicle, s.cascade);
   VehicleState st;
@@ -171,7 +170,7 @@ TEST(CascadePid, DTermsWhereTheLoopsHaveLag) {
   EXPECT_EQ(g.velocity_z.kd, 0.0);
   EXPECT_EQ(g.rate.kd, 0.0);
   // The loader designs the rate loop against the motors of a `rotors` plant.
-  const Scenario rotors = with_controller(load_scenario(kScenarios + "hover_rotors.yaml"), ControllerType::cascade_pid);
+  const Scenario rotors = with_controller(load_scenario(kScenarios + "hover_rotors.yaml"), "cascade_pid");
   EXPECT_EQ(rotors.cascade.actuator_lag_s, rotors.plant.actuator.motor_time_constant_s);
   EXPECT_GT(cascade_pid_gains(rotors.cascade).rate.kd, 0.5);
 }
@@ -180,7 +179,7 @@ TEST(CascadePid, RateDTermDampsTheMotorLag) {
   // On the rotor plant (20 ms motors) the rate loop designed against the lag (PID) tracks attitude better
   // through the disturbance steps than the same loop designed as if there were no lag (PI). Measured ratio
   // of the attitude ISEs ≈ 0.55; 0.8 asserts a clear improvement without depending on the exact value.
-  Scenario with_d = with_controller(load_scenario(kScenarios + "hover_rotors.yaml"), ControllerType::cascade_pid, 40.0);
+  Scenario with_d = with_controller(load_scenario(kScenarios + "hover_rotors.yaml"), "cascade_pid", 40.0);
   Scenario without_d = with_d;
   without_d.cascade.actuator_lag_s = 0.0;
   ASSERT_EQ(cascade_pid_gains(without_d.cascade).rate.kd, 0.0);
@@ -196,7 +195,7 @@ TEST(GeometricSe3, SO3ErrorSignAndConvergenceFromManyInitialAttitudes) {
   const Matrix3d R = rotation_body_to_inertial(Vector3d(0.01, 0, 0));
   EXPECT_NEAR(so3_error(R, Matrix3d::Identity()).x(), 0.01, 1e-6);
   // From attitudes up to 1.2 rad of roll/pitch and any yaw, the vehicle returns to hover.
-  Scenario s = hover_scenario(ControllerType::geometric_se3);
+  Scenario s = hover_scenario("geometric_se3");
   s.duration_s = 10.0;
   std::vector<Scenario> batch;
   for (int i = 0; i < 24; ++i) {
@@ -219,7 +218,7 @@ TEST(GeometricSe3, SO3ErrorSignAndConvergenceFromManyInitialAttitudes) {
 TEST(GeometricSe3, FeedForwardRatesMatchTheReferenceAttitudeRate) {
   // Along the nominal circle with perfect tracking the commanded torque uses Ω_d: check that the
   // controller's R_d rate equals the finite difference of its own R_d along time (through euler_ref).
-  const Scenario s = with_controller(nominal_plant(load_scenario(kScenarios + "paper_circle.yaml")), ControllerType::geometric_se3);
+  const Scenario s = with_controller(nominal_plant(load_scenario(kScenarios + "paper_circle.yaml")), "geometric_se3");
   const auto ref = make_reference(s.reference);
   GeometricSe3 ctl(s.vehicle, s.se3);
   auto state_on_ref = [&](double t) {
@@ -239,9 +238,9 @@ TEST(GeometricSe3, FeedForwardRatesMatchTheReferenceAttitudeRate) {
 
 TEST(ControllerDefaults, FieldControllerBandwidthsAreTheTuningProtocolsResult) {
   const Scenario circle = load_scenario(kScenarios + "paper_circle.yaml");
-  EXPECT_NEAR(tune_bandwidth(circle, ControllerType::cascade_pid, 2).chosen_radps, CascadePidParams{}.bandwidth_radps, 1e-6)
+  EXPECT_NEAR(tune_bandwidth(circle, "cascade_pid", 2).chosen_radps, CascadePidParams{}.bandwidth_radps, 1e-6)
       << "re-freeze CascadePidParams::bandwidth_radps";
-  EXPECT_NEAR(tune_bandwidth(circle, ControllerType::geometric_se3, 2).chosen_radps,
+  EXPECT_NEAR(tune_bandwidth(circle, "geometric_se3", 2).chosen_radps,
               GeometricSe3Params{}.attitude_bandwidth_radps, 1e-6)
       << "re-freeze GeometricSe3Params::attitude_bandwidth_radps";
 }
@@ -275,7 +274,7 @@ TEST(ControllerContract, BodyTorquesComeFromTheControllersOwnAttitudeEstimateNot
   // and that request must be τ_B = W(η̂)⁻ᵀ τ_η with the *estimated* η̂ — the truth's W would give
   // another torque (the old simulator converted with it: an oracle).
   const Vector3d bias(0.05, -0.04, 0.3);
-  for (ControllerType c : kAll) {
+  for (const std::string& c : controller_names()) {  // every registered controller
     Scenario s = hover_scenario(c);
     s.duration_s = 3.0;
     s.plant.actuator.torque_max_nm = Vector3d::Constant(1e3);
@@ -284,20 +283,20 @@ TEST(ControllerContract, BodyTorquesComeFromTheControllersOwnAttitudeEstimateNot
     BiasedAttitude ctl(make_controller(s), bias);
     SimConfig cfg = s.sim_config();
     const SimResult r = simulate(QuadrotorPlant(s.plant_params()), ctl, *ref, s.disturbances, s.initial_state, cfg);
-    ASSERT_EQ(r.status.code, ExitCode::ok) << to_string(c) << ": " << r.status.reason;
+    ASSERT_EQ(r.status.code, ExitCode::ok) << c << ": " << r.status.reason;
     double truth_would_differ = 0.0;
     for (const Sample& x : r.record) {
-      ASSERT_FALSE(x.saturated) << to_string(c);
+      ASSERT_FALSE(x.saturated) << c;
       // The plant applies the request exactly (1e-9 N·m: the allocator's round trip through Wᵀ and back).
-      EXPECT_LT((x.applied_body_nm - x.command_body_nm).norm(), 1e-9) << to_string(c) << " at " << x.t;
+      EXPECT_LT((x.applied_body_nm - x.command_body_nm).norm(), 1e-9) << c << " at " << x.t;
       const Vector3d tau_eta = x.command.tail<3>();
       const Vector3d from_estimate = euler_rate_to_body_rate(x.state.euler_rad + bias).transpose().partialPivLu().solve(tau_eta);
       const Vector3d from_truth = euler_rate_to_body_rate(x.state.euler_rad).transpose().partialPivLu().solve(tau_eta);
-      EXPECT_LT((x.command_body_nm - from_estimate).norm(), 1e-9) << to_string(c) << " at " << x.t;
+      EXPECT_LT((x.command_body_nm - from_estimate).norm(), 1e-9) << c << " at " << x.t;
       truth_would_differ = std::max(truth_would_differ, (from_truth - from_estimate).norm());
     }
     // The check can fail: with this bias the truth's conversion differs measurably.
-    EXPECT_GT(truth_would_differ, 1e-4) << to_string(c);
+    EXPECT_GT(truth_would_differ, 1e-4) << c;
   }
 }
 
@@ -307,12 +306,12 @@ TEST(ControllerContract, SlowLoopsRunOnTheirTimeGridWhateverSamplesAreRejected) 
   // it (t = 0.3 s) — must not shift the grid: before, each rejected sample delayed every later MPC step
   // by one period of the inner loop.
   const std::vector<int> nan_steps = {42, 150, 151, 152, 300, 555, 1234};
-  for (ControllerType c : {ControllerType::underactuated_hinf, ControllerType::fully_actuated_hinf_mpcxyz,
-                           ControllerType::cascade_pid}) {
+  for (std::string c : {"underactuated_hinf", "fully_actuated_hinf_mpcxyz",
+                           "cascade_pid"}) {
     const Scenario s = hover_scenario(c);
     const auto ref = make_reference(s.reference);
     const auto ctl = make_controller(s);
-    const double outer = c == ControllerType::cascade_pid ? 1.0 / s.cascade.position_rate_hz : s.outer.dt_s;
+    const double outer = c == "cascade_pid" ? 1.0 / s.cascade.position_rate_hz : s.outer.dt_s;
     const int every = static_cast<int>(std::lround(outer / 1e-3));
     VehicleState at;
     at.position_m = s.reference.position_m;
@@ -331,7 +330,7 @@ TEST(ControllerContract, SlowLoopsRunOnTheirTimeGridWhateverSamplesAreRejected) 
       while (std::find(nan_steps.begin(), nan_steps.end(), first) != nan_steps.end()) ++first;
       expected.push_back(first);
     }
-    EXPECT_EQ(ran, expected) << to_string(c);
+    EXPECT_EQ(ran, expected) << c;
   }
 }
 

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "io/build.hpp"
+#include "io/controllers.hpp"
 #include "io/compare.hpp"
 #include "io/scenario_loader.hpp"
 #include "sim/sampler.hpp"
@@ -34,8 +35,7 @@ double nasty(std::mt19937_64& g) {
 TEST(Fuzz, ControllersNeverEmitNonFiniteOrOutOfLimitCommands) {
   std::mt19937_64 g(2026);
   long inputs = 0;
-  for (ControllerType c : {ControllerType::underactuated_hinf, ControllerType::fully_actuated_hinf_mpcxyz,
-                           ControllerType::cascade_pid, ControllerType::geometric_se3}) {
+  for (const std::string& c : controller_names()) {  // every registered controller
     const Scenario s = with_controller(load_scenario(kScenarios + "paper_helix.yaml"), c);
     const auto ref = make_reference(s.reference);
     const auto ctl = make_controller(s);
@@ -73,14 +73,14 @@ TEST(Fuzz, ControllersNeverEmitNonFiniteOrOutOfLimitCommands) {
       SetpointPreview& preview = *preview_buffer;
       if (wanted.count > 0 && std::isfinite(t)) fill_preview(*ref, std::fmod(std::abs(t), 40.0), wanted, preview);
       const ControlOutput out = ctl->update(st, sp, wanted.count > 0 && std::isfinite(t) ? &preview : nullptr, t);
-      ASSERT_TRUE(out.command.allFinite()) << to_string(c) << " at input " << k;
+      ASSERT_TRUE(out.command.allFinite()) << c << " at input " << k;
       const Vector3d eta = st.euler_rad.allFinite() ? Vector3d(st.euler_rad) : Vector3d::Zero();
       const ActuatorCommand u = plant.actuator().command(out.command, eta);
       ASSERT_TRUE(std::isfinite(u.thrust_n));
       ASSERT_GE(u.thrust_n, a.thrust_min_n);
       ASSERT_LE(u.thrust_n, a.thrust_max_n);
       if (std::abs(std::cos(eta.y())) > 1e-3) {
-        ASSERT_TRUE(u.torque_body_nm.allFinite()) << to_string(c);
+        ASSERT_TRUE(u.torque_body_nm.allFinite()) << c;
       }
     }
   }

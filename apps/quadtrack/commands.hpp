@@ -9,6 +9,8 @@ namespace quadtrack {
 std::string data_dir();
 /// data_dir()/sub, or "" when there is no data directory.
 std::string data_path(const std::string& sub);
+/// The registered controllers' names, comma-separated (compare's default).
+std::string all_controller_names();
 
 struct ReproduceOptions {
   std::string out_dir = "results";
@@ -47,7 +49,7 @@ int cmd_l2gain(const L2Options& options);
 struct CompareOptions {
   std::vector<std::string> scenarios;
   std::vector<std::string> sets;
-  std::string controllers = "underactuated_hinf,fully_actuated_hinf_mpcxyz,cascade_pid,geometric_se3";
+  std::string controllers = all_controller_names();  ///< default: every registered controller
   std::string out_dir = "results/compare";
   std::string docs_dir;
   std::string scenario_dir = data_path("scenarios");

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "io/compare.hpp"
+#include "io/controllers.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
@@ -17,12 +18,12 @@ namespace quadtrack {
 namespace fs = std::filesystem;
 
 int cmd_compare(const CompareOptions& o) {
-  std::vector<ControllerType> controllers;
+  std::vector<std::string> controllers;
   {
     std::stringstream ss(o.controllers);
     for (std::string name; std::getline(ss, name, ',');) {
       try {
-        const ControllerType c = controller_type_from_string(name);
+        const std::string c = controller_entry(name).name;
         if (std::find(controllers.begin(), controllers.end(), c) != controllers.end())
           throw std::invalid_argument("'" + name + "' is named twice");
         controllers.push_back(c);
@@ -52,13 +53,13 @@ int cmd_compare(const CompareOptions& o) {
   std::vector<BandwidthTuning> tunings;
   if (!o.no_tune) {
     const Scenario tuning = load_scenario(o.tune_on, o.sets);
-    for (ControllerType c : controllers) {
-      if (c != ControllerType::cascade_pid && c != ControllerType::geometric_se3) continue;
+    for (const std::string& c : controllers) {
+      if (controller_entry(c).tuning_key.empty()) continue;  // the registry says which controllers are tuned
       tunings.push_back(tune_bandwidth(tuning, c, o.threads));
-      std::cout << "  tuned " << to_string(c) << ": " << tunings.back().chosen_radps << " rad/s\n";
+      std::cout << "  tuned " << c << ": " << tunings.back().chosen_radps << " rad/s\n";
     }
   }
-  auto bandwidth = [&](ControllerType c) {
+  auto bandwidth = [&](std::string c) {
     for (const BandwidthTuning& t : tunings)
       if (t.controller == c) return t.chosen_radps;
     return 0.0;
@@ -70,7 +71,7 @@ int cmd_compare(const CompareOptions& o) {
     const std::vector<ComparisonVariant> variants = comparison_variants(s, !o.no_vertices);
     if (variants.size() > 1) std::cout << "  " << s.name << ": nominal and " << variants.size() - 1 << " vertices\n";
     for (const ComparisonVariant& var : variants) {
-      for (ControllerType c : controllers) {
+      for (std::string c : controllers) {
         Scenario v = with_controller(var.scenario, c, bandwidth(c));
         v.outer_z = baseline.outer_z;
         batch.push_back(v);
@@ -83,7 +84,7 @@ int cmd_compare(const CompareOptions& o) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     ComparisonRow& row = rows[i];
     row.run = &runs[i];
-    const std::string key = row.scenario + " / " + to_string(row.controller);
+    const std::string key = row.scenario + " / " + row.controller;
     if (row.variant == "nominal") {
       std::cout << "  " << key << ": " << to_string(runs[i].sim.status.code) << "\n";
     } else {
@@ -97,7 +98,7 @@ int cmd_compare(const CompareOptions& o) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const ComparisonRow& l = rows[i];
     const fs::path d = out.staging() / "runs" /
-                       (l.scenario + (l.variant == "nominal" ? "" : "__" + l.variant) + "__" + to_string(l.controller));
+                       (l.scenario + (l.variant == "nominal" ? "" : "__" + l.variant) + "__" + l.controller);
     fs::create_directories(d);
     write_run_files(d, runs[i]);
   }
@@ -106,8 +107,8 @@ int cmd_compare(const CompareOptions& o) {
     bool ok = true;
     for (const Scenario& s : scenarios) {
       std::vector<std::string> args{"--out", (out.staging() / "figures").string(), "--prefix", s.name};
-      for (ControllerType c : controllers)
-        args.push_back(to_string(c) + "=" + (out.staging() / "runs" / (s.name + "__" + to_string(c)) / "trajectory.csv").string());
+      for (std::string c : controllers)
+        args.push_back(c + "=" + (out.staging() / "runs" / (s.name + "__" + c) / "trajectory.csv").string());
       ok = ok && run_python_tool(o.tools_dir + "/plot_run.py", args);
     }
     if (ok) figures = "figures"; else std::cerr << "warning: figures not drawn (needs python3-matplotlib)\n";

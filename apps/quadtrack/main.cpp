@@ -15,6 +15,7 @@
 
 #include "commands.hpp"
 #include "io/build.hpp"
+#include "io/controllers.hpp"
 #include "io/outputs.hpp"
 #include "io/scenario_loader.hpp"
 
@@ -35,6 +36,12 @@ std::string data_dir() {
     return std::string();
   }();
   return dir;
+}
+
+std::string all_controller_names() {
+  std::string list;
+  for (const std::string& n : controller_names()) list += (list.empty() ? "" : ",") + n;
+  return list;
 }
 
 std::string data_path(const std::string& sub) {
@@ -198,6 +205,12 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", sw.out_dir, "Output directory")->capture_default_str();
   sweep->add_flag("--no-figures", sw.no_figures, "Skip the figures");
 
+  bool controllers_json = false, controllers_markdown = false;
+  auto* controllers = app.add_subcommand("controllers", "List the registered controllers with their parameters (key, unit, "
+                                                        "default, range, description).");
+  controllers->add_flag("--json", controllers_json, "Print as JSON");
+  controllers->add_flag("--markdown", controllers_markdown, "Print as the README's Markdown tables");
+
   std::vector<std::string> merge_dirs;
   std::string merge_out = "results/sweep";
   auto* merge = app.add_subcommand("merge", "Combine the outputs of sweep shards into the runs.csv and summary.json one "
@@ -221,6 +234,21 @@ int main(int argc, char** argv) {
     if (*compare) return qt::cmd_compare(cmp);
     if (*sweep) return qt::cmd_sweep(sw);
     if (*merge) return qt::cmd_merge(merge_dirs, merge_out);
+    if (*controllers) {
+      if (controllers_json) {
+        std::cout << qt::controllers_json().dump(2) << "\n";
+      } else if (controllers_markdown) {
+        std::cout << qt::controllers_markdown();
+      } else {
+        for (const qt::ControllerEntry& e : qt::registered_controllers()) {
+          std::cout << e.name << ": " << e.description << "\n";
+          for (const qt::ParamInfo& p : e.params)
+            std::cout << "  " << p.key << (p.unit.empty() ? "" : " [" + p.unit + "]") << " = " << p.default_text << "  ("
+                      << p.range << ") " << p.description << "\n";
+        }
+      }
+      return 0;
+    }
   } catch (const qt::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -107,7 +107,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
     for (std::size_t i = 0; i < vertex_runs.size(); ++i) {
       const Scenario& s = vertex_batch[i];
       csv << i / 2 << "," << s.plant.mass_scale << "," << s.plant.inertia_scale.x() << "," << s.plant.inertia_scale.y()
-          << "," << s.plant.inertia_scale.z() << "," << to_string(s.controller) << ","
+          << "," << s.plant.inertia_scale.z() << "," << s.controller << ","
           << to_string(vertex_runs[i].sim.status.code);
       for (int k = 0; k < 6; ++k) csv << "," << vertex_runs[i].metrics.ise[k];
       csv << "\n";

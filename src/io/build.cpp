@@ -9,21 +9,11 @@
 #include <mutex>
 #include <thread>
 
-#include "control/cascade.hpp"
+#include "io/controllers.hpp"
 
 namespace quadtrack {
 
-std::unique_ptr<Controller> make_controller(const Scenario& s) {
-  switch (s.controller) {
-    case ControllerType::underactuated_hinf:
-      return std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer);
-    case ControllerType::fully_actuated_hinf_mpcxyz:
-      return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, s.outer_z);
-    case ControllerType::cascade_pid: return std::make_unique<CascadePid>(s.vehicle, s.cascade);
-    case ControllerType::geometric_se3: return std::make_unique<GeometricSe3>(s.vehicle, s.se3);
-  }
-  return nullptr;
-}
+std::unique_ptr<Controller> make_controller(const Scenario& s) { return controller_entry(s.controller).make(s); }
 
 long log_every(const Scenario& s) { return std::max(1L, std::lround(1.0 / (s.log_rate_hz * s.sim_dt_s))); }
 

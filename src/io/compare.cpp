@@ -7,15 +7,14 @@
 #include <map>
 #include <sstream>
 
+#include "io/controllers.hpp"
+
 namespace quadtrack {
 
-Scenario with_controller(Scenario s, ControllerType type, double bw) {
-  s.controller = type;
-  if (bw > 0 && type == ControllerType::cascade_pid) s.cascade.bandwidth_radps = bw;
-  if (bw > 0 && type == ControllerType::geometric_se3) {
-    s.se3.attitude_bandwidth_radps = bw;
-    s.se3.position_bandwidth_radps = bw / 12.0;
-  }
+Scenario with_controller(Scenario s, std::string type, double bw) {
+  const ControllerEntry& e = controller_entry(type);
+  s.controller = e.name;
+  if (bw > 0 && e.set_bandwidth) e.set_bandwidth(s, bw);
   return s;
 }
 
@@ -34,7 +33,7 @@ std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool verti
   return v;
 }
 
-BandwidthTuning tune_bandwidth(const Scenario& tuning, ControllerType type, int threads) {
+BandwidthTuning tune_bandwidth(const Scenario& tuning, std::string type, int threads) {
   BandwidthTuning t;
   t.controller = type;
   Scenario base = nominal_plant(tuning);
@@ -42,13 +41,15 @@ BandwidthTuning tune_bandwidth(const Scenario& tuning, ControllerType type, int 
   auto pos_ise = [](const RunOutput& r) {
     return r.sim.status.code == ExitCode::ok ? r.metrics.ise[0] + r.metrics.ise[1] + r.metrics.ise[2] : 1e300;
   };
-  t.target_position_ise = pos_ise(run_scenario(with_controller(base, ControllerType::underactuated_hinf), Record::none));
+  t.target_position_ise = pos_ise(run_scenario(with_controller(base, "underactuated_hinf"), Record::none));
   std::vector<Scenario> grid;
   for (int k = 0; k < 25; ++k) grid.push_back(with_controller(base, type, 10.0 * std::pow(40.0, k / 24.0)));
   const std::vector<RunOutput> runs = run_scenarios(grid, threads, Record::none);
   double best = 1e300;
+  const ControllerEntry& entry = controller_entry(type);
+  if (!entry.bandwidth) throw std::invalid_argument(type + " has no bandwidth for the tuning protocol to set");
   for (std::size_t k = 0; k < runs.size(); ++k) {
-    const double bw = type == ControllerType::cascade_pid ? grid[k].cascade.bandwidth_radps : grid[k].se3.attitude_bandwidth_radps;
+    const double bw = entry.bandwidth(grid[k]);
     const double ise = pos_ise(runs[k]);
     t.grid.emplace_back(bw, ise);
     const double miss = std::abs(std::log(ise / t.target_position_ise));
@@ -71,7 +72,7 @@ std::string compare_csv(const std::vector<ComparisonRow>& rows) {
   for (const ComparisonRow& r : rows) {
     os << r.scenario << "," << r.variant << ",";
     for (std::size_t p = 0; p < r.factors.size(); ++p) os << (p ? ";" : "") << r.factors[p].first << "=" << r.factors[p].second;
-    os << "," << to_string(r.controller) << "," << to_string(r.run->sim.status.code) << ",\""
+    os << "," << r.controller << "," << to_string(r.run->sim.status.code) << ",\""
        << r.run->sim.status.reason << "\"";
     for (double v : r.run->metrics.ise) os << "," << v;
     for (double v : r.run->metrics.rmse) os << "," << v;
@@ -96,7 +97,7 @@ void vertex_table(std::ostringstream& os, const std::vector<ComparisonRow>& rows
   std::map<std::string, std::string> first_failure;
   for (const ComparisonRow& r : rows) {
     if (r.scenario != sc || r.variant == "nominal") continue;
-    const std::string c = to_string(r.controller);
+    const std::string c = r.controller;
     if (!worst.count(c)) {
       ctls.push_back(c);
       worst[c].fill(0.0);
@@ -151,7 +152,7 @@ std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::
     os << "### Tuning (nominal circle, no disturbances: match the paper controller's position ISE)\n\n"
           "| controller | target position ISE | chosen bandwidth [rad/s] | its position ISE |\n|---|---:|---:|---:|\n";
     for (const BandwidthTuning& t : tunings)
-      os << "| " << to_string(t.controller) << " | " << f(t.target_position_ise) << " | " << f(t.chosen_radps) << " | "
+      os << "| " << t.controller << " | " << f(t.target_position_ise) << " | " << f(t.chosen_radps) << " | "
          << f(t.achieved_position_ise) << " |\n";
     os << "\n";
   }
@@ -179,11 +180,11 @@ std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::
     }
     for (const ComparisonRow* r : rs) {
       const bool ok = r->run->sim.status.code == ExitCode::ok;
-      os << "| " << to_string(r->controller) << " | " << to_string(r->run->sim.status.code)
+      os << "| " << r->controller << " | " << to_string(r->run->sim.status.code)
          << (ok ? "" : " (" + r->run->sim.status.reason + ")") << " |";
       for (int i = 0; i < 6; ++i) {
         const bool b = ok && r->run->metrics.ise[i] == best_ise[i];
-        if (b) ++wins[sc][to_string(r->controller)];
+        if (b) ++wins[sc][r->controller];
         os << " " << (b ? "**" : "") << f(r->run->metrics.ise[i]) << (b ? "**" : "") << " |";
       }
       for (int i = 0; i < 3; ++i) {
@@ -201,7 +202,7 @@ std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::
   os << "### Who wins where\n\nNumber of the six states in which each controller has the lowest ISE:\n\n| scenario |";
   std::vector<std::string> ctls;
   for (const ComparisonRow& r : rows)
-    if (std::find(ctls.begin(), ctls.end(), to_string(r.controller)) == ctls.end()) ctls.push_back(to_string(r.controller));
+    if (std::find(ctls.begin(), ctls.end(), r.controller) == ctls.end()) ctls.push_back(r.controller);
   for (const std::string& c : ctls) os << " " << c << " |";
   os << "\n|---|";
   for (std::size_t i = 0; i < ctls.size(); ++i) os << "---:|";

@@ -20,7 +20,7 @@
 namespace quadtrack {
 
 struct BandwidthTuning {
-  ControllerType controller;
+  std::string controller;
   double target_position_ise = 0.0;
   double chosen_radps = 0.0;
   double achieved_position_ise = 0.0;
@@ -28,9 +28,9 @@ struct BandwidthTuning {
 };
 
 /// Sets the controller type (and, for the field controllers, the bandwidth) of a scenario.
-Scenario with_controller(Scenario s, ControllerType type, double bandwidth_radps = 0.0);
+Scenario with_controller(Scenario s, std::string type, double bandwidth_radps = 0.0);
 
-BandwidthTuning tune_bandwidth(const Scenario& tuning_scenario, ControllerType type, int threads);
+BandwidthTuning tune_bandwidth(const Scenario& tuning_scenario, std::string type, int threads);
 
 /// The uncertain parameters of one vertex and their factors (empty for the scenario as written).
 using VertexFactors = std::vector<std::pair<std::string, double>>;
@@ -47,7 +47,7 @@ std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool verti
 
 struct ComparisonRow {
   std::string scenario;
-  ControllerType controller;
+  std::string controller;
   const RunOutput* run = nullptr;
   std::string variant = "nominal";
   VertexFactors factors;  ///< written to compare.csv as "mass=0.6;Ixx=1.4;..."

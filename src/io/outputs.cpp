@@ -210,7 +210,7 @@ nlohmann::json metrics_json(const RunOutput& run) {
   };
   json j;
   j["scenario"] = run.scenario.name;
-  j["controller"] = to_string(run.scenario.controller);
+  j["controller"] = run.scenario.controller;
   j["status"] = to_string(run.sim.status.code);
   j["status_reason"] = run.sim.status.reason;
   j["status_time_s"] = run.sim.status.time_s;

@@ -2,6 +2,7 @@
 // A scenario: everything one run needs, in SI units, as loaded from YAML (io/scenario_loader.hpp) and
 // written back resolved (io/scenario_writer.hpp). The schema is documented in README.md.
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,10 +19,6 @@
 
 namespace quadtrack {
 
-enum class ControllerType { underactuated_hinf, fully_actuated_hinf_mpcxyz, cascade_pid, geometric_se3 };
-std::string to_string(ControllerType t);
-/// Parses a controller type name; throws std::invalid_argument listing the valid names.
-ControllerType controller_type_from_string(const std::string& name);
 
 /// Parameters a campaign can vary; each is a factor on the scenario's own value.
 inline constexpr std::array<const char*, 7> kUncertainParameters{
@@ -55,7 +52,9 @@ struct Scenario {
   PlantSpec plant;
   VehicleState initial_state;
   ReferenceParams reference;
-  ControllerType controller = ControllerType::underactuated_hinf;
+  std::string controller = "underactuated_hinf";  ///< controller.type: a name in the registry (io/controllers.hpp)
+  /// Parameters of registered controllers outside the built-in sections: "controller.<name>.<key>" → value.
+  std::map<std::string, double> extra_params;
   InnerParams inner;
   OuterParams outer;
   ZWeights outer_z;  ///< baseline only: controller.outer.Q_z_diag, controller.outer.R_z

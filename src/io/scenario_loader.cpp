@@ -17,6 +17,7 @@
 
 #include "control/cascade.hpp"
 #include "io/build.hpp"
+#include "io/controllers.hpp"
 #include "io/outputs.hpp"
 
 namespace quadtrack {
@@ -558,9 +559,22 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   }
   {
     MapReader ctl(c, top.node("controller"), "controller");
-    const std::string type = ctl.choice("type", "underactuated_hinf",
-                                        {"underactuated_hinf", "fully_actuated_hinf_mpcxyz", "cascade_pid", "geometric_se3"});
-    s.controller = controller_type_from_string(type);
+    s.controller = ctl.choice("type", "underactuated_hinf", controller_names());
+    // Controllers registered from outside the built-in sections: their generic parameters, with ranges.
+    for (const ControllerEntry& entry : registered_controllers()) {
+      if (entry.generic.empty()) continue;
+      MapReader g(c, ctl.node(entry.name), "controller." + entry.name);
+      for (const GenericParam& p : entry.generic) {
+        std::ostringstream expected;
+        expected << "a finite number " << (p.min_exclusive ? "> " : ">= ") << p.min
+                 << (p.max < 1e300 ? ", <= " + num(p.max) : std::string()) << (p.unit.empty() ? "" : " [" + p.unit + "]");
+        const double v = g.number(p.key, p.default_value, [&](double x) {
+          return (p.min_exclusive ? x > p.min : x >= p.min) && x <= p.max;
+        }, expected.str());
+        s.extra_params[g.key(p.key)] = v;
+      }
+      g.finish();
+    }
     {
       MapReader cp(c, ctl.node("cascade_pid"), "controller.cascade_pid");
       CascadePidParams& k = s.cascade;
@@ -628,7 +642,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.R_diag = out.vector<2>("R_diag", o.R_diag, positive, "finite weights > 0");
     const std::string term = out.choice("terminal", "dare", {"dare", "none", "Q"});
     o.terminal = term == "dare" ? TerminalWeight::dare : term == "none" ? TerminalWeight::none : TerminalWeight::Q;
-    if (s.controller == ControllerType::fully_actuated_hinf_mpcxyz) {
+    if (s.controller == "fully_actuated_hinf_mpcxyz") {
       s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag, positive, "finite weights > 0");
       s.outer_z.R = out.number("R_z", s.outer_z.R, positive, "a finite weight > 0 [1/N^2]");
     }
@@ -669,9 +683,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     s.sim_dt_s = sim.number("dt_s", s.sim_dt_s, positive, "a finite step > 0 [s]");
     s.log_rate_hz = sim.number("log_rate_hz", s.log_rate_hz, positive, "a finite rate > 0 [Hz]");
     s.max_position_error_m = sim.number("max_position_error_m", s.max_position_error_m, positive, "a finite distance > 0 [m]");
-    const double controller_rate = s.controller == ControllerType::cascade_pid     ? s.cascade.rate_hz
-                                   : s.controller == ControllerType::geometric_se3 ? s.se3.rate_hz
-                                                                                   : s.inner.rate_hz;
+    const double controller_rate = controller_entry(s.controller).rate_hz(s);
     try {
       whole_ratio(1.0 / controller_rate, s.sim_dt_s, "dt");
     } catch (const std::invalid_argument&) {

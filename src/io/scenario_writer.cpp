@@ -1,5 +1,7 @@
 #include "io/scenario_writer.hpp"
 
+#include "io/controllers.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 namespace quadtrack {
@@ -139,7 +141,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::EndMap;
 
   e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "type" << YAML::Value << to_string(s.controller);
+  e << YAML::Key << "type" << YAML::Value << s.controller;
   e << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
   if (s.inner.general) {
     const HinfGeneralWeights& g = *s.inner.general;
@@ -175,7 +177,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   seq(e, s.outer.Q_diag);
   e << YAML::Key << "R_diag" << YAML::Value;
   seq(e, s.outer.R_diag);
-  if (s.controller == ControllerType::fully_actuated_hinf_mpcxyz) {
+  if (s.controller == "fully_actuated_hinf_mpcxyz") {
     e << YAML::Key << "Q_z_diag" << YAML::Value;
     seq(e, s.outer_z.Q_diag);
     e << YAML::Key << "R_z" << YAML::Value << s.outer_z.R;
@@ -201,7 +203,17 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "integral" << YAML::Value << s.se3.integral;
   e << YAML::Key << "integral_limit_n" << YAML::Value << s.se3.integral_limit_n;
   e << YAML::Key << "rate_hz" << YAML::Value << s.se3.rate_hz;
-  e << YAML::EndMap << YAML::EndMap;
+  e << YAML::EndMap;
+  for (const ControllerEntry& entry : registered_controllers()) {  // registered controllers' own sections
+    if (entry.generic.empty()) continue;
+    e << YAML::Key << entry.name << YAML::Value << YAML::BeginMap;
+    for (const GenericParam& p : entry.generic) {
+      const auto it = s.extra_params.find("controller." + entry.name + "." + p.key);
+      e << YAML::Key << p.key << YAML::Value << (it != s.extra_params.end() ? it->second : p.default_value);
+    }
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
 
   e << YAML::Key << "disturbances" << YAML::Value << YAML::BeginSeq;
   for (const Disturbance& d : s.disturbances) {

@@ -7,8 +7,8 @@ namespace quadtrack {
 
 BaselineTuning tune_baseline_z(const Scenario& proposed, const Scenario& baseline, double tolerance, double R_min,
                                double R_max, int threads) {
-  if (proposed.controller != ControllerType::underactuated_hinf ||
-      baseline.controller != ControllerType::fully_actuated_hinf_mpcxyz)
+  if (proposed.controller != "underactuated_hinf" ||
+      baseline.controller != "fully_actuated_hinf_mpcxyz")
     throw std::invalid_argument("tune-baseline: expected a proposed (underactuated_hinf) and a baseline "
                                 "(fully_actuated_hinf_mpcxyz) scenario, in that order");
   if (!(tolerance > 0) || !(R_min > 0) || !(R_max > R_min))

@@ -1,0 +1,168 @@
+// What `quadtrack gains` prints for each controller (the registry's `gains` entries): the H∞ design with the
+// hover gains and poles, or the gains a field controller's bandwidth rule derives.
+#include "io/gains.hpp"
+
+#include <algorithm>
+#include <complex>
+#include <cstdio>
+#include <sstream>
+
+#include "control/cascade_pid.hpp"
+#include "control/geometric_se3.hpp"
+#include "control/hinf_synthesis.hpp"
+#include "model/lagrangian.hpp"
+
+namespace quadtrack {
+
+namespace {
+
+nlohmann::json rows(const Matrix4d& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) j.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return j;
+}
+
+std::vector<std::complex<double>> cubic_poles(double kd, double kp, double ki) {
+  Eigen::Matrix3d c;
+  c << -kd, -kp, -ki, 1, 0, 0, 0, 1, 0;
+  const Eigen::Vector3cd ev = c.eigenvalues();
+  std::vector<std::complex<double>> p(ev.data(), ev.data() + 3);
+  std::sort(p.begin(), p.end(), [](auto a, auto b) { return a.real() < b.real(); });
+  return p;
+}
+
+}  // namespace
+
+GainsReport cascade_pid_gains_report(const Scenario& s) {
+  nlohmann::json j;
+  std::ostringstream os;
+  j["controller"] = s.controller;
+  {
+    const CascadePidGains g = cascade_pid_gains(s.cascade);
+    j["bandwidth_radps"] = s.cascade.bandwidth_radps;
+    j["position_kp"] = g.position;
+    j["attitude_kp"] = g.attitude;
+    os << s.name << ": cascade_pid from bandwidth " << s.cascade.bandwidth_radps << " rad/s\n\nposition P "
+       << g.position << " 1/s, attitude P " << g.attitude << " 1/s\n\n"
+       << "loop          K_p        K_i        K_d      tau_f [s]  design lag [s]  closed-loop poles [rad/s]\n";
+    const struct {
+      const char* name;
+      const PidGains& g;
+      double lag;
+    } loops[] = {{"velocity_xy", g.velocity_xy, g.velocity_xy_lag_s}, {"velocity_z", g.velocity_z, g.velocity_z_lag_s},
+                 {"rate", g.rate, g.rate_lag_s}};
+    for (const auto& l : loops) {
+      nlohmann::json poles = nlohmann::json::array();
+      char line[160];
+      std::snprintf(line, sizeof line, "%-12s %9.4g %10.4g %10.4g %10.4g %12.4g    ", l.name, l.g.kp, l.g.ki, l.g.kd,
+                    l.g.filter_s, l.lag);
+      os << line;
+      for (const auto& p : pid_loop_poles(l.g, l.lag)) {
+        poles.push_back({p.real(), p.imag()});
+        std::snprintf(line, sizeof line, " %.4g%+.4gi", p.real(), p.imag());
+        os << line;
+      }
+      os << "\n";
+      j["loops"][l.name] = {{"K_p", l.g.kp}, {"K_i", l.g.ki}, {"K_d", l.g.kd}, {"tau_f_s", l.g.filter_s},
+                            {"design_lag_s", l.lag}, {"poles", poles}};
+    }
+    os << "\nRate-loop gains are normalised by the inertia (tau_B = J (...)); velocity-loop gains by the mass.\n";
+  }
+  return {j, os.str()};
+}
+
+GainsReport geometric_se3_gains_report(const Scenario& s) {
+  nlohmann::json j;
+  std::ostringstream os;
+  j["controller"] = s.controller;
+  {
+    const GeometricSe3Gains g = geometric_se3_gains(s.vehicle, s.se3);
+    j["attitude_bandwidth_radps"] = s.se3.attitude_bandwidth_radps;
+    j["position_bandwidth_radps"] = s.se3.position_bandwidth_radps;
+    j["k_x"] = g.kx;
+    j["k_v"] = g.kv;
+    j["k_i"] = g.ki;
+    j["k_R"] = g.kR;
+    j["k_Omega"] = g.kW;
+    os << s.name << ": geometric_se3 from bandwidths " << s.se3.attitude_bandwidth_radps << " (attitude), "
+       << s.se3.position_bandwidth_radps << " (position) rad/s\n\nk_x = " << g.kx << " N/m, k_v = " << g.kv
+       << " N s/m, k_i = " << g.ki << " N/(m s)" << (s.se3.integral ? "" : " (integral off)") << "\nk_R = " << g.kR
+       << ", k_Omega = " << g.kW << " (normalised by J: tau_B = J (-k_R e_R - k_Omega e_Omega) + ...)\n";
+  }
+  return {j, os.str()};
+}
+
+GainsReport hinf_gains_report(const Scenario& s) {
+  const HinfDesign d = inner_design(s.inner);
+  // The Theorem's conditions for the weights in use (the ω3 = 0 ablation does not meet them).
+  std::string theorem = "all conditions of the Theorem hold";
+  double residual = 0.0;
+  try {
+    const HinfSynthesis syn = synthesize_hinf(s.inner.general ? *s.inner.general : eq28_weights(s.inner.weights));
+    residual = syn.residual;
+  } catch (const HinfInfeasible& e) {
+    theorem = std::string("outside the Theorem: ") + e.what();
+  }
+  const PartitionedModel pm = partitioned_model(VehicleState{}, s.vehicle);
+  const HinfGains k = hinf_gains(d, pm.I_aa, pm.C_aa);
+  const char* names[4] = {"z", "phi", "theta", "psi"};
+  const bool coupled = (k.K_D - Matrix4d(k.K_D.diagonal().asDiagonal())).norm() > 1e-9 * k.K_D.norm() ||
+                       (k.K_P - Matrix4d(k.K_P.diagonal().asDiagonal())).norm() > 1e-9 * k.K_P.norm() ||
+                       (k.K_I - Matrix4d(k.K_I.diagonal().asDiagonal())).norm() > 1e-9 * (1 + k.K_I.norm());
+  // Closed-loop poles of ë = −K_D ė − K_P e − K_I ∫e (all 12; per channel when the gains are diagonal).
+  Eigen::Matrix<double, 12, 12> A = Eigen::Matrix<double, 12, 12>::Zero();
+  A.block<4, 4>(0, 0) = -k.K_D;
+  A.block<4, 4>(0, 4) = -k.K_P;
+  A.block<4, 4>(0, 8) = -k.K_I;
+  A.block<4, 4>(4, 0).setIdentity();
+  A.block<4, 4>(8, 4).setIdentity();
+  const Eigen::Matrix<std::complex<double>, 12, 1> all = A.eigenvalues();
+  nlohmann::json j;
+  {
+    j["controller"] = s.controller;
+    j["gamma"] = d.gamma;
+    Eigen::Matrix<double, 4, 12> T;
+    T << d.T1, d.T2, d.T3;
+    nlohmann::json t = nlohmann::json::array();
+    for (int r = 0; r < 4; ++r) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int c = 0; c < 12; ++c) row.push_back(T(r, c));
+      t.push_back(row);
+    }
+    j["T"] = t;
+    j["X"] = rows(d.X);
+    j["Y"] = rows(d.Y);
+    j["Z"] = rows(d.Z);
+    j["theorem"] = theorem;
+    j["eq25_residual"] = residual;
+    j["coupled"] = coupled;
+    for (int i = 0; i < 4; ++i) {
+      nlohmann::json poles = nlohmann::json::array();
+      for (const auto& p : cubic_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) poles.push_back({p.real(), p.imag()});
+      j["channels"][names[i]] = {{"K_D", k.K_D(i, i)}, {"K_P", k.K_P(i, i)}, {"K_I", k.K_I(i, i)}, {"poles", poles}};
+    }
+    nlohmann::json ap = nlohmann::json::array();
+    for (int i = 0; i < 12; ++i) ap.push_back({all[i].real(), all[i].imag()});
+    j["all_poles"] = ap;
+  }
+  std::ostringstream os;
+  os << s.name << ": " << (s.inner.general ? "general weights (eq. 25 solved numerically)" : "eq. 28 weights (closed form)")
+            << ", gamma = " << d.gamma << "; " << theorem << "\n\nT1 =\n" << d.T1 << "\nT2 =\n" << d.T2 << "\nT3 =\n" << d.T3
+            << "\nX =\n" << d.X << "\nY =\n" << d.Y << "\nZ =\n" << d.Z << "\n\nhover gains (nominal vehicle, eta = eta_dot = 0)"
+            << (coupled ? " — the gains couple the channels; per-channel poles use the diagonal only" : "") << ":\n"
+            << "channel      K_D        K_P        K_I    closed-loop poles [rad/s]\n";
+  for (int i = 0; i < 4; ++i) {
+    char line[160];
+    std::snprintf(line, sizeof line, "%-7s %10.4g %10.5g %10.5g   ", names[i], k.K_D(i, i), k.K_P(i, i), k.K_I(i, i));
+    os << line;
+    for (const auto& p : cubic_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) {
+      std::snprintf(line, sizeof line, " %.4g%s", p.real(), std::abs(p.imag()) > 1e-9 ? "±j·" : "");
+      os << line;
+      if (std::abs(p.imag()) > 1e-9) os << std::abs(p.imag());
+    }
+    os << "\n";
+  }
+  return {j, os.str()};
+}
+
+}  // namespace quadtrack
