@@ -4,8 +4,8 @@
 #include <benchmark/benchmark.h>
 
 #include "control/cascade.hpp"
-#include "io/build.hpp"
-#include "io/controllers.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/controllers.hpp"
 #include "sim/sampler.hpp"
 #include "io/scenario_loader.hpp"
 #include "model/plant.hpp"

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 [ -x build/bin/quadtrack ] || bash scripts/setup.sh quadtrack
 q=build/bin/quadtrack
 out=results/robustness
-base=(--set controller.type=fully_actuated_hinf_mpcxyz --set controller.outer.R_z=0.0001)  # the frozen tune-baseline result
+base=(--set controller.type=fully_actuated_hinf_mpcxyz)  # its R_z defaults to the frozen tune-baseline result
 for ctl in proposed baseline; do
   extra=(); [ "$ctl" = baseline ] && extra=("${base[@]}")
   $q sweep scenarios/circle_uncertainty.yaml --sampling vertices "${extra[@]}" --out "$out/circle_vertices_$ctl"

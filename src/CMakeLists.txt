@@ -1,5 +1,5 @@
 # One target per layer; dependencies point one way:
-#   math <- model <- {trajectory, control} <- sim <- metrics <- io <- app
+#   math <- model <- {trajectory, control} <- sim <- metrics <- experiments <- io <- app
 # control/ never sees a trajectory: it is handed setpoints (control/setpoint.hpp) by sim/sampler.
 add_library(qt_math math/rotations.cpp math/dare.cpp math/care.cpp)
 target_include_directories(qt_math PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -25,8 +25,16 @@ target_link_libraries(qt_sim PUBLIC qt_control qt_trajectory)
 add_library(qt_metrics metrics/metrics.cpp)
 target_link_libraries(qt_metrics PUBLIC qt_sim)
 
-add_library(qt_io io/scenario.cpp io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp io/process.cpp io/controllers.cpp io/gains.cpp
-                  io/build.cpp io/report.cpp io/tuning.cpp io/compare.cpp io/sweep.cpp)
+# Experiments: scenarios as data, the controller registry, runs and batches on a thread pool, tuning
+# protocols, campaigns (sampling, statistics). No files, no YAML: that is io/.
+add_library(qt_experiments experiments/scenario.cpp experiments/controllers.cpp experiments/gains.cpp
+                           experiments/runner.cpp experiments/tuning.cpp experiments/compare.cpp
+                           experiments/campaign.cpp)
+find_package(Threads REQUIRED)
+target_link_libraries(qt_experiments PUBLIC qt_metrics nlohmann_json::nlohmann_json Threads::Threads)
+
+add_library(qt_io io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp io/process.cpp
+                  io/report.cpp io/compare_report.cpp io/campaign_files.cpp)
 # The manifest of every result directory names the tool's version and the commit it was configured from.
 find_package(Git QUIET)
 set(QUADTRACK_BUILD_COMMIT "unknown")
@@ -39,5 +47,4 @@ if(GIT_FOUND)
 endif()
 set_source_files_properties(io/outputs.cpp PROPERTIES COMPILE_DEFINITIONS
   "QUADTRACK_VERSION=\"${PROJECT_VERSION}\";QUADTRACK_BUILD_COMMIT=\"${QUADTRACK_BUILD_COMMIT}\"")
-find_package(Threads REQUIRED)
-target_link_libraries(qt_io PUBLIC qt_metrics yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(qt_io PUBLIC qt_experiments yaml-cpp nlohmann_json::nlohmann_json)

@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <new>
 
-#include "io/build.hpp"
-#include "io/controllers.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/controllers.hpp"
 #include "io/scenario_loader.hpp"
 
 namespace {

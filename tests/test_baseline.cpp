@@ -7,10 +7,10 @@
 
 #include "control/baseline.hpp"
 #include "control/underactuated_hinf.hpp"
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 #include "io/report.hpp"
 #include "io/scenario_loader.hpp"
-#include "io/tuning.hpp"
+#include "experiments/tuning.hpp"
 #include "model/lagrangian.hpp"
 #include "test_support.hpp"
 
@@ -117,6 +117,7 @@ TEST(Baseline, TuningIsDeterministicAndTheShippedWeightIsItsResult) {
   }
   EXPECT_EQ(one.chosen_R_z, two.chosen_R_z);
   EXPECT_DOUBLE_EQ(b.outer_z.R, one.chosen_R_z) << "re-freeze controller.outer.R_z in paper_circle_baseline.yaml";
+  EXPECT_DOUBLE_EQ(ZWeights{}.R, one.chosen_R_z) << "re-freeze ZWeights::R (the default compare and sweep use)";
   // The z ISE grows with R_z over the searched range (a less aggressive altitude MPC).
   for (std::size_t i = 1; i < 29; ++i) EXPECT_GE(one.evaluated[i].ise_z, one.evaluated[i - 1].ise_z * 0.999);
 }

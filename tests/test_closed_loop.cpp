@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 #include "io/report.hpp"
 #include "io/scenario_loader.hpp"
 

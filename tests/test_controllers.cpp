@@ -12,10 +12,10 @@
 #include "control/cascade_pid.hpp"
 #include "control/geometric_se3.hpp"
 #include "control/thrust_attitude.hpp"
-#include "io/build.hpp"
-#include "io/controllers.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/controllers.hpp"
 #include "model/plant.hpp"
-#include "io/compare.hpp"
+#include "experiments/compare.hpp"
 #include "io/scenario_loader.hpp"
 #include "math/rotations.hpp"
 #include "sim/sampler.hpp"
@@ -89,7 +89,6 @@ TEST(ControllerContract, NonFiniteInputIsFlaggedAndTheLastCommandHeld) {
 TEST(ControllerContract, EveryControllerTracksHoverUnderDisturbancesWithinActuatorLimits) {
   for (const std::string& c : controller_names()) {  // every registered controller
     Scenario s = with_controller(load_scenario(kScenarios + "hover_steps.yaml"), c);
-    s.outer_z = load_scenario(kScenarios + "paper_circle_baseline.yaml").outer_z;  // the baseline's frozen R_z
     const RunOutput r = run_scenario(s);
     ASSERT_EQ(r.sim.status.code, ExitCode::ok) << c << ": " << r.sim.status.reason;
     const ActuatorParams& a = s.plant.actuator;

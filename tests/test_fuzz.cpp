@@ -11,9 +11,9 @@
 #include <random>
 #include <sstream>
 
-#include "io/build.hpp"
-#include "io/controllers.hpp"
-#include "io/compare.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/controllers.hpp"
+#include "experiments/compare.hpp"
 #include "io/scenario_loader.hpp"
 #include "sim/sampler.hpp"
 

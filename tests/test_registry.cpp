@@ -11,8 +11,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include "control/geometric_se3.hpp"
-#include "io/build.hpp"
-#include "io/controllers.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/controllers.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
 

@@ -5,7 +5,7 @@
 #include <set>
 
 #include "io/scenario_loader.hpp"
-#include "io/sweep.hpp"
+#include "io/campaign_files.hpp"
 
 namespace quadtrack {
 namespace {

@@ -5,7 +5,7 @@
 #include <complex>
 #include <numbers>
 
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 #include "io/scenario_loader.hpp"
 #include "model/plant.hpp"
 #include "model/wind.hpp"

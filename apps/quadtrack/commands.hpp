@@ -52,7 +52,6 @@ struct CompareOptions {
   std::string controllers = all_controller_names();  ///< default: every registered controller
   std::string out_dir = "results/compare";
   std::string docs_dir;
-  std::string scenario_dir = data_path("scenarios");
   std::string tools_dir = data_path("tools");
   std::string tune_on = data_path("scenarios/paper_circle.yaml");
   bool no_tune = false;

@@ -7,8 +7,8 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "io/compare.hpp"
-#include "io/controllers.hpp"
+#include "io/compare_report.hpp"
+#include "experiments/controllers.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
@@ -44,11 +44,6 @@ int cmd_compare(const CompareOptions& o) {
                           "; compare writes runs/<name>__<controller>, so each scenario needs its own name");
   }
   AtomicDirectory out(o.out_dir, "compare");  // refuses a directory that is not ours before any run
-  // The baseline's frozen altitude weights come from its shipped scenario (the tune-baseline result).
-  if (o.scenario_dir.empty())
-    throw std::invalid_argument("cannot find the shipped scenarios (looked in $QUADTRACK_DATA_DIR and <bin>/../share/quadtrack); "
-                                "set QUADTRACK_DATA_DIR");
-  const Scenario baseline = load_scenario(o.scenario_dir + "/paper_circle_baseline.yaml");
 
   std::vector<BandwidthTuning> tunings;
   if (!o.no_tune) {
@@ -73,7 +68,6 @@ int cmd_compare(const CompareOptions& o) {
     for (const ComparisonVariant& var : variants) {
       for (std::string c : controllers) {
         Scenario v = with_controller(var.scenario, c, bandwidth(c));
-        v.outer_z = baseline.outer_z;
         batch.push_back(v);
         rows.push_back({s.name, c, nullptr, var.label, var.factors});
       }

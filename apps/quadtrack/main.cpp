@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "io/build.hpp"
-#include "io/controllers.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/controllers.hpp"
 #include "io/outputs.hpp"
 #include "io/scenario_loader.hpp"
 

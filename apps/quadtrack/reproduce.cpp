@@ -6,12 +6,12 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/report.hpp"
 #include "io/scenario_loader.hpp"
-#include "io/tuning.hpp"
+#include "experiments/tuning.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -15,7 +15,7 @@
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
-#include "io/sweep.hpp"
+#include "io/campaign_files.hpp"
 
 namespace quadtrack {
 

@@ -23,7 +23,9 @@ namespace quadtrack {
 /// The baseline's own z weights (controller.outer.Q_z_diag, controller.outer.R_z).
 struct ZWeights {
   Vector3d Q_diag{5.0, 5.0, 10.0};  ///< on [z̃ w̃0 ∫z̃]
-  double R = 1.0;                   ///< on Ũ1 [1/N²]
+  /// On Ũ1 [1/N²]. Default: the result of the tune-baseline protocol for the Table 1 vehicle (its floor,
+  /// the lower end of the searched range; a test checks it is still the protocol's choice).
+  double R = 1e-4;
 };
 
 /// Fully actuated nonlinear H∞ attitude law (3 DOF).

@@ -18,7 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 
 namespace quadtrack {
 

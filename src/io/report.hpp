@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 
 namespace quadtrack {
 
@@ -29,7 +29,7 @@ std::string helix_report(const RunOutput& with_integral, const RunOutput& withou
 
 }  // namespace quadtrack
 
-#include "io/tuning.hpp"
+#include "experiments/tuning.hpp"
 
 namespace quadtrack {
 

@@ -16,8 +16,8 @@
 #include <type_traits>
 
 #include "control/cascade.hpp"
-#include "io/build.hpp"
-#include "io/controllers.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/controllers.hpp"
 #include "io/outputs.hpp"
 
 namespace quadtrack {

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "io/scenario.hpp"
+#include "experiments/scenario.hpp"
 
 namespace quadtrack {
 

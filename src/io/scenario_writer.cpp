@@ -1,6 +1,6 @@
 #include "io/scenario_writer.hpp"
 
-#include "io/controllers.hpp"
+#include "experiments/controllers.hpp"
 
 #include <yaml-cpp/yaml.h>
 

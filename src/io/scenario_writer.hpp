@@ -3,7 +3,7 @@
 // from its own output (`quadtrack run DIR/scenario.yaml` reproduces it).
 #include <string>
 
-#include "io/scenario.hpp"
+#include "experiments/scenario.hpp"
 
 namespace quadtrack {
 

@@ -1,4 +1,4 @@
-#include "io/scenario.hpp"
+#include "experiments/scenario.hpp"
 
 namespace quadtrack {
 

@@ -1,4 +1,4 @@
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -9,7 +9,7 @@
 #include <mutex>
 #include <thread>
 
-#include "io/controllers.hpp"
+#include "experiments/controllers.hpp"
 
 namespace quadtrack {
 

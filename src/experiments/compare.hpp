@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "io/build.hpp"
-#include "io/sweep.hpp"
+#include "experiments/runner.hpp"
+#include "experiments/campaign.hpp"
 
 namespace quadtrack {
 
@@ -52,10 +52,5 @@ struct ComparisonRow {
   std::string variant = "nominal";
   VertexFactors factors;  ///< written to compare.csv as "mass=0.6;Ixx=1.4;..."
 };
-
-/// compare.csv and compare.md from finished runs.
-std::string compare_csv(const std::vector<ComparisonRow>& rows);
-std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings,
-                             const std::string& figures_dir);
 
 }  // namespace quadtrack

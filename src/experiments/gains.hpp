@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "io/scenario.hpp"
+#include "experiments/scenario.hpp"
 
 namespace quadtrack {
 

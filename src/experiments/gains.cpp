@@ -1,6 +1,6 @@
 // What `quadtrack gains` prints for each controller (the registry's `gains` entries): the H∞ design with the
 // hover gains and poles, or the gains a field controller's bandwidth rule derives.
-#include "io/gains.hpp"
+#include "experiments/gains.hpp"
 
 #include <algorithm>
 #include <complex>

@@ -10,7 +10,7 @@
 // taken and the floor and the gap are reported — the baseline's structure is not changed to close it.
 #include <vector>
 
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 
 namespace quadtrack {
 

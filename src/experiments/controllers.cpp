@@ -1,4 +1,4 @@
-#include "io/controllers.hpp"
+#include "experiments/controllers.hpp"
 
 #include <mutex>
 #include <sstream>
@@ -66,7 +66,7 @@ std::vector<ControllerEntry> built_ins() {
   baseline.rate_hz = inner_rate;
   baseline.params = concat(concat(inner_params(), outer_params()),
                            {{"controller.outer.Q_z_diag", "", "[5, 5, 10]", "3 numbers > 0", "the z block's weights on [z̃ w̃0 ∫z̃]"},
-                            {"controller.outer.R_z", "1/N^2", "1", "> 0", "the z block's weight on Ũ1 (set by tune-baseline)"}});
+                            {"controller.outer.R_z", "1/N^2", "1e-4 (tuned)", "> 0", "the z block's weight on Ũ1 (the tune-baseline protocol's result)"}});
   baseline.gains = hinf_gains_report;
   r.push_back(baseline);
 

@@ -19,8 +19,8 @@
 #include <nlohmann/json.hpp>
 
 #include "control/controller.hpp"
-#include "io/gains.hpp"
-#include "io/scenario.hpp"
+#include "experiments/gains.hpp"
+#include "experiments/scenario.hpp"
 
 namespace quadtrack {
 

@@ -1,4 +1,4 @@
-#include "io/tuning.hpp"
+#include "experiments/tuning.hpp"
 
 #include <cmath>
 #include <stdexcept>

@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "control/controller.hpp"
-#include "io/scenario.hpp"
+#include "experiments/scenario.hpp"
 #include "metrics/metrics.hpp"
 
 namespace quadtrack {

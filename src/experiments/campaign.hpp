@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "io/build.hpp"
+#include "experiments/runner.hpp"
 
 namespace quadtrack {
 
@@ -63,13 +63,5 @@ SweepSummary summarise(const std::vector<SweepRow>& rows);
 std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, const std::vector<UncertaintySample>& samples,
                                 int threads, int shard_index, int shard_count, const std::atomic<bool>& stop,
                                 std::atomic<int>& progress);
-
-/// runs.csv text (full round-trip precision) and its parser (for `merge`). The parser refuses (with
-/// std::invalid_argument naming file:line) a header that is not ours, an index that is not a whole number
-/// >= 0, an unknown status, and a value that is not a finite number.
-std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows);
-std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::string>& names, const std::string& label);
-
-std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>& rows, bool interrupted);
 
 }  // namespace quadtrack

@@ -1,0 +1,150 @@
+// runs.csv and summary.json of a campaign, and the runs.csv parser `merge` uses.
+#include "io/campaign_files.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+namespace quadtrack {
+
+namespace {
+
+std::string csv_quote(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c == '\n' || c == '\r' ? ' ' : c;
+  }
+  return q + "\"";
+}
+
+/// Splits one CSV line (RFC 4180 quotes, no embedded newlines).
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> f(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') f.back() += '"', ++i;
+      else if (c == '"') quoted = false;
+      else f.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      f.emplace_back();
+    } else {
+      f.back() += c;
+    }
+  }
+  return f;
+}
+
+/// A whole finite number, or throws.
+double strict_double(const std::string& s) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v))
+    throw std::invalid_argument("'" + s + "' is not a finite number");
+  return v;
+}
+
+}  // namespace
+
+std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows) {
+  std::ostringstream os;
+  os << "index";
+  for (const std::string& n : u.names) os << "," << n;
+  os << ",status";
+  for (const char* m : {"ise", "iae", "rmse"})
+    for (const char* n : kStateNames) os << "," << m << "_" << n;
+  os << ",status_reason\n";
+  char buf[40];
+  auto put = [&](double v) {
+    std::snprintf(buf, sizeof buf, ",%.17g", v);
+    os << buf;
+  };
+  for (const SweepRow& r : rows) {
+    os << r.index;
+    for (double f : r.factors) put(f);
+    os << "," << to_string(r.status);
+    if (r.status == ExitCode::invalid_config) {
+      os << std::string(18, ',');  // not flown: no metrics
+    } else {
+      for (double v : r.ise) put(v);
+      for (double v : r.iae) put(v);
+      for (double v : r.rmse) put(v);
+    }
+    os << "," << csv_quote(r.reason) << "\n";
+  }
+  return os.str();
+}
+
+std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::string>& names, const std::string& label) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line)) throw std::invalid_argument(label + ": empty runs.csv");
+  const std::vector<std::string> header = csv_fields(line);
+  const auto st = std::find(header.begin(), header.end(), "status");
+  if (header.empty() || header[0] != "index" || st == header.end() || header.end() - st != 20 ||
+      header.back() != "status_reason")
+    throw std::invalid_argument(label + ": not a quadtrack runs.csv (header '" + line.substr(0, 200) + "')");
+  names.assign(header.begin() + 1, st);
+  std::vector<SweepRow> rows;
+  int lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    const std::string where = label + ":" + std::to_string(lineno) + ": ";
+    const std::vector<std::string> f = csv_fields(line);
+    if (f.size() != header.size())
+      throw std::invalid_argument(where + "expected " + std::to_string(header.size()) + " fields, found " +
+                                  std::to_string(f.size()));
+    SweepRow r;
+    std::size_t k = 0;
+    try {
+      const double index = strict_double(f[k]);
+      if (index < 0 || index != std::floor(index) || index > 2147483647.0)
+        throw std::invalid_argument("'" + f[k] + "' is not a sample index (a whole number >= 0)");
+      r.index = static_cast<int>(index);
+      ++k;
+      for (std::size_t p = 0; p < names.size(); ++p, ++k) r.factors.push_back(strict_double(f[k]));
+      const std::string& status = f[k++];
+      if (status == "ok") r.status = ExitCode::ok;
+      else if (status == "diverged") r.status = ExitCode::diverged;
+      else if (status == "invalid_config") r.status = ExitCode::invalid_config;
+      else throw std::invalid_argument("status '" + status + "' is not one of ok, diverged, invalid_config");
+      for (auto* arr : {&r.ise, &r.iae, &r.rmse})
+        for (int i = 0; i < 6; ++i, ++k) {
+          if (r.status == ExitCode::invalid_config && f[k].empty()) continue;
+          (*arr)[i] = strict_double(f[k]);
+        }
+      r.reason = f[k];
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + header[std::min(k, header.size() - 1)] + ": " + e.what());
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>&, bool interrupted) {
+  nlohmann::json j;
+  j["runs"] = s.runs;
+  j["invalid_configs"] = s.invalid_configs;
+  j["failures"] = s.failures;
+  j["failure_rate_ci95"] = {s.failure_rate_ci_low, s.failure_rate_ci_high};
+  j["interrupted"] = interrupted;
+  for (int i = 0; i < 6; ++i) {
+    const StateSummary& x = s.ise[i];
+    j["ise"][kStateNames[i]] = {{"mean", x.mean}, {"median", x.median}, {"p95", x.p95}, {"worst", x.worst}, {"cvar95", x.cvar95}};
+  }
+  return j.dump(2) + "\n";
+}
+
+}  // namespace quadtrack
