@@ -113,9 +113,10 @@ int main(int argc, char** argv) {
   bool no_log = false;
 
   auto* run = app.add_subcommand("run", "Simulate one scenario; writes DIR/trajectory.csv, DIR/metrics.json, "
-                                        "DIR/scenario.yaml (the resolved scenario).");
+                                        "DIR/scenario.yaml (the resolved scenario) and DIR/quadtrack.json (the manifest).");
   run->add_option("scenario", file, "Scenario YAML file")->required();
-  run->add_option("--out", out, "Output directory (default: results/<scenario name>)");
+  run->add_option("--out", out, "Output directory (default: results/<scenario name>); an existing one is replaced only if "
+                                 "it is a quadtrack result (has a quadtrack.json) or empty");
   run->add_option("--set", sets, "Override a scenario key: KEY=VALUE with a dotted key, e.g. "
                                  "controller.inner.omega3=0 (repeatable)");
   run->add_flag("--no-log", no_log, "Do not write trajectory.csv (the metrics are the same to the last bit: they are "

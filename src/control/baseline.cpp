@@ -97,18 +97,18 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
 
 FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner,
                                                  const OuterParams& outer, const ZWeights& z)
-    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_period_s_(outer.dt_s),
+    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
       attitude_(nominal, inner), outer_(nominal, outer, z),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
   whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
 }
 
 PreviewRequest FullyActuatedHinfMpcXyz::preview_wanted(double t) const {
-  return period_index(t, outer_period_s_) != last_outer_period_ ? outer_.preview_request() : PreviewRequest{};
+  return mpc_schedule_.due(t) ? outer_.preview_request() : PreviewRequest{};
 }
 
 void FullyActuatedHinfMpcXyz::reset(const VehicleState& s, double) {
-  last_outer_period_ = -1;
+  mpc_schedule_.reset();
   attitude_.reset();
   outer_.reset();
   attitude_target_ = s.euler_rad.head<2>();
@@ -122,13 +122,12 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
                                               const SetpointPreview* preview, double t) {
   if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   ControlOutput out;
-  const long k = period_index(t, outer_period_s_);
-  if (k != last_outer_period_) {
+  if (mpc_schedule_.due(t)) {
     const XyzMpc::Output o = outer_.update(s, r, preview);
     attitude_target_ << o.xy.attitude.roll_rad, o.xy.attitude.pitch_rad;
     tilt_clamped_ = o.xy.attitude.clamped;
     thrust_held_n_ = o.thrust_n;
-    last_outer_period_ = k;
+    mpc_schedule_.served(t);
     out.outer_updated = true;
   }
   const Vector3d eta_d(prefilter_.value().x(), prefilter_.value().y(), r.yaw_rad);

@@ -90,8 +90,8 @@ class FullyActuatedHinfMpcXyz final : public Controller {
 
  private:
   VehicleParams nominal_;
-  double inner_period_s_, outer_period_s_;
-  long last_outer_period_ = -1;  ///< period index of the last MPC step (scheduled by time, as the cascade)
+  double inner_period_s_;
+  PeriodicSchedule mpc_schedule_;
   FullyActuatedHinf attitude_;
   XyzMpc outer_;
   SecondOrderPrefilter prefilter_;

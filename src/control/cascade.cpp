@@ -19,18 +19,18 @@ int whole_ratio(double outer, double inner, const char* what) {
 
 UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal, const InnerParams& inner,
                                                    const OuterParams& outer)
-    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_period_s_(outer.dt_s),
+    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
       inner_(nominal, inner), outer_(nominal, outer),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
   whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
 }
 
 PreviewRequest UnderactuatedHinfCascade::preview_wanted(double t) const {
-  return period_index(t, outer_period_s_) != last_outer_period_ ? outer_.preview_request() : PreviewRequest{};
+  return mpc_schedule_.due(t) ? outer_.preview_request() : PreviewRequest{};
 }
 
 void UnderactuatedHinfCascade::reset(const VehicleState& s, double) {
-  last_outer_period_ = -1;
+  mpc_schedule_.reset();
   inner_.reset();
   outer_.reset();
   attitude_target_ = s.euler_rad.head<2>();
@@ -43,12 +43,11 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
                                                const SetpointPreview* preview, double t) {
   if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   ControlOutput out;
-  const long k = period_index(t, outer_period_s_);
-  if (k != last_outer_period_) {
+  if (mpc_schedule_.due(t)) {
     const OuterOutput o = outer_.update(s, r, preview);
     attitude_target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
     tilt_clamped_ = o.attitude.clamped;
-    last_outer_period_ = k;
+    mpc_schedule_.served(t);
     out.outer_updated = true;
   }
 

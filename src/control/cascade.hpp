@@ -35,8 +35,8 @@ class UnderactuatedHinfCascade final : public Controller {
 
  private:
   VehicleParams nominal_;
-  double inner_period_s_, outer_period_s_;
-  long last_outer_period_ = -1;  ///< period index k of the last MPC step (-1: none since reset)
+  double inner_period_s_;
+  PeriodicSchedule mpc_schedule_;
   UnderactuatedHinf inner_;
   XyMpc outer_;
   SecondOrderPrefilter prefilter_;

@@ -74,7 +74,8 @@ double lowpass_alpha(double tau_s, double h_s) { return tau_s > 0 ? -std::expm1(
 CascadePid::CascadePid(const VehicleParams& nominal, const CascadePidParams& params)
     : nominal_(nominal), p_(params),
       pos_every_(whole_ratio(1.0 / params.position_rate_hz, 1.0 / params.rate_hz, "controller.cascade.position_rate_hz")),
-      att_every_(whole_ratio(1.0 / params.attitude_rate_hz, 1.0 / params.rate_hz, "controller.cascade.attitude_rate_hz")) {
+      att_every_(whole_ratio(1.0 / params.attitude_rate_hz, 1.0 / params.rate_hz, "controller.cascade.attitude_rate_hz")),
+      position_schedule_(1.0 / params.position_rate_hz), attitude_schedule_(1.0 / params.attitude_rate_hz) {
   params.validate();
   g_ = cascade_pid_gains(params);
   J_ = nominal.inertia_kgm2.asDiagonal();
@@ -90,7 +91,8 @@ CascadePid::CascadePid(const VehicleParams& nominal, const CascadePidParams& par
 
 void CascadePid::reset(const VehicleState& s, double) {
   const BodyFrame body(s);
-  last_pos_period_ = last_att_period_ = -1;
+  position_schedule_.reset();
+  attitude_schedule_.reset();
   vel_integral_.setZero();
   rate_integral_.setZero();
   last_velocity_ = s.velocity_mps;
@@ -112,8 +114,8 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
   const Vector3d& omega = body.omega;
   ControlOutput out;
 
-  if (const long k = period_index(t, 1.0 / p_.position_rate_hz); k != last_pos_period_) {
-    last_pos_period_ = k;
+  if (position_schedule_.due(t)) {
+    position_schedule_.served(t);
     out.outer_updated = true;
     const double h = dt * pos_every_;
     accel_est_ += vel_alpha_ * ((s.velocity_mps - last_velocity_) / h - accel_est_);
@@ -130,8 +132,8 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
     limited_ = limit_tilt(force_, p_.max_tilt_rad, 0.1 * nominal_.mass_kg * nominal_.gravity_mps2);
     R_d_ = attitude_from_thrust(force_, r.yaw_rad);
   }
-  if (const long k = period_index(t, 1.0 / p_.attitude_rate_hz); k != last_att_period_) {
-    last_att_period_ = k;
+  if (attitude_schedule_.due(t)) {
+    attitude_schedule_.served(t);
     const Eigen::Quaterniond q(R), qd(R_d_);
     const Eigen::Quaterniond qe = q.conjugate() * qd;
     const double sgn = qe.w() >= 0 ? 1.0 : -1.0;

@@ -89,7 +89,7 @@ class CascadePid final : public Controller {
   VehicleParams nominal_;
   CascadePidParams p_;
   int pos_every_, att_every_;  ///< rate-loop periods per position / attitude period (their nominal steps)
-  long last_pos_period_ = -1, last_att_period_ = -1;  ///< the loops are scheduled by time
+  PeriodicSchedule position_schedule_, attitude_schedule_;  ///< the slower loops, scheduled by time
   CascadePidGains g_;
   Matrix3d J_;                                    // the nominal inertia, diagonal
   Vector3d kp_vel_, ki_vel_, kd_vel_;             // per axis: [xy, xy, z]

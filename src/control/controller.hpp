@@ -49,6 +49,21 @@ inline bool is_finite(const Setpoint& p) {
 /// when k·period is not exactly representable): the clock of every time-scheduled loop.
 inline long period_index(double t_s, double period_s) { return static_cast<long>(std::floor(t_s / period_s + 1e-9)); }
 
+/// A slower loop scheduled by time: it is due at the first update of each of its periods
+/// [k·T, (k+1)·T), however many updates before it were rejected.
+class PeriodicSchedule {
+ public:
+  explicit PeriodicSchedule(double period_s) : period_s_(period_s) {}
+  void reset() { last_ = -1; }
+  bool due(double t_s) const { return period_index(t_s, period_s_) != last_; }
+  /// Marks the period holding t as served.
+  void served(double t_s) { last_ = period_index(t_s, period_s_); }
+
+ private:
+  double period_s_;
+  long last_ = -1;  ///< index of the last served period (-1: none since reset)
+};
+
 /// The last good command of a controller, so that it never emits a non-finite one.
 class CommandHold {
  public:
