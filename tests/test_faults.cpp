@@ -396,7 +396,7 @@ TEST(Faults, ABlownUpRunEndsDivergedAtTheLastFiniteState) {
 TEST(Faults, SpecialFilesAndHugeInputsAreRefusedPromptly) {
   const fs::path root = scratch("special");
   ASSERT_EQ(::mkfifo((root / "fifo.yaml").c_str(), 0600), 0);
-  for (const std::string f : {(root / "fifo.yaml").string(), std::string("/dev/zero"), root.string()}) {
+  for (const std::string& f : {(root / "fifo.yaml").string(), std::string("/dev/zero"), root.string()}) {
     const Result r = q({"validate", f});
     EXPECT_EQ(r.code, 2) << f << "\n" << r.output;
     EXPECT_NE(r.output.find("not a regular file"), std::string::npos) << r.output;
@@ -430,11 +430,17 @@ TEST(Faults, SpecialFilesAndHugeInputsAreRefusedPromptly) {
 // Nothing a run has written is lost or left half-written: a full disk, kill -9.
 
 TEST(Faults, AFullDiskFailsTheRunAndKeepsThePreviousResult) {
+  // A mount left by an earlier, interrupted run of this test would make the clean-up fail.
+  ::umount2((fs::temp_directory_path() / "quadtrack_faults_tmpfs").c_str(), MNT_DETACH);
   const fs::path mnt = scratch("tmpfs");
   // A 512 KiB file system: room for a --no-log result (~5 kB), not for a 40 s log (~1.4 MB).
   if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=512k") != 0) {
     GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
   }
+  struct Unmount {
+    fs::path at;
+    ~Unmount() { ::umount2(at.c_str(), MNT_DETACH); }
+  } unmount{mnt};  // also when an assertion below ends the test early
   const fs::path out = mnt / "out";
   const std::string helix = kScenarios + "paper_helix.yaml";
   Result r = q({"run", helix, "--no-log", "--out", out.string()});
@@ -446,7 +452,6 @@ TEST(Faults, AFullDiskFailsTheRunAndKeepsThePreviousResult) {
   EXPECT_EQ(read(out / "metrics.json"), before) << "the previous result is intact";
   EXPECT_FALSE(fs::exists(out / "trajectory.csv"));
   EXPECT_EQ(leftovers(mnt), 0) << "the failed run removed its staging directory";
-  ::umount(mnt.c_str());
 }
 
 TEST(Faults, KillNineDuringARunLeavesThePreviousResultAndTheNextRunCleansUp) {

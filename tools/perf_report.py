@@ -119,10 +119,11 @@ for key, label, target in [("reproduce_no_figures_s", "`quadtrack reproduce --no
     print(f"| {label} | {m:.3f} s | {min(v):.3f}–{max(v):.3f} s | {'≤ %.0f s' % target if target else '—'} | "
           f"{('yes' if m <= target else '**no**') if target else '—'} |")
 print("""
-A single `quadtrack run` takes longer than `BM_PaperHelixRun` because a fresh process first-touches the
-12 MB full-rate record (one 304-byte sample per 1 ms step): on this virtual machine each of the ~3,600
-page faults costs several microseconds (`perf stat` shows ~30 ms of system time), whereas the benchmark
-reuses the memory of its previous iteration. Campaigns reuse memory the same way.
+A `quadtrack run` keeps no record: the metrics accumulate step by step and the CSV streams to its file
+(docs/ARCHITECTURE.md), so its memory does not grow with the run. It still takes longer than
+`BM_PaperHelixRun`, which measures the simulation alone: a fresh process also starts, loads and
+validates the scenario (building the controller once), writes the CSV (with the log) and fsyncs its
+result directory before the atomic swap.
 
 ## How the FLOP estimates were counted
 
