@@ -1,5 +1,5 @@
 #pragma once
-// The reports of `quadtrack gains`, one per kind of controller; the registry (io/controllers.hpp) says
+// The reports of `quadtrack gains`, one per kind of controller; the registry (experiments/controllers.hpp) says
 // which one a controller uses.
 #include <string>
 

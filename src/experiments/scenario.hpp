@@ -52,7 +52,7 @@ struct Scenario {
   PlantSpec plant;
   VehicleState initial_state;
   ReferenceParams reference;
-  std::string controller = "underactuated_hinf";  ///< controller.type: a name in the registry (io/controllers.hpp)
+  std::string controller = "underactuated_hinf";  ///< controller.type: a name in the registry (experiments/controllers.hpp)
   /// Parameters of registered controllers outside the built-in sections: "controller.<name>.<key>" → value.
   std::map<std::string, double> extra_params;
   InnerParams inner;
