@@ -1,4 +1,5 @@
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,11 @@ namespace quadtrack {
 std::string data_dir();
 /// data_dir()/sub, or "" when there is no data directory.
 std::string data_path(const std::string& sub);
+/// A whole number written in plain decimal digits, no sign, no leading zero, at most 12 digits (CLI11
+/// alone reads "010" as octal 8 and "0x2" as hex); nullopt otherwise. Every integer on the command line
+/// goes through it.
+std::optional<long> parse_whole_number(const std::string& text);
+
 /// The registered controllers' names, comma-separated (compare's default).
 std::string all_controller_names();
 

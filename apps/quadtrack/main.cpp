@@ -38,6 +38,12 @@ std::string data_dir() {
   return dir;
 }
 
+std::optional<long> parse_whole_number(const std::string& v) {
+  if (v.empty() || v.size() > 12 || v.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  if (v.size() > 1 && v[0] == '0') return std::nullopt;
+  return std::stol(v);
+}
+
 std::string all_controller_names() {
   std::string list;
   for (const std::string& n : controller_names()) list += (list.empty() ? "" : ",") + n;
@@ -57,9 +63,7 @@ namespace {
 /// A whole number is decimal digits only; a real number is a plain decimal (with an optional exponent).
 const CLI::Validator kWholeNumber(
     [](const std::string& v) {
-      const bool ok = !v.empty() && v.size() <= 12 && v.find_first_not_of("0123456789") == std::string::npos &&
-                      (v.size() == 1 || v[0] != '0');
-      return ok ? std::string() : "expected a whole decimal number, got '" + v + "'";
+      return qt::parse_whole_number(v) ? std::string() : "expected a whole decimal number, got '" + v + "'";
     },
     "UINT");
 const CLI::Validator kRealNumber(

@@ -26,25 +26,13 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void on_interrupt(int) { g_stop.store(true); }
 
-/// A whole number in [lo, hi], all of `s` (no sign tricks, exponents, fractions or trailing text).
-bool strict_int(const std::string& s, int lo, int hi, int& out) {
-  if (s.empty() || s.size() > 10) return false;
-  for (char c : s)
-    if (c < '0' || c > '9') return false;
-  const long v = std::stol(s);
-  if (v < lo || v > hi) return false;
-  out = static_cast<int>(v);
-  return true;
-}
-
 std::pair<int, int> parse_shard(const std::string& s) {
   const auto slash = s.find('/');
-  int k = 0, n = 0;
-  const std::string msg = "--shard " + s + ": expected K/N, two whole numbers with 1 <= K <= N, e.g. 3/16";
-  if (slash == std::string::npos || !strict_int(s.substr(0, slash), 1, 1000000, k) ||
-      !strict_int(s.substr(slash + 1), 1, 1000000, n) || k > n)
-    throw std::invalid_argument(msg);
-  return {k - 1, n};
+  const std::optional<long> k = slash == std::string::npos ? std::nullopt : parse_whole_number(s.substr(0, slash));
+  const std::optional<long> n = slash == std::string::npos ? std::nullopt : parse_whole_number(s.substr(slash + 1));
+  if (!k || !n || *k < 1 || *n > 1000000 || *k > *n)
+    throw std::invalid_argument("--shard " + s + ": expected K/N, two whole numbers with 1 <= K <= N, e.g. 3/16");
+  return {static_cast<int>(*k - 1), static_cast<int>(*n)};
 }
 
 /// What a sweep's quadtrack.json records of the campaign it is a slice of (merge checks it).

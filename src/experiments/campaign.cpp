@@ -1,16 +1,10 @@
 #include "experiments/campaign.hpp"
 
 #include <algorithm>
-#include <charconv>
-#include <exception>
 #include <cmath>
-#include <mutex>
 #include <random>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
-
-#include <nlohmann/json.hpp>
 
 namespace quadtrack {
 
@@ -175,13 +169,9 @@ std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, cons
     if (x.index % shard_count == shard_index) mine.push_back(&x);
   std::vector<SweepRow> rows(mine.size());
   std::vector<char> done(mine.size(), 0);
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    for (std::size_t i = next++; i < mine.size() && !stop.load() && !failed.load(); i = next++) {
-      try {
+  parallel_for(
+      mine.size(), threads,
+      [&](std::size_t i) {
         SweepRow& row = rows[i];
         row.index = mine[i]->index;
         row.factors = mine[i]->factors;
@@ -202,18 +192,8 @@ std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, cons
         }
         done[i] = 1;
         ++progress;
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        failed.store(true);
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::max(1, threads); ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+      },
+      &stop);
   std::vector<SweepRow> finished;
   for (std::size_t i = 0; i < rows.size(); ++i)
     if (done[i]) finished.push_back(rows[i]);

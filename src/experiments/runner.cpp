@@ -49,27 +49,34 @@ RunOutput run_scenario(const Scenario& s, Record record, StepSink* log) {
   return out;
 }
 
-std::vector<RunOutput> run_scenarios(const std::vector<Scenario>& scenarios, int threads, Record record) {
-  std::vector<RunOutput> out(scenarios.size());
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& body,
+                  const std::atomic<bool>* stop) {
   std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
   std::exception_ptr error;
   std::mutex error_mutex;
   auto worker = [&] {
-    for (std::size_t i = next++; i < scenarios.size(); i = next++) {
+    for (std::size_t i = next++; i < n && !failed.load() && !(stop && stop->load()); i = next++) {
       try {
-        out[i] = run_scenario(scenarios[i], record);
+        body(i);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();
+        failed.store(true);
       }
     }
   };
   std::vector<std::thread> pool;
-  const int n = std::max(1, std::min<int>(threads, static_cast<int>(scenarios.size())));
-  for (int t = 1; t < n; ++t) pool.emplace_back(worker);
+  const std::size_t workers = std::max<std::size_t>(1, std::min<std::size_t>(threads > 0 ? threads : 1, n));
+  for (std::size_t t = 1; t < workers; ++t) pool.emplace_back(worker);
   worker();
   for (std::thread& t : pool) t.join();
   if (error) std::rethrow_exception(error);
+}
+
+std::vector<RunOutput> run_scenarios(const std::vector<Scenario>& scenarios, int threads, Record record) {
+  std::vector<RunOutput> out(scenarios.size());
+  parallel_for(scenarios.size(), threads, [&](std::size_t i) { out[i] = run_scenario(scenarios[i], record); });
   return out;
 }
 

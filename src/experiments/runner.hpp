@@ -1,6 +1,8 @@
 #pragma once
 // From a validated Scenario to a finished run: builds the reference, plant and controller, simulates,
 // and accumulates the metrics from every step as the run goes (metrics/metrics.hpp), whatever is kept.
+#include <atomic>
+#include <functional>
 #include <memory>
 
 #include "control/controller.hpp"
@@ -45,6 +47,12 @@ long log_every(const Scenario& s);
 /// to `log` when given (e.g. a CSV writer that streams to a file). Throws ResourceError if the kept
 /// record would exceed kRecordBudgetBytes.
 RunOutput run_scenario(const Scenario& s, Record record = Record::full_rate, StepSink* log = nullptr);
+
+/// Calls body(i) for i = 0 … n − 1 on up to `threads` threads (the caller's among them), each index
+/// once. Stops handing out indices when `stop` (if given) becomes true or a body throws; the first
+/// exception is rethrown here, after every worker has joined.
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& body,
+                  const std::atomic<bool>* stop = nullptr);
 
 /// Runs independent scenarios on up to `threads` threads. Results are in input order and identical to
 /// running them one by one (each run is deterministic and shares nothing). An exception in any run is
