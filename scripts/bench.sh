@@ -26,5 +26,7 @@ json.dump({
     "run_paper_helix_no_log_s": timed(["build/bin/quadtrack", "run", "scenarios/paper_helix.yaml", "--no-log", "--out", "results/bench/run_nolog"]),
 }, open("results/bench/cli.json", "w"), indent=2)
 PY
-python3 tools/perf_report.py results/bench/kernels.json results/bench/sweep10k.json results/bench/cli.json > docs/PERFORMANCE.md
+py="${QUADTRACK_PYTHON:-/usr/bin/python3}"
+"$py" tools/perf_data.py results/bench/kernels.json results/bench/sweep10k.json results/bench/cli.json results/bench/performance.json
+"$py" tools/render_page.py tools/templates/PERFORMANCE.md.j2 results/bench/performance.json docs/PERFORMANCE.md
 echo "wrote docs/PERFORMANCE.md"

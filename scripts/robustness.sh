@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The robustness campaigns of docs/ROBUSTNESS.md: the paper's circle over the ±40 % box (16 vertices and
 # 1,000 Latin-hypercube samples) for the proposed controller and the baseline, and the helix in Dryden
-# turbulence with sensor noise and delay (200 Monte Carlo samples) for both. Then writes the page.
+# turbulence with sensor noise and delay (200 Monte Carlo samples) for both. Then writes the page (the numbers to results/robustness/robustness.json, the page from its template).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/bin/quadtrack ] || bash scripts/setup.sh quadtrack
@@ -19,5 +19,7 @@ for d in "$out"/*/; do
   n=$(basename "$d")
   [ -f "$d/figures/ise_distributions.png" ] && cp "$d/figures/ise_distributions.png" "docs/figures/robustness/${n}_ise.png"
 done
-"${QUADTRACK_PYTHON:-/usr/bin/python3}" tools/robustness_report.py "$out" > docs/ROBUSTNESS.md
+py="${QUADTRACK_PYTHON:-/usr/bin/python3}"
+"$py" tools/robustness_data.py "$out" docs "$out/robustness.json" "${base[@]}"
+"$py" tools/render_page.py tools/templates/ROBUSTNESS.md.j2 "$out/robustness.json" docs/ROBUSTNESS.md
 echo "wrote docs/ROBUSTNESS.md"

@@ -29,12 +29,12 @@ target_link_libraries(qt_metrics PUBLIC qt_sim)
 # protocols, campaigns (sampling, statistics). No files, no YAML: that is io/.
 add_library(qt_experiments experiments/scenario.cpp experiments/controllers.cpp experiments/gains.cpp
                            experiments/runner.cpp experiments/tuning.cpp experiments/compare.cpp
-                           experiments/campaign.cpp)
+                           experiments/campaign.cpp experiments/report_data.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(qt_experiments PUBLIC qt_metrics nlohmann_json::nlohmann_json Threads::Threads)
 
 add_library(qt_io io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp io/process.cpp
-                  io/report.cpp io/compare_report.cpp io/campaign_files.cpp)
+                  io/compare_report.cpp io/campaign_files.cpp)
 # The manifest of every result directory names the tool's version and the commit it was configured from.
 find_package(Git QUIET)
 set(QUADTRACK_BUILD_COMMIT "unknown")

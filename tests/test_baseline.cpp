@@ -8,7 +8,7 @@
 #include "control/baseline.hpp"
 #include "control/underactuated_hinf.hpp"
 #include "experiments/runner.hpp"
-#include "io/report.hpp"
+#include "experiments/report_data.hpp"
 #include "io/scenario_loader.hpp"
 #include "experiments/tuning.hpp"
 #include "model/lagrangian.hpp"

@@ -11,6 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/process.hpp"
+
+#include "experiments/report_data.hpp"
+
 #include "io/scenario_loader.hpp"
 
 namespace fs = std::filesystem;
@@ -156,8 +160,34 @@ TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
   EXPECT_NE(md.find("Against the paper's text"), std::string::npos);
   EXPECT_NE(md.find("### Table 2"), std::string::npos);
   EXPECT_EQ(md.find("_Figures were not drawn"), std::string::npos);
+  // One pipeline: the page is the template of report.json. Each verdict's data and threshold are in the
+  // JSON, and the page prints the threshold the verdict used (the C++ constant, not a copy).
+  const nlohmann::json report = nlohmann::json::parse(read(out / "report.json"));
+  EXPECT_EQ(report["helix"]["thresholds"]["settled_z_m"].get<double>(), quadtrack::HelixThresholds::settled_z_m);
+  EXPECT_EQ(report["circle"]["ratio_band"].get<double>(), quadtrack::kTable2RatioBand);
+  EXPECT_TRUE(report["helix"]["claims"]["tracking"]["agrees"].is_boolean());
+  EXPECT_NE(md.find("settled errors below 0.005 m in z"), std::string::npos);
+  EXPECT_NE(md.find("within 1 ± 0.05 (`kTable2RatioBand`)"), std::string::npos);
   fs::remove_all(out);
   fs::remove_all(docs);
+}
+
+TEST(Cli, PageRendererRefusesDataThatLacksAKeyAndWritesNothing) {
+  // StrictUndefined: a key the template needs but the data lacks is an error naming it, never an empty
+  // cell; OUT is not created (written only after a complete render).
+  const fs::path dir = fs::temp_directory_path() / "quadtrack_render_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  { std::ofstream(dir / "data.json") << R"({"tunings": [], "scenarios": [], "controllers": []})"; }
+  std::string output;
+  const int rc = quadtrack::run_process({"/usr/bin/python3", QUADTRACK_SOURCE_DIR "/tools/render_page.py",
+                              QUADTRACK_SOURCE_DIR "/tools/templates/compare.md.j2", (dir / "data.json").string(),
+                              (dir / "compare.md").string()},
+                             {.output = &output});
+  EXPECT_EQ(rc, 2) << output;
+  EXPECT_NE(output.find("lacks a key that " QUADTRACK_SOURCE_DIR "/tools/templates/compare.md.j2 uses: 'wins' is undefined"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(dir / "compare.md"));
+  fs::remove_all(dir);
 }
 
 TEST(Cli, GainsPrintsTheFieldControllersRuleGains) {

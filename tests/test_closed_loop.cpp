@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "experiments/runner.hpp"
-#include "io/report.hpp"
+#include "experiments/report_data.hpp"
 #include "io/scenario_loader.hpp"
 
 namespace quadtrack {

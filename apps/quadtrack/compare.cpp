@@ -7,11 +7,14 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "io/compare_report.hpp"
 #include "experiments/controllers.hpp"
+#include "experiments/report_data.hpp"
+#include "io/compare_report.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
+
+#include <nlohmann/json.hpp>
 
 namespace quadtrack {
 
@@ -107,9 +110,16 @@ int cmd_compare(const CompareOptions& o) {
     }
     if (ok) figures = "figures"; else std::cerr << "warning: figures not drawn (needs python3-matplotlib)\n";
   }
-  const std::string md = compare_markdown(rows, tunings, figures);
+  // The numbers once (compare.json); compare.md and docs/COMPARISON.md are its templates.
+  nlohmann::json data = compare_data(rows, tunings);
+  data["figures_results"] = figures;
+  data["figures_docs"] = figures.empty() ? "" : "figures/compare";
+  const fs::path json_file = out.staging() / "compare.json";
+  write_file_atomic(json_file, data.dump(2) + "\n");
   write_file_atomic(out.staging() / "compare.csv", compare_csv(rows));
-  write_file_atomic(out.staging() / "compare.md", md);
+  std::string why;
+  const bool page = render_page(o.tools_dir, "compare.md.j2", json_file.string(), (out.staging() / "compare.md").string(), &why);
+  if (!page) std::cerr << "warning: compare.md not written: " << why << " The numbers are in compare.json.\n";
   out.commit();
   if (!o.docs_dir.empty()) {
     const fs::path docs(o.docs_dir);
@@ -120,8 +130,9 @@ int cmd_compare(const CompareOptions& o) {
         copy_file_atomic(e.path(), docs / "figures" / "compare" / e.path().filename());
       }
     }
-    write_from_template(o.tools_dir + "/COMPARISON.template.md", "<!-- COMPARE -->",
-                        compare_markdown(rows, tunings, figures.empty() ? "" : "figures/compare"), docs / "COMPARISON.md");
+    const std::string committed = (fs::path(o.out_dir) / "compare.json").string();
+    if (!render_page(o.tools_dir, "COMPARISON.md.j2", committed, (docs / "COMPARISON.md").string(), &why))
+      std::cerr << "warning: " << (docs / "COMPARISON.md").string() << " not written: " << why << "\n";
   }
   std::cout << "wrote " << o.out_dir << "/{compare.csv,compare.md,runs/,figures/}"
             << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/COMPARISON.md") << "\n";

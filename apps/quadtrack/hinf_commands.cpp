@@ -45,7 +45,7 @@ int cmd_l2gain(const L2Options& o) {
   L2GainOptions opt;
   opt.seed = o.seed;
   const L2GainReport r = measure_l2_gain(s.vehicle, s.inner, opt);
-  std::ostringstream csv, md, sig;
+  std::ostringstream csv, sig;
   csv << "setting,family,signal,frequency_radps,gain,gamma,gain_over_gamma\n";
   for (const L2Measurement& m : r.measurements)
     csv << m.setting << "," << m.family << ",\"" << m.signal << "\"," << m.frequency_radps << "," << m.gain << "," << m.gamma
@@ -58,46 +58,45 @@ int cmd_l2gain(const L2Options& o) {
       if (m.setting == setting && std::isfinite(m.gain)) g = std::max(g, m.gain);
     return g;
   };
-  char buf[1024];
-  md << "| setting | family | signal | ω [rad/s] | measured gain | γ | gain/γ |\n|---|---|---|---:|---:|---:|---:|\n";
-  for (const L2Measurement& m : r.measurements) {
-    std::snprintf(buf, sizeof buf, "| %s | %s | %s | %s | %.4f | %.4g | %.3f |\n", m.setting.c_str(), m.family.c_str(),
-                  m.signal.c_str(), m.frequency_radps > 0 ? std::to_string(m.frequency_radps).substr(0, 7).c_str() : "—",
-                  m.gain, m.gamma, m.gain / m.gamma);
-    md << buf;
-  }
-  std::ostringstream summary;
-  std::snprintf(buf, sizeof buf,
-                "| setting | worst measured gain | γ | worst/γ |\n|---|---:|---:|---:|\n"
-                "| (a) error dynamics at hover | %.4f | %.4g | %.3f |\n"
-                "| (a′) error dynamics along an attitude motion | %.4f | %.4g | %.3f |\n"
-                "| (b) nonlinear loop, nominal model | %.4f | %.4g | %.3f |\n\n"
-                "H∞ norm of (a) from its frequency response: %.4f at ω = %.4g rad/s.\n",
-                worst("a"), r.gamma, worst("a") / r.gamma, worst("a'"), r.gamma, worst("a'") / r.gamma, worst("b"), r.gamma,
-                worst("b") / r.gamma, r.hinf_norm_a, r.hinf_norm_frequency_radps);
-  summary << buf;
+  // The numbers once (l2gain.json); l2gain.md and docs/HINF.md are its templates.
+  nlohmann::json data;
+  data["command"] = "quadtrack l2gain " + o.scenario + " --out " + o.out_dir + (o.docs_dir.empty() ? "" : " --docs " + o.docs_dir);
+  data["seed"] = o.seed;
+  data["gamma"] = r.gamma;
+  data["worst"] = {{"a", worst("a")}, {"a_prime", worst("a'")}, {"b", worst("b")}};
+  data["hinf_norm_a"] = r.hinf_norm_a;
+  data["hinf_norm_frequency_radps"] = r.hinf_norm_frequency_radps;
+  data["measurements"] = nlohmann::json::array();
+  for (const L2Measurement& m : r.measurements)
+    data["measurements"].push_back({{"setting", m.setting}, {"family", m.family}, {"signal", m.signal},
+                                    {"frequency_radps", m.frequency_radps}, {"gain", m.gain}, {"gamma", m.gamma}});
   // How the (a) system's H∞ norm moves with γ (the gains K do not; T, hence d = T1 δ_a and u, do).
+  data["gamma_sweep"] = nlohmann::json::array();
   if (!s.inner.general) {
-    summary << "\nThe (a) system's H∞ norm as γ varies (frequency domain, same ω weights; the gains K_D, K_P, K_I "
-               "do not change with γ):\n\n| γ / ωu | γ | H∞ norm of (a) | norm/γ |\n|---:|---:|---:|---:|\n";
     for (double f : {1.05, 1.5, 2.0, 3.0, 5.0, 10.0}) {
       InnerParams ip = s.inner;
       ip.weights.gamma = f * s.inner.weights.omega_u;
-      const double nrm = hinf_norm_at_hover(s.vehicle, ip);
-      std::snprintf(buf, sizeof buf, "| %.2f | %.4g | %.4f | %.3f |\n", f, ip.weights.gamma, nrm, nrm / ip.weights.gamma);
-      summary << buf;
+      data["gamma_sweep"].push_back({{"factor", f}, {"gamma", ip.weights.gamma}, {"norm", hinf_norm_at_hover(s.vehicle, ip)}});
     }
   }
-  std::cout << summary.str();
+  std::printf("worst measured gain / γ: (a) %.3f, (a') %.3f, (b) %.3f; H∞ norm of (a) %.4f at ω = %.4g rad/s (γ = %.4g)\n",
+              worst("a") / r.gamma, worst("a'") / r.gamma, worst("b") / r.gamma, r.hinf_norm_a,
+              r.hinf_norm_frequency_radps, r.gamma);
+  std::fflush(stdout);
 
   write_file_atomic(out.staging() / "l2gain.csv", csv.str());
   write_file_atomic(out.staging() / "sigma_max.csv", sig.str());
-  write_file_atomic(out.staging() / "l2gain.md", summary.str() + "\n" + md.str());
   bool figure = false;
   if (!o.no_figures) {
     figure = run_python_tool(o.tools_dir + "/plot_l2gain.py", {out.staging().string()});
     if (!figure) std::cerr << "warning: the L2-gain figure was not drawn (needs python3-matplotlib)\n";
   }
+  data["figure"] = figure ? "figures/l2gain.png" : "";
+  const fs::path json_file = out.staging() / "l2gain.json";
+  write_file_atomic(json_file, data.dump(2) + "\n");
+  std::string why;
+  const bool page = render_page(o.tools_dir, "l2gain.md.j2", json_file.string(), (out.staging() / "l2gain.md").string(), &why);
+  if (!page) std::cerr << "warning: l2gain.md not written: " << why << " The numbers are in l2gain.json.\n";
   out.commit();
   if (!o.docs_dir.empty()) {
     const fs::path docs(o.docs_dir);
@@ -105,10 +104,8 @@ int cmd_l2gain(const L2Options& o) {
     if (figure) {
       copy_file_atomic(fs::path(o.out_dir) / "l2gain.png", docs / "figures" / "l2gain.png");
     }
-    const std::string generated = "Measured by `quadtrack l2gain " + o.scenario + " --out " + o.out_dir + " --docs " +
-                                  o.docs_dir + "` (seed " + std::to_string(o.seed) + ").\n\n" + summary.str() + "\n" +
-                                  (figure ? "![measured gain vs frequency](figures/l2gain.png)\n\n" : "") + md.str();
-    write_from_template(o.tools_dir + "/HINF.template.md", "<!-- L2GAIN -->", generated, docs / "HINF.md");
+    if (!render_page(o.tools_dir, "HINF.md.j2", (fs::path(o.out_dir) / "l2gain.json").string(), (docs / "HINF.md").string(), &why))
+      std::cerr << "warning: " << (docs / "HINF.md").string() << " not written: " << why << "\n";
   }
   std::cout << "wrote " << o.out_dir << "/{l2gain.csv,l2gain.md,sigma_max.csv" << (figure ? ",l2gain.png" : "") << "}"
             << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/HINF.md") << "\n";

@@ -1,5 +1,5 @@
 #pragma once
-// compare.csv and compare.md (and docs/COMPARISON.md's body) from finished comparison runs.
+// compare.csv from finished comparison runs (compare.md and docs/COMPARISON.md are templates of compare.json).
 #include <string>
 #include <vector>
 
@@ -8,7 +8,5 @@
 namespace quadtrack {
 
 std::string compare_csv(const std::vector<ComparisonRow>& rows);
-std::string compare_markdown(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings,
-                             const std::string& figures_dir);
 
 }  // namespace quadtrack

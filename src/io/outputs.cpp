@@ -390,15 +390,6 @@ std::string read_file(const fs::path& path, std::size_t max_bytes) {
 
 void copy_file_atomic(const fs::path& from, const fs::path& to) { write_file_atomic(to, read_file(from)); }
 
-void write_from_template(const fs::path& template_file, const std::string& marker, const std::string& body,
-                         const fs::path& to) {
-  std::string text = read_file(template_file);
-  const auto pos = text.find(marker);
-  if (pos == std::string::npos) throw std::runtime_error(template_file.string() + " has no " + marker + " marker");
-  text.replace(pos, marker.size(), body);
-  write_file_atomic(to, text);
-}
-
 nlohmann::json run_manifest(const RunOutput& run, const std::string& command) {
   return {{"quadtrack", {{"version", quadtrack_version()}, {"build_commit", quadtrack_build_commit()}}},
           {"command", command},

@@ -100,9 +100,6 @@ std::string read_file(const std::filesystem::path& path, std::size_t max_bytes =
 /// Copies a file in full (read, then write_file_atomic).
 void copy_file_atomic(const std::filesystem::path& from, const std::filesystem::path& to);
 
-/// A generated page: the template file with `marker` replaced by `body`, written atomically to `to`.
-void write_from_template(const std::filesystem::path& template_file, const std::string& marker,
-                         const std::string& body, const std::filesystem::path& to);
 
 /// The manifest of one run's directory (command, scenario name and hash).
 nlohmann::json run_manifest(const RunOutput& run, const std::string& command);

@@ -59,21 +59,22 @@ int run_process(const std::vector<std::string>& argv, const ProcessOptions& opti
   return 127;
 }
 
+namespace {
+std::string first_python_importing(const char* module) {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("QUADTRACK_PYTHON"); env && *env) candidates.emplace_back(env);
+  candidates.emplace_back("/usr/bin/python3");
+  candidates.emplace_back("python3");
+  for (const std::string& py : candidates)
+    if (run_process({py, "-c", std::string("import ") + module}, {.quiet = true}) == 0) return py;
+  return "";
+}
+}  // namespace
+
 std::string find_python(std::string* why) {
   static std::once_flag once;
   static std::string found;
-  std::call_once(once, [] {
-    std::vector<std::string> candidates;
-    if (const char* env = std::getenv("QUADTRACK_PYTHON"); env && *env) candidates.emplace_back(env);
-    candidates.emplace_back("/usr/bin/python3");
-    candidates.emplace_back("python3");
-    for (const std::string& py : candidates) {
-      if (run_process({py, "-c", "import matplotlib"}, {.quiet = true}) == 0) {
-        found = py;
-        return;
-      }
-    }
-  });
+  std::call_once(once, [] { found = first_python_importing("matplotlib"); });
   if (found.empty() && why)
     *why = "no Python interpreter with matplotlib was found (tried $QUADTRACK_PYTHON, /usr/bin/python3, python3); "
            "install it with `apt-get install python3-matplotlib`.";
@@ -86,6 +87,29 @@ bool run_python_tool(const std::string& script, const std::vector<std::string>& 
   std::vector<std::string> argv{py, script};
   argv.insert(argv.end(), args.begin(), args.end());
   return run_process(argv) == 0;
+}
+
+}  // namespace quadtrack
+
+namespace quadtrack {
+
+std::string find_python_for_pages(std::string* why) {
+  static std::once_flag once;
+  static std::string found;
+  std::call_once(once, [] { found = first_python_importing("jinja2"); });
+  if (found.empty() && why)
+    *why = "no Python interpreter with Jinja2 was found (tried $QUADTRACK_PYTHON, /usr/bin/python3, python3); "
+           "install it with `apt-get install python3-jinja2`.";
+  return found;
+}
+
+bool render_page(const std::string& tools_dir, const std::string& template_name, const std::string& data_file,
+                 const std::string& out_file, std::string* why) {
+  const std::string py = find_python_for_pages(why);
+  if (py.empty()) return false;
+  const int rc = run_process({py, tools_dir + "/render_page.py", tools_dir + "/templates/" + template_name, data_file, out_file});
+  if (rc != 0 && why) *why = "tools/render_page.py failed on " + template_name + " (exit " + std::to_string(rc) + ", see above).";
+  return rc == 0;
 }
 
 }  // namespace quadtrack

@@ -27,4 +27,14 @@ std::string find_python(std::string* why = nullptr);
 /// no Python was found or the script failed.
 bool run_python_tool(const std::string& script, const std::vector<std::string>& args);
 
+/// The first interpreter (same order as find_python) that imports Jinja2; empty, with `why` set, if none.
+std::string find_python_for_pages(std::string* why = nullptr);
+
+/// Renders a generated page: `tools_dir/render_page.py tools_dir/templates/TEMPLATE DATA OUT` (see that
+/// script). True when OUT was written; false, with `why` set (the script's own message is on stderr),
+/// when no Python with Jinja2 was found or the template failed. Every Markdown page quadtrack
+/// generates comes from this one pipeline.
+bool render_page(const std::string& tools_dir, const std::string& template_name, const std::string& data_file,
+                 const std::string& out_file, std::string* why = nullptr);
+
 }  // namespace quadtrack

@@ -217,6 +217,22 @@ class MapReader {
   std::set<std::string> used_;
 };
 
+/// Runs a struct's own validate() (the one place its cross-field rules live, e.g. gamma > omega_u, N2 >=
+/// Nu) and reports a failure at the key its message starts with ("KEY = VALUE: expected ..."), with the
+/// file and line of that key.
+template <class F>
+void validated_at(const Context& c, MapReader& r, F&& validate) {
+  try {
+    validate();
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    const auto eq = msg.find(" = "), colon = msg.find(": expected ");
+    if (eq == std::string::npos || colon == std::string::npos || colon < eq) throw ConfigError(r.key("") + " " + msg);
+    const std::string k = msg.substr(0, eq);
+    fail(c, r.node(k), r.key(k), msg.substr(eq + 3, colon - eq - 3), msg.substr(colon + 11));
+  }
+}
+
 /// Whether a second YAML document follows the first in `text` (its line in `second_line`), checking on
 /// the way that every quoted scalar is closed. yaml-cpp 0.7's LoadAll can loop for ever on some malformed
 /// input, so the documents are counted with the event parser, asked at most twice; and it accepts a
@@ -623,9 +639,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     w.omega3 = in.number("omega3", w.omega3, non_negative, "a finite number >= 0");
     w.omega_u = in.number("omega_u", w.omega_u, positive, "a finite number > 0");
     w.gamma = in.number("gamma", w.gamma, positive, "a finite number > omega_u");
-    if (w.gamma <= w.omega_u)
-      fail(c, in.node("gamma"), in.key("gamma"), num(w.gamma),
-           "a number > omega_u = " + num(w.omega_u) + " (the theorem needs gamma > sqrt(sigma_max(R)))");
+    validated_at(c, in, [&] { w.validate(); });  // gamma > omega_u: the rule lives in HinfWeights::validate
     }
     s.inner.rate_hz = in.number("rate_hz", s.inner.rate_hz, positive, "a finite rate > 0 [Hz]");
     in.finish();
@@ -635,9 +649,6 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.dt_s = out.number("dt_s", o.dt_s, positive, "a finite time > 0 [s]");
     o.control_horizon_Nu = out.integer("control_horizon_Nu", o.control_horizon_Nu, 1, 200);
     o.horizon_N2 = out.integer("horizon_N2", o.horizon_N2, 1, 200);
-    if (o.horizon_N2 < o.control_horizon_Nu)
-      fail(c, out.node("horizon_N2"), out.key("horizon_N2"), num(o.horizon_N2),
-           "N2 >= control_horizon_Nu = " + num(o.control_horizon_Nu));
     o.Q_diag = out.vector<6>("Q_diag", o.Q_diag, positive, "finite weights > 0");
     o.R_diag = out.vector<2>("R_diag", o.R_diag, positive, "finite weights > 0");
     const std::string term = out.choice("terminal", "dare", {"dare", "none", "Q"});
@@ -650,6 +661,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
                                 [](double v) { return v > 0 && v < std::numbers::pi / 2; }, "an angle in (0, pi/2) [rad]");
     o.prefilter_bandwidth_radps =
         out.number("prefilter_bandwidth_radps", o.prefilter_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
+    validated_at(c, out, [&] { o.validate(); });  // N2 >= Nu and the rest: OuterParams::validate
     try {
       whole_ratio(o.dt_s, 1.0 / s.inner.rate_hz, "dt");
     } catch (const std::invalid_argument&) {

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""Collect the numbers of docs/PERFORMANCE.md from the JSON of scripts/bench.sh.
+
+Usage: perf_data.py kernels.json sweep10k.json cli.json OUT.json
+
+Medians and spread come from the benchmark repetitions; FLOP counts are the per-iteration estimates the
+benchmarks carry as the counter `flop` (counted from the code, see the page's notes). The targets the
+page judges against are the named constants below; the page (tools/templates/PERFORMANCE.md.j2,
+rendered by tools/render_page.py) prints each beside its verdict.
+"""
+import json
+import os
+import statistics
+import sys
+
+# Targets (ns unless stated); None = measured, no target.
+KERNEL_TARGETS_NS = {
+    "BM_InnerUpdate": (200, "≤ 200 ns"),
+    "BM_MpcStep": (2000, "≤ 2 µs"),
+    "BM_PlantDerivative": (None, "—"),
+    "BM_Rk4Step": (None, "—"),
+    "BM_ClosedLoopStep": (1000, "≤ 1 µs"),
+    "BM_PaperHelixRun": (40e6, "≤ 40 ms"),
+}
+HELIX_REAL_TIME_FACTOR_TARGET = 1000  # × real time
+SWEEP_10K_TARGET_S = 60.0
+REPRODUCE_NO_FIGURES_TARGET_S = 2.0
+UNIT_NS = {"ns": 1, "us": 1e3, "ms": 1e6, "s": 1e9}
+
+
+def main(argv):
+    if len(argv) != 5:
+        print(__doc__.strip().splitlines()[2], file=sys.stderr)
+        return 2
+    kernels, sweep, cli = (json.load(open(p)) for p in argv[1:4])
+    ctx = kernels["context"]
+    runs = {}
+    for b in kernels["benchmarks"]:
+        if b.get("run_type") == "iteration":
+            runs.setdefault(b["run_name"], []).append(b)
+
+    def times_ns(name):
+        if name == "BM_ClosedLoopStep":
+            return [r["ns_per_step"] * 1e9 for r in runs[name]]  # the counter is seconds per step
+        return [r["real_time"] * UNIT_NS[r["time_unit"]] for r in runs[name]]
+
+    mhz = ctx.get("mhz_per_cpu", 0)
+    peak_sse2 = 4 * mhz / 1e3
+    data = {
+        "machine": {
+            "num_cpus": ctx.get("num_cpus"), "mhz": mhz,
+            "caches": [f"L{c['level']} {c['type']} {c['size'] // 1024} KiB" for c in ctx.get("caches", [])],
+            "library_build_type": ctx.get("library_build_type"),
+            "peak_fma_gflops": 16 * mhz / 1e3, "peak_sse2_gflops": peak_sse2,
+        },
+        "kernels": [],
+    }
+    for name, (target, target_text) in KERNEL_TARGETS_NS.items():
+        t = times_ns(name)
+        m = statistics.median(t)
+        flop = runs[name][0].get("flop", 0)
+        gf = flop / m if flop else 0
+        data["kernels"].append({
+            "name": name, "median_ns": m, "min_ns": min(t), "max_ns": max(t), "target_ns": target,
+            "target": target_text, "met": None if target is None else m <= target, "flop": flop,
+            "gflops": gf, "of_sse2_peak": gf / peak_sse2 if flop and peak_sse2 else 0,
+        })
+    helix_s = statistics.median(times_ns("BM_PaperHelixRun")) / 1e9
+    data["helix_real_time_factor"] = 40.0 / helix_s
+    data["helix_real_time_factor_target"] = HELIX_REAL_TIME_FACTOR_TARGET
+    data["controllers"] = []
+    k = 0
+    while f"BM_ControllerUpdate/{k}" in runs:
+        name = f"BM_ControllerUpdate/{k}"
+        t = times_ns(name)
+        data["controllers"].append({"label": runs[name][0].get("label", name), "median_ns": statistics.median(t),
+                                    "min_ns": min(t), "max_ns": max(t)})
+        k += 1
+    s1 = statistics.median(r["items_per_second"] for r in runs["BM_SweepThroughput/1/real_time"])
+    s2 = statistics.median(r["items_per_second"] for r in runs["BM_SweepThroughput/2/real_time"])
+    b = sweep["benchmarks"][0]
+    secs = b["real_time"] * UNIT_NS[b["time_unit"]] / 1e9
+    data["sweep"] = {"runs_per_s_1": s1, "runs_per_s_2": s2, "scaling": s2 / s1, "ten_k_s": secs,
+                     "ten_k_target_s": SWEEP_10K_TARGET_S, "ten_k_met": secs <= SWEEP_10K_TARGET_S}
+    data["commands"] = []
+    for key, label, target in [("reproduce_no_figures_s", "`quadtrack reproduce --no-figures` (all paper experiments: "
+                                "8 runs, the tuning protocol, 32 vertex runs)", REPRODUCE_NO_FIGURES_TARGET_S),
+                               ("run_paper_helix_s", "`quadtrack run scenarios/paper_helix.yaml` (with CSV)", None),
+                               ("run_paper_helix_no_log_s", "`quadtrack run ... --no-log`", None)]:
+        v = cli[key]
+        m = statistics.median(v)
+        data["commands"].append({"label": label, "median_s": m, "min_s": min(v), "max_s": max(v), "target_s": target,
+                                 "met": None if target is None else m <= target})
+    out = argv[4]
+    with open(out + ".tmp", "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2)
+        f.write("\n")
+    os.replace(out + ".tmp", out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
