@@ -2,7 +2,8 @@
 # The main job: set up, build, and reproduce the paper's experiments. Writes results/ (runs, figures,
 # RESULTS.md) and refreshes docs/RESULTS.md and docs/figures/; then measures the H∞ loop's L2 gain
 # (results/l2gain/, docs/HINF.md), compares every controller (results/compare/, docs/COMPARISON.md) and
-# runs the robustness campaigns (results/robustness/, docs/ROBUSTNESS.md).
+# runs the robustness campaigns (results/robustness/, docs/ROBUSTNESS.md) and the rotor-level cases
+# (results/rotor_flight/, docs/ROTOR_FLIGHT.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh quadtrack  # the binary only: no tests, fuzzers or benchmarks
@@ -11,3 +12,4 @@ build/bin/quadtrack l2gain scenarios/paper_helix.yaml --out results/l2gain --doc
 build/bin/quadtrack compare scenarios/paper_helix.yaml scenarios/paper_circle.yaml scenarios/circle_uncertainty.yaml \
   scenarios/lemniscate.yaml scenarios/hover_steps.yaml --out results/compare --docs docs
 bash scripts/robustness.sh
+bash scripts/rotor_flight.sh

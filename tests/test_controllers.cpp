@@ -255,6 +255,7 @@ class BiasedAttitude final : public Controller {
   ControlOutput update(const VehicleState& s, const Setpoint& sp, const SetpointPreview* p, double t) override {
     return inner_->update(biased(s), sp, p, t);
   }
+  void allocation_result(const AllocationFeedback& fb) override { inner_->allocation_result(fb); }
   double period_s() const override { return inner_->period_s(); }
   std::string name() const override { return inner_->name(); }
 

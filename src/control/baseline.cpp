@@ -13,9 +13,10 @@ FullyActuatedHinf::FullyActuatedHinf(const VehicleParams& nominal, const InnerPa
     : nominal_(nominal), design_(inner_design(params)) {}
 
 Vector3d FullyActuatedHinf::update(const VehicleState& s, const Vector3d& eta_d, const Vector3d& eta_d_dot,
-                                   const Vector3d& eta_d_ddot, double dt_s) {
+                                   const Vector3d& eta_d_ddot, double dt_s, const std::array<bool, 3>& saturated) {
   Vector3d e = s.euler_rad - eta_d;
   e.z() = wrap_angle(e.z());
+  e = e.cwiseMax(-error_limit_).cwiseMin(error_limit_);
   const Vector3d e_dot = s.euler_rate_radps - eta_d_dot;
   const Matrix3d M = inertia_matrix(s.euler_rad, nominal_.inertia_kgm2);
   const Matrix3d C = coriolis_matrix(s.euler_rad, s.euler_rate_radps, nominal_.inertia_kgm2);
@@ -29,7 +30,8 @@ Vector3d FullyActuatedHinf::update(const VehicleState& s, const Vector3d& eta_d,
   const HinfGains k = hinf_gains(design_, I4, C4);
   const Vector3d eta_c = eta_d_ddot - k.K_D.bottomRightCorner<3, 3>() * e_dot -
                          k.K_P.bottomRightCorner<3, 3>() * e - k.K_I.bottomRightCorner<3, 3>() * error_integral_;
-  error_integral_ += dt_s * e;
+  for (int i = 0; i < 3; ++i)
+    error_integral_[i] = integrate_conditionally(error_integral_[i], e[i], dt_s, saturated[i]);
   return M * eta_c + C * s.euler_rate_radps;
 }
 
@@ -71,7 +73,8 @@ XyzMpc::XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZW
     : nominal_(nominal), params_(params), mpc_(make_xyz_problem(nominal, params, z)),
       B_(Eigen::Matrix<double, 9, 3>::Zero()) {}
 
-XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview) {
+XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview,
+                              bool xy_saturated, bool z_saturated) {
   error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
       s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y(),
       s.position_m.z() - r.position_m.z(), s.velocity_mps.z() - r.velocity_mps.z(), integral_.z();
@@ -91,15 +94,28 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
   out.xy.u_c = out.xy.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
   out.xy.attitude = attitude_from_directions(out.xy.u_c.x(), out.xy.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
   out.thrust_n = vr.thrust_n + u[2];
-  integral_ += params_.dt_s * Vector3d(error_[0], error_[3], error_[6]);
+  integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, xy_saturated);
+  integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, xy_saturated);
+  integral_.z() = integrate_conditionally(integral_.z(), error_[6], params_.dt_s, z_saturated);
   return out;
 }
 
 FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner,
-                                                 const OuterParams& outer, const ZWeights& z)
+                                                 const OuterParams& outer, const ZWeights& z,
+                                                 std::optional<RotorAuthority> authority)
     : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
       attitude_(nominal, inner), outer_(nominal, outer, z),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority) {
+  if (authority_) {  // the yaw error limit of UnderactuatedHinfCascade, from the same design at hover
+    VehicleState hover;
+    const PartitionedModel pm = partitioned_model(hover, nominal_);
+    const HinfGains k = hinf_gains(attitude_.design(), pm.I_aa, Matrix4d::Zero());
+    const double alpha = authority_->yaw_torque_max_nm(nominal_.mass_kg * nominal_.gravity_mps2) / nominal_.inertia_kgm2.z();
+    const double kd_over_kp = k.K_D(3, 3) / k.K_P(3, 3);
+    Vector3d limit = Vector3d::Constant(std::numeric_limits<double>::infinity());
+    if (alpha > 0 && kd_over_kp > 0) limit[2] = 2.0 * alpha * kd_over_kp * kd_over_kp;
+    attitude_.set_error_limit(limit);
+  }
   whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
 }
 
@@ -116,6 +132,17 @@ void FullyActuatedHinfMpcXyz::reset(const VehicleState& s, double) {
   thrust_held_n_ = nominal_.mass_kg * nominal_.gravity_mps2;
   tilt_clamped_ = false;
   hold_.reset(thrust_held_n_);
+  attitude_saturated_.fill(false);
+  outer_xy_saturated_ = outer_z_saturated_ = false;
+}
+
+void FullyActuatedHinfMpcXyz::allocation_result(const AllocationFeedback& fb) {
+  if (!authority_) return;  // the paper's wrench mode: the paper's law, no anti-windup
+  attitude_saturated_[0] |= fb.roll_pitch_limited;
+  attitude_saturated_[1] |= fb.roll_pitch_limited;
+  attitude_saturated_[2] |= fb.yaw_limited;
+  outer_xy_saturated_ |= fb.roll_pitch_limited;
+  outer_z_saturated_ |= fb.thrust_limited;
 }
 
 ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpoint& r,
@@ -123,7 +150,9 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
   if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   ControlOutput out;
   if (mpc_schedule_.due(t)) {
-    const XyzMpc::Output o = outer_.update(s, r, preview);
+    const XyzMpc::Output o =
+        outer_.update(s, r, preview, authority_ && (outer_xy_saturated_ || tilt_clamped_), authority_ && outer_z_saturated_);
+    outer_xy_saturated_ = outer_z_saturated_ = false;
     attitude_target_ << o.xy.attitude.roll_rad, o.xy.attitude.pitch_rad;
     tilt_clamped_ = o.xy.attitude.clamped;
     thrust_held_n_ = o.thrust_n;
@@ -134,11 +163,20 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
   const Vector3d eta_d_dot(prefilter_.rate().x(), prefilter_.rate().y(), r.yaw_rate_radps);
   const Eigen::Vector2d acc = prefilter_.acceleration(attitude_target_);
   const Vector3d eta_d_ddot(acc.x(), acc.y(), r.yaw_acceleration_radps2);
-  const Vector3d tau = attitude_.update(s, eta_d, eta_d_dot, eta_d_ddot, inner_period_s_);
+  const Vector3d tau = attitude_.update(s, eta_d, eta_d_dot, eta_d_ddot, inner_period_s_, attitude_saturated_);
   prefilter_.step(attitude_target_);
 
   out.generalized << thrust_held_n_, tau;
-  out.command = body_command_from_generalized(out.generalized, s.euler_rad);
+  if (authority_) {
+    const LimitedRequest l = limit_to_rotor_authority(out.generalized, s.euler_rad,
+                                                      Matrix3d(nominal_.inertia_kgm2.asDiagonal()), *authority_);
+    out.generalized = l.generalized;
+    out.command = l.command;
+    attitude_saturated_ = {false, false, l.yaw_limited};  // the allocator's flags are added to these
+    outer_z_saturated_ |= l.thrust_limited;
+  } else {
+    out.command = body_command_from_generalized(out.generalized, s.euler_rad);
+  }
   out.position_ref = r.position_m;
   out.euler_ref = eta_d;
   out.tilt_clamped = tilt_clamped_;

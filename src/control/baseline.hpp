@@ -13,6 +13,9 @@
 //
 // The torque rows of eq. 29 are exactly this law (IMPLEMENTATION_NOTES §2.4), so the two structures share
 // their attitude control and differ only in how U1 is made.
+#include <array>
+#include <limits>
+#include <optional>
 #include "control/controller.hpp"
 #include "control/prefilter.hpp"
 #include "control/underactuated_hinf.hpp"
@@ -33,15 +36,20 @@ class FullyActuatedHinf {
  public:
   FullyActuatedHinf(const VehicleParams& nominal, const InnerParams& params);
 
-  /// τ_η for attitude reference (η_d, η̇_d, η̈_d); advances ∫(η − η_d) by dt_s.
+  /// τ_η for attitude reference (η_d, η̇_d, η̈_d); advances ∫(η − η_d) by dt_s (conditionally on the
+  /// channels of `saturated`, [φ θ ψ]).
   Vector3d update(const VehicleState& s, const Vector3d& eta_d, const Vector3d& eta_d_dot,
-                  const Vector3d& eta_d_ddot, double dt_s);
+                  const Vector3d& eta_d_ddot, double dt_s, const std::array<bool, 3>& saturated = {});
   void reset() { error_integral_.setZero(); }
+  /// Limits |η − η_d| as the law sees it (the yaw on rotors, as in UnderactuatedHinfCascade).
+  void set_error_limit(const Vector3d& limit) { error_limit_ = limit; }
+  const HinfDesign& design() const { return design_; }
 
  private:
   VehicleParams nominal_;
   HinfDesign design_;
   Vector3d error_integral_ = Vector3d::Zero();
+  Vector3d error_limit_ = Vector3d::Constant(std::numeric_limits<double>::infinity());
 };
 
 /// The 9-state integral MPC on x, y, z.
@@ -55,7 +63,9 @@ class XyzMpc {
   };
   /// One step from the estimate and the setpoint; U1d over the horizon from the preview (setpoints at
   /// t + jΔt), or the setpoint's Taylor series without one.
-  Output update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview);
+  /// ∫x̃, ∫ỹ integrate conditionally with `xy_saturated`, ∫z̃ with `z_saturated`.
+  Output update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
+                bool xy_saturated = false, bool z_saturated = false);
   PreviewRequest preview_request() const { return {params_.horizon_N2, params_.dt_s}; }
   void reset() { integral_.setZero(); }
 
@@ -77,14 +87,17 @@ Eigen::MatrixXd xyz_error_model_B(double dt_s, double thrust_n, double tilt_cos,
 
 class FullyActuatedHinfMpcXyz final : public Controller {
  public:
+  /// With `authority` (rotors) the request is limited and the integrators stop on saturated channels,
+  /// as in UnderactuatedHinfCascade; without it (the paper's wrench mode) the law is the paper's.
   FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
-                          const ZWeights& z);
+                          const ZWeights& z, std::optional<RotorAuthority> authority = std::nullopt);
 
   void reset(const VehicleState& s, double t_s) override;
   PreviewRequest preview_wanted(double t_s) const override;
   using Controller::update;
   ControlOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
                        double t_s) override;
+  void allocation_result(const AllocationFeedback& feedback) override;
   double period_s() const override { return inner_period_s_; }
   std::string name() const override { return "fully_actuated_hinf_mpcxyz"; }
 
@@ -99,6 +112,10 @@ class FullyActuatedHinfMpcXyz final : public Controller {
   double thrust_held_n_ = 0.0;
   bool tilt_clamped_ = false;
   CommandHold hold_;
+  std::optional<RotorAuthority> authority_;
+  std::array<bool, 3> attitude_saturated_{};  ///< [φ θ ψ] limited at the last step
+  bool outer_xy_saturated_ = false;           ///< tilt clamped or roll/pitch limited since the last MPC step
+  bool outer_z_saturated_ = false;            ///< thrust limited since the last MPC step
 };
 
 }  // namespace quadtrack

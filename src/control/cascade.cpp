@@ -1,8 +1,11 @@
 #include "control/cascade.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
+
+#include "model/lagrangian.hpp"
 
 namespace quadtrack {
 
@@ -18,10 +21,25 @@ int whole_ratio(double outer, double inner, const char* what) {
 }
 
 UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal, const InnerParams& inner,
-                                                   const OuterParams& outer)
+                                                   const OuterParams& outer, std::optional<RotorAuthority> authority)
     : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
       inner_(nominal, inner), outer_(nominal, outer),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority) {
+  if (authority_) {
+    // Yaw on rotors: the law drives the yaw rate towards −(K_P/K_D)·e_ψ (its sliding line at hover). With
+    // |e_ψ| limited to e_max the commanded yaw rate is at most r = (K_P/K_D)·e_max, and the vehicle can
+    // stop from r within e_max at the yaw authority's acceleration α when r²/(2α) ≤ e_max, i.e. for
+    // e_max = 2α(K_D/K_P)². A π rad yaw error is then flown at the rate r instead of a spin-up the
+    // rotors cannot stop (docs/CONTROLLERS.md, "Saturation").
+    VehicleState hover;
+    const PartitionedModel pm = partitioned_model(hover, nominal_);
+    const HinfGains k = hinf_gains(inner_.design(), pm.I_aa, Matrix4d::Zero());
+    const double alpha = authority_->yaw_torque_max_nm(nominal_.mass_kg * nominal_.gravity_mps2) / nominal_.inertia_kgm2.z();
+    const double kd_over_kp = k.K_D(3, 3) / k.K_P(3, 3);
+    Vector4d limit = Vector4d::Constant(std::numeric_limits<double>::infinity());
+    if (alpha > 0 && kd_over_kp > 0) limit[3] = 2.0 * alpha * kd_over_kp * kd_over_kp;
+    inner_.set_error_limit(limit);
+  }
   whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
 }
 
@@ -37,6 +55,17 @@ void UnderactuatedHinfCascade::reset(const VehicleState& s, double) {
   prefilter_.reset(attitude_target_);
   tilt_clamped_ = false;
   hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
+  saturated_.fill(false);
+  outer_saturated_ = false;
+}
+
+void UnderactuatedHinfCascade::allocation_result(const AllocationFeedback& fb) {
+  if (!authority_) return;  // the paper's wrench mode: the paper's law, no anti-windup
+  saturated_[0] |= fb.thrust_limited;
+  saturated_[1] |= fb.roll_pitch_limited;
+  saturated_[2] |= fb.roll_pitch_limited;
+  saturated_[3] |= fb.yaw_limited;
+  outer_saturated_ |= fb.roll_pitch_limited;
 }
 
 ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setpoint& r,
@@ -44,9 +73,10 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   ControlOutput out;
   if (mpc_schedule_.due(t)) {
-    const OuterOutput o = outer_.update(s, r, preview);
+    const OuterOutput o = outer_.update(s, r, preview, authority_ && (outer_saturated_ || tilt_clamped_));
     attitude_target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
     tilt_clamped_ = o.attitude.clamped;
+    outer_saturated_ = false;
     mpc_schedule_.served(t);
     out.outer_updated = true;
   }
@@ -55,11 +85,18 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   ar.q << r.position_m.z(), prefilter_.value(), r.yaw_rad;
   ar.q_dot << r.velocity_mps.z(), prefilter_.rate(), r.yaw_rate_radps;
   ar.q_ddot << r.acceleration_mps2.z(), prefilter_.acceleration(attitude_target_), r.yaw_acceleration_radps2;
-  const InnerOutput in = inner_.update(s, ar, inner_period_s_);
+  const InnerOutput in = inner_.update(s, ar, inner_period_s_, saturated_);
   prefilter_.step(attitude_target_);
 
-  out.generalized = in.gamma_a;
-  out.command = body_command_from_generalized(in.gamma_a, s.euler_rad);  // the estimate's W, not the truth's
+  if (authority_) {
+    const LimitedRequest l = limit_to_rotor_authority(in.gamma_a, s.euler_rad, Matrix3d(nominal_.inertia_kgm2.asDiagonal()), *authority_);
+    out.generalized = l.generalized;
+    out.command = l.command;
+    saturated_ = {l.thrust_limited, false, false, l.yaw_limited};  // the allocator's flags are added to these
+  } else {
+    out.generalized = in.gamma_a;
+    out.command = body_command_from_generalized(in.gamma_a, s.euler_rad);  // the estimate's W, not the truth's
+  }
   out.position_ref = r.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.tilt_clamped = tilt_clamped_;

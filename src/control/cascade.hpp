@@ -7,9 +7,18 @@
 //                                                                           └─► Γ_a = [U1 τ_φ τ_θ τ_ψ]
 //   τ_B = W(η̂)⁻ᵀ τ_η with the estimated attitude η̂ ──► BodyCommand {U1, τ_B}
 //
+// On rotors (given the rotors' authority) the request is limited before it is mixed
+// (limit_to_rotor_authority: thrust range, yaw demand cut to the yaw authority), and the integrators of
+// a channel that was limited — by that step or by the allocator — integrate conditionally: the H∞
+// integrals on z (thrust), φ and θ (roll/pitch), ψ (yaw); the MPC's ∫x̃, ∫ỹ when the tilt was clamped
+// or roll/pitch was limited during its period. Without an authority (the paper's wrench mode) the law is
+// exactly the paper's.
+//
 // The MPC runs at the first update of each period [kΔt, (k+1)Δt): on the grid when the updates are, and
 // a rejected sample at kΔt delays that one step to the next good sample without shifting the others.
+#include <array>
 #include <memory>
+#include <optional>
 
 #include "control/controller.hpp"
 #include "control/prefilter.hpp"
@@ -21,15 +30,22 @@ namespace quadtrack {
 class UnderactuatedHinfCascade final : public Controller {
  public:
   /// Throws std::invalid_argument if Δt is not a whole number of inner periods.
-  UnderactuatedHinfCascade(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer);
+  UnderactuatedHinfCascade(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
+                           std::optional<RotorAuthority> authority = std::nullopt);
 
   void reset(const VehicleState& s, double t_s) override;
   PreviewRequest preview_wanted(double t_s) const override;
   using Controller::update;
   ControlOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
                        double t_s) override;
+  void allocation_result(const AllocationFeedback& feedback) override;
   double period_s() const override { return inner_period_s_; }
   std::string name() const override { return "underactuated_hinf"; }
+  const XyMpc& outer() const { return outer_; }
+  /// [z φ θ ψ]: the channels the next inner step integrates conditionally (own limit or the allocator's).
+  const std::array<bool, 4>& saturated_channels() const { return saturated_; }
+  /// The MPC's ∫x̃, ∫ỹ integrate conditionally at its next step.
+  bool outer_saturated() const { return authority_ && (outer_saturated_ || tilt_clamped_); }
 
   const UnderactuatedHinf& inner() const { return inner_; }
 
@@ -43,6 +59,9 @@ class UnderactuatedHinfCascade final : public Controller {
   Eigen::Vector2d attitude_target_ = Eigen::Vector2d::Zero();
   bool tilt_clamped_ = false;
   CommandHold hold_;
+  std::optional<RotorAuthority> authority_;
+  std::array<bool, 4> saturated_{};  ///< [z φ θ ψ] limited at the last step (own limit or the allocator's)
+  bool outer_saturated_ = false;     ///< tilt clamped or roll/pitch limited since the last MPC step
 };
 
 /// Inner steps per outer step; throws std::invalid_argument unless outer_dt is a whole multiple of

@@ -104,6 +104,7 @@ void CascadePid::reset(const VehicleState& s, double) {
   rate_sp_.setZero();
   limited_ = false;
   hold_.reset(force_.z());
+  last_allocation_ = AllocationFeedback{};
 }
 
 ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const SetpointPreview*, double t) {
@@ -123,7 +124,9 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
     const Vector3d v_sp = r.velocity_mps + g_.position * (r.position_m - s.position_m);
     const Vector3d e_v = v_sp - s.velocity_mps;
     if (!limited_) {
-      vel_integral_ += h * e_v;
+      const bool xy_sat = last_allocation_.roll_pitch_limited, z_sat = last_allocation_.thrust_limited;
+      for (int i = 0; i < 3; ++i)
+        vel_integral_[i] = integrate_conditionally(vel_integral_[i], e_v[i], h, i < 2 ? xy_sat : z_sat);
       vel_integral_ = vel_integral_.cwiseMax(-vel_integral_cap_).cwiseMin(vel_integral_cap_);
     }
     const Vector3d a_sp = r.acceleration_mps2 + kp_vel_.cwiseProduct(e_v) + ki_vel_.cwiseProduct(vel_integral_) +
@@ -142,7 +145,9 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
   omega_dot_est_ += rate_alpha_ * ((omega - last_omega_) / dt - omega_dot_est_);
   last_omega_ = omega;
   const Vector3d e_w = rate_sp_ - omega;
-  rate_integral_ += dt * e_w;
+  for (int i = 0; i < 3; ++i)
+    rate_integral_[i] = integrate_conditionally(rate_integral_[i], e_w[i], dt,
+                                                i < 2 ? last_allocation_.roll_pitch_limited : last_allocation_.yaw_limited);
   rate_integral_ = rate_integral_.cwiseMax(-rate_integral_cap_).cwiseMin(rate_integral_cap_);
   const Vector3d tau_b = J_ * (g_.rate.kp * e_w + g_.rate.ki * rate_integral_ - g_.rate.kd * omega_dot_est_) +
                          omega.cross(J_ * omega);

@@ -83,6 +83,13 @@ class CascadePid final : public Controller {
                        double t_s) override;
   double period_s() const override { return 1.0 / p_.rate_hz; }
   std::string name() const override { return "cascade_pid"; }
+  /// With anti-windup on (the registry turns it on for rotor vehicles) the integrators of the channels
+  /// the allocator gave up integrate conditionally; off (the paper's wrench mode), the published law.
+  void set_allocation_anti_windup(bool on) { anti_windup_ = on; }
+  void allocation_result(const AllocationFeedback& fb) override {
+    if (anti_windup_) last_allocation_ = fb;
+  }
+
   const CascadePidGains& gains() const { return g_; }
 
  private:
@@ -103,6 +110,8 @@ class CascadePid final : public Controller {
   Matrix3d R_d_ = Matrix3d::Identity();
   bool limited_ = false;
   CommandHold hold_;
+  bool anti_windup_ = false;
+  AllocationFeedback last_allocation_;
 };
 
 }  // namespace quadtrack

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "control/setpoint.hpp"
+#include "model/actuator.hpp"
 #include "model/vehicle.hpp"
 
 namespace quadtrack {
@@ -31,6 +32,38 @@ struct ControlOutput {
 
 /// The body command of generalised forces [U1 τ_η] at the estimated attitude: τ_B = W(η̂)⁻ᵀ τ_η.
 BodyCommand body_command_from_generalized(const GeneralizedForce& gamma, const Vector3d& euler_estimate_rad);
+
+/// What the allocator did with the last command (reported to the controller after every allocation):
+/// which channels it had to give up, and what it applied. Anti-windup reads it.
+struct AllocationFeedback {
+  bool thrust_limited = false;
+  bool roll_pitch_limited = false;
+  bool yaw_limited = false;
+  BodyCommand achieved;
+};
+
+/// A request in the paper's coordinates [U1 τ_η] limited to what the rotors can give *before* it is mixed
+/// (docs/CONTROLLERS.md, "Saturation"): U1 is clamped to [4 f_min, 4 f_max] and the yaw acceleration
+/// demand ψ̈_c is cut so that the body yaw torque fits the rotors' yaw authority at that thrust. Cutting ψ̈_c
+/// (not τ_B,z) also removes the part of the yaw demand that W(η)⁻ᵀ would route into body roll and pitch
+/// when the vehicle is tilted, so the roll and pitch channels keep exactly what their laws asked for.
+struct LimitedRequest {
+  BodyCommand command;            ///< τ_B = W(η̂)⁻ᵀ τ_η of the limited request
+  GeneralizedForce generalized;   ///< the limited [U1 τ_η]
+  bool thrust_limited = false;
+  bool yaw_limited = false;
+};
+/// `inertia` is the controller's nominal J (body frame); the yaw demand enters τ_B as J·W(η̂)·e3 per
+/// unit ψ̈ and τ_η as W(η̂)ᵀ·J·W(η̂)·e3.
+LimitedRequest limit_to_rotor_authority(const GeneralizedForce& gamma, const Vector3d& euler_estimate_rad,
+                                        const Matrix3d& inertia, const RotorAuthority& authority);
+
+/// Conditional integration (anti-windup): ∫e advanced by dt·e, except that while its channel is
+/// saturated the integral may only shrink in magnitude; a step that would grow it is skipped.
+inline double integrate_conditionally(double integral, double e, double dt_s, bool saturated) {
+  const double next = integral + dt_s * e;
+  return (!saturated || std::abs(next) <= std::abs(integral)) ? next : integral;
+}
 
 /// True when every entry of the measured state is finite (the controllers' input check).
 inline bool is_finite(const VehicleState& s) {
@@ -104,6 +137,9 @@ class Controller {
   ControlOutput update(const VehicleState& estimate, const Setpoint& setpoint, double t_s) {
     return update(estimate, setpoint, nullptr, t_s);
   }
+  /// What the allocator made of the command the last update returned (called after every allocation).
+  /// Controllers with integrators stop them on the saturated channels (conditional integration).
+  virtual void allocation_result(const AllocationFeedback& /*feedback*/) {}
   /// Period at which `update` must be called [s].
   virtual double period_s() const = 0;
   virtual std::string name() const = 0;

@@ -40,6 +40,7 @@ GeometricSe3::GeometricSe3(const VehicleParams& nominal, const GeometricSe3Param
 void GeometricSe3::reset(const VehicleState&, double) {
   integral_.setZero();
   hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
+  last_allocation_ = AllocationFeedback{};
 }
 
 ControlOutput GeometricSe3::update(const VehicleState& s, const Setpoint& r, const SetpointPreview*, double t) {
@@ -53,7 +54,8 @@ ControlOutput GeometricSe3::update(const VehicleState& s, const Setpoint& r, con
   const Vector3d e_x = s.position_m - r.position_m, e_v = s.velocity_mps - r.velocity_mps;
   const Vector3d F = -kx_ * e_x - kv_ * e_v - ki_ * integral_ + m * (g_e3 + r.acceleration_mps2);
   if (ki_ > 0) {
-    integral_ += dt * e_x;
+    const bool sat = last_allocation_.thrust_limited || last_allocation_.roll_pitch_limited;
+    for (int i = 0; i < 3; ++i) integral_[i] = integrate_conditionally(integral_[i], e_x[i], dt, sat);
     const double lim = p_.integral_limit_n / ki_;
     integral_ = integral_.cwiseMax(-lim).cwiseMin(lim);
   }

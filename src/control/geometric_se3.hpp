@@ -47,6 +47,13 @@ class GeometricSe3 final : public Controller {
                        double t_s) override;
   double period_s() const override { return 1.0 / p_.rate_hz; }
   std::string name() const override { return "geometric_se3"; }
+  /// With anti-windup on (the registry turns it on for rotor vehicles) the integrators of the channels
+  /// the allocator gave up integrate conditionally; off (the paper's wrench mode), the published law.
+  void set_allocation_anti_windup(bool on) { anti_windup_ = on; }
+  void allocation_result(const AllocationFeedback& fb) override {
+    if (anti_windup_) last_allocation_ = fb;
+  }
+
 
  private:
   VehicleParams nominal_;
@@ -55,6 +62,8 @@ class GeometricSe3 final : public Controller {
   double kx_, kv_, ki_, kR_, kW_;  // geometric_se3_gains
   Vector3d integral_ = Vector3d::Zero();
   CommandHold hold_;
+  bool anti_windup_ = false;
+  AllocationFeedback last_allocation_;
 };
 
 }  // namespace quadtrack

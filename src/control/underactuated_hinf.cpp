@@ -1,5 +1,6 @@
 #include "control/underactuated_hinf.hpp"
 
+#include "control/controller.hpp"
 #include "math/rotations.hpp"
 
 namespace quadtrack {
@@ -24,13 +25,15 @@ UnderactuatedHinf::UnderactuatedHinf(const VehicleParams& nominal, const InnerPa
       p1_(design_.S1.transpose() + design_.T1), p2_(design_.S2.transpose() + design_.T2),
       p3_(design_.S3.transpose() + design_.T3) {}
 
-InnerOutput UnderactuatedHinf::update(const VehicleState& s, const ActiveReference& r, double dt_s) {
+InnerOutput UnderactuatedHinf::update(const VehicleState& s, const ActiveReference& r, double dt_s,
+                                      const std::array<bool, 4>& saturated) {
   Vector4d q, q_dot;
   q << s.position_m.z(), s.euler_rad;
   q_dot << s.velocity_mps.z(), s.euler_rate_radps;
   InnerOutput out;
   out.error = q - r.q;
   out.error[3] = wrap_angle(out.error[3]);
+  out.error = out.error.cwiseMax(-error_limit_).cwiseMin(error_limit_);
   const Vector4d error_rate = q_dot - r.q_dot;
 
   const PartitionedModel pm = partitioned_model(s, nominal_);
@@ -42,7 +45,8 @@ InnerOutput UnderactuatedHinf::update(const VehicleState& s, const ActiveReferen
   w.tail<3>() = pm.I_aa.bottomRightCorner<3, 3>().ldlt().solve(Vector3d(w.tail<3>()));
   out.q_ddot_c = r.q_ddot - t1_inverse_ * (design_.T2 * error_rate + design_.T3 * out.error + w);
   out.gamma_a = applied_forces_eq29(pm, s, out.q_ddot_c);
-  error_integral_ += dt_s * out.error;
+  for (int i = 0; i < 4; ++i)
+    error_integral_[i] = integrate_conditionally(error_integral_[i], out.error[i], dt_s, saturated[i]);
   return out;
 }
 

@@ -13,6 +13,8 @@
 //        Γ_a = (I_aa − I_ap I_pp⁻¹ I_pa) q̈_c + b_a − I_ap I_pp⁻¹ b_p
 //     which equals U1 = m (z̈_c + g)/(cφ cθ), τ_η = M(η) η̈_c + C(η, η̇) η̇ (IMPLEMENTATION_NOTES §2.4).
 // Uses the nominal model only. The integral is advanced by forward Euler after the law is evaluated.
+#include <array>
+#include <limits>
 #include <optional>
 
 #include "control/hinf_gains.hpp"
@@ -54,10 +56,15 @@ class UnderactuatedHinf {
  public:
   UnderactuatedHinf(const VehicleParams& nominal, const InnerParams& params);
 
-  /// One inner-loop step of length dt_s [s]: evaluates the law, then advances ∫q̃_a.
-  InnerOutput update(const VehicleState& s, const ActiveReference& r, double dt_s);
+  /// One inner-loop step of length dt_s [s]: evaluates the law, then advances ∫q̃_a. A channel of
+  /// `saturated` ([z φ θ ψ]) set integrates conditionally (its integral may shrink, never grow).
+  InnerOutput update(const VehicleState& s, const ActiveReference& r, double dt_s,
+                     const std::array<bool, 4>& saturated = {});
 
   void reset() { error_integral_.setZero(); }
+  /// Limits |q̃_a,i| as the law sees it (default: no limit). On rotors the cascade limits the yaw error
+  /// so that the yaw rate the law drives towards stays within what the yaw authority can stop.
+  void set_error_limit(const Vector4d& limit) { error_limit_ = limit; }
   const Vector4d& error_integral() const { return error_integral_; }
   const HinfDesign& design() const { return design_; }
 
@@ -66,6 +73,7 @@ class UnderactuatedHinf {
   HinfDesign design_;
   Matrix4d t1_inverse_, p1_, p2_, p3_;  ///< T1⁻¹ and S_iᵀ + T_i, fixed by the design
   Vector4d error_integral_ = Vector4d::Zero();
+  Vector4d error_limit_ = Vector4d::Constant(std::numeric_limits<double>::infinity());
 };
 
 }  // namespace quadtrack

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "control/controller.hpp"
 #include "math/dare.hpp"
 #include "control/virtual_vehicle.hpp"
 
@@ -109,7 +110,7 @@ double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int
   return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;
 }
 
-OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview) {
+OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated) {
   error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
       s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y();
   const double gain = params_.dt_s / nominal_.mass_kg;
@@ -124,7 +125,8 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
   out.u_tilde = mpc_.solve(error_);
   out.u_c = out.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
   out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
-  integral_ += params_.dt_s * Eigen::Vector2d(error_[0], error_[3]);
+  integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, saturated);
+  integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, saturated);
   return out;
 }
 

@@ -56,7 +56,10 @@ class XyMpc {
   /// One MPC step: error state from the estimate and the setpoint, prediction with U1d(t + jΔt) from
   /// the preview (setpoints at t + jΔt; without one, the setpoint's Taylor series), eq. 45, eq. 46,
   /// eq. 34 inverted. Then advances ∫x̃, ∫ỹ by Δt·(x̃, ỹ).
-  OuterOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview);
+  /// With `saturated` (the attitude it asked for was not delivered) ∫x̃, ∫ỹ integrate conditionally.
+  OuterOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
+                     bool saturated = false);
+  const Eigen::Vector2d& integral() const { return integral_; }
   /// What update wants as its preview: N2 setpoints Δt apart.
   PreviewRequest preview_request() const { return {params_.horizon_N2, params_.dt_s}; }
 

@@ -51,7 +51,11 @@ std::vector<ControllerEntry> built_ins() {
   ControllerEntry paper;
   paper.name = "underactuated_hinf";
   paper.description = "the paper's MPCxy + underactuated nonlinear H∞ (Raffo, Ortega & Rubio)";
-  paper.make = [](const Scenario& s) { return std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer); };
+  paper.make = [](const Scenario& s) {
+    // The rotors' authority (rotors mode) makes the law limit its requests and stop winding up; in the
+    // paper's wrench mode there is none and the law is the paper's.
+    return std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator));
+  };
   paper.rate_hz = inner_rate;
   paper.params = concat(inner_params(), outer_params());
   paper.gains = hinf_gains_report;
@@ -61,7 +65,7 @@ std::vector<ControllerEntry> built_ins() {
   baseline.name = "fully_actuated_hinf_mpcxyz";
   baseline.description = "the paper's comparison structure, MPCxyz + fully actuated NL H∞ (reconstructed)";
   baseline.make = [](const Scenario& s) {
-    return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, s.outer_z);
+    return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, s.outer_z, rotor_authority(s.plant.actuator));
   };
   baseline.rate_hz = inner_rate;
   baseline.params = concat(concat(inner_params(), outer_params()),
@@ -73,7 +77,11 @@ std::vector<ControllerEntry> built_ins() {
   ControllerEntry pid;
   pid.name = "cascade_pid";
   pid.description = "a PX4-style cascade: P position, PID velocity, P attitude (quaternion), PID body rates";
-  pid.make = [](const Scenario& s) { return std::make_unique<CascadePid>(s.vehicle, s.cascade); };
+  pid.make = [](const Scenario& s) {
+    auto c = std::make_unique<CascadePid>(s.vehicle, s.cascade);
+    c->set_allocation_anti_windup(s.plant.actuator.mode == ActuatorMode::rotors);
+    return c;
+  };
   pid.rate_hz = [](const Scenario& s) { return s.cascade.rate_hz; };
   pid.params = {
       {"controller.cascade_pid.bandwidth_radps", "rad/s", "≈ 39.88 (tuned)", "> 0", "ω_r: every gain from it by the triple-pole rule"},
@@ -95,7 +103,11 @@ std::vector<ControllerEntry> built_ins() {
   ControllerEntry se3;
   se3.name = "geometric_se3";
   se3.description = "Lee, Leok & McClamroch's geometric tracking law on SE(3), with an optional position integral";
-  se3.make = [](const Scenario& s) { return std::make_unique<GeometricSe3>(s.vehicle, s.se3); };
+  se3.make = [](const Scenario& s) {
+    auto c = std::make_unique<GeometricSe3>(s.vehicle, s.se3);
+    c->set_allocation_anti_windup(s.plant.actuator.mode == ActuatorMode::rotors);
+    return c;
+  };
   se3.rate_hz = [](const Scenario& s) { return s.se3.rate_hz; };
   se3.params = {
       {"controller.geometric_se3.attitude_bandwidth_radps", "rad/s", "≈ 34.2 (tuned)", "> 0", "ω_a: k_R = ω_a², k_Ω = 2ω_a (normalised by J)"},

@@ -38,6 +38,16 @@ void ActuatorParams::validate() const {
   }
 }
 
+double RotorAuthority::yaw_torque_max_nm(double thrust_n) const {
+  const double u = std::clamp(thrust_n, thrust_min_n(), thrust_max_n());
+  return drag_to_thrust_m * std::max(0.0, std::min(u - thrust_min_n(), thrust_max_n() - u));
+}
+
+std::optional<RotorAuthority> rotor_authority(const ActuatorParams& p) {
+  if (p.mode != ActuatorMode::rotors) return std::nullopt;
+  return RotorAuthority{p.rotor_thrust_min_n, p.rotor_thrust_max_n, p.drag_to_thrust_m};
+}
+
 Actuator::Actuator(const ActuatorParams& params, double arm_length_m) : params_(params) {
   const double l = arm_length_m, c = params.drag_to_thrust_m;
   const double base = params.layout == RotorLayout::plus ? 0.0 : std::numbers::pi / 4.0;
@@ -72,11 +82,14 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
     // The paper's limits are on τ_η = Wᵀ τ_B (IMPLEMENTATION_NOTES §1), at the plant's true attitude.
     const Vector3d requested = w.transpose() * body.tail<3>();
     out.thrust_n = std::clamp(body[0], params_.thrust_min_n, params_.thrust_max_n);
-    out.saturated |= out.thrust_n != body[0];
+    out.thrust_limited = out.thrust_n != body[0];
+    out.saturated |= out.thrust_limited;
     Vector3d tau_eta;
     for (int i = 0; i < 3; ++i) {
       tau_eta[i] = std::clamp(requested[i], -params_.torque_max_nm[i], params_.torque_max_nm[i]);
-      out.saturated |= tau_eta[i] != requested[i];
+      const bool clamped = tau_eta[i] != requested[i];
+      (i < 2 ? out.roll_pitch_limited : out.yaw_limited) |= clamped;
+      out.saturated |= clamped;
     }
     out.torque_body_nm = w.transpose().partialPivLu().solve(tau_eta);
     return out;
@@ -100,7 +113,10 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
   const Vector4d yaw = allocation_inverse_.col(3) * body[3];
   const double s_y = largest_scale(with_rp, yaw);
   const Vector4d f = with_rp + s_y * yaw;
-  out.saturated |= thrust != body[0] || s_rp < 1.0 || s_y < 1.0;
+  out.thrust_limited = thrust != body[0];
+  out.roll_pitch_limited = s_rp < 1.0;
+  out.yaw_limited = s_y < 1.0;
+  out.saturated |= out.thrust_limited || out.roll_pitch_limited || out.yaw_limited;
   for (int i = 0; i < 4; ++i) out.rotor_thrust_cmd_n[i] = std::clamp(f[i], lo, hi);  // rounding only
   const Vector4d applied = allocation_ * out.rotor_thrust_cmd_n;
   out.thrust_n = applied[0];

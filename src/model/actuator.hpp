@@ -15,6 +15,7 @@
 //    45°, 135°, 225°, 315°. Reaction torque about body z is ±c·f_i (c = drag_to_thrust_m), rotors 1 and
 //    3 negative, 2 and 4 positive.
 #include <array>
+#include <optional>
 
 #include <Eigen/Dense>
 
@@ -47,7 +48,27 @@ struct ActuatorCommand {
   Vector3d torque_body_nm = Vector3d::Zero();  ///< wrench mode: applied τ_B [N·m]
   Vector4d rotor_thrust_cmd_n = Vector4d::Zero();  ///< rotors mode: clipped rotor commands [N]
   bool saturated = false;                      ///< any limit was active
+  // Which part of the request was given up (the allocation feedback a controller's anti-windup uses):
+  bool thrust_limited = false;      ///< U1 clamped to its range
+  bool roll_pitch_limited = false;  ///< the roll/pitch torque was scaled down (rotors) or τ_φ/τ_θ clamped (wrench)
+  bool yaw_limited = false;         ///< the yaw torque was scaled down (rotors) or τ_ψ clamped (wrench)
 };
+
+/// What four rotors can give, for a controller that limits its requests to it (rotors mode).
+struct RotorAuthority {
+  double rotor_thrust_min_n = 0.0;
+  double rotor_thrust_max_n = 0.0;
+  double drag_to_thrust_m = 0.0;  ///< c: yaw reaction torque per unit rotor thrust
+  double thrust_min_n() const { return 4.0 * rotor_thrust_min_n; }
+  double thrust_max_n() const { return 4.0 * rotor_thrust_max_n; }
+  /// The largest |τ_B,z| the mixer gives at collective thrust U1 with no roll/pitch torque:
+  /// c·min(U1 − 4 f_min, 4 f_max − U1) (two diagonal rotors up, two down, each within its limits), ≥ 0.
+  double yaw_torque_max_nm(double thrust_n) const;
+};
+
+/// The rotors' authority in rotors mode; empty in wrench mode (the paper's actuator, whose controllers
+/// ask as the paper does).
+std::optional<RotorAuthority> rotor_authority(const ActuatorParams& params);
 
 class Actuator {
  public:

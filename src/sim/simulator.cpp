@@ -84,6 +84,12 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       if (wanted.count > 0) fill_preview(reference, t, wanted, preview);
       out = controller.update(meas, setpoint, wanted.count > 0 ? &preview : nullptr, t);
       act = plant.actuator().command_given_w(out.command, w);
+      AllocationFeedback fb;
+      fb.thrust_limited = act.thrust_limited;
+      fb.roll_pitch_limited = act.roll_pitch_limited;
+      fb.yaw_limited = act.yaw_limited;
+      fb.achieved = {act.thrust_n, act.torque_body_nm};
+      controller.allocation_result(fb);
       if (k == 0 && rotors) x.segment<4>(12) = act.rotor_thrust_cmd_n;  // motors spun up at t = 0
     }
     Sample row;
