@@ -160,7 +160,9 @@ TEST(Saturation, ThePaperControllerFliesEveryYawErrorOnRotors) {
         const RunOutput run = run_scenario(s, Record::log_rate);
         ASSERT_EQ(run.sim.status.code, ExitCode::ok) << file << " " << yaw_error << ": " << run.sim.status.reason;
         for (const Sample& x : run.sim.record)
-          if (x.t >= 10.0) ASSERT_LT(std::abs(wrap_angle(x.state.euler_rad.z() - x.euler_ref.z())), 0.01) << file << " t " << x.t;
+          if (x.t >= 10.0) {
+            ASSERT_LT(std::abs(wrap_angle(x.state.euler_rad.z() - x.euler_ref.z())), 0.01) << file << " t " << x.t;
+          }
       }
     }
   }

@@ -107,13 +107,8 @@ FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, c
       attitude_(nominal, inner), outer_(nominal, outer, z),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority) {
   if (authority_) {  // the yaw error limit of UnderactuatedHinfCascade, from the same design at hover
-    VehicleState hover;
-    const PartitionedModel pm = partitioned_model(hover, nominal_);
-    const HinfGains k = hinf_gains(attitude_.design(), pm.I_aa, Matrix4d::Zero());
-    const double alpha = authority_->yaw_torque_max_nm(nominal_.mass_kg * nominal_.gravity_mps2) / nominal_.inertia_kgm2.z();
-    const double kd_over_kp = k.K_D(3, 3) / k.K_P(3, 3);
     Vector3d limit = Vector3d::Constant(std::numeric_limits<double>::infinity());
-    if (alpha > 0 && kd_over_kp > 0) limit[2] = 2.0 * alpha * kd_over_kp * kd_over_kp;
+    limit[2] = rotor_yaw_error_limit(attitude_.design(), nominal_, *authority_);
     attitude_.set_error_limit(limit);
   }
   whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");

@@ -5,8 +5,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "model/lagrangian.hpp"
-
 namespace quadtrack {
 
 int whole_ratio(double outer, double inner, const char* what) {
@@ -26,18 +24,8 @@ UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal,
       inner_(nominal, inner), outer_(nominal, outer),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority) {
   if (authority_) {
-    // Yaw on rotors: the law drives the yaw rate towards −(K_P/K_D)·e_ψ (its sliding line at hover). With
-    // |e_ψ| limited to e_max the commanded yaw rate is at most r = (K_P/K_D)·e_max, and the vehicle can
-    // stop from r within e_max at the yaw authority's acceleration α when r²/(2α) ≤ e_max, i.e. for
-    // e_max = 2α(K_D/K_P)². A π rad yaw error is then flown at the rate r instead of a spin-up the
-    // rotors cannot stop (docs/CONTROLLERS.md, "Saturation").
-    VehicleState hover;
-    const PartitionedModel pm = partitioned_model(hover, nominal_);
-    const HinfGains k = hinf_gains(inner_.design(), pm.I_aa, Matrix4d::Zero());
-    const double alpha = authority_->yaw_torque_max_nm(nominal_.mass_kg * nominal_.gravity_mps2) / nominal_.inertia_kgm2.z();
-    const double kd_over_kp = k.K_D(3, 3) / k.K_P(3, 3);
     Vector4d limit = Vector4d::Constant(std::numeric_limits<double>::infinity());
-    if (alpha > 0 && kd_over_kp > 0) limit[3] = 2.0 * alpha * kd_over_kp * kd_over_kp;
+    limit[3] = rotor_yaw_error_limit(inner_.design(), nominal_, *authority_);
     inner_.set_error_limit(limit);
   }
   whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");

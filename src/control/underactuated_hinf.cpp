@@ -20,6 +20,15 @@ HinfDesign inner_design(const InnerParams& params) {
   return params.general ? synthesize_hinf(*params.general).design : analytic_hinf_design(params.weights);
 }
 
+double rotor_yaw_error_limit(const HinfDesign& design, const VehicleParams& nominal, const RotorAuthority& authority) {
+  const PartitionedModel pm = partitioned_model(VehicleState{}, nominal);  // hover
+  const HinfGains k = hinf_gains(design, pm.I_aa, Matrix4d::Zero());
+  const double alpha = authority.yaw_torque_max_nm(nominal.mass_kg * nominal.gravity_mps2) / nominal.inertia_kgm2.z();
+  const double kd_over_kp = k.K_D(3, 3) / k.K_P(3, 3);
+  if (!(alpha > 0) || !(kd_over_kp > 0)) return std::numeric_limits<double>::infinity();
+  return 2.0 * alpha * kd_over_kp * kd_over_kp;
+}
+
 UnderactuatedHinf::UnderactuatedHinf(const VehicleParams& nominal, const InnerParams& params)
     : nominal_(nominal), design_(inner_design(params)), t1_inverse_(design_.T1.inverse()),
       p1_(design_.S1.transpose() + design_.T1), p2_(design_.S2.transpose() + design_.T2),

@@ -19,6 +19,7 @@
 
 #include "control/hinf_gains.hpp"
 #include "control/hinf_synthesis.hpp"
+#include "model/actuator.hpp"
 #include "model/lagrangian.hpp"
 #include "model/vehicle.hpp"
 
@@ -51,6 +52,14 @@ struct InnerOutput {
 /// Eq. 29 in its general form. `q_ddot_c` are the control accelerations of the active coordinates.
 GeneralizedForce applied_forces_eq29(const PartitionedModel& pm, const VehicleState& s,
                                      const Vector4d& q_ddot_c);
+
+/// The yaw error limit on rotors. The law drives the yaw rate towards −(K_P/K_D)·e_ψ (its sliding line,
+/// hover gains of `design`). With |e_ψ| ≤ e_max the commanded yaw rate is at most r = (K_P/K_D)·e_max,
+/// and the vehicle can stop from r within e_max at the yaw authority's acceleration α = τ_z,max(mg)/I_zz
+/// when r²/(2α) ≤ e_max, i.e. for e_max = 2α(K_D/K_P)². A π rad yaw error is then flown at the rate r
+/// instead of a spin-up the rotors cannot brake (docs/CONTROLLERS.md, "Saturation"). Infinity when the
+/// vehicle has no yaw authority at hover or the design no yaw stiffness.
+double rotor_yaw_error_limit(const HinfDesign& design, const VehicleParams& nominal, const RotorAuthority& authority);
 
 class UnderactuatedHinf {
  public:
