@@ -83,7 +83,7 @@ TEST(Lagrangian, AgreesWithNewtonEulerPlantOverARandomOpenLoopInput) {
     const Vector4d u = input(t);
     ActuatorCommand a;
     a.thrust_n = u[0];
-    a.torque_body_nm = euler_rate_to_body_rate(x.segment<3>(6)).transpose().inverse() * u.tail<3>();
+    a.torque_body_nm = euler_rate_to_body_rate(QuadrotorPlant::observe(x).euler_rad).transpose().inverse() * u.tail<3>();
     return plant.derivative(x, a, d);
   };
   VehicleState s0;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "math/rotations.hpp"
 #include "model/plant.hpp"
@@ -56,9 +57,11 @@ TEST(Plant, GyroscopicTermConservesAngularMomentumInFreeRotation) {
   PlantVector x = QuadrotorPlant::from_state(s, Vector4d::Zero());
   const Matrix3d& J = plant.params().inertia_kgm2;
   auto momentum = [&](const PlantVector& v) {
-    return Vector3d(rotation_body_to_inertial(v.segment<3>(6)) * J * v.segment<3>(9));
+    return Vector3d(QuadrotorPlant::attitude(v).toRotationMatrix() * J * QuadrotorPlant::body_rate(v));
   };
-  auto energy = [&](const PlantVector& v) { return 0.5 * v.segment<3>(9).dot(J * v.segment<3>(9)); };
+  auto energy = [&](const PlantVector& v) {
+    return 0.5 * QuadrotorPlant::body_rate(v).dot(J * QuadrotorPlant::body_rate(v));
+  };
   const Vector3d h0 = momentum(x);
   const double e0 = energy(x);
   ActuatorCommand u;  // zero thrust, zero torque: free fall and free rotation
@@ -167,7 +170,7 @@ TEST(Actuator, MotorLagIsFirstOrderWithTheConfiguredTimeConstant) {
   auto f = [&](double, const PlantVector& v) { return plant.derivative(v, u, Vector6d::Zero()); };
   for (int k = 0; k < 50; ++k) x = rk4_step(f, k * 1e-3, x, 1e-3);  // one time constant
   // f(T) = 2 − e⁻¹: RK4 at h = T/50 is accurate to ~1e-9.
-  EXPECT_NEAR(x[12], 2.0 - std::exp(-1.0), 1e-8);
+  EXPECT_NEAR(QuadrotorPlant::rotor_thrust(x)[0], 2.0 - std::exp(-1.0), 1e-8);
 }
 
 TEST(Disturbance, StepRampAndPulseProfiles) {
@@ -195,8 +198,8 @@ TEST(Disturbance, BodyMomentActsAboutBodyAxes) {
   Vector6d d = Vector6d::Zero();
   d[3] = 1.0;
   const PlantVector dx = plant.derivative(x, u, d);
-  EXPECT_NEAR(dx[9], 1.0 / 0.004, 1e-9);
-  EXPECT_NEAR(dx[10], 0.0, 1e-12);
+  EXPECT_NEAR(dx[10], 1.0 / 0.004, 1e-9);  // ṗ (ω_B starts at index 10)
+  EXPECT_NEAR(dx[11], 0.0, 1e-12);
 }
 
 }  // namespace
@@ -223,6 +226,55 @@ TEST(Actuator, RotorMixingGivesUpYawBeforeRollAndPitch) {
   EXPECT_GE(c.rotor_thrust_cmd_n.minCoeff(), 0.0);
   // One rotor at its limit: the yaw scale is the largest that fits.
   EXPECT_NEAR(std::max(c.rotor_thrust_cmd_n.maxCoeff() - 5.0, -c.rotor_thrust_cmd_n.minCoeff()), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+TEST(Plant, TorqueFreePrecessionOfASymmetricTopMatchesTheClosedFormThroughThePitchSingularity) {
+  // A body symmetric about its x axis (I1 = 0.0084, I⊥ = 0.004 kg·m²), spinning at 20 rad/s about x
+  // with a small wobble, its x axis nearly vertical: θ stays within 0.05 rad of −π/2, where the Euler
+  // kinematics η̇ = W⁻¹ω are singular. Torque free, the closed form (Euler's equations for a symmetric
+  // top) is: ω1 constant; (ω2, ω3) rotate at λ = (I1 − I⊥)ω1/I⊥; the symmetry axis R·e1 precesses about
+  // the constant angular momentum h at the rate |h|/I⊥.
+  PlantParams p = PlantParams::from_nominal(VehicleParams{}, 1, 1, Vector3d::Zero(), {});
+  const double I1 = 0.0084, It = 0.004;
+  p.inertia_kgm2 = Vector3d(I1, It, It).asDiagonal();
+  const QuadrotorPlant plant(p);
+  const Vector3d w0(20.0, 1.0, 0.5);
+  PlantVector x = QuadrotorPlant::from_state(VehicleState{}, Vector4d::Zero());
+  const Eigen::Quaterniond q0 = quaternion_from_euler(Vector3d(0.0, -std::numbers::pi / 2 + 0.05, 0.0));
+  x.segment<4>(6) << q0.w(), q0.x(), q0.y(), q0.z();
+  x.segment<3>(10) = w0;
+  const Matrix3d& J = p.inertia_kgm2;
+  const Vector3d h = q0.toRotationMatrix() * J * w0;
+  const double energy0 = 0.5 * w0.dot(J * w0);
+  const Vector3d axis0 = q0.toRotationMatrix().col(0);
+  ActuatorCommand u;  // no thrust, no torque (gravity moves the centre of mass only)
+  auto f = [&](double, const PlantVector& v) { return plant.derivative(v, u, Vector6d::Zero()); };
+  const double dt = 1e-3, lambda = (I1 - It) * w0.x() / It, precession = h.norm() / It;
+  double closest_to_singularity = 1.0;
+  for (int k = 1; k <= 3000; ++k) {
+    x = rk4_step(f, (k - 1) * dt, x, dt);
+    QuadrotorPlant::normalize(x);
+    closest_to_singularity = std::min(closest_to_singularity, std::abs(QuadrotorPlant::observe(x).euler_rad.y() + std::numbers::pi / 2));
+  }
+  const double t = 3000 * dt;
+  const Vector3d w = QuadrotorPlant::body_rate(x);
+  const Matrix3d R = QuadrotorPlant::attitude(x).toRotationMatrix();
+  // Tolerances: RK4 at λ·dt ≈ 0.022 has a local error ~(λ·dt)⁵/120 ≈ 4e-11 relative per step; over
+  // 3000 steps the phase error stays below 1e-7, so 1e-6 leaves a tenfold margin.
+  const Vector3d w_exact(w0.x(), w0.y() * std::cos(lambda * t) - w0.z() * std::sin(lambda * t),
+                         w0.y() * std::sin(lambda * t) + w0.z() * std::cos(lambda * t));
+  EXPECT_LT((w - w_exact).norm(), 1e-6 * w0.norm());
+  const Vector3d axis_exact = Eigen::AngleAxisd(precession * t, h.normalized()) * axis0;
+  EXPECT_LT((R.col(0) - axis_exact).norm(), 1e-6);
+  EXPECT_NEAR((R * J * w - h).norm(), 0.0, 1e-9 * h.norm());   // angular momentum, inertial
+  EXPECT_NEAR(0.5 * w.dot(J * w), energy0, 1e-9 * energy0);    // kinetic energy
+  EXPECT_LT(closest_to_singularity, 0.06);  // the motion really stays at the Euler singularity
 }
 
 }  // namespace

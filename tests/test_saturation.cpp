@@ -170,3 +170,34 @@ TEST(Saturation, ThePaperControllerFliesEveryYawErrorOnRotors) {
 
 }  // namespace
 }  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+TEST(Saturation, OnlyTheEulerAngleLawsReportTheSingularityTheirLawHas) {
+  // The plant has no gimbal singularity (quaternion). The paper's two structures are written in ZYX
+  // Euler angles and report |θ| = π/2 as their own failure; the field controllers compute with
+  // rotation matrices and do not.
+  VehicleState s;
+  s.position_m = Vector3d(0, 0, 1);
+  s.euler_rad = Vector3d(0.0, 1.5708, 0.0);  // just past π/2
+  for (const std::string& c : controller_names()) {
+    Scenario sc = load_scenario(kScenarios + "hover_steps.yaml");
+    sc.controller = c;
+    auto ctl = make_controller(sc);
+    ctl->reset(VehicleState{}, 0.0);
+    Setpoint sp;
+    sp.position_m = Vector3d(0, 0, 1);
+    const ControlOutput out = ctl->update(s, sp, 0.0);
+    const bool euler_law = c == "underactuated_hinf" || c == "fully_actuated_hinf_mpcxyz";
+    if (euler_law) {
+      ASSERT_NE(out.law_failure, nullptr) << c;
+      EXPECT_STREQ(out.law_failure, "|theta| reached pi/2") << c;
+    } else {
+      EXPECT_EQ(out.law_failure, nullptr) << c;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace quadtrack

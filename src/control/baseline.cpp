@@ -175,6 +175,7 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
   out.position_ref = r.position_m;
   out.euler_ref = eta_d;
   out.tilt_clamped = tilt_clamped_;
+  out.law_failure = euler_law_failure(s.euler_rad);
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 

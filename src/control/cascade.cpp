@@ -88,6 +88,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   out.position_ref = r.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.tilt_clamped = tilt_clamped_;
+  out.law_failure = euler_law_failure(s.euler_rad);
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged
 }
 

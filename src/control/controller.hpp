@@ -28,7 +28,19 @@ struct ControlOutput {
   bool tilt_clamped = false;                 ///< the outer loop hit its tilt limit
   bool input_rejected = false;  ///< non-finite measurement (or a non-finite result): the last command held
   bool outer_updated = false;   ///< the slower outer loop (MPC, position loop) ran at this update
+  /// Non-null when the controller's own law cannot go on from this estimate (e.g. the paper's Euler-angle
+  /// law at |φ| or |θ| = π/2): the run ends `diverged` with this reason. The plant itself has no such
+  /// limit (it integrates a quaternion).
+  const char* law_failure = nullptr;
 };
+
+/// The limit of a law written in ZYX Euler angles (U1 = m(z̈ + g)/(cφ cθ), W(η)⁻¹): the reason to report
+/// in ControlOutput::law_failure, or null while |φ|, |θ| < π/2.
+inline const char* euler_law_failure(const Vector3d& euler_estimate_rad) {
+  if (std::abs(euler_estimate_rad.x()) >= 1.5707963267948966) return "|phi| reached pi/2";
+  if (std::abs(euler_estimate_rad.y()) >= 1.5707963267948966) return "|theta| reached pi/2";
+  return nullptr;
+}
 
 /// The body command of generalised forces [U1 τ_η] at the estimated attitude: τ_B = W(η̂)⁻ᵀ τ_η.
 BodyCommand body_command_from_generalized(const GeneralizedForce& gamma, const Vector3d& euler_estimate_rad);

@@ -27,6 +27,16 @@ Matrix3d rotation_body_to_inertial(const EulerTrig& t) {
   return r;
 }
 
+Eigen::Quaterniond quaternion_from_euler(const Vector3d& e) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(e.z(), Vector3d::UnitZ()) * Eigen::AngleAxisd(e.y(), Vector3d::UnitY()) *
+                            Eigen::AngleAxisd(e.x(), Vector3d::UnitX()));
+}
+
+Vector3d euler_from_rotation(const Matrix3d& R) {
+  const Eigen::Vector2d rp = roll_pitch_of(R);
+  return {rp.x(), rp.y(), std::atan2(R(1, 0), R(0, 0))};
+}
+
 Eigen::Vector2d roll_pitch_of(const Matrix3d& R) {
   return {std::atan2(R(2, 1), R(2, 2)), -std::asin(std::clamp(R(2, 0), -1.0, 1.0))};
 }

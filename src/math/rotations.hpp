@@ -41,6 +41,11 @@ Vector3d thrust_direction(const EulerTrig& t);
 /// |θ| < π/2; entries of R slightly outside [−1, 1] from rounding are clamped.
 Eigen::Vector2d roll_pitch_of(const Matrix3d& R);
 
+/// The unit quaternion of R_IB(η) (ZYX: q = q_z(ψ)·q_y(θ)·q_x(φ)).
+Eigen::Quaterniond quaternion_from_euler(const Vector3d& euler_rad);
+/// ZYX Euler angles of a rotation body→inertial: φ, ψ in (−π, π], θ in [−π/2, π/2].
+Vector3d euler_from_rotation(const Matrix3d& R);
+
 /// [v]× such that skew(a)·b = a × b.
 Matrix3d skew(const Vector3d& v);
 

@@ -64,30 +64,36 @@ Vector4d QuadrotorPlant::applied_body_wrench(const PlantVector& x, const Actuato
     w << u.thrust_n, u.torque_body_nm;
     return w;
   }
-  const Vector4d f = params_.actuator.motor_time_constant_s > 0 ? Vector4d(x.segment<4>(12))
-                                                                 : u.rotor_thrust_cmd_n;
+  const Vector4d f = params_.actuator.motor_time_constant_s > 0 ? rotor_thrust(x) : u.rotor_thrust_cmd_n;
   return actuator_.wrench_from_rotors(f);
 }
 
 PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorCommand& u, const Vector6d& d,
                                        const Vector3d& wind) const {
-  const Vector3d eta = x.segment<3>(6);
-  const Vector3d w = x.segment<3>(9);
+  const Eigen::Quaterniond q(x[6], x[7], x[8], x[9]);
+  const Vector3d w = body_rate(x);
   const Vector4d wrench = applied_body_wrench(x, u);
-  const EulerTrig trig(eta);
   const Matrix3d& J = params_.inertia_kgm2;
+  // R(q) e3 with q as integrated (|q| = 1 to rounding; the simulator renormalises every step).
+  const double n2 = q.squaredNorm();
+  const Vector3d thrust_dir(2.0 * (q.x() * q.z() + q.w() * q.y()) / n2, 2.0 * (q.y() * q.z() - q.w() * q.x()) / n2,
+                            1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y()) / n2);
 
   PlantVector dx;
   dx.segment<3>(0) = x.segment<3>(3);
   const Vector3d drag = params_.linear_drag_nspm.cwiseProduct(wind - x.segment<3>(3));
-  dx.segment<3>(3) = (thrust_direction(trig) * wrench[0] + d.head<3>() + drag) / params_.mass_kg -
+  dx.segment<3>(3) = (thrust_dir * wrench[0] + d.head<3>() + drag) / params_.mass_kg -
                      Vector3d(0.0, 0.0, params_.gravity_mps2);
-  dx.segment<3>(6) = body_rate_to_euler_rate(trig) * w;
-  dx.segment<3>(9) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));
+  // q̇ = ½ q ⊗ [0, ω]
+  dx[6] = -0.5 * (q.x() * w.x() + q.y() * w.y() + q.z() * w.z());
+  dx[7] = 0.5 * (q.w() * w.x() + q.y() * w.z() - q.z() * w.y());
+  dx[8] = 0.5 * (q.w() * w.y() + q.z() * w.x() - q.x() * w.z());
+  dx[9] = 0.5 * (q.w() * w.z() + q.x() * w.y() - q.y() * w.x());
+  dx.segment<3>(10) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));
   if (params_.actuator.mode == ActuatorMode::rotors && params_.actuator.motor_time_constant_s > 0) {
-    dx.segment<4>(12) = (u.rotor_thrust_cmd_n - x.segment<4>(12)) / params_.actuator.motor_time_constant_s;
+    dx.segment<4>(13) = (u.rotor_thrust_cmd_n - rotor_thrust(x)) / params_.actuator.motor_time_constant_s;
   } else {
-    dx.segment<4>(12).setZero();
+    dx.segment<4>(13).setZero();
   }
   return dx;
 }
@@ -96,8 +102,8 @@ VehicleState QuadrotorPlant::observe(const PlantVector& x) {
   VehicleState s;
   s.position_m = x.segment<3>(0);
   s.velocity_mps = x.segment<3>(3);
-  s.euler_rad = x.segment<3>(6);
-  s.euler_rate_radps = body_rate_to_euler_rate(s.euler_rad) * x.segment<3>(9);
+  s.euler_rad = euler_from_rotation(attitude(x).toRotationMatrix());
+  s.euler_rate_radps = body_rate_to_euler_rate(s.euler_rad) * body_rate(x);
   return s;
 }
 
@@ -105,9 +111,10 @@ PlantVector QuadrotorPlant::from_state(const VehicleState& s, const Vector4d& ro
   PlantVector x;
   x.segment<3>(0) = s.position_m;
   x.segment<3>(3) = s.velocity_mps;
-  x.segment<3>(6) = s.euler_rad;
-  x.segment<3>(9) = euler_rate_to_body_rate(s.euler_rad) * s.euler_rate_radps;
-  x.segment<4>(12) = rotor_thrust_n;
+  const Eigen::Quaterniond q = quaternion_from_euler(s.euler_rad);
+  x.segment<4>(6) << q.w(), q.x(), q.y(), q.z();
+  x.segment<3>(10) = euler_rate_to_body_rate(s.euler_rad) * s.euler_rate_radps;
+  x.segment<4>(13) = rotor_thrust_n;
   return x;
 }
 

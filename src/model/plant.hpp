@@ -2,11 +2,15 @@
 // The simulated vehicle, the paper's "more accurate model" (section 6): a Newton–Euler rigid body with
 // its own mass and a full inertia tensor (cross terms), so that plant ≠ nominal model.
 //
-//   ξ̇ = v,            m_p v̇ = R_IB e3 U1 − m_p g e3 + F_d          (F_d inertial)
-//   η̇ = W(η)⁻¹ ω_B,   J_p ω̇_B + ω_B × J_p ω_B = τ_B + M_d          (M_d body)
+//   ξ̇ = v,            m_p v̇ = R(q) e3 U1 − m_p g e3 + F_d          (F_d inertial)
+//   q̇ = ½ q ⊗ [0, ω_B],  J_p ω̇_B + ω_B × J_p ω_B = τ_B + M_d      (M_d body)
 //   ḟ_i = (f_cmd,i − f_i)/T_m                                       (rotors mode with motor lag)
 //
-// The plant only computes derivatives; the simulator integrates them (sim/).
+// The attitude is a unit quaternion q (body → inertial), so the plant has no gimbal singularity of its
+// own: it can tumble through θ = ±π/2. Euler angles and rates are an observation (`observe`) for the
+// controllers that use them; η̇ = W(η)⁻¹ ω_B is singular there, which a controller whose law needs it
+// meets as its own limit. The plant only computes derivatives; the simulator integrates them (sim/)
+// and renormalises q after each step (`normalize`).
 #include <Eigen/Dense>
 
 #include "model/actuator.hpp"
@@ -15,8 +19,8 @@
 
 namespace quadtrack {
 
-/// Flat plant state: [ξ(3) v(3) η(3) ω_B(3) f(4)], SI units, rad.
-using PlantVector = Eigen::Matrix<double, 16, 1>;
+/// Flat plant state: [ξ(3) v(3) q(4: w x y z, body → inertial) ω_B(3) f(4)], SI units.
+using PlantVector = Eigen::Matrix<double, 17, 1>;
 
 struct PlantParams {
   double mass_kg = 0.74;
@@ -53,8 +57,18 @@ class QuadrotorPlant {
   /// The controllers' view of the state: η̇ = W⁻¹ ω_B.
   static VehicleState observe(const PlantVector& x);
 
-  /// Plant state from an observed state (ω_B = W η̇); rotor states set to `rotor_thrust_n`.
+  /// Plant state from an observed state (q from η, ω_B = W η̇); rotor states set to `rotor_thrust_n`.
   static PlantVector from_state(const VehicleState& s, const Vector4d& rotor_thrust_n);
+
+  /// Named parts of the state.
+  static Eigen::Quaterniond attitude(const PlantVector& x) {
+    return Eigen::Quaterniond(x[6], x[7], x[8], x[9]).normalized();
+  }
+  static Vector3d body_rate(const PlantVector& x) { return x.segment<3>(10); }
+  static Vector4d rotor_thrust(const PlantVector& x) { return x.segment<4>(13); }
+  static void set_rotor_thrust(PlantVector& x, const Vector4d& f) { x.segment<4>(13) = f; }
+  /// Projects q back onto the unit sphere (after each integration step; RK4 keeps |q| to ~1e-12 per step).
+  static void normalize(PlantVector& x) { x.segment<4>(6).normalize(); }
 
   const PlantParams& params() const { return params_; }
   const Actuator& actuator() const { return actuator_; }

@@ -50,6 +50,9 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
   auto noisy = [&](double std_dev) { return std_dev > 0 ? std_dev * gauss(noise_gen) : 0.0; };
 
   PlantVector x = QuadrotorPlant::from_state(initial, Vector4d::Zero());
+  // What the sensors report before their first delayed sample: the plant's own view of its initial state
+  // (through the quaternion, so equal to the t = 0 row to the last bit).
+  const VehicleState initial_observed = QuadrotorPlant::observe(x);
   controller.reset(initial, 0.0);
   ControlOutput out;
   ActuatorCommand act;
@@ -68,7 +71,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     const Matrix3d w = euler_rate_to_body_rate(s.euler_rad);
     // The measurement: the state of delay_steps ago (the initial state before that), plus noise.
     delay_line[static_cast<std::size_t>(k % (delay_steps + 1))] = s;
-    VehicleState meas = k >= delay_steps ? delay_line[static_cast<std::size_t>((k - delay_steps) % (delay_steps + 1))] : initial;
+    VehicleState meas = k >= delay_steps ? delay_line[static_cast<std::size_t>((k - delay_steps) % (delay_steps + 1))] : initial_observed;
     if (!sm.ideal()) {
       for (int i = 0; i < 3; ++i) {
         meas.position_m[i] += noisy(sm.position_noise_m);
@@ -90,7 +93,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       fb.yaw_limited = act.yaw_limited;
       fb.achieved = {act.thrust_n, act.torque_body_nm};
       controller.allocation_result(fb);
-      if (k == 0 && rotors) x.segment<4>(12) = act.rotor_thrust_cmd_n;  // motors spun up at t = 0
+      if (k == 0 && rotors) QuadrotorPlant::set_rotor_thrust(x, act.rotor_thrust_cmd_n);  // motors spun up at t = 0
     }
     Sample row;
     row.t = t;
@@ -105,7 +108,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     row.applied_body_nm = body.tail<3>();
     row.disturbance = disturbance_at(disturbances, t);
     row.rotor_thrust_n = rotors ? (plant.params().actuator.motor_time_constant_s > 0
-                                       ? Vector4d(x.segment<4>(12))
+                                       ? QuadrotorPlant::rotor_thrust(x)
                                        : act.rotor_thrust_cmd_n)
                                 : Vector4d::Zero();
     row.saturated = act.saturated;
@@ -120,10 +123,8 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
 
     // Divergence checks, in order of severity.
     std::string reason;
-    if (std::abs(s.euler_rad.x()) >= std::numbers::pi / 2) {
-      reason = "|phi| reached pi/2";
-    } else if (std::abs(s.euler_rad.y()) >= std::numbers::pi / 2) {
-      reason = "|theta| reached pi/2";
+    if (out.law_failure) {
+      reason = out.law_failure;  // the controller's own limit (the plant has none: it integrates a quaternion)
     } else if ((s.position_m - (control_step ? setpoint.position_m : reference.sample(t).position[0])).norm() >
                config.max_position_error_m) {
       std::ostringstream os;
@@ -142,6 +143,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       return plant.derivative(xs, act, disturbance_at(disturbances, tau), wind.at(tau));
     };
     x = rk4_step(f, t, x, config.dt_s);
+    QuadrotorPlant::normalize(x);
   }
   if (result.steps > 0) {
     const long last_step = result.steps - 1;
