@@ -6,12 +6,11 @@
 # experiment: the rotor-level check of issue 13 (docs/ROTOR_FLIGHT.md).
 name: rotor_lemniscate
 duration_s: 30
-vehicle: {mass_kg: 0.74, arm_length_m: 0.21, gravity_mps2: 9.81, inertia_kgm2: [0.004, 0.004, 0.0084]}
+vehicle: {preset: paper_rotors}   # Table 1 vehicle; x layout, 5 N per rotor, 20 ms lag, c = 0.016 m (quadtrack presets)
 plant:
   mass_scale: 1.4
   inertia_scale: 1.4
   cross_inertia_kgm2: {xy: 0.0001, xz: 0.00008, yz: 0.00006}
-  actuator: {mode: rotors, layout: x, rotor_thrust_max_n: 5.0, motor_time_constant_s: 0.02, drag_to_thrust_m: 0.016}
 initial_state: {position_m: [0, 0, 1.5], euler_rad: [0, 0, 0]}
 reference:
   type: lemniscate

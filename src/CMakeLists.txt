@@ -5,7 +5,7 @@ add_library(qt_math math/rotations.cpp math/dare.cpp math/care.cpp)
 target_include_directories(qt_math PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(qt_math PUBLIC Eigen3::Eigen)
 
-add_library(qt_model model/vehicle.cpp model/lagrangian.cpp model/plant.cpp model/actuator.cpp
+add_library(qt_model model/vehicle.cpp model/lagrangian.cpp model/plant.cpp model/actuator.cpp model/presets.cpp
                      model/disturbance.cpp
                      model/wind.cpp)
 target_link_libraries(qt_model PUBLIC qt_math)

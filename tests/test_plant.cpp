@@ -7,6 +7,7 @@
 
 #include "math/rotations.hpp"
 #include "model/plant.hpp"
+#include "model/presets.hpp"
 #include "sim/simulator.hpp"
 #include "test_support.hpp"
 
@@ -170,7 +171,7 @@ TEST(Actuator, MotorLagIsFirstOrderWithTheConfiguredTimeConstant) {
   auto f = [&](double, const PlantVector& v) { return plant.derivative(v, u, Vector6d::Zero()); };
   for (int k = 0; k < 50; ++k) x = rk4_step(f, k * 1e-3, x, 1e-3);  // one time constant
   // f(T) = 2 − e⁻¹: RK4 at h = T/50 is accurate to ~1e-9.
-  EXPECT_NEAR(QuadrotorPlant::rotor_thrust(x)[0], 2.0 - std::exp(-1.0), 1e-8);
+  EXPECT_NEAR(plant.rotor_thrust(x)[0], 2.0 - std::exp(-1.0), 1e-8);
 }
 
 TEST(Disturbance, StepRampAndPulseProfiles) {
@@ -275,6 +276,52 @@ TEST(Plant, TorqueFreePrecessionOfASymmetricTopMatchesTheClosedFormThroughThePit
   EXPECT_NEAR((R * J * w - h).norm(), 0.0, 1e-9 * h.norm());   // angular momentum, inertial
   EXPECT_NEAR(0.5 * w.dot(J * w), energy0, 1e-9 * energy0);    // kinetic energy
   EXPECT_LT(closest_to_singularity, 0.06);  // the motion really stays at the Euler singularity
+}
+
+}  // namespace
+}  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+TEST(Plant, EveryPresetHoversAtTheSpeedItsThrustCoefficientGives) {
+  // Hover thrust = m·g: each rotor at ω_h = sqrt(m g / (4 k_F)) (speed model) or at m g / 4 (thrust
+  // model) gives exactly the weight and no torque, and the vehicle is at equilibrium. 1e-12 relative:
+  // the square and square root round trip.
+  for (const VehiclePreset& p : vehicle_presets()) {
+    const PlantParams pp = PlantParams::from_nominal(p.vehicle, 1, 1, Vector3d::Zero(), p.actuator);
+    ASSERT_NO_THROW(pp.validate()) << p.name;
+    const QuadrotorPlant plant(pp);
+    PlantVector x = QuadrotorPlant::from_state(VehicleState{}, Vector4d::Zero());
+    const double weight = p.vehicle.mass_kg * p.vehicle.gravity_mps2;
+    plant.set_rotor_thrust(x, Vector4d::Constant(weight / 4));
+    if (p.actuator.speed_model()) {
+      EXPECT_NEAR(x[13], std::sqrt(weight / (4 * p.actuator.thrust_coefficient)), 1e-9 * x[13]) << p.name;
+    }
+    const Vector4d wrench = plant.applied_body_wrench(x, ActuatorCommand{});
+    EXPECT_NEAR(wrench[0], weight, 1e-12 * weight) << p.name;
+    EXPECT_LT(wrench.tail<3>().norm(), 1e-12 * weight) << p.name;
+    ActuatorCommand hold;
+    hold.rotor_thrust_cmd_n = Vector4d::Constant(weight / 4);
+    EXPECT_LT(plant.derivative(x, hold, Vector6d::Zero()).norm(), 1e-9) << p.name;
+    // Thrust-to-weight above 1, so the vehicle can climb.
+    EXPECT_GT(4 * p.actuator.rotor_thrust_max_n, weight) << p.name;
+  }
+}
+
+TEST(Plant, SpeedModelMotorsLagInSpeedNotInThrust) {
+  // ω' = (ω_cmd − ω)/T: after one time constant from rest ω = (1 − e⁻¹) ω_cmd, so the thrust is
+  // k_F ω² = (1 − e⁻¹)² f_cmd — not (1 − e⁻¹) f_cmd as a thrust lag would give. RK4 at T/72: 1e-8.
+  const VehiclePreset& cf = *find_vehicle_preset("crazyflie2");
+  const QuadrotorPlant plant(PlantParams::from_nominal(cf.vehicle, 1, 1, Vector3d::Zero(), cf.actuator));
+  PlantVector x = QuadrotorPlant::from_state(VehicleState{}, Vector4d::Zero());
+  ActuatorCommand u;
+  u.rotor_thrust_cmd_n = Vector4d::Constant(0.1);
+  auto f = [&](double, const PlantVector& v) { return plant.derivative(v, u, Vector6d::Zero()); };
+  const double T = cf.actuator.motor_time_constant_s;
+  for (int k = 0; k < 72; ++k) x = rk4_step(f, k * T / 72, x, T / 72);
+  const double s = 1.0 - std::exp(-1.0);
+  EXPECT_NEAR(plant.rotor_thrust(x)[0], s * s * 0.1, 1e-8);
 }
 
 }  // namespace

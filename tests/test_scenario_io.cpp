@@ -143,3 +143,35 @@ TEST(ScenarioIo, AtomicDirectoryLeavesNothingWhenNotCommittedAndReplacesWhenComm
 
 }  // namespace
 }  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+TEST(Presets, APresetFillsTheVehicleAndRotorsAndAnyFieldOverridesIt) {
+  const std::string dir = QUADTRACK_SOURCE_DIR "/scenarios/";
+  const Scenario s = load_scenario(dir + "rotor_waypoints.yaml", {"vehicle.preset=hummingbird", "plant.actuator.motor_time_constant_s=0.02"});
+  EXPECT_EQ(s.vehicle.mass_kg, 0.5);
+  EXPECT_EQ(s.plant.actuator.mode, ActuatorMode::rotors);
+  EXPECT_EQ(s.plant.actuator.thrust_coefficient, 5.57e-6);
+  EXPECT_NEAR(s.plant.actuator.rotor_thrust_max_n, 5.57e-6 * 1500 * 1500, 1e-12);  // derived: k_F ω_max²
+  EXPECT_EQ(s.plant.actuator.motor_time_constant_s, 0.02);                         // the override
+  // Written and read back: the same scenario (the writer writes the resolved speed model).
+  const Scenario back = load_scenario_text(scenario_to_yaml(s), "round trip");
+  EXPECT_EQ(scenario_to_yaml(back), scenario_to_yaml(s));
+  // A thrust-level key beside a speed-model preset is ambiguous: refused, naming the key.
+  try {
+    load_scenario(dir + "rotor_waypoints.yaml", {"vehicle.preset=crazyflie2", "plant.actuator.rotor_thrust_max_n=1"});
+    ADD_FAILURE() << "accepted rotor_thrust_max_n beside a speed-model preset";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("plant.actuator.rotor_thrust_max_n"), std::string::npos) << e.what();
+  }
+  try {
+    load_scenario(dir + "rotor_waypoints.yaml", {"vehicle.preset=bumblebee"});
+    ADD_FAILURE() << "accepted an unknown preset";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("crazyflie2"), std::string::npos) << e.what();  // lists the presets
+  }
+}
+
+}  // namespace
+}  // namespace quadtrack

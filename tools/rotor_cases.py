@@ -29,22 +29,45 @@ SETTLED_AFTER_S = 10.0  # the "after the start transient" window starts here
 REFERENCE_YAW = {"rotor_helix": 1.0471975511965976, "rotor_lemniscate": 0.0, "rotor_waypoints": 0.0}
 
 
+def preset_sets(p):
+    """--set arguments that put scenario `p` (a `quadtrack presets --json` entry) under the rotor scenarios:
+    its vehicle and rotors, cross inertia 2.5/2/1.5 % of its Ixx, and steps sized to its authority at the
+    scenario's +40 % mass: forces 4 % of the weight (z: −7 %), roll/pitch moments 3.5 % of the roll
+    authority, yaw 25 % of the yaw authority."""
+    v, a = p["vehicle"], p["actuator"]
+    weight = 1.4 * v["mass_kg"] * v["gravity_mps2"]
+    hover = weight / 4
+    margin = min(a["rotor_thrust_max_n"] - hover, hover - a["rotor_thrust_min_n"])
+    arm = v["arm_length_m"] / math.sqrt(2) if a["layout"] == "x" else v["arm_length_m"]
+    roll = 4 * arm * margin
+    yaw = a["drag_to_thrust_m"] * min(weight - 4 * a["rotor_thrust_min_n"], 4 * a["rotor_thrust_max_n"] - weight)
+    ixx = v["inertia_kgm2"][0]
+    f, r, y = 0.04 * weight, 0.035 * roll, 0.25 * yaw
+    steps = [(5, "moment_nm", [0, 0, y]), (10, "force_n", [0, 0, -0.07 * weight]), (15, "moment_nm", [r, 0, 0]),
+             (20, "force_n", [f, 0, 0]), (25, "moment_nm", [0, r, 0]), (30, "force_n", [0, f, 0])]
+    dist = ", ".join(f"{{type: step, t_s: {t}, {k}: [{x[0]!r}, {x[1]!r}, {x[2]!r}]}}" for t, k, x in steps)
+    return ["--set", f"vehicle.preset={p['name']}",
+            "--set", f"plant.cross_inertia_kgm2={{xy: {0.025 * ixx!r}, xz: {0.02 * ixx!r}, yz: {0.015 * ixx!r}}}",
+            "--set", f"disturbances=[{dist}]"]
+
+
 def fly(args):
-    q, root, sc, start, euler, layout, ctl = args
-    name = f"{sc}__{layout}__{STARTS.index((start, euler))}__{ctl}"
+    q, root, sc, start, euler, layout, ctl, preset = args
+    name = f"{sc}__{layout}__{STARTS.index((start, euler))}__{ctl}" + (f"__{preset['name']}" if preset else "")
     out = os.path.join(root, name)
     yaw = math.remainder(REFERENCE_YAW[sc] + euler[2], 2 * math.pi)  # the initial yaw lies in [-pi, pi]
     e = [euler[0], euler[1], yaw]
     cmd = [q, "run", f"scenarios/{sc}.yaml", "--out", out,
            "--set", f"plant.actuator.layout={layout}",
            "--set", f"initial_state.euler_rad=[{e[0]!r},{e[1]!r},{e[2]!r}]",
-           "--set", f"controller.type={ctl}"]
+           "--set", f"controller.type={ctl}"] + (preset_sets(preset) if preset else [])
     p = subprocess.run(cmd, capture_output=True, text=True)
     try:
         with open(os.path.join(out, "metrics.json"), encoding="utf-8") as f:
             m = json.load(f)
     except OSError:
         return {"scenario": sc, "start": start, "layout": layout, "controller": ctl, "status": "error",
+                "preset": preset["name"] if preset else None,
                 "reason": (p.stderr or p.stdout).strip()[:200], "rmse_position_m": None}
     rmse = m["rmse"]
     ok = m["status"] == "ok"
@@ -59,6 +82,7 @@ def fly(args):
             sq, worst, n = sq + e2, max(worst, e2 ** 0.5), n + 1
     os.remove(log)
     return {"scenario": sc, "start": start, "layout": layout, "controller": ctl, "status": m["status"],
+            "preset": preset["name"] if preset else None,
             "reason": m.get("status_reason", ""), "rmse_position_m": pos,
             "settled_rms_m": (sq / n) ** 0.5 if ok and n else None, "settled_max_m": worst if ok and n else None,
             "saturated_fraction": m.get("saturated_fraction")}
@@ -71,9 +95,26 @@ def main(argv):
     q, root, out = argv[1:4]
     ctls = [c["name"] for c in json.loads(subprocess.run([q, "controllers", "--json"], check=True,
                                                          capture_output=True, text=True).stdout)]
-    jobs = [(q, root, sc, s, e, lay, c) for sc in SCENARIOS for s, e in STARTS for lay in LAYOUTS for c in ctls]
+    presets = json.loads(subprocess.run([q, "presets", "--json"], check=True, capture_output=True, text=True).stdout)
+    jobs = [(q, root, sc, s, e, lay, c, None) for sc in SCENARIOS for s, e in STARTS for lay in LAYOUTS for c in ctls]
+    preset_jobs = [(q, root, sc, s, e, lay, c, p) for p in presets for sc in SCENARIOS for s, e in STARTS
+                   for lay in LAYOUTS for c in ctls]
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as ex:
         cases = list(ex.map(fly, jobs))
+        preset_cases = list(ex.map(fly, preset_jobs))
+    preset_table = []
+    for p in presets:
+        row = {"name": p["name"], "source": p["source"], "controllers": {}}
+        for c in ctls:
+            mine = [k for k in preset_cases if k["preset"] == p["name"] and k["controller"] == c]
+            ok = [k for k in mine if k["status"] == "ok"]
+            failed = [k for k in mine if k["status"] != "ok"]
+            row["controllers"][c] = {
+                "ok": len(ok), "total": len(mine),
+                "worst_settled_rms_m": max((k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None), default=None),
+                "first_failure": (f"{failed[0]['scenario']}, {failed[0]['start']}, {failed[0]['layout']}: "
+                                  f"{failed[0]['reason']}") if failed else ""}
+        preset_table.append(row)
     def counts(cs):
         table = {}
         for c in cs:
@@ -86,7 +127,8 @@ def main(argv):
         with open(argv[4], encoding="utf-8") as f:
             before = counts(json.load(f)["cases"])
     data = {"scenarios": SCENARIOS, "starts": [s for s, _ in STARTS], "layouts": LAYOUTS, "controllers": ctls,
-            "settled_after_s": SETTLED_AFTER_S, "cases": cases, "counts": counts(cases), "counts_before": before}
+            "settled_after_s": SETTLED_AFTER_S, "cases": cases, "counts": counts(cases), "counts_before": before,
+            "presets": preset_table}
     with open(out + ".tmp", "w", encoding="utf-8") as f:
         json.dump(data, f, indent=2)
         f.write("\n")

@@ -16,6 +16,7 @@
 #include "commands.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/controllers.hpp"
+#include "model/presets.hpp"
 #include "io/outputs.hpp"
 #include "io/scenario_loader.hpp"
 
@@ -216,6 +217,11 @@ int main(int argc, char** argv) {
   controllers->add_flag("--json", controllers_json, "Print as JSON");
   controllers->add_flag("--markdown", controllers_markdown, "Print as the README's Markdown tables");
 
+  bool presets_json = false;
+  auto* presets = app.add_subcommand("presets", "List the vehicle presets (`vehicle: {preset: NAME}`) with their "
+                                                "parameters and sources.");
+  presets->add_flag("--json", presets_json, "Print as JSON");
+
   std::vector<std::string> merge_dirs;
   std::string merge_out = "results/sweep";
   auto* merge = app.add_subcommand("merge", "Combine the outputs of sweep shards into the runs.csv and summary.json one "
@@ -239,6 +245,34 @@ int main(int argc, char** argv) {
     if (*compare) return qt::cmd_compare(cmp);
     if (*sweep) return qt::cmd_sweep(sw);
     if (*merge) return qt::cmd_merge(merge_dirs, merge_out);
+    if (*presets) {
+      nlohmann::json all = nlohmann::json::array();
+      for (const qt::VehiclePreset& p : qt::vehicle_presets()) {
+        const qt::ActuatorParams& a = p.actuator;
+        nlohmann::json j = {{"name", p.name}, {"source", p.source},
+                            {"vehicle", {{"mass_kg", p.vehicle.mass_kg}, {"arm_length_m", p.vehicle.arm_length_m},
+                                         {"gravity_mps2", p.vehicle.gravity_mps2},
+                                         {"inertia_kgm2", {p.vehicle.inertia_kgm2.x(), p.vehicle.inertia_kgm2.y(), p.vehicle.inertia_kgm2.z()}}}},
+                            {"actuator", {{"layout", a.layout == qt::RotorLayout::x ? "x" : "plus"},
+                                          {"rotor_thrust_min_n", a.rotor_thrust_min_n}, {"rotor_thrust_max_n", a.rotor_thrust_max_n},
+                                          {"drag_to_thrust_m", a.drag_to_thrust_m}, {"motor_time_constant_s", a.motor_time_constant_s}}}};
+        if (a.speed_model()) {
+          j["actuator"]["thrust_coefficient_n_s2"] = a.thrust_coefficient;
+          j["actuator"]["moment_coefficient_nm_s2"] = a.moment_coefficient;
+          j["actuator"]["rotor_speed_min_radps"] = a.rotor_speed_min_radps;
+          j["actuator"]["rotor_speed_max_radps"] = a.rotor_speed_max_radps;
+        }
+        all.push_back(j);
+      }
+      if (presets_json) {
+        std::cout << all.dump(2) << "\n";
+      } else {
+        for (const nlohmann::json& j : all)
+          std::cout << j["name"].get<std::string>() << ": " << j["vehicle"].dump() << " " << j["actuator"].dump() << "\n  source: "
+                    << j["source"].get<std::string>() << "\n";
+      }
+      return 0;
+    }
     if (*controllers) {
       if (controllers_json) {
         std::cout << qt::controllers_json().dump(2) << "\n";

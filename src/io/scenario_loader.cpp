@@ -16,6 +16,7 @@
 #include <type_traits>
 
 #include "control/cascade.hpp"
+#include "model/presets.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/controllers.hpp"
 #include "io/outputs.hpp"
@@ -457,8 +458,19 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   s.description = top.text("description", "");
   s.duration_s = top.number("duration_s", s.duration_s, positive, "a finite duration > 0 [s]");
 
+  bool preset_rotors = false;  // a preset brings rotors: plant.actuator defaults to them
   {
     MapReader v(c, top.node("vehicle"), "vehicle");
+    if (v.has("preset")) {
+      std::string names;
+      for (const VehiclePreset& p : vehicle_presets()) names += (names.empty() ? "" : "|") + p.name;
+      const std::string name = v.text("preset", "");
+      const VehiclePreset* preset = find_vehicle_preset(name);
+      if (!preset) fail(c, v.node("preset"), v.key("preset"), "'" + name + "'", "one of " + names);
+      s.vehicle = preset->vehicle;  // every field below may override it
+      s.plant.actuator = preset->actuator;
+      preset_rotors = true;
+    }
     s.vehicle.mass_kg = v.number("mass_kg", s.vehicle.mass_kg, positive, "a finite mass > 0 [kg]");
     s.vehicle.arm_length_m = v.number("arm_length_m", s.vehicle.arm_length_m, positive, "a finite length > 0 [m]");
     s.vehicle.gravity_mps2 = v.number("gravity_mps2", s.vehicle.gravity_mps2, positive, "a finite number > 0 [m/s^2]");
@@ -483,7 +495,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     }
     MapReader a(c, p.node("actuator"), "plant.actuator");
     ActuatorParams& ap = s.plant.actuator;
-    const std::string mode = a.choice("mode", "wrench", {"wrench", "rotors"});
+    const std::string mode = a.choice("mode", preset_rotors ? "rotors" : "wrench", {"wrench", "rotors"});
     ap.mode = mode == "wrench" ? ActuatorMode::wrench : ActuatorMode::rotors;
     if (ap.mode == ActuatorMode::wrench) {
       ap.thrust_min_n = a.number("thrust_min_n", ap.thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
@@ -493,14 +505,36 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
              "a thrust above thrust_min_n = " + num(ap.thrust_min_n));
       ap.torque_max_nm = a.vector<3>("torque_max_nm", ap.torque_max_nm, positive, "finite torques > 0 [N m]");
     } else {
-      ap.layout = a.choice("layout", "plus", {"plus", "x"}) == "plus" ? RotorLayout::plus : RotorLayout::x;
-      ap.rotor_thrust_min_n = a.number("rotor_thrust_min_n", ap.rotor_thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
-      ap.rotor_thrust_max_n = a.number("rotor_thrust_max_n", ap.rotor_thrust_max_n, positive, "a finite thrust > 0 [N]");
-      if (ap.rotor_thrust_max_n <= ap.rotor_thrust_min_n)
-        fail(c, a.node("rotor_thrust_max_n"), a.key("rotor_thrust_max_n"), num(ap.rotor_thrust_max_n),
-             "a thrust above rotor_thrust_min_n");
+      const std::string default_layout = preset_rotors && ap.layout == RotorLayout::x ? "x" : "plus";
+      ap.layout = a.choice("layout", default_layout, {"plus", "x"}) == "plus" ? RotorLayout::plus : RotorLayout::x;
       ap.motor_time_constant_s = a.number("motor_time_constant_s", ap.motor_time_constant_s, non_negative, "a finite time >= 0 [s]");
-      ap.drag_to_thrust_m = a.number("drag_to_thrust_m", ap.drag_to_thrust_m, positive, "a finite ratio > 0 [m]");
+      if (a.has("thrust_coefficient_n_s2") || ap.thrust_coefficient > 0) {
+        // The datasheet model: thrust k_F ω², drag torque k_M ω², motor lag on ω. The thrust-level keys
+        // are derived from it, so giving them too would be ambiguous.
+        for (const char* k : {"rotor_thrust_min_n", "rotor_thrust_max_n", "drag_to_thrust_m"})
+          if (a.has(k))
+            fail(c, a.node(k), a.key(k), show(a.node(k)),
+                 "no value: with thrust_coefficient_n_s2 (k_F) the rotor thrusts are k_F w^2 and the drag-to-thrust "
+                 "ratio is k_M/k_F; set rotor_speed_min_radps / rotor_speed_max_radps / moment_coefficient_nm_s2 instead");
+        ap.thrust_coefficient = a.number("thrust_coefficient_n_s2", ap.thrust_coefficient, positive, "a finite k_F > 0 [N/(rad/s)^2]");
+        ap.moment_coefficient = a.number("moment_coefficient_nm_s2", ap.moment_coefficient, positive, "a finite k_M > 0 [N m/(rad/s)^2]");
+        ap.rotor_speed_min_radps = a.number("rotor_speed_min_radps", ap.rotor_speed_min_radps, non_negative, "a finite speed >= 0 [rad/s]");
+        ap.rotor_speed_max_radps = a.number("rotor_speed_max_radps", ap.rotor_speed_max_radps, positive, "a finite speed > 0 [rad/s]");
+        if (ap.rotor_speed_max_radps <= ap.rotor_speed_min_radps)
+          fail(c, a.node("rotor_speed_max_radps"), a.key("rotor_speed_max_radps"), num(ap.rotor_speed_max_radps),
+               "a speed above rotor_speed_min_radps = " + num(ap.rotor_speed_min_radps));
+        ap.derive_from_speed_model();
+      } else {
+        for (const char* k : {"moment_coefficient_nm_s2", "rotor_speed_min_radps", "rotor_speed_max_radps"})
+          if (a.has(k))
+            fail(c, a.node(k), a.key(k), show(a.node(k)), "no value without thrust_coefficient_n_s2 (the speed model's k_F)");
+        ap.rotor_thrust_min_n = a.number("rotor_thrust_min_n", ap.rotor_thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
+        ap.rotor_thrust_max_n = a.number("rotor_thrust_max_n", ap.rotor_thrust_max_n, positive, "a finite thrust > 0 [N]");
+        if (ap.rotor_thrust_max_n <= ap.rotor_thrust_min_n)
+          fail(c, a.node("rotor_thrust_max_n"), a.key("rotor_thrust_max_n"), num(ap.rotor_thrust_max_n),
+               "a thrust above rotor_thrust_min_n");
+        ap.drag_to_thrust_m = a.number("drag_to_thrust_m", ap.drag_to_thrust_m, positive, "a finite ratio > 0 [m]");
+      }
     }
     a.finish();
     p.finish();

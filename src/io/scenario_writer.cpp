@@ -79,10 +79,18 @@ std::string scenario_to_yaml(const Scenario& s) {
   } else {
     e << YAML::Key << "mode" << YAML::Value << "rotors";
     e << YAML::Key << "layout" << YAML::Value << (a.layout == RotorLayout::plus ? "plus" : "x");
-    e << YAML::Key << "rotor_thrust_min_n" << YAML::Value << a.rotor_thrust_min_n;
-    e << YAML::Key << "rotor_thrust_max_n" << YAML::Value << a.rotor_thrust_max_n;
-    e << YAML::Key << "motor_time_constant_s" << YAML::Value << a.motor_time_constant_s;
-    e << YAML::Key << "drag_to_thrust_m" << YAML::Value << a.drag_to_thrust_m;
+    if (a.speed_model()) {
+      e << YAML::Key << "thrust_coefficient_n_s2" << YAML::Value << a.thrust_coefficient;
+      e << YAML::Key << "moment_coefficient_nm_s2" << YAML::Value << a.moment_coefficient;
+      e << YAML::Key << "rotor_speed_min_radps" << YAML::Value << a.rotor_speed_min_radps;
+      e << YAML::Key << "rotor_speed_max_radps" << YAML::Value << a.rotor_speed_max_radps;
+      e << YAML::Key << "motor_time_constant_s" << YAML::Value << a.motor_time_constant_s;
+    } else {  // the key order of before the speed model, so existing scenarios hash as they did
+      e << YAML::Key << "rotor_thrust_min_n" << YAML::Value << a.rotor_thrust_min_n;
+      e << YAML::Key << "rotor_thrust_max_n" << YAML::Value << a.rotor_thrust_max_n;
+      e << YAML::Key << "motor_time_constant_s" << YAML::Value << a.motor_time_constant_s;
+      e << YAML::Key << "drag_to_thrust_m" << YAML::Value << a.drag_to_thrust_m;
+    }
   }
   e << YAML::EndMap << YAML::EndMap;
 

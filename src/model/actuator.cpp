@@ -35,7 +35,23 @@ void ActuatorParams::validate() const {
       bad("motor_time_constant_s", motor_time_constant_s, "a finite number >= 0");
     if (!std::isfinite(drag_to_thrust_m) || drag_to_thrust_m <= 0)
       bad("drag_to_thrust_m", drag_to_thrust_m, "a finite number > 0");
+    if (!std::isfinite(thrust_coefficient) || thrust_coefficient < 0)
+      bad("thrust_coefficient_n_s2", thrust_coefficient, "a finite number >= 0 (0: no speed model)");
+    if (thrust_coefficient > 0) {
+      if (!std::isfinite(moment_coefficient) || moment_coefficient <= 0)
+        bad("moment_coefficient_nm_s2", moment_coefficient, "a finite number > 0");
+      if (!std::isfinite(rotor_speed_min_radps) || rotor_speed_min_radps < 0)
+        bad("rotor_speed_min_radps", rotor_speed_min_radps, "a finite speed >= 0");
+      if (!std::isfinite(rotor_speed_max_radps) || rotor_speed_max_radps <= rotor_speed_min_radps)
+        bad("rotor_speed_max_radps", rotor_speed_max_radps, "a finite speed > rotor_speed_min_radps");
+    }
   }
+}
+
+void ActuatorParams::derive_from_speed_model() {
+  rotor_thrust_min_n = thrust_coefficient * rotor_speed_min_radps * rotor_speed_min_radps;
+  rotor_thrust_max_n = thrust_coefficient * rotor_speed_max_radps * rotor_speed_max_radps;
+  drag_to_thrust_m = moment_coefficient / thrust_coefficient;
 }
 
 double RotorAuthority::yaw_torque_max_nm(double thrust_n) const {

@@ -38,6 +38,16 @@ struct ActuatorParams {
   double rotor_thrust_max_n = 5.0;
   double motor_time_constant_s = 0.02;  ///< 0 = no lag
   double drag_to_thrust_m = 0.016;      ///< yaw reaction torque per unit thrust [N·m/N]
+  // The datasheet model (used when thrust_coefficient > 0): thrust k_F·ω², drag torque k_M·ω², speed in
+  // [ω_min, ω_max], and the motor lag acts on ω (ω' = (ω_cmd − ω)/T_m). The thrust limits and the
+  // drag-to-thrust ratio above are then derived: f = k_F ω²_min..max, c = k_M/k_F (`derive_from_speed_model`).
+  double thrust_coefficient = 0.0;      ///< k_F [N/(rad/s)²]; 0 = the thrust-level model above
+  double moment_coefficient = 0.0;      ///< k_M [N·m/(rad/s)²]
+  double rotor_speed_min_radps = 0.0;
+  double rotor_speed_max_radps = 0.0;
+  bool speed_model() const { return mode == ActuatorMode::rotors && thrust_coefficient > 0.0; }
+  /// Sets rotor_thrust_min_n/max_n and drag_to_thrust_m from k_F, k_M and the speed range.
+  void derive_from_speed_model();
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
 };

@@ -54,6 +54,16 @@ void PlantParams::validate() const {
   throw std::invalid_argument(os.str());
 }
 
+Vector4d QuadrotorPlant::rotor_thrust(const PlantVector& x) const {
+  const ActuatorParams& a = params_.actuator;
+  return a.speed_model() ? Vector4d(a.thrust_coefficient * x.segment<4>(13).array().square()) : Vector4d(x.segment<4>(13));
+}
+
+void QuadrotorPlant::set_rotor_thrust(PlantVector& x, const Vector4d& f) const {
+  const ActuatorParams& a = params_.actuator;
+  x.segment<4>(13) = a.speed_model() ? Vector4d((f.cwiseMax(0.0) / a.thrust_coefficient).array().sqrt()) : f;
+}
+
 QuadrotorPlant::QuadrotorPlant(const PlantParams& params)
     : params_(params), actuator_(params.actuator, params.arm_length_m),
       inertia_inverse_(params.inertia_kgm2.inverse()) {}
@@ -91,7 +101,10 @@ PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorComma
   dx[9] = 0.5 * (q.w() * w.z() + q.x() * w.y() - q.y() * w.x());
   dx.segment<3>(10) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));
   if (params_.actuator.mode == ActuatorMode::rotors && params_.actuator.motor_time_constant_s > 0) {
-    dx.segment<4>(13) = (u.rotor_thrust_cmd_n - rotor_thrust(x)) / params_.actuator.motor_time_constant_s;
+    const ActuatorParams& a = params_.actuator;
+    const Vector4d target = a.speed_model() ? Vector4d((u.rotor_thrust_cmd_n.cwiseMax(0.0) / a.thrust_coefficient).array().sqrt())
+                                            : u.rotor_thrust_cmd_n;
+    dx.segment<4>(13) = (target - x.segment<4>(13)) / a.motor_time_constant_s;
   } else {
     dx.segment<4>(13).setZero();
   }

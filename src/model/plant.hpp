@@ -5,6 +5,7 @@
 //   ξ̇ = v,            m_p v̇ = R(q) e3 U1 − m_p g e3 + F_d          (F_d inertial)
 //   q̇ = ½ q ⊗ [0, ω_B],  J_p ω̇_B + ω_B × J_p ω_B = τ_B + M_d      (M_d body)
 //   ḟ_i = (f_cmd,i − f_i)/T_m                                       (rotors mode with motor lag)
+//   ω̇_i = (ω_cmd,i − ω_i)/T_m,  f_i = k_F ω_i²                      (the datasheet speed model)
 //
 // The attitude is a unit quaternion q (body → inertial), so the plant has no gimbal singularity of its
 // own: it can tumble through θ = ±π/2. Euler angles and rates are an observation (`observe`) for the
@@ -19,7 +20,8 @@
 
 namespace quadtrack {
 
-/// Flat plant state: [ξ(3) v(3) q(4: w x y z, body → inertial) ω_B(3) f(4)], SI units.
+/// Flat plant state: [ξ(3) v(3) q(4: w x y z, body → inertial) ω_B(3) m(4)], SI units; the motor states m
+/// are rotor thrusts f [N], or rotor speeds ω [rad/s] in the speed model (rotor_thrust() converts).
 using PlantVector = Eigen::Matrix<double, 17, 1>;
 
 struct PlantParams {
@@ -65,8 +67,10 @@ class QuadrotorPlant {
     return Eigen::Quaterniond(x[6], x[7], x[8], x[9]).normalized();
   }
   static Vector3d body_rate(const PlantVector& x) { return x.segment<3>(10); }
-  static Vector4d rotor_thrust(const PlantVector& x) { return x.segment<4>(13); }
-  static void set_rotor_thrust(PlantVector& x, const Vector4d& f) { x.segment<4>(13) = f; }
+  /// Rotor thrusts [N] of the motor states (k_F ω² in the speed model).
+  Vector4d rotor_thrust(const PlantVector& x) const;
+  /// Sets the motor states to those giving rotor thrusts f.
+  void set_rotor_thrust(PlantVector& x, const Vector4d& f) const;
   /// Projects q back onto the unit sphere (after each integration step; RK4 keeps |q| to ~1e-12 per step).
   static void normalize(PlantVector& x) { x.segment<4>(6).normalize(); }
 

@@ -93,7 +93,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       fb.yaw_limited = act.yaw_limited;
       fb.achieved = {act.thrust_n, act.torque_body_nm};
       controller.allocation_result(fb);
-      if (k == 0 && rotors) QuadrotorPlant::set_rotor_thrust(x, act.rotor_thrust_cmd_n);  // motors spun up at t = 0
+      if (k == 0 && rotors) plant.set_rotor_thrust(x, act.rotor_thrust_cmd_n);  // motors spun up at t = 0
     }
     Sample row;
     row.t = t;
@@ -108,7 +108,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     row.applied_body_nm = body.tail<3>();
     row.disturbance = disturbance_at(disturbances, t);
     row.rotor_thrust_n = rotors ? (plant.params().actuator.motor_time_constant_s > 0
-                                       ? QuadrotorPlant::rotor_thrust(x)
+                                       ? plant.rotor_thrust(x)
                                        : act.rotor_thrust_cmd_n)
                                 : Vector4d::Zero();
     row.saturated = act.saturated;
