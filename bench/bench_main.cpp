@@ -67,7 +67,7 @@ void BM_PlantDerivative(benchmark::State& st) {
   for (auto _ : st) {
     benchmark::DoNotOptimize(plant.derivative(x, u, d));
   }
-  st.counters["flop"] = 100;  // + 6 sin/cos
+  st.counters["flop"] = 110;  // quaternion kinematics: no libm call
 }
 BENCHMARK(BM_PlantDerivative);
 

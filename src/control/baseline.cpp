@@ -105,7 +105,8 @@ FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, c
                                                  std::optional<RotorAuthority> authority)
     : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
       attitude_(nominal, inner), outer_(nominal, outer, z),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority) {
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority),
+      inertia_(nominal.inertia_kgm2.asDiagonal()) {
   if (authority_) {  // the yaw error limit of UnderactuatedHinfCascade, from the same design at hover
     Vector3d limit = Vector3d::Constant(std::numeric_limits<double>::infinity());
     limit[2] = rotor_yaw_error_limit(attitude_.design(), nominal_, *authority_);
@@ -163,8 +164,7 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
 
   out.generalized << thrust_held_n_, tau;
   if (authority_) {
-    const LimitedRequest l = limit_to_rotor_authority(out.generalized, s.euler_rad,
-                                                      Matrix3d(nominal_.inertia_kgm2.asDiagonal()), *authority_);
+    const LimitedRequest l = limit_to_rotor_authority(out.generalized, s.euler_rad, inertia_, *authority_);
     out.generalized = l.generalized;
     out.command = l.command;
     attitude_saturated_ = {false, false, l.yaw_limited};  // the allocator's flags are added to these

@@ -113,6 +113,7 @@ class FullyActuatedHinfMpcXyz final : public Controller {
   bool tilt_clamped_ = false;
   CommandHold hold_;
   std::optional<RotorAuthority> authority_;
+  Matrix3d inertia_;                          ///< the nominal J, for the authority limit
   std::array<bool, 3> attitude_saturated_{};  ///< [φ θ ψ] limited at the last step
   bool outer_xy_saturated_ = false;           ///< tilt clamped or roll/pitch limited since the last MPC step
   bool outer_z_saturated_ = false;            ///< thrust limited since the last MPC step

@@ -22,7 +22,8 @@ UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal,
                                                    const OuterParams& outer, std::optional<RotorAuthority> authority)
     : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
       inner_(nominal, inner), outer_(nominal, outer),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority) {
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority),
+      inertia_(nominal.inertia_kgm2.asDiagonal()) {
   if (authority_) {
     Vector4d limit = Vector4d::Constant(std::numeric_limits<double>::infinity());
     limit[3] = rotor_yaw_error_limit(inner_.design(), nominal_, *authority_);
@@ -77,7 +78,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   prefilter_.step(attitude_target_);
 
   if (authority_) {
-    const LimitedRequest l = limit_to_rotor_authority(in.gamma_a, s.euler_rad, Matrix3d(nominal_.inertia_kgm2.asDiagonal()), *authority_);
+    const LimitedRequest l = limit_to_rotor_authority(in.gamma_a, s.euler_rad, inertia_, *authority_);
     out.generalized = l.generalized;
     out.command = l.command;
     saturated_ = {l.thrust_limited, false, false, l.yaw_limited};  // the allocator's flags are added to these

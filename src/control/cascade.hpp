@@ -60,6 +60,7 @@ class UnderactuatedHinfCascade final : public Controller {
   bool tilt_clamped_ = false;
   CommandHold hold_;
   std::optional<RotorAuthority> authority_;
+  Matrix3d inertia_;                 ///< the nominal J, for the authority limit
   std::array<bool, 4> saturated_{};  ///< [z φ θ ψ] limited at the last step (own limit or the allocator's)
   bool outer_saturated_ = false;     ///< tilt clamped or roll/pitch limited since the last MPC step
 };
