@@ -13,6 +13,8 @@ import os
 import statistics
 import sys
 
+from pagedata import write_json_atomic
+
 # Targets (ns unless stated); None = measured, no target.
 KERNEL_TARGETS_NS = {
     "BM_InnerUpdate": (200, "≤ 200 ns"),
@@ -92,10 +94,7 @@ def main(argv):
         data["commands"].append({"label": label, "median_s": m, "min_s": min(v), "max_s": max(v), "target_s": target,
                                  "met": None if target is None else m <= target})
     out = argv[4]
-    with open(out + ".tmp", "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.write("\n")
-    os.replace(out + ".tmp", out)
+    write_json_atomic(out, data)
     return 0
 
 

@@ -12,6 +12,8 @@ import json
 import os
 import sys
 
+from pagedata import write_json_atomic
+
 STATES = ["x", "y", "z", "phi", "theta", "psi"]
 STATS = ["mean", "median", "p95", "worst", "cvar95"]
 CAMPAIGNS = [
@@ -60,11 +62,7 @@ def main(argv):
                 c["rows"].append({"state": st, "stat": stat, "proposed": p, "baseline": b, "ratio": ratio(b, p)})
             c["worst_ratio"][st] = ratio(summaries["baseline"]["ise"][st]["worst"], summaries["proposed"]["ise"][st]["worst"])
         data["campaigns"].append(c)
-    tmp = out + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.write("\n")
-    os.replace(tmp, out)
+    write_json_atomic(out, data)
     return 0
 
 

@@ -20,6 +20,8 @@ import os
 import subprocess
 import sys
 
+from pagedata import write_json_atomic
+
 SCENARIOS = ["rotor_helix", "rotor_lemniscate", "rotor_waypoints"]
 # (label, euler offset added to the reference's initial yaw, as [phi, theta, psi_offset])
 STARTS = [("at the reference yaw", [0, 0, 0.0]), ("yaw +0.2 rad", [0, 0, 0.2]), ("yaw +3.1 rad", [0, 0, 3.1]),
@@ -129,10 +131,7 @@ def main(argv):
     data = {"scenarios": SCENARIOS, "starts": [s for s, _ in STARTS], "layouts": LAYOUTS, "controllers": ctls,
             "settled_after_s": SETTLED_AFTER_S, "cases": cases, "counts": counts(cases), "counts_before": before,
             "presets": preset_table}
-    with open(out + ".tmp", "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.write("\n")
-    os.replace(out + ".tmp", out)
+    write_json_atomic(out, data)
     return 0
 
 
