@@ -10,6 +10,7 @@
 // throws from `update`: a non-finite measurement or setpoint, or a result that is not finite, is rejected
 // (flagged) and the last good command is held — the output is always finite.
 #include <cmath>
+#include <numbers>
 #include <string>
 
 #include "control/setpoint.hpp"
@@ -37,8 +38,8 @@ struct ControlOutput {
 /// The limit of a law written in ZYX Euler angles (U1 = m(z̈ + g)/(cφ cθ), W(η)⁻¹): the reason to report
 /// in ControlOutput::law_failure, or null while |φ|, |θ| < π/2.
 inline const char* euler_law_failure(const Vector3d& euler_estimate_rad) {
-  if (std::abs(euler_estimate_rad.x()) >= 1.5707963267948966) return "|phi| reached pi/2";
-  if (std::abs(euler_estimate_rad.y()) >= 1.5707963267948966) return "|theta| reached pi/2";
+  if (std::abs(euler_estimate_rad.x()) >= std::numbers::pi / 2) return "|phi| reached pi/2";
+  if (std::abs(euler_estimate_rad.y()) >= std::numbers::pi / 2) return "|theta| reached pi/2";
   return nullptr;
 }
 

@@ -74,8 +74,7 @@ Vector4d QuadrotorPlant::applied_body_wrench(const PlantVector& x, const Actuato
     w << u.thrust_n, u.torque_body_nm;
     return w;
   }
-  const Vector4d f = params_.actuator.motor_time_constant_s > 0 ? rotor_thrust(x) : u.rotor_thrust_cmd_n;
-  return actuator_.wrench_from_rotors(f);
+  return actuator_.wrench_from_rotors(acting_rotor_thrust(x, u));
 }
 
 PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorCommand& u, const Vector6d& d,

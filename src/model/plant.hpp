@@ -69,6 +69,11 @@ class QuadrotorPlant {
   static Vector3d body_rate(const PlantVector& x) { return x.segment<3>(10); }
   /// Rotor thrusts [N] of the motor states (k_F ω² in the speed model).
   Vector4d rotor_thrust(const PlantVector& x) const;
+  /// The rotor thrusts acting at state x under command u (rotors mode): the motor states' with a motor
+  /// lag, the command's without one.
+  Vector4d acting_rotor_thrust(const PlantVector& x, const ActuatorCommand& u) const {
+    return params_.actuator.motor_time_constant_s > 0 ? rotor_thrust(x) : u.rotor_thrust_cmd_n;
+  }
   /// Sets the motor states to those giving rotor thrusts f.
   void set_rotor_thrust(PlantVector& x, const Vector4d& f) const;
   /// Projects q back onto the unit sphere (after each integration step; RK4 keeps |q| to ~1e-12 per step).

@@ -107,10 +107,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     row.applied.tail<3>() = w.transpose() * body.tail<3>();
     row.applied_body_nm = body.tail<3>();
     row.disturbance = disturbance_at(disturbances, t);
-    row.rotor_thrust_n = rotors ? (plant.params().actuator.motor_time_constant_s > 0
-                                       ? plant.rotor_thrust(x)
-                                       : act.rotor_thrust_cmd_n)
-                                : Vector4d::Zero();
+    row.rotor_thrust_n = rotors ? plant.acting_rotor_thrust(x, act) : Vector4d::Zero();
     row.saturated = act.saturated;
     row.tilt_clamped = out.tilt_clamped;
     row.input_rejected = out.input_rejected;
