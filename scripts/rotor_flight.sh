@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The rotor-level case matrix of docs/ROTOR_FLIGHT.md: scenarios/rotor_{helix,lemniscate,waypoints}.yaml
-# × six start errors × both layouts × every registered controller (144 runs, metrics only), then the
-# page from its template. Run by scripts/reproduce.sh.
+# × six start errors × both layouts × every registered controller, on the paper's vehicle and on every
+# preset, with the default parameters and (for the H∞ structures) with `quadtrack design`'s weights
+# (1,080 runs, about 45 s on 2 cores), then the page from its template. Run by scripts/reproduce.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/bin/quadtrack ] || bash scripts/setup.sh quadtrack

@@ -13,7 +13,7 @@ target_link_libraries(qt_model PUBLIC qt_math)
 add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp)
 target_link_libraries(qt_trajectory PUBLIC qt_model)
 
-add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control/underactuated_hinf.cpp
+add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control/hinf_design.cpp control/underactuated_hinf.cpp
                        control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
                        control/baseline.cpp control/thrust_attitude.cpp control/cascade_pid.cpp
                        control/geometric_se3.cpp control/virtual_vehicle.cpp control/controller.cpp)
@@ -27,7 +27,7 @@ target_link_libraries(qt_metrics PUBLIC qt_sim)
 
 # Experiments: scenarios as data, the controller registry, runs and batches on a thread pool, tuning
 # protocols, campaigns (sampling, statistics). No files, no YAML: that is io/.
-add_library(qt_experiments experiments/scenario.cpp experiments/controllers.cpp experiments/gains.cpp
+add_library(qt_experiments experiments/scenario.cpp experiments/controllers.cpp experiments/gains.cpp experiments/design.cpp
                            experiments/runner.cpp experiments/tuning.cpp experiments/compare.cpp
                            experiments/campaign.cpp experiments/report_data.cpp)
 find_package(Threads REQUIRED)

@@ -52,7 +52,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "l2gain", "compare", "sweep", "merge", "controllers", "presets"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "design", "l2gain", "compare", "sweep", "merge", "controllers", "presets"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;
@@ -227,6 +227,32 @@ TEST(Cli, GainsPrintsTheHoverTableOfImplementationNotes3) {
   const nlohmann::json a = nlohmann::json::parse(run("gains " + kScenarios + "paper_helix_no_integral.yaml --json").output);
   EXPECT_NE(a["theorem"].get<std::string>().find("outside the Theorem"), std::string::npos);
   EXPECT_EQ(a["channels"]["phi"]["K_I"].get<double>(), 0.0);
+}
+
+// `design --write` writes a scenario that loads and whose weights `gains` reports as the Theorem's; the
+// designed demand is within the authority (margin >= 1) where the paper's weights exceed it; a controller
+// without weights and a bad envelope are refused with exit code 2.
+TEST(Cli, DesignWritesAScenarioWithinTheAuthority) {
+  const fs::path dir = scratch("design");
+  fs::create_directories(dir);
+  const std::string out = (dir / "designed.yaml").string();
+  const Result r = run("design " + kScenarios + "rotor_helix.yaml --json --write " + out);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  for (const char* ch : {"z", "phi", "theta", "psi"}) {
+    // 1e-6: the bisection's stopping width.
+    EXPECT_GE(j["channels"][ch]["design"]["margin"].get<double>(), 1.0 - 1e-6) << ch;
+    EXPECT_LT(j["channels"][ch]["input"]["margin"].get<double>(), 1.0) << ch;
+  }
+  const Result g = run("gains " + out + " --json");
+  ASSERT_EQ(g.code, 0) << g.output;
+  EXPECT_EQ(nlohmann::json::parse(g.output)["theorem"], "all conditions of the Theorem hold");
+  EXPECT_NE(read(out).find("channel_weights"), std::string::npos);
+  const Result pid = run("design " + kScenarios + "rotor_helix.yaml --set controller.type=cascade_pid");
+  EXPECT_EQ(pid.code, 2);
+  EXPECT_NE(pid.output.find("cascade_pid"), std::string::npos) << pid.output;
+  const Result env = run("design " + kScenarios + "rotor_helix.yaml --envelope 0.5 0 0.3 3");
+  EXPECT_EQ(env.code, 2) << env.output;
 }
 
 TEST(Cli, GeneralWeightsInAScenarioAreSynthesisedOrRejected) {

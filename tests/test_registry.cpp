@@ -124,12 +124,12 @@ TEST(Registry, TheBuiltInsDocumentExactlyTheParametersTheLoaderAcceptsAndTheWrit
       accepted.insert(k.begin(), k.end());
     }
     EXPECT_EQ(documented, accepted) << name << ": the registry's table and the loader disagree";
-    // Every documented key is in the resolved scenario the writer produces (the general H∞ weights only
-    // when they are given).
+    // Every documented key is in the resolved scenario the writer produces (the general and the
+    // per-channel H∞ weights only when they are given: tests/test_design.cpp round-trips channel_weights).
     const YAML::Node resolved =
         YAML::Load(scenario_to_yaml(load_scenario(kScenarios + "hover_steps.yaml", {"controller.type=" + name})));
     for (const std::string& key : documented) {
-      if (key == "controller.inner.weights") continue;
+      if (key == "controller.inner.weights" || key == "controller.inner.channel_weights") continue;
       YAML::Node n = YAML::Clone(resolved);
       std::stringstream parts(key);
       for (std::string p; std::getline(parts, p, '.');) n = n[p];

@@ -4,10 +4,13 @@
 Usage: rotor_cases.py QUADTRACK RESULTS_DIR OUT.json [BEFORE.json]
 
 Cases: scenarios/rotor_{helix,lemniscate,waypoints}.yaml × start errors (reference yaw, yaw error
-+0.2, +3.1, −3.1 rad, roll 0.3 rad, pitch 0.3 rad) × layouts (x, plus) × the registered controllers.
++0.2, +3.1, −3.1 rad, roll 0.3 rad, pitch 0.3 rad) × layouts (x, plus) × the registered controllers,
+on the scenarios' own vehicle and on every preset of `quadtrack presets`; and the same for the
+controllers with a `design` (the H∞ structures) with the weights `quadtrack design --write` chose for
+each scenario, layout and vehicle (RESULTS_DIR/designs/).
 Every case is one `quadtrack run ... --set ...`; its status and whole-run metrics come from its
 metrics.json, and the tracking error after the start transient (RMS and max of ‖ξ − ξ_d‖ over
-t ≥ 10 s) from its trajectory.csv, which is then deleted (144 logs would take ~200 MB). BEFORE.json is the
+t ≥ 10 s) from its trajectory.csv, which is then deleted (the logs would take ~1.5 GB). BEFORE.json is the
 same file from an earlier build (docs/data/rotor_flight_before.json: commit e1aed03, before the
 saturation-aware controllers), whose ok/diverged counts the page shows beside today's. The page is
 tools/templates/ROTOR_FLIGHT.md.j2 (tools/render_page.py).
@@ -17,6 +20,7 @@ import csv
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 
@@ -53,24 +57,47 @@ def preset_sets(p):
             "--set", f"disturbances=[{dist}]"]
 
 
+def case_sets(sc, layout, preset):
+    """The --set arguments of a case's vehicle: its layout and, for a preset, preset_sets."""
+    return ["--set", f"plant.actuator.layout={layout}"] + (preset_sets(preset) if preset else [])
+
+
+def design_path(root, sc, layout, preset):
+    return os.path.join(root, "designs", f"{sc}__{layout}__{preset['name'] if preset else 'scenario'}.yaml")
+
+
+def design(args):
+    """`quadtrack design` for one scenario, layout and preset: writes the designed scenario, returns its JSON."""
+    q, root, sc, layout, preset = args
+    path = design_path(root, sc, layout, preset)
+    p = subprocess.run([q, "design", f"scenarios/{sc}.yaml", "--json", "--write", path] + case_sets(sc, layout, preset),
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"quadtrack design {sc} {layout} {preset and preset['name']}: {p.stderr.strip()}")
+    return {"scenario": sc, "layout": layout, "preset": preset["name"] if preset else None, "design": json.loads(p.stdout)}
+
+
 def fly(args):
-    q, root, sc, start, euler, layout, ctl, preset = args
-    name = f"{sc}__{layout}__{STARTS.index((start, euler))}__{ctl}" + (f"__{preset['name']}" if preset else "")
+    q, root, sc, start, euler, layout, ctl, preset, designed = args
+    name = (f"{sc}__{layout}__{STARTS.index((start, euler))}__{ctl}" + (f"__{preset['name']}" if preset else "")
+            + ("__designed" if designed else ""))
     out = os.path.join(root, name)
     yaw = math.remainder(REFERENCE_YAW[sc] + euler[2], 2 * math.pi)  # the initial yaw lies in [-pi, pi]
     e = [euler[0], euler[1], yaw]
-    cmd = [q, "run", f"scenarios/{sc}.yaml", "--out", out,
-           "--set", f"plant.actuator.layout={layout}",
-           "--set", f"initial_state.euler_rad=[{e[0]!r},{e[1]!r},{e[2]!r}]",
-           "--set", f"controller.type={ctl}"] + (preset_sets(preset) if preset else [])
+    # A designed case flies the scenario `design --write` resolved (its vehicle sets are already in it).
+    source = design_path(root, sc, layout, preset) if designed else f"scenarios/{sc}.yaml"
+    cmd = ([q, "run", source, "--out", out,
+            "--set", f"initial_state.euler_rad=[{e[0]!r},{e[1]!r},{e[2]!r}]",
+            "--set", f"controller.type={ctl}"] + ([] if designed else case_sets(sc, layout, preset)))
     p = subprocess.run(cmd, capture_output=True, text=True)
+    base = {"scenario": sc, "start": start, "layout": layout, "controller": ctl,
+            "preset": preset["name"] if preset else None, "weights": "designed" if designed else "default"}
     try:
         with open(os.path.join(out, "metrics.json"), encoding="utf-8") as f:
             m = json.load(f)
     except OSError:
-        return {"scenario": sc, "start": start, "layout": layout, "controller": ctl, "status": "error",
-                "preset": preset["name"] if preset else None,
-                "reason": (p.stderr or p.stdout).strip()[:200], "rmse_position_m": None}
+        return dict(base, status="error", reason=(p.stderr or p.stdout).strip()[:200], rmse_position_m=None,
+                    settled_rms_m=None, settled_max_m=None)
     rmse = m["rmse"]
     ok = m["status"] == "ok"
     pos = (rmse["x"] ** 2 + rmse["y"] ** 2 + rmse["z"] ** 2) ** 0.5 if ok else None
@@ -83,11 +110,33 @@ def fly(args):
             e2 = sum((float(row[k]) - float(row[k + "_ref"])) ** 2 for k in ("x", "y", "z"))
             sq, worst, n = sq + e2, max(worst, e2 ** 0.5), n + 1
     os.remove(log)
-    return {"scenario": sc, "start": start, "layout": layout, "controller": ctl, "status": m["status"],
-            "preset": preset["name"] if preset else None,
-            "reason": m.get("status_reason", ""), "rmse_position_m": pos,
-            "settled_rms_m": (sq / n) ** 0.5 if ok and n else None, "settled_max_m": worst if ok and n else None,
-            "saturated_fraction": m.get("saturated_fraction")}
+    return dict(base, status=m["status"], reason=m.get("status_reason", ""), rmse_position_m=pos,
+                settled_rms_m=(sq / n) ** 0.5 if ok and n else None, settled_max_m=worst if ok and n else None,
+                saturated_fraction=m.get("saturated_fraction"))
+
+
+def summarise(cases, ctls):
+    """ok counts and the worst settled RMS per controller over `cases`, with the first failure."""
+    out = {}
+    for c in ctls:
+        mine = [k for k in cases if k["controller"] == c]
+        ok = [k for k in mine if k["status"] == "ok"]
+        failed = [k for k in mine if k["status"] != "ok"]
+        out[c] = {"ok": len(ok), "total": len(mine),
+                  "worst_settled_rms_m": max((k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None), default=None),
+                  "median_settled_rms_m": statistics.median([k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None])
+                  if ok else None,
+                  "first_failure": (f"{failed[0]['scenario']}, {failed[0]['start']}, {failed[0]['layout']}: "
+                                    f"{failed[0]['reason']}") if failed else ""}
+    return out
+
+
+def counts(cs):
+    table = {}
+    for c in cs:
+        t = table.setdefault(c["controller"], {}).setdefault(c["scenario"], {"ok": 0, "not_ok": 0})
+        t["ok" if c["status"] == "ok" else "not_ok"] += 1
+    return table
 
 
 def main(argv):
@@ -95,42 +144,40 @@ def main(argv):
         print(__doc__.strip().splitlines()[2], file=sys.stderr)
         return 2
     q, root, out = argv[1:4]
-    ctls = [c["name"] for c in json.loads(subprocess.run([q, "controllers", "--json"], check=True,
-                                                         capture_output=True, text=True).stdout)]
+    registry = json.loads(subprocess.run([q, "controllers", "--json"], check=True, capture_output=True, text=True).stdout)
+    ctls = [c["name"] for c in registry]
+    designable = [c["name"] for c in registry if c["has_design"]]
     presets = json.loads(subprocess.run([q, "presets", "--json"], check=True, capture_output=True, text=True).stdout)
-    jobs = [(q, root, sc, s, e, lay, c, None) for sc in SCENARIOS for s, e in STARTS for lay in LAYOUTS for c in ctls]
-    preset_jobs = [(q, root, sc, s, e, lay, c, p) for p in presets for sc in SCENARIOS for s, e in STARTS
-                   for lay in LAYOUTS for c in ctls]
+    vehicles = [None] + presets  # None: the scenarios as written (the paper's vehicle)
+    os.makedirs(os.path.join(root, "designs"), exist_ok=True)
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as ex:
-        cases = list(ex.map(fly, jobs))
-        preset_cases = list(ex.map(fly, preset_jobs))
-    preset_table = []
-    for p in presets:
-        row = {"name": p["name"], "source": p["source"], "controllers": {}}
-        for c in ctls:
-            mine = [k for k in preset_cases if k["preset"] == p["name"] and k["controller"] == c]
-            ok = [k for k in mine if k["status"] == "ok"]
-            failed = [k for k in mine if k["status"] != "ok"]
-            row["controllers"][c] = {
-                "ok": len(ok), "total": len(mine),
-                "worst_settled_rms_m": max((k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None), default=None),
-                "first_failure": (f"{failed[0]['scenario']}, {failed[0]['start']}, {failed[0]['layout']}: "
-                                  f"{failed[0]['reason']}") if failed else ""}
-        preset_table.append(row)
-    def counts(cs):
-        table = {}
-        for c in cs:
-            t = table.setdefault(c["controller"], {}).setdefault(c["scenario"], {"ok": 0, "not_ok": 0})
-            t["ok" if c["status"] == "ok" else "not_ok"] += 1
-        return table
-
+        designs = list(ex.map(design, [(q, root, sc, lay, v) for v in vehicles for sc in SCENARIOS for lay in LAYOUTS]))
+        jobs = [(q, root, sc, s, e, lay, c, v, d) for d in (False, True) for v in vehicles for sc in SCENARIOS
+                for s, e in STARTS for lay in LAYOUTS for c in (designable if d else ctls)]
+        flown = list(ex.map(fly, jobs))
+    cases = [k for k in flown if k["preset"] is None and k["weights"] == "default"]
+    vehicle_rows = []
+    for v in vehicles:
+        name = v["name"] if v else None
+        mine = [k for k in flown if k["preset"] == name]
+        # The three scenarios share vehicle and actuator, so their designs agree; the table shows the helix's.
+        table = {lay: next(d["design"] for d in designs if d["preset"] == name and d["layout"] == lay
+                           and d["scenario"] == SCENARIOS[0]) for lay in LAYOUTS}
+        for d in designs:
+            if d["preset"] == name and d["design"]["channels"] != table[d["layout"]]["channels"]:
+                raise RuntimeError(f"{name}: the design of {d['scenario']} differs from {SCENARIOS[0]}'s")
+        vehicle_rows.append({"name": name or "scenarios as written", "source": v["source"] if v else "",
+                             "default": summarise([k for k in mine if k["weights"] == "default"], ctls),
+                             "designed": summarise([k for k in mine if k["weights"] == "designed"], designable),
+                             "design": table})
     before = None
     if len(argv) == 5:
         with open(argv[4], encoding="utf-8") as f:
             before = counts(json.load(f)["cases"])
     data = {"scenarios": SCENARIOS, "starts": [s for s, _ in STARTS], "layouts": LAYOUTS, "controllers": ctls,
-            "settled_after_s": SETTLED_AFTER_S, "cases": cases, "counts": counts(cases), "counts_before": before,
-            "presets": preset_table}
+            "designable": designable, "settled_after_s": SETTLED_AFTER_S, "cases": cases, "counts": counts(cases),
+            "counts_before": before, "vehicles": vehicle_rows,
+            "designed_cases": [k for k in flown if k["weights"] == "designed"]}
     write_json_atomic(out, data)
     return 0
 

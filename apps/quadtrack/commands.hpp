@@ -40,6 +40,17 @@ int cmd_tune_baseline(const TuneOptions& options);
 
 int cmd_gains(const std::string& file, const std::vector<std::string>& sets, bool json);
 
+struct DesignOptions {
+  std::string scenario;
+  std::vector<std::string> sets;
+  std::vector<double> envelope = {0.5, 0.3, 0.3, 3.141592653589793};  ///< [z m, phi rad, theta rad, psi rad]
+  double authority_fraction = 1.0, lag_fraction = 1.0, rate_fraction = 0.2;
+  std::string write;  ///< empty: do not write a scenario
+  bool json = false;
+};
+
+int cmd_design(const DesignOptions& options);
+
 struct L2Options {
   std::string scenario;
   std::vector<std::string> sets;

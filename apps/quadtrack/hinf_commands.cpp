@@ -19,6 +19,7 @@
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
+#include "io/scenario_writer.hpp"
 #include "model/lagrangian.hpp"
 #include "sim/l2gain.hpp"
 
@@ -35,6 +36,31 @@ int cmd_gains(const std::string& file, const std::vector<std::string>& sets, boo
   }
   const GainsReport r = e.gains(s);
   std::cout << (json ? r.json.dump(2) + "\n" : r.text);
+  return 0;
+}
+
+int cmd_design(const DesignOptions& o) {
+  const Scenario s = load_scenario(o.scenario, o.sets);
+  const ControllerEntry& e = controller_entry(s.controller);
+  if (!e.design)
+    throw std::invalid_argument(o.scenario + ": controller.type = " + s.controller +
+                                ": has no H-infinity weights to design (underactuated_hinf and fully_actuated_hinf_mpcxyz have)");
+  WeightDesignOptions w;
+  w.envelope = Eigen::Vector4d(o.envelope[0], o.envelope[1], o.envelope[2], o.envelope[3]);
+  w.authority_fraction = o.authority_fraction;
+  w.lag_fraction = o.lag_fraction;
+  w.rate_fraction = o.rate_fraction;
+  DesignReport r = e.design(s, w);
+  if (!o.write.empty()) {
+    r.designed.name = s.name + "_designed";
+    const std::string yaml = "# Written by `quadtrack design " + o.scenario +
+                             "`: the scenario resolved, with controller.inner.channel_weights designed for its vehicle.\n" +
+                             scenario_to_yaml(r.designed);
+    write_file_atomic(o.write, yaml);
+    load_scenario(o.write, {});  // what was written loads back (the Theorem is checked again there)
+    r.json["written"] = o.write;
+  }
+  std::cout << (o.json ? r.json.dump(2) + "\n" : r.text + (o.write.empty() ? "" : "wrote " + o.write + "\n"));
   return 0;
 }
 

@@ -107,6 +107,13 @@ int cmd_validate(const std::string& file, const std::vector<std::string>& sets) 
 
 }  // namespace
 
+/// The positional scenario file and the repeatable --set of a command that reads one scenario.
+static void add_scenario_options(CLI::App* cmd, std::string& file, std::vector<std::string>& sets,
+                          const std::string& what = "Scenario YAML file") {
+  cmd->add_option("scenario", file, what)->required();
+  cmd->add_option("--set", sets, "Override a scenario key: KEY=VALUE (repeatable)");
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"quadtrack: robust quadrotor path tracking (Raffo, Ortega, Rubio: MPCxy + underactuated "
                "nonlinear H-infinity), simulated, measured and compared."};
@@ -128,8 +135,7 @@ int main(int argc, char** argv) {
                                    "accumulated from every integration step either way)");
 
   auto* validate = app.add_subcommand("validate", "Check a scenario (and its overrides) without running it.");
-  validate->add_option("scenario", file, "Scenario YAML file")->required();
-  validate->add_option("--set", sets, "Override a scenario key: KEY=VALUE (repeatable)");
+  add_scenario_options(validate, file, sets);
 
   qt::ReproduceOptions rep;
   auto* reproduce = app.add_subcommand(
@@ -161,17 +167,33 @@ int main(int argc, char** argv) {
   auto* gains = app.add_subcommand("gains", "Print the H-infinity design of a scenario (T, X, Y, Z, gamma) and the hover "
                                             "gains K_D, K_P, K_I per channel with the closed-loop poles; for a cascade_pid or "
                                             "geometric_se3 scenario, the gains its bandwidth rule derives.");
-  gains->add_option("scenario", file, "Scenario YAML file")->required();
-  gains->add_option("--set", sets, "Override a scenario key: KEY=VALUE (repeatable)");
+  add_scenario_options(gains, file, sets);
   gains->add_flag("--json", gains_json, "Print as JSON");
+
+  qt::DesignOptions des;
+  auto* design = app.add_subcommand(
+      "design", "Choose the inner loop's H-infinity weights (omega1, omega2, omega3, omega_u per channel, gamma) for the "
+                "scenario's vehicle: the step response from the error envelope stays within the actuator's authority at "
+                "hover, the poles within the motor lag's and the loop rate's limits, and the Theorem's conditions hold. "
+                "Prints the gains' poles and the margin to authority per channel (docs/CONTROLLERS.md).");
+  add_scenario_options(design, des.scenario, des.sets);
+  design->add_option("--envelope", des.envelope, "Error envelope: z [m], phi, theta, psi [rad]")
+      ->expected(4)->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+  design->add_option("--authority-fraction", des.authority_fraction, "Share of the authority the envelope may demand, in (0, 1]")
+      ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-6, 1.0));
+  design->add_option("--lag-fraction", des.lag_fraction, "Fastest pole <= this / motor time constant (1: 45 deg phase margin)")
+      ->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+  design->add_option("--rate-fraction", des.rate_fraction, "Fastest pole <= this x inner-loop rate [rad/s per Hz]")
+      ->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+  design->add_option("--write", des.write, "Write the scenario with the designed weights (controller.inner.channel_weights) to this YAML file");
+  design->add_flag("--json", des.json, "Print as JSON");
 
   qt::L2Options l2;
   auto* l2cmd = app.add_subcommand(
       "l2gain", "Measure the L2 gain from d to the cost variable zeta (eq. 20) with steps, swept sinusoids, "
                 "band-limited noise and a worst-case search, for (a) the error dynamics of eq. 18 and (b) the "
                 "nonlinear loop; compare with gamma.");
-  l2cmd->add_option("scenario", l2.scenario, "Scenario YAML file (its vehicle and controller.inner)")->required();
-  l2cmd->add_option("--set", l2.sets, "Override a scenario key: KEY=VALUE (repeatable)");
+  add_scenario_options(l2cmd, l2.scenario, l2.sets, "Scenario YAML file (its vehicle and controller.inner)");
   l2cmd->add_option("--out", l2.out_dir, "Output directory")->capture_default_str();
   l2cmd->add_option("--docs", l2.docs_dir, "Also write DIR/HINF.md and DIR/figures/l2gain.png");
   l2cmd->add_option("--seed", l2.seed, "Seed of the random signals")->capture_default_str()->check(kWholeNumber);
@@ -201,8 +223,7 @@ int main(int argc, char** argv) {
                "summary.json (mean, median, P95, worst, CVaR95 per state; failures with a Clopper-Pearson 95 % "
                "interval), sweep.yaml and figures. Results are bit-identical for a seed whatever T or the shards. "
                "Ctrl-C stops cleanly, keeping the finished runs (exit 130).");
-  sweep->add_option("scenario", sw.scenario, "Scenario YAML file with an uncertainty section")->required();
-  sweep->add_option("--set", sw.sets, "Override a scenario key: KEY=VALUE (repeatable)");
+  add_scenario_options(sweep, sw.scenario, sw.sets, "Scenario YAML file with an uncertainty section");
   sweep->add_option("--samples", sw.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(CLI::Range(1, 10000000));
   sweep->add_option("--sampling", sw.sampling, "vertices, lhs or monte_carlo");
   sweep->add_option("--seed", sw.seed, "Seed of the sample draw")->check(kWholeNumber)->check(CLI::Range(0L, 2147483647L));
@@ -241,6 +262,7 @@ int main(int argc, char** argv) {
     if (*reproduce) return qt::cmd_reproduce(rep);
     if (*tune_cmd) return qt::cmd_tune_baseline(tune);
     if (*gains) return qt::cmd_gains(file, sets, gains_json);
+    if (*design) return qt::cmd_design(des);
     if (*l2cmd) return qt::cmd_l2gain(l2);
     if (*compare) return qt::cmd_compare(cmp);
     if (*sweep) return qt::cmd_sweep(sw);

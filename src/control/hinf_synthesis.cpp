@@ -38,6 +38,45 @@ HinfGeneralWeights eq28_weights(const HinfWeights& w) {
   return g;
 }
 
+HinfChannelWeights HinfChannelWeights::uniform(const HinfWeights& w) {
+  HinfChannelWeights c;
+  c.omega1.setConstant(w.omega1);
+  c.omega2.setConstant(w.omega2);
+  c.omega3.setConstant(w.omega3);
+  c.omega_u.setConstant(w.omega_u);
+  c.gamma = w.gamma;
+  return c;
+}
+
+HinfWeights HinfChannelWeights::channel(int i) const {
+  return HinfWeights{omega1[i], omega2[i], omega3[i], omega_u[i], gamma};
+}
+
+void HinfChannelWeights::validate() const {
+  static const char* names[4] = {"z", "phi", "theta", "psi"};
+  for (int i = 0; i < 4; ++i) {
+    try {
+      channel(i).validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string(e.what()) + " (channel " + names[i] + ")");
+    }
+  }
+}
+
+HinfGeneralWeights channel_general_weights(const HinfChannelWeights& w) {
+  HinfGeneralWeights g;
+  g.Q.setZero();
+  for (int i = 0; i < 4; ++i) {
+    g.Q(i, i) = w.omega1[i] * w.omega1[i];
+    g.Q(4 + i, 4 + i) = w.omega2[i] * w.omega2[i];
+    g.Q(8 + i, 8 + i) = w.omega3[i] * w.omega3[i];
+  }
+  g.S.setZero();
+  g.R = w.omega_u.cwiseAbs2().asDiagonal();
+  g.gamma = w.gamma;
+  return g;
+}
+
 Matrix12d eq25_lhs(const HinfDesign& d, const HinfGeneralWeights& w) {
   Matrix12d b = Matrix12d::Zero();
   b.block<4, 4>(0, 4) = d.Y;

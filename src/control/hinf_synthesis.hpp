@@ -24,6 +24,7 @@
 
 namespace quadtrack {
 
+using Eigen::Vector4d;
 using Matrix12d = Eigen::Matrix<double, 12, 12>;
 using Matrix12x4d = Eigen::Matrix<double, 12, 4>;
 
@@ -36,6 +37,25 @@ struct HinfGeneralWeights {
 
 /// The weights of eq. 28 in general form: Q = diag(ω1², ω2², ω3²) ⊗ 1, S = 0, R = ωu² 1.
 HinfGeneralWeights eq28_weights(const HinfWeights& w);
+
+/// Eq. 28 with one set of weights per active coordinate [z φ θ ψ] (`controller.inner.channel_weights`):
+/// Q = blkdiag(diag(ω1,i²), diag(ω2,i²), diag(ω3,i²)), S = 0, R = diag(ω_u,i²), one γ. The blocks are
+/// diagonal, so they commute and eq. 25 has the Theorem's form (solved by synthesize_hinf). γ is one
+/// number because the Theorem has one attenuation level; it cancels from the gains.
+struct HinfChannelWeights {
+  Vector4d omega1 = Vector4d::Constant(0.1);
+  Vector4d omega2 = Vector4d::Constant(3.0);
+  Vector4d omega3 = Vector4d::Constant(9.0);
+  Vector4d omega_u = Vector4d::Constant(1.5);
+  double gamma = 3.0;
+
+  static HinfChannelWeights uniform(const HinfWeights& w);
+  /// Channel i as eq. 28 weights (its ω's and the common γ).
+  HinfWeights channel(int i) const;
+  void validate() const;  ///< each channel as HinfWeights::validate; throws std::invalid_argument
+};
+
+HinfGeneralWeights channel_general_weights(const HinfChannelWeights& w);
 
 class HinfInfeasible : public std::invalid_argument {
  public:

@@ -28,6 +28,9 @@ namespace quadtrack {
 struct InnerParams {
   HinfWeights weights;                        ///< the eq. 28 weights (used when `general` is empty)
   std::optional<HinfGeneralWeights> general;  ///< general W'W = [[Q, S], [S', R]] and γ (eqs. 21, 25)
+  /// Per-channel eq. 28 weights (`controller.inner.channel_weights`, written by `quadtrack design`); when
+  /// set, `general` holds their general form, which the design is synthesised from.
+  std::optional<HinfChannelWeights> channels;
   double rate_hz = 1000.0;                    ///< inner-loop rate [Hz]
 };
 

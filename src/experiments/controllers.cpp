@@ -21,6 +21,8 @@ std::vector<ParamInfo> inner_params() {
       {"controller.inner.omega_u", "", "1.5", "> 0", "eq. 28 weight on the additional control u"},
       {"controller.inner.gamma", "", "3", "> omega_u", "attenuation level γ"},
       {"controller.inner.weights", "", "—", "{Q: 12x12, S: 12x4, R: 4x4, gamma}", "instead of the ω's: general W'W = [[Q, S], [Sᵀ, R]], eq. 25 solved numerically (docs/HINF.md)"},
+      {"controller.inner.channel_weights", "", "—", "{omega1, omega2, omega3, omega_u: [z, phi, theta, psi], gamma}",
+       "instead of the ω's: eq. 28 weights per channel (what `quadtrack design --write` writes; docs/CONTROLLERS.md)"},
       {"controller.inner.rate_hz", "Hz", "1000", "> 0", "inner-loop rate"},
   };
 }
@@ -59,6 +61,7 @@ std::vector<ControllerEntry> built_ins() {
   paper.rate_hz = inner_rate;
   paper.params = concat(inner_params(), outer_params());
   paper.gains = hinf_gains_report;
+  paper.design = design_weights_report;
   r.push_back(paper);
 
   ControllerEntry baseline;
@@ -72,6 +75,7 @@ std::vector<ControllerEntry> built_ins() {
                            {{"controller.outer.Q_z_diag", "", "[5, 5, 10]", "3 numbers > 0", "the z block's weights on [z̃ w̃0 ∫z̃]"},
                             {"controller.outer.R_z", "1/N^2", "1e-4 (tuned)", "> 0", "the z block's weight on Ũ1 (the tune-baseline protocol's result)"}});
   baseline.gains = hinf_gains_report;
+  baseline.design = design_weights_report;
   r.push_back(baseline);
 
   ControllerEntry pid;
@@ -183,6 +187,7 @@ nlohmann::json controllers_json() {
     all.push_back({{"name", e.name},
                    {"description", e.description},
                    {"tuned_by_compare", e.tuning_key},
+                   {"has_design", static_cast<bool>(e.design)},
                    {"parameters", params}});
   }
   return all;

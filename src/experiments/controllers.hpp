@@ -2,7 +2,7 @@
 // The controller registry: the one list of the controllers quadtrack knows. Each entry says how to build
 // the controller from a scenario, at what rate it runs, which parameters it reads (key, unit, default,
 // range, description — the `quadtrack controllers` listing and the README's schema rows come from here),
-// the bandwidth knob `compare`'s tuning protocol turns, and what `gains` prints. The loader's type check,
+// the bandwidth knob `compare`'s tuning protocol turns, what `gains` prints and what `design` designs. The loader's type check,
 // the writer, `compare`, `gains`, the contract, fuzz and allocation tests and the benchmarks iterate it;
 // nothing else names the set.
 //
@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "control/controller.hpp"
+#include "experiments/design.hpp"
 #include "experiments/gains.hpp"
 #include "experiments/scenario.hpp"
 
@@ -54,6 +55,8 @@ struct ControllerEntry {
   std::function<double(const Scenario&)> bandwidth;
   /// What `gains` prints (null: "no gains to print").
   std::function<GainsReport(const Scenario&)> gains;
+  /// What `design` computes: weights for the scenario's vehicle (null: nothing to design).
+  std::function<DesignReport(const Scenario&, const WeightDesignOptions&)> design;
 };
 
 /// Every registered controller, in registration order (the built-ins first).

@@ -660,12 +660,36 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     }
     MapReader in(c, ctl.node("inner"), "controller.inner");
     HinfWeights& w = s.inner.weights;
-    if (in.has("weights")) {
+    if (in.has("weights") && in.has("channel_weights"))
+      fail(c, in.node("channel_weights"), in.key("channel_weights"), show(in.node("channel_weights")),
+           "either controller.inner.weights or controller.inner.channel_weights, not both");
+    for (const char* form : {"weights", "channel_weights"}) {
+      if (!in.has(form)) continue;
       for (const char* k : {"omega1", "omega2", "omega3", "omega_u", "gamma"})
         if (in.has(k))
           fail(c, in.node(k), in.key(k), show(in.node(k)),
-               "either the four omegas (eq. 28) or controller.inner.weights, not both");
-      s.inner.general = read_general_weights(c, in.node("weights"), in.key("weights"));
+               std::string("either the four omegas (eq. 28) or controller.inner.") + form + ", not both");
+    }
+    if (in.has("weights")) s.inner.general = read_general_weights(c, in.node("weights"), in.key("weights"));
+    if (in.has("channel_weights")) {
+      MapReader cw(c, in.node("channel_weights"), in.key("channel_weights"));
+      HinfChannelWeights ch;
+      for (const char* k : {"omega1", "omega2", "omega3", "omega_u", "gamma"})
+        if (!cw.has(k)) fail(c, in.node("channel_weights"), cw.key(k), "nothing", "omega1, omega2, omega3, omega_u ([z, phi, theta, psi] each) and gamma");
+      ch.omega1 = cw.vector<4>("omega1", ch.omega1, positive, "four finite weights > 0 [z, phi, theta, psi]");
+      ch.omega2 = cw.vector<4>("omega2", ch.omega2, non_negative, "four finite weights >= 0 [z, phi, theta, psi]");
+      ch.omega3 = cw.vector<4>("omega3", ch.omega3, non_negative, "four finite weights >= 0 [z, phi, theta, psi]");
+      ch.omega_u = cw.vector<4>("omega_u", ch.omega_u, positive, "four finite weights > 0 [z, phi, theta, psi]");
+      ch.gamma = cw.number("gamma", ch.gamma, positive, "a finite number > max(omega_u)");
+      validated_at(c, cw, [&] { ch.validate(); });  // gamma > omega_u on every channel
+      try {
+        synthesize_hinf(channel_general_weights(ch));
+      } catch (const HinfInfeasible& e) {
+        throw ConfigError(c.where(in.node("channel_weights"), in.key("channel_weights")) + ": " + in.key("channel_weights") + ": " + e.what());
+      }
+      cw.finish();
+      s.inner.channels = ch;
+      s.inner.general = channel_general_weights(ch);
     }
     if (!s.inner.general) {
     w.omega1 = in.number("omega1", w.omega1, positive, "a finite number > 0");

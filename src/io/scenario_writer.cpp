@@ -151,7 +151,20 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "type" << YAML::Value << s.controller;
   e << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
-  if (s.inner.general) {
+  if (s.inner.channels) {
+    const HinfChannelWeights& w = *s.inner.channels;
+    e << YAML::Key << "channel_weights" << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "omega1" << YAML::Value;
+    seq(e, w.omega1);
+    e << YAML::Key << "omega2" << YAML::Value;
+    seq(e, w.omega2);
+    e << YAML::Key << "omega3" << YAML::Value;
+    seq(e, w.omega3);
+    e << YAML::Key << "omega_u" << YAML::Value;
+    seq(e, w.omega_u);
+    e << YAML::Key << "gamma" << YAML::Value << w.gamma;
+    e << YAML::EndMap;
+  } else if (s.inner.general) {
     const HinfGeneralWeights& g = *s.inner.general;
     auto matrix = [&](const char* key, const auto& m) {
       e << YAML::Key << key << YAML::Value << YAML::BeginSeq;

@@ -1,0 +1,115 @@
+#include "experiments/design.hpp"
+
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+namespace quadtrack {
+
+namespace {
+
+const char* const kChannel[4] = {"z", "phi", "theta", "psi"};
+const char* const kUnit[4] = {"N", "N m", "N m", "N m"};
+const char* const kEnvelopeUnit[4] = {"m", "rad", "rad", "rad"};
+
+nlohmann::json weights_json(const HinfChannelWeights& w, int i) {
+  return {{"omega1", w.omega1[i]}, {"omega2", w.omega2[i]}, {"omega3", w.omega3[i]}, {"omega_u", w.omega_u[i]}};
+}
+
+nlohmann::json poles_json(const std::array<std::complex<double>, 3>& p) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& z : p) j.push_back({z.real(), z.imag()});
+  return j;
+}
+
+std::string poles_text(const std::array<std::complex<double>, 3>& p) {
+  std::string s;
+  char b[64];
+  for (const auto& z : p) {
+    if (std::abs(z.imag()) > 1e-9 * std::abs(z))
+      std::snprintf(b, sizeof b, " %.4g%+.4gi", z.real(), z.imag());
+    else
+      std::snprintf(b, sizeof b, " %.4g", z.real());
+    s += b;
+  }
+  return s;
+}
+
+}  // namespace
+
+WeightDesignOptions design_options_for(const Scenario& s, WeightDesignOptions o) {
+  o.motor_time_constant_s = s.plant.actuator.mode == ActuatorMode::rotors ? s.plant.actuator.motor_time_constant_s : 0.0;
+  o.inner_rate_hz = s.inner.rate_hz;
+  return o;
+}
+
+DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions& options) {
+  if (s.inner.general && !s.inner.channels)
+    throw std::invalid_argument(s.source_file + ": controller.inner.weights: the design starts from eq. 28 weights "
+                                "(controller.inner.omega1.. or controller.inner.channel_weights), not general Q, S, R");
+  const HinfChannelWeights input = s.inner.channels ? *s.inner.channels : HinfChannelWeights::uniform(s.inner.weights);
+  const WeightDesignOptions o = design_options_for(s, options);
+  const Vector4d authority = hover_authority(s.vehicle, s.plant.actuator);
+  const WeightDesign d = design_hinf_weights(s.vehicle, authority, input, o);
+
+  DesignReport r;
+  r.designed = s;
+  r.designed.inner.channels = d.design;
+  r.designed.inner.general = channel_general_weights(d.design);
+
+  nlohmann::json& j = r.json;
+  j["scenario"] = s.name;
+  j["controller"] = s.controller;
+  j["actuator"] = s.plant.actuator.mode == ActuatorMode::rotors ? "rotors" : "wrench";
+  j["options"] = {{"envelope", {o.envelope[0], o.envelope[1], o.envelope[2], o.envelope[3]}},
+                  {"authority_fraction", o.authority_fraction}, {"lag_fraction", o.lag_fraction},
+                  {"rate_fraction", o.rate_fraction}, {"motor_time_constant_s", o.motor_time_constant_s},
+                  {"inner_rate_hz", o.inner_rate_hz}};
+  j["gamma"] = {{"input", d.input.gamma}, {"design", d.design.gamma}};
+  j["theorem"] = "all conditions of the Theorem hold";
+  std::ostringstream os;
+  os << s.name << ": H-infinity weights for the vehicle's authority (" << j["actuator"].get<std::string>()
+     << " mode, nominal mass " << s.vehicle.mass_kg << " kg";
+  if (o.motor_time_constant_s > 0) os << ", motor lag " << o.motor_time_constant_s << " s";
+  os << ", inner loop " << o.inner_rate_hz << " Hz)\n"
+     << "criterion: the step response from the error envelope demands at most " << o.authority_fraction
+     << " of the authority at hover; fastest pole <= " << d.channels[0].pole_limit << " rad/s\n\n";
+  char line[512];
+  std::snprintf(line, sizeof line, "%-6s %9s %11s | %-46s | %-46s\n", "", "envelope", "authority",
+                "input weights: demand, margin, poles [rad/s]", "designed: demand, margin, poles [rad/s]");
+  os << line;
+  for (int i = 0; i < 4; ++i) {
+    const ChannelWeightDesign& c = d.channels[static_cast<std::size_t>(i)];
+    j["channels"][kChannel[i]] = {
+        {"inertia", c.inertia}, {"envelope", c.envelope}, {"authority", c.authority}, {"unit", kUnit[i]},
+        {"pole_limit_radps", c.pole_limit}, {"shape_scale", c.lambda}, {"omega_u_pole_radps", c.b},
+        {"limited_by", c.limited_by},
+        {"input", {{"weights", weights_json(d.input, i)}, {"peak_demand", c.demand_input},
+                   {"margin", c.authority / c.demand_input}, {"poles", poles_json(c.poles_input)}}},
+        {"design", {{"weights", weights_json(d.design, i)}, {"peak_demand", c.demand_design},
+                    {"margin", c.authority / c.demand_design}, {"poles", poles_json(c.poles_design)}}}};
+    char in[160], de[160];
+    std::snprintf(in, sizeof in, "%9.3g %-4s x%-7.3g%s", c.demand_input, kUnit[i], c.authority / c.demand_input,
+                  poles_text(c.poles_input).c_str());
+    std::snprintf(de, sizeof de, "%9.3g %-4s x%-7.3g%s", c.demand_design, kUnit[i], c.authority / c.demand_design,
+                  poles_text(c.poles_design).c_str());
+    char env[32];
+    std::snprintf(env, sizeof env, "%.3g %s", c.envelope, kEnvelopeUnit[i]);
+    std::snprintf(line, sizeof line, "%-6s %9s %7.3g %-3s | %-46s | %-46s\n", kChannel[i], env, c.authority, kUnit[i], in, de);
+    os << line;
+  }
+  os << "\nmargin = authority / peak step demand (>= 1: within the authority). Designed weights:\n";
+  for (int i = 0; i < 4; ++i) {
+    const ChannelWeightDesign& c = d.channels[static_cast<std::size_t>(i)];
+    std::snprintf(line, sizeof line, "  %-6s omega1 %-8.4g omega2 %-9.4g omega3 %-9.4g omega_u %-9.4g (shape x%.3g, omega_u pole %.4g rad/s, set by the %s)\n",
+                  kChannel[i], d.design.omega1[i], d.design.omega2[i], d.design.omega3[i], d.design.omega_u[i], c.lambda, c.b,
+                  c.limited_by.c_str());
+    os << line;
+  }
+  os << "  gamma " << d.design.gamma << " (gamma / max omega_u as in the input weights; gamma cancels from the gains)\n"
+     << "The Theorem's conditions hold (synthesize_hinf).\n";
+  r.text = os.str();
+  return r;
+}
+
+}  // namespace quadtrack

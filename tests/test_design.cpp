@@ -1,0 +1,195 @@
+// `quadtrack design` (control/hinf_design.hpp): the hover factorisation it rests on, the step-demand
+// computation, the authority of the mixer, and the design's promises (demand within authority, poles
+// within the limit, the Theorem's conditions) on every preset.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+
+#include "control/hinf_design.hpp"
+#include "experiments/design.hpp"
+#include "experiments/runner.hpp"
+#include "io/scenario_loader.hpp"
+#include "io/scenario_writer.hpp"
+#include "model/lagrangian.hpp"
+#include "model/presets.hpp"
+
+namespace qt = quadtrack;
+
+namespace {
+
+qt::HinfGains hover_gains(const qt::HinfChannelWeights& w, const qt::VehicleParams& v) {
+  const qt::PartitionedModel pm = qt::partitioned_model(qt::VehicleState{}, v);
+  return qt::hinf_gains(qt::synthesize_hinf(qt::channel_general_weights(w)).design, pm.I_aa, pm.C_aa);
+}
+
+// Brute-force peak of I·|ë| for the hover loop: RK4 on [ė, e, ∫e] with a step 1/200 of the fastest pole.
+double brute_peak(double inertia, double kd, double kp, double ki, double e0, double t_end) {
+  Eigen::Matrix3d A;
+  A << -kd, -kp, -ki, 1, 0, 0, 0, 1, 0;
+  const double fast = A.eigenvalues().cwiseAbs().maxCoeff();
+  const double h = 1.0 / (200.0 * fast);
+  Eigen::Vector3d x(0, e0, 0);
+  double peak = 0;
+  for (double t = 0; t < t_end; t += h) {
+    peak = std::max(peak, std::abs(A.row(0).dot(x)));
+    const Eigen::Vector3d k1 = A * x, k2 = A * (x + 0.5 * h * k1), k3 = A * (x + 0.5 * h * k2), k4 = A * (x + h * k3);
+    x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  return inertia * peak;
+}
+
+}  // namespace
+
+// The factorisation (s + b)(s² + (σ/ω1)s + ω3/ω1) of the hover loop with per-channel weights: the gains the
+// general synthesis gives (eq. 25 solved numerically, then eq. 27) have these roots as their poles.
+TEST(Design, HoverLoopFactorsIntoTheShapePairAndTheOmegaUPole) {
+  qt::HinfChannelWeights w;
+  w.omega1 << 0.1, 0.2, 0.15, 0.3;
+  w.omega2 << 3, 2, 1, 0.5;
+  w.omega3 << 9, 4, 1, 0.2;
+  w.omega_u << 1.5, 3, 5, 10;
+  w.gamma = 30;
+  const qt::VehicleParams v;  // the paper's vehicle
+  const qt::HinfGains k = hover_gains(w, v);
+  const double inertia[4] = {v.mass_kg, v.inertia_kgm2.x(), v.inertia_kgm2.y(), v.inertia_kgm2.z()};
+  for (int i = 0; i < 4; ++i) {
+    const double sigma = std::sqrt(w.omega2[i] * w.omega2[i] + 2 * w.omega1[i] * w.omega3[i]);
+    const double b = 1 / (inertia[i] * w.omega_u[i] * w.omega_u[i]);
+    // Gains from the synthesis against the closed form; 1e-9 relative: the CARE solutions are exact to rounding.
+    EXPECT_NEAR(k.K_D(i, i), sigma / w.omega1[i] + b, 1e-9 * k.K_D(i, i)) << i;
+    EXPECT_NEAR(k.K_P(i, i), w.omega3[i] / w.omega1[i] + sigma * b / w.omega1[i], 1e-9 * k.K_P(i, i)) << i;
+    EXPECT_NEAR(k.K_I(i, i), w.omega3[i] * b / w.omega1[i], 1e-9 * k.K_I(i, i)) << i;
+    // −b is a root of s³ + K_D s² + K_P s + K_I.
+    const double p = -b;
+    const double residual = p * p * p + k.K_D(i, i) * p * p + k.K_P(i, i) * p + k.K_I(i, i);
+    EXPECT_NEAR(residual, 0.0, 1e-9 * (std::abs(p * p * p) + k.K_I(i, i))) << i;
+    // Diagonal weights give decoupled gains.
+    for (int j = 0; j < 4; ++j)
+      if (j != i) {
+        EXPECT_NEAR(k.K_P(i, j), 0.0, 1e-9 * k.K_P(i, i));
+      }
+  }
+}
+
+// The exact (matrix-exponential) peak against brute-force RK4 over the whole response, for an overdamped
+// loop and a lightly damped one. 1 %: the geometric grid's resolution.
+TEST(Design, StepDemandPeakMatchesBruteForceSimulation) {
+  EXPECT_NEAR(qt::step_demand_peak(0.5, 33, 110, 54, 0.3), brute_peak(0.5, 33, 110, 54, 0.3, 20), 0.01 * brute_peak(0.5, 33, 110, 54, 0.3, 20));
+  // s³ + 2s² + 101s + 50: one real pole near −0.5 and a pair with damping ratio about 0.075.
+  const double brute = brute_peak(1.0, 2, 101, 50, 1.0, 30);
+  EXPECT_NEAR(qt::step_demand_peak(1.0, 2, 101, 50, 1.0), brute, 0.01 * brute);
+  EXPECT_THROW(qt::step_demand_peak(1.0, -1, 1, 1, 1.0), std::invalid_argument);
+}
+
+// The mixer's authority at hover: in the x layout each rotor sits L/√2 from both axes, so a roll torque
+// τ moves each rotor by τ/(4 L/√2) and the limit is 4 (L/√2) min(f_max − f_h, f_h − f_min); yaw is
+// c · 4 · min(...) (two rotors up, two down, by τ/(4c) each); the thrust range is 4 min(...).
+TEST(Design, HoverAuthorityOfTheMixerMatchesTheClosedForm) {
+  for (const qt::VehiclePreset& p : qt::vehicle_presets()) {
+    const qt::Vector4d a = qt::hover_authority(p.vehicle, p.actuator);
+    const double fh = p.vehicle.mass_kg * p.vehicle.gravity_mps2 / 4;
+    const double slack = std::min(p.actuator.rotor_thrust_max_n - fh, fh - p.actuator.rotor_thrust_min_n);
+    const double arm = p.actuator.layout == qt::RotorLayout::x ? p.vehicle.arm_length_m / std::sqrt(2.0) : p.vehicle.arm_length_m;
+    const double roll = (p.actuator.layout == qt::RotorLayout::x ? 4 : 2) * arm * slack;
+    // 1e-12 relative: the allocation matrix's inverse is exact to rounding.
+    EXPECT_NEAR(a[0], 4 * slack, 1e-12 * 4 * slack) << p.name;
+    EXPECT_NEAR(a[1], roll, 1e-12 * roll) << p.name;
+    EXPECT_NEAR(a[2], roll, 1e-12 * roll) << p.name;
+    EXPECT_NEAR(a[3], 4 * p.actuator.drag_to_thrust_m * slack, 1e-12 * a[3]) << p.name;
+  }
+}
+
+// On every preset and layout: the designed weights meet the Theorem's conditions, their peak step demand
+// from the envelope is within the authority, every hover pole is stable and within the pole limit, and
+// the paper's weights — the input — exceed the authority (else there would be nothing to design).
+TEST(Design, DesignedWeightsStayWithinAuthorityAndPoleLimitOnEveryPreset) {
+  const qt::HinfChannelWeights paper = qt::HinfChannelWeights::uniform(qt::HinfWeights{});
+  for (const qt::VehiclePreset& p : qt::vehicle_presets()) {
+    for (const qt::RotorLayout layout : {qt::RotorLayout::x, qt::RotorLayout::plus}) {
+      qt::ActuatorParams act = p.actuator;
+      act.layout = layout;
+      qt::WeightDesignOptions o;
+      o.motor_time_constant_s = act.motor_time_constant_s;
+      const double limit = std::min(o.rate_fraction * o.inner_rate_hz, o.lag_fraction / o.motor_time_constant_s);
+      const qt::WeightDesign d = qt::design_hinf_weights(p.vehicle, qt::hover_authority(p.vehicle, act), paper, o);
+      EXPECT_NO_THROW(qt::synthesize_hinf(qt::channel_general_weights(d.design))) << p.name;
+      const qt::HinfGains k = hover_gains(d.design, p.vehicle);
+      const qt::PartitionedModel pm = qt::partitioned_model(qt::VehicleState{}, p.vehicle);
+      for (int i = 0; i < 4; ++i) {
+        const qt::ChannelWeightDesign& c = d.channels[static_cast<std::size_t>(i)];
+        // The demand recomputed from the synthesised gains (not the design's own closed form) is within
+        // the authority; 1e-6 relative allows for the bisection's stopping width.
+        const double demand = qt::step_demand_peak(pm.I_aa(i, i), k.K_D(i, i), k.K_P(i, i), k.K_I(i, i), o.envelope[i]);
+        EXPECT_LE(demand, c.authority * (1 + 1e-6)) << p.name << " channel " << i;
+        EXPECT_GT(c.demand_input, c.authority) << p.name << " channel " << i;
+        Eigen::Matrix3d A;
+        A << -k.K_D(i, i), -k.K_P(i, i), -k.K_I(i, i), 1, 0, 0, 0, 1, 0;
+        const Eigen::Vector3cd ev = A.eigenvalues();
+        for (int j = 0; j < 3; ++j) {
+          EXPECT_LT(ev[j].real(), 0) << p.name;
+          EXPECT_LE(std::abs(ev[j]), limit * (1 + 1e-6)) << p.name << " channel " << i;
+        }
+      }
+    }
+  }
+}
+
+// Weights a vehicle cannot hover with, and ω3 = 0, are refused with the reason.
+TEST(Design, RefusesNoAuthorityAndNoIntegralAction) {
+  const qt::VehicleParams v;
+  qt::HinfChannelWeights w = qt::HinfChannelWeights::uniform(qt::HinfWeights{});
+  qt::Vector4d a(1.0, 0.1, 0.1, 0.01);
+  a[0] = -1.0;  // hover thrust outside the thrust range
+  EXPECT_THROW(qt::design_hinf_weights(v, a, w, {}), std::invalid_argument);
+  a[0] = 1.0;
+  w.omega3[2] = 0;
+  EXPECT_THROW(qt::design_hinf_weights(v, a, w, {}), std::invalid_argument);
+}
+
+// channel_weights round-trips through the writer and the loader, and the loader refuses a γ that does not
+// exceed every ω_u, naming the key.
+TEST(Design, ChannelWeightsRoundTripAndAreChecked) {
+  const std::string text = R"(name: t
+reference: {type: hover, position_m: [0, 0, 1]}
+controller:
+  inner:
+    channel_weights: {omega1: [0.1, 0.1, 0.1, 0.1], omega2: [1, 3, 3, 0.5], omega3: [1, 9, 9, 0.2], omega_u: [1.2, 3.2, 3.2, 16], gamma: 40}
+)";
+  const qt::Scenario s = qt::load_scenario_text(text, "t.yaml");
+  ASSERT_TRUE(s.inner.channels);
+  const qt::Scenario back = qt::load_scenario_text(qt::scenario_to_yaml(s), "back.yaml");
+  ASSERT_TRUE(back.inner.channels);
+  EXPECT_EQ(back.inner.channels->omega_u, s.inner.channels->omega_u);
+  EXPECT_EQ(back.inner.channels->gamma, s.inner.channels->gamma);
+  std::string low = text;
+  low.replace(low.find("gamma: 40"), 9, "gamma: 10");
+  try {
+    qt::load_scenario_text(low, "t.yaml");
+    ADD_FAILURE() << "gamma = 10 < omega_u = 16 was accepted";
+  } catch (const qt::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.inner.channel_weights.gamma"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("channel psi"), std::string::npos) << e.what();
+  }
+  std::string both = text;
+  both.replace(both.find("  inner:\n"), 9, "  inner:\n    omega1: 0.1\n");
+  EXPECT_THROW(qt::load_scenario_text(both, "t.yaml"), qt::ConfigError);
+}
+
+// The behaviour the design exists for: on the Crazyflie preset the paper's weights diverge within a
+// second from a 0.3 rad roll error, and the designed weights fly the same case to the end.
+TEST(Design, DesignedWeightsFlyTheCrazyflieWhereThePaperWeightsDiverge) {
+  const std::string text = R"(name: cf
+duration_s: 8
+vehicle: {preset: crazyflie2}
+initial_state: {position_m: [0, 0, 1], euler_rad: [0.3, 0, 0]}
+reference: {type: hover, position_m: [0, 0, 1]}
+)";
+  const qt::Scenario s = qt::load_scenario_text(text, "cf.yaml");
+  EXPECT_NE(qt::run_scenario(s, qt::Record::none).sim.status.code, qt::ExitCode::ok);
+  const qt::DesignReport r = qt::design_weights_report(s, {});
+  const qt::RunOutput flown = qt::run_scenario(r.designed, qt::Record::none);
+  EXPECT_EQ(flown.sim.status.code, qt::ExitCode::ok) << flown.sim.status.reason;
+  // Within 5 cm of the hover point at the end: the roll error is gone and the integral has settled.
+  EXPECT_LT(std::abs(flown.sim.last.state.position_m.z() - 1.0), 0.05);
+}
