@@ -84,9 +84,58 @@ void BM_Rk4Step(benchmark::State& st) {
     benchmark::DoNotOptimize(x);
     t += 1e-3;
   }
-  st.counters["flop"] = 800;  // 4 derivatives, 4 disturbance sums, the RK4 combination; + 24 sin/cos
+  st.counters["flop"] = 800;  // 4 derivatives, 4 disturbance sums, the RK4 combination; no sin/cos (quaternion)
 }
 BENCHMARK(BM_Rk4Step);
+
+// The floor of issue 15: a bare RK4 step of a 13-state rigid body [ξ v q ω] with a unit quaternion, constant
+// thrust and body torque, diagonal inertia, no trig, no disturbances, no motors: the least any closed-loop
+// step must do. Written here, apart from the library, so nothing of ours speeds it up or slows it down;
+// built with the same flags.
+namespace floor_body {
+using V13 = Eigen::Matrix<double, 13, 1>;
+struct Body {
+  double mass = 1.036, gravity = 9.81, thrust = 10.2;
+  Eigen::Vector3d inertia{0.0056, 0.0056, 0.01176}, torque{0.01, -0.02, 0.005};
+};
+inline V13 derivative(const V13& x, const Body& b) {
+  const double w = x[6], qx = x[7], qy = x[8], qz = x[9];
+  const Eigen::Vector3d om = x.segment<3>(10);
+  V13 d;
+  d.segment<3>(0) = x.segment<3>(3);
+  const double f = b.thrust / b.mass;
+  d[3] = f * 2.0 * (qx * qz + w * qy);
+  d[4] = f * 2.0 * (qy * qz - w * qx);
+  d[5] = f * (1.0 - 2.0 * (qx * qx + qy * qy)) - b.gravity;
+  d[6] = -0.5 * (qx * om.x() + qy * om.y() + qz * om.z());
+  d[7] = 0.5 * (w * om.x() + qy * om.z() - qz * om.y());
+  d[8] = 0.5 * (w * om.y() + qz * om.x() - qx * om.z());
+  d[9] = 0.5 * (w * om.z() + qx * om.y() - qy * om.x());
+  const Eigen::Vector3d h = b.inertia.cwiseProduct(om);
+  d.segment<3>(10) = (b.torque - om.cross(h)).cwiseQuotient(b.inertia);
+  return d;
+}
+}  // namespace floor_body
+
+void BM_FloorRk4Quaternion(benchmark::State& st) {
+  const floor_body::Body b;
+  floor_body::V13 x = floor_body::V13::Zero();
+  x.segment<3>(0) << 0.4, 0.2, 1.6;
+  x[6] = 1.0;
+  x.segment<3>(10) << 0.1, -0.2, 0.05;
+  const double h = 1e-3;
+  for (auto _ : st) {
+    const floor_body::V13 k1 = floor_body::derivative(x, b);
+    const floor_body::V13 k2 = floor_body::derivative(floor_body::V13(x + 0.5 * h * k1), b);
+    const floor_body::V13 k3 = floor_body::derivative(floor_body::V13(x + 0.5 * h * k2), b);
+    const floor_body::V13 k4 = floor_body::derivative(floor_body::V13(x + h * k3), b);
+    x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    x.segment<4>(6).normalize();
+    benchmark::DoNotOptimize(x);
+  }
+  st.counters["flop"] = 330;  // 4 × ~60 (derivative) + the combination (~65) + the normalisation (~12)
+}
+BENCHMARK(BM_FloorRk4Quaternion);
 
 // Whole closed-loop steps (plant RK4 + inner loop + MPC every 100th step + recording), from a 5 s run.
 void BM_ClosedLoopStep(benchmark::State& st) {
@@ -105,7 +154,7 @@ void BM_ClosedLoopStep(benchmark::State& st) {
   st.SetItemsProcessed(steps);
   st.counters["ns_per_step"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate |
                                                                                    benchmark::Counter::kInvert);
-  st.counters["flop"] = 1900;  // per step: inner + RK4 + MPC/100 + observe/actuator/record; + ~40 sin/cos
+  st.counters["flop"] = 1900;  // per step: inner + RK4 + MPC/100 + observe/actuator/record; + 2 atan2, 1 asin, ~8 sincos
 }
 BENCHMARK(BM_ClosedLoopStep)->Unit(benchmark::kMillisecond);
 

@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 mkdir -p results/bench
 build/bin/quadtrack_bench --benchmark_repetitions=7 --benchmark_report_aggregates_only=false \
-  --benchmark_filter='^BM_(Inner|Mpc|Plant|Rk4|ClosedLoop|PaperHelix|SweepThroughput|ControllerUpdate)' \
+  --benchmark_filter='^BM_(Inner|Mpc|Plant|Rk4|FloorRk4|ClosedLoop|PaperHelix|SweepThroughput|ControllerUpdate)' \
   --benchmark_out=results/bench/kernels.json --benchmark_out_format=json
 build/bin/quadtrack_bench --benchmark_filter='^BM_Sweep10000Runs' \
   --benchmark_out=results/bench/sweep10k.json --benchmark_out_format=json
@@ -26,7 +26,20 @@ json.dump({
     "run_paper_helix_no_log_s": timed(["build/bin/quadtrack", "run", "scenarios/paper_helix.yaml", "--no-log", "--out", "results/bench/run_nolog"]),
 }, open("results/bench/cli.json", "w"), indent=2)
 PY
+# Real-time budgets per controller (quadtrack run --timing), and the profile of a closed-loop step.
+for c in underactuated_hinf fully_actuated_hinf_mpcxyz cascade_pid geometric_se3; do
+  build/bin/quadtrack run scenarios/paper_helix.yaml --timing --no-log --no-figures --set controller.type=$c \
+    --out results/bench/timing_run > /dev/null
+  cp results/bench/timing_run/timing.json results/bench/timing_$c.json
+done
+rm -f results/bench/profile.txt
+if command -v perf > /dev/null; then
+  perf record -q -e cpu-clock -o results/bench/perf.data build/bin/quadtrack_bench --benchmark_filter='^BM_ClosedLoopStep$' \
+    --benchmark_min_time=3 > /dev/null 2>&1 &&
+    perf report -i results/bench/perf.data --no-children --stdio 2> /dev/null > results/bench/profile.txt || true
+fi
 py="${QUADTRACK_PYTHON:-/usr/bin/python3}"
-"$py" tools/perf_data.py results/bench/kernels.json results/bench/sweep10k.json results/bench/cli.json results/bench/performance.json
+"$py" tools/perf_data.py results/bench/kernels.json results/bench/sweep10k.json results/bench/cli.json results/bench/performance.json \
+  docs/data/perf_ab.json results/bench/profile.txt
 "$py" tools/render_page.py tools/templates/PERFORMANCE.md.j2 results/bench/performance.json docs/PERFORMANCE.md
 echo "wrote docs/PERFORMANCE.md"

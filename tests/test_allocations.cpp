@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <new>
 
+#include "experiments/timing.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/controllers.hpp"
 #include "io/scenario_loader.hpp"
@@ -42,12 +43,13 @@ void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::fre
 namespace quadtrack {
 namespace {
 
-long allocations_of_simulate(const Scenario& s, double duration) {
+long allocations_of_simulate(const Scenario& s, double duration, LoopTimer* timer = nullptr) {
   const auto reference = make_reference(s.reference);
   const auto controller = make_controller(s);
   const QuadrotorPlant plant(s.plant_params());
   SimConfig c = s.sim_config();
   c.duration_s = duration;
+  c.loop_timer = timer;
   const long before = g_allocations.load();
   const SimResult r = simulate(plant, *controller, *reference, s.disturbances, s.initial_state, c);
   const long after = g_allocations.load();
@@ -65,6 +67,23 @@ TEST(Allocations, NoControllerAllocatesInTheLoop) {
     const long long_run = allocations_of_simulate(s, 6.0);
     EXPECT_EQ(long_run, short_run) << c;
     EXPECT_LE(short_run, 2) << c;
+  }
+}
+
+// `--timing` too: the timer reserved its samples before the run, so timing every loop allocates nothing.
+TEST(Allocations, TimingTheLoopsDoesNotAllocate) {
+  for (const std::string& c : controller_names()) {
+    Scenario s = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/paper_helix.yaml"));
+    s.controller = c;
+    const auto ctl = make_controller(s);
+    UpdateTiming short_timer(ctl->loops(), ctl->period_s(), 7000), long_timer(ctl->loops(), ctl->period_s(), 7000);
+    const long short_run = allocations_of_simulate(s, 2.0, &short_timer);
+    const long long_run = allocations_of_simulate(s, 6.0, &long_timer);
+    EXPECT_EQ(long_run, short_run) << c;  // nothing per step
+    // Before the loop, simulate asks the controller once for its loops (a vector, names beyond the
+    // small-string buffer): at most one allocation per loop name and the vector, besides the record's.
+    EXPECT_LE(short_run, 2 + 1 + static_cast<long>(ctl->loops().size())) << c;
+    EXPECT_EQ(long_timer.report(0.1)["dropped_samples"], 0) << c;
   }
 }
 

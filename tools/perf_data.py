@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
 """Collect the numbers of docs/PERFORMANCE.md from the JSON of scripts/bench.sh.
 
-Usage: perf_data.py kernels.json sweep10k.json cli.json OUT.json
+Usage: perf_data.py kernels.json sweep10k.json cli.json OUT.json [AB.json [PROFILE.txt]]
+
+AB.json is tools/bench_ab.py's before/after of the last optimisations (docs/data/perf_ab.json);
+PROFILE.txt is `perf report --no-children --stdio` of BM_ClosedLoopStep (scripts/bench.sh writes it when
+perf is installed).
 
 Medians and spread come from the benchmark repetitions; FLOP counts are the per-iteration estimates the
 benchmarks carry as the counter `flop` (counted from the code, see the page's notes). The targets the
@@ -21,17 +25,20 @@ KERNEL_TARGETS_NS = {
     "BM_MpcStep": (2000, "≤ 2 µs"),
     "BM_PlantDerivative": (None, "—"),
     "BM_Rk4Step": (None, "—"),
+    "BM_FloorRk4Quaternion": (None, "— (the floor)"),
     "BM_ClosedLoopStep": (1000, "≤ 1 µs"),
     "BM_PaperHelixRun": (40e6, "≤ 40 ms"),
 }
 HELIX_REAL_TIME_FACTOR_TARGET = 1000  # × real time
-SWEEP_10K_TARGET_S = 60.0
+STEP_OVER_FLOOR_TARGET = 4.0  # closed-loop step / bare quaternion RK4 step, same run (issue 15)
+RUN_WITH_CSV_TARGET_S = 0.040  # a whole `quadtrack run scenarios/paper_helix.yaml` process, CSV included
+SWEEP_10K_TARGET_S = 30.0
 REPRODUCE_NO_FIGURES_TARGET_S = 2.0
 UNIT_NS = {"ns": 1, "us": 1e3, "ms": 1e6, "s": 1e9}
 
 
 def main(argv):
-    if len(argv) != 5:
+    if len(argv) not in (5, 6, 7):
         print(__doc__.strip().splitlines()[2], file=sys.stderr)
         return 2
     kernels, sweep, cli = (json.load(open(p)) for p in argv[1:4])
@@ -67,6 +74,10 @@ def main(argv):
             "target": target_text, "met": None if target is None else m <= target, "flop": flop,
             "gflops": gf, "of_sse2_peak": gf / peak_sse2 if flop and peak_sse2 else 0,
         })
+    step = statistics.median(times_ns("BM_ClosedLoopStep"))
+    floor = statistics.median(times_ns("BM_FloorRk4Quaternion"))
+    data["step_over_floor"] = {"step_ns": step, "floor_ns": floor, "ratio": step / floor,
+                               "target": STEP_OVER_FLOOR_TARGET, "met": step / floor <= STEP_OVER_FLOOR_TARGET}
     helix_s = statistics.median(times_ns("BM_PaperHelixRun")) / 1e9
     data["helix_real_time_factor"] = 40.0 / helix_s
     data["helix_real_time_factor_target"] = HELIX_REAL_TIME_FACTOR_TARGET
@@ -87,12 +98,29 @@ def main(argv):
     data["commands"] = []
     for key, label, target in [("reproduce_no_figures_s", "`quadtrack reproduce --no-figures` (all paper experiments: "
                                 "8 runs, the tuning protocol, 32 vertex runs)", REPRODUCE_NO_FIGURES_TARGET_S),
-                               ("run_paper_helix_s", "`quadtrack run scenarios/paper_helix.yaml` (with CSV)", None),
+                               ("run_paper_helix_s", "`quadtrack run scenarios/paper_helix.yaml` (with CSV)", RUN_WITH_CSV_TARGET_S),
                                ("run_paper_helix_no_log_s", "`quadtrack run ... --no-log`", None)]:
         v = cli[key]
         m = statistics.median(v)
         data["commands"].append({"label": label, "median_s": m, "min_s": min(v), "max_s": max(v), "target_s": target,
                                  "met": None if target is None else m <= target})
+    bench_dir = os.path.dirname(os.path.abspath(argv[3]))
+    data["timing"] = []
+    for ctl in ("underactuated_hinf", "fully_actuated_hinf_mpcxyz", "cascade_pid", "geometric_se3"):
+        f = os.path.join(bench_dir, f"timing_{ctl}.json")
+        if os.path.exists(f):
+            t = json.load(open(f))
+            data["timing"].append({"controller": ctl, "loops": t["loops"]})
+    data["ab"] = json.load(open(argv[5])) if len(argv) > 5 and os.path.exists(argv[5]) else None
+    data["profile"] = None
+    if len(argv) > 6 and os.path.exists(argv[6]):
+        rows = []
+        for line in open(argv[6], encoding="utf-8", errors="replace"):
+            parts = line.split()
+            if len(parts) >= 5 and parts[0].endswith("%") and parts[3] == "[.]":
+                rows.append({"share": float(parts[0][:-1]), "where": " ".join(parts[4:])[:90],
+                             "object": parts[2]})
+        data["profile"] = rows[:14]
     out = argv[4]
     write_json_atomic(out, data)
     return 0

@@ -5,6 +5,7 @@
 //             2 invalid input (scenario, option, override), 1 internal failure.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -15,9 +16,11 @@
 
 #include "commands.hpp"
 #include "experiments/runner.hpp"
+#include "experiments/timing.hpp"
 #include "experiments/controllers.hpp"
 #include "model/presets.hpp"
 #include "io/outputs.hpp"
+#include "io/process.hpp"
 #include "io/scenario_loader.hpp"
 
 namespace qt = quadtrack;
@@ -74,7 +77,14 @@ const CLI::Validator kRealNumber(
     },
     "NUMBER");
 
-int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets, bool no_log) {
+struct TimingOptions {
+  bool on = false;
+  double budget_fraction = 0.1;
+  bool no_figures = false;
+};
+
+int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets, bool no_log,
+            const TimingOptions& timing) {
   const qt::Scenario s = qt::load_scenario(file, sets);
   // The name was validated as a plain file name by the loader, so the default stays under results/.
   const std::string dir = out.empty() ? ("results/" + s.name) : out;
@@ -82,9 +92,27 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
   // The log streams into the staging directory as the run goes: memory does not grow with the run.
   std::optional<qt::CsvLogSink> log;
   if (!no_log) log.emplace(target.staging() / "trajectory.csv", qt::log_every(s));
-  const qt::RunOutput run = qt::run_scenario(s, qt::Record::none, log ? &*log : nullptr);
+  std::optional<qt::UpdateTiming> timer;
+  if (timing.on) {
+    const auto ctl = qt::make_controller(s);
+    const auto updates = static_cast<std::size_t>(std::ceil(s.duration_s / ctl->period_s())) + 2;
+    timer.emplace(ctl->loops(), ctl->period_s(), updates);
+  }
+  const qt::RunOutput run = qt::run_scenario(s, qt::Record::none, log ? &*log : nullptr, timer ? &*timer : nullptr);
   if (log) log->close();
   qt::write_run_files(target.staging(), run, false);
+  if (timer) {
+    nlohmann::json t = timer->report(timing.budget_fraction);
+    t["controller"] = s.controller;
+    t["scenario"] = s.name;
+    qt::write_file_atomic(target.staging() / "timing.json", t.dump(2) + "\n");
+    if (!timing.no_figures && !qt::run_python_tool(qt::data_path("tools") + "/plot_timing.py", {target.staging().string()}))
+      std::cerr << "warning: timing figure not drawn (needs python3-matplotlib)\n";
+    for (const auto& lp : t["loops"])
+      std::cout << "  " << lp["name"].get<std::string>() << ": " << lp["calls"] << " calls, p50 " << lp["p50_ns"] << " ns, p99 "
+                << lp["p99_ns"] << " ns, p99.9 " << lp["p999_ns"] << " ns, max " << lp["max_ns"] << " ns, "
+                << lp["overruns"] << " over the budget of " << lp["budget_ns"].get<double>() << " ns\n";
+  }
   target.manifest() = qt::run_manifest(run, "run");
   target.commit();
   std::cout << s.name << ": " << qt::to_string(run.sim.status.code);
@@ -92,7 +120,8 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
     std::cout << " (" << run.sim.status.reason << " at t = " << run.sim.status.time_s << " s)";
   std::cout << ", wall time " << run.wall_time_s << " s\n  ISE";
   for (int i = 0; i < 6; ++i) std::cout << "  " << qt::kStateNames[i] << " " << run.metrics.ise[i];
-  std::cout << "\n  wrote " << dir << (no_log ? "/{metrics.json,scenario.yaml}\n" : "/{trajectory.csv,metrics.json,scenario.yaml}\n");
+  std::cout << "\n  wrote " << dir << (no_log ? "/{metrics.json,scenario.yaml" : "/{trajectory.csv,metrics.json,scenario.yaml")
+            << (timer ? ",timing.json}\n" : "}\n");
   return 0;
 }
 
@@ -123,6 +152,7 @@ int main(int argc, char** argv) {
   std::string file, out;
   std::vector<std::string> sets;
   bool no_log = false;
+  TimingOptions timing;
 
   auto* run = app.add_subcommand("run", "Simulate one scenario; writes DIR/trajectory.csv, DIR/metrics.json, "
                                         "DIR/scenario.yaml (the resolved scenario) and DIR/quadtrack.json (the manifest).");
@@ -133,6 +163,12 @@ int main(int argc, char** argv) {
                                  "controller.inner.omega3=0 (repeatable)");
   run->add_flag("--no-log", no_log, "Do not write trajectory.csv (the metrics are the same to the last bit: they are "
                                    "accumulated from every integration step either way)");
+  run->add_flag("--timing", timing.on, "Time every controller update and each of its loops with a steady clock; write "
+                                       "DIR/timing.json (p50/p99/p99.9/max in ns, overruns of the budget per loop) and "
+                                       "DIR/figures/timing.png. Off, it costs nothing.");
+  run->add_option("--timing-budget", timing.budget_fraction, "Budget of each loop as a fraction of its period")
+      ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-6, 1.0));
+  run->add_flag("--no-figures", timing.no_figures, "Skip the timing figure");
 
   auto* validate = app.add_subcommand("validate", "Check a scenario (and its overrides) without running it.");
   add_scenario_options(validate, file, sets);
@@ -257,7 +293,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   try {
-    if (*run) return cmd_run(file, out, sets, no_log);
+    if (*run) return cmd_run(file, out, sets, no_log, timing);
     if (*validate) return cmd_validate(file, sets);
     if (*reproduce) return qt::cmd_reproduce(rep);
     if (*tune_cmd) return qt::cmd_tune_baseline(tune);

@@ -103,7 +103,7 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
 FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, const InnerParams& inner,
                                                  const OuterParams& outer, const ZWeights& z,
                                                  std::optional<RotorAuthority> authority)
-    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
+    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_dt_s_(outer.dt_s), mpc_schedule_(outer.dt_s),
       attitude_(nominal, inner), outer_(nominal, outer, z),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority),
       inertia_(nominal.inertia_kgm2.asDiagonal()) {
@@ -146,6 +146,7 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
   if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   ControlOutput out;
   if (mpc_schedule_.due(t)) {
+    const TimedLoop timed(loop_timer_, 0);
     const XyzMpc::Output o =
         outer_.update(s, r, preview, authority_ && (outer_xy_saturated_ || tilt_clamped_), authority_ && outer_z_saturated_);
     outer_xy_saturated_ = outer_z_saturated_ = false;
@@ -159,6 +160,7 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
   const Vector3d eta_d_dot(prefilter_.rate().x(), prefilter_.rate().y(), r.yaw_rate_radps);
   const Eigen::Vector2d acc = prefilter_.acceleration(attitude_target_);
   const Vector3d eta_d_ddot(acc.x(), acc.y(), r.yaw_acceleration_radps2);
+  const TimedLoop timed(loop_timer_, 1);  // the attitude loop: to the end of the update
   const Vector3d tau = attitude_.update(s, eta_d, eta_d_dot, eta_d_ddot, inner_period_s_, attitude_saturated_);
   prefilter_.step(attitude_target_);
 

@@ -100,10 +100,12 @@ class FullyActuatedHinfMpcXyz final : public Controller {
   void allocation_result(const AllocationFeedback& feedback) override;
   double period_s() const override { return inner_period_s_; }
   std::string name() const override { return "fully_actuated_hinf_mpcxyz"; }
+  std::vector<LoopInfo> loops() const override { return {{"mpc_xyz", outer_dt_s_}, {"attitude_hinf", inner_period_s_}}; }
 
  private:
   VehicleParams nominal_;
   double inner_period_s_;
+  double outer_dt_s_;
   PeriodicSchedule mpc_schedule_;
   FullyActuatedHinf attitude_;
   XyzMpc outer_;

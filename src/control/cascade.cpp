@@ -20,7 +20,7 @@ int whole_ratio(double outer, double inner, const char* what) {
 
 UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal, const InnerParams& inner,
                                                    const OuterParams& outer, std::optional<RotorAuthority> authority)
-    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), mpc_schedule_(outer.dt_s),
+    : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_dt_s_(outer.dt_s), mpc_schedule_(outer.dt_s),
       inner_(nominal, inner), outer_(nominal, outer),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority),
       inertia_(nominal.inertia_kgm2.asDiagonal()) {
@@ -62,6 +62,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   ControlOutput out;
   if (mpc_schedule_.due(t)) {
+    const TimedLoop timed(loop_timer_, 0);
     const OuterOutput o = outer_.update(s, r, preview, authority_ && (outer_saturated_ || tilt_clamped_));
     attitude_target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
     tilt_clamped_ = o.attitude.clamped;
@@ -70,6 +71,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
     out.outer_updated = true;
   }
 
+  const TimedLoop timed(loop_timer_, 1);  // the inner loop: to the end of the update
   ActiveReference ar;
   ar.q << r.position_m.z(), prefilter_.value(), r.yaw_rad;
   ar.q_dot << r.velocity_mps.z(), prefilter_.rate(), r.yaw_rate_radps;
@@ -78,13 +80,13 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   prefilter_.step(attitude_target_);
 
   if (authority_) {
-    const LimitedRequest l = limit_to_rotor_authority(in.gamma_a, s.euler_rad, inertia_, *authority_);
+    const LimitedRequest l = limit_to_rotor_authority(in.gamma_a, in.trig, inertia_, *authority_);
     out.generalized = l.generalized;
     out.command = l.command;
     saturated_ = {l.thrust_limited, false, false, l.yaw_limited};  // the allocator's flags are added to these
   } else {
     out.generalized = in.gamma_a;
-    out.command = body_command_from_generalized(in.gamma_a, s.euler_rad);  // the estimate's W, not the truth's
+    out.command = body_command_from_generalized(in.gamma_a, in.trig);  // the estimate's W, not the truth's
   }
   out.position_ref = r.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];

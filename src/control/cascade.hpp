@@ -41,6 +41,7 @@ class UnderactuatedHinfCascade final : public Controller {
   void allocation_result(const AllocationFeedback& feedback) override;
   double period_s() const override { return inner_period_s_; }
   std::string name() const override { return "underactuated_hinf"; }
+  std::vector<LoopInfo> loops() const override { return {{"mpc_xy", outer_dt_s_}, {"inner_hinf", inner_period_s_}}; }
   const XyMpc& outer() const { return outer_; }
   /// [z φ θ ψ]: the channels the next inner step integrates conditionally (own limit or the allocator's).
   const std::array<bool, 4>& saturated_channels() const { return saturated_; }
@@ -52,6 +53,7 @@ class UnderactuatedHinfCascade final : public Controller {
  private:
   VehicleParams nominal_;
   double inner_period_s_;
+  double outer_dt_s_;
   PeriodicSchedule mpc_schedule_;
   UnderactuatedHinf inner_;
   XyMpc outer_;

@@ -116,6 +116,7 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
   ControlOutput out;
 
   if (position_schedule_.due(t)) {
+    const TimedLoop timed(loop_timer_, 0);
     position_schedule_.served(t);
     out.outer_updated = true;
     const double h = dt * pos_every_;
@@ -136,12 +137,14 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
     R_d_ = attitude_from_thrust(force_, r.yaw_rad);
   }
   if (attitude_schedule_.due(t)) {
+    const TimedLoop timed(loop_timer_, 1);
     attitude_schedule_.served(t);
     const Eigen::Quaterniond q(R), qd(R_d_);
     const Eigen::Quaterniond qe = q.conjugate() * qd;
     const double sgn = qe.w() >= 0 ? 1.0 : -1.0;
     rate_sp_ = 2.0 * g_.attitude * sgn * qe.vec() + R.transpose() * Vector3d(0, 0, r.yaw_rate_radps);
   }
+  const TimedLoop timed(loop_timer_, 2);  // the rate loop: to the end of the update
   omega_dot_est_ += rate_alpha_ * ((omega - last_omega_) / dt - omega_dot_est_);
   last_omega_ = omega;
   const Vector3d e_w = rate_sp_ - omega;

@@ -83,6 +83,9 @@ class CascadePid final : public Controller {
                        double t_s) override;
   double period_s() const override { return 1.0 / p_.rate_hz; }
   std::string name() const override { return "cascade_pid"; }
+  std::vector<LoopInfo> loops() const override {
+    return {{"position_velocity", 1.0 / p_.position_rate_hz}, {"attitude", 1.0 / p_.attitude_rate_hz}, {"rate", 1.0 / p_.rate_hz}};
+  }
   /// With anti-windup on (the registry turns it on for rotor vehicles) the integrators of the channels
   /// the allocator gave up integrate conditionally; off (the paper's wrench mode), the published law.
   void set_allocation_anti_windup(bool on) { anti_windup_ = on; }

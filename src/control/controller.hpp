@@ -12,8 +12,11 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <vector>
 
+#include "control/loop_timer.hpp"
 #include "control/setpoint.hpp"
+#include "math/rotations.hpp"
 #include "model/actuator.hpp"
 #include "model/vehicle.hpp"
 
@@ -45,6 +48,8 @@ inline const char* euler_law_failure(const Vector3d& euler_estimate_rad) {
 
 /// The body command of generalised forces [U1 τ_η] at the estimated attitude: τ_B = W(η̂)⁻ᵀ τ_η.
 BodyCommand body_command_from_generalized(const GeneralizedForce& gamma, const Vector3d& euler_estimate_rad);
+/// The same from the sines and cosines of η̂ already computed (the paper's inner loop hands them over).
+BodyCommand body_command_from_generalized(const GeneralizedForce& gamma, const EulerTrig& euler_estimate_trig);
 
 /// What the allocator did with the last command (reported to the controller after every allocation):
 /// which channels it had to give up, and what it applied. Anti-windup reads it.
@@ -69,6 +74,8 @@ struct LimitedRequest {
 /// `inertia` is the controller's nominal J (body frame); the yaw demand enters τ_B as J·W(η̂)·e3 per
 /// unit ψ̈ and τ_η as W(η̂)ᵀ·J·W(η̂)·e3.
 LimitedRequest limit_to_rotor_authority(const GeneralizedForce& gamma, const Vector3d& euler_estimate_rad,
+                                        const Matrix3d& inertia, const RotorAuthority& authority);
+LimitedRequest limit_to_rotor_authority(const GeneralizedForce& gamma, const EulerTrig& euler_estimate_trig,
                                         const Matrix3d& inertia, const RotorAuthority& authority);
 
 /// Conditional integration (anti-windup): ∫e advanced by dt·e, except that while its channel is
@@ -156,6 +163,14 @@ class Controller {
   /// Period at which `update` must be called [s].
   virtual double period_s() const = 0;
   virtual std::string name() const = 0;
+  /// The loops `update` runs, each timed under `--timing` (control/loop_timer.hpp). A controller that
+  /// names none is timed as a whole only.
+  virtual std::vector<LoopInfo> loops() const { return {}; }
+  /// Attaches a timer to the loops (null: none, the default). The simulator attaches one under `--timing`.
+  void set_loop_timer(LoopTimer* timer) { loop_timer_ = timer; }
+
+ protected:
+  LoopTimer* loop_timer_ = nullptr;
 };
 
 }  // namespace quadtrack

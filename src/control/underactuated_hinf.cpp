@@ -51,9 +51,12 @@ InnerOutput UnderactuatedHinf::update(const VehicleState& s, const ActiveReferen
   const Vector4d v2 = p1_ * error_rate + p2_ * out.error + p3_ * ei;
   Vector4d w = pm.C_aa * v1 + design_.R_inverse * v2;
   w[0] /= pm.I_aa(0, 0);  // I_aa is block-diagonal: scalar z block, M(η) for the angles
-  w.tail<3>() = pm.I_aa.bottomRightCorner<3, 3>().ldlt().solve(Vector3d(w.tail<3>()));
+  // M(η)⁻¹ = W⁻¹ J⁻¹ W⁻ᵀ (M = WᵀJW with the nominal diagonal J) in closed form, not an LDLT of M.
+  const Matrix3d w_inv = body_rate_to_euler_rate(pm.trig);
+  w.tail<3>() = w_inv * (w_inv.transpose() * w.tail<3>()).cwiseQuotient(nominal_.inertia_kgm2);
   out.q_ddot_c = r.q_ddot - t1_inverse_ * (design_.T2 * error_rate + design_.T3 * out.error + w);
   out.gamma_a = applied_forces_eq29(pm, s, out.q_ddot_c);
+  out.trig = pm.trig;
   for (int i = 0; i < 4; ++i)
     error_integral_[i] = integrate_conditionally(error_integral_[i], out.error[i], dt_s, saturated[i]);
   return out;

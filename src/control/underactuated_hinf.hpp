@@ -50,6 +50,7 @@ struct InnerOutput {
   GeneralizedForce gamma_a = GeneralizedForce::Zero();  ///< [U1 τ_φ τ_θ τ_ψ]
   Vector4d q_ddot_c = Vector4d::Zero();                 ///< control acceleration of eq. 27
   Vector4d error = Vector4d::Zero();                    ///< q_a − q_a^d
+  EulerTrig trig;  ///< sines and cosines of the estimate's η (the caller's W(η̂) needs no more)
 };
 
 /// Eq. 29 in its general form. `q_ddot_c` are the control accelerations of the active coordinates.

@@ -17,11 +17,12 @@ std::unique_ptr<Controller> make_controller(const Scenario& s) { return controll
 
 long log_every(const Scenario& s) { return std::max(1L, std::lround(1.0 / (s.log_rate_hz * s.sim_dt_s))); }
 
-RunOutput run_scenario(const Scenario& s, Record record, StepSink* log) {
+RunOutput run_scenario(const Scenario& s, Record record, StepSink* log, LoopTimer* timer) {
   RunOutput out;
   out.scenario = s;
   out.plant = s.plant_params();
   SimConfig config = s.sim_config();
+  config.loop_timer = timer;
   config.record_every = record == Record::none ? 0 : record == Record::log_rate ? log_every(s) : 1;
   if (config.record_every > 0) {
     const double rows = s.duration_s / s.sim_dt_s / static_cast<double>(config.record_every) + 2;

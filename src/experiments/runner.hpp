@@ -46,7 +46,9 @@ long log_every(const Scenario& s);
 /// Runs a scenario (validated by the loader; a diverged run is a normal result). Every step also goes
 /// to `log` when given (e.g. a CSV writer that streams to a file). Throws ResourceError if the kept
 /// record would exceed kRecordBudgetBytes.
-RunOutput run_scenario(const Scenario& s, Record record = Record::full_rate, StepSink* log = nullptr);
+/// `timer` (may be null) times the controller's updates and loops (`quadtrack run --timing`).
+RunOutput run_scenario(const Scenario& s, Record record = Record::full_rate, StepSink* log = nullptr,
+                       LoopTimer* timer = nullptr);
 
 /// Calls body(i) for i = 0 … n − 1 on up to `threads` threads (the caller's among them), each index
 /// once. Stops handing out indices when `stop` (if given) becomes true or a body throws; the first

@@ -15,7 +15,8 @@ using Eigen::Vector3d;
 /// The sines and cosines of η, computed once and shared by the functions below (the hot loop evaluates
 /// R, W, W⁻¹, M and C at the same η).
 struct EulerTrig {
-  double cf, sf, ct, st, cp, sp;
+  double cf = 1, sf = 0, ct = 1, st = 0, cp = 1, sp = 0;  ///< default: η = 0
+  EulerTrig() = default;
   explicit EulerTrig(const Vector3d& euler_rad);
 };
 

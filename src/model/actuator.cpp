@@ -81,10 +81,19 @@ Actuator::Actuator(const ActuatorParams& params, double arm_length_m) : params_(
 }
 
 ActuatorCommand Actuator::command(const BodyCommand& body_cmd, const Vector3d& euler) const {
-  return command_given_w(body_cmd, euler_rate_to_body_rate(euler));
+  return command_given_trig(body_cmd, EulerTrig(euler));
+}
+
+ActuatorCommand Actuator::command_given_trig(const BodyCommand& body_cmd, const EulerTrig& trig) const {
+  if (params_.mode != ActuatorMode::wrench) return command_given_w(body_cmd, Matrix3d::Identity());  // W unused
+  return command_given_w(body_cmd, euler_rate_to_body_rate(trig), body_rate_to_euler_rate(trig));
 }
 
 ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Matrix3d& w) const {
+  return command_given_w(body_cmd, w, params_.mode == ActuatorMode::wrench ? Matrix3d(w.inverse()) : Matrix3d::Identity());
+}
+
+ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Matrix3d& w, const Matrix3d& w_inverse) const {
   ActuatorCommand out;
   Vector4d body;
   body << body_cmd.thrust_n, body_cmd.torque_nm;
@@ -107,7 +116,7 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
       (i < 2 ? out.roll_pitch_limited : out.yaw_limited) |= clamped;
       out.saturated |= clamped;
     }
-    out.torque_body_nm = w.transpose().partialPivLu().solve(tau_eta);
+    out.torque_body_nm = w_inverse.transpose() * tau_eta;
     return out;
   }
   // Priority mixing (thrust > roll/pitch > yaw), as autopilot mixers do: each lower-priority part is

@@ -57,6 +57,7 @@ PartitionedModel partitioned_model(const VehicleState& s, const VehicleParams& p
   // Rows of eq. 10 are R_IBᵀ·(m ξ̈ + m g e3) = [0, 0, U1] stacked on eq. 7: the passive rows are body x
   // and y, the first active row is body z.
   PartitionedModel pm;
+  pm.trig = trig;
   pm.I_pp << m * r(0, 0), m * r(1, 0),  //
       m * r(0, 1), m * r(1, 1);
   pm.I_pa.setZero();

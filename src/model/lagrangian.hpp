@@ -48,6 +48,7 @@ struct PartitionedModel {
   Matrix4d C_aa;
   Vector2d G_p;
   Vector4d G_a;
+  EulerTrig trig;  ///< the sines and cosines of η it was built from (for the caller's W, R_IB)
 };
 
 PartitionedModel partitioned_model(const VehicleState& s, const VehicleParams& p);

@@ -111,11 +111,17 @@ PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorComma
 }
 
 VehicleState QuadrotorPlant::observe(const PlantVector& x) {
+  EulerTrig trig;
+  return observe(x, trig);
+}
+
+VehicleState QuadrotorPlant::observe(const PlantVector& x, EulerTrig& trig) {
   VehicleState s;
   s.position_m = x.segment<3>(0);
   s.velocity_mps = x.segment<3>(3);
   s.euler_rad = euler_from_rotation(attitude(x).toRotationMatrix());
-  s.euler_rate_radps = body_rate_to_euler_rate(s.euler_rad) * body_rate(x);
+  trig = EulerTrig(s.euler_rad);
+  s.euler_rate_radps = body_rate_to_euler_rate(trig) * body_rate(x);
   return s;
 }
 

@@ -14,6 +14,7 @@
 // and renormalises q after each step (`normalize`).
 #include <Eigen/Dense>
 
+#include "math/rotations.hpp"
 #include "model/actuator.hpp"
 #include "model/disturbance.hpp"
 #include "model/vehicle.hpp"
@@ -58,6 +59,8 @@ class QuadrotorPlant {
 
   /// The controllers' view of the state: η̇ = W⁻¹ ω_B.
   static VehicleState observe(const PlantVector& x);
+  /// The same, also handing back the sines and cosines of the observed η (for W(η) without recomputing them).
+  static VehicleState observe(const PlantVector& x, EulerTrig& trig);
 
   /// Plant state from an observed state (q from η, ω_B = W η̇); rotor states set to `rotor_thrust_n`.
   static PlantVector from_state(const VehicleState& s, const Vector4d& rotor_thrust_n);

@@ -54,6 +54,8 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
   // (through the quaternion, so equal to the t = 0 row to the last bit).
   const VehicleState initial_observed = QuadrotorPlant::observe(x);
   controller.reset(initial, 0.0);
+  controller.set_loop_timer(config.loop_timer);
+  const int update_loop = static_cast<int>(config.loop_timer ? controller.loops().size() : 0);
   ControlOutput out;
   ActuatorCommand act;
   Setpoint setpoint;
@@ -67,8 +69,9 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       result.status = {ExitCode::diverged, "non-finite state (a component beyond 1e150)", t};
       break;
     }
-    const VehicleState s = QuadrotorPlant::observe(x);
-    const Matrix3d w = euler_rate_to_body_rate(s.euler_rad);
+    EulerTrig trig;
+    const VehicleState s = QuadrotorPlant::observe(x, trig);
+    const Matrix3d w = euler_rate_to_body_rate(trig);
     // The measurement: the state of delay_steps ago (the initial state before that), plus noise.
     delay_line[static_cast<std::size_t>(k % (delay_steps + 1))] = s;
     VehicleState meas = k >= delay_steps ? delay_line[static_cast<std::size_t>((k - delay_steps) % (delay_steps + 1))] : initial_observed;
@@ -85,8 +88,11 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       setpoint = setpoint_at(reference, t);
       const PreviewRequest wanted = controller.preview_wanted(t);
       if (wanted.count > 0) fill_preview(reference, t, wanted, preview);
-      out = controller.update(meas, setpoint, wanted.count > 0 ? &preview : nullptr, t);
-      act = plant.actuator().command_given_w(out.command, w);
+      {
+        const TimedLoop timed(config.loop_timer, update_loop);
+        out = controller.update(meas, setpoint, wanted.count > 0 ? &preview : nullptr, t);
+      }
+      act = plant.actuator().command_given_trig(out.command, trig);
       AllocationFeedback fb;
       fb.thrust_limited = act.thrust_limited;
       fb.roll_pitch_limited = act.roll_pitch_limited;
@@ -142,6 +148,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     x = rk4_step(f, t, x, config.dt_s);
     QuadrotorPlant::normalize(x);
   }
+  controller.set_loop_timer(nullptr);
   if (result.steps > 0) {
     const long last_step = result.steps - 1;
     if (config.record_every > 0 && last_step % config.record_every != 0) result.record.push_back(result.last);

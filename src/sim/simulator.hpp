@@ -39,6 +39,9 @@ struct SimConfig {
   double max_position_error_m = 10.0;  ///< ‖ξ − ξ_d‖ beyond this ends the run as diverged
   SensorModel sensors;
   long record_every = 1;  ///< keep every n-th step (and the last) in SimResult::record; 0 keeps none
+  /// `--timing`: attached to the controller's loops for the run, and given each whole update as loop
+  /// index controller.loops().size(). Null (the default): nothing is timed.
+  LoopTimer* loop_timer = nullptr;
 };
 
 /// A state component beyond this magnitude counts as blown up: the run ends `diverged` before the row
