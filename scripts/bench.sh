@@ -24,6 +24,9 @@ json.dump({
     "reproduce_no_figures_s": timed(["build/bin/quadtrack", "reproduce", "--no-figures", "--out", "results/bench/reproduce"]),
     "run_paper_helix_s": timed(["build/bin/quadtrack", "run", "scenarios/paper_helix.yaml", "--out", "results/bench/run"]),
     "run_paper_helix_no_log_s": timed(["build/bin/quadtrack", "run", "scenarios/paper_helix.yaml", "--no-log", "--out", "results/bench/run_nolog"]),
+    "version_s": timed(["build/bin/quadtrack", "--version"]),
+    "validate_s": timed(["build/bin/quadtrack", "validate", "scenarios/paper_helix.yaml"]),
+    "run_paper_helix_tmpfs_s": timed(["build/bin/quadtrack", "run", "scenarios/paper_helix.yaml", "--out", "/dev/shm/quadtrack_bench_run"]),
 }, open("results/bench/cli.json", "w"), indent=2)
 PY
 # Real-time budgets per controller (quadtrack run --timing), and the profile of a closed-loop step.

@@ -111,6 +111,8 @@ def main(argv):
         if os.path.exists(f):
             t = json.load(open(f))
             data["timing"].append({"controller": ctl, "loops": t["loops"]})
+    data["fixed"] = {"version_s": statistics.median(cli["version_s"]), "validate_s": statistics.median(cli["validate_s"]),
+                     "run_tmpfs_s": statistics.median(cli["run_paper_helix_tmpfs_s"])}
     data["ab"] = json.load(open(argv[5])) if len(argv) > 5 and os.path.exists(argv[5]) else None
     data["profile"] = None
     if len(argv) > 6 and os.path.exists(argv[6]):

@@ -178,25 +178,63 @@ void write_trajectory_csv(std::ostream& os, const SimResult& sim, long every) {
   }
 }
 
-CsvLogSink::CsvLogSink(const fs::path& file, long every) : path_(file), buffer_(1 << 20), every_(std::max(1L, every)) {
+CsvLogSink::CsvLogSink(const fs::path& file, long every)
+    : path_(file), buffer_(1 << 20), every_(std::max(1L, every)), ring_(kSlots) {
   file_.rdbuf()->pubsetbuf(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   file_.open(file, std::ios::binary);
   if (!file_) throw std::runtime_error("cannot write " + file.string());
   file_ << trajectory_csv_header() << '\n';
+  writer_ = std::thread([this] { write_rows(); });
+}
+
+CsvLogSink::~CsvLogSink() {
+  if (writer_.joinable()) {
+    done_.store(true, std::memory_order_release);
+    writer_.join();
+  }
+}
+
+void CsvLogSink::push(const Sample& row) {
+  const std::uint64_t n = produced_.load(std::memory_order_relaxed);
+  // Full: wait for the writer to free a slot (it is far faster than the loop between logged rows, so
+  // this does not happen in a run; a wake-up per row would cost a system call, so the writer polls).
+  while (n - consumed_.load(std::memory_order_acquire) >= kSlots) std::this_thread::yield();
+  ring_[n % kSlots] = row;
+  produced_.store(n + 1, std::memory_order_release);
+}
+
+void CsvLogSink::write_rows() {
+  std::uint64_t next = 0;
+  for (;;) {
+    const bool done = done_.load(std::memory_order_acquire);  // read before the rows: set after the last push
+    const std::uint64_t available = produced_.load(std::memory_order_acquire);
+    if (next == available) {
+      if (done) return;
+      // Polls: 200 µs is a few logged rows of a fast run, far from filling the ring.
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      continue;
+    }
+    for (; next < available; ++next) put_row(file_, ring_[next % kSlots]);
+    consumed_.store(next, std::memory_order_release);
+  }
 }
 
 void CsvLogSink::on_step(long step, const Sample& row) {
   if (step % every_ != 0) return;
-  put_row(file_, row);
+  push(row);
   last_written_ = step;
 }
 
 void CsvLogSink::on_finish(long last_step, const Sample& last) {
-  if (last_step != last_written_) put_row(file_, last);
+  if (last_step != last_written_) push(last);
   last_written_ = last_step;
 }
 
 void CsvLogSink::close() {
+  if (writer_.joinable()) {
+    done_.store(true, std::memory_order_release);
+    writer_.join();
+  }
   file_.close();
   if (!file_) throw std::runtime_error("cannot write " + path_.string() + " (disk full?)");
 }

@@ -9,7 +9,10 @@
 //   into place in one step (renameat2 RENAME_EXCHANGE; rename-over where the file system lacks it), so
 //   the path always holds either the old complete result or the new complete one. Leftover siblings of
 //   killed runs are removed by the next run into the same parent.
+#include <atomic>
+#include <cstdint>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <ostream>
 #include <stdexcept>
@@ -43,20 +46,36 @@ const std::string& trajectory_csv_header();
 void write_trajectory_csv(std::ostream& os, const SimResult& sim, long every);
 
 /// Streams trajectory.csv as the run goes: every `every`-th step and the last, to a buffered file.
+/// Formatting the numbers costs more than simulating the steps between two logged rows, so a writer
+/// thread does it (as flight loggers do): the simulation thread copies each logged row into a ring of
+/// preallocated slots, the writer formats and writes them in order. The file is byte-identical to a
+/// synchronous write; the simulation thread never allocates, makes no system call, and waits only if
+/// the ring is full.
 class CsvLogSink final : public StepSink {
  public:
   CsvLogSink(const std::filesystem::path& file, long every);
+  ~CsvLogSink() override;
+  CsvLogSink(const CsvLogSink&) = delete;
+  CsvLogSink& operator=(const CsvLogSink&) = delete;
   void on_step(long step, const Sample& row) override;
   void on_finish(long last_step, const Sample& last) override;
-  /// Flushes and closes; throws std::runtime_error naming the file if any write failed.
+  /// Waits for the writer, flushes and closes; throws std::runtime_error naming the file if any write failed.
   void close();
 
  private:
+  void push(const Sample& row);
+  void write_rows();  ///< the writer thread
+
+  static constexpr std::size_t kSlots = 1024;  ///< rows in flight (a power of two)
   std::filesystem::path path_;
   std::vector<char> buffer_;
   std::ofstream file_;
   long every_;
   long last_written_ = -1;
+  std::vector<Sample> ring_;
+  std::atomic<std::uint64_t> produced_{0}, consumed_{0};
+  std::atomic<bool> done_{false};
+  std::thread writer_;
 };
 
 nlohmann::json metrics_json(const RunOutput& run);
