@@ -253,6 +253,14 @@ TEST(Cli, DesignWritesAScenarioWithinTheAuthority) {
   EXPECT_NE(pid.output.find("cascade_pid"), std::string::npos) << pid.output;
   const Result env = run("design " + kScenarios + "rotor_helix.yaml --envelope 0.5 0 0.3 3");
   EXPECT_EQ(env.code, 2) << env.output;
+  // --write never replaces the input scenario or a directory.
+  const std::string input = (dir / "input.yaml").string();
+  fs::copy_file(kScenarios + "rotor_helix.yaml", input);
+  const std::string before = read(input);
+  const Result self = run("design " + input + " --write " + input);
+  EXPECT_EQ(self.code, 2) << self.output;
+  EXPECT_EQ(read(input), before);
+  EXPECT_EQ(run("design " + input + " --write " + dir.string()).code, 2);
 }
 
 TEST(Cli, GeneralWeightsInAScenarioAreSynthesisedOrRejected) {

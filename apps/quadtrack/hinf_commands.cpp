@@ -52,6 +52,11 @@ int cmd_design(const DesignOptions& o) {
   w.rate_fraction = o.rate_fraction;
   DesignReport r = e.design(s, w);
   if (!o.write.empty()) {
+    std::error_code ec;
+    if (fs::is_directory(o.write, ec))
+      throw std::invalid_argument("--write " + o.write + ": is a directory; give the YAML file to write");
+    if (fs::exists(o.write, ec) && fs::equivalent(o.write, o.scenario, ec))
+      throw std::invalid_argument("--write " + o.write + ": is the input scenario; write the design to another file");
     r.designed.name = s.name + "_designed";
     const std::string yaml = "# Written by `quadtrack design " + o.scenario +
                              "`: the scenario resolved, with controller.inner.channel_weights designed for its vehicle.\n" +
