@@ -120,6 +120,25 @@ TEST(Mpc, WithDareTerminalAndTimeInvariantModelTheFirstMoveIsTheLqrGain) {
   }
 }
 
+// dare_plus_q puts Q + X on the last predicted error (P = X, X the DARE solution): its P is dare's plus Q,
+// and with N2 = Nu = 1 the move is the one-step optimum u = −(R + BᵀWB)⁻¹BᵀWA x with W = Q + X.
+TEST(Mpc, DarePlusQTerminalWeighsTheLastErrorByQPlusX) {
+  const MpcProblem dare = paper_problem(0.1, TerminalWeight::dare, 1, 1);
+  const MpcProblem plus = paper_problem(0.1, TerminalWeight::dare_plus_q, 1, 1);
+  const MatrixXd Q = dare.Q_diag.asDiagonal();
+  // 1e-12 relative: the same DARE solution, one subtraction apart.
+  EXPECT_LT((plus.P - dare.P - Q).norm(), 1e-12 * plus.P.norm());
+  TimeVaryingMpc<6, 2> mpc(plus);
+  const MatrixXd B = xy_error_model_B(0.1, 0.74 * 9.81, 0.74);
+  mpc.set_input_matrix(0, B);
+  const MatrixXd W = Q + plus.P;
+  const MatrixXd R = plus.R_diag.asDiagonal();
+  const VectorXd x0 = (VectorXd(6) << 0.3, -0.1, 0.05, -0.2, 0.4, 0.1).finished();
+  const VectorXd expected = -(R + B.transpose() * W * B).ldlt().solve(B.transpose() * W * plus.A * x0);
+  // 1e-9 relative: two factorisations of the same 2×2 system.
+  EXPECT_LT((mpc.solve(Eigen::Matrix<double, 6, 1>(x0)) - expected).norm(), 1e-9 * expected.norm());
+}
+
 TEST(Mpc, ClosedLoopOnTheErrorModelConvergesToZero) {
   for (TerminalWeight t : {TerminalWeight::dare, TerminalWeight::Q}) {
     const MpcProblem p = paper_problem(0.1, t);

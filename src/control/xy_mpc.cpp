@@ -76,11 +76,13 @@ Eigen::MatrixXd terminal_weight(TerminalWeight kind, const Eigen::MatrixXd& A, c
   switch (kind) {
     case TerminalWeight::none: return Eigen::MatrixXd::Zero(A.rows(), A.rows());
     case TerminalWeight::Q: return Q_diag.asDiagonal();
-    case TerminalWeight::dare: break;
+    case TerminalWeight::dare:
+    case TerminalWeight::dare_plus_q: break;
   }
   // The stage cost already weights x(k+N2) by Q, so P = X − Q makes the total terminal weight the DARE
   // cost-to-go X: with Nu = N2 and a constant B̄ the MPC then equals the infinite-horizon LQR.
   const Eigen::MatrixXd X = solve_dare(A, B, Q_diag.asDiagonal(), R_diag.asDiagonal()).X;
+  if (kind == TerminalWeight::dare_plus_q) return X;  // total Q + X
   return X - Eigen::MatrixXd(Q_diag.asDiagonal());
 }
 

@@ -13,7 +13,10 @@
 
 namespace quadtrack {
 
-enum class TerminalWeight { dare, none, Q };
+/// The extra weight P on the last predicted error, on top of the stage weight Q (total terminal weight Q + P):
+/// dare: P = X − Q (total X, the DARE cost-to-go); dare_plus_q: P = X (total Q + X, a literal reading of
+/// "P from the DARE, added to Q"); Q: P = Q (total 2Q); none: P = 0 (total Q).
+enum class TerminalWeight { dare, none, Q, dare_plus_q };
 
 struct OuterParams {
   double dt_s = 0.1;  ///< MPC sampling time Δt [s] (reconstruction: not given by the paper)

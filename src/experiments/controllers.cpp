@@ -34,7 +34,7 @@ std::vector<ParamInfo> outer_params() {
       {"controller.outer.control_horizon_Nu", "", "3", "integer in [1, 200]", "control horizon Nu"},
       {"controller.outer.Q_diag", "", "[5, 5, 10, 5, 5, 10]", "6 numbers > 0", "weights on [x̃ ũ0 ∫x̃ ỹ ṽ0 ∫ỹ]"},
       {"controller.outer.R_diag", "", "[65, 65]", "2 numbers > 0", "weights on [ũx ũy]"},
-      {"controller.outer.terminal", "", "dare", "dare|none|Q", "terminal weight: DARE cost-to-go (Q + P = X), none, or Q"},
+      {"controller.outer.terminal", "", "dare", "dare|dare_plus_q|none|Q", "terminal weight on the last predicted error, on top of Q: dare (total X, the DARE cost-to-go), dare_plus_q (total Q + X), none (total Q), Q (total 2Q)"},
       {"controller.outer.max_tilt_rad", "rad", "0.6", "(0, pi/2)", "limit on the thrust-axis tilt of the attitude setpoints"},
       {"controller.outer.prefilter_bandwidth_radps", "rad/s", "10", "> 0", "second-order prefilter of φ_d, θ_d (reconstruction)"},
   };

@@ -709,8 +709,11 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.horizon_N2 = out.integer("horizon_N2", o.horizon_N2, 1, 200);
     o.Q_diag = out.vector<6>("Q_diag", o.Q_diag, positive, "finite weights > 0");
     o.R_diag = out.vector<2>("R_diag", o.R_diag, positive, "finite weights > 0");
-    const std::string term = out.choice("terminal", "dare", {"dare", "none", "Q"});
-    o.terminal = term == "dare" ? TerminalWeight::dare : term == "none" ? TerminalWeight::none : TerminalWeight::Q;
+    const std::string term = out.choice("terminal", "dare", {"dare", "dare_plus_q", "none", "Q"});
+    o.terminal = term == "dare"          ? TerminalWeight::dare
+                 : term == "dare_plus_q" ? TerminalWeight::dare_plus_q
+                 : term == "none"        ? TerminalWeight::none
+                                         : TerminalWeight::Q;
     if (s.controller == "fully_actuated_hinf_mpcxyz") {
       s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag, positive, "finite weights > 0");
       s.outer_z.R = out.number("R_z", s.outer_z.R, positive, "a finite weight > 0 [1/N^2]");

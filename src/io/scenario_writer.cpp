@@ -31,6 +31,7 @@ const char* name(TerminalWeight t) {
     case TerminalWeight::dare: return "dare";
     case TerminalWeight::none: return "none";
     case TerminalWeight::Q: return "Q";
+    case TerminalWeight::dare_plus_q: return "dare_plus_q";
   }
   return "?";
 }
