@@ -83,7 +83,7 @@ TEST(Allocations, TimingTheLoopsDoesNotAllocate) {
     // Before the loop, simulate asks the controller once for its loops (a vector, names beyond the
     // small-string buffer): at most one allocation per loop name and the vector, besides the record's.
     EXPECT_LE(short_run, 2 + 1 + static_cast<long>(ctl->loops().size())) << c;
-    EXPECT_EQ(long_timer.report(0.1)["dropped_samples"], 0) << c;
+    EXPECT_EQ(long_timer.dropped(), 0u) << c;
   }
 }
 

@@ -22,6 +22,8 @@ class UpdateTiming : public LoopTimer {
   /// The raw samples of loop i (for the histogram), in call order.
   const std::vector<std::int64_t>& samples(std::size_t i) const { return samples_[i]; }
   const std::vector<LoopInfo>& loops() const { return loops_; }
+  /// Samples that found no reserved room (0 when max_updates covered the run).
+  std::size_t dropped() const { return dropped_; }
 
  private:
   std::vector<LoopInfo> loops_;  ///< the controller's, then "update"
