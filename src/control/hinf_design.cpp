@@ -27,16 +27,18 @@ HoverGains hover_gains(const HinfWeights& w, double inertia) {
   return {sigma / w.omega1 + b, w.omega3 / w.omega1 + sigma * b / w.omega1, w.omega3 * b / w.omega1};
 }
 
-std::array<std::complex<double>, 3> poles(const HoverGains& g) {
-  Eigen::Matrix3d c;
-  c << -g.kd, -g.kp, -g.ki, 1, 0, 0, 0, 1, 0;
-  const Eigen::Vector3cd ev = c.eigenvalues();
-  std::array<std::complex<double>, 3> p{ev[0], ev[1], ev[2]};
-  std::sort(p.begin(), p.end(), [](auto a, auto b) { return std::abs(a) > std::abs(b); });
-  return p;
-}
+std::array<std::complex<double>, 3> poles(const HoverGains& g) { return hover_loop_poles(g.kd, g.kp, g.ki); }
 
 }  // namespace
+
+std::array<std::complex<double>, 3> hover_loop_poles(double k_d, double k_p, double k_i) {
+  Eigen::Matrix3d c;  // companion matrix of s³ + k_d s² + k_p s + k_i
+  c << -k_d, -k_p, -k_i, 1, 0, 0, 0, 1, 0;
+  const Eigen::Vector3cd ev = c.eigenvalues();
+  std::array<std::complex<double>, 3> p{ev[0], ev[1], ev[2]};
+  std::sort(p.begin(), p.end(), [](auto a, auto b) { return a.real() < b.real(); });
+  return p;
+}
 
 void WeightDesignOptions::validate() const {
   std::ostringstream os;

@@ -61,7 +61,7 @@ struct ChannelWeightDesign {
   std::string limited_by;    ///< "authority" or "pole limit": what fixed b
   double demand_input = 0;   ///< peak step demand of the input weights [N or N·m]
   double demand_design = 0;  ///< peak step demand of the designed weights
-  std::array<std::complex<double>, 3> poles_input{}, poles_design{};  ///< hover poles, fastest first [rad/s]
+  std::array<std::complex<double>, 3> poles_input{}, poles_design{};  ///< hover poles, most negative first [rad/s]
 };
 
 struct WeightDesign {
@@ -69,6 +69,10 @@ struct WeightDesign {
   HinfChannelWeights design;  ///< the designed weights
   std::array<ChannelWeightDesign, 4> channels;
 };
+
+/// The poles of the hover loop ë = −k_d ė − k_p e − k_i ∫e (roots of s³ + k_d s² + k_p s + k_i), most
+/// negative real part first (`gains` and `design` print them).
+std::array<std::complex<double>, 3> hover_loop_poles(double k_d, double k_p, double k_i);
 
 /// Peak over t ≥ 0 of I·|ë(t)| for the hover loop ë = −k_d ė − k_p e − k_i ∫e started at e(0) = e0,
 /// ė(0) = ∫e(0) = 0 (exact response, matrix exponential, on a geometric time grid out to 10 slowest time

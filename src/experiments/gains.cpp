@@ -9,6 +9,7 @@
 
 #include "control/cascade_pid.hpp"
 #include "control/geometric_se3.hpp"
+#include "control/hinf_design.hpp"
 #include "control/hinf_synthesis.hpp"
 #include "model/lagrangian.hpp"
 
@@ -20,15 +21,6 @@ nlohmann::json rows(const Matrix4d& m) {
   nlohmann::json j = nlohmann::json::array();
   for (int r = 0; r < 4; ++r) j.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
   return j;
-}
-
-std::vector<std::complex<double>> cubic_poles(double kd, double kp, double ki) {
-  Eigen::Matrix3d c;
-  c << -kd, -kp, -ki, 1, 0, 0, 0, 1, 0;
-  const Eigen::Vector3cd ev = c.eigenvalues();
-  std::vector<std::complex<double>> p(ev.data(), ev.data() + 3);
-  std::sort(p.begin(), p.end(), [](auto a, auto b) { return a.real() < b.real(); });
-  return p;
 }
 
 }  // namespace
@@ -138,7 +130,7 @@ GainsReport hinf_gains_report(const Scenario& s) {
     j["coupled"] = coupled;
     for (int i = 0; i < 4; ++i) {
       nlohmann::json poles = nlohmann::json::array();
-      for (const auto& p : cubic_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) poles.push_back({p.real(), p.imag()});
+      for (const auto& p : hover_loop_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) poles.push_back({p.real(), p.imag()});
       j["channels"][names[i]] = {{"K_D", k.K_D(i, i)}, {"K_P", k.K_P(i, i)}, {"K_I", k.K_I(i, i)}, {"poles", poles}};
     }
     nlohmann::json ap = nlohmann::json::array();
@@ -155,7 +147,7 @@ GainsReport hinf_gains_report(const Scenario& s) {
     char line[160];
     std::snprintf(line, sizeof line, "%-7s %10.4g %10.5g %10.5g   ", names[i], k.K_D(i, i), k.K_P(i, i), k.K_I(i, i));
     os << line;
-    for (const auto& p : cubic_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) {
+    for (const auto& p : hover_loop_poles(k.K_D(i, i), k.K_P(i, i), k.K_I(i, i))) {
       std::snprintf(line, sizeof line, " %.4g%s", p.real(), std::abs(p.imag()) > 1e-9 ? "±j·" : "");
       os << line;
       if (std::abs(p.imag()) > 1e-9) os << std::abs(p.imag());

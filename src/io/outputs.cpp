@@ -187,12 +187,14 @@ CsvLogSink::CsvLogSink(const fs::path& file, long every)
   writer_ = std::thread([this] { write_rows(); });
 }
 
-CsvLogSink::~CsvLogSink() {
+void CsvLogSink::stop_writer() {
   if (writer_.joinable()) {
-    done_.store(true, std::memory_order_release);
+    done_.store(true, std::memory_order_release);  // after the last push: the writer drains, then returns
     writer_.join();
   }
 }
+
+CsvLogSink::~CsvLogSink() { stop_writer(); }
 
 void CsvLogSink::push(const Sample& row) {
   const std::uint64_t n = produced_.load(std::memory_order_relaxed);
@@ -231,10 +233,7 @@ void CsvLogSink::on_finish(long last_step, const Sample& last) {
 }
 
 void CsvLogSink::close() {
-  if (writer_.joinable()) {
-    done_.store(true, std::memory_order_release);
-    writer_.join();
-  }
+  stop_writer();
   file_.close();
   if (!file_) throw std::runtime_error("cannot write " + path_.string() + " (disk full?)");
 }

@@ -64,6 +64,7 @@ class CsvLogSink final : public StepSink {
 
  private:
   void push(const Sample& row);
+  void stop_writer();  ///< lets the writer drain the ring and joins it (idempotent)
   void write_rows();  ///< the writer thread
 
   static constexpr std::size_t kSlots = 1024;  ///< rows in flight (a power of two)

@@ -81,16 +81,8 @@ Actuator::Actuator(const ActuatorParams& params, double arm_length_m) : params_(
 }
 
 ActuatorCommand Actuator::command(const BodyCommand& body_cmd, const Vector3d& euler) const {
-  return command_given_trig(body_cmd, EulerTrig(euler));
-}
-
-ActuatorCommand Actuator::command_given_trig(const BodyCommand& body_cmd, const EulerTrig& trig) const {
-  if (params_.mode != ActuatorMode::wrench) return command_given_w(body_cmd, Matrix3d::Identity());  // W unused
+  const EulerTrig trig(euler);
   return command_given_w(body_cmd, euler_rate_to_body_rate(trig), body_rate_to_euler_rate(trig));
-}
-
-ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Matrix3d& w) const {
-  return command_given_w(body_cmd, w, params_.mode == ActuatorMode::wrench ? Matrix3d(w.inverse()) : Matrix3d::Identity());
 }
 
 ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Matrix3d& w, const Matrix3d& w_inverse) const {

@@ -88,13 +88,10 @@ class Actuator {
   /// Body command [U1; τ_B] at the plant's attitude η → what is applied. Non-finite entries are replaced
   /// by the hover-neutral value 0 torque / thrust_min and flagged as saturated.
   ActuatorCommand command(const BodyCommand& body_cmd, const Vector3d& euler_rad) const;
-  /// The same with the plant's W(η) already computed (only wrench mode uses it).
-  ActuatorCommand command_given_w(const BodyCommand& body_cmd, const Matrix3d& euler_rate_to_body_rate) const;
-  /// The same with W(η) and W(η)⁻¹ already computed.
+  /// The same with the plant's W(η) and W(η)⁻¹ already computed (only wrench mode uses them; the
+  /// simulator has both from the step's sines and cosines of η).
   ActuatorCommand command_given_w(const BodyCommand& body_cmd, const Matrix3d& euler_rate_to_body_rate,
                                   const Matrix3d& body_rate_to_euler_rate) const;
-  /// The same from the sines and cosines of the plant's η (W and W⁻¹ in closed form; the simulator's path).
-  ActuatorCommand command_given_trig(const BodyCommand& body_cmd, const EulerTrig& trig) const;
 
   /// [U1; τ_B] produced by rotor thrusts f (rotors mode).
   Vector4d wrench_from_rotors(const Vector4d& rotor_thrust_n) const { return allocation_ * rotor_thrust_n; }

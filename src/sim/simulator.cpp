@@ -92,7 +92,8 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
         const TimedLoop timed(config.loop_timer, update_loop);
         out = controller.update(meas, setpoint, wanted.count > 0 ? &preview : nullptr, t);
       }
-      act = plant.actuator().command_given_trig(out.command, trig);
+      // Only the wrench-mode allocator uses W and W⁻¹ (its limits are on τ_η = Wᵀτ_B).
+      act = plant.actuator().command_given_w(out.command, w, rotors ? w : body_rate_to_euler_rate(trig));
       AllocationFeedback fb;
       fb.thrust_limited = act.thrust_limited;
       fb.roll_pitch_limited = act.roll_pitch_limited;
