@@ -10,6 +10,8 @@ endif()
 
 option(QUADTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QUADTRACK_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+option(QUADTRACK_BUILD_PYTHON "Build the Python module (import quadtrack; needs pybind11-dev, python3-dev, python3-numpy)" ON)
+option(QUADTRACK_PCH "Precompile the third-party headers every file parses (Eigen, nlohmann/json, gtest)" ON)
 option(QUADTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(QUADTRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -25,6 +27,18 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(QUADTRACK_BUILD_PYTHON)
+  # The libraries are linked into the Python module too, so they are position-independent; without
+  # semantic interposition the compiler still inlines and calls their functions directly, as in a PIE.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+endif()
+
+# Parsing Eigen and nlohmann/json costs every file about 2 s; a precompiled header parses them once per
+# build. GCC falls back to the header itself if a target's flags make the PCH unusable, so this only
+# ever changes the build time.
+set(QUADTRACK_PCH_HEADERS <Eigen/Dense> <nlohmann/json.hpp> <algorithm> <cmath> <functional> <map> <memory>
+    <sstream> <string> <vector>)
 
 add_subdirectory(src)
 add_subdirectory(apps/quadtrack)
@@ -33,6 +47,9 @@ if(QUADTRACK_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(QUADTRACK_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(QUADTRACK_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

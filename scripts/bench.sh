@@ -42,7 +42,9 @@ if command -v perf > /dev/null; then
     perf report -i results/bench/perf.data --no-children --stdio 2> /dev/null > results/bench/profile.txt || true
 fi
 py="${QUADTRACK_PYTHON:-/usr/bin/python3}"
+# What the Python binding adds (build/python holds the module; setup.sh built everything).
+PYTHONPATH=build/python "$py" scripts/bench_python.py results/bench/python.json > /dev/null
 "$py" tools/perf_data.py results/bench/kernels.json results/bench/sweep10k.json results/bench/cli.json results/bench/performance.json \
-  docs/data/perf_ab.json results/bench/profile.txt
+  docs/data/perf_ab.json results/bench/profile.txt results/bench/python.json
 "$py" tools/render_page.py tools/templates/PERFORMANCE.md.j2 results/bench/performance.json docs/PERFORMANCE.md
 echo "wrote docs/PERFORMANCE.md"

@@ -19,8 +19,12 @@ add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control
                        control/geometric_se3.cpp control/virtual_vehicle.cpp control/controller.cpp)
 target_link_libraries(qt_control PUBLIC qt_model)  # setpoints in, body commands out: no trajectory
 
-add_library(qt_sim sim/simulator.cpp sim/sampler.cpp sim/l2gain.cpp)
+add_library(qt_sim sim/simulator.cpp sim/sampler.cpp)
 target_link_libraries(qt_sim PUBLIC qt_control qt_trajectory)
+# The L2-gain check of the closed loop (`quadtrack l2gain`): a verification tool beside the pipeline, and
+# the slowest file to compile, so only what uses it links it (the CLI and the unit tests).
+add_library(qt_l2gain sim/l2gain.cpp)
+target_link_libraries(qt_l2gain PUBLIC qt_sim)
 
 add_library(qt_metrics metrics/metrics.cpp)
 target_link_libraries(qt_metrics PUBLIC qt_sim)
@@ -48,3 +52,10 @@ endif()
 set_source_files_properties(io/outputs.cpp PROPERTIES COMPILE_DEFINITIONS
   "QUADTRACK_VERSION=\"${PROJECT_VERSION}\";QUADTRACK_BUILD_COMMIT=\"${QUADTRACK_BUILD_COMMIT}\"")
 target_link_libraries(qt_io PUBLIC qt_experiments yaml-cpp nlohmann_json::nlohmann_json)
+
+if(QUADTRACK_PCH)
+  target_precompile_headers(qt_math PRIVATE ${QUADTRACK_PCH_HEADERS})
+  foreach(t qt_model qt_trajectory qt_control qt_sim qt_l2gain qt_metrics qt_experiments qt_io)
+    target_precompile_headers(${t} REUSE_FROM qt_math)
+  endforeach()
+endif()

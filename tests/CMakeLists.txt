@@ -1,5 +1,9 @@
 include(GoogleTest)
 
+# The test files are compiled at -O1: they drive the libraries (built as configured, -O3 in Release),
+# and their own code is assertions and set-up, where -O3 costs compile time and buys nothing.
+set(QUADTRACK_TEST_OPTIONS $<$<CONFIG:Release>:-O1>)
+
 # Unit and closed-loop tests of the library, one file per component.
 add_executable(quadtrack_tests
   test_main.cpp
@@ -7,7 +11,7 @@ add_executable(quadtrack_tests
   test_hinf.cpp test_mpc.cpp test_closed_loop.cpp test_scenario_io.cpp test_baseline.cpp
   test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp test_wind.cpp test_outputs.cpp test_registry.cpp
   test_saturation.cpp test_design.cpp test_timing.cpp)
-target_link_libraries(quadtrack_tests PRIVATE qt_io GTest::gtest)
+target_link_libraries(quadtrack_tests PRIVATE qt_io qt_l2gain GTest::gtest)
 target_compile_definitions(quadtrack_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(quadtrack_tests DISCOVERY_TIMEOUT 60)
 
@@ -32,3 +36,13 @@ add_executable(quadtrack_fuzz_tests test_fuzz.cpp)
 target_link_libraries(quadtrack_fuzz_tests PRIVATE qt_io GTest::gtest GTest::gtest_main)
 target_compile_definitions(quadtrack_fuzz_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(quadtrack_fuzz_tests DISCOVERY_TIMEOUT 60)
+
+foreach(t quadtrack_tests quadtrack_alloc_tests quadtrack_cli_tests quadtrack_fuzz_tests)
+  target_compile_options(${t} PRIVATE ${QUADTRACK_TEST_OPTIONS})
+endforeach()
+if(QUADTRACK_PCH)
+  target_precompile_headers(quadtrack_tests PRIVATE <gtest/gtest.h> ${QUADTRACK_PCH_HEADERS})
+  foreach(t quadtrack_alloc_tests quadtrack_cli_tests quadtrack_fuzz_tests)
+    target_precompile_headers(${t} REUSE_FROM quadtrack_tests)
+  endforeach()
+endif()

@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """Collect the numbers of docs/PERFORMANCE.md from the JSON of scripts/bench.sh.
 
-Usage: perf_data.py kernels.json sweep10k.json cli.json OUT.json [AB.json [PROFILE.txt]]
+Usage: perf_data.py kernels.json sweep10k.json cli.json OUT.json [AB.json [PROFILE.txt [PYTHON.json]]]
 
 AB.json is tools/bench_ab.py's before/after of the last optimisations (docs/data/perf_ab.json);
 PROFILE.txt is `perf report --no-children --stdio` of BM_ClosedLoopStep (scripts/bench.sh writes it when
-perf is installed).
+perf is installed); PYTHON.json is scripts/bench_python.py's cost of the Python binding.
 
 Medians and spread come from the benchmark repetitions; FLOP counts are the per-iteration estimates the
 benchmarks carry as the counter `flop` (counted from the code, see the page's notes). The targets the
@@ -38,7 +38,7 @@ UNIT_NS = {"ns": 1, "us": 1e3, "ms": 1e6, "s": 1e9}
 
 
 def main(argv):
-    if len(argv) not in (5, 6, 7):
+    if len(argv) not in (5, 6, 7, 8):
         print(__doc__.strip().splitlines()[2], file=sys.stderr)
         return 2
     kernels, sweep, cli = (json.load(open(p)) for p in argv[1:4])
@@ -123,6 +123,7 @@ def main(argv):
                 rows.append({"share": float(parts[0][:-1]), "where": " ".join(parts[4:])[:90],
                              "object": parts[2]})
         data["profile"] = rows[:14]
+    data["python"] = json.load(open(argv[7])) if len(argv) > 7 and os.path.exists(argv[7]) else None
     out = argv[4]
     write_json_atomic(out, data)
     return 0

@@ -1,5 +1,8 @@
 add_executable(quadtrack main.cpp reproduce.cpp hinf_commands.cpp compare.cpp sweep.cpp)
-target_link_libraries(quadtrack PRIVATE qt_io CLI11::CLI11)
+target_link_libraries(quadtrack PRIVATE qt_io qt_l2gain CLI11::CLI11)
+if(QUADTRACK_PCH)
+  target_precompile_headers(quadtrack PRIVATE ${QUADTRACK_PCH_HEADERS})  # its own: an executable is -fPIE, the libraries -fPIC
+endif()
 
 # The binary finds the shipped scenarios and figure tools at <bin>/../share/quadtrack (or
 # $QUADTRACK_DATA_DIR), never through a compiled-in source path. The build tree mirrors the installed

@@ -138,34 +138,53 @@ const std::string& trajectory_csv_header() {
 
 namespace {
 
-/// One CSV row. std::to_chars (shortest round-trip algorithms, no locale) is several times faster than
-/// printf; 9 significant digits.
+constexpr int kSaturatedColumn = 37;  // saturated, then tilt_clamped
+
+/// One CSV row: t to the microsecond, the flags as 0/1, everything else with std::to_chars (shortest
+/// round-trip algorithms, no locale; several times faster than printf) to 9 significant digits.
 void put_row(std::ostream& os, const Sample& s) {
+  const TrajectoryRow v = trajectory_row(s);
   char buf[64];
-  auto put = [&](double v) {
-    buf[0] = ',';
-    const auto res = std::to_chars(buf + 1, buf + sizeof buf, v, std::chars_format::general, 9);
-    os.write(buf, res.ptr - buf);
-  };
-  const auto res = std::to_chars(buf, buf + sizeof buf, s.t, std::chars_format::fixed, 6);
+  const auto res = std::to_chars(buf, buf + sizeof buf, v[0], std::chars_format::fixed, 6);
   os.write(buf, res.ptr - buf);
-  for (int k = 0; k < 3; ++k) put(s.state.position_m[k]);
-  for (int k = 0; k < 3; ++k) put(s.state.euler_rad[k]);
-  for (int k = 0; k < 3; ++k) put(s.state.velocity_mps[k]);
-  for (int k = 0; k < 3; ++k) put(s.state.euler_rate_radps[k]);
-  for (int k = 0; k < 3; ++k) put(s.position_ref[k]);
-  for (int k = 0; k < 3; ++k) put(s.euler_ref[k]);
-  for (int k = 0; k < 4; ++k) put(s.command[k]);
-  for (int k = 0; k < 4; ++k) put(s.applied[k]);
-  for (int k = 0; k < 6; ++k) put(s.disturbance[k]);
-  for (int k = 0; k < 4; ++k) put(s.rotor_thrust_n[k]);
-  os << ',' << int(s.saturated) << ',' << int(s.tilt_clamped);
-  for (int k = 0; k < 3; ++k) put(s.command_body_nm[k]);
-  for (int k = 0; k < 3; ++k) put(s.applied_body_nm[k]);
+  for (int k = 1; k < kTrajectoryColumns; ++k) {
+    buf[0] = ',';
+    if (k == kSaturatedColumn || k == kSaturatedColumn + 1) {
+      buf[1] = v[k] != 0 ? '1' : '0';
+      os.write(buf, 2);
+      continue;
+    }
+    const auto r = std::to_chars(buf + 1, buf + sizeof buf, v[k], std::chars_format::general, 9);
+    os.write(buf, r.ptr - buf);
+  }
   os << '\n';
 }
 
 }  // namespace
+
+TrajectoryRow trajectory_row(const Sample& s) {
+  TrajectoryRow v{};
+  int i = 0;
+  auto put = [&](const auto& vec) {
+    for (Eigen::Index k = 0; k < vec.size(); ++k) v[i++] = vec[k];
+  };
+  v[i++] = s.t;
+  put(s.state.position_m);
+  put(s.state.euler_rad);
+  put(s.state.velocity_mps);
+  put(s.state.euler_rate_radps);
+  put(s.position_ref);
+  put(s.euler_ref);
+  put(s.command);
+  put(s.applied);
+  put(s.disturbance);
+  put(s.rotor_thrust_n);
+  v[i++] = s.saturated ? 1.0 : 0.0;
+  v[i++] = s.tilt_clamped ? 1.0 : 0.0;
+  put(s.command_body_nm);
+  put(s.applied_body_nm);
+  return v;
+}
 
 void write_trajectory_csv(std::ostream& os, const SimResult& sim, long every) {
   os << trajectory_csv_header() << '\n';

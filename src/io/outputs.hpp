@@ -9,6 +9,7 @@
 //   into place in one step (renameat2 RENAME_EXCHANGE; rename-over where the file system lacks it), so
 //   the path always holds either the old complete result or the new complete one. Leftover siblings of
 //   killed runs are removed by the next run into the same parent.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -40,6 +41,12 @@ std::string fnv1a64_hex(const std::string& text);
 
 /// The CSV header, in column order.
 const std::string& trajectory_csv_header();
+
+/// The number of trajectory.csv columns, and one row's values in column order (the flags as 0 or 1):
+/// what the CSV writer formats and the Python binding hands back as arrays.
+inline constexpr int kTrajectoryColumns = 45;
+using TrajectoryRow = std::array<double, kTrajectoryColumns>;
+TrajectoryRow trajectory_row(const Sample& s);
 
 /// Writes the rows of a record whose step index is a multiple of `every` (the record holds every
 /// `sim.record_every`-th step), and always the last one.

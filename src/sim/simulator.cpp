@@ -10,7 +10,6 @@
 #include "math/rotations.hpp"
 #include "model/wind.hpp"
 
-#include <random>
 
 namespace quadtrack {
 
@@ -21,6 +20,28 @@ std::string to_string(ExitCode c) {
     case ExitCode::invalid_config: return "invalid_config";
   }
   return "?";
+}
+
+SensorStage::SensorStage(const SensorModel& model, double dt_s, const VehicleState& initial_observed)
+    : model_(model),
+      delay_steps_(std::lround(model.delay_s / dt_s)),
+      initial_(initial_observed),
+      delay_line_(static_cast<std::size_t>(delay_steps_) + 1),
+      noise_(model.seed) {}
+
+VehicleState SensorStage::measure(long k, const VehicleState& s) {
+  const auto slots = delay_steps_ + 1;
+  delay_line_[static_cast<std::size_t>(k % slots)] = s;
+  VehicleState meas = k >= delay_steps_ ? delay_line_[static_cast<std::size_t>((k - delay_steps_) % slots)] : initial_;
+  if (model_.ideal()) return meas;
+  auto noisy = [&](double std_dev) { return std_dev > 0 ? std_dev * gauss_(noise_) : 0.0; };
+  for (int i = 0; i < 3; ++i) {
+    meas.position_m[i] += noisy(model_.position_noise_m);
+    meas.velocity_mps[i] += noisy(model_.velocity_noise_mps);
+    meas.euler_rad[i] += noisy(model_.euler_noise_rad);
+    meas.euler_rate_radps[i] += noisy(model_.euler_rate_noise_radps);
+  }
+  return meas;
 }
 
 SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Reference& reference,
@@ -40,19 +61,12 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     return result;
   }
   if (config.record_every > 0) result.record.reserve(static_cast<std::size_t>(steps / config.record_every) + 2);
-  // Everything the loop needs is allocated here: the wind series, the delay line, the noise generator.
+  // Everything the loop needs is allocated here: the wind series, the sensors' delay line and noise.
   const WindSeries wind(disturbances, config.dt_s, config.duration_s);
-  const SensorModel& sm = config.sensors;
-  const long delay_steps = std::lround(sm.delay_s / config.dt_s);
-  std::vector<VehicleState> delay_line(static_cast<std::size_t>(delay_steps) + 1);
-  std::mt19937_64 noise_gen(sm.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  auto noisy = [&](double std_dev) { return std_dev > 0 ? std_dev * gauss(noise_gen) : 0.0; };
-
   PlantVector x = QuadrotorPlant::from_state(initial, Vector4d::Zero());
   // What the sensors report before their first delayed sample: the plant's own view of its initial state
   // (through the quaternion, so equal to the t = 0 row to the last bit).
-  const VehicleState initial_observed = QuadrotorPlant::observe(x);
+  SensorStage sensors(config.sensors, config.dt_s, QuadrotorPlant::observe(x));
   controller.reset(initial, 0.0);
   controller.set_loop_timer(config.loop_timer);
   const int update_loop = static_cast<int>(config.loop_timer ? controller.loops().size() : 0);
@@ -72,17 +86,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     EulerTrig trig;
     const VehicleState s = QuadrotorPlant::observe(x, trig);
     const Matrix3d w = euler_rate_to_body_rate(trig);
-    // The measurement: the state of delay_steps ago (the initial state before that), plus noise.
-    delay_line[static_cast<std::size_t>(k % (delay_steps + 1))] = s;
-    VehicleState meas = k >= delay_steps ? delay_line[static_cast<std::size_t>((k - delay_steps) % (delay_steps + 1))] : initial_observed;
-    if (!sm.ideal()) {
-      for (int i = 0; i < 3; ++i) {
-        meas.position_m[i] += noisy(sm.position_noise_m);
-        meas.velocity_mps[i] += noisy(sm.velocity_noise_mps);
-        meas.euler_rad[i] += noisy(sm.euler_noise_rad);
-        meas.euler_rate_radps[i] += noisy(sm.euler_rate_noise_radps);
-      }
-    }
+    const VehicleState meas = sensors.measure(k, s);
     const bool control_step = k % control_every == 0;
     if (control_step) {
       setpoint = setpoint_at(reference, t);
@@ -94,12 +98,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       }
       // Only the wrench-mode allocator uses W and W⁻¹ (its limits are on τ_η = Wᵀτ_B).
       act = plant.actuator().command_given_w(out.command, w, rotors ? w : body_rate_to_euler_rate(trig));
-      AllocationFeedback fb;
-      fb.thrust_limited = act.thrust_limited;
-      fb.roll_pitch_limited = act.roll_pitch_limited;
-      fb.yaw_limited = act.yaw_limited;
-      fb.achieved = {act.thrust_n, act.torque_body_nm};
-      controller.allocation_result(fb);
+      controller.allocation_result(allocation_feedback(act));
       if (k == 0 && rotors) plant.set_rotor_thrust(x, act.rotor_thrust_cmd_n);  // motors spun up at t = 0
     }
     Sample row;

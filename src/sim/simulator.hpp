@@ -11,6 +11,7 @@
 // so the loop does not allocate and memory does not grow with the run unless a caller asks for a record.
 // It never throws once started: divergence ends the run with a status, at the last finite state (a row
 // that is not finite is never emitted).
+#include <random>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,23 @@ struct SensorModel {
   }
 };
 
+/// The sensor stage: each step's observed state goes in; what the controllers see comes out (the state
+/// of `delay_s` ago, the initial one before that, plus noise). Call `measure` once per integration step,
+/// in order: the noise stream and the delay line advance with it. Allocates only when constructed.
+class SensorStage {
+ public:
+  SensorStage(const SensorModel& model, double dt_s, const VehicleState& initial_observed);
+  VehicleState measure(long step, const VehicleState& observed);
+
+ private:
+  SensorModel model_;
+  long delay_steps_;
+  VehicleState initial_;
+  std::vector<VehicleState> delay_line_;
+  std::mt19937_64 noise_;
+  std::normal_distribution<double> gauss_{0.0, 1.0};
+};
+
 struct SimConfig {
   double dt_s = 0.001;                 ///< integration step [s]
   double duration_s = 40.0;            ///< [s]
@@ -43,6 +61,16 @@ struct SimConfig {
   /// index controller.loops().size(). Null (the default): nothing is timed.
   LoopTimer* loop_timer = nullptr;
 };
+
+/// What the allocator did with a command, as the controller's anti-windup reads it.
+inline AllocationFeedback allocation_feedback(const ActuatorCommand& act) {
+  AllocationFeedback fb;
+  fb.thrust_limited = act.thrust_limited;
+  fb.roll_pitch_limited = act.roll_pitch_limited;
+  fb.yaw_limited = act.yaw_limited;
+  fb.achieved = {act.thrust_n, act.torque_body_nm};
+  return fb;
+}
 
 /// A state component beyond this magnitude counts as blown up: the run ends `diverged` before the row
 /// is emitted, so squared errors (≤ 1e300) and their integrals stay finite in every metric.

@@ -1,0 +1,49 @@
+# `import quadtrack`: the pybind11 module quadtrack._core (python/src/core.cpp) and the Python package
+# around it (python/quadtrack/), assembled in <build>/python/quadtrack so that
+#   PYTHONPATH=build/python /usr/bin/python3 -c "import quadtrack"
+# works after the build. Debian's pybind11-dev, python3-dev and python3-numpy; nothing is downloaded.
+# The interpreter is the one the figure tools use: $QUADTRACK_PYTHON, else /usr/bin/python3 (the
+# `python3` first on PATH may be another interpreter, without numpy).
+if(NOT DEFINED Python_EXECUTABLE)
+  if(DEFINED ENV{QUADTRACK_PYTHON})
+    set(Python_EXECUTABLE $ENV{QUADTRACK_PYTHON})
+  elseif(EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+endif()
+find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.6 CONFIG REQUIRED)
+
+set(QUADTRACK_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/quadtrack)
+pybind11_add_module(quadtrack_python NO_EXTRAS src/core.cpp)
+set_target_properties(quadtrack_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${QUADTRACK_PYTHON_DIR})
+# Glue code only (the numerics are in the libraries, built as usual): -O1 keeps its compile short.
+target_compile_options(quadtrack_python PRIVATE -O1)
+target_link_libraries(quadtrack_python PRIVATE qt_io)
+
+# The pure-Python part of the package, linked into the build tree (edits show up without a rebuild).
+file(MAKE_DIRECTORY ${QUADTRACK_PYTHON_DIR})
+file(GLOB _py_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/quadtrack/*.py)
+foreach(f ${_py_sources})
+  get_filename_component(_name ${f} NAME)
+  file(CREATE_LINK ${f} ${QUADTRACK_PYTHON_DIR}/${_name} SYMBOLIC)
+endforeach()
+
+# `cmake --install` puts the package into the interpreter's site-packages (or under the prefix).
+if(NOT DEFINED QUADTRACK_PYTHON_INSTALL_DIR)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('platlib', vars={'platbase': '${CMAKE_INSTALL_PREFIX}', 'base': '${CMAKE_INSTALL_PREFIX}'}))"
+                  OUTPUT_VARIABLE QUADTRACK_PYTHON_INSTALL_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+install(TARGETS quadtrack_python LIBRARY DESTINATION ${QUADTRACK_PYTHON_INSTALL_DIR}/quadtrack)
+install(FILES ${_py_sources} DESTINATION ${QUADTRACK_PYTHON_INSTALL_DIR}/quadtrack)
+
+if(QUADTRACK_BUILD_TESTS)
+  # pytest, run by ctest (so scripts/test.sh and .ci/run cover it), against the built CLI for the
+  # comparisons with its files.
+  add_test(NAME Python.pytest
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
+           WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  set_tests_properties(Python.pytest PROPERTIES TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,474 @@
+"""quadtrack from Python: load scenarios, fly them, sweep them, and use their controllers in your own loop.
+
+The functions here call the same C++ library as the ``quadtrack`` command line tool, so a result
+obtained here is the CLI's result: ``run()`` gives the rows of trajectory.csv and the dict of
+metrics.json, ``sweep()`` the tables of runs.csv and summary.json.
+
+Units are SI throughout: metres, seconds, radians, newtons, newton-metres. Angles are ZYX Euler angles
+[phi, theta, psi] (roll, pitch, yaw) unless a name says quaternion.
+
+    import quadtrack
+    s = quadtrack.load_scenario("scenarios/paper_helix.yaml", overrides={"plant.mass_scale": 1.4})
+    r = quadtrack.run(s)
+    print(r.status, r.metrics["ise"]["z"])
+    r.trajectory["t"], r.trajectory["x"], r.trajectory["x_ref"]   # 1-D float64 numpy arrays
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from typing import Any, Callable, Mapping, Optional
+
+import numpy as np
+
+from . import _core
+
+__all__ = [
+    "ConfigError", "Scenario", "Result", "Controller", "Env", "load_scenario", "run", "sweep",
+    "make_controller", "controllers", "TRAJECTORY_COLUMNS", "COMMAND_COLUMNS", "STATE_COLUMNS",
+]
+
+#: The library's version and the commit it was built from.
+__version__ = _core.version
+build_commit = _core.build_commit
+
+#: A scenario that cannot be loaded or run as given. A ``ValueError``; its message is the CLI's:
+#: ``file:line:column: dotted.key: got VALUE, expected ...``.
+ConfigError = _core.ConfigError
+
+#: The columns of trajectory.csv, in order (the keys of ``Result.trajectory``).
+TRAJECTORY_COLUMNS: tuple[str, ...] = tuple(_core.trajectory_columns.split(","))
+#: The controller's command columns (what ``Controller.update`` returns): U1 [N], the generalised
+#: torques tau_eta [N m] and the body torques tau_B [N m].
+COMMAND_COLUMNS: tuple[str, ...] = tuple(c for c in TRAJECTORY_COLUMNS if c.endswith("_cmd"))
+#: The 12 state columns, in order: position [m], Euler angles [rad], velocity [m/s], Euler rates [rad/s].
+STATE_COLUMNS: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz",
+                                  "phi_dot", "theta_dot", "psi_dot")
+
+
+# ---------------------------------------------------------------------------------------------------
+# Scenarios
+
+
+def _yaml_value(value: Any) -> str:
+    """A Python value as the YAML text of a ``--set KEY=VALUE`` override."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        if math.isnan(v):
+            return ".nan"
+        if math.isinf(v):
+            return ".inf" if v > 0 else "-.inf"
+        return repr(v)  # the shortest text that reads back to the same double
+    return json.dumps(value, default=_json_default)  # strings quoted, lists and maps as flow YAML
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot put a {type(value).__name__} into a scenario")
+
+
+def _overrides(overrides: Optional[Mapping[str, Any]]) -> list[str]:
+    if not overrides:
+        return []
+    return [f"{key}={_yaml_value(value)}" for key, value in overrides.items()]
+
+
+class Scenario:
+    """A validated scenario: vehicle, plant, reference, controller, disturbances, sensors, simulation.
+
+    Build one with :func:`load_scenario`, or from a dict with the YAML schema (README, "Scenario
+    files"): ``Scenario({"name": "hover", "reference": {"type": "hover"}, ...})``. Keys left out take
+    their defaults, exactly as in a file. An invalid scenario raises :class:`ConfigError`.
+    """
+
+    def __init__(self, source: Mapping[str, Any] | "Scenario" | Any, overrides: Optional[Mapping[str, Any]] = None):
+        if isinstance(source, Scenario):
+            self._core = source._core if not overrides else _core.load_text(source.to_yaml(), source.source, _overrides(overrides))
+        elif isinstance(source, Mapping):
+            text = json.dumps(dict(source), default=_json_default)  # JSON is YAML
+            self._core = _core.load_text(text, "<dict>", _overrides(overrides))
+        elif isinstance(source, _core.Scenario):
+            self._core = source
+        else:
+            raise TypeError("Scenario(): expected a dict with the scenario schema (or use load_scenario for a file "
+                            f"or YAML text), got {type(source).__name__}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], overrides: Optional[Mapping[str, Any]] = None) -> "Scenario":
+        """The scenario a dict with the YAML schema describes."""
+        return cls(data, overrides)
+
+    def to_yaml(self) -> str:
+        """The resolved scenario (every key, defaults filled in) as YAML: the scenario.yaml of a run."""
+        return self._core.yaml()
+
+    def to_dict(self) -> dict:
+        """The resolved scenario as a dict with the YAML schema (``Scenario(s.to_dict())`` is ``s``)."""
+        import yaml  # python3-yaml; only needed here
+
+        return yaml.safe_load(self.to_yaml())
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> "Scenario":
+        """A copy with dotted keys set, as ``--set KEY=VALUE`` does: ``{"plant.mass_scale": 1.4}``."""
+        return Scenario(self, overrides)
+
+    @property
+    def name(self) -> str:
+        return self._core.name
+
+    @property
+    def controller(self) -> str:
+        """``controller.type``: a name in :func:`controllers`."""
+        return self._core.controller
+
+    @property
+    def duration_s(self) -> float:
+        return self._core.duration_s
+
+    @property
+    def source(self) -> str:
+        """The file (or ``<text>``, ``<dict>``) the scenario came from, as error messages name it."""
+        return self._core.source
+
+    def __repr__(self) -> str:
+        return f"Scenario(name={self.name!r}, controller={self.controller!r}, duration_s={self.duration_s})"
+
+
+def load_scenario(path_or_yaml_text: str | os.PathLike | Mapping[str, Any] | Scenario,
+                  overrides: Optional[Mapping[str, Any]] = None) -> Scenario:
+    """Loads and validates a scenario, as the CLI does.
+
+    ``path_or_yaml_text`` is a file path, the YAML text itself (anything with a newline or a
+    ``key: value``), a dict with the schema, or a Scenario. ``overrides`` maps dotted keys to values,
+    like ``--set``: ``{"plant.mass_scale": 1.4, "controller.type": "baseline"}``.
+    Raises :class:`ConfigError` naming the file, line, key and value of the first problem.
+    """
+    if isinstance(path_or_yaml_text, (Scenario, Mapping)):
+        return Scenario(path_or_yaml_text, overrides)
+    if isinstance(path_or_yaml_text, os.PathLike):
+        return Scenario(_core.load_file(os.fspath(path_or_yaml_text), _overrides(overrides)))
+    if not isinstance(path_or_yaml_text, str):
+        raise TypeError(f"load_scenario(): expected a path, YAML text or a dict, got {type(path_or_yaml_text).__name__}")
+    text = path_or_yaml_text
+    if not os.path.exists(text) and ("\n" in text or ": " in text or text.lstrip().startswith("{")):
+        return Scenario(_core.load_text(text, "<text>", _overrides(overrides)))
+    return Scenario(_core.load_file(text, _overrides(overrides)))
+
+
+def _scenario(s: Any) -> Scenario:
+    return s if isinstance(s, Scenario) else load_scenario(s)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Runs and sweeps
+
+
+class Result:
+    """One finished run.
+
+    Attributes:
+        status: ``"ok"`` or ``"diverged"`` (a diverged run is a result, not an error).
+        status_reason: why it diverged ("" when ok).
+        metrics: the dict of metrics.json (ISE, IAE, RMSE, max |error| per state over the metrics
+            window, saturated fraction, the plant flown, ``wall_time_s``).
+        trajectory: the rows of trajectory.csv as a dict of 1-D float64 arrays keyed by
+            :data:`TRAJECTORY_COLUMNS` (at ``simulation.log_rate_hz``, and the last row); ``None`` when
+            the run was made with ``log=False``.
+        scenario: the scenario flown.
+    """
+
+    def __init__(self, scenario: Scenario, metrics: dict, trajectory: Optional[dict]):
+        self.scenario = scenario
+        self.metrics = metrics
+        self.trajectory = trajectory
+        self.status: str = metrics["status"]
+        self.status_reason: str = metrics["status_reason"]
+
+    def to_pandas(self):
+        """The trajectory as a pandas DataFrame (needs pandas: ``apt-get install python3-pandas``)."""
+        import pandas as pd
+
+        if self.trajectory is None:
+            raise ValueError("this run was made with log=False: it has no trajectory")
+        return pd.DataFrame(self.trajectory)
+
+    def __repr__(self) -> str:
+        return f"Result(scenario={self.scenario.name!r}, status={self.status!r})"
+
+
+def run(scenario: Scenario | str | os.PathLike | Mapping[str, Any], log: bool = True) -> Result:
+    """Flies a scenario and returns its :class:`Result` (what ``quadtrack run`` writes).
+
+    The simulation runs in C++ with the GIL released, so runs in several Python threads proceed in
+    parallel. ``log=False`` keeps no trajectory (memory independent of the duration); the metrics are
+    the same either way.
+    """
+    s = _scenario(scenario)
+    metrics_text, rows = _core.run(s._core, bool(log))
+    trajectory = {name: np.ascontiguousarray(rows[:, i]) for i, name in enumerate(TRAJECTORY_COLUMNS)} if log else None
+    return Result(s, json.loads(metrics_text), trajectory)
+
+
+def _runs_table(text: str) -> dict[str, np.ndarray]:
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader)
+    columns: list[list[str]] = [[] for _ in header]
+    for row in reader:
+        for i, field in enumerate(row):
+            columns[i].append(field)
+    table: dict[str, np.ndarray] = {}
+    for name, values in zip(header, columns):
+        if name == "index":
+            table[name] = np.array([int(v) for v in values], dtype=np.int64)
+        elif name in ("status", "status_reason"):
+            table[name] = np.array(values, dtype=str)
+        else:  # an empty cell is a run that was not flown (invalid_config): NaN
+            table[name] = np.array([float(v) if v != "" else math.nan for v in values], dtype=np.float64)
+    return table
+
+
+def sweep(scenario: Scenario | str | os.PathLike | Mapping[str, Any], samples: Optional[int] = None,
+          sampling: Optional[str] = None, seed: Optional[int] = None, threads: int = 2):
+    """Runs the scenario's uncertainty campaign (its ``uncertainty`` section), as ``quadtrack sweep``.
+
+    ``samples``, ``sampling`` (``"vertices"``, ``"lhs"``, ``"monte_carlo"``) and ``seed`` override the
+    scenario's plan. Returns ``(runs, summary)``: ``runs`` is runs.csv as a dict of arrays (``index``,
+    one column per sampled factor, ``status``, ``ise_x`` … ``rmse_psi``, ``status_reason``; NaN for
+    samples not flown), ``summary`` is the dict of summary.json. Bit-identical for any ``threads``.
+    """
+    s = _scenario(scenario)
+    runs_text, summary_text = _core.sweep(s._core, -1 if samples is None else int(samples), sampling or "",
+                                          -1 if seed is None else int(seed), int(threads))
+    return _runs_table(runs_text), json.loads(summary_text)
+
+
+def controllers() -> list[dict]:
+    """The registered controllers (``quadtrack controllers --json``): name, summary, parameters."""
+    return json.loads(_core.controllers_json())
+
+
+# ---------------------------------------------------------------------------------------------------
+# Controllers in your own loop
+
+
+def _vec(d: Mapping[str, Any], key: str, n: int = 3) -> list[float]:
+    v = np.asarray(d[key], dtype=np.float64).reshape(-1)
+    if v.shape != (n,):
+        raise ValueError(f"state: {key} must have {n} entries, got {v.size}")
+    return v.tolist()
+
+
+def _state12(state: Any) -> list[float]:
+    """A state dict (Euler or quaternion form), or 12 numbers in STATE_COLUMNS order."""
+    if isinstance(state, Mapping):
+        if "euler_rad" in state:
+            return (_vec(state, "position_m") + _vec(state, "euler_rad") + _vec(state, "velocity_mps")
+                    + _vec(state, "euler_rate_radps"))
+        if "quaternion_wxyz" in state:
+            return _core.state_from_quaternion(_vec(state, "position_m"), _vec(state, "velocity_mps"),
+                                               _vec(state, "quaternion_wxyz", 4), _vec(state, "body_rate_radps"))
+        raise ValueError("state: give position_m, velocity_mps and either euler_rad + euler_rate_radps or "
+                         "quaternion_wxyz + body_rate_radps")
+    v = np.asarray(state, dtype=np.float64).reshape(-1)
+    if v.shape != (12,):
+        raise ValueError(f"state: expected a dict or 12 numbers ({', '.join(STATE_COLUMNS)}), got {v.size}")
+    return v.tolist()
+
+
+_SETPOINT_KEYS = (("position_m", 3), ("velocity_mps", 3), ("acceleration_mps2", 3), ("jerk_mps3", 3),
+                  ("snap_mps4", 3), ("yaw_rad", 1), ("yaw_rate_radps", 1), ("yaw_acceleration_radps2", 1))
+
+
+def _setpoint18(setpoint: Mapping[str, Any]) -> list[float]:
+    out: list[float] = []
+    for key, n in _SETPOINT_KEYS:
+        if key not in setpoint:
+            if key == "position_m":
+                raise ValueError("setpoint: position_m is required")
+            out += [0.0] * n
+        else:
+            v = np.asarray(setpoint[key], dtype=np.float64).reshape(-1)
+            if v.size != n:
+                raise ValueError(f"setpoint: {key} must have {n} entr{'y' if n == 1 else 'ies'}, got {v.size}")
+            out += v.tolist()
+    return out
+
+
+def _setpoint_dict(v: list[float]) -> dict:
+    d: dict[str, Any] = {}
+    i = 0
+    for key, n in _SETPOINT_KEYS:
+        d[key] = np.array(v[i:i + n]) if n > 1 else v[i]
+        i += n
+    return d
+
+
+class Controller:
+    """A scenario's controller, to call from your own simulator (e.g. RotorPy's).
+
+    Call :meth:`reset` once, then :meth:`update` every :attr:`period_s` seconds with the estimated
+    state. The controller owns its integral states and schedules its slower loops (the MPC) by time.
+    With ``allocate=True`` (the default) each command also goes through the scenario's allocator at
+    the estimated attitude, and what it had to give up is reported back to the controller (its
+    anti-windup), as in quadtrack's own runs; :meth:`last_allocation` gives the rotor thrusts.
+    """
+
+    def __init__(self, scenario: Scenario, allocate: bool = True):
+        self.scenario = scenario
+        self._core = _core.Controller(scenario._core, bool(allocate))
+        #: Non-None when the law cannot continue from the last estimate (e.g. |theta| reached pi/2).
+        self.law_failure: Optional[str] = None
+
+    @property
+    def period_s(self) -> float:
+        """The update period [s]."""
+        return self._core.period_s
+
+    @property
+    def name(self) -> str:
+        return self._core.name
+
+    def reset(self, state: Any, t: float = 0.0) -> None:
+        """Starts from ``state`` at time ``t`` [s] (integral states zeroed, slower loops due)."""
+        self._core.reset(_state12(state), float(t))
+        self.law_failure = None
+
+    def update(self, state: Any, t: float, setpoint: Optional[Mapping[str, Any]] = None) -> dict:
+        """One control update at time ``t`` [s].
+
+        ``state``: a dict with ``position_m``, ``velocity_mps`` and ``euler_rad`` + ``euler_rate_radps``
+        (or ``quaternion_wxyz`` + ``body_rate_radps``), 3-arrays in SI units (inertial position and
+        velocity, ZYX Euler angles, body rates). ``setpoint``: None to track the scenario's reference, or
+        a dict with ``position_m`` [m] and optionally ``velocity_mps``, ``acceleration_mps2``,
+        ``jerk_mps3``, ``snap_mps4``, ``yaw_rad``, ``yaw_rate_radps``, ``yaw_acceleration_radps2``
+        (missing ones are 0; a predicting controller extrapolates them over its horizon).
+
+        Returns a dict with the :data:`COMMAND_COLUMNS` (U1_cmd [N], tau_phi/theta/psi_cmd [N m]
+        generalised torques, tau_body_x/y/z_cmd [N m]) and ``setpoint``, the setpoint used.
+        """
+        cmd, sp, failure = self._core.update(_state12(state), float(t),
+                                             None if setpoint is None else _setpoint18(setpoint))
+        self.law_failure = failure or None
+        out: dict[str, Any] = dict(zip(COMMAND_COLUMNS, cmd))
+        out["setpoint"] = _setpoint_dict(sp)
+        return out
+
+    def last_allocation(self) -> dict:
+        """The last allocation (``allocate=True``): ``rotor_thrust_cmd_n`` (rotors mode) and flags."""
+        f, saturated, thrust, roll_pitch, yaw = self._core.last_allocation()
+        return {"rotor_thrust_cmd_n": np.array(f), "saturated": saturated, "thrust_limited": thrust,
+                "roll_pitch_limited": roll_pitch, "yaw_limited": yaw}
+
+
+def make_controller(scenario: Scenario | str | os.PathLike | Mapping[str, Any], allocate: bool = True) -> Controller:
+    """The scenario's controller (its type, nominal model and parameters) for your own loop."""
+    return Controller(_scenario(scenario), allocate)
+
+
+# ---------------------------------------------------------------------------------------------------
+# A stepping simulator with the Gymnasium API shape
+
+
+def _position_reward(obs: np.ndarray, info: dict) -> float:
+    """-|xi - xi_d|^2 * period: summed over an episode, minus the position ISE (rectangle rule)."""
+    e = obs[0:3] - info["position_ref"]
+    return -float(e @ e) * info["period_s"]
+
+
+try:  # registered as a gymnasium.Env when gymnasium is installed; plain otherwise (Debian has none)
+    import gymnasium as _gym
+    _EnvBase: type = _gym.Env
+except ImportError:  # pragma: no cover - depends on the machine
+    _gym = None
+    _EnvBase = object
+
+
+class Env(_EnvBase):
+    """The scenario's plant as a stepping simulator: ``reset()`` and ``step(action)``, Gymnasium-style.
+
+    One step applies ``action`` for one controller period (the scenario's controller period,
+    :attr:`period_s`), integrating the plant with its disturbances, wind and actuator exactly as
+    quadtrack's runs do, so stepping with :meth:`controller_action` reproduces :func:`run`.
+
+    ``action``: wrench mode ``[U1, tau_Bx, tau_By, tau_Bz]`` [N, N m] (passed through the scenario's
+    actuator limits); rotors mode the four rotor thrust commands [N] (clipped to the rotors' range).
+    ``obs``: the true state, ``info["obs_layout"]`` names its entries (the 12 of :data:`STATE_COLUMNS`,
+    then the acting rotor thrusts in rotors mode). ``reward(obs, info)`` defaults to the negative
+    squared position error times the period. ``terminated`` means the run diverged (the reason is in
+    ``info["reason"]``), ``truncated`` that the scenario's duration was reached.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: Scenario | str | os.PathLike | Mapping[str, Any],
+                 reward: Optional[Callable[[np.ndarray, dict], float]] = None):
+        self.scenario = _scenario(scenario)
+        self._core = _core.EnvCore(self.scenario._core)
+        self.reward_fn = reward or _position_reward
+        self.obs_layout = list(STATE_COLUMNS) + (["rotor_1", "rotor_2", "rotor_3", "rotor_4"] if self._core.rotors else [])
+        self.action_layout = (["rotor_1", "rotor_2", "rotor_3", "rotor_4"] if self._core.rotors
+                              else ["U1", "tau_body_x", "tau_body_y", "tau_body_z"])
+        if _gym is not None:
+            from gymnasium import spaces
+
+            self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(self.obs_layout),), dtype=np.float64)
+            self.action_space = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
+        self._reason = ""
+
+    @property
+    def period_s(self) -> float:
+        """One step's duration [s] (the scenario controller's period)."""
+        return self._core.period_s
+
+    @property
+    def time_s(self) -> float:
+        return self._core.time_s
+
+    def _info(self) -> dict:
+        ref = self._core.reference_now()
+        return {"t": self._core.time_s, "period_s": self._core.period_s, "position_ref": np.array(ref[:3]),
+                "yaw_ref": ref[3], "disturbance": np.array(self._core.disturbance_now()),
+                "saturated": self._core.saturated, "reason": self._reason, "obs_layout": self.obs_layout,
+                "action_layout": self.action_layout}
+
+    def reset(self, seed: Optional[int] = None, options: Optional[dict] = None):
+        """A new episode from the scenario's initial state; ``seed`` reseeds the sensor noise
+        (``sensors.seed``). Returns ``(obs, info)``."""
+        self._core.reset(None if seed is None else int(seed))
+        self._reason = ""
+        return np.array(self._core.observation()), self._info()
+
+    def controller_action(self) -> np.ndarray:
+        """The scenario controller's action now, from the sensors' measurement (noise and delay as
+        configured). It advances the controller, once per step: asked twice, it answers the same."""
+        return np.array(self._core.controller_action())
+
+    def step(self, action):
+        """Applies ``action`` for one period; returns ``(obs, reward, terminated, truncated, info)``."""
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (4,):
+            raise ValueError(f"action: expected 4 numbers ({', '.join(self.action_layout)}), got {a.size}")
+        terminated, truncated, reason = self._core.step(a.tolist())
+        self._reason = reason
+        obs = np.array(self._core.observation())
+        info = self._info()
+        return obs, float(self.reward_fn(obs, info)), bool(terminated), bool(truncated), info
+
+
+if _gym is not None:  # pragma: no cover - depends on the machine
+    try:
+        _gym.register(id="quadtrack/Tracking-v0", entry_point="quadtrack:Env")
+    except Exception:  # already registered (module reloaded)
+        pass

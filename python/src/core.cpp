@@ -1,0 +1,446 @@
+// quadtrack._core: the C++ library behind `import quadtrack` (python/quadtrack/__init__.py holds the
+// Python-facing API, its docstrings and its dict/array conversions). This layer stays thin: it loads and
+// runs scenarios with the same functions as the CLI, so a Python result is the CLI's result, and it
+// hands numbers across as lists, flat arrays and JSON text.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "control/cascade.hpp"
+#include "experiments/campaign.hpp"
+#include "experiments/controllers.hpp"
+#include "experiments/runner.hpp"
+#include "io/campaign_files.hpp"
+#include "io/outputs.hpp"
+#include "io/scenario_loader.hpp"
+#include "io/scenario_writer.hpp"
+#include "model/wind.hpp"
+#include "sim/sampler.hpp"
+
+namespace py = pybind11;
+namespace qt = quadtrack;
+
+namespace {
+
+/// The 12 numbers of a state in trajectory.csv order: x y z, φ θ ψ, ẋ ẏ ż, φ̇ θ̇ ψ̇.
+using State12 = std::array<double, 12>;
+
+qt::VehicleState to_state(const State12& v) {
+  qt::VehicleState s;
+  for (int i = 0; i < 3; ++i) {
+    s.position_m[i] = v[i];
+    s.euler_rad[i] = v[3 + i];
+    s.velocity_mps[i] = v[6 + i];
+    s.euler_rate_radps[i] = v[9 + i];
+  }
+  return s;
+}
+
+State12 from_state(const qt::VehicleState& s) {
+  State12 v{};
+  for (int i = 0; i < 3; ++i) {
+    v[i] = s.position_m[i];
+    v[3 + i] = s.euler_rad[i];
+    v[6 + i] = s.velocity_mps[i];
+    v[9 + i] = s.euler_rate_radps[i];
+  }
+  return v;
+}
+
+/// A setpoint as 18 numbers: position, velocity, acceleration, jerk, snap (3 each), yaw, its rate and
+/// acceleration.
+using Setpoint18 = std::array<double, 18>;
+
+qt::Setpoint to_setpoint(const Setpoint18& v) {
+  qt::Setpoint p;
+  for (int i = 0; i < 3; ++i) {
+    p.position_m[i] = v[i];
+    p.velocity_mps[i] = v[3 + i];
+    p.acceleration_mps2[i] = v[6 + i];
+    p.jerk_mps3[i] = v[9 + i];
+    p.snap_mps4[i] = v[12 + i];
+  }
+  p.yaw_rad = v[15];
+  p.yaw_rate_radps = v[16];
+  p.yaw_acceleration_radps2 = v[17];
+  return p;
+}
+
+Setpoint18 from_setpoint(const qt::Setpoint& p) {
+  Setpoint18 v{};
+  for (int i = 0; i < 3; ++i) {
+    v[i] = p.position_m[i];
+    v[3 + i] = p.velocity_mps[i];
+    v[6 + i] = p.acceleration_mps2[i];
+    v[9 + i] = p.jerk_mps3[i];
+    v[12 + i] = p.snap_mps4[i];
+  }
+  v[15] = p.yaw_rad;
+  v[16] = p.yaw_rate_radps;
+  v[17] = p.yaw_acceleration_radps2;
+  return v;
+}
+
+/// The command columns of trajectory.csv that end in _cmd, in column order.
+std::array<double, 7> command_columns(const qt::ControlOutput& out) {
+  return {out.generalized[0], out.generalized[1], out.generalized[2], out.generalized[3],
+          out.command.torque_nm[0], out.command.torque_nm[1], out.command.torque_nm[2]};
+}
+
+bool rotors_mode(const qt::Scenario& s) { return s.plant.actuator.mode == qt::ActuatorMode::rotors; }
+
+/// Rotor thrust commands as the plant takes them: clipped to the rotors' range (flagged saturated).
+qt::ActuatorCommand rotor_command(const qt::QuadrotorPlant& plant, const std::array<double, 4>& f) {
+  const qt::ActuatorParams& a = plant.params().actuator;
+  qt::ActuatorCommand c;
+  for (int i = 0; i < 4; ++i) {
+    if (!std::isfinite(f[i])) throw py::value_error("action: rotor thrust " + std::to_string(i + 1) + " is not finite");
+    c.rotor_thrust_cmd_n[i] = std::clamp(f[i], a.rotor_thrust_min_n, a.rotor_thrust_max_n);
+    c.saturated = c.saturated || c.rotor_thrust_cmd_n[i] != f[i];
+  }
+  const qt::Vector4d w = plant.actuator().wrench_from_rotors(c.rotor_thrust_cmd_n);
+  c.thrust_n = w[0];
+  c.torque_body_nm = w.tail<3>();
+  return c;
+}
+
+struct PyScenario {
+  qt::Scenario s;
+};
+
+PyScenario load_file(const std::string& path, const std::vector<std::string>& overrides) {
+  return {qt::load_scenario(path, overrides)};
+}
+PyScenario load_text(const std::string& text, const std::string& label, const std::vector<std::string>& overrides) {
+  return {qt::load_scenario_text(text, label, overrides)};
+}
+
+/// One run, as the CLI's `run` makes it: (metrics.json text, the logged rows as an n × 45 array).
+py::tuple run(const PyScenario& sc, bool log) {
+  qt::RunOutput out;
+  {
+    const py::gil_scoped_release release;
+    out = qt::run_scenario(sc.s, log ? qt::Record::log_rate : qt::Record::none);
+  }
+  const std::size_t n = out.sim.record.size();
+  py::array_t<double> rows({n, static_cast<std::size_t>(qt::kTrajectoryColumns)});
+  auto r = rows.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < n; ++i) {
+    const qt::TrajectoryRow v = qt::trajectory_row(out.sim.record[i]);
+    for (int k = 0; k < qt::kTrajectoryColumns; ++k) r(static_cast<py::ssize_t>(i), k) = v[static_cast<std::size_t>(k)];
+  }
+  return py::make_tuple(qt::metrics_json(out).dump(), rows);
+}
+
+/// A campaign, as `quadtrack sweep` makes it: (runs.csv text, summary.json text). Negative or empty
+/// arguments keep the scenario's own values.
+py::tuple sweep(const PyScenario& sc, int samples, const std::string& sampling, long seed, int threads) {
+  qt::Scenario s = sc.s;
+  qt::UncertaintySet& u = s.uncertainty;
+  if (u.empty())
+    throw qt::ConfigError(s.source_file + ": no uncertainty section; add e.g. `uncertainty: {parameters: {mass: [0.6, 1.4]}, "
+                          "sampling: lhs, samples: 100, seed: 1}`");
+  if (samples > 0) u.samples = samples;
+  if (!sampling.empty()) {
+    if (sampling == "vertices") u.sampling = qt::Sampling::vertices;
+    else if (sampling == "lhs") u.sampling = qt::Sampling::lhs;
+    else if (sampling == "monte_carlo") u.sampling = qt::Sampling::monte_carlo;
+    else throw qt::ConfigError("sampling: got '" + sampling + "', expected vertices, lhs or monte_carlo");
+  }
+  if (seed >= 0) u.seed = static_cast<unsigned long>(seed);
+  if (threads < 1 || threads > 256) throw qt::ConfigError("threads: got " + std::to_string(threads) + ", expected 1..256");
+  std::string runs, summary;
+  {
+    const py::gil_scoped_release release;
+    const std::vector<qt::UncertaintySample> drawn = qt::draw_samples(u);
+    const std::atomic<bool> stop{false};
+    std::atomic<int> progress{0};
+    const std::vector<qt::SweepRow> rows = qt::run_sweep(s, u, drawn, threads, 0, 1, stop, progress);
+    runs = qt::runs_csv(u, rows);
+    summary = qt::summary_json(qt::summarise(rows), rows, false);
+  }
+  return py::make_tuple(runs, summary);
+}
+
+/// The state a controller sees from a quaternion attitude: Euler angles and their rates as the plant
+/// reports them (QuadrotorPlant::observe).
+State12 state_from_quaternion(const std::array<double, 3>& p, const std::array<double, 3>& v,
+                              const std::array<double, 4>& q_wxyz, const std::array<double, 3>& body_rate) {
+  qt::PlantVector x = qt::PlantVector::Zero();
+  for (int i = 0; i < 3; ++i) x[i] = p[i], x[3 + i] = v[i], x[10 + i] = body_rate[i];
+  for (int i = 0; i < 4; ++i) x[6 + i] = q_wxyz[i];
+  if (!x.allFinite() || x.segment<4>(6).norm() == 0.0) throw py::value_error("state: quaternion_wxyz must be finite and non-zero");
+  return from_state(qt::QuadrotorPlant::observe(x));
+}
+
+/// A scenario's controller for the user's own loop. With `allocate`, each command also goes through
+/// the scenario's allocator (at the estimated attitude) and what it gave up is reported back to the
+/// controller, as in quadtrack's own runs (its anti-windup reads it).
+class PyController {
+ public:
+  PyController(const PyScenario& sc, bool allocate)
+      : s_(sc.s), reference_(qt::make_reference(s_.reference)), controller_(qt::make_controller(s_)),
+        plant_(s_.plant_params()), allocate_(allocate) {}
+
+  void reset(const State12& state, double t) {
+    controller_->reset(to_state(state), t);
+    last_act_ = {};
+  }
+
+  /// (the 7 _cmd values, the 18 setpoint values, the law's failure reason or "")
+  py::tuple update(const State12& state, double t, const std::optional<Setpoint18>& setpoint) {
+    const qt::VehicleState est = to_state(state);
+    qt::ControlOutput out;
+    qt::Setpoint sp;
+    if (setpoint) {
+      sp = to_setpoint(*setpoint);
+      out = controller_->update(est, sp, nullptr, t);  // no preview: a predicting law extrapolates
+    } else {
+      sp = qt::setpoint_at(*reference_, t);
+      const qt::PreviewRequest wanted = controller_->preview_wanted(t);
+      if (wanted.count > 0) qt::fill_preview(*reference_, t, wanted, preview_);
+      out = controller_->update(est, sp, wanted.count > 0 ? &preview_ : nullptr, t);
+    }
+    if (allocate_) {
+      last_act_ = plant_.actuator().command(out.command, est.euler_rad);
+      controller_->allocation_result(qt::allocation_feedback(last_act_));
+    }
+    return py::make_tuple(command_columns(out), from_setpoint(sp), std::string(out.law_failure ? out.law_failure : ""));
+  }
+
+  /// (rotor thrust commands [N], saturated, thrust_limited, roll_pitch_limited, yaw_limited) of the
+  /// last allocation.
+  py::tuple last_allocation() const {
+    return py::make_tuple(std::array<double, 4>{last_act_.rotor_thrust_cmd_n[0], last_act_.rotor_thrust_cmd_n[1],
+                                                last_act_.rotor_thrust_cmd_n[2], last_act_.rotor_thrust_cmd_n[3]},
+                          last_act_.saturated, last_act_.thrust_limited, last_act_.roll_pitch_limited,
+                          last_act_.yaw_limited);
+  }
+
+  double period_s() const { return controller_->period_s(); }
+  std::string name() const { return controller_->name(); }
+
+ private:
+  qt::Scenario s_;
+  std::unique_ptr<qt::Reference> reference_;
+  std::unique_ptr<qt::Controller> controller_;
+  qt::QuadrotorPlant plant_;
+  bool allocate_;
+  qt::SetpointPreview preview_;
+  qt::ActuatorCommand last_act_;
+};
+
+/// The scenario's closed loop cut open at the actuator: step() applies an action for one controller
+/// period (a whole number of integration steps, the action held), with the plant, disturbances, wind
+/// and sensors of quadtrack's own runs, in the same order (sim/simulator.cpp), so stepping it with
+/// controller_action() reproduces a run.
+class EnvCore {
+ public:
+  explicit EnvCore(const PyScenario& sc)
+      : s_(sc.s), config_(s_.sim_config()), plant_(s_.plant_params()), reference_(qt::make_reference(s_.reference)),
+        controller_(qt::make_controller(s_)),
+        wind_(s_.disturbances, config_.dt_s, config_.duration_s),
+        control_every_(qt::whole_ratio(controller_->period_s(), config_.dt_s, "controller period")),
+        steps_(std::lround(config_.duration_s / config_.dt_s)),
+        rotors_(rotors_mode(s_)) {
+    reset(std::nullopt);
+  }
+
+  /// A new episode from the scenario's initial state; `seed` (if given) reseeds the sensor noise.
+  void reset(std::optional<unsigned long> seed) {
+    if (seed) config_.sensors.seed = *seed;
+    x_ = qt::QuadrotorPlant::from_state(s_.initial_state, qt::Vector4d::Zero());
+    sensors_.emplace(config_.sensors, config_.dt_s, qt::QuadrotorPlant::observe(x_));
+    controller_->reset(s_.initial_state, 0.0);
+    k_ = 0;
+    ended_ = false;
+    reason_.clear();
+    law_failure_ = nullptr;
+    action_step_ = -1;
+    observe_and_measure();
+  }
+
+  /// The true state (12 numbers in trajectory.csv order, then the 4 acting rotor thrusts in rotors mode).
+  std::vector<double> observation() const {
+    const State12 v = from_state(state_);
+    std::vector<double> obs(v.begin(), v.end());
+    if (rotors_) {
+      const qt::Vector4d f = plant_.rotor_thrust(x_);
+      obs.insert(obs.end(), f.data(), f.data() + 4);
+    }
+    return obs;
+  }
+
+  /// What the scenario's controller does at this step: its update on the sensors' measurement, allocated
+  /// (the allocation reported back to it). Wrench mode: [U1, τ_B] [N, N·m]; rotors mode: the 4 rotor
+  /// thrust commands [N]. Computed once per step (it advances the controller); asked again, the same.
+  std::vector<double> controller_action() {
+    if (ended_) throw py::value_error("the episode has ended; call reset()");
+    if (action_step_ != k_) {
+      const double t = time_s();
+      const qt::Setpoint sp = qt::setpoint_at(*reference_, t);
+      const qt::PreviewRequest wanted = controller_->preview_wanted(t);
+      if (wanted.count > 0) qt::fill_preview(*reference_, t, wanted, preview_);
+      const qt::ControlOutput out = controller_->update(meas_, sp, wanted.count > 0 ? &preview_ : nullptr, t);
+      const qt::ActuatorCommand act = plant_.actuator().command_given_w(out.command, w_, rotors_ ? w_ : w_inverse_);
+      controller_->allocation_result(qt::allocation_feedback(act));
+      law_failure_ = out.law_failure;
+      action_ = rotors_ ? std::vector<double>(act.rotor_thrust_cmd_n.data(), act.rotor_thrust_cmd_n.data() + 4)
+                        : std::vector<double>{out.command.thrust_n, out.command.torque_nm[0], out.command.torque_nm[1],
+                                              out.command.torque_nm[2]};
+      action_step_ = k_;
+    }
+    return action_;
+  }
+
+  /// Applies `action` for one controller period. Returns (terminated, truncated, reason).
+  py::tuple step(const std::array<double, 4>& action) {
+    if (ended_) throw py::value_error("the episode has ended; call reset()");
+    if (law_failure_ && action_step_ == k_) return end(true, law_failure_);
+    qt::ActuatorCommand act;
+    if (rotors_) {
+      act = rotor_command(plant_, action);
+    } else {
+      for (double a : action)
+        if (!std::isfinite(a)) throw py::value_error("action: every entry of [U1, tau_x, tau_y, tau_z] must be finite");
+      act = plant_.actuator().command_given_w(qt::BodyCommand{action[0], qt::Vector3d(action[1], action[2], action[3])}, w_,
+                                              w_inverse_);
+    }
+    if (k_ == 0 && rotors_) plant_.set_rotor_thrust(x_, act.rotor_thrust_cmd_n);  // motors spun up at t = 0
+    saturated_ = act.saturated;
+    for (int j = 0; j < control_every_; ++j) {
+      const double t = time_s();
+      auto f = [&](double tau, const qt::PlantVector& xs) {
+        return plant_.derivative(xs, act, qt::disturbance_at(s_.disturbances, tau), wind_.at(tau));
+      };
+      x_ = qt::rk4_step(f, t, x_, config_.dt_s);
+      qt::QuadrotorPlant::normalize(x_);
+      ++k_;
+      if (!x_.allFinite() || x_.cwiseAbs().maxCoeff() > qt::kBlowUpMagnitude)
+        return end(true, "non-finite state (a component beyond 1e150)");
+      observe_and_measure();
+      const double error = (state_.position_m - reference_->sample(time_s()).position[0]).norm();
+      if (error > config_.max_position_error_m) {
+        std::ostringstream os;
+        os << "position error exceeded " << config_.max_position_error_m << " m";
+        return end(true, os.str());
+      }
+      if (k_ == steps_) return end(false, "");
+    }
+    return py::make_tuple(false, false, std::string());
+  }
+
+  double time_s() const { return static_cast<double>(k_) * config_.dt_s; }
+  double period_s() const { return control_every_ * config_.dt_s; }
+  double duration_s() const { return static_cast<double>(steps_) * config_.dt_s; }
+  bool rotors() const { return rotors_; }
+  bool saturated() const { return saturated_; }
+  /// The reference position and yaw at the current time (what the default reward compares with).
+  std::array<double, 4> reference_now() const {
+    const qt::ReferenceSample r = reference_->sample(time_s());
+    return {r.position[0][0], r.position[0][1], r.position[0][2], r.yaw[0]};
+  }
+  /// The disturbance [F inertial; M body] acting now [N, N·m].
+  std::array<double, 6> disturbance_now() const {
+    const qt::Vector6d d = qt::disturbance_at(s_.disturbances, time_s());
+    return {d[0], d[1], d[2], d[3], d[4], d[5]};
+  }
+
+ private:
+  void observe_and_measure() {
+    qt::EulerTrig trig;
+    state_ = qt::QuadrotorPlant::observe(x_, trig);
+    w_ = qt::euler_rate_to_body_rate(trig);
+    w_inverse_ = qt::body_rate_to_euler_rate(trig);
+    meas_ = sensors_->measure(k_, state_);
+  }
+  py::tuple end(bool terminated, const std::string& reason) {
+    ended_ = true;
+    reason_ = reason;
+    return py::make_tuple(terminated, !terminated, reason);
+  }
+
+  qt::Scenario s_;
+  qt::SimConfig config_;
+  qt::QuadrotorPlant plant_;
+  std::unique_ptr<qt::Reference> reference_;
+  std::unique_ptr<qt::Controller> controller_;
+  qt::WindSeries wind_;
+  int control_every_;
+  long steps_;
+  bool rotors_;
+  std::optional<qt::SensorStage> sensors_;
+  qt::PlantVector x_;
+  qt::VehicleState state_, meas_;
+  qt::Matrix3d w_, w_inverse_;
+  qt::SetpointPreview preview_;
+  long k_ = 0;
+  bool ended_ = false, saturated_ = false;
+  std::string reason_;
+  const char* law_failure_ = nullptr;
+  long action_step_ = -1;
+  std::vector<double> action_;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "quadtrack's C++ core; use the `quadtrack` package, not this module.";
+  static py::exception<qt::ConfigError> config_error(m, "ConfigError", PyExc_ValueError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const qt::ConfigError& e) {
+      config_error(e.what());
+    } catch (const qt::ResourceError& e) {  // a budget the request exceeds: the user's choice to change
+      config_error(e.what());
+    }
+  });
+
+  m.attr("version") = qt::quadtrack_version();
+  m.attr("build_commit") = qt::quadtrack_build_commit();
+  m.attr("trajectory_columns") = qt::trajectory_csv_header();
+
+  py::class_<PyScenario>(m, "Scenario")
+      .def("yaml", [](const PyScenario& s) { return qt::scenario_to_yaml(s.s); })
+      .def_property_readonly("name", [](const PyScenario& s) { return s.s.name; })
+      .def_property_readonly("controller", [](const PyScenario& s) { return s.s.controller; })
+      .def_property_readonly("duration_s", [](const PyScenario& s) { return s.s.duration_s; })
+      .def_property_readonly("rotors", [](const PyScenario& s) { return rotors_mode(s.s); })
+      .def_property_readonly("source", [](const PyScenario& s) { return s.s.source_file; });
+  m.def("load_file", &load_file);
+  m.def("load_text", &load_text);
+  m.def("run", &run);
+  m.def("sweep", &sweep);
+  m.def("controllers_json", [] { return qt::controllers_json().dump(); });
+  m.def("state_from_quaternion", &state_from_quaternion);
+
+  py::class_<PyController>(m, "Controller")
+      .def(py::init<const PyScenario&, bool>())
+      .def("reset", &PyController::reset)
+      .def("update", &PyController::update)
+      .def("last_allocation", &PyController::last_allocation)
+      .def_property_readonly("period_s", &PyController::period_s)
+      .def_property_readonly("name", &PyController::name);
+
+  py::class_<EnvCore>(m, "EnvCore")
+      .def(py::init<const PyScenario&>())
+      .def("reset", &EnvCore::reset, py::arg("seed") = py::none())
+      .def("observation", &EnvCore::observation)
+      .def("controller_action", &EnvCore::controller_action)
+      .def("step", &EnvCore::step)
+      .def("reference_now", &EnvCore::reference_now)
+      .def("disturbance_now", &EnvCore::disturbance_now)
+      .def_property_readonly("time_s", &EnvCore::time_s)
+      .def_property_readonly("period_s", &EnvCore::period_s)
+      .def_property_readonly("duration_s", &EnvCore::duration_s)
+      .def_property_readonly("rotors", &EnvCore::rotors)
+      .def_property_readonly("saturated", &EnvCore::saturated);
+}

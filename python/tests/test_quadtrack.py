@@ -1,0 +1,295 @@
+"""Tests of `import quadtrack` against the CLI it must agree with (run from ctest: Python.pytest).
+
+QUADTRACK_BIN names the CLI binary, QUADTRACK_SOURCE_DIR the source tree (ctest sets both)."""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import quadtrack
+
+SOURCE = Path(os.environ.get("QUADTRACK_SOURCE_DIR", Path(__file__).resolve().parents[2]))
+BIN = os.environ.get("QUADTRACK_BIN", str(SOURCE / "build" / "bin" / "quadtrack"))
+HELIX = SOURCE / "scenarios" / "paper_helix.yaml"
+SWEEP = SOURCE / "scenarios" / "circle_uncertainty.yaml"
+
+
+def cli(*args):
+    return subprocess.run([BIN, *map(str, args)], check=True, capture_output=True, text=True)
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    return {name: [r[i] for r in body] for i, name in enumerate(header)}
+
+
+@pytest.fixture(scope="module")
+def helix_cli(tmp_path_factory):
+    """The CLI's run of a 6 s helix (short, so the module's tests stay quick)."""
+    out = tmp_path_factory.mktemp("cli") / "helix"
+    cli("run", HELIX, "--set", "duration_s=6", "--out", out, "--no-figures")
+    return out
+
+
+def test_run_arrays_equal_the_cli_csv_and_metrics_json(helix_cli):
+    r = quadtrack.run(quadtrack.load_scenario(HELIX, overrides={"duration_s": 6}))
+    assert r.status == "ok"
+    logged = read_csv(helix_cli / "trajectory.csv")
+    assert list(r.trajectory) == list(logged) == list(quadtrack.TRAJECTORY_COLUMNS)
+    for name, text in logged.items():
+        ours = r.trajectory[name]
+        assert ours.dtype == np.float64 and ours.ndim == 1 and len(ours) == len(text)
+        theirs = np.array([float(v) for v in text])
+        # The CSV holds 9 significant digits (t: 6 decimals): equal to within its last digit.
+        tol = 5e-9 * np.maximum(np.abs(theirs), 1e-300) + (5e-7 if name == "t" else 0.0)
+        assert np.all(np.abs(ours - theirs) <= tol), name
+    # metrics.json holds the same doubles (JSON round-trips them exactly); only the wall time differs.
+    metrics = json.loads((helix_cli / "metrics.json").read_text())
+    for key in metrics:
+        if key != "wall_time_s":
+            assert r.metrics[key] == metrics[key], key
+
+
+def test_metrics_do_not_depend_on_the_log():
+    s = quadtrack.load_scenario(HELIX, overrides={"duration_s": 4})
+    with_log, without = quadtrack.run(s), quadtrack.run(s, log=False)
+    assert without.trajectory is None
+    assert with_log.metrics["ise"] == without.metrics["ise"]
+
+
+def test_replay_of_logged_states_reproduces_the_logged_commands():
+    """The binding's controller is the run's controller, not a copy: fed a run's states in order from
+    reset, it returns the run's commands. The run logs every control step (log rate = control rate)
+    at full double precision, so the commands must agree to rounding (1e-9)."""
+    s = quadtrack.load_scenario(HELIX, overrides={"duration_s": 3, "simulation.log_rate_hz": 1000})
+    r = quadtrack.run(s)
+    c = quadtrack.make_controller(s)
+    assert math.isclose(c.period_s, 0.001)
+    tr = r.trajectory
+    n = len(tr["t"])
+    assert n == 3001
+    for i in range(n):
+        state = {"position_m": [tr["x"][i], tr["y"][i], tr["z"][i]],
+                 "euler_rad": [tr["phi"][i], tr["theta"][i], tr["psi"][i]],
+                 "velocity_mps": [tr["vx"][i], tr["vy"][i], tr["vz"][i]],
+                 "euler_rate_radps": [tr["phi_dot"][i], tr["theta_dot"][i], tr["psi_dot"][i]]}
+        if i == 0:
+            c.reset(state, 0.0)
+        out = c.update(state, tr["t"][i])
+        for col in quadtrack.COMMAND_COLUMNS:
+            assert abs(out[col] - tr[col][i]) <= 1e-9 * max(1.0, abs(tr[col][i])), (col, i)
+    assert set(out) == set(quadtrack.COMMAND_COLUMNS) | {"setpoint"}
+    np.testing.assert_allclose(out["setpoint"]["position_m"], [tr["x_ref"][-1], tr["y_ref"][-1], tr["z_ref"][-1]],
+                               rtol=0, atol=1e-12)
+
+
+def test_quaternion_state_gives_the_euler_state():
+    s = quadtrack.load_scenario(HELIX)
+    euler = np.array([0.1, -0.2, 0.3])
+    rates = np.array([0.05, 0.02, -0.1])
+    cr, sr = math.cos(euler[0] / 2), math.sin(euler[0] / 2)
+    cp, sp = math.cos(euler[1] / 2), math.sin(euler[1] / 2)
+    cy, sy = math.cos(euler[2] / 2), math.sin(euler[2] / 2)
+    q = [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy]
+    # ZYX: body rates w_B = W(eta) eta_dot, W = [[1, 0, -s th], [0, c ph, s ph c th], [0, -s ph, c ph c th]]
+    ph, th = euler[0], euler[1]
+    W = np.array([[1, 0, -math.sin(th)], [0, math.cos(ph), math.sin(ph) * math.cos(th)],
+                  [0, -math.sin(ph), math.cos(ph) * math.cos(th)]])
+    a, b = quadtrack.make_controller(s), quadtrack.make_controller(s)
+    st_e = {"position_m": [0, 0, 0.5], "velocity_mps": [0.1, 0, 0], "euler_rad": euler, "euler_rate_radps": rates}
+    st_q = {"position_m": [0, 0, 0.5], "velocity_mps": [0.1, 0, 0], "quaternion_wxyz": q, "body_rate_radps": W @ rates}
+    a.reset(st_e)
+    b.reset(st_q)
+    ua, ub = a.update(st_e, 0.0), b.update(st_q, 0.0)
+    for col in quadtrack.COMMAND_COLUMNS:  # the same state up to the rounding of two conversions
+        assert ua[col] == pytest.approx(ub[col], rel=1e-9, abs=1e-9), col
+
+
+def test_own_setpoint_is_used():
+    s = quadtrack.load_scenario(HELIX)
+    c = quadtrack.make_controller(s)
+    st = {"position_m": [0, 0, 1.0], "velocity_mps": [0, 0, 0], "euler_rad": [0, 0, 0], "euler_rate_radps": [0, 0, 0]}
+    c.reset(st)
+    out = c.update(st, 0.0, setpoint={"position_m": [0.0, 0.0, 1.0]})
+    assert list(out["setpoint"]["position_m"]) == [0.0, 0.0, 1.0]
+    mass = s.to_dict()["vehicle"]["mass_kg"]
+    # At the setpoint, at rest and level, the thrust request is the weight m g (no error to act on).
+    assert out["U1_cmd"] == pytest.approx(mass * 9.81, rel=1e-3)
+
+
+def test_env_stepped_with_the_controller_reproduces_run():
+    s = quadtrack.load_scenario(HELIX, overrides={"duration_s": 2, "simulation.log_rate_hz": 1000})
+    r = quadtrack.run(s)
+    env = quadtrack.Env(s)
+    obs, info = env.reset()
+    assert info["obs_layout"] == list(quadtrack.STATE_COLUMNS)
+    states = [obs]
+    total = 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(env.controller_action())
+        states.append(obs)
+        total += reward
+        assert not terminated
+        if truncated:
+            break
+    states = np.array(states)
+    assert len(states) == len(r.trajectory["t"])
+    for j, name in enumerate(quadtrack.STATE_COLUMNS):  # the same arithmetic in the same order: to the bit
+        np.testing.assert_array_equal(states[:, j], r.trajectory[name], err_msg=name)
+    # The default reward sums to minus the position ISE by the rectangle rule (the run's metric is
+    # trapezoidal: they differ by half the end terms, ~1e-3 relative here).
+    ise = sum(r.metrics["ise"][k] for k in ("x", "y", "z"))
+    assert -total == pytest.approx(ise, rel=0.02)
+
+
+def test_env_resets_with_a_seed_give_the_same_episode():
+    s = quadtrack.load_scenario(HELIX, overrides={"duration_s": 0.5, "sensors.position_noise_m": 0.01})
+    env = quadtrack.Env(s)
+
+    def episode(seed):
+        env.reset(seed=seed)
+        out = []
+        done = False
+        while not done:
+            obs, _, term, trunc, _ = env.step(env.controller_action())
+            out.append(obs)
+            done = term or trunc
+        return np.array(out)
+
+    a, b, c = episode(7), episode(7), episode(8)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)  # the seed reaches the sensor noise
+
+
+def test_env_user_actions_and_reward():
+    s = quadtrack.load_scenario(HELIX, overrides={"duration_s": 1})
+    env = quadtrack.Env(s, reward=lambda obs, info: 1.0)
+    obs, info = env.reset()
+    mass = s.to_dict()["vehicle"]["mass_kg"]
+    _, reward, *_ = env.step([0.0, 0.0, 0.0, 0.0])  # no thrust: it falls
+    assert reward == 1.0
+    for _ in range(99):
+        obs, *_ = env.step([0.0, 0.0, 0.0, 0.0])
+    # Free fall for 0.1 s under the scenario's disturbance force is close to g t (disturbances are
+    # small against the weight: within 20 %).
+    assert obs[8] == pytest.approx(-9.81 * 0.1, rel=0.2)
+    with pytest.raises(ValueError):
+        env.step([1.0, 2.0])
+
+
+def test_bad_input_raises_config_error_with_the_file_line_message(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nduration_s: -3\n")
+    with pytest.raises(quadtrack.ConfigError) as e:
+        quadtrack.load_scenario(bad)
+    assert isinstance(e.value, ValueError)
+    message = str(e.value)
+    assert message.startswith(f"{bad}:2:") and "duration_s" in message and "-3" in message
+    proc = subprocess.run([BIN, "validate", bad], capture_output=True, text=True)
+    assert proc.returncode != 0 and message in proc.stderr  # the CLI's message, word for word
+    with pytest.raises(quadtrack.ConfigError, match=r"plant\.mass_scale"):
+        quadtrack.load_scenario(HELIX, overrides={"plant.mass_scale": -1.0})
+    with pytest.raises(quadtrack.ConfigError, match="duration_s"):
+        quadtrack.Scenario({"duration_s": "long"})
+    with pytest.raises(quadtrack.ConfigError, match="no_such_file"):
+        quadtrack.load_scenario("no_such_file.yaml")
+
+
+def test_scenario_dict_and_yaml_round_trip():
+    s = quadtrack.load_scenario(HELIX)
+    d = s.to_dict()
+    again = quadtrack.Scenario(d)
+    assert again.to_yaml() == s.to_yaml()
+    text = quadtrack.load_scenario(s.to_yaml())
+    assert text.to_yaml() == s.to_yaml()
+    heavier = s.with_overrides({"plant.mass_scale": 1.4})
+    assert heavier.to_dict()["plant"]["mass_scale"] == 1.4
+
+
+def test_sweep_equals_the_cli(tmp_path):
+    out = tmp_path / "sweep"
+    cli("sweep", SWEEP, "--samples", 6, "--seed", 3, "--threads", 2, "--set", "duration_s=3", "--out", out, "--no-figures")
+    runs, summary = quadtrack.sweep(quadtrack.load_scenario(SWEEP, overrides={"duration_s": 3}), samples=6, seed=3,
+                                    threads=2)
+    logged = read_csv(out / "runs.csv")
+    assert list(runs) == list(logged)
+    for name, text in logged.items():
+        if name in ("status", "status_reason"):
+            assert list(runs[name]) == text
+        else:  # written with 17 significant digits: exact
+            assert [float(v) if v else math.nan for v in text] == pytest.approx(list(runs[name]), rel=0, abs=0, nan_ok=True)
+    assert summary == json.loads((out / "summary.json").read_text())
+
+
+def test_controllers_lists_the_registry():
+    names = [c["name"] for c in quadtrack.controllers()]
+    assert json.loads(cli("controllers", "--json").stdout) == quadtrack.controllers()
+    assert "underactuated_hinf" in names and "fully_actuated_hinf_mpcxyz" in names
+
+
+def test_run_releases_the_gil():
+    """While one thread is inside run(), another runs Python code: it records times inside the middle
+    half of the run. With the GIL held it could record none there (no bytecode runs)."""
+    s = quadtrack.load_scenario(HELIX, overrides={"duration_s": 40})
+    span = {}
+    ticks = []
+    done = threading.Event()
+
+    def fly():
+        span["start"] = time.monotonic()
+        quadtrack.run(s, log=False)
+        span["end"] = time.monotonic()
+        done.set()
+
+    def tick():
+        while not done.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.0005)
+
+    a, b = threading.Thread(target=fly), threading.Thread(target=tick)
+    b.start()
+    a.start()
+    a.join()
+    b.join()
+    lo = span["start"] + 0.25 * (span["end"] - span["start"])
+    hi = span["start"] + 0.75 * (span["end"] - span["start"])
+    assert sum(lo <= t <= hi for t in ticks) > 0
+
+
+def test_to_pandas():
+    pd = pytest.importorskip("pandas")  # python3-pandas is optional
+    r = quadtrack.run(quadtrack.load_scenario(HELIX, overrides={"duration_s": 1}))
+    df = r.to_pandas()
+    assert isinstance(df, pd.DataFrame) and list(df.columns) == list(quadtrack.TRAJECTORY_COLUMNS)
+
+
+def test_the_readme_example_runs_as_written(monkeypatch):
+    readme = (SOURCE / "README.md").read_text()
+    section = readme[readme.index("## From Python"):]
+    code = section[section.index("```python") + len("```python"):section.index("```\n", section.index("```python") + 9)]
+    monkeypatch.chdir(SOURCE)  # its paths are relative to the repository root, as the README says
+    exec(compile(code, "README.md (From Python)", "exec"), {})
+
+
+@pytest.mark.parametrize("example,args", [("fly_helix.py", ["--out", "helix.png"]), ("own_loop.py", []),
+                                          ("sweep_mass.py", ["--samples", "6", "--out", "sweep.png"])])
+def test_examples_run(example, args, tmp_path):
+    if example == "sweep_mass.py":
+        pytest.importorskip("pandas")
+    env = dict(os.environ, PYTHONPATH=str(Path(quadtrack.__file__).absolute().parent.parent))  # the package tested
+    proc = subprocess.run([sys.executable, str(SOURCE / "python" / "examples" / example), *args], cwd=tmp_path,
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    for a in args:
+        if a.endswith(".png"):
+            assert (tmp_path / a).stat().st_size > 10000  # a drawn figure, not an empty canvas
