@@ -3,6 +3,10 @@
 // docs/PERFORMANCE.md for the breakdown), so a median can be set against what the core could do.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
+#include <random>
+
 #include "control/cascade.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/controllers.hpp"
@@ -56,6 +60,47 @@ void BM_MpcStep(benchmark::State& st) {
   st.counters["flop"] = 7300;  // dense count, zeros included; + 12 sin/cos for the 6 reference samples
 }
 BENCHMARK(BM_MpcStep);
+
+// The constrained outer loop (controller.outer.tilt_handling: constrained) on the aggressive circle, from
+// states where the tilt limit binds: each MPC step is timed alone, so the percentiles are per step.
+void BM_ConstrainedMpcStep(benchmark::State& st) {
+  qt::OuterParams outer = helix().outer;
+  outer.tilt_handling = qt::TiltHandling::constrained;
+  outer.max_tilt_rad = 0.3;
+  outer.max_accel_rate_mps3 = 20.0;
+  qt::XyMpc mpc(helix().vehicle, outer);
+  const auto ref = qt::make_reference(helix().reference);
+  auto preview = std::make_unique<qt::SetpointPreview>();
+  std::vector<double> ns;
+  ns.reserve(1 << 20);
+  long iterations = 0, steps = 0, solved = 0;
+  std::mt19937_64 gen(3);
+  std::normal_distribution<double> N(0.0, 1.0);
+  double t = 3.0;
+  for (auto _ : st) {
+    st.PauseTiming();
+    qt::VehicleState s = flying_state();
+    s.position_m += qt::Vector3d(0.8 * N(gen), 0.8 * N(gen), 0.0);  // errors that make the limit bind
+    qt::fill_preview(*ref, t, mpc.preview_request(), *preview);
+    st.ResumeTiming();
+    const auto start = std::chrono::steady_clock::now();
+    const qt::OuterOutput o = mpc.update(s, preview->at[0], preview.get());
+    const auto stop = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(o);
+    if (ns.size() < ns.capacity()) ns.push_back(std::chrono::duration<double, std::nano>(stop - start).count());
+    iterations += o.qp_iterations;
+    solved += o.qp_status == qt::QpStatus::optimal;
+    ++steps;
+    t += 0.1;
+  }
+  std::sort(ns.begin(), ns.end());
+  auto pct = [&](double p) { return ns.empty() ? 0.0 : ns[std::min(ns.size() - 1, static_cast<std::size_t>(p * ns.size()))]; };
+  st.counters["p50_ns"] = pct(0.50);
+  st.counters["p99_ns"] = pct(0.99);
+  st.counters["qp_iterations"] = steps ? static_cast<double>(iterations) / steps : 0.0;
+  st.counters["qp_optimal_fraction"] = steps ? static_cast<double>(solved) / steps : 0.0;
+}
+BENCHMARK(BM_ConstrainedMpcStep);
 
 void BM_PlantDerivative(benchmark::State& st) {
   const qt::QuadrotorPlant plant(helix().plant_params());

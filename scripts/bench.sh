@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 mkdir -p results/bench
 build/bin/quadtrack_bench --benchmark_repetitions=7 --benchmark_report_aggregates_only=false \
-  --benchmark_filter='^BM_(Inner|Mpc|Plant|Rk4|FloorRk4|ClosedLoop|PaperHelix|SweepThroughput|ControllerUpdate)' \
+  --benchmark_filter='^BM_(Inner|Mpc|ConstrainedMpc|Plant|Rk4|FloorRk4|ClosedLoop|PaperHelix|SweepThroughput|ControllerUpdate)' \
   --benchmark_out=results/bench/kernels.json --benchmark_out_format=json
 build/bin/quadtrack_bench --benchmark_filter='^BM_Sweep10000Runs' \
   --benchmark_out=results/bench/sweep10k.json --benchmark_out_format=json

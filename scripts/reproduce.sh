@@ -3,7 +3,8 @@
 # RESULTS.md) and refreshes docs/RESULTS.md and docs/figures/; then measures the H∞ loop's L2 gain
 # (results/l2gain/, docs/HINF.md), compares every controller (results/compare/, docs/COMPARISON.md) and
 # runs the robustness campaigns (results/robustness/, docs/ROBUSTNESS.md) and the rotor-level cases
-# (results/rotor_flight/, docs/ROTOR_FLIGHT.md).
+# (results/rotor_flight/, docs/ROTOR_FLIGHT.md), and flies the constrained outer loop (results/constrained_mpc/,
+# docs/CONSTRAINED_MPC.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh quadtrack  # the binary only: no tests, fuzzers or benchmarks
@@ -13,3 +14,4 @@ build/bin/quadtrack compare scenarios/paper_helix.yaml scenarios/paper_circle.ya
   scenarios/lemniscate.yaml scenarios/hover_steps.yaml --out results/compare --docs docs
 bash scripts/robustness.sh
 bash scripts/rotor_flight.sh
+bash scripts/constrained_mpc.sh

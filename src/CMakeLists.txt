@@ -1,7 +1,7 @@
 # One target per layer; dependencies point one way:
 #   math <- model <- {trajectory, control} <- sim <- metrics <- experiments <- io <- app
 # control/ never sees a trajectory: it is handed setpoints (control/setpoint.hpp) by sim/sampler.
-add_library(qt_math math/rotations.cpp math/dare.cpp math/care.cpp)
+add_library(qt_math math/rotations.cpp math/dare.cpp math/care.cpp math/dense_qp.cpp)
 target_include_directories(qt_math PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(qt_math PUBLIC Eigen3::Eigen)
 
@@ -58,4 +58,16 @@ if(QUADTRACK_PCH)
   foreach(t qt_model qt_trajectory qt_control qt_sim qt_l2gain qt_metrics qt_experiments qt_io)
     target_precompile_headers(${t} REUSE_FROM qt_math)
   endforeach()
+endif()
+
+if(QUADTRACK_SANITIZE)
+  # The sanitizer build exists for the fuzz tests (the loader on mutated files, every controller's update).
+  # These files are off those paths — the offline H∞ synthesis and weight design (the loader calls the
+  # synthesis only for general weights, which no shipped scenario uses), the CARE behind it, the reports —
+  # and are the slowest to compile instrumented: still sanitized, just not optimised. (They skip the
+  # precompiled header, which was made at the build's -O1 and which GCC will not mix with -O0.)
+  set(_off_fuzz_paths control/hinf_synthesis.cpp control/hinf_design.cpp math/care.cpp experiments/gains.cpp
+                      experiments/design.cpp experiments/report_data.cpp io/compare_report.cpp)
+  set_property(SOURCE ${_off_fuzz_paths} APPEND PROPERTY COMPILE_OPTIONS -O0)
+  set_property(SOURCE ${_off_fuzz_paths} PROPERTY SKIP_PRECOMPILE_HEADERS ON)
 endif()

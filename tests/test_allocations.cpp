@@ -33,12 +33,17 @@ void* operator new(std::size_t n, std::align_val_t a) {
     return p;
   throw std::bad_alloc();
 }
+// The replaced operator new above takes its memory from malloc, so free is the matching release; GCC 12
+// cannot see that through the replacement and warns (-Wmismatched-new-delete, a known false positive).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace quadtrack {
 namespace {
@@ -95,6 +100,16 @@ TEST(Allocations, SimulationLoopDoesNotAllocate) {
     EXPECT_EQ(long_run, short_run) << f;
     EXPECT_LE(short_run, 2) << f;  // the record's reserve; nothing per step
   }
+}
+
+// The constrained outer loop's QP works in storage sized by the controller's constructor.
+TEST(Allocations, TheConstrainedMpcDoesNotAllocate) {
+  const Scenario s = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/aggressive_circle.yaml"),
+                                   {"controller.outer.tilt_handling=constrained", "controller.outer.max_accel_rate_mps3=20"});
+  const long short_run = allocations_of_simulate(s, 2.0);
+  const long long_run = allocations_of_simulate(s, 6.0);
+  EXPECT_EQ(long_run, short_run);  // nothing per step, though the tilt limit binds in the first seconds
+  EXPECT_LE(short_run, 2);
 }
 
 }  // namespace

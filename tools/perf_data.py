@@ -33,6 +33,7 @@ HELIX_REAL_TIME_FACTOR_TARGET = 1000  # × real time
 STEP_OVER_FLOOR_TARGET = 4.0  # closed-loop step / bare quaternion RK4 step, same run (issue 15)
 RUN_WITH_CSV_TARGET_S = 0.040  # a whole `quadtrack run scenarios/paper_helix.yaml` process, CSV included
 SWEEP_10K_TARGET_S = 30.0
+CONSTRAINED_MPC_P99_TARGET_NS = 5000  # a constrained outer-loop step, p99 (issue 18)
 REPRODUCE_NO_FIGURES_TARGET_S = 2.0
 UNIT_NS = {"ns": 1, "us": 1e3, "ms": 1e6, "s": 1e9}
 
@@ -123,6 +124,16 @@ def main(argv):
                 rows.append({"share": float(parts[0][:-1]), "where": " ".join(parts[4:])[:90],
                              "object": parts[2]})
         data["profile"] = rows[:14]
+    if "BM_ConstrainedMpcStep" in runs:
+        reps = runs["BM_ConstrainedMpcStep"]
+        p99 = statistics.median(r["p99_ns"] for r in reps)
+        data["constrained_mpc"] = {"p50_ns": statistics.median(r["p50_ns"] for r in reps), "p99_ns": p99,
+                                   "p99_min_ns": min(r["p99_ns"] for r in reps), "p99_max_ns": max(r["p99_ns"] for r in reps),
+                                   "iterations": reps[0]["qp_iterations"], "optimal": reps[0]["qp_optimal_fraction"],
+                                   "target_ns": CONSTRAINED_MPC_P99_TARGET_NS, "met": p99 <= CONSTRAINED_MPC_P99_TARGET_NS,
+                                   "unconstrained_ns": statistics.median(times_ns("BM_MpcStep"))}
+    else:
+        data["constrained_mpc"] = None
     data["python"] = json.load(open(argv[7])) if len(argv) > 7 and os.path.exists(argv[7]) else None
     out = argv[4]
     write_json_atomic(out, data)

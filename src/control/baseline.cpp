@@ -107,6 +107,10 @@ FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, c
       attitude_(nominal, inner), outer_(nominal, outer, z),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority),
       inertia_(nominal.inertia_kgm2.asDiagonal()) {
+  if (outer.tilt_handling == TiltHandling::constrained)
+    throw std::invalid_argument(
+        "controller.outer.tilt_handling = constrained: implemented for the xy MPC of underactuated_hinf only; the "
+        "9-state MPC of fully_actuated_hinf_mpcxyz clamps its tilt (use clamp)");
   if (authority_) {  // the yaw error limit of UnderactuatedHinfCascade, from the same design at hover
     Vector3d limit = Vector3d::Constant(std::numeric_limits<double>::infinity());
     limit[2] = rotor_yaw_error_limit(attitude_.design(), nominal_, *authority_);

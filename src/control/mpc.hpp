@@ -83,6 +83,10 @@ class TimeVaryingMpc {
     return moves_.template head<M>();
   }
 
+  /// The QP of the last solve, J/2 = ½ zᵀ hessian z + gradientᵀ z + const over the moves z (size M·Nu),
+  /// for a caller that adds constraints (the constrained outer loop).
+  const Eigen::MatrixXd& hessian() const { return hessian_; }
+  const Eigen::VectorXd& gradient() const { return gradient_; }
   /// The full optimal move sequence of the last solve (size M·Nu).
   const Eigen::VectorXd& moves() const { return moves_; }
   /// The stacked prediction matrix H of the last solve.

@@ -29,6 +29,10 @@ void OuterParams::validate() const {
     os << "R_diag = [" << R_diag.transpose() << "]: expected two finite numbers > 0";
   } else if (!std::isfinite(max_tilt_rad) || max_tilt_rad <= 0 || max_tilt_rad >= std::numbers::pi / 2) {
     os << "max_tilt_rad = " << max_tilt_rad << ": expected an angle in (0, pi/2)";
+  } else if (tilt_faces < 3 || tilt_faces > 64) {
+    os << "tilt_faces = " << tilt_faces << ": expected an integer in [3, 64]";
+  } else if (!std::isfinite(max_accel_rate_mps3) || max_accel_rate_mps3 < 0) {
+    os << "max_accel_rate_mps3 = " << max_accel_rate_mps3 << ": expected a finite number >= 0 (0: no limit)";
   } else if (!std::isfinite(prefilter_bandwidth_radps) || prefilter_bandwidth_radps <= 0) {
     os << "prefilter_bandwidth_radps = " << prefilter_bandwidth_radps << ": expected a finite number > 0";
   } else {
@@ -104,12 +108,65 @@ MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
 
 XyMpc::XyMpc(const VehicleParams& nominal, const OuterParams& params)
     : nominal_(nominal), params_(params), terminal_(make_problem(nominal, params).P),
-      mpc_(make_problem(nominal, params)), B_(Eigen::Matrix<double, 6, 2>::Zero()) {}
+      mpc_(make_problem(nominal, params)), B_(Eigen::Matrix<double, 6, 2>::Zero()) {
+  if (params_.tilt_handling != TiltHandling::constrained) return;
+  const int nu = params_.control_horizon_Nu, faces = params_.tilt_faces;
+  face_normals_.resize(faces, 2);
+  for (int i = 0; i < faces; ++i) {
+    const double a = 2.0 * std::numbers::pi * i / faces;
+    face_normals_(i, 0) = std::cos(a);
+    face_normals_(i, 1) = std::sin(a);
+  }
+  // The polygon's corners lie on a circle a hair (1e-12 relative) inside the tilt disk, so that rounding in
+  // a solution at a corner never reads as a tilt beyond the limit (and never trips the clamp).
+  face_distance_ = std::sin(params_.max_tilt_rad) * (1.0 - 1e-12) * std::cos(std::numbers::pi / faces);
+  const int rows = nu * faces + 4 * nu;  // the polygon on every move, then ± the rate limit per axis
+  constraint_A_.setZero(rows, 2 * nu);
+  constraint_b_.setZero(rows);
+  qp_.reserve(2 * nu, rows);
+  warm_active_.reserve(static_cast<std::size_t>(2 * nu));
+}
+
+void XyMpc::build_constraints(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d) {
+  // Variables: the moves ũ_j = u^c_j − u_d,j, j = 0 … Nu−1, as [ũ_0x ũ_0y ũ_1x …]. Each commanded u^c_j
+  // must lie in the polygon n_iᵀ u^c ≤ face_distance (inside the disk ‖u^c‖ ≤ sin(max_tilt)).
+  const int nu = params_.control_horizon_Nu, faces = params_.tilt_faces;
+  int row = 0;
+  for (int j = 0; j < nu; ++j) {
+    for (int i = 0; i < faces; ++i, ++row) {
+      constraint_A_(row, 2 * j) = face_normals_(i, 0);
+      constraint_A_(row, 2 * j + 1) = face_normals_(i, 1);
+      constraint_b_[row] = face_distance_ - face_normals_.row(i).dot(u_d[static_cast<std::size_t>(j)]);
+    }
+  }
+  // |u^c_j − u^c_{j−1}| ≤ Δu per axis, with u^c_{−1} the last command; rows that do not apply are 0 ≤ 1.
+  const double du = params_.max_accel_rate_mps3 * params_.dt_s / nominal_.gravity_mps2;
+  for (int j = 0; j < nu; ++j) {
+    for (int c = 0; c < 2; ++c) {
+      for (int sign = 1; sign >= -1; sign -= 2, ++row) {
+        constraint_A_.row(row).setZero();
+        const bool applies = du > 0 && (j > 0 || has_previous_);
+        if (!applies) {
+          constraint_b_[row] = 1.0;
+          continue;
+        }
+        const double before = j > 0 ? u_d[static_cast<std::size_t>(j - 1)][c] : previous_u_c_[c];
+        constraint_A_(row, 2 * j + c) = sign;
+        if (j > 0) constraint_A_(row, 2 * (j - 1) + c) = -sign;
+        constraint_b_[row] = du - sign * (u_d[static_cast<std::size_t>(j)][c] - before);
+      }
+    }
+  }
+}
+
+Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s) {
+  if (preview && j < preview->count) return preview->at[static_cast<std::size_t>(j)];
+  return now.extrapolated(j * dt_s);
+}
 
 double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,
                         const VehicleParams& nominal) {
-  if (preview && j < preview->count) return virtual_reference(preview->at[static_cast<std::size_t>(j)], nominal).thrust_n;
-  return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;
+  return virtual_reference(previewed_setpoint(now, preview, j, dt_s), nominal).thrust_n;
 }
 
 OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated) {
@@ -125,8 +182,31 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
   }
   OuterOutput out;
   out.u_tilde = mpc_.solve(error_);
+  if (params_.tilt_handling == TiltHandling::constrained) {
+    u_d_[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
+    for (int j = 1; j < params_.control_horizon_Nu; ++j) {
+      const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, params_.dt_s), nominal_);
+      u_d_[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
+    }
+    build_constraints(u_d_);
+    const QpResult qr = qp_.solve(mpc_.hessian(), mpc_.gradient(), constraint_A_, constraint_b_, &warm_active_);
+    out.qp_status = qr.status;
+    out.qp_iterations = qr.iterations;
+    if (qr.status == QpStatus::optimal) {
+      out.u_tilde = qp_.z().head<2>();
+      warm_active_ = qp_.active();  // capacity reserved: no allocation
+    } else {
+      warm_active_.clear();  // the fallback: the unconstrained optimum, clamped below (and flagged)
+    }
+  }
   out.u_c = out.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
   out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
+  if (params_.tilt_handling == TiltHandling::constrained) {
+    const double norm = out.u_c.norm(), limit = std::sin(params_.max_tilt_rad);
+    previous_u_c_ = norm > limit ? Eigen::Vector2d(out.u_c * (limit / norm)) : out.u_c;  // what was commanded
+    has_previous_ = true;
+    if (out.qp_status != QpStatus::optimal) out.attitude.clamped = true;
+  }
   integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, saturated);
   integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, saturated);
   return out;

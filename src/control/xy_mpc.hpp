@@ -5,9 +5,13 @@
 // Error state x̃ = [x̃ ũ0 ∫x̃ ỹ ṽ0 ∫ỹ] (eq. 37), input ũ = [ũx ũy] (deviation of the thrust directions of
 // eq. 32 from the reference ones). Ā and B̄(k) of eq. 39, with B̄(k+j) built from the known future
 // reference thrust U1d(k+j) and the nominal mass. u^c = ũ(k|k) + u_d(k) (eq. 46).
+#include <array>
+#include <vector>
+
 #include <Eigen/Dense>
 
 #include "control/mpc.hpp"
+#include "math/dense_qp.hpp"
 #include "model/vehicle.hpp"
 #include "control/setpoint.hpp"
 
@@ -18,6 +22,11 @@ namespace quadtrack {
 /// "P from the DARE, added to Q"); Q: P = Q (total 2Q); none: P = 0 (total Q).
 enum class TerminalWeight { dare, none, Q, dare_plus_q };
 
+/// How the tilt limit is kept (docs/CONSTRAINED_MPC.md): `clamp` scales the optimum of the unconstrained
+/// MPC back into the tilt disk afterwards (the paper's experiments); `constrained` solves the MPC as a QP
+/// with the limit (and the optional rate limit) as constraints on every move of the control horizon.
+enum class TiltHandling { clamp, constrained };
+
 struct OuterParams {
   double dt_s = 0.1;  ///< MPC sampling time Δt [s] (reconstruction: not given by the paper)
   int horizon_N2 = 6;
@@ -26,6 +35,13 @@ struct OuterParams {
   Eigen::Vector2d R_diag{65.0, 65.0};
   TerminalWeight terminal = TerminalWeight::dare;
   double max_tilt_rad = 0.6;                 ///< limit on the thrust-axis tilt acos(cφ cθ)
+  TiltHandling tilt_handling = TiltHandling::clamp;
+  /// `constrained`: faces of the polygon inscribed in the tilt disk ‖u^c‖ ≤ sin(max_tilt) that bounds each
+  /// move (an inner approximation: the tilt stays within the limit; it loses at most 1 − cos(π/faces) of it).
+  int tilt_faces = 16;
+  /// `constrained`: limit on the change of the commanded horizontal acceleration between MPC steps,
+  /// as |Δu^c| ≤ max_accel_rate·Δt/g per axis (u^c is the thrust direction, a ≈ g·u near hover); 0: none.
+  double max_accel_rate_mps3 = 0.0;
   double prefilter_bandwidth_radps = 10.0;   ///< attitude-setpoint prefilter ω (reconstruction)
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
@@ -50,6 +66,10 @@ struct OuterOutput {
   Eigen::Vector2d u_c = Eigen::Vector2d::Zero();      ///< [u_x^c u_y^c] of eq. 46
   Eigen::Vector2d u_tilde = Eigen::Vector2d::Zero();  ///< MPC correction ũ(k|k)
   AttitudeSetpoint attitude;
+  /// `constrained`: how the QP ended (anything but optimal falls back to the clamped unconstrained
+  /// optimum, flagged as clamped) and its active-set iterations.
+  QpStatus qp_status = QpStatus::optimal;
+  int qp_iterations = 0;
 };
 
 class XyMpc {
@@ -66,7 +86,11 @@ class XyMpc {
   /// What update wants as its preview: N2 setpoints Δt apart.
   PreviewRequest preview_request() const { return {params_.horizon_N2, params_.dt_s}; }
 
-  void reset() { integral_.setZero(); }
+  void reset() {
+    integral_.setZero();
+    has_previous_ = false;
+    warm_active_.clear();
+  }
   const Eigen::MatrixXd& terminal_weight() const { return terminal_; }
 
  private:
@@ -77,7 +101,21 @@ class XyMpc {
   Eigen::Matrix<double, 6, 2> B_;
   Eigen::Matrix<double, 6, 1> error_;
   Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
+  // constrained mode (sized by the constructor; update does not allocate)
+  void build_constraints(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d);
+  DenseQp qp_;
+  Eigen::MatrixXd face_normals_;  ///< tilt_faces × 2, unit outward normals of the tilt polygon
+  double face_distance_ = 0.0;    ///< sin(max_tilt)·cos(π/faces): the polygon's inradius
+  Eigen::MatrixXd constraint_A_;
+  Eigen::VectorXd constraint_b_;
+  std::vector<int> warm_active_;
+  std::array<Eigen::Vector2d, SetpointPreview::kCapacity> u_d_{};
+  Eigen::Vector2d previous_u_c_ = Eigen::Vector2d::Zero();
+  bool has_previous_ = false;
 };
+
+/// The setpoint of the j-th step of the horizon: preview->at[j] when given, else the setpoint extrapolated.
+Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s);
 
 /// U1d at the j-th step of the horizon: from preview->at[j] when given, else the setpoint extrapolated.
 double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,

@@ -36,6 +36,9 @@ std::vector<ParamInfo> outer_params() {
       {"controller.outer.R_diag", "", "[65, 65]", "2 numbers > 0", "weights on [ũx ũy]"},
       {"controller.outer.terminal", "", "dare", "dare|dare_plus_q|none|Q", "terminal weight on the last predicted error, on top of Q: dare (total X, the DARE cost-to-go), dare_plus_q (total Q + X), none (total Q), Q (total 2Q)"},
       {"controller.outer.max_tilt_rad", "rad", "0.6", "(0, pi/2)", "limit on the thrust-axis tilt of the attitude setpoints"},
+      {"controller.outer.tilt_handling", "", "clamp", "clamp|constrained", "clamp: the unconstrained optimum scaled into the tilt limit afterwards (the paper's experiments); constrained: the MPC solved as a QP with the tilt (and rate) limits on every move"},
+      {"controller.outer.tilt_faces", "", "16", "[3, 64]", "constrained: faces of the polygon inscribed in the tilt disk"},
+      {"controller.outer.max_accel_rate_mps3", "m/s^3", "0", ">= 0", "constrained: limit on the change of the commanded horizontal acceleration per axis (0: none)"},
       {"controller.outer.prefilter_bandwidth_radps", "rad/s", "10", "> 0", "second-order prefilter of φ_d, θ_d (reconstruction)"},
   };
 }

@@ -722,6 +722,11 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
                                 [](double v) { return v > 0 && v < std::numbers::pi / 2; }, "an angle in (0, pi/2) [rad]");
     o.prefilter_bandwidth_radps =
         out.number("prefilter_bandwidth_radps", o.prefilter_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
+    const std::string tilt = out.choice("tilt_handling", "clamp", {"clamp", "constrained"});
+    o.tilt_handling = tilt == "constrained" ? TiltHandling::constrained : TiltHandling::clamp;
+    o.tilt_faces = out.integer("tilt_faces", o.tilt_faces, 3, 64);
+    o.max_accel_rate_mps3 = out.number("max_accel_rate_mps3", o.max_accel_rate_mps3, non_negative,
+                                       "a finite number >= 0 [m/s^3] (0: no limit)");
     validated_at(c, out, [&] { o.validate(); });  // N2 >= Nu and the rest: OuterParams::validate
     try {
       whole_ratio(o.dt_s, 1.0 / s.inner.rate_hz, "dt");

@@ -207,6 +207,10 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "terminal" << YAML::Value << name(s.outer.terminal);
   e << YAML::Key << "max_tilt_rad" << YAML::Value << s.outer.max_tilt_rad;
   e << YAML::Key << "prefilter_bandwidth_radps" << YAML::Value << s.outer.prefilter_bandwidth_radps;
+  e << YAML::Key << "tilt_handling" << YAML::Value
+    << (s.outer.tilt_handling == TiltHandling::constrained ? "constrained" : "clamp");
+  e << YAML::Key << "tilt_faces" << YAML::Value << s.outer.tilt_faces;
+  e << YAML::Key << "max_accel_rate_mps3" << YAML::Value << s.outer.max_accel_rate_mps3;
   e << YAML::EndMap;
   e << YAML::Key << "cascade_pid" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "bandwidth_radps" << YAML::Value << s.cascade.bandwidth_radps;

@@ -1,0 +1,293 @@
+// The dense QP solver (math/dense_qp.hpp): KKT conditions, the unconstrained case, infeasibility, and
+// agreement with an independent solver (CVXOPT's interior-point qp, tools/qp_oracle.py) on 10,000
+// random problems of the constrained MPC's size, degenerate and infeasible ones among them.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/runner.hpp"
+#include "io/process.hpp"
+#include "io/scenario_loader.hpp"
+#include "math/dense_qp.hpp"
+
+namespace quadtrack {
+namespace {
+
+struct Qp {
+  Eigen::MatrixXd H, A;
+  Eigen::VectorXd g, b;
+  bool infeasible_by_construction = false;
+};
+
+/// A random strictly convex QP with n variables and m constraints. Kinds: 0 generic (feasible at a
+/// random point, some constraints tight there: degenerate vertices), 1 with duplicated and parallel
+/// constraints (redundant normals), 2 with a contradictory pair (infeasible), 3 with a box, as the MPC's
+/// rate limits.
+Qp random_qp(std::mt19937_64& gen, int n, int m, int kind) {
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  Qp q;
+  Eigen::MatrixXd L(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) L(i, j) = N(gen);
+  q.H = L * L.transpose() + (0.1 + U(gen)) * Eigen::MatrixXd::Identity(n, n);
+  q.g.resize(n);
+  for (int i = 0; i < n; ++i) q.g[i] = 3.0 * N(gen);
+  Eigen::VectorXd z0(n);
+  for (int i = 0; i < n; ++i) z0[i] = N(gen);
+  q.A.resize(m, n);
+  q.b.resize(m);
+  for (int r = 0; r < m; ++r) {
+    for (int c = 0; c < n; ++c) q.A(r, c) = N(gen);
+    const double slack = U(gen) < 0.3 ? 0.0 : U(gen);  // tight at z0 for about 30 %: degenerate
+    q.b[r] = q.A.row(r).dot(z0) + slack;
+  }
+  if (kind == 1 && m >= 3) {
+    q.A.row(1) = q.A.row(0);
+    q.b[1] = q.b[0];  // an exact duplicate
+    q.A.row(2) = 2.5 * q.A.row(0);
+    q.b[2] = 2.5 * q.b[0] + 0.1;  // parallel, redundant
+  }
+  if (kind == 2 && m >= 2) {
+    q.A.row(1) = -q.A.row(0);
+    q.b[1] = -q.b[0] - 0.5;  // a z ≤ b and a z ≥ b + 0.5
+    q.infeasible_by_construction = true;
+  }
+  if (kind == 3 && m >= 2 * n) {  // a box around z0 (so still feasible), tight on some sides
+    for (int i = 0; i < n; ++i) {
+      q.A.row(2 * i).setZero();
+      q.A(2 * i, i) = 1.0;
+      q.b[2 * i] = z0[i] + (U(gen) < 0.3 ? 0.0 : U(gen));
+      q.A.row(2 * i + 1).setZero();
+      q.A(2 * i + 1, i) = -1.0;
+      q.b[2 * i + 1] = -z0[i] + (U(gen) < 0.3 ? 0.0 : U(gen));
+    }
+  }
+  return q;
+}
+
+/// The KKT residuals of (z, λ): stationarity ‖Hz + g + Aᵀλ‖∞, primal max(Az − b)⁺, dual max(−λ)⁺,
+/// complementarity max |λ_i (a_iᵀz − b_i)|.
+struct Kkt {
+  double stationarity = 0, primal = 0, dual = 0, complementarity = 0;
+};
+Kkt kkt(const Qp& q, const Eigen::VectorXd& z, const Eigen::VectorXd& lambda) {
+  Kkt k;
+  k.stationarity = (q.H * z + q.g + q.A.transpose() * lambda).lpNorm<Eigen::Infinity>();
+  for (int i = 0; i < q.A.rows(); ++i) {
+    const double s = q.A.row(i).dot(z) - q.b[i];
+    k.primal = std::max(k.primal, s);
+    k.dual = std::max(k.dual, -lambda[i]);
+    k.complementarity = std::max(k.complementarity, std::abs(lambda[i] * s));
+  }
+  return k;
+}
+
+TEST(DenseQp, ReturnsTheUnconstrainedOptimumWhenNoConstraintIsActive) {
+  std::mt19937_64 gen(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    Qp q = random_qp(gen, 6, 24, 0);
+    const Eigen::VectorXd free = -q.H.llt().solve(q.g);
+    q.b = q.A * free + Eigen::VectorXd::Constant(24, 0.5);  // every constraint slack at the free optimum
+    DenseQp qp(6, 24);
+    const QpResult r = qp.solve(q.H, q.g, q.A, q.b);
+    ASSERT_EQ(r.status, QpStatus::optimal);
+    EXPECT_EQ(r.iterations, 0);
+    EXPECT_TRUE(qp.active().empty());
+    // The same arithmetic as −H⁻¹g up to how H⁻¹ is applied (explicit inverse vs LLT solve): 1e-12.
+    EXPECT_LT((qp.z() - free).lpNorm<Eigen::Infinity>(), 1e-12 * (1.0 + free.lpNorm<Eigen::Infinity>()));
+  }
+}
+
+TEST(DenseQp, SolutionsSatisfyTheKktConditions) {
+  std::mt19937_64 gen(12);
+  int active_total = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const int kind = trial % 4 == 2 ? 0 : trial % 4;  // feasible kinds only
+    const Qp q = random_qp(gen, 6, 4 + trial % 33, kind);
+    DenseQp qp(6, static_cast<int>(q.A.rows()));
+    const QpResult r = qp.solve(q.H, q.g, q.A, q.b);
+    ASSERT_EQ(r.status, QpStatus::optimal) << "trial " << trial;
+    const Kkt k = kkt(q, qp.z(), qp.all_multipliers());
+    // Residuals of a direct method on well-scaled data (|H|, |A|, |b| of order 1–10): rounding, < 1e-9.
+    EXPECT_LT(k.stationarity, 1e-9) << trial;
+    EXPECT_LT(k.primal, 1e-9) << trial;
+    EXPECT_LT(k.dual, 1e-12) << trial;
+    EXPECT_LT(k.complementarity, 1e-9) << trial;
+    active_total += static_cast<int>(qp.active().size());
+  }
+  EXPECT_GT(active_total, 2000);  // the problems do exercise the active set
+}
+
+TEST(DenseQp, ReportsAnInfeasibleProblem) {
+  std::mt19937_64 gen(13);
+  for (int trial = 0; trial < 500; ++trial) {
+    const Qp q = random_qp(gen, 6, 2 + trial % 20, 2);
+    DenseQp qp(6, static_cast<int>(q.A.rows()));
+    EXPECT_EQ(qp.solve(q.H, q.g, q.A, q.b).status, QpStatus::infeasible) << trial;
+  }
+  // The smallest: z ≤ 0 and z ≥ 1.
+  Eigen::MatrixXd H = Eigen::MatrixXd::Identity(1, 1), A(2, 1);
+  A << 1, -1;
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(1), b(2);
+  b << 0, -1;
+  DenseQp qp(1, 2);
+  EXPECT_EQ(qp.solve(H, g, A, b).status, QpStatus::infeasible);
+}
+
+TEST(DenseQp, AWarmStartGivesTheSameSolutionInFewerIterations) {
+  std::mt19937_64 gen(14);
+  int cold = 0, warm = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    Qp q = random_qp(gen, 6, 24, 0);
+    DenseQp a(6, 24), b(6, 24);
+    ASSERT_EQ(a.solve(q.H, q.g, q.A, q.b).status, QpStatus::optimal);
+    const std::vector<int> previous = a.active();
+    q.g += 1e-3 * Eigen::VectorXd::Ones(6);  // the next MPC step: a slightly different problem
+    const QpResult rc = a.solve(q.H, q.g, q.A, q.b);
+    const QpResult rw = b.solve(q.H, q.g, q.A, q.b, &previous);
+    ASSERT_EQ(rw.status, QpStatus::optimal);
+    // The solution is unique (H > 0), whichever order the constraints are added in: rounding only.
+    EXPECT_LT((a.z() - b.z()).lpNorm<Eigen::Infinity>(), 1e-9);
+    cold += rc.iterations;
+    warm += rw.iterations;
+  }
+  EXPECT_LE(warm, cold);
+}
+
+TEST(DenseQp, TheIterationCapFallsBackToTheUnconstrainedMinimiser) {
+  std::mt19937_64 gen(15);
+  Qp q = random_qp(gen, 6, 30, 0);
+  DenseQp qp(6, 30);
+  qp.max_iterations = 1;
+  const QpResult r = qp.solve(q.H, q.g, q.A, q.b);
+  if (r.status == QpStatus::optimal) GTEST_SKIP() << "this draw needs one iteration";
+  EXPECT_EQ(r.status, QpStatus::iteration_limit);
+  EXPECT_LT((qp.z() + q.H.llt().solve(q.g)).norm(), 1e-9);
+}
+
+std::string python_with(const char* module) {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("QUADTRACK_PYTHON"); env && *env) candidates.emplace_back(env);
+  candidates.emplace_back("/usr/bin/python3");
+  for (const std::string& py : candidates)
+    if (run_process({py, "-c", std::string("import ") + module}, {.quiet = true}) == 0) return py;
+  return "";
+}
+
+TEST(DenseQp, AgreesWithCvxoptOnTenThousandRandomProblems) {
+  const std::string py = python_with("cvxopt");
+  if (py.empty()) GTEST_SKIP() << "python3-cvxopt is not installed (scripts/setup.sh installs it)";
+  std::mt19937_64 gen(2026);
+  std::vector<Qp> cases;
+  nlohmann::json j;
+  j["cases"] = nlohmann::json::array();
+  for (int i = 0; i < 10000; ++i) {
+    // The MPC's size: 2·Nu = 6 moves; 8 tilt faces per move and the rate limits give up to 36 rows.
+    cases.push_back(random_qp(gen, 6, i % 37, i % 4));
+    const Qp& q = cases.back();
+    nlohmann::json c;
+    auto rows = [](const Eigen::MatrixXd& m) {
+      nlohmann::json r = nlohmann::json::array();
+      for (int a = 0; a < m.rows(); ++a) {
+        nlohmann::json row = nlohmann::json::array();
+        for (int b = 0; b < m.cols(); ++b) row.push_back(m(a, b));
+        r.push_back(row);
+      }
+      return r;
+    };
+    c["H"] = rows(q.H);
+    c["A"] = rows(q.A);
+    c["g"] = std::vector<double>(q.g.data(), q.g.data() + q.g.size());
+    c["b"] = std::vector<double>(q.b.data(), q.b.data() + q.b.size());
+    j["cases"].push_back(c);
+  }
+  const auto dir = std::filesystem::temp_directory_path() / ("quadtrack_qp_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "cases.json") << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::strict);
+  ASSERT_EQ(run_process({py, QUADTRACK_SOURCE_DIR "/tools/qp_oracle.py", (dir / "cases.json").string(),
+                         (dir / "solutions.json").string()}),
+            0);
+  const nlohmann::json sol = nlohmann::json::parse(std::ifstream(dir / "solutions.json"));
+  std::filesystem::remove_all(dir);
+  int compared = 0, infeasible = 0, active = 0, unknown = 0;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Qp& q = cases[i];
+    DenseQp qp(6, static_cast<int>(q.A.rows()));
+    const QpResult r = qp.solve(q.H, q.g, q.A, q.b);
+    const std::string theirs = sol["solutions"][i]["status"];
+    if (q.infeasible_by_construction) {
+      EXPECT_EQ(r.status, QpStatus::infeasible) << i;
+      EXPECT_NE(theirs, "optimal") << i;  // the oracle finds no solution either
+      ++infeasible;
+      continue;
+    }
+    ASSERT_EQ(r.status, QpStatus::optimal) << i;
+    // CVXOPT says "unknown" when it stops short of its (here extreme) tolerances; its iterate is then
+    // still compared, and must agree as closely.
+    ASSERT_TRUE(theirs == "optimal" || theirs == "unknown") << i << ": " << theirs;
+    unknown += theirs == "unknown";
+    const std::vector<double> z = sol["solutions"][i]["z"];
+    double diff = 0.0;
+    for (int k = 0; k < 6; ++k) diff = std::max(diff, std::abs(z[static_cast<std::size_t>(k)] - qp.z()[k]));
+    worst = std::max(worst, diff / (1.0 + qp.z().lpNorm<Eigen::Infinity>()));
+    // Both solve the same strictly convex problem, whose minimiser is unique: agreement to 1e-8
+    // (relative to the solution's size), the bar; the oracle is converged to ~1e-10.
+    EXPECT_LT(diff, 1e-8 * (1.0 + qp.z().lpNorm<Eigen::Infinity>())) << "case " << i;
+    ++compared;
+    active += static_cast<int>(qp.active().size());
+  }
+  std::cout << "[qp] " << compared << " optimal problems agree with CVXOPT (worst relative difference " << worst
+            << ", " << active << " active constraints in all; CVXOPT short of its tolerances on " << unknown << "); "
+            << infeasible << " infeasible ones reported\n";
+  EXPECT_GE(compared + infeasible, 10000);
+  EXPECT_GT(infeasible, 1000);
+}
+
+// The constrained outer loop (controller.outer.tilt_handling: constrained) in closed loop.
+Scenario aggressive_circle(const std::string& mode) {
+  return load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/aggressive_circle.yaml", {"controller.outer.tilt_handling=" + mode});
+}
+
+double max_reference_tilt(const SimResult& sim) {
+  double worst = 0.0;
+  for (const Sample& s : sim.record) worst = std::max(worst, std::acos(std::cos(s.euler_ref.x()) * std::cos(s.euler_ref.y())));
+  return worst;
+}
+
+TEST(ConstrainedMpc, KeepsTheTiltWithinTheLimitWithoutEverClamping) {
+  const RunOutput clamp = run_scenario(aggressive_circle("clamp"), Record::full_rate);
+  const RunOutput constrained = run_scenario(aggressive_circle("constrained"), Record::full_rate);
+  ASSERT_EQ(clamp.sim.status.code, ExitCode::ok);
+  ASSERT_EQ(constrained.sim.status.code, ExitCode::ok);
+  EXPECT_GT(clamp.sim.tilt_clamped_steps, 0);  // the scenario does make the limit bind
+  EXPECT_EQ(constrained.sim.tilt_clamped_steps, 0);  // every QP solved, nothing clamped afterwards
+  // The attitude reference (after the prefilter, whose outputs are convex combinations of its inputs, and
+  // the tilt set {cφ cθ ≥ cos limit} is convex) stays within the limit: rounding only, 1e-9.
+  EXPECT_LE(max_reference_tilt(constrained.sim), constrained.scenario.outer.max_tilt_rad + 1e-9);
+}
+
+TEST(ConstrainedMpc, IsTheUnconstrainedMpcWhereNoLimitBinds) {
+  // The paper's circle never reaches its 0.6 rad limit: the QP's answer is the unconstrained optimum,
+  // computed through H⁻¹ instead of an LDLT solve, so the runs agree to rounding (1e-9 relative).
+  const std::string circle = QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml";
+  const RunOutput a = run_scenario(load_scenario(circle), Record::none);
+  const RunOutput b = run_scenario(load_scenario(circle, {"controller.outer.tilt_handling=constrained"}), Record::none);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(a.metrics.ise[static_cast<std::size_t>(i)], b.metrics.ise[static_cast<std::size_t>(i)],
+                                          1e-9 * a.metrics.ise[static_cast<std::size_t>(i)]) << i;
+}
+
+TEST(ConstrainedMpc, TheBaselineRefusesAModeItDoesNotImplement) {
+  EXPECT_THROW(load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/paper_circle_baseline.yaml",
+                             {"controller.outer.tilt_handling=constrained"}),
+               ConfigError);
+}
+
+}  // namespace
+}  // namespace quadtrack

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""Fly scenarios/aggressive_circle.yaml with the tilt limit clamped and constrained (docs/CONSTRAINED_MPC.md).
+
+Usage: constrained_mpc.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png
+
+Variants, each one `quadtrack run scenarios/aggressive_circle.yaml --set ...` into RESULTS_DIR/<name>:
+clamp (the unconstrained MPC, its optimum scaled into the tilt disk afterwards), constrained (the MPC's
+QP with the tilt polygon on every move), constrained with a rate limit (max_accel_rate_mps3 = 20), and
+both modes on the nominal plant. From each run's metrics.json: status, ISE per state, the fraction of
+steps clamped; from its trajectory.csv: the largest tilt acos(cos φ_ref cos θ_ref) of the attitude
+reference. The figure shows the xy paths and the reference tilt over time of clamp and constrained.
+The page is tools/templates/CONSTRAINED_MPC.md.j2 (tools/render_page.py).
+"""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+from pagedata import write_json_atomic
+
+SCENARIO = "scenarios/aggressive_circle.yaml"
+NOMINAL = ["plant.mass_scale=1", "plant.inertia_scale=1"]
+# (name, tilt_handling, extra --set, plant label, tilt limit [rad]); the first two are the page's headline.
+VARIANTS = [
+    ("clamp", "clamp", [], "+40 %", 0.45),
+    ("constrained", "constrained", [], "+40 %", 0.45),
+    ("constrained, rate limit 20 m/s³", "constrained", ["controller.outer.max_accel_rate_mps3=20"], "+40 %", 0.45),
+    ("clamp, nominal plant", "clamp", NOMINAL, "nominal", 0.45),
+    ("constrained, nominal plant", "constrained", NOMINAL, "nominal", 0.45),
+    ("clamp, limit 0.4", "clamp", [], "+40 %", 0.4),
+    ("constrained, limit 0.4", "constrained", [], "+40 %", 0.4),
+    ("clamp, limit 0.3", "clamp", [], "+40 %", 0.3),
+    ("constrained, limit 0.3", "constrained", [], "+40 %", 0.3),
+]
+
+
+def read_columns(path, names):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {n: [float(r[n]) for r in rows] for n in names}
+
+
+def main(argv):
+    if len(argv) != 5:
+        sys.exit(__doc__.strip().splitlines()[2])
+    qt, out_dir, out_json, figure = argv[1:]
+    data = {"scenario": SCENARIO, "variants": []}
+    traces = {}
+    for k, (name, mode, sets, plant, tilt_limit) in enumerate(VARIANTS):
+        run_dir = os.path.join(out_dir, f"run{k}")
+        sets = sets + [f"controller.outer.max_tilt_rad={tilt_limit}"]
+        cmd = [qt, "run", SCENARIO, "--out", run_dir, "--no-figures", "--set", f"controller.outer.tilt_handling={mode}"]
+        for s in sets:
+            cmd += ["--set", s]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        m = json.load(open(os.path.join(run_dir, "metrics.json")))
+        tr = read_columns(os.path.join(run_dir, "trajectory.csv"), ["t", "x", "y", "x_ref", "y_ref", "phi_ref", "theta_ref"])
+        tilt = [math.acos(math.cos(p) * math.cos(q)) for p, q in zip(tr["phi_ref"], tr["theta_ref"])]
+        traces[name] = (tr, tilt)
+        data["variants"].append({
+            "name": name, "mode": mode, "sets": sets, "plant": plant, "max_tilt_rad": tilt_limit,
+            "status": m["status"], "status_reason": m["status_reason"], "ise": m["ise"],
+            "position_ise": m["ise"]["x"] + m["ise"]["y"] + m["ise"]["z"],
+            "tilt_clamped_fraction": m["tilt_clamped_fraction"], "max_reference_tilt_rad": max(tilt),
+            "command": " ".join(["quadtrack"] + cmd[1:3] + [a for s in sets for a in ("--set", s)]
+                                + ["--set", f"controller.outer.tilt_handling={mode}"]),
+        })
+    by = {v["name"]: v for v in data["variants"]}
+    data["max_tilt_rad"] = 0.45
+    data["ise_ratio"] = by["constrained"]["position_ise"] / by["clamp"]["position_ise"]
+    data["ise_ratio_nominal"] = (by["constrained, nominal plant"]["position_ise"]
+                                 / by["clamp, nominal plant"]["position_ise"])
+    data["clamp_diverged_limits"] = sorted({v["max_tilt_rad"] for v in data["variants"]
+                                            if v["mode"] == "clamp" and v["status"] != "ok"})
+    data["constrained_all_ok"] = all(v["status"] == "ok" for v in data["variants"] if v["mode"] == "constrained")
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    tr, _ = traces["clamp"]
+    ax1.plot(tr["x_ref"], tr["y_ref"], "k--", lw=1, label="reference")
+    for name, style in (("clamp", "-"), ("constrained", "-")):
+        tr, tilt = traces[name]
+        ax1.plot(tr["x"], tr["y"], style, lw=1.1, label=name)
+        ax2.plot(tr["t"], tilt, lw=1.1, label=name)
+    ax2.axhline(0.45, color="k", ls=":", lw=1, label="max_tilt_rad")
+    ax1.set_xlabel("x [m]"), ax1.set_ylabel("y [m]"), ax1.set_aspect("equal"), ax1.legend(fontsize=8)
+    ax2.set_xlabel("t [s]"), ax2.set_ylabel("tilt of the attitude reference [rad]"), ax2.legend(fontsize=8)
+    fig.suptitle("aggressive_circle (+40 % plant): tilt limit clamped vs constrained")
+    fig.tight_layout()
+    tmp = figure + ".partial.png"
+    fig.savefig(tmp, dpi=100)
+    os.replace(tmp, figure)
+    write_json_atomic(out_json, data)
+
+
+if __name__ == "__main__":
+    main(sys.argv)
