@@ -166,7 +166,8 @@ Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview,
 
 double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,
                         const VehicleParams& nominal) {
-  return virtual_reference(previewed_setpoint(now, preview, j, dt_s), nominal).thrust_n;
+  if (preview && j < preview->count) return virtual_reference(preview->at[static_cast<std::size_t>(j)], nominal).thrust_n;
+  return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;  // (no copy of the previewed setpoint)
 }
 
 OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated) {
