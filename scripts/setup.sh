@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
           libgtest-dev libbenchmark-dev python3-matplotlib python3-jinja2
-          pybind11-dev python3-dev python3-numpy python3-pytest python3-yaml python3-cvxopt)
+          pybind11-dev python3-dev python3-numpy python3-pytest python3-yaml python3-cvxopt python3-pandas)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

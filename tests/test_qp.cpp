@@ -161,14 +161,17 @@ TEST(DenseQp, AWarmStartGivesTheSameSolutionInFewerIterations) {
 }
 
 TEST(DenseQp, TheIterationCapFallsBackToTheUnconstrainedMinimiser) {
-  std::mt19937_64 gen(15);
-  Qp q = random_qp(gen, 6, 30, 0);
-  DenseQp qp(6, 30);
-  qp.max_iterations = 1;
-  const QpResult r = qp.solve(q.H, q.g, q.A, q.b);
-  if (r.status == QpStatus::optimal) GTEST_SKIP() << "this draw needs one iteration";
-  EXPECT_EQ(r.status, QpStatus::iteration_limit);
-  EXPECT_LT((qp.z() + q.H.llt().solve(q.g)).norm(), 1e-9);
+  // min ½|z|² − 10·1ᵀz subject to z_i ≤ 1: all six bounds become active, one per iteration.
+  const Eigen::MatrixXd H = Eigen::MatrixXd::Identity(6, 6), A = Eigen::MatrixXd::Identity(6, 6);
+  const Eigen::VectorXd g = Eigen::VectorXd::Constant(6, -10.0), b = Eigen::VectorXd::Ones(6);
+  DenseQp qp(6, 6);
+  ASSERT_EQ(qp.solve(H, g, A, b).status, QpStatus::optimal);
+  EXPECT_EQ(qp.active().size(), 6u);
+  EXPECT_LT((qp.z() - b).norm(), 1e-12);
+  qp.max_iterations = 3;
+  EXPECT_EQ(qp.solve(H, g, A, b).status, QpStatus::iteration_limit);
+  EXPECT_LT((qp.z() + g).norm(), 1e-12);  // the documented fallback: −H⁻¹g, not a half-built iterate
+  EXPECT_TRUE(qp.active().empty());
 }
 
 std::string python_with(const char* module) {

@@ -122,37 +122,47 @@ XyMpc::XyMpc(const VehicleParams& nominal, const OuterParams& params)
   face_distance_ = std::sin(params_.max_tilt_rad) * (1.0 - 1e-12) * std::cos(std::numbers::pi / faces);
   const int rows = nu * faces + 4 * nu;  // the polygon on every move, then ± the rate limit per axis
   constraint_A_.setZero(rows, 2 * nu);
-  constraint_b_.setZero(rows);
+  constraint_b_.setConstant(rows, 1.0);  // rows that never apply (no rate limit) stay 0 ≤ 1
+  int row = 0;
+  for (int j = 0; j < nu; ++j)
+    for (int i = 0; i < faces; ++i, ++row) constraint_A_.block<1, 2>(row, 2 * j) = face_normals_.row(i);
+  if (params_.max_accel_rate_mps3 > 0) {
+    for (int j = 0; j < nu; ++j)
+      for (int c = 0; c < 2; ++c)
+        for (int sign = 1; sign >= -1; sign -= 2, ++row) {
+          if (j == 0) continue;  // set per step: it applies once there is a last command
+          constraint_A_(row, 2 * j + c) = sign;
+          constraint_A_(row, 2 * (j - 1) + c) = -sign;
+        }
+  }
   qp_.reserve(2 * nu, rows);
   warm_active_.reserve(static_cast<std::size_t>(2 * nu));
 }
 
 void XyMpc::build_constraints(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d) {
-  // Variables: the moves ũ_j = u^c_j − u_d,j, j = 0 … Nu−1, as [ũ_0x ũ_0y ũ_1x …]. Each commanded u^c_j
-  // must lie in the polygon n_iᵀ u^c ≤ face_distance (inside the disk ‖u^c‖ ≤ sin(max_tilt)).
+  // Variables: the moves ũ_j = u^c_j − u_d,j, j = 0 … Nu−1, as [ũ_0x ũ_0y ũ_1x …]. The rows of A were set
+  // by the constructor; only the right-hand sides move with the reference (and the first rate rows with
+  // whether there is a last command yet).
   const int nu = params_.control_horizon_Nu, faces = params_.tilt_faces;
   int row = 0;
-  for (int j = 0; j < nu; ++j) {
-    for (int i = 0; i < faces; ++i, ++row) {
-      constraint_A_(row, 2 * j) = face_normals_(i, 0);
-      constraint_A_(row, 2 * j + 1) = face_normals_(i, 1);
+  // Each commanded u^c_j lies in the polygon n_iᵀ u^c ≤ face_distance (inside the disk ‖u^c‖ ≤ sin(max_tilt)).
+  for (int j = 0; j < nu; ++j)
+    for (int i = 0; i < faces; ++i, ++row)
       constraint_b_[row] = face_distance_ - face_normals_.row(i).dot(u_d[static_cast<std::size_t>(j)]);
-    }
-  }
-  // |u^c_j − u^c_{j−1}| ≤ Δu per axis, with u^c_{−1} the last command; rows that do not apply are 0 ≤ 1.
+  // ±(u^c_j − u^c_{j−1}) ≤ Δu per axis, with u^c_{−1} the last command; rows that do not apply are 0 ≤ 1.
   const double du = params_.max_accel_rate_mps3 * params_.dt_s / nominal_.gravity_mps2;
+  if (du <= 0) return;
   for (int j = 0; j < nu; ++j) {
     for (int c = 0; c < 2; ++c) {
       for (int sign = 1; sign >= -1; sign -= 2, ++row) {
-        constraint_A_.row(row).setZero();
-        const bool applies = du > 0 && (j > 0 || has_previous_);
-        if (!applies) {
-          constraint_b_[row] = 1.0;
-          continue;
+        if (j == 0) {
+          constraint_A_(row, c) = has_previous_ ? sign : 0.0;
+          if (!has_previous_) {
+            constraint_b_[row] = 1.0;
+            continue;
+          }
         }
         const double before = j > 0 ? u_d[static_cast<std::size_t>(j - 1)][c] : previous_u_c_[c];
-        constraint_A_(row, 2 * j + c) = sign;
-        if (j > 0) constraint_A_(row, 2 * (j - 1) + c) = -sign;
         constraint_b_[row] = du - sign * (u_d[static_cast<std::size_t>(j)][c] - before);
       }
     }
