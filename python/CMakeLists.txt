@@ -30,9 +30,18 @@ foreach(f ${_py_sources})
   file(CREATE_LINK ${f} ${QUADTRACK_PYTHON_DIR}/${_name} SYMBOLIC)
 endforeach()
 
-# `cmake --install` puts the package into the interpreter's site-packages (or under the prefix).
+# `cmake --install` puts the package where the interpreter looks under the install prefix: the site
+# directory of site.getsitepackages() inside CMAKE_INSTALL_PREFIX (Debian, prefix /usr/local:
+# lib/python3.11/dist-packages), as a path relative to the prefix so that `--prefix` moves it too. For a
+# prefix the interpreter does not search, add PREFIX/<that path> to PYTHONPATH.
 if(NOT DEFINED QUADTRACK_PYTHON_INSTALL_DIR)
-  execute_process(COMMAND ${Python_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('platlib', vars={'platbase': '${CMAKE_INSTALL_PREFIX}', 'base': '${CMAKE_INSTALL_PREFIX}'}))"
+  execute_process(COMMAND ${Python_EXECUTABLE} -c [=[
+import os, site, sys
+prefix = sys.argv[1].rstrip("/")
+inside = [p for p in site.getsitepackages() if p.startswith(prefix + "/")]
+print(os.path.relpath(inside[0], prefix) if inside else
+      "lib/python%d.%d/site-packages" % sys.version_info[:2])
+]=] ${CMAKE_INSTALL_PREFIX}
                   OUTPUT_VARIABLE QUADTRACK_PYTHON_INSTALL_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
 endif()
 install(TARGETS quadtrack_python LIBRARY DESTINATION ${QUADTRACK_PYTHON_INSTALL_DIR}/quadtrack)
