@@ -293,3 +293,23 @@ def test_examples_run(example, args, tmp_path):
     for a in args:
         if a.endswith(".png"):
             assert (tmp_path / a).stat().st_size > 10000  # a drawn figure, not an empty canvas
+
+
+def test_sweep_and_compare_take_the_constrained_outer_loop(tmp_path):
+    """controller.outer.tilt_handling is a key like any other for the campaign commands: the runs they make
+    carry it (their resolved scenarios say constrained) and the Python sweep agrees with the CLI's."""
+    sets = ["--set", "controller.outer.tilt_handling=constrained", "--set", "duration_s=4"]
+    cli("sweep", SWEEP, "--samples", 3, "--seed", 2, *sets, "--out", tmp_path / "sweep", "--no-figures")
+    assert "tilt_handling: constrained" in (tmp_path / "sweep" / "sweep.yaml").read_text()
+    runs, _ = quadtrack.sweep(quadtrack.load_scenario(SWEEP, overrides={"controller.outer.tilt_handling": "constrained",
+                                                                      "duration_s": 4}), samples=3, seed=2)
+    assert list(runs["ise_x"]) == [float(v) for v in read_csv(tmp_path / "sweep" / "runs.csv")["ise_x"]]
+    cli("compare", SOURCE / "scenarios" / "aggressive_circle.yaml", "--controllers", "underactuated_hinf,cascade_pid",
+        *sets, "--no-tune", "--no-vertices", "--no-figures", "--out", tmp_path / "compare")
+    written = list((tmp_path / "compare").rglob("scenario.yaml"))
+    assert written and any("tilt_handling: constrained" in p.read_text() for p in written)
+    # The baseline's 9-state MPC has no constrained mode: asked for it, the command refuses.
+    proc = subprocess.run([BIN, "compare", str(SOURCE / "scenarios" / "paper_circle.yaml"), "--controllers",
+                           "fully_actuated_hinf_mpcxyz", *sets, "--no-tune", "--no-vertices", "--no-figures", "--out",
+                           str(tmp_path / "refused")], capture_output=True, text=True)
+    assert proc.returncode != 0 and "tilt_handling" in proc.stderr
