@@ -42,7 +42,10 @@ foreach(t quadtrack_tests quadtrack_alloc_tests quadtrack_cli_tests quadtrack_fu
 endforeach()
 if(QUADTRACK_PCH)
   target_precompile_headers(quadtrack_tests PRIVATE <gtest/gtest.h> ${QUADTRACK_PCH_HEADERS})
-  foreach(t quadtrack_alloc_tests quadtrack_cli_tests quadtrack_fuzz_tests)
+  foreach(t quadtrack_alloc_tests quadtrack_cli_tests)
     target_precompile_headers(${t} REUSE_FROM quadtrack_tests)
   endforeach()
+  # Its own: REUSE_FROM makes a target depend on the other one, and the sanitizer build compiles only
+  # the fuzz tests.
+  target_precompile_headers(quadtrack_fuzz_tests PRIVATE <gtest/gtest.h> ${QUADTRACK_PCH_HEADERS})
 endif()
