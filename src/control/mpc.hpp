@@ -62,6 +62,13 @@ class TimeVaryingMpc {
 
   /// Optimal move sequence for the current error x(k); returns the first move u(k|k).
   Input solve(const State& x0) {
+    form(x0);
+    return minimise();
+  }
+
+  /// Builds the QP of the current error x(k) (hessian(), gradient()) without solving it: for a caller
+  /// that solves it under constraints (the constrained outer loop), or calls minimise() after all.
+  void form(const State& x0) {
     // H: block (i, j) = Σ_{l ≤ i, min(l, Nu−1) = j} A^{i−l} B(l), for the predicted step i+1.
     H_.setZero();
     for (int i = 0; i < N2_; ++i) {
@@ -77,13 +84,17 @@ class TimeVaryingMpc {
     for (int j = 0; j < Nu_; ++j)
       for (int c = 0; c < M; ++c) hessian_(M * j + c, M * j + c) += r_[c];
     gradient_.noalias() = QH_.transpose() * free_;
+  }
+
+  /// The unconstrained minimiser of the QP formed last; returns the first move u(k|k).
+  Input minimise() {
     ldlt_.compute(hessian_);
     moves_ = ldlt_.solve(gradient_);
     moves_ *= -1.0;
     return moves_.template head<M>();
   }
 
-  /// The QP of the last solve, J/2 = ½ zᵀ hessian z + gradientᵀ z + const over the moves z (size M·Nu),
+  /// The QP formed last, J/2 = ½ zᵀ hessian z + gradientᵀ z + const over the moves z (size M·Nu),
   /// for a caller that adds constraints (the constrained outer loop).
   const Eigen::MatrixXd& hessian() const { return hessian_; }
   const Eigen::VectorXd& gradient() const { return gradient_; }

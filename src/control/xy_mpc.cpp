@@ -177,7 +177,7 @@ Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview,
 double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,
                         const VehicleParams& nominal) {
   if (preview && j < preview->count) return virtual_reference(preview->at[static_cast<std::size_t>(j)], nominal).thrust_n;
-  return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;  // (no copy of the previewed setpoint)
+  return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;
 }
 
 OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated) {
@@ -192,8 +192,10 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
     mpc_.set_input_matrix(j, B_);
   }
   OuterOutput out;
-  out.u_tilde = mpc_.solve(error_);
-  if (params_.tilt_handling == TiltHandling::constrained) {
+  if (params_.tilt_handling == TiltHandling::clamp) {
+    out.u_tilde = mpc_.solve(error_);
+  } else {
+    mpc_.form(error_);
     u_d_[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
     for (int j = 1; j < params_.control_horizon_Nu; ++j) {
       const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, params_.dt_s), nominal_);
@@ -207,7 +209,8 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
       out.u_tilde = qp_.z().head<2>();
       warm_active_ = qp_.active();  // capacity reserved: no allocation
     } else {
-      warm_active_.clear();  // the fallback: the unconstrained optimum, clamped below (and flagged)
+      out.u_tilde = mpc_.minimise();  // the fallback: the unconstrained optimum, clamped below (and flagged)
+      warm_active_.clear();
     }
   }
   out.u_c = out.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);

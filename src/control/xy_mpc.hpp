@@ -105,7 +105,7 @@ class XyMpc {
   void build_constraints(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d);
   DenseQp qp_;
   Eigen::MatrixXd face_normals_;  ///< tilt_faces × 2, unit outward normals of the tilt polygon
-  double face_distance_ = 0.0;    ///< sin(max_tilt)·cos(π/faces): the polygon's inradius
+  double face_distance_ = 0.0;    ///< the polygon's inradius, sin(max_tilt)·(1 − 1e-12)·cos(π/faces)
   Eigen::MatrixXd constraint_A_;
   Eigen::VectorXd constraint_b_;
   std::vector<int> warm_active_;

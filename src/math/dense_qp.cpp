@@ -74,7 +74,7 @@ void DenseQp::reserve(int n, int m) {
 // Adding constraint p (GI form n_pᵀz ≥ d_p with n_p = −a_p) to the q active ones N: the primal step
 // direction z = H⁻¹n_p − H⁻¹N (NᵀH⁻¹N)⁻¹ NᵀH⁻¹n_p, and the dual one r = (NᵀH⁻¹N)⁻¹ NᵀH⁻¹n_p.
 // Here n_p is passed through h_np_ = H⁻¹n_p. False if NᵀH⁻¹N is numerically singular.
-bool DenseQp::reduced_directions(int /*p*/, int q) {
+bool DenseQp::reduced_directions(int q) {
   step_z_ = h_np_;
   if (q == 0) return true;
   auto N = normals_.leftCols(q);
@@ -159,7 +159,7 @@ QpResult DenseQp::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, cons
         return res;
       }
       const int q = static_cast<int>(active_.size());
-      if (!reduced_directions(p, q)) {  // the active normals became numerically dependent
+      if (!reduced_directions(q)) {  // the active normals became numerically dependent
         unconstrained_fallback(QpStatus::iteration_limit);
         return res;
       }

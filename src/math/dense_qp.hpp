@@ -67,7 +67,7 @@ class DenseQp {
   double feasibility_tol = 1e-11;
 
  private:
-  bool reduced_directions(int p, int q);  ///< z-step and r-step for adding constraint p to q active ones
+  bool reduced_directions(int q);  ///< z-step and r-step for adding the constraint in h_np_ to q active ones
 
   int n_ = 0, m_ = 0;
   Eigen::MatrixXd factor_;          ///< Cholesky factor of H (lower)
