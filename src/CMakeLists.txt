@@ -33,7 +33,8 @@ target_link_libraries(qt_metrics PUBLIC qt_sim)
 # protocols, campaigns (sampling, statistics). No files, no YAML: that is io/.
 add_library(qt_experiments experiments/scenario.cpp experiments/controllers.cpp experiments/gains.cpp experiments/design.cpp
                            experiments/runner.cpp experiments/tuning.cpp experiments/compare.cpp
-                           experiments/campaign.cpp experiments/report_data.cpp experiments/timing.cpp)
+                           experiments/campaign.cpp experiments/report_data.cpp experiments/timing.cpp
+                           experiments/sensitivity.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(qt_experiments PUBLIC qt_metrics nlohmann_json::nlohmann_json Threads::Threads)
 
@@ -67,7 +68,7 @@ if(QUADTRACK_SANITIZE)
   # and are the slowest to compile instrumented: still sanitized, just not optimised. (They skip the
   # precompiled header, which was made at the build's -O1 and which GCC will not mix with -O0.)
   set(_off_fuzz_paths control/hinf_synthesis.cpp control/hinf_design.cpp math/care.cpp experiments/gains.cpp
-                      experiments/design.cpp experiments/report_data.cpp io/compare_report.cpp)
+                      experiments/design.cpp experiments/report_data.cpp experiments/sensitivity.cpp io/compare_report.cpp)
   set_property(SOURCE ${_off_fuzz_paths} APPEND PROPERTY COMPILE_OPTIONS -O0)
   set_property(SOURCE ${_off_fuzz_paths} PROPERTY SKIP_PRECOMPILE_HEADERS ON)
 endif()

@@ -52,7 +52,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "design", "l2gain", "compare", "sweep", "merge", "controllers", "presets"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "design", "l2gain", "compare", "sweep", "merge", "controllers", "presets", "sensitivity"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;
@@ -307,6 +307,42 @@ TEST(Cli, L2gainWritesItsTableAndHinfMd) {
   EXPECT_EQ(md.find("<!-- L2GAIN -->"), std::string::npos);
   EXPECT_NE(md.find("worst measured gain"), std::string::npos);
   EXPECT_TRUE(fs::exists(docs / "figures" / "l2gain.png"));
+  fs::remove_all(out);
+  fs::remove_all(docs);
+}
+
+// The study's shipped row is Table 2's +40 % row as two plain `quadtrack run`s give it, and its
+// "independent re-implementation" row is the command SENSITIVITY.md prints, by overrides alone.
+TEST(Cli, SensitivityRowsAreWhatPlainRunsGive) {
+  const fs::path out = scratch("sensitivity"), docs = scratch("sensitivity_docs");
+  const Result r = run("sensitivity " + kScenarios + "paper_circle.yaml " + kScenarios + "paper_circle_baseline.yaml --no-figures --out " +
+                       out.string() + " --docs " + docs.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(read(out / "sensitivity.json"));
+  auto ise = [&](const std::string& args) {
+    const fs::path d = scratch("sensitivity_run");
+    const Result rr = run("run " + args + " --no-log --out " + d.string());
+    EXPECT_EQ(rr.code, 0) << rr.output;
+    const nlohmann::json m = nlohmann::json::parse(read(d / "metrics.json"));
+    fs::remove_all(d);
+    return m["ise"];
+  };
+  const nlohmann::json p = ise(kScenarios + "paper_circle.yaml"), b = ise(kScenarios + "paper_circle_baseline.yaml");
+  const char* names[] = {"x", "y", "z", "phi", "theta", "psi"};
+  for (int i = 0; i < 6; ++i) {
+    // metrics.json prints 17 significant digits, so the ratio agrees to a few ulps.
+    const double want = b[names[i]].get<double>() / p[names[i]].get<double>();
+    EXPECT_NEAR(j["shipped"]["ratio"][i].get<double>(), want, 1e-14 * want) << names[i];
+  }
+  std::string args = kScenarios + "paper_helix.yaml";
+  for (const auto& k : j["independent"]["sets"]["helix"]) args += " --set '" + k.get<std::string>() + "'";
+  const nlohmann::json h = ise(args);
+  for (int i = 0; i < 6; ++i)
+    EXPECT_NEAR(j["independent"]["result"]["helix_ise"][i].get<double>(), h[names[i]].get<double>(),
+                1e-14 * h[names[i]].get<double>()) << names[i];
+  const std::string md = read(docs / "SENSITIVITY.md");
+  EXPECT_NE(md.find("## What might explain the paper's 2–3× in φ and θ"), std::string::npos);
+  EXPECT_NE(md.find("--set 'plant.cross_inertia_kgm2={xy: 0, xz: 0, yz: 0}'"), std::string::npos);
   fs::remove_all(out);
   fs::remove_all(docs);
 }

@@ -1,8 +1,18 @@
 #!/usr/bin/env python3
-"""ISE distributions of a sweep: plot_sweep.py DIR (reads DIR/runs.csv, writes DIR/figures/ise_distributions.png)."""
+"""ISE of a sweep: plot_sweep.py DIR (reads DIR/runs.csv and DIR/sweep.yaml, writes
+DIR/figures/ise_distributions.png).
+
+A campaign of many samples gets a histogram per state. A small one (a vertex campaign, at most 64 runs)
+gets a dot per run instead, against the run's index, with each parameter's level printed under the
+axis: a histogram of 16 vertices only shows how the values bunch, a dot plot shows which vertex is worst.
+Titles carry the campaign's name, its controller and the ISE units."""
 import csv
 import os
+import re
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import figstyle  # noqa: E402
 
 try:
     import matplotlib
@@ -12,16 +22,72 @@ except ImportError as exc:
     print(f"plot_sweep.py: matplotlib is not available ({exc})", file=sys.stderr)
     sys.exit(3)
 
-d = sys.argv[1]
-rows = [r for r in csv.DictReader(open(os.path.join(d, "runs.csv"))) if r["status"] == "ok"]
-states = ["x", "y", "z", "phi", "theta", "psi"]
-fig, axes = plt.subplots(2, 3, figsize=(10, 5.5))
-for ax, s in zip(axes.flat, states):
-    v = [float(r[f"ise_{s}"]) for r in rows]
-    ax.hist(v, bins=max(5, min(40, len(v) // 5)), color="tab:blue", alpha=0.8)
-    ax.set_title(f"ISE {s}", fontsize=9)
-    ax.grid(alpha=0.3)
-fig.suptitle(f"{len(rows)} runs that ended ok", fontsize=10)
-fig.tight_layout()
-os.makedirs(os.path.join(d, "figures"), exist_ok=True)
-fig.savefig(os.path.join(d, "figures", "ise_distributions.png"), dpi=90)
+
+def campaign(d):
+    """Name, controller type and sampling of the sweep, read from its resolved sweep.yaml."""
+    name, controller, sampling, section = "", "", "", ""
+    try:
+        with open(os.path.join(d, "sweep.yaml"), encoding="utf-8") as f:
+            for line in f:
+                top = re.match(r"^(\w+):\s*(.*)$", line)
+                if top:
+                    section = top.group(1)
+                    if section == "name":
+                        name = top.group(2).strip()
+                    continue
+                sub = re.match(r"^  (\w+):\s*(.*)$", line)
+                if sub and section == "controller" and sub.group(1) == "type":
+                    controller = sub.group(2).strip()
+                if sub and section == "uncertainty" and sub.group(1) == "sampling":
+                    sampling = sub.group(2).strip()
+    except OSError:
+        pass
+    return name, controller, sampling
+
+
+def main(d):
+    with open(os.path.join(d, "runs.csv"), newline="") as f:
+        allrows = list(csv.DictReader(f))
+    rows = [r for r in allrows if r["status"] == "ok"]
+    name, controller, sampling = campaign(d)
+    fixed = {"index", "status", "status_reason"}
+    params = [k for k in (allrows[0].keys() if allrows else []) if k not in fixed and not re.match(r"^(ise|iae|rmse)_", k)]
+    dots = len(allrows) <= 64
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
+    for ax, s in zip(axes.flat, figstyle.STATES):
+        label = f"ISE {figstyle.SYMBOLS[s]} [{figstyle.ISE_UNITS[s]}]"
+        if dots:
+            idx = [int(r["index"]) for r in rows]
+            ax.plot(idx, [float(r[f"ise_{s}"]) for r in rows], "o", ms=4, color="tab:blue")
+            ax.set_xticks([int(r["index"]) for r in allrows])
+            ax.tick_params(axis="x", labelsize=6)
+            ax.set_xlabel("run (vertex) index", fontsize=8)
+            ax.set_ylabel(label, fontsize=8)
+        else:
+            v = [float(r[f"ise_{s}"]) for r in rows]
+            ax.hist(v, bins=max(5, min(40, len(v) // 5)), color="tab:blue", alpha=0.8)
+            ax.set_xlabel(label, fontsize=8)
+            ax.set_ylabel("runs", fontsize=8)
+        ax.set_title(figstyle.SYMBOLS[s], fontsize=9)
+        ax.grid(alpha=0.3)
+    failed = len(allrows) - len(rows)
+    title = f"{name or os.path.basename(os.path.normpath(d))}: {figstyle.controller_name(controller)}" \
+            f"{', ' + sampling if sampling else ''}; {len(rows)} runs ended ok" + (f", {failed} failed (not drawn)" if failed else "")
+    fig.suptitle(title, fontsize=10)
+    if dots and params:
+        legend = "; ".join(
+            f"{i}: " + ", ".join(f"{p} {float(r[p]):.3g}" for p in params) for i, r in enumerate(allrows) if i < 64)
+        fig.text(0.01, 0.005, "parameters per index — " + legend, fontsize=6, wrap=True)
+        fig.tight_layout(rect=(0, 0.09, 1, 1))
+    else:
+        fig.tight_layout()
+    os.makedirs(os.path.join(d, "figures"), exist_ok=True)
+    fig.savefig(os.path.join(d, "figures", "ise_distributions.png"), dpi=figstyle.DPI)
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        print(__doc__.splitlines()[0], file=sys.stderr)
+        sys.exit(2)
+    sys.exit(main(sys.argv[1]))

@@ -97,4 +97,18 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir);
 
 int cmd_reproduce(const ReproduceOptions& options);
 
+struct SensitivityOptions {
+  std::string proposed, baseline;
+  std::string helix = data_path("scenarios/paper_helix.yaml");
+  std::string helix_off = data_path("scenarios/paper_helix_no_integral.yaml");
+  std::vector<std::string> sets;
+  std::string out_dir = "results/sensitivity";
+  std::string docs_dir;
+  std::string tools_dir = data_path("tools");
+  bool no_figures = false;
+  int threads = 2;
+};
+
+int cmd_sensitivity(const SensitivityOptions& options);
+
 }  // namespace quadtrack

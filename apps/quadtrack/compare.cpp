@@ -103,7 +103,8 @@ int cmd_compare(const CompareOptions& o) {
   if (!o.no_figures) {
     bool ok = true;
     for (const Scenario& s : scenarios) {
-      std::vector<std::string> args{"--out", (out.staging() / "figures").string(), "--prefix", s.name};
+      std::vector<std::string> args{"--out", (out.staging() / "figures").string(), "--prefix", s.name, "--title",
+                                    s.name + ", " + plant_case(s)};
       for (std::string c : controllers)
         args.push_back(c + "=" + (out.staging() / "runs" / (s.name + "__" + c) / "trajectory.csv").string());
       ok = ok && run_python_tool(o.tools_dir + "/plot_run.py", args);

@@ -268,6 +268,25 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", sw.out_dir, "Output directory")->capture_default_str();
   sweep->add_flag("--no-figures", sw.no_figures, "Skip the figures");
 
+  qt::SensitivityOptions sen;
+  auto* sensitivity = app.add_subcommand(
+      "sensitivity", "Fly the circle comparison (both controllers, +40 % and nominal plants) and the helix (omega3 = 9 "
+                     "and 0) under each setting the paper leaves open, one at a time over its plausible range and in a "
+                     "2^3 factorial over the three that matter most; test hypotheses for the paper's phi/theta ratios; "
+                     "write sensitivity.json, SENSITIVITY.md and a tornado figure (docs/SENSITIVITY.md).");
+  sensitivity->add_option("proposed", sen.proposed, "The proposed controller's circle scenario (paper_circle.yaml)")
+      ->required()->check(CLI::ExistingFile);
+  sensitivity->add_option("baseline", sen.baseline, "The baseline's circle scenario (paper_circle_baseline.yaml)")
+      ->required()->check(CLI::ExistingFile);
+  sensitivity->add_option("--helix", sen.helix, "The helix scenario with integral action")->capture_default_str();
+  sensitivity->add_option("--helix-off", sen.helix_off, "The helix scenario without it (omega3 = 0)")->capture_default_str();
+  sensitivity->add_option("--set", sen.sets, "Override a key in every scenario first: KEY=VALUE (repeatable)");
+  sensitivity->add_option("--out", sen.out_dir, "Output directory")->capture_default_str();
+  sensitivity->add_option("--docs", sen.docs_dir, "Also write DIR/SENSITIVITY.md and DIR/figures/sensitivity_tornado.png");
+  sensitivity->add_flag("--no-figures", sen.no_figures, "Skip the tornado figure");
+  sensitivity->add_option("--threads", sen.threads, "Runs in parallel (results do not depend on it)")
+      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+
   bool controllers_json = false, controllers_markdown = false;
   auto* controllers = app.add_subcommand("controllers", "List the registered controllers with their parameters (key, unit, "
                                                         "default, range, description).");
@@ -302,6 +321,7 @@ int main(int argc, char** argv) {
     if (*l2cmd) return qt::cmd_l2gain(l2);
     if (*compare) return qt::cmd_compare(cmp);
     if (*sweep) return qt::cmd_sweep(sw);
+    if (*sensitivity) return qt::cmd_sensitivity(sen);
     if (*merge) return qt::cmd_merge(merge_dirs, merge_out);
     if (*presets) {
       nlohmann::json all = nlohmann::json::array();

@@ -23,11 +23,11 @@ namespace {
 
 /// Runs tools/plot_run.py; returns the figure prefix relative to the results directory, or "" with `note`.
 std::string draw(const std::string& python, const ReproduceOptions& o, const fs::path& staging,
-                 const std::string& prefix, const std::vector<std::pair<std::string, std::string>>& runs,
-                 std::string& note) {
+                 const std::string& prefix, const std::string& title,
+                 const std::vector<std::pair<std::string, std::string>>& runs, std::string& note) {
   if (python.empty()) return "";
   fs::create_directories(staging / "figures");
-  std::vector<std::string> args{"--out", (staging / "figures").string(), "--prefix", prefix};
+  std::vector<std::string> args{"--out", (staging / "figures").string(), "--prefix", prefix, "--title", title};
   for (const auto& [label, dir] : runs) args.push_back(label + "=" + (staging / dir / "trajectory.csv").string());
   if (!run_python_tool(o.tools_dir + "/plot_run.py", args)) {
     note = "tools/plot_run.py failed (see its message above).";
@@ -122,10 +122,12 @@ int cmd_reproduce(const ReproduceOptions& o) {
     python = find_python(&note);
   }
   const std::string helix_fig =
-      draw(python, o, out.staging(), "helix", {{"ω3 = 9", "paper_helix"}, {"ω3 = 0", "paper_helix_no_integral"}}, note);
+      draw(python, o, out.staging(), "helix", "Helix, " + plant_case(helix) + " (paper Figs 3–7)",
+           {{"ω3 = 9", "paper_helix"}, {"ω3 = 0", "paper_helix_no_integral"}}, note);
   const std::string circle_fig =
       draw(python, o, out.staging(), "circle",
-           {{"MPCxy + underactuated NL H∞", "paper_circle_plus40"}, {"MPCxyz + NL H∞ (baseline)", "paper_circle_baseline_plus40"}},
+           "Circle, +40 % case, " + plant_case(scaled_plant(circle, hi, Vector3d::Constant(hi))) + " (paper Figs 8–13)",
+           {{"underactuated_hinf", "paper_circle_plus40"}, {"fully_actuated_hinf_mpcxyz", "paper_circle_baseline_plus40"}},
            note);
   if (helix_fig.empty() || circle_fig.empty()) std::cerr << "warning: figures skipped: " << note << "\n";
 

@@ -92,7 +92,8 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
   Output out;
   out.xy.u_tilde = u.head<2>();
   out.xy.u_c = out.xy.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
-  out.xy.attitude = attitude_from_directions(out.xy.u_c.x(), out.xy.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
+  out.xy.attitude = attitude_from_directions(out.xy.u_c.x(), out.xy.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad,
+                                             params_.attitude_inversion);
   out.thrust_n = vr.thrust_n + u[2];
   integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, xy_saturated);
   integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, xy_saturated);
@@ -105,7 +106,8 @@ FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, c
                                                  std::optional<RotorAuthority> authority)
     : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_dt_s_(outer.dt_s), mpc_schedule_(outer.dt_s),
       attitude_(nominal, inner), outer_(nominal, outer, z),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority),
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), prefilter_on_(outer.prefilter),
+      authority_(authority),
       inertia_(nominal.inertia_kgm2.asDiagonal()) {
   if (outer.tilt_handling == TiltHandling::constrained)
     throw std::invalid_argument(
@@ -155,6 +157,7 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
         outer_.update(s, r, preview, authority_ && (outer_xy_saturated_ || tilt_clamped_), authority_ && outer_z_saturated_);
     outer_xy_saturated_ = outer_z_saturated_ = false;
     attitude_target_ << o.xy.attitude.roll_rad, o.xy.attitude.pitch_rad;
+    if (!prefilter_on_) prefilter_.reset(attitude_target_);  // pass-through: the staircase, zero rate and acceleration
     tilt_clamped_ = o.xy.attitude.clamped;
     thrust_held_n_ = o.thrust_n;
     mpc_schedule_.served(t);
@@ -180,6 +183,8 @@ ControlOutput FullyActuatedHinfMpcXyz::update(const VehicleState& s, const Setpo
   }
   out.position_ref = r.position_m;
   out.euler_ref = eta_d;
+  out.euler_ref_unfiltered << attitude_target_, r.yaw_rad;
+  out.has_unfiltered_ref = true;
   out.tilt_clamped = tilt_clamped_;
   out.law_failure = euler_law_failure(s.euler_rad);
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged

@@ -110,6 +110,7 @@ class FullyActuatedHinfMpcXyz final : public Controller {
   FullyActuatedHinf attitude_;
   XyzMpc outer_;
   SecondOrderPrefilter prefilter_;
+  bool prefilter_on_ = true;  ///< controller.outer.prefilter
   Eigen::Vector2d attitude_target_ = Eigen::Vector2d::Zero();
   double thrust_held_n_ = 0.0;
   bool tilt_clamped_ = false;

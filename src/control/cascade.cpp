@@ -22,7 +22,8 @@ UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal,
                                                    const OuterParams& outer, std::optional<RotorAuthority> authority)
     : nominal_(nominal), inner_period_s_(1.0 / inner.rate_hz), outer_dt_s_(outer.dt_s), mpc_schedule_(outer.dt_s),
       inner_(nominal, inner), outer_(nominal, outer),
-      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), authority_(authority),
+      prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), prefilter_on_(outer.prefilter),
+      authority_(authority),
       inertia_(nominal.inertia_kgm2.asDiagonal()) {
   if (authority_) {
     Vector4d limit = Vector4d::Constant(std::numeric_limits<double>::infinity());
@@ -65,6 +66,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
     const TimedLoop timed(loop_timer_, 0);
     const OuterOutput o = outer_.update(s, r, preview, authority_ && (outer_saturated_ || tilt_clamped_));
     attitude_target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
+    if (!prefilter_on_) prefilter_.reset(attitude_target_);  // pass-through: the staircase, zero rate and acceleration
     tilt_clamped_ = o.attitude.clamped;
     outer_saturated_ = false;
     mpc_schedule_.served(t);
@@ -90,6 +92,8 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   }
   out.position_ref = r.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
+  out.euler_ref_unfiltered << attitude_target_, r.yaw_rad;
+  out.has_unfiltered_ref = true;
   out.tilt_clamped = tilt_clamped_;
   out.law_failure = euler_law_failure(s.euler_rad);
   return hold_.pass(out);  // a non-finite result (e.g. overflow on absurd input) is held and flagged

@@ -58,6 +58,7 @@ class UnderactuatedHinfCascade final : public Controller {
   UnderactuatedHinf inner_;
   XyMpc outer_;
   SecondOrderPrefilter prefilter_;
+  bool prefilter_on_ = true;  ///< controller.outer.prefilter
   Eigen::Vector2d attitude_target_ = Eigen::Vector2d::Zero();
   bool tilt_clamped_ = false;
   CommandHold hold_;

@@ -29,6 +29,10 @@ struct ControlOutput {
   GeneralizedForce generalized = GeneralizedForce::Zero();
   Vector3d position_ref = Vector3d::Zero();  ///< ξ_d at this time
   Vector3d euler_ref = Vector3d::Zero();     ///< [φ_d θ_d ψ_d] given to the attitude loop
+  /// The outer loop's own [φ_d θ_d ψ_d] before a reference prefilter (the paper's controllers: the MPC's
+  /// staircase); only meaningful when `has_unfiltered_ref`, else the simulator takes euler_ref.
+  Vector3d euler_ref_unfiltered = Vector3d::Zero();
+  bool has_unfiltered_ref = false;
   bool tilt_clamped = false;                 ///< the outer loop hit its tilt limit
   bool input_rejected = false;  ///< non-finite measurement (or a non-finite result): the last command held
   bool outer_updated = false;   ///< the slower outer loop (MPC, position loop) ran at this update

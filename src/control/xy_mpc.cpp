@@ -33,6 +33,9 @@ void OuterParams::validate() const {
     os << "tilt_faces = " << tilt_faces << ": expected an integer in [3, 64]";
   } else if (!std::isfinite(max_accel_rate_mps3) || max_accel_rate_mps3 < 0) {
     os << "max_accel_rate_mps3 = " << max_accel_rate_mps3 << ": expected a finite number >= 0 (0: no limit)";
+  } else if (attitude_inversion == AttitudeInversion::small_angle && tilt_handling == TiltHandling::constrained) {
+    os << "attitude_inversion = small_angle: expected exact with tilt_handling = constrained (the constraints "
+          "bound the exact inversion's tilt)";
   } else if (!std::isfinite(prefilter_bandwidth_radps) || prefilter_bandwidth_radps <= 0) {
     os << "prefilter_bandwidth_radps = " << prefilter_bandwidth_radps << ": expected a finite number > 0";
   } else {
@@ -41,7 +44,8 @@ void OuterParams::validate() const {
   throw std::invalid_argument(os.str());
 }
 
-AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw, double max_tilt) {
+AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw, double max_tilt,
+                                          AttitudeInversion inversion) {
   AttitudeSetpoint out;
   const double horizontal = std::hypot(u_x, u_y);
   const double limit = std::sin(max_tilt);
@@ -52,6 +56,11 @@ AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw, do
   }
   const double cp = std::cos(yaw), sp = std::sin(yaw);
   const double a = u_x * sp - u_y * cp;
+  if (inversion == AttitudeInversion::small_angle) {
+    out.roll_rad = a;
+    out.pitch_rad = u_x * cp + u_y * sp;
+    return out;
+  }
   out.roll_rad = std::asin(std::clamp(a, -1.0, 1.0));
   const double b = (u_x * cp + u_y * sp) / std::cos(out.roll_rad);
   out.clamped |= std::abs(b) > 1.0;
@@ -214,7 +223,8 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
     }
   }
   out.u_c = out.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
-  out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad);
+  out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad,
+                                          params_.attitude_inversion);
   if (params_.tilt_handling == TiltHandling::constrained) {
     const double norm = out.u_c.norm(), limit = std::sin(params_.max_tilt_rad);
     previous_u_c_ = norm > limit ? Eigen::Vector2d(out.u_c * (limit / norm)) : out.u_c;  // what was commanded

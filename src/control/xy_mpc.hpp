@@ -27,6 +27,13 @@ enum class TerminalWeight { dare, none, Q, dare_plus_q };
 /// with the limit (and the optional rate limit) as constraints on every move of the control horizon.
 enum class TiltHandling { clamp, constrained };
 
+/// How the attitude setpoint is taken from the thrust directions u_x, u_y (eq. 34): `exact` inverts eq. 34
+/// (φ_d = asin(u_x sψ − u_y cψ), θ_d = asin((u_x cψ + u_y sψ)/cos φ_d)); `small_angle` is its linearisation
+/// about hover, φ_d = u_x sψ − u_y cψ, θ_d = u_x cψ + u_y sψ (with u = m·a/U1 and U1 ≈ m g, the a/g inversion
+/// of MPC position loops). `small_angle` exists to test a hypothesis about the paper's baseline
+/// (docs/SENSITIVITY.md); the shipped scenarios use `exact`.
+enum class AttitudeInversion { exact, small_angle };
+
 struct OuterParams {
   double dt_s = 0.1;  ///< MPC sampling time Δt [s] (reconstruction: not given by the paper)
   int horizon_N2 = 6;
@@ -43,6 +50,10 @@ struct OuterParams {
   /// as |Δu^c| ≤ max_accel_rate·Δt/g per axis (u^c is the thrust direction, a ≈ g·u near hover); 0: none.
   double max_accel_rate_mps3 = 0.0;
   double prefilter_bandwidth_radps = 10.0;   ///< attitude-setpoint prefilter ω (reconstruction)
+  /// false: no prefilter; the attitude loop gets the MPC's staircase φ_d, θ_d with zero rate and
+  /// acceleration (a hypothesis switch, docs/SENSITIVITY.md; the shipped scenarios filter).
+  bool prefilter = true;
+  AttitudeInversion attitude_inversion = AttitudeInversion::exact;
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
 };
@@ -56,7 +67,8 @@ struct AttitudeSetpoint {
 /// Eq. 34 inverted for (φ_d, θ_d) given the measured yaw ψ:
 ///   φ_d = asin(u_x sψ − u_y cψ),  θ_d = asin((u_x cψ + u_y sψ)/cφ_d),
 /// after scaling (u_x, u_y) so that the tilt does not exceed `max_tilt_rad`.
-AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw_rad, double max_tilt_rad);
+AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw_rad, double max_tilt_rad,
+                                          AttitudeInversion inversion = AttitudeInversion::exact);
 
 /// Ā of eq. 39 (6×6) and B̄ for a thrust U1 [N] and mass m [kg] (6×2).
 Eigen::MatrixXd xy_error_model_A(double dt_s);

@@ -40,6 +40,8 @@ std::vector<ParamInfo> outer_params() {
       {"controller.outer.tilt_faces", "", "16", "[3, 64]", "constrained: faces of the polygon inscribed in the tilt disk"},
       {"controller.outer.max_accel_rate_mps3", "m/s^3", "0", ">= 0", "constrained: limit on the change of the commanded horizontal acceleration per axis (0: none)"},
       {"controller.outer.prefilter_bandwidth_radps", "rad/s", "10", "> 0", "second-order prefilter of φ_d, θ_d (reconstruction)"},
+      {"controller.outer.prefilter", "", "true", "true|false", "false: no prefilter, the attitude loop gets the MPC's staircase φ_d, θ_d with zero rate and acceleration (a hypothesis switch, docs/SENSITIVITY.md)"},
+      {"controller.outer.attitude_inversion", "", "exact", "exact|small_angle", "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)"},
   };
 }
 

@@ -58,6 +58,21 @@ double mean_attitude_setpoint(const std::vector<Sample>& record, int axis, doubl
   return n > 0 ? sum / n : 0.0;
 }
 
+std::string plant_case(const Scenario& s) {
+  const PlantSpec& p = s.plant;
+  const bool cross = p.cross_inertia_kgm2.cwiseAbs().maxCoeff() > 0;
+  if (p.mass_scale == 1.0 && p.inertia_scale == Vector3d::Ones() && !cross) return "nominal model";
+  auto g = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return std::string(b);
+  };
+  std::string j = p.inertia_scale.x() == p.inertia_scale.y() && p.inertia_scale.y() == p.inertia_scale.z()
+                      ? g(p.inertia_scale.x())
+                      : "(" + g(p.inertia_scale.x()) + ", " + g(p.inertia_scale.y()) + ", " + g(p.inertia_scale.z()) + ")";
+  return "plant: mass × " + g(p.mass_scale) + ", inertia × " + j + (cross ? ", cross inertia" : "");
+}
+
 json run_metrics_data(const RunOutput& run) {
   return {{"status", to_string(run.sim.status.code)},
           {"t_start_s", run.metrics.t_start_s},
@@ -142,6 +157,23 @@ json helix_data(const RunOutput& on, const RunOutput& off) {
                            mean_attitude_setpoint(on.sim.record, 0, t_roll + 3, end);
   const double theta_shift = mean_attitude_setpoint(off.sim.record, 1, t_pitch + 3, end) -
                              mean_attitude_setpoint(on.sim.record, 1, t_pitch + 3, end);
+  // The references' magnitudes: the paper says they "are increased" without integral action.
+  const double phi_ref_on = mean_attitude_setpoint(on.sim.record, 0, t_roll + 3, end);
+  const double phi_ref_off = mean_attitude_setpoint(off.sim.record, 0, t_roll + 3, end);
+  const double theta_ref_on = mean_attitude_setpoint(on.sim.record, 1, t_pitch + 3, end);
+  const double theta_ref_off = mean_attitude_setpoint(off.sim.record, 1, t_pitch + 3, end);
+  // Convergence from t = 0: the x error's overshoot past zero (opposite to the initial error) in the
+  // first 5 s, and when it peaks.
+  const double e0 = on.sim.record.empty() ? 0.0 : tracking_errors(on.sim.record.front())[0];
+  double overshoot = 0.0, t_overshoot = 0.0;
+  for (const Sample& smp : on.sim.record) {
+    if (smp.t > 5.0 + 1e-9) break;
+    const double past = -std::copysign(1.0, e0) * tracking_errors(smp)[0];
+    if (past > overshoot) {
+      overshoot = past;
+      t_overshoot = smp.t;
+    }
+  }
   const double z_meas_before = window_stats(off.sim.record, 2, t_az - 2, t_az).mean;
   const double z_meas_after = settled(off, 2, end - 5);
   const double phi_off = settled(off, 3, t_roll + 3), theta_off = settled(off, 4, t_pitch + 3),
@@ -170,10 +202,15 @@ json helix_data(const RunOutput& on, const RunOutput& off) {
                        std::abs(psi_off) > T::visible_angle_offset_rad}}},
       {"compensation",
        {{"phi_shift", phi_shift}, {"theta_shift", theta_shift},
+        {"phi_ref_on", phi_ref_on}, {"phi_ref_off", phi_ref_off}, {"theta_ref_on", theta_ref_on}, {"theta_ref_off", theta_ref_off},
+        {"magnitudes_increased", std::abs(phi_ref_off) > std::abs(phi_ref_on) && std::abs(theta_ref_off) > std::abs(theta_ref_on)},
         {"agrees", std::abs(phi_shift + phi_off) < T::compensation_rel_tol * std::abs(phi_off) &&
-                       std::abs(theta_shift + theta_off) < T::compensation_rel_tol * std::abs(theta_off)}}},
+                       std::abs(theta_shift + theta_off) < T::compensation_rel_tol * std::abs(theta_off) &&
+                       std::abs(phi_ref_off) > std::abs(phi_ref_on) && std::abs(theta_ref_off) > std::abs(theta_ref_on)}}},
       {"convergence",
        {{"initial_x_error", window_stats(on.sim.record, 0, 0, 0).mean},
+        {"overshoot_x", overshoot}, {"overshoot_t_s", t_overshoot},
+        {"overshoot_fraction", e0 != 0.0 ? overshoot / std::abs(e0) : 0.0},
         {"max_x_error_2_5", window_stats(on.sim.record, 0, 2, 5).max_abs}}}};
   return j;
 }
@@ -255,8 +292,13 @@ json circle_data(const std::vector<ComparisonCase>& cases, const BaselineTuning&
       const double p = kPaperTable2Baseline[i] / kPaperTable2Proposed[i];
       const bool paper_better = p > 1 + kTable2RatioBand, ours_better = h[i] > 1 + kTable2RatioBand;
       const bool paper_same = std::abs(p - 1) <= kTable2RatioBand, ours_same = std::abs(h[i] - 1) <= kTable2RatioBand;
+      const bool agrees = (paper_better && ours_better) || (paper_same && ours_same);
+      // The paper credits the uncertainty for its advantage ("very similar" ISE with nominal parameters):
+      // an advantage that is already there on the nominal plant agrees only in part.
+      const bool nominal_same = std::abs(n[i] - 1) <= kTable2RatioBand;
+      const std::string agreement = !agrees ? "no" : (paper_better && !nominal_same) ? "partly" : "yes";
       rows.push_back({{"state", i}, {"paper", p}, {"headline", h[i]}, {"nominal", n[i]},
-                      {"agrees", (paper_better && ours_better) || (paper_same && ours_same)}});
+                      {"from_uncertainty", h[i] / n[i]}, {"agrees", agrees}, {"agreement", agreement}});
       if (i < 5 && ours_better) better.push_back(kStateNames[i]);
     }
     j["discussion"] = {{"rows", rows}, {"better_states", better}, {"nominal_ratios", arr(n)}};

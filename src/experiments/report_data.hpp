@@ -69,6 +69,10 @@ struct RatioSpread {
 };
 RatioSpread ratio_spread(const std::vector<ComparisonCase>& cases);
 
+/// The plant a scenario flies, for figure titles: "nominal model", or its scales and cross inertia, e.g.
+/// "plant: mass × 1.4, inertia × 1.4, cross inertia".
+std::string plant_case(const Scenario& s);
+
 /// A run's status and ISE/IAE/RMSE/max-abs metrics as JSON.
 nlohmann::json run_metrics_data(const RunOutput& run);
 

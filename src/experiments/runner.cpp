@@ -40,7 +40,7 @@ RunOutput run_scenario(const Scenario& s, Record record, StepSink* log, LoopTime
   const auto controller = make_controller(s);
   const QuadrotorPlant plant(out.plant);
   const double t_end = s.metrics_window_end_s > 0 ? s.metrics_window_end_s : 1e300;
-  MetricsAccumulator metrics(s.metrics_window_start_s, t_end);
+  MetricsAccumulator metrics(s.metrics_window_start_s, t_end, s.metrics_attitude_reference);
   std::vector<StepSink*> sinks{&metrics};
   if (log) sinks.push_back(log);
   const auto start = std::chrono::steady_clock::now();

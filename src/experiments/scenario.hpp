@@ -11,6 +11,7 @@
 #include "control/geometric_se3.hpp"
 #include "control/underactuated_hinf.hpp"
 #include "control/xy_mpc.hpp"
+#include "metrics/metrics.hpp"
 #include "model/actuator.hpp"
 #include "model/disturbance.hpp"
 #include "model/vehicle.hpp"
@@ -68,6 +69,7 @@ struct Scenario {
   UncertaintySet uncertainty;  ///< optional campaign definition (quadtrack sweep, compare)
   double metrics_window_start_s = 0.0;
   double metrics_window_end_s = -1.0;  ///< < 0: the end of the run
+  AttitudeReference metrics_attitude_reference = AttitudeReference::filtered;  ///< metrics.attitude_reference
 
   std::string source_file;  ///< where it was loaded from (for messages), not part of the schema
 

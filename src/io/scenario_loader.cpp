@@ -724,6 +724,9 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
         out.number("prefilter_bandwidth_radps", o.prefilter_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
     const std::string tilt = out.choice("tilt_handling", "clamp", {"clamp", "constrained"});
     o.tilt_handling = tilt == "constrained" ? TiltHandling::constrained : TiltHandling::clamp;
+    o.prefilter = out.boolean("prefilter", o.prefilter);
+    const std::string inversion = out.choice("attitude_inversion", "exact", {"exact", "small_angle"});
+    o.attitude_inversion = inversion == "small_angle" ? AttitudeInversion::small_angle : AttitudeInversion::exact;
     o.tilt_faces = out.integer("tilt_faces", o.tilt_faces, 3, 64);
     o.max_accel_rate_mps3 = out.number("max_accel_rate_mps3", o.max_accel_rate_mps3, non_negative,
                                        "a finite number >= 0 [m/s^3] (0: no limit)");
@@ -817,6 +820,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       s.metrics_window_start_s = w[0];
       s.metrics_window_end_s = w[1];
     }
+    const std::string ref = m.choice("attitude_reference", "filtered", {"filtered", "unfiltered"});
+    s.metrics_attitude_reference = ref == "unfiltered" ? AttitudeReference::unfiltered : AttitudeReference::filtered;
     m.finish();
   }
   top.finish();

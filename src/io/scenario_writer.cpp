@@ -211,6 +211,9 @@ std::string scenario_to_yaml(const Scenario& s) {
     << (s.outer.tilt_handling == TiltHandling::constrained ? "constrained" : "clamp");
   e << YAML::Key << "tilt_faces" << YAML::Value << s.outer.tilt_faces;
   e << YAML::Key << "max_accel_rate_mps3" << YAML::Value << s.outer.max_accel_rate_mps3;
+  e << YAML::Key << "prefilter" << YAML::Value << s.outer.prefilter;
+  e << YAML::Key << "attitude_inversion" << YAML::Value
+    << (s.outer.attitude_inversion == AttitudeInversion::small_angle ? "small_angle" : "exact");
   e << YAML::EndMap;
   e << YAML::Key << "cascade_pid" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "bandwidth_radps" << YAML::Value << s.cascade.bandwidth_radps;
@@ -290,10 +293,14 @@ std::string scenario_to_yaml(const Scenario& s) {
     e << YAML::Key << "seed" << YAML::Value << u.seed;
     e << YAML::EndMap;
   }
-  if (s.metrics_window_end_s > 0) {
-    e << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap << YAML::Key << "window_s" << YAML::Value
-      << YAML::Flow << YAML::BeginSeq << s.metrics_window_start_s << s.metrics_window_end_s << YAML::EndSeq
-      << YAML::EndMap;
+  const bool unfiltered = s.metrics_attitude_reference == AttitudeReference::unfiltered;
+  if (s.metrics_window_end_s > 0 || unfiltered) {
+    e << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
+    if (s.metrics_window_end_s > 0)
+      e << YAML::Key << "window_s" << YAML::Value << YAML::Flow << YAML::BeginSeq << s.metrics_window_start_s
+        << s.metrics_window_end_s << YAML::EndSeq;
+    if (unfiltered) e << YAML::Key << "attitude_reference" << YAML::Value << "unfiltered";
+    e << YAML::EndMap;
   }
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

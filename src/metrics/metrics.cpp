@@ -7,18 +7,19 @@
 
 namespace quadtrack {
 
-std::array<double, 6> tracking_errors(const Sample& s) {
+std::array<double, 6> tracking_errors(const Sample& s, AttitudeReference ref) {
   std::array<double, 6> e{};
   for (int i = 0; i < 3; ++i) e[i] = s.state.position_m[i] - s.position_ref[i];
-  e[3] = s.state.euler_rad.x() - s.euler_ref.x();
-  e[4] = s.state.euler_rad.y() - s.euler_ref.y();
+  const Vector3d& eta_d = ref == AttitudeReference::filtered ? s.euler_ref : s.euler_ref_unfiltered;
+  e[3] = s.state.euler_rad.x() - eta_d.x();
+  e[4] = s.state.euler_rad.y() - eta_d.y();
   e[5] = wrap_angle(s.state.euler_rad.z() - s.euler_ref.z());
   return e;
 }
 
 void MetricsAccumulator::on_step(long, const Sample& s) {
   if (s.t < t0_ - 1e-12 || s.t > t1_ + 1e-12) return;
-  const std::array<double, 6> e = tracking_errors(s);
+  const std::array<double, 6> e = tracking_errors(s, ref_);
   if (first_) {
     m_.t_start_s = s.t;
     first_ = false;

@@ -21,13 +21,21 @@ struct TrackingMetrics {
   double t_start_s = 0.0, t_end_s = 0.0;  ///< the window actually covered
 };
 
+/// What φ and θ errors are taken against (scenario key metrics.attitude_reference): `filtered`, the
+/// prefiltered setpoints the attitude loop tracks (default); `unfiltered`, the outer loop's own staircase
+/// φ_d, θ_d before the prefilter (a hypothesis about the paper's Table 2, docs/SENSITIVITY.md). The same for
+/// controllers without a prefilter.
+enum class AttitudeReference { filtered, unfiltered };
+
 /// Error of each of the six states at one record row.
-std::array<double, 6> tracking_errors(const Sample& s);
+std::array<double, 6> tracking_errors(const Sample& s, AttitudeReference ref = AttitudeReference::filtered);
 
 /// Streaming metrics over the rows with t_start ≤ t ≤ t_end (the scenario's metrics window).
 class MetricsAccumulator final : public StepSink {
  public:
-  explicit MetricsAccumulator(double t_start_s = 0.0, double t_end_s = 1e300) : t0_(t_start_s), t1_(t_end_s) {}
+  explicit MetricsAccumulator(double t_start_s = 0.0, double t_end_s = 1e300,
+                              AttitudeReference ref = AttitudeReference::filtered)
+      : t0_(t_start_s), t1_(t_end_s), ref_(ref) {}
   void on_step(long step, const Sample& row) override;
   void add(const Sample& row) { on_step(0, row); }
   /// The metrics of the rows added so far (RMSE over the window they cover).
@@ -35,6 +43,7 @@ class MetricsAccumulator final : public StepSink {
 
  private:
   double t0_, t1_;
+  AttitudeReference ref_;
   TrackingMetrics m_;
   bool first_ = true;
   std::array<double, 6> prev_{};

@@ -106,6 +106,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     row.state = s;
     row.position_ref = out.position_ref;
     row.euler_ref = out.euler_ref;
+    row.euler_ref_unfiltered = out.has_unfiltered_ref ? out.euler_ref_unfiltered : out.euler_ref;
     row.command = out.generalized;
     row.command_body_nm = out.command.torque_nm;
     const Vector4d body = plant.applied_body_wrench(x, act);

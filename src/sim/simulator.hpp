@@ -91,6 +91,7 @@ struct Sample {
   VehicleState state;
   Vector3d position_ref = Vector3d::Zero();
   Vector3d euler_ref = Vector3d::Zero();
+  Vector3d euler_ref_unfiltered = Vector3d::Zero();  ///< ControlOutput::euler_ref_unfiltered (metrics only; not logged)
   GeneralizedForce command = GeneralizedForce::Zero();  ///< controller output as [U1 τ_η] (its own W(η̂))
   GeneralizedForce applied = GeneralizedForce::Zero();  ///< after the actuator stage, as τ_η (true W(η))
   Vector3d command_body_nm = Vector3d::Zero();          ///< the controller's body torque request τ_B
