@@ -18,6 +18,7 @@ try:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 except ImportError as exc:
     print(f"plot_sweep.py: matplotlib is not available ({exc})", file=sys.stderr)
     sys.exit(3)
@@ -68,6 +69,9 @@ def main(d):
             ax.hist(v, bins=max(5, min(40, len(v) // 5)), color="tab:blue", alpha=0.8)
             ax.set_xlabel(label, fontsize=8)
             ax.set_ylabel("runs", fontsize=8)
+        value_axis = ax.yaxis if dots else ax.xaxis
+        value_axis.set_major_locator(MaxNLocator(5))
+        ax.ticklabel_format(axis="y" if dots else "x", style="sci", scilimits=(-2, 3), useOffset=False)
         ax.set_title(figstyle.SYMBOLS[s], fontsize=9)
         ax.grid(alpha=0.3)
     failed = len(allrows) - len(rows)
