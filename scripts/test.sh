@@ -4,7 +4,7 @@
 # It builds only what the tests need (not the benchmarks, nor the Python module in the sanitizer build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh quadtrack quadtrack_tests quadtrack_alloc_tests quadtrack_cli_tests quadtrack_fuzz_tests \
+QUADTRACK_TEST_PACKAGES=1 bash scripts/setup.sh quadtrack quadtrack_tests quadtrack_alloc_tests quadtrack_cli_tests quadtrack_fuzz_tests \
   quadtrack_python
 ctest --test-dir build --output-on-failure -j"$(nproc)"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE= -DCMAKE_CXX_FLAGS=-O1 -DQUADTRACK_SANITIZE=ON -DQUADTRACK_BUILD_BENCHMARKS=OFF \

@@ -39,7 +39,19 @@ find_package(Threads REQUIRED)
 target_link_libraries(qt_experiments PUBLIC qt_metrics nlohmann_json::nlohmann_json Threads::Threads)
 
 add_library(qt_io io/scenario_loader.cpp io/scenario_writer.cpp io/outputs.cpp io/process.cpp
-                  io/compare_report.cpp io/campaign_files.cpp)
+                  io/compare_report.cpp io/campaign_files.cpp io/mat_file.cpp)
+# MATLAB .mat output through Debian's libmatio (libmatio-dev); without it `--mat` says how to get it.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(MATIO QUIET IMPORTED_TARGET matio)
+endif()
+if(MATIO_FOUND)
+  target_link_libraries(qt_io PRIVATE PkgConfig::MATIO)
+  set_source_files_properties(io/mat_file.cpp PROPERTIES COMPILE_DEFINITIONS QUADTRACK_HAVE_MATIO)
+  message(STATUS "quadtrack: .mat output with libmatio ${MATIO_VERSION}")
+else()
+  message(STATUS "quadtrack: libmatio not found; --mat will report that it is missing")
+endif()
 # The manifest of every result directory names the tool's version and the commit it was configured from.
 find_package(Git QUIET)
 set(QUADTRACK_BUILD_COMMIT "unknown")

@@ -30,6 +30,18 @@ add_dependencies(quadtrack_cli_tests quadtrack)
 # A hang (a FIFO read, a lost child) must fail the test, not stall CI.
 gtest_discover_tests(quadtrack_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The files people open elsewhere (.mat, the offline HTML pages, the animation), read back by scipy,
+# h5py and headless Chromium: pytest against the built CLI.
+if(DEFINED ENV{QUADTRACK_PYTHON})
+  set(_outputs_python $ENV{QUADTRACK_PYTHON})
+else()
+  set(_outputs_python /usr/bin/python3)
+endif()
+add_test(NAME Outputs.pytest
+         COMMAND ${_outputs_python} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/outputs)
+set_tests_properties(Outputs.pytest PROPERTIES TIMEOUT 900
+  ENVIRONMENT "QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
 # Randomised tests of the loader and the controllers; scripts/test.sh also builds and runs them under
 # AddressSanitizer + UndefinedBehaviorSanitizer (-DQUADTRACK_SANITIZE=ON).
 add_executable(quadtrack_fuzz_tests test_fuzz.cpp)

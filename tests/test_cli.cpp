@@ -52,7 +52,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "design", "l2gain", "compare", "sweep", "merge", "controllers", "presets", "sensitivity"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "design", "l2gain", "compare", "sweep", "merge", "controllers", "presets", "sensitivity", "view", "animate"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;

@@ -65,7 +65,8 @@ def main(d):
         print(f"  φ/θ 2–3× of the paper: {len(fit)} hypotheses reproduce all six ratios within 25 %; closest in φ, θ: "
               f"{best['id']} (φ {best['result']['ratio'][3]:.2f}, θ {best['result']['ratio'][4]:.2f})")
     print(f"\nResults: {d}/ (RESULTS.md, figures/, one directory per run; l2gain/, compare/, robustness/, "
-          f"rotor_flight/, constrained_mpc/, sensitivity/). Pages: docs/RESULTS.md and the pages it links.")
+          f"rotor_flight/, constrained_mpc/, sensitivity/). Interactive pages, offline: {d}/report.html. "
+          f"Pages: docs/RESULTS.md and the pages it links.")
     return 0
 
 

@@ -90,9 +90,15 @@ struct SweepOptions {
   std::string out_dir = "results/sweep";
   std::string tools_dir = data_path("tools");
   bool no_figures = false;
+  bool mat = false;                ///< also write runs.mat
+  std::string mat_version = "5";   ///< 5 or 7.3
 };
 
 int cmd_sweep(const SweepOptions& options);
+
+/// `quadtrack view` and `quadtrack animate`: run tools/view.py or tools/animate.py with these arguments;
+/// the tool's exit code (0, 2 for bad input, else 1).
+int cmd_python_page(const std::string& tool, const std::vector<std::string>& args);
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir);
 
 int cmd_reproduce(const ReproduceOptions& options);

@@ -19,9 +19,11 @@
 #include "experiments/timing.hpp"
 #include "experiments/controllers.hpp"
 #include "model/presets.hpp"
+#include "io/mat_file.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
+#include "io/scenario_writer.hpp"
 
 namespace qt = quadtrack;
 
@@ -59,6 +61,16 @@ std::string data_path(const std::string& sub) {
   return d.empty() ? std::string() : d + "/" + sub;
 }
 
+int cmd_python_page(const std::string& tool, const std::vector<std::string>& args) {
+  std::string why;
+  const std::string python = find_python(&why);
+  if (python.empty()) throw OutputError(tool + " needs Python with matplotlib: " + why);
+  std::vector<std::string> argv{python, data_path("tools") + "/" + tool};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const int code = run_process(argv);
+  return code == 0 ? 0 : code == 2 ? 2 : 1;  // the tool has printed why
+}
+
 }  // namespace quadtrack
 
 namespace {
@@ -81,26 +93,42 @@ struct TimingOptions {
   bool on = false;
   double budget_fraction = 0.1;
   bool no_figures = false;
+  bool mat = false;               ///< --mat (or simulation.mat: true): also write trajectory.mat
+  std::string mat_version = "5";  ///< --mat-version
 };
 
 int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets, bool no_log,
             const TimingOptions& timing) {
   const qt::Scenario s = qt::load_scenario(file, sets);
+  const bool mat = timing.mat || s.write_mat;
+  const qt::MatVersion mat_version = qt::parse_mat_version(timing.mat_version);
+  if (mat && !qt::mat_supported())
+    throw qt::OutputError("--mat: this quadtrack was built without libmatio (Debian: apt-get install libmatio-dev, then rebuild)");
   // The name was validated as a plain file name by the loader, so the default stays under results/.
   const std::string dir = out.empty() ? ("results/" + s.name) : out;
   qt::AtomicDirectory target(dir, "run");  // refuses a directory that is not ours before flying
   // The log streams into the staging directory as the run goes: memory does not grow with the run.
-  std::optional<qt::CsvLogSink> log;
-  if (!no_log) log.emplace(target.staging() / "trajectory.csv", qt::log_every(s));
+  std::optional<qt::CsvLogSink> csv;
+  if (!no_log) csv.emplace(target.staging() / "trajectory.csv", qt::log_every(s));
+  std::optional<qt::MatLogSink> mat_rows;
+  if (mat) mat_rows.emplace(qt::log_every(s));
+  std::vector<qt::StepSink*> sinks;
+  if (csv) sinks.push_back(&*csv);
+  if (mat_rows) sinks.push_back(&*mat_rows);
+  qt::FanOutSink both(sinks);
+  qt::StepSink* log = sinks.empty() ? nullptr : sinks.size() == 1 ? sinks.front() : &both;
   std::optional<qt::UpdateTiming> timer;
   if (timing.on) {
     const auto ctl = qt::make_controller(s);
     const auto updates = static_cast<std::size_t>(std::ceil(s.duration_s / ctl->period_s())) + 2;
     timer.emplace(ctl->loops(), ctl->period_s(), updates);
   }
-  const qt::RunOutput run = qt::run_scenario(s, qt::Record::none, log ? &*log : nullptr, timer ? &*timer : nullptr);
-  if (log) log->close();
+  const qt::RunOutput run = qt::run_scenario(s, qt::Record::none, log, timer ? &*timer : nullptr);
+  if (csv) csv->close();
   qt::write_run_files(target.staging(), run, false);
+  if (mat_rows)
+    qt::write_mat_file(target.staging() / "trajectory.mat", mat_version, "trajectory", mat_rows->columns(), "metrics",
+                       qt::metrics_json(run), "scenario", qt::scenario_to_yaml(s));
   if (timer) {
     nlohmann::json t = timer->report(timing.budget_fraction);
     t["controller"] = s.controller;
@@ -121,7 +149,7 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
   std::cout << ", wall time " << run.wall_time_s << " s\n  ISE";
   for (int i = 0; i < 6; ++i) std::cout << "  " << qt::kStateNames[i] << " " << run.metrics.ise[i];
   std::cout << "\n  wrote " << dir << (no_log ? "/{metrics.json,scenario.yaml" : "/{trajectory.csv,metrics.json,scenario.yaml")
-            << (timer ? ",timing.json}\n" : "}\n");
+            << (mat_rows ? ",trajectory.mat" : "") << (timer ? ",timing.json}\n" : "}\n");
   return 0;
 }
 
@@ -169,6 +197,11 @@ int main(int argc, char** argv) {
   run->add_option("--timing-budget", timing.budget_fraction, "Budget of each loop as a fraction of its period")
       ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-6, 1.0));
   run->add_flag("--no-figures", timing.no_figures, "Skip the timing figure");
+  run->add_flag("--mat", timing.mat, "Also write DIR/trajectory.mat for MATLAB, Octave or scipy: struct trajectory (a column "
+                                     "per trajectory.csv column), struct metrics (metrics.json), char scenario (the "
+                                     "resolved YAML); also set by simulation.mat: true");
+  run->add_option("--mat-version", timing.mat_version, "MAT-file version: 5 (every reader) or 7.3 (HDF5, for files over 2 GB)")
+      ->capture_default_str()->check(CLI::IsMember({"5", "7.3"}));
 
   auto* validate = app.add_subcommand("validate", "Check a scenario (and its overrides) without running it.");
   add_scenario_options(validate, file, sets);
@@ -267,6 +300,36 @@ int main(int argc, char** argv) {
   sweep->add_option("--shard", sw.shard, "Run the K-th of N disjoint slices (K/N), for job arrays")->capture_default_str();
   sweep->add_option("--out", sw.out_dir, "Output directory")->capture_default_str();
   sweep->add_flag("--no-figures", sw.no_figures, "Skip the figures");
+  sweep->add_flag("--mat", sw.mat, "Also write runs.mat: struct runs (a column per runs.csv column), struct summary "
+                                   "(summary.json), char sweep (the resolved scenario)");
+  sweep->add_option("--mat-version", sw.mat_version, "MAT-file version: 5 or 7.3 (HDF5, for large campaigns)")
+      ->capture_default_str()->check(CLI::IsMember({"5", "7.3"}));
+
+  std::vector<std::string> view_dirs;
+  std::string view_out;
+  auto* view = app.add_subcommand(
+      "view", "Write a self-contained interactive HTML page (plotly, works offline) of a run, compare or sweep directory: "
+              "a 3-D path, linked time series with disturbance steps and saturation marked, and the metrics; with several "
+              "directories, DIR/view.html for each and an index page at --out.");
+  view->add_option("dirs", view_dirs, "Result directories (of run, compare or sweep)")->required();
+  view->add_option("--out", view_out, "The page (one directory: default DIR/view.html) or the index (several: default "
+                                      "report.html)");
+
+  std::string anim_dir, anim_out, anim_size = "960x720";
+  double anim_speed = 1.0, anim_start = 0.0, anim_end = -1.0;
+  int anim_fps = 25;
+  auto* animate = app.add_subcommand(
+      "animate", "Render a run as a video: the vehicle's arms and rotors at the true attitude, the reference path and the "
+                 "flown trail, at real time by default (MP4 needs ffmpeg; GIF needs only matplotlib).");
+  animate->add_option("dir", anim_dir, "A run directory with trajectory.csv")->required();
+  animate->add_option("--out", anim_out, "flight.mp4 or flight.gif (default: DIR/flight.mp4)");
+  animate->add_option("--speed", anim_speed, "Playback speed as a multiple of real time")
+      ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-3, 1e3));
+  animate->add_option("--fps", anim_fps, "Frames per second of the video")->capture_default_str()->check(kWholeNumber)
+      ->check(CLI::Range(1, 240));
+  animate->add_option("--size", anim_size, "Frame size WxH in pixels")->capture_default_str();
+  animate->add_option("--start", anim_start, "First time drawn [s]")->capture_default_str()->check(kRealNumber);
+  animate->add_option("--end", anim_end, "Last time drawn [s] (default: the end of the run)")->check(kRealNumber);
 
   qt::SensitivityOptions sen;
   auto* sensitivity = app.add_subcommand(
@@ -322,6 +385,19 @@ int main(int argc, char** argv) {
     if (*compare) return qt::cmd_compare(cmp);
     if (*sweep) return qt::cmd_sweep(sw);
     if (*sensitivity) return qt::cmd_sensitivity(sen);
+    if (*view) {
+      std::vector<std::string> args{"--out", view_out.empty() ? (view_dirs.size() == 1 ? view_dirs[0] + "/view.html" : "report.html")
+                                                              : view_out};
+      args.insert(args.end(), view_dirs.begin(), view_dirs.end());
+      return qt::cmd_python_page("view.py", args);
+    }
+    if (*animate) {
+      std::vector<std::string> args{anim_dir, "--speed", std::to_string(anim_speed), "--fps", std::to_string(anim_fps),
+                                    "--size", anim_size, "--start", std::to_string(anim_start)};
+      if (!anim_out.empty()) args.insert(args.end(), {"--out", anim_out});
+      if (anim_end >= 0) args.insert(args.end(), {"--end", std::to_string(anim_end)});
+      return qt::cmd_python_page("animate.py", args);
+    }
     if (*merge) return qt::cmd_merge(merge_dirs, merge_out);
     if (*presets) {
       nlohmann::json all = nlohmann::json::array();

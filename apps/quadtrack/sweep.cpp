@@ -10,6 +10,7 @@
 #include <iostream>
 #include <thread>
 
+#include "io/mat_file.hpp"
 #include "commands.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
@@ -107,6 +108,9 @@ int cmd_sweep(const SweepOptions& o) {
   write_file_atomic(out.staging() / "runs.csv", runs_csv(u, rows));
   write_file_atomic(out.staging() / "summary.json", summary_json(sum, rows, interrupted));
   write_file_atomic(out.staging() / "sweep.yaml", scenario_to_yaml(s));
+  if (o.mat)
+    write_mat_file(out.staging() / "runs.mat", parse_mat_version(o.mat_version), "runs", csv_columns(runs_csv(u, rows)),
+                   "summary", nlohmann::json::parse(summary_json(sum, rows, interrupted)), "sweep", scenario_to_yaml(s));
   if (!o.no_figures && !rows.empty() && shards == 1) {
     // The worst run (largest position ISE among ok runs, or the first failure) flown again with its record.
     const SweepRow* worst = &rows.front();
@@ -129,7 +133,7 @@ int cmd_sweep(const SweepOptions& o) {
   std::cout << s.name << ": " << rows.size() << "/" << mine << " runs" << (shards > 1 ? " (shard " + o.shard + ")" : "")
             << (interrupted ? ", interrupted" : "") << ", " << sum.failures << " diverged, " << sum.invalid_configs
             << " invalid samples; wrote " << o.out_dir
-            << "/{runs.csv,summary.json,sweep.yaml}\n";
+            << "/{runs.csv,summary.json,sweep.yaml" << (o.mat ? ",runs.mat}\n" : "}\n");
   return interrupted ? 130 : 0;
 }
 

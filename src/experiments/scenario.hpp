@@ -66,6 +66,7 @@ struct Scenario {
   double sim_dt_s = 0.001;
   double log_rate_hz = 100.0;
   double max_position_error_m = 10.0;
+  bool write_mat = false;  ///< simulation.mat: `quadtrack run` also writes trajectory.mat
   UncertaintySet uncertainty;  ///< optional campaign definition (quadtrack sweep, compare)
   double metrics_window_start_s = 0.0;
   double metrics_window_end_s = -1.0;  ///< < 0: the end of the run

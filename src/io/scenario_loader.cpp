@@ -764,6 +764,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     s.sim_dt_s = sim.number("dt_s", s.sim_dt_s, positive, "a finite step > 0 [s]");
     s.log_rate_hz = sim.number("log_rate_hz", s.log_rate_hz, positive, "a finite rate > 0 [Hz]");
     s.max_position_error_m = sim.number("max_position_error_m", s.max_position_error_m, positive, "a finite distance > 0 [m]");
+    s.write_mat = sim.boolean("mat", s.write_mat);
     const double controller_rate = controller_entry(s.controller).rate_hz(s);
     try {
       whole_ratio(1.0 / controller_rate, s.sim_dt_s, "dt");

@@ -278,6 +278,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "dt_s" << YAML::Value << s.sim_dt_s;
   e << YAML::Key << "log_rate_hz" << YAML::Value << s.log_rate_hz;
   e << YAML::Key << "max_position_error_m" << YAML::Value << s.max_position_error_m;
+  if (s.write_mat) e << YAML::Key << "mat" << YAML::Value << true;
   e << YAML::EndMap;
   if (!s.uncertainty.empty()) {
     const UncertaintySet& u = s.uncertainty;

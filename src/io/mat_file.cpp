@@ -1,0 +1,318 @@
+#include "io/mat_file.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <system_error>
+
+#include "io/outputs.hpp"
+
+#ifdef QUADTRACK_HAVE_MATIO
+#include <fcntl.h>
+#include <matio.h>
+#include <unistd.h>
+#endif
+
+namespace quadtrack {
+
+namespace fs = std::filesystem;
+
+MatVersion parse_mat_version(const std::string& text) {
+  if (text == "5") return MatVersion::v5;
+  if (text == "7.3") return MatVersion::v73;
+  throw std::invalid_argument("--mat-version " + text + ": expected 5 or 7.3");
+}
+
+namespace {
+
+std::vector<std::string> split_header(const std::string& h) {
+  std::vector<std::string> out;
+  std::stringstream ss(h);
+  for (std::string c; std::getline(ss, c, ',');) out.push_back(c);
+  return out;
+}
+
+bool parse_double(const std::string& s, double& v) {
+  if (s.empty()) {
+    v = std::numeric_limits<double>::quiet_NaN();
+    return true;
+  }
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec == std::errc() && r.ptr == s.data() + s.size()) return true;
+  // from_chars rejects "nan"/"inf" spellings other than its own; accept the usual ones.
+  if (s == "nan" || s == "NaN") { v = std::numeric_limits<double>::quiet_NaN(); return true; }
+  if (s == "inf" || s == "Inf") { v = std::numeric_limits<double>::infinity(); return true; }
+  if (s == "-inf" || s == "-Inf") { v = -std::numeric_limits<double>::infinity(); return true; }
+  return false;
+}
+
+}  // namespace
+
+MatLogSink::MatLogSink(long every) : every_(every), data_(kTrajectoryColumns) {}
+
+void MatLogSink::add(const Sample& row) {
+  const TrajectoryRow r = trajectory_row(row);
+  for (int k = 0; k < kTrajectoryColumns; ++k) data_[k].push_back(r[k]);
+}
+
+void MatLogSink::on_step(long step, const Sample& row) {
+  if (step % every_ != 0) return;
+  add(row);
+  last_written_ = step;
+}
+
+void MatLogSink::on_finish(long last_step, const Sample& last) {
+  if (last_step != last_written_) add(last);
+  last_written_ = last_step;
+}
+
+std::vector<MatColumn> MatLogSink::columns() const {
+  const std::vector<std::string> names = split_header(trajectory_csv_header());
+  std::vector<MatColumn> out;
+  for (int k = 0; k < kTrajectoryColumns; ++k) out.push_back({names[k], data_[k], {}});
+  return out;
+}
+
+std::vector<MatColumn> csv_columns(const std::string& csv) {
+  std::stringstream ss(csv);
+  std::string line;
+  if (!std::getline(ss, line)) return {};
+  std::vector<MatColumn> cols;
+  for (const std::string& n : split_header(line)) cols.push_back({n, {}, {}});
+  std::vector<std::vector<std::string>> fields(cols.size());
+  while (std::getline(ss, line)) {
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::string cur;
+    bool quoted = false;
+    for (char ch : line) {  // RFC 4180 quoting, as runs.csv writes a reason with a comma
+      if (ch == '"') quoted = !quoted;
+      else if (ch == ',' && !quoted) { f.push_back(cur); cur.clear(); }
+      else cur += ch;
+    }
+    f.push_back(cur);
+    f.resize(cols.size());
+    for (std::size_t k = 0; k < cols.size(); ++k) fields[k].push_back(f[k]);
+  }
+  for (std::size_t k = 0; k < cols.size(); ++k) {
+    std::vector<double> v(fields[k].size());
+    bool numeric = true;
+    bool any_value = false;
+    for (std::size_t i = 0; i < v.size() && numeric; ++i) {
+      numeric = parse_double(fields[k][i], v[i]);
+      any_value |= !fields[k][i].empty();
+    }
+    if (numeric && (any_value || v.empty())) cols[k].numbers = std::move(v);
+    else cols[k].text = std::move(fields[k]);
+  }
+  return cols;
+}
+
+#ifdef QUADTRACK_HAVE_MATIO
+
+bool mat_supported() { return true; }
+
+namespace {
+
+struct VarDeleter {
+  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+};
+using Var = std::unique_ptr<matvar_t, VarDeleter>;
+
+/// A valid MATLAB identifier: letters, digits and '_', starting with a letter, at most 63 characters.
+std::string field_name(const std::string& key) {
+  std::string n;
+  for (unsigned char ch : key) n += std::isalnum(ch) || ch == '_' ? static_cast<char>(ch) : '_';
+  if (n.empty() || !std::isalpha(static_cast<unsigned char>(n[0]))) n = "f" + n;
+  return n.substr(0, 63);
+}
+
+/// UTF-8 → UTF-16 code units (MATLAB's char); an invalid byte becomes U+FFFD.
+std::vector<mat_uint16_t> utf16(const std::string& s) {
+  std::vector<mat_uint16_t> out;
+  for (std::size_t i = 0; i < s.size();) {
+    const unsigned char c = s[i];
+    unsigned cp = 0xFFFD;
+    std::size_t len = 1;
+    if (c < 0x80) cp = c;
+    else if ((c >> 5) == 0x6 && i + 1 < s.size()) { cp = ((c & 0x1F) << 6) | (s[i + 1] & 0x3F); len = 2; }
+    else if ((c >> 4) == 0xE && i + 2 < s.size()) { cp = ((c & 0x0F) << 12) | ((s[i + 1] & 0x3F) << 6) | (s[i + 2] & 0x3F); len = 3; }
+    else if ((c >> 3) == 0x1E && i + 3 < s.size()) {
+      cp = ((c & 0x07) << 18) | ((s[i + 1] & 0x3F) << 12) | ((s[i + 2] & 0x3F) << 6) | (s[i + 3] & 0x3F);
+      len = 4;
+    }
+    if (cp >= 0x10000) {
+      cp -= 0x10000;
+      out.push_back(static_cast<mat_uint16_t>(0xD800 + (cp >> 10)));
+      out.push_back(static_cast<mat_uint16_t>(0xDC00 + (cp & 0x3FF)));
+    } else {
+      out.push_back(static_cast<mat_uint16_t>(cp));
+    }
+    i += len;
+  }
+  return out;
+}
+
+Var checked(matvar_t* v, const std::string& what) {
+  if (!v) throw OutputError("libmatio could not create the variable " + what);
+  return Var(v);
+}
+
+Var char_var(const std::string& name, const std::string& text) {
+  std::vector<mat_uint16_t> u = utf16(text);
+  size_t dims[2] = {1, u.size()};
+  if (u.empty()) dims[0] = 0;
+  return checked(Mat_VarCreate(name.c_str(), MAT_C_CHAR, MAT_T_UINT16, 2, dims, u.empty() ? nullptr : u.data(), 0), name);
+}
+
+Var double_var(const std::string& name, const std::vector<double>& v) {
+  size_t dims[2] = {v.size(), 1};
+  if (v.empty()) dims[1] = 0;
+  return checked(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
+                               v.empty() ? nullptr : const_cast<double*>(v.data()), 0),
+                 name);
+}
+
+Var cell_var(const std::string& name, std::vector<Var> items) {
+  size_t dims[2] = {items.size(), 1};
+  std::vector<matvar_t*> raw;
+  for (Var& v : items) raw.push_back(v.get());
+  Var cell = checked(Mat_VarCreate(name.c_str(), MAT_C_CELL, MAT_T_CELL, 2, dims, raw.empty() ? nullptr : raw.data(), 0), name);
+  for (Var& v : items) v.release();  // owned by the cell now
+  return cell;
+}
+
+/// Hands `field` to the struct (which frees it from then on); libmatio returns the field it replaced, if any.
+void set_field(matvar_t* s, const std::string& name, Var field) {
+  matvar_t* previous = Mat_VarSetStructFieldByName(s, name.c_str(), 0, field.release());
+  if (previous) Mat_VarFree(previous);
+}
+
+/// Field names made valid and unique (two keys that sanitise alike get _2, _3, ...).
+std::vector<std::string> unique_names(const std::vector<std::string>& keys) {
+  std::vector<std::string> out;
+  for (const std::string& k : keys) {
+    std::string n = field_name(k);
+    for (int i = 2; std::find(out.begin(), out.end(), n) != out.end(); ++i) n = field_name(k).substr(0, 58) + "_" + std::to_string(i);
+    out.push_back(n);
+  }
+  return out;
+}
+
+Var json_var(const std::string& name, const nlohmann::json& j) {
+  if (j.is_object()) {
+    std::vector<std::string> keys;
+    for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
+    const std::vector<std::string> names = unique_names(keys);
+    std::vector<const char*> raw;
+    for (const std::string& n : names) raw.push_back(n.c_str());
+    size_t dims[2] = {1, 1};
+    Var s = checked(Mat_VarCreateStruct(name.c_str(), 2, dims, raw.empty() ? nullptr : raw.data(),
+                                        static_cast<unsigned>(raw.size())),
+                    name);
+    std::size_t k = 0;
+    for (auto it = j.begin(); it != j.end(); ++it, ++k) {
+      set_field(s.get(), names[k], json_var(names[k], it.value()));
+    }
+    return s;
+  }
+  if (j.is_boolean()) {
+    mat_uint8_t b = j.get<bool>() ? 1 : 0;
+    size_t dims[2] = {1, 1};
+    return checked(Mat_VarCreate(name.c_str(), MAT_C_UINT8, MAT_T_UINT8, 2, dims, &b, MAT_F_LOGICAL), name);
+  }
+  if (j.is_number()) return double_var(name, {j.get<double>()});
+  if (j.is_string()) return char_var(name, j.get<std::string>());
+  if (j.is_null()) return double_var(name, {});
+  // An array: numbers → a column of doubles (null → NaN), anything else → a cell array.
+  bool numeric = true;
+  for (const auto& e : j) numeric = numeric && (e.is_number() || e.is_null());
+  if (numeric) {
+    std::vector<double> v;
+    for (const auto& e : j) v.push_back(e.is_null() ? std::numeric_limits<double>::quiet_NaN() : e.get<double>());
+    return double_var(name, v);
+  }
+  std::vector<Var> items;
+  for (const auto& e : j) items.push_back(json_var(name, e));
+  return cell_var(name, std::move(items));
+}
+
+Var table_var(const std::string& name, const std::vector<MatColumn>& columns) {
+  std::vector<std::string> keys;
+  for (const MatColumn& c : columns) keys.push_back(c.name);
+  const std::vector<std::string> names = unique_names(keys);
+  std::vector<const char*> raw;
+  for (const std::string& n : names) raw.push_back(n.c_str());
+  size_t dims[2] = {1, 1};
+  Var s = checked(Mat_VarCreateStruct(name.c_str(), 2, dims, raw.data(), static_cast<unsigned>(raw.size())), name);
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    Var f;
+    if (columns[k].text.empty()) {
+      f = double_var(names[k], columns[k].numbers);
+    } else {
+      std::vector<Var> cells;
+      for (const std::string& t : columns[k].text) cells.push_back(char_var(names[k], t));
+      f = cell_var(names[k], std::move(cells));
+    }
+    set_field(s.get(), names[k], std::move(f));
+  }
+  return s;
+}
+
+}  // namespace
+
+void write_mat_file(const fs::path& file, MatVersion version, const std::string& table_name,
+                    const std::vector<MatColumn>& columns, const std::string& json_name, const nlohmann::json& object,
+                    const std::string& text_name, const std::string& text) {
+  fs::path tmp = file;
+  tmp += ".partial";
+  std::error_code ec;
+  fs::remove(tmp, ec);
+  const std::string header = "MATLAB 5.0 MAT-file, written by quadtrack " + quadtrack_version();
+  mat_t* mat = Mat_CreateVer(tmp.string().c_str(), header.c_str(), version == MatVersion::v73 ? MAT_FT_MAT73 : MAT_FT_MAT5);
+  if (!mat)
+    throw OutputError("cannot create " + file.string() +
+                      (version == MatVersion::v73 ? " (MAT 7.3 needs libmatio built with HDF5)" : ""));
+  try {
+    Var vars[3] = {table_var(table_name, columns), json_var(json_name, object), char_var(text_name, text)};
+    for (Var& v : vars) {
+      if (Mat_VarWrite(mat, v.get(), MAT_COMPRESSION_NONE) != 0)
+        throw OutputError("cannot write the variable " + std::string(v->name) + " to " + file.string() + " (disk full?)");
+    }
+  } catch (...) {
+    Mat_Close(mat);
+    fs::remove(tmp, ec);
+    throw;
+  }
+  if (Mat_Close(mat) != 0) {
+    fs::remove(tmp, ec);
+    throw OutputError("cannot close " + file.string() + " (disk full?)");
+  }
+  // Durable before it gets its name, like every other result file.
+  const int fd = ::open(tmp.c_str(), O_RDONLY);
+  const bool synced = fd >= 0 && ::fsync(fd) == 0;
+  if (fd >= 0) ::close(fd);
+  if (!synced) {
+    fs::remove(tmp, ec);
+    throw OutputError("cannot sync " + file.string());
+  }
+  fs::rename(tmp, file);
+}
+
+#else
+
+bool mat_supported() { return false; }
+
+void write_mat_file(const fs::path& file, MatVersion, const std::string&, const std::vector<MatColumn>&, const std::string&,
+                    const nlohmann::json&, const std::string&, const std::string&) {
+  throw OutputError("cannot write " + file.string() +
+                    ": this quadtrack was built without libmatio (Debian: apt-get install libmatio-dev, then rebuild)");
+}
+
+#endif
+
+}  // namespace quadtrack
