@@ -53,6 +53,6 @@ if(QUADTRACK_BUILD_TESTS)
   add_test(NAME Python.pytest
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-  set_tests_properties(Python.pytest PROPERTIES TIMEOUT 600
+  set_tests_properties(Python.pytest PROPERTIES TIMEOUT 600 COST 5000
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()

@@ -39,7 +39,8 @@ else()
 endif()
 add_test(NAME Outputs.pytest
          COMMAND ${_outputs_python} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/outputs)
-set_tests_properties(Outputs.pytest PROPERTIES TIMEOUT 900
+# COST: start it first, so that its ~50 s (mostly Chromium parsing plotly.js) overlaps the short tests.
+set_tests_properties(Outputs.pytest PROPERTIES TIMEOUT 900 COST 10000
   ENVIRONMENT "QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
 # Randomised tests of the loader and the controllers; scripts/test.sh also builds and runs them under

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """A flight animation of one quadtrack run (what `quadtrack animate` runs).
 
-Usage: animate.py DIR --out FILE.mp4|FILE.gif [--speed S] [--fps N] [--size WxH] [--start T0] [--end T1]
+Usage: animate.py DIR [--out FILE.mp4|FILE.gif] [--speed S] [--fps N] [--size WxH] [--start T0] [--end T1]
+
+Without --out: DIR/flight.mp4 where ffmpeg is installed, else DIR/flight.gif.
 
 Draws the vehicle as its arms and rotors at the true attitude (ZYX Euler angles of trajectory.csv, arm
 length and rotor layout from scenario.yaml), the reference path and the flown trail. Frame k shows the
@@ -87,7 +89,11 @@ def main(argv):
     if not os.path.exists(traj):
         print(f"animate.py: {traj}: no such file (a run made with --no-log has no trajectory to animate)", file=sys.stderr)
         return 2
-    out = a.out or os.path.join(a.dir, "flight.mp4")
+    out = a.out
+    if not out:  # MP4 where ffmpeg is installed, else a GIF rather than an error
+        out = os.path.join(a.dir, "flight.mp4" if shutil.which("ffmpeg") else "flight.gif")
+        if not shutil.which("ffmpeg"):
+            print("animate.py: no ffmpeg (Debian: apt-get install ffmpeg), so writing a GIF", file=sys.stderr)
     ext = os.path.splitext(out)[1].lower()
     if ext not in (".mp4", ".gif"):
         print(f"animate.py: --out {out}: expected a .mp4 or .gif file", file=sys.stderr)

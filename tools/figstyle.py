@@ -5,6 +5,9 @@ import math
 
 DPI = 150
 
+# One palette for the PNG figures and the interactive pages: run i of a figure has COLORS[i] in both.
+COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"]
+
 STATES = ["x", "y", "z", "phi", "theta", "psi"]
 SYMBOLS = {"x": "x", "y": "y", "z": "z", "phi": "φ", "theta": "θ", "psi": "ψ"}
 UNITS = {"x": "m", "y": "m", "z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}

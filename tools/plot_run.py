@@ -52,7 +52,7 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     ref = runs[0][1]
     styles = ["-", "--", "-.", ":"]
-    colors = ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink"]
+    colors = figstyle.COLORS
     steps = figstyle.disturbance_times(ref)
     sat = [figstyle.saturation_intervals(d) for _, d in runs]
 

@@ -34,7 +34,7 @@ except ImportError as exc:
     print(f"view.py: needs plotly (Debian: apt-get install python3-plotly): {exc}", file=sys.stderr)
     sys.exit(3)
 
-COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"]
+COLORS = figstyle.COLORS
 
 
 class NotAResult(Exception):
@@ -290,6 +290,10 @@ def sweep_page(d):
                     f"<td class=n>{int(runs['index'][w])}</td>" + "".join(f"<td class=n>{fmt(runs[p][w])}</td>" for p in params) + "</tr>")
     rows.append("</table>")
     parts.append("<h2>The worst run of each state</h2>" + "".join(rows))
+    worst = os.path.join(d, "worst_run", "trajectory.csv")
+    if os.path.exists(worst):  # sweep flies its worst run again with a log (largest position ISE, or the first failure)
+        parts.append("<h2>The worst run, flown again with its log</h2>"
+                     + time_series([("worst run", load_csv(worst))], inputs=True, div_id="worst"))
     failed = [i for i in range(n) if runs["status"][i] != "ok"]
     if failed:
         parts.append("<h2>Failed runs</h2><ul>" + "".join(

@@ -99,7 +99,8 @@ int cmd_sweep(const SweepOptions& options);
 /// `quadtrack view` and `quadtrack animate`: run tools/view.py or tools/animate.py with these arguments;
 /// the tool's exit code (0, 2 for bad input, else 1).
 int cmd_python_page(const std::string& tool, const std::vector<std::string>& args);
-int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir);
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat = false,
+              const std::string& mat_version = "5");
 
 int cmd_reproduce(const ReproduceOptions& options);
 

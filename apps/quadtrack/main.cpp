@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
       "animate", "Render a run as a video: the vehicle's arms and rotors at the true attitude, the reference path and the "
                  "flown trail, at real time by default (MP4 needs ffmpeg; GIF needs only matplotlib).");
   animate->add_option("dir", anim_dir, "A run directory with trajectory.csv")->required();
-  animate->add_option("--out", anim_out, "flight.mp4 or flight.gif (default: DIR/flight.mp4)");
+  animate->add_option("--out", anim_out, "flight.mp4 or flight.gif (default: DIR/flight.mp4 with ffmpeg, else DIR/flight.gif)");
   animate->add_option("--speed", anim_speed, "Playback speed as a multiple of real time")
       ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-3, 1e3));
   animate->add_option("--fps", anim_fps, "Frames per second of the video")->capture_default_str()->check(kWholeNumber)
@@ -367,6 +367,11 @@ int main(int argc, char** argv) {
                                             "unsharded sweep gives.");
   merge->add_option("dirs", merge_dirs, "Shard output directories")->required();
   merge->add_option("--out", merge_out, "Output directory")->capture_default_str();
+  bool merge_mat = false;
+  std::string merge_mat_version = "5";
+  merge->add_flag("--mat", merge_mat, "Also write runs.mat, as sweep --mat does");
+  merge->add_option("--mat-version", merge_mat_version, "MAT-file version: 5 or 7.3")->capture_default_str()
+      ->check(CLI::IsMember({"5", "7.3"}));
 
   try {
     app.parse(argc, argv);
@@ -398,7 +403,7 @@ int main(int argc, char** argv) {
       if (anim_end >= 0) args.insert(args.end(), {"--end", std::to_string(anim_end)});
       return qt::cmd_python_page("animate.py", args);
     }
-    if (*merge) return qt::cmd_merge(merge_dirs, merge_out);
+    if (*merge) return qt::cmd_merge(merge_dirs, merge_out, merge_mat, merge_mat_version);
     if (*presets) {
       nlohmann::json all = nlohmann::json::array();
       for (const qt::VehiclePreset& p : qt::vehicle_presets()) {

@@ -137,7 +137,7 @@ int cmd_sweep(const SweepOptions& o) {
   return interrupted ? 130 : 0;
 }
 
-int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir) {
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat, const std::string& mat_version) {
   AtomicDirectory out(out_dir, "merge");  // refuses a directory that is not ours before reading anything
   std::vector<std::string> names;
   std::vector<SweepRow> all;
@@ -206,6 +206,12 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir) 
   write_file_atomic(out.staging() / "summary.json", summary_json(summarise(all), all, false));
   if (fs::exists(fs::path(first_dir) / "sweep.yaml"))
     copy_file_atomic(fs::path(first_dir) / "sweep.yaml", out.staging() / "sweep.yaml");
+  if (mat) {
+    const fs::path yaml = fs::path(first_dir) / "sweep.yaml";
+    write_mat_file(out.staging() / "runs.mat", parse_mat_version(mat_version), "runs", csv_columns(runs_csv(u, all)),
+                   "summary", nlohmann::json::parse(summary_json(summarise(all), all, false)), "sweep",
+                   fs::exists(yaml) ? read_file(yaml) : std::string());
+  }
   nlohmann::json merged = first;
   merged.erase("version");
   merged["shard"] = {1, 1};

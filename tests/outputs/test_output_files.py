@@ -134,6 +134,22 @@ def test_sweep_writes_runs_mat_with_every_column(tmp_path):
                 assert v == float(r[k]), (name, v, r[k])  # runs.csv prints shortest round-trip doubles
     with open(os.path.join(out, "summary.json")) as f:
         assert float(m["summary"].runs) == json.load(f)["runs"]
+    # Two shards merged with --mat give the same table as the unsharded sweep.
+    shards = []
+    for k in (1, 2):
+        shards.append(str(tmp_path / f"shard{k}"))
+        quadtrack("sweep", os.path.join(SCEN, "circle_uncertainty.yaml"), "--sampling", "vertices", "--no-figures",
+                  "--set", "duration_s=5", "--shard", f"{k}/2", "--out", shards[-1])
+    merged = str(tmp_path / "merged")
+    quadtrack("merge", *shards, "--mat", "--out", merged)
+    mm = sio.loadmat(os.path.join(merged, "runs.mat"), squeeze_me=True, struct_as_record=False)
+    def norm(v):  # '' comes back as an empty array; NaN (an empty numeric field) equals itself here
+        if isinstance(v, np.ndarray) and v.size == 0:
+            return ""
+        return "nan" if isinstance(v, float) and v != v else v
+    for name in header:
+        a, b = np.atleast_1d(getattr(m["runs"], name)), np.atleast_1d(getattr(mm["runs"], name))
+        assert len(a) == len(b) == 16 and [norm(x) for x in a] == [norm(y) for y in b], name
 
 
 def test_octave_loads_both_versions_if_present(runs):
