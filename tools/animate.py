@@ -94,6 +94,9 @@ def main(argv):
         out = os.path.join(a.dir, "flight.mp4" if shutil.which("ffmpeg") else "flight.gif")
         if not shutil.which("ffmpeg"):
             print("animate.py: no ffmpeg (Debian: apt-get install ffmpeg), so writing a GIF", file=sys.stderr)
+    if a.out and os.path.exists(out):
+        print(f"animate.py: --out {out} exists; not replacing it (remove it or choose another name)", file=sys.stderr)
+        return 2
     ext = os.path.splitext(out)[1].lower()
     if ext not in (".mp4", ".gif"):
         print(f"animate.py: --out {out}: expected a .mp4 or .gif file", file=sys.stderr)

@@ -189,7 +189,7 @@ def metrics_table(m):
 
 def page(title, body):
     return ("<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>" + esc(title) + "</title>\n"
-            "<style>body{font-family:sans-serif;margin:16px;color:#222} .row{display:flex;gap:24px;align-items:flex-start}"
+            "<meta name=generator content=\"quadtrack view\">\n<style>body{font-family:sans-serif;margin:16px;color:#222} .row{display:flex;gap:24px;align-items:flex-start}"
             " .main{flex:1;min-width:0} .side{width:360px;position:sticky;top:8px} table{border-collapse:collapse;font-size:13px}"
             " td,th{border:1px solid #ccc;padding:2px 6px} td.n{text-align:right;font-family:monospace} h1{font-size:20px}"
             " h2{font-size:17px;margin-top:28px}</style>\n"
@@ -312,7 +312,23 @@ def make_page(d):
     raise NotAResult(f"{d}: not a quadtrack run, compare or sweep directory (no metrics.json, compare.json or summary.json)")
 
 
+MARKER = "<meta name=generator content=\"quadtrack view\">"
+
+
+def ours_or_absent(path):
+    """Only a page this tool wrote (it carries MARKER) is ever replaced."""
+    if not os.path.exists(path):
+        return True
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return MARKER in f.read(4096)
+    except OSError:
+        return False
+
+
 def write(path, text):
+    if not ours_or_absent(path):
+        raise NotAResult(f"{path} exists and was not written by quadtrack view; not replacing it (choose another --out)")
     tmp = path + ".partial"
     with open(tmp, "w", encoding="utf-8") as f:
         f.write(text)
@@ -328,6 +344,10 @@ def main(argv):
     a = ap.parse_args(argv[1:])
     try:
         pages = [(d,) + make_page(d) for d in a.dirs]
+        targets = [a.out] if len(pages) == 1 else [a.out] + [os.path.join(d, "view.html") for d in a.dirs]
+        for t in targets:  # refuse before writing anything
+            if not ours_or_absent(t):
+                raise NotAResult(f"{t} exists and was not written by quadtrack view; not replacing it (choose another --out)")
     except (NotAResult, OSError, ValueError, KeyError) as e:
         print(f"view.py: {e}", file=sys.stderr)
         return 2
@@ -345,7 +365,7 @@ def main(argv):
     body = ("<h1>quadtrack results</h1><p>Each page is self-contained: it opens from a file, with no network.</p><ul>"
             + "".join(links) + "</ul>")
     # The index has no plots; it still carries the same head so that every page looks alike.
-    write(a.out, "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>quadtrack results</title></head><body>\n"
+    write(a.out, "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8>" + MARKER + "<title>quadtrack results</title></head><body>\n"
           + body + "\n</body></html>\n")
     print(f"wrote {a.out} and {len(pages)} pages (DIR/view.html)")
     return 0

@@ -111,7 +111,8 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
   std::optional<qt::CsvLogSink> csv;
   if (!no_log) csv.emplace(target.staging() / "trajectory.csv", qt::log_every(s));
   std::optional<qt::MatLogSink> mat_rows;
-  if (mat) mat_rows.emplace(qt::log_every(s));
+  if (mat)
+    mat_rows.emplace(qt::log_every(s), static_cast<std::size_t>(std::ceil(s.duration_s * s.log_rate_hz)) + 2);
   std::vector<qt::StepSink*> sinks;
   if (csv) sinks.push_back(&*csv);
   if (mat_rows) sinks.push_back(&*mat_rows);

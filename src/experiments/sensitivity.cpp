@@ -1,6 +1,7 @@
 #include "experiments/sensitivity.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <sstream>
 
@@ -192,8 +193,7 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
   out["shipped"] = shipped;
 
   // Every configuration flown, for the ranges and the claim counts: shipped, each level, the factorial.
-  std::vector<json> results;
-  results.reserve(64);
+  std::vector<json> results;  // referred to by index in `flown`
   std::vector<std::pair<std::string, std::size_t>> flown{{"shipped", SIZE_MAX}};
 
   json factors = json::array();
@@ -248,7 +248,7 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
       label += (label.empty() ? "" : " + ") + st.name + ": " + st.levels[strongest[order[b]]].value;
     }
     results.push_back(evaluate(f, load, user, o, threads, true));
-    if (__builtin_popcount(mask) > 1) flown.emplace_back(label, results.size() - 1);  // singles are flown above
+    if (std::popcount(mask) > 1) flown.emplace_back(label, results.size() - 1);  // singles are flown above
     fact["runs"].push_back({{"on", on}, {"label", label}, {"result", results.back()}});
   }
   out["factorial"] = fact;

@@ -52,7 +52,9 @@ bool parse_double(const std::string& s, double& v) {
 
 }  // namespace
 
-MatLogSink::MatLogSink(long every) : every_(every), data_(kTrajectoryColumns) {}
+MatLogSink::MatLogSink(long every, std::size_t expected_rows) : every_(every), data_(kTrajectoryColumns) {
+  for (std::vector<double>& c : data_) c.reserve(expected_rows);
+}
 
 void MatLogSink::add(const Sample& row) {
   const TrajectoryRow r = trajectory_row(row);

@@ -46,7 +46,9 @@ void write_mat_file(const std::filesystem::path& file, MatVersion version, const
 /// trajectory.mat. Memory grows with the logged rows only (45 doubles each).
 class MatLogSink final : public StepSink {
  public:
-  explicit MatLogSink(long every);
+  /// `expected_rows` (the log's length, e.g. duration × log rate + 2) is reserved up front, so that the
+  /// simulation thread does not reallocate while the run goes.
+  MatLogSink(long every, std::size_t expected_rows);
   void on_step(long step, const Sample& row) override;
   void on_finish(long last_step, const Sample& last) override;
   /// The columns, named as trajectory.csv's header.

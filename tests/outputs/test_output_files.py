@@ -248,10 +248,15 @@ def test_view_sweep_and_index(tmp_path):
     load_offline(os.path.join(out, "view.html"), str(tmp_path / "sweep.png"), dom=False)
 
 
-def test_view_refuses_a_directory_that_is_not_a_result(tmp_path):
+def test_view_refuses_a_directory_that_is_not_a_result_and_a_file_it_did_not_write(runs, tmp_path):
     r = quadtrack("view", str(tmp_path), "--out", str(tmp_path / "x.html"), check=False)
     assert r.returncode == 2 and "not a quadtrack" in r.stderr
     assert not os.path.exists(tmp_path / "x.html")
+    mine = tmp_path / "notes.html"
+    mine.write_text("<p>my notes</p>")
+    r = quadtrack("view", runs[0], "--out", str(mine), check=False)
+    assert r.returncode == 2 and "not written by quadtrack view" in r.stderr
+    assert mine.read_text() == "<p>my notes</p>"
 
 
 # --- quadtrack animate -------------------------------------------------------------------------------
@@ -272,6 +277,14 @@ def test_animate_renders_the_frames_of_the_window(runs, tmp_path):
         assert first.shape == (120, 160, 3)
     # The vehicle moved and the trail grew: the frames differ in more than a few pixels.
     assert np.count_nonzero(np.abs(first - last).sum(axis=2)) > 100
+
+
+def test_animate_does_not_replace_an_existing_file(runs, tmp_path):
+    mine = tmp_path / "holiday.gif"
+    mine.write_bytes(b"GIF89a mine")
+    r = quadtrack("animate", runs[0], "--out", str(mine), "--end", "0.2", check=False)
+    assert r.returncode == 2 and "exists" in r.stderr
+    assert mine.read_bytes() == b"GIF89a mine"
 
 
 def test_animate_refuses_a_run_without_its_trajectory(tmp_path):
