@@ -73,6 +73,18 @@ def yaml_value(path, section, key):
     return ""
 
 
+def scenario_name(path, d):
+    """The top-level `name:` of a resolved scenario, else the directory's name."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("name:"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return os.path.basename(os.path.normpath(d))
+
+
 def num_text(s):
     """A number of the resolved YAML as a reader writes it (1.3999999999999999 → 1.4); lists element-wise."""
     def one(x):
@@ -202,12 +214,7 @@ def run_page(d):
     with open(mfile, encoding="utf-8") as f:
         m = json.load(f)
     scen = os.path.join(d, "scenario.yaml")
-    name = yaml_value(scen, "name", "") or os.path.basename(os.path.normpath(d))
-    with open(scen, encoding="utf-8") as f:
-        for line in f:
-            if line.startswith("name:"):
-                name = line.split(":", 1)[1].strip()
-                break
+    name = scenario_name(scen, d)
     ctl = figstyle.controller_name(yaml_value(scen, "controller", "type"))
     head = (f"<h1>{esc(name)}: {esc(ctl)}</h1><p>status <b>{esc(m.get('status', '?'))}</b>"
             + (f" ({esc(m.get('status_reason'))} at t = {fmt(m.get('status_time_s'))} s)" if m.get("status_reason") else "")
@@ -255,13 +262,7 @@ def sweep_page(d):
         s = json.load(f)
     runs = load_csv(os.path.join(d, "runs.csv"))
     scen = os.path.join(d, "sweep.yaml")
-    name = os.path.basename(os.path.normpath(d))
-    if os.path.exists(scen):
-        with open(scen, encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("name:"):
-                    name = line.split(":", 1)[1].strip()
-                    break
+    name = scenario_name(scen, d)
     ctl = figstyle.controller_name(yaml_value(scen, "controller", "type"))
     n = len(runs.get("index", []))
     ok = [i for i in range(n) if runs["status"][i] == "ok"]

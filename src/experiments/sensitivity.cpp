@@ -277,27 +277,24 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
   for (const auto& [label, idx] : flown)
     if (!result_of(idx)["ok"].get<bool>()) failed.push_back(label);
   out["failed_configurations"] = failed;
+  // How many configurations a verdict holds in, and where it does not.
+  auto tally = [&](const std::function<bool(const json&)>& holds_in) {
+    int holds = 0;
+    std::vector<std::string> failing;
+    for (const auto& [label, idx] : flown) {
+      const bool h = holds_in(result_of(idx));
+      holds += h;
+      if (!h) failing.push_back(label);
+    }
+    return json{{"holds", holds}, {"of", flown.size()}, {"failing", failing}};
+  };
   json claims = json::array();
   for (std::size_t c = 0; c < kClaimKeys.size(); ++c) {
-    int holds = 0;
-    std::vector<std::string> failing;
-    for (const auto& [label, idx] : flown) {
-      const bool h = result_of(idx)["claims"][c].get<bool>();
-      holds += h;
-      if (!h) failing.push_back(label);
-    }
-    claims.push_back({{"key", kClaimKeys[c]}, {"holds", holds}, {"of", flown.size()}, {"failing", failing}});
+    json t = tally([c](const json& r) { return r["claims"][c].get<bool>(); });
+    t["key"] = kClaimKeys[c];
+    claims.push_back(t);
   }
-  {
-    int holds = 0;
-    std::vector<std::string> failing;
-    for (const auto& [label, idx] : flown) {
-      const bool h = result_of(idx)["nominal_similar"].get<bool>();
-      holds += h;
-      if (!h) failing.push_back(label);
-    }
-    out["nominal_similar"] = {{"holds", holds}, {"of", flown.size()}, {"failing_count", failing.size()}};
-  }
+  out["nominal_similar"] = tally([](const json& r) { return r["nominal_similar"].get<bool>(); });
   out["claims"] = claims;
   out["configurations"] = flown.size();
 

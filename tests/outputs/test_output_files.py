@@ -69,7 +69,7 @@ def check_metrics(m, j, path=""):
 
 
 def test_mat_v5_reads_back_in_scipy_as_the_csv_and_json(runs):
-    sio = pytest.importorskip("scipy.io")  # python3-scipy is installed by scripts/setup.sh
+    import scipy.io as sio  # python3-scipy, installed by scripts/setup.sh
     out5, _ = runs
     m = sio.loadmat(os.path.join(out5, "trajectory.mat"), squeeze_me=True, struct_as_record=False)
     header, rows = read_csv(os.path.join(out5, "trajectory.csv"))
@@ -90,7 +90,7 @@ def test_mat_v5_reads_back_in_scipy_as_the_csv_and_json(runs):
 
 
 def test_mat_v73_reads_back_in_h5py_as_the_csv_and_json(runs):
-    h5py = pytest.importorskip("h5py")  # installed for the tests by scripts/setup.sh (QUADTRACK_TEST_PACKAGES)
+    import h5py  # python3-h5py, installed for the tests by scripts/setup.sh (QUADTRACK_TEST_PACKAGES=1)
     _, out73 = runs
     header, rows = read_csv(os.path.join(out73, "trajectory.csv"))
     with h5py.File(os.path.join(out73, "trajectory.mat"), "r") as f:
@@ -118,7 +118,7 @@ def test_mat_v73_reads_back_in_h5py_as_the_csv_and_json(runs):
 
 
 def test_sweep_writes_runs_mat_with_every_column(tmp_path):
-    sio = pytest.importorskip("scipy.io")
+    import scipy.io as sio
     out = str(tmp_path / "sweep")
     quadtrack("sweep", os.path.join(SCEN, "circle_uncertainty.yaml"), "--sampling", "vertices", "--no-figures", "--mat",
               "--set", "duration_s=5", "--out", out)
@@ -262,7 +262,7 @@ def test_view_refuses_a_directory_that_is_not_a_result_and_a_file_it_did_not_wri
 # --- quadtrack animate -------------------------------------------------------------------------------
 
 def test_animate_renders_the_frames_of_the_window(runs, tmp_path):
-    PIL = pytest.importorskip("PIL.Image")  # Pillow comes with python3-matplotlib
+    import PIL.Image as PIL  # Pillow comes with python3-matplotlib
     out5, _ = runs
     gif = str(tmp_path / "flight.gif")
     r = quadtrack("animate", out5, "--out", gif, "--end", "2", "--fps", "10", "--size", "160x120")
