@@ -112,5 +112,15 @@ TEST(Allocations, TheConstrainedMpcDoesNotAllocate) {
   EXPECT_LE(short_run, 2);
 }
 
+TEST(Allocations, TheConstrainedBaselineMpcDoesNotAllocate) {
+  const Scenario s = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/aggressive_circle.yaml"),
+                                   {"controller.type=fully_actuated_hinf_mpcxyz", "controller.outer.tilt_handling=constrained",
+                                    "plant.actuator.thrust_max_n=11.6"});
+  const long short_run = allocations_of_simulate(s, 2.0);
+  const long long_run = allocations_of_simulate(s, 6.0);
+  EXPECT_EQ(long_run, short_run);  // nothing per step, with the tilt and thrust bounds binding
+  EXPECT_LE(short_run, 2);
+}
+
 }  // namespace
 }  // namespace quadtrack

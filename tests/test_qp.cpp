@@ -286,10 +286,52 @@ TEST(ConstrainedMpc, IsTheUnconstrainedMpcWhereNoLimitBinds) {
                                           1e-9 * a.metrics.ise[static_cast<std::size_t>(i)]) << i;
 }
 
-TEST(ConstrainedMpc, TheBaselineRefusesAModeItDoesNotImplement) {
-  EXPECT_THROW(load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/paper_circle_baseline.yaml",
-                             {"controller.outer.tilt_handling=constrained"}),
-               ConfigError);
+// The baseline's 9-state MPC, constrained: the same tilt polygon on [ũx ũy] and the thrust bounds on Ũ1.
+// The scenario's wrench actuator is capped at 11.6 N (hover on the +40 % plant takes 10.2 N, the
+// transient and the −1 N z disturbance more), which the constrained MPC takes as its bounds.
+Scenario aggressive_baseline(const std::string& mode) {
+  return load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/aggressive_circle.yaml",
+                       {"controller.type=fully_actuated_hinf_mpcxyz", "controller.outer.tilt_handling=" + mode,
+                        "plant.actuator.thrust_max_n=11.6"});
+}
+
+TEST(ConstrainedMpc, TheBaselineKeepsItsTiltAndThrustWithinTheirBounds) {
+  const RunOutput clamp = run_scenario(aggressive_baseline("clamp"), Record::full_rate);
+  const RunOutput constrained = run_scenario(aggressive_baseline("constrained"), Record::full_rate);
+  ASSERT_EQ(clamp.sim.status.code, ExitCode::ok);
+  ASSERT_EQ(constrained.sim.status.code, ExitCode::ok);
+  auto max_thrust_cmd = [](const SimResult& sim) {
+    double m = -1e300;
+    for (const Sample& s : sim.record) m = std::max(m, s.command[0]);  // U1
+    return m;
+  };
+  const double cap = 11.6;
+  EXPECT_GT(clamp.sim.tilt_clamped_steps, 0);    // the tilt limit binds
+  EXPECT_GT(max_thrust_cmd(clamp.sim), cap + 0.1);  // and the clamped MPC asks for more than the cap
+  EXPECT_EQ(constrained.sim.tilt_clamped_steps, 0);
+  // The QP's bounds hold to its feasibility tolerance (1e-10 relative): 1e-9 N, and 1e-9 rad of tilt.
+  EXPECT_LE(max_thrust_cmd(constrained.sim), cap + 1e-9);
+  EXPECT_LE(max_reference_tilt(constrained.sim), constrained.scenario.outer.max_tilt_rad + 1e-9);
+}
+
+TEST(ConstrainedMpc, TheBaselineIsItsUnconstrainedMpcWhereNoLimitBinds) {
+  // The paper's baseline circle reaches neither its tilt limit nor the 0..20 N thrust range: 1e-9 relative.
+  const std::string circle = QUADTRACK_SOURCE_DIR "/scenarios/paper_circle_baseline.yaml";
+  const RunOutput a = run_scenario(load_scenario(circle), Record::none);
+  const RunOutput b = run_scenario(load_scenario(circle, {"controller.outer.tilt_handling=constrained"}), Record::none);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(a.metrics.ise[static_cast<std::size_t>(i)], b.metrics.ise[static_cast<std::size_t>(i)],
+                                          1e-9 * a.metrics.ise[static_cast<std::size_t>(i)]) << i;
+}
+
+TEST(ConstrainedMpc, ThrustBoundsOutOfOrderAreRefusedByName) {
+  try {
+    load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/paper_circle_baseline.yaml",
+                  {"controller.outer.thrust_min_n=12", "controller.outer.thrust_max_n=11"});
+    FAIL() << "accepted thrust_max_n < thrust_min_n";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.outer.thrust_max_n"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("11"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

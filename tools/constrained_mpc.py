@@ -6,7 +6,8 @@ Usage: constrained_mpc.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png
 Variants, each one `quadtrack run scenarios/aggressive_circle.yaml --set ...` into RESULTS_DIR/<name>:
 clamp (the unconstrained MPC, its optimum scaled into the tilt disk afterwards), constrained (the MPC's
 QP with the tilt polygon on every move), constrained with a rate limit (max_accel_rate_mps3 = 20), and
-both modes on the nominal plant. From each run's metrics.json: status, ISE per state, the fraction of
+both modes on the nominal plant; then the baseline's 9-state MPC both ways, with the actuator's 20 N and
+with an 11.6 N thrust cap. From each run's metrics.json: status, ISE per state, the fraction of
 steps clamped; from its trajectory.csv: the largest tilt acos(cos φ_ref cos θ_ref) of the attitude
 reference. The figure shows the xy paths and the reference tilt over time of clamp and constrained.
 The page is tools/templates/CONSTRAINED_MPC.md.j2 (tools/render_page.py).
@@ -34,6 +35,17 @@ VARIANTS = [
     ("clamp, limit 0.3", "clamp", [], "+40 %", 0.3),
     ("constrained, limit 0.3", "constrained", [], "+40 %", 0.3),
 ]
+# The baseline's 9-state MPC (fully_actuated_hinf_mpcxyz): the tilt polygon on [ũx ũy] and the thrust
+# bounds on Ũ1, which default to the actuator's range; the cap rows lower the wrench actuator's
+# thrust_max_n (hover on the +40 % plant takes 10.2 N) so that the thrust bound binds too.
+BASELINE = ["controller.type=fully_actuated_hinf_mpcxyz"]
+CAP = ["plant.actuator.thrust_max_n=11.6"]
+BASELINE_VARIANTS = [
+    ("baseline, clamp", "clamp", BASELINE, "+40 %", 0.45),
+    ("baseline, constrained", "constrained", BASELINE, "+40 %", 0.45),
+    ("baseline, clamp, thrust cap 11.6 N", "clamp", BASELINE + CAP, "+40 %", 0.45),
+    ("baseline, constrained, thrust cap 11.6 N", "constrained", BASELINE + CAP, "+40 %", 0.45),
+]
 
 
 def read_columns(path, names):
@@ -46,9 +58,9 @@ def main(argv):
     if len(argv) != 5:
         sys.exit(__doc__.strip().splitlines()[2])
     qt, out_dir, out_json, figure = argv[1:]
-    data = {"scenario": SCENARIO, "variants": []}
+    data = {"scenario": SCENARIO, "variants": [], "baseline_variants": []}
     traces = {}
-    for k, (name, mode, sets, plant, tilt_limit) in enumerate(VARIANTS):
+    for k, (name, mode, sets, plant, tilt_limit) in enumerate(VARIANTS + BASELINE_VARIANTS):
         run_dir = os.path.join(out_dir, f"run{k}")
         sets = sets + [f"controller.outer.max_tilt_rad={tilt_limit}"]
         cmd = [qt, "run", SCENARIO, "--out", run_dir, "--no-figures", "--set", f"controller.outer.tilt_handling={mode}"]
@@ -56,14 +68,16 @@ def main(argv):
             cmd += ["--set", s]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         m = json.load(open(os.path.join(run_dir, "metrics.json")))
-        tr = read_columns(os.path.join(run_dir, "trajectory.csv"), ["t", "x", "y", "x_ref", "y_ref", "phi_ref", "theta_ref"])
+        tr = read_columns(os.path.join(run_dir, "trajectory.csv"),
+                          ["t", "x", "y", "x_ref", "y_ref", "phi_ref", "theta_ref", "U1_cmd"])
         tilt = [math.acos(math.cos(p) * math.cos(q)) for p, q in zip(tr["phi_ref"], tr["theta_ref"])]
         traces[name] = (tr, tilt)
-        data["variants"].append({
+        data["variants" if k < len(VARIANTS) else "baseline_variants"].append({
             "name": name, "mode": mode, "sets": sets, "plant": plant, "max_tilt_rad": tilt_limit,
             "status": m["status"], "status_reason": m["status_reason"], "ise": m["ise"],
             "position_ise": m["ise"]["x"] + m["ise"]["y"] + m["ise"]["z"],
             "tilt_clamped_fraction": m["tilt_clamped_fraction"], "max_reference_tilt_rad": max(tilt),
+            "max_thrust_cmd_n": max(tr["U1_cmd"]), "thrust_max_n": 11.6 if CAP[0] in sets else 20.0,
             "command": " ".join(["quadtrack"] + cmd[1:3] + [a for s in sets for a in ("--set", s)]
                                 + ["--set", f"controller.outer.tilt_handling={mode}"]),
         })
@@ -74,6 +88,12 @@ def main(argv):
                                  / by["clamp, nominal plant"]["position_ise"])
     data["clamp_diverged_limits"] = sorted({v["max_tilt_rad"] for v in data["variants"]
                                             if v["mode"] == "clamp" and v["status"] != "ok"})
+    bb = {v["name"]: v for v in data["baseline_variants"]}
+    data["baseline_ise_ratio"] = bb["baseline, constrained"]["position_ise"] / bb["baseline, clamp"]["position_ise"]
+    data["baseline_cap_ise_ratio"] = (bb["baseline, constrained, thrust cap 11.6 N"]["position_ise"]
+                                      / bb["baseline, clamp, thrust cap 11.6 N"]["position_ise"])
+    data["baseline_cap_z_ratio"] = (bb["baseline, constrained, thrust cap 11.6 N"]["ise"]["z"]
+                                    / bb["baseline, clamp, thrust cap 11.6 N"]["ise"]["z"])
     data["constrained_all_ok"] = all(v["status"] == "ok" for v in data["variants"] if v["mode"] == "constrained")
 
     import matplotlib

@@ -308,8 +308,9 @@ def test_sweep_and_compare_take_the_constrained_outer_loop(tmp_path):
         *sets, "--no-tune", "--no-vertices", "--no-figures", "--out", tmp_path / "compare")
     written = list((tmp_path / "compare").rglob("scenario.yaml"))
     assert written and any("tilt_handling: constrained" in p.read_text() for p in written)
-    # The baseline's 9-state MPC has no constrained mode: asked for it, the command refuses.
-    proc = subprocess.run([BIN, "compare", str(SOURCE / "scenarios" / "paper_circle.yaml"), "--controllers",
-                           "fully_actuated_hinf_mpcxyz", *sets, "--no-tune", "--no-vertices", "--no-figures", "--out",
-                           str(tmp_path / "refused")], capture_output=True, text=True)
-    assert proc.returncode != 0 and "tilt_handling" in proc.stderr
+    # The baseline's 9-state MPC takes it too, with the actuator's thrust range as its bounds.
+    cli("compare", SOURCE / "scenarios" / "aggressive_circle.yaml", "--controllers", "fully_actuated_hinf_mpcxyz",
+        *sets, "--no-tune", "--no-vertices", "--no-figures", "--out", tmp_path / "baseline")
+    text = next((tmp_path / "baseline").rglob("scenario.yaml")).read_text()
+    outer_z = text[text.index("R_z:"):]  # the baseline's z block, written right after R_z
+    assert "tilt_handling: constrained" in text and "thrust_min_n: 0" in outer_z and "thrust_max_n: 20" in outer_z

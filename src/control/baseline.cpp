@@ -1,6 +1,8 @@
 #include "control/baseline.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "control/cascade.hpp"
 #include "math/rotations.hpp"
@@ -71,7 +73,18 @@ MpcProblem make_xyz_problem(const VehicleParams& nominal, const OuterParams& p, 
 
 XyzMpc::XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZWeights& z)
     : nominal_(nominal), params_(params), mpc_(make_xyz_problem(nominal, params, z)),
-      B_(Eigen::Matrix<double, 9, 3>::Zero()) {}
+      B_(Eigen::Matrix<double, 9, 3>::Zero()) {
+  if (params_.tilt_handling != TiltHandling::constrained) return;
+  const double inf = std::numeric_limits<double>::infinity();
+  thrust_min_n_ = z.thrust_min_n.value_or(-inf);
+  thrust_max_n_ = z.thrust_max_n.value_or(inf);
+  if (std::isnan(thrust_min_n_) || std::isnan(thrust_max_n_) || !(thrust_min_n_ < thrust_max_n_))
+    throw std::invalid_argument("controller.outer.thrust_min_n = " + std::to_string(thrust_min_n_) +
+                                ", thrust_max_n = " + std::to_string(thrust_max_n_) + ": expected min < max");
+  constraints_ = MoveConstraints(params_, nominal_.gravity_mps2, 3);
+  qp_.reserve(static_cast<int>(constraints_.A().cols()), static_cast<int>(constraints_.A().rows()));
+  warm_active_.reserve(static_cast<std::size_t>(constraints_.A().cols()));
+}
 
 XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview,
                               bool xy_saturated, bool z_saturated) {
@@ -81,20 +94,50 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
   const double gain = params_.dt_s / nominal_.mass_kg;
   const double tilt_cos = std::cos(s.euler_rad.x()) * std::cos(s.euler_rad.y());
   const VirtualReference vr = virtual_reference(r, nominal_);
+  const bool constrained = params_.tilt_handling == TiltHandling::constrained;
   for (int j = 0; j < params_.horizon_N2; ++j) {
     const double thrust = j == 0 ? vr.thrust_n : previewed_thrust(r, preview, j, params_.dt_s, nominal_);
     B_(1, 0) = gain * thrust;
     B_(4, 1) = gain * thrust;
     B_(7, 2) = gain * tilt_cos;
     mpc_.set_input_matrix(j, B_);
+    if (constrained && j < params_.control_horizon_Nu) thrust_d_[static_cast<std::size_t>(j)] = thrust;
   }
-  const Eigen::Vector3d u = mpc_.solve(error_);
   Output out;
+  Eigen::Vector3d u;
+  if (!constrained) {
+    u = mpc_.solve(error_);
+  } else {  // as XyMpc::update, with the z channel's thrust bounds on every move
+    mpc_.form(error_);
+    u_d_[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
+    for (int j = 1; j < params_.control_horizon_Nu; ++j) {
+      const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, params_.dt_s), nominal_);
+      u_d_[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
+    }
+    constraints_.update(u_d_, &thrust_d_, thrust_min_n_, thrust_max_n_);
+    const QpResult qr = qp_.solve(mpc_.hessian(), mpc_.gradient(), constraints_.A(), constraints_.b(), &warm_active_);
+    out.xy.qp_status = qr.status;
+    out.xy.qp_iterations = qr.iterations;
+    if (qr.status == QpStatus::optimal) {
+      u = qp_.z().head<3>();
+      warm_active_ = qp_.active();  // capacity reserved: no allocation
+    } else {
+      u = mpc_.minimise();  // the fallback: the unconstrained optimum, clamped below (and flagged)
+      warm_active_.clear();
+      const double thrust = std::clamp(vr.thrust_n + u[2], thrust_min_n_, thrust_max_n_);
+      out.thrust_clamped = thrust != vr.thrust_n + u[2];
+      u[2] = thrust - vr.thrust_n;
+    }
+  }
   out.xy.u_tilde = u.head<2>();
   out.xy.u_c = out.xy.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
   out.xy.attitude = attitude_from_directions(out.xy.u_c.x(), out.xy.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad,
                                              params_.attitude_inversion);
   out.thrust_n = vr.thrust_n + u[2];
+  if (constrained) {
+    constraints_.commanded(out.xy.u_c);
+    if (out.xy.qp_status != QpStatus::optimal) out.xy.attitude.clamped = true;
+  }
   integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, xy_saturated);
   integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, xy_saturated);
   integral_.z() = integrate_conditionally(integral_.z(), error_[6], params_.dt_s, z_saturated);
@@ -109,10 +152,6 @@ FullyActuatedHinfMpcXyz::FullyActuatedHinfMpcXyz(const VehicleParams& nominal, c
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), prefilter_on_(outer.prefilter),
       authority_(authority),
       inertia_(nominal.inertia_kgm2.asDiagonal()) {
-  if (outer.tilt_handling == TiltHandling::constrained)
-    throw std::invalid_argument(
-        "controller.outer.tilt_handling = constrained: implemented for the xy MPC of underactuated_hinf only; the "
-        "9-state MPC of fully_actuated_hinf_mpcxyz clamps its tilt (use clamp)");
   if (authority_) {  // the yaw error limit of UnderactuatedHinfCascade, from the same design at hover
     Vector3d limit = Vector3d::Constant(std::numeric_limits<double>::infinity());
     limit[2] = rotor_yaw_error_limit(attitude_.design(), nominal_, *authority_);

@@ -23,12 +23,16 @@
 
 namespace quadtrack {
 
-/// The baseline's own z weights (controller.outer.Q_z_diag, controller.outer.R_z).
+/// The baseline's own z block (controller.outer.Q_z_diag, R_z, thrust_min_n, thrust_max_n).
 struct ZWeights {
   Vector3d Q_diag{5.0, 5.0, 10.0};  ///< on [z̃ w̃0 ∫z̃]
   /// On Ũ1 [1/N²]. Default: the result of the tune-baseline protocol for the Table 1 vehicle (its floor,
   /// the lower end of the searched range; a test checks it is still the protocol's choice).
   double R = 1e-4;
+  /// `tilt_handling: constrained`: bounds on U1 = U1d + Ũ1 on every move [N]. Unset: the actuator's
+  /// collective range (wrench: thrust_min_n..thrust_max_n; rotors: 4·rotor_thrust_min_n..4·rotor_thrust_max_n),
+  /// filled in by the controller registry (left unset, no bound).
+  std::optional<double> thrust_min_n, thrust_max_n;
 };
 
 /// Fully actuated nonlinear H∞ attitude law (3 DOF).
@@ -58,8 +62,9 @@ class XyzMpc {
   XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZWeights& z);
 
   struct Output {
-    OuterOutput xy;          ///< u^c and the attitude setpoint, as in XyMpc
+    OuterOutput xy;          ///< u^c and the attitude setpoint, as in XyMpc (and the QP's status)
     double thrust_n = 0.0;   ///< U1 = U1d(k) + Ũ1(k|k)
+    bool thrust_clamped = false;  ///< constrained, QP fallback: U1 was clamped into its bounds
   };
   /// One step from the estimate and the setpoint; U1d over the horizon from the preview (setpoints at
   /// t + jΔt), or the setpoint's Taylor series without one.
@@ -67,7 +72,11 @@ class XyzMpc {
   Output update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
                 bool xy_saturated = false, bool z_saturated = false);
   PreviewRequest preview_request() const { return {params_.horizon_N2, params_.dt_s}; }
-  void reset() { integral_.setZero(); }
+  void reset() {
+    integral_.setZero();
+    constraints_.reset();
+    warm_active_.clear();
+  }
 
   /// The underlying problem's matrices (for tests).
   const TimeVaryingMpc<9, 3>& mpc() const { return mpc_; }
@@ -79,6 +88,13 @@ class XyzMpc {
   Eigen::Matrix<double, 9, 3> B_;
   Eigen::Matrix<double, 9, 1> error_;
   Vector3d integral_ = Vector3d::Zero();
+  // constrained mode (sized by the constructor; update does not allocate)
+  double thrust_min_n_ = 0.0, thrust_max_n_ = 0.0;
+  MoveConstraints constraints_;
+  DenseQp qp_;
+  std::vector<int> warm_active_;
+  std::array<Eigen::Vector2d, SetpointPreview::kCapacity> u_d_{};
+  std::array<double, SetpointPreview::kCapacity> thrust_d_{};
 };
 
 /// Ā (9×9) and B̄ (9×3) of the baseline's error model.

@@ -115,67 +115,87 @@ MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
 }
 }  // namespace
 
+MoveConstraints::MoveConstraints(const OuterParams& p, double gravity, int inputs)
+    : nu_(p.control_horizon_Nu), faces_(p.tilt_faces), inputs_(inputs), limit_(std::sin(p.max_tilt_rad)),
+      rate_step_(p.max_accel_rate_mps3 * p.dt_s / gravity) {
+  if (inputs != 2 && inputs != 3) throw std::invalid_argument("MoveConstraints: inputs must be 2 or 3");
+  normals_.resize(faces_, 2);
+  for (int i = 0; i < faces_; ++i) {
+    const double a = 2.0 * std::numbers::pi * i / faces_;
+    normals_(i, 0) = std::cos(a);
+    normals_(i, 1) = std::sin(a);
+  }
+  // The polygon's corners lie on a circle a hair (1e-12 relative) inside the tilt disk, so that rounding in
+  // a solution at a corner never reads as a tilt beyond the limit (and never trips the clamp).
+  face_distance_ = limit_ * (1.0 - 1e-12) * std::cos(std::numbers::pi / faces_);
+  const int rows = nu_ * faces_ + 4 * nu_ + (inputs == 3 ? 2 * nu_ : 0);
+  A_.setZero(rows, inputs * nu_);
+  b_.setConstant(rows, 1.0);  // rows that never apply (no rate limit) stay 0 ≤ 1
+  int row = 0;
+  for (int j = 0; j < nu_; ++j)
+    for (int i = 0; i < faces_; ++i, ++row) A_.block<1, 2>(row, inputs * j) = normals_.row(i);
+  for (int j = 0; j < nu_; ++j)
+    for (int c = 0; c < 2; ++c)
+      for (int sign = 1; sign >= -1; sign -= 2, ++row) {
+        if (rate_step_ <= 0 || j == 0) continue;  // the first move's rows are set per step (once there is a last command)
+        A_(row, inputs * j + c) = sign;
+        A_(row, inputs * (j - 1) + c) = -sign;
+      }
+}
+
+void MoveConstraints::update(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d,
+                             const std::array<double, SetpointPreview::kCapacity>* thrust_d, double thrust_min,
+                             double thrust_max) {
+  int row = 0;
+  // Each commanded u^c_j lies in the polygon n_iᵀ u^c ≤ face_distance (inside the disk ‖u^c‖ ≤ sin(max_tilt)).
+  for (int j = 0; j < nu_; ++j)
+    for (int i = 0; i < faces_; ++i, ++row)
+      b_[row] = face_distance_ - normals_.row(i).dot(u_d[static_cast<std::size_t>(j)]);
+  // ±(u^c_j − u^c_{j−1}) ≤ Δu per axis, with u^c_{−1} the last command; rows that do not apply are 0 ≤ 1.
+  if (rate_step_ > 0) {
+    for (int j = 0; j < nu_; ++j) {
+      for (int c = 0; c < 2; ++c) {
+        for (int sign = 1; sign >= -1; sign -= 2, ++row) {
+          if (j == 0) {
+            A_(row, c) = has_previous_ ? sign : 0.0;
+            if (!has_previous_) {
+              b_[row] = 1.0;
+              continue;
+            }
+          }
+          const double before = j > 0 ? u_d[static_cast<std::size_t>(j - 1)][c] : previous_u_c_[c];
+          b_[row] = rate_step_ - sign * (u_d[static_cast<std::size_t>(j)][c] - before);
+        }
+      }
+    }
+  } else {
+    row += 4 * nu_;
+  }
+  if (inputs_ != 3 || !thrust_d) return;
+  // U1_min − U1d,j ≤ Ũ1_j ≤ U1_max − U1d,j.
+  for (int j = 0; j < nu_; ++j) {
+    const double u1d = (*thrust_d)[static_cast<std::size_t>(j)];
+    const bool upper = std::isfinite(thrust_max), lower = std::isfinite(thrust_min);
+    A_(row, 3 * j + 2) = upper ? 1.0 : 0.0;
+    b_[row++] = upper ? thrust_max - u1d : 1.0;
+    A_(row, 3 * j + 2) = lower ? -1.0 : 0.0;
+    b_[row++] = lower ? u1d - thrust_min : 1.0;
+  }
+}
+
+void MoveConstraints::commanded(const Eigen::Vector2d& u_c) {
+  const double norm = u_c.norm();
+  previous_u_c_ = norm > limit_ ? Eigen::Vector2d(u_c * (limit_ / norm)) : u_c;  // what was commanded
+  has_previous_ = true;
+}
+
 XyMpc::XyMpc(const VehicleParams& nominal, const OuterParams& params)
     : nominal_(nominal), params_(params), terminal_(make_problem(nominal, params).P),
       mpc_(make_problem(nominal, params)), B_(Eigen::Matrix<double, 6, 2>::Zero()) {
   if (params_.tilt_handling != TiltHandling::constrained) return;
-  const int nu = params_.control_horizon_Nu, faces = params_.tilt_faces;
-  face_normals_.resize(faces, 2);
-  for (int i = 0; i < faces; ++i) {
-    const double a = 2.0 * std::numbers::pi * i / faces;
-    face_normals_(i, 0) = std::cos(a);
-    face_normals_(i, 1) = std::sin(a);
-  }
-  // The polygon's corners lie on a circle a hair (1e-12 relative) inside the tilt disk, so that rounding in
-  // a solution at a corner never reads as a tilt beyond the limit (and never trips the clamp).
-  face_distance_ = std::sin(params_.max_tilt_rad) * (1.0 - 1e-12) * std::cos(std::numbers::pi / faces);
-  const int rows = nu * faces + 4 * nu;  // the polygon on every move, then ± the rate limit per axis
-  constraint_A_.setZero(rows, 2 * nu);
-  constraint_b_.setConstant(rows, 1.0);  // rows that never apply (no rate limit) stay 0 ≤ 1
-  int row = 0;
-  for (int j = 0; j < nu; ++j)
-    for (int i = 0; i < faces; ++i, ++row) constraint_A_.block<1, 2>(row, 2 * j) = face_normals_.row(i);
-  if (params_.max_accel_rate_mps3 > 0) {
-    for (int j = 0; j < nu; ++j)
-      for (int c = 0; c < 2; ++c)
-        for (int sign = 1; sign >= -1; sign -= 2, ++row) {
-          if (j == 0) continue;  // set per step: it applies once there is a last command
-          constraint_A_(row, 2 * j + c) = sign;
-          constraint_A_(row, 2 * (j - 1) + c) = -sign;
-        }
-  }
-  qp_.reserve(2 * nu, rows);
-  warm_active_.reserve(static_cast<std::size_t>(2 * nu));
-}
-
-void XyMpc::build_constraints(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d) {
-  // Variables: the moves ũ_j = u^c_j − u_d,j, j = 0 … Nu−1, as [ũ_0x ũ_0y ũ_1x …]. The rows of A were set
-  // by the constructor; only the right-hand sides move with the reference (and the first rate rows with
-  // whether there is a last command yet).
-  const int nu = params_.control_horizon_Nu, faces = params_.tilt_faces;
-  int row = 0;
-  // Each commanded u^c_j lies in the polygon n_iᵀ u^c ≤ face_distance (inside the disk ‖u^c‖ ≤ sin(max_tilt)).
-  for (int j = 0; j < nu; ++j)
-    for (int i = 0; i < faces; ++i, ++row)
-      constraint_b_[row] = face_distance_ - face_normals_.row(i).dot(u_d[static_cast<std::size_t>(j)]);
-  // ±(u^c_j − u^c_{j−1}) ≤ Δu per axis, with u^c_{−1} the last command; rows that do not apply are 0 ≤ 1.
-  const double du = params_.max_accel_rate_mps3 * params_.dt_s / nominal_.gravity_mps2;
-  if (du <= 0) return;
-  for (int j = 0; j < nu; ++j) {
-    for (int c = 0; c < 2; ++c) {
-      for (int sign = 1; sign >= -1; sign -= 2, ++row) {
-        if (j == 0) {
-          constraint_A_(row, c) = has_previous_ ? sign : 0.0;
-          if (!has_previous_) {
-            constraint_b_[row] = 1.0;
-            continue;
-          }
-        }
-        const double before = j > 0 ? u_d[static_cast<std::size_t>(j - 1)][c] : previous_u_c_[c];
-        constraint_b_[row] = du - sign * (u_d[static_cast<std::size_t>(j)][c] - before);
-      }
-    }
-  }
+  constraints_ = MoveConstraints(params_, nominal_.gravity_mps2, 2);
+  qp_.reserve(static_cast<int>(constraints_.A().cols()), static_cast<int>(constraints_.A().rows()));
+  warm_active_.reserve(static_cast<std::size_t>(constraints_.A().cols()));
 }
 
 Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s) {
@@ -210,8 +230,8 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
       const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, params_.dt_s), nominal_);
       u_d_[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
     }
-    build_constraints(u_d_);
-    const QpResult qr = qp_.solve(mpc_.hessian(), mpc_.gradient(), constraint_A_, constraint_b_, &warm_active_);
+    constraints_.update(u_d_);
+    const QpResult qr = qp_.solve(mpc_.hessian(), mpc_.gradient(), constraints_.A(), constraints_.b(), &warm_active_);
     out.qp_status = qr.status;
     out.qp_iterations = qr.iterations;
     if (qr.status == QpStatus::optimal) {
@@ -226,9 +246,7 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
   out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad,
                                           params_.attitude_inversion);
   if (params_.tilt_handling == TiltHandling::constrained) {
-    const double norm = out.u_c.norm(), limit = std::sin(params_.max_tilt_rad);
-    previous_u_c_ = norm > limit ? Eigen::Vector2d(out.u_c * (limit / norm)) : out.u_c;  // what was commanded
-    has_previous_ = true;
+    constraints_.commanded(out.u_c);
     if (out.qp_status != QpStatus::optimal) out.attitude.clamped = true;
   }
   integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, saturated);

@@ -84,6 +84,45 @@ struct OuterOutput {
   int qp_iterations = 0;
 };
 
+/// The constraints of `tilt_handling: constrained` on the moves of the control horizon, shared by the xy
+/// MPC (variables [ũx ũy] per move) and the baseline's xyz MPC ([ũx ũy Ũ1] per move), as A z ≤ b over the
+/// stacked moves z (docs/CONSTRAINED_MPC.md). Rows, in order:
+///  * per move j, the tilt polygon n_iᵀ u^c_j ≤ d (`tilt_faces` faces inscribed in ‖u^c‖ ≤ sin(max_tilt)),
+///    with u^c_j = ũ_j + u_d,j;
+///  * per move and axis, ±(u^c_j − u^c_{j−1}) ≤ max_accel_rate·Δt/g (u^c_{−1}: the last command);
+///  * with the z channel, per move U1_min ≤ U1d,j + Ũ1_j ≤ U1_max.
+/// A row that does not apply (no rate limit, no last command yet, an infinite thrust bound) is 0 ≤ 1.
+/// The rows' normals are set by the constructor; per step only the right-hand sides move.
+class MoveConstraints {
+ public:
+  MoveConstraints() = default;
+  /// `inputs`: variables per move, 2 (xy) or 3 (xyz, with the thrust rows).
+  MoveConstraints(const OuterParams& p, double gravity_mps2, int inputs);
+
+  /// Right-hand sides for the references of the moves (u_d,j, and U1d,j with the z channel) and the
+  /// last command (set by `commanded`).
+  void update(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d,
+              const std::array<double, SetpointPreview::kCapacity>* thrust_d = nullptr, double thrust_min_n = 0.0,
+              double thrust_max_n = 0.0);
+  /// The command sent after this step (scaled into the tilt disk, as the clamp does on a fallback).
+  void commanded(const Eigen::Vector2d& u_c);
+  void reset() { has_previous_ = false; }
+
+  const Eigen::MatrixXd& A() const { return A_; }
+  const Eigen::VectorXd& b() const { return b_; }
+
+ private:
+  int nu_ = 0, faces_ = 0, inputs_ = 2;
+  double limit_ = 0.0;          ///< sin(max_tilt)
+  double face_distance_ = 0.0;  ///< the polygon's inradius, sin(max_tilt)·(1 − 1e-12)·cos(π/faces)
+  double rate_step_ = 0.0;      ///< max_accel_rate·Δt/g; 0: none
+  Eigen::MatrixXd normals_;     ///< faces × 2, unit outward normals of the tilt polygon
+  Eigen::MatrixXd A_;
+  Eigen::VectorXd b_;
+  Eigen::Vector2d previous_u_c_ = Eigen::Vector2d::Zero();
+  bool has_previous_ = false;
+};
+
 class XyMpc {
  public:
   XyMpc(const VehicleParams& nominal, const OuterParams& params);
@@ -100,7 +139,7 @@ class XyMpc {
 
   void reset() {
     integral_.setZero();
-    has_previous_ = false;
+    constraints_.reset();
     warm_active_.clear();
   }
   const Eigen::MatrixXd& terminal_weight() const { return terminal_; }
@@ -114,16 +153,10 @@ class XyMpc {
   Eigen::Matrix<double, 6, 1> error_;
   Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
   // constrained mode (sized by the constructor; update does not allocate)
-  void build_constraints(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d);
+  MoveConstraints constraints_;
   DenseQp qp_;
-  Eigen::MatrixXd face_normals_;  ///< tilt_faces × 2, unit outward normals of the tilt polygon
-  double face_distance_ = 0.0;    ///< the polygon's inradius, sin(max_tilt)·(1 − 1e-12)·cos(π/faces)
-  Eigen::MatrixXd constraint_A_;
-  Eigen::VectorXd constraint_b_;
   std::vector<int> warm_active_;
   std::array<Eigen::Vector2d, SetpointPreview::kCapacity> u_d_{};
-  Eigen::Vector2d previous_u_c_ = Eigen::Vector2d::Zero();
-  bool has_previous_ = false;
 };
 
 /// The setpoint of the j-th step of the horizon: preview->at[j] when given, else the setpoint extrapolated.

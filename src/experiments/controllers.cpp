@@ -73,12 +73,15 @@ std::vector<ControllerEntry> built_ins() {
   baseline.name = "fully_actuated_hinf_mpcxyz";
   baseline.description = "the paper's comparison structure, MPCxyz + fully actuated NL H∞ (reconstructed)";
   baseline.make = [](const Scenario& s) {
-    return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, s.outer_z, rotor_authority(s.plant.actuator));
+    return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, s.outer, resolved_z_block(s),
+                                                     rotor_authority(s.plant.actuator));
   };
   baseline.rate_hz = inner_rate;
   baseline.params = concat(concat(inner_params(), outer_params()),
                            {{"controller.outer.Q_z_diag", "", "[5, 5, 10]", "3 numbers > 0", "the z block's weights on [z̃ w̃0 ∫z̃]"},
-                            {"controller.outer.R_z", "1/N^2", "1e-4 (tuned)", "> 0", "the z block's weight on Ũ1 (the tune-baseline protocol's result)"}});
+                            {"controller.outer.R_z", "1/N^2", "1e-4 (tuned)", "> 0", "the z block's weight on Ũ1 (the tune-baseline protocol's result)"},
+                            {"controller.outer.thrust_min_n", "N", "the actuator's", "a finite number", "constrained: lower bound on U1 on every move (unset: plant.actuator's collective minimum)"},
+                            {"controller.outer.thrust_max_n", "N", "the actuator's", "> thrust_min_n", "constrained: upper bound on U1 on every move (unset: plant.actuator's collective maximum)"}});
   baseline.gains = hinf_gains_report;
   baseline.design = design_weights_report;
   r.push_back(baseline);

@@ -58,7 +58,7 @@ struct Scenario {
   std::map<std::string, double> extra_params;
   InnerParams inner;
   OuterParams outer;
-  ZWeights outer_z;  ///< baseline only: controller.outer.Q_z_diag, controller.outer.R_z
+  ZWeights outer_z;  ///< baseline only: controller.outer.Q_z_diag, R_z, thrust_min_n, thrust_max_n
   CascadePidParams cascade;  ///< controller.cascade_pid
   GeometricSe3Params se3;    ///< controller.geometric_se3
   std::vector<Disturbance> disturbances;
@@ -82,5 +82,16 @@ struct Scenario {
   }
   SimConfig sim_config() const { return SimConfig{sim_dt_s, duration_s, max_position_error_m, sensors}; }
 };
+
+/// The baseline's z block with unset thrust bounds filled in from the actuator's collective range
+/// (wrench: thrust_min_n..thrust_max_n; rotors: 4·rotor_thrust_min_n..4·rotor_thrust_max_n).
+inline ZWeights resolved_z_block(const Scenario& s) {
+  ZWeights z = s.outer_z;
+  const ActuatorParams& a = s.plant.actuator;
+  const bool rotors = a.mode == ActuatorMode::rotors;
+  if (!z.thrust_min_n) z.thrust_min_n = rotors ? 4.0 * a.rotor_thrust_min_n : a.thrust_min_n;
+  if (!z.thrust_max_n) z.thrust_max_n = rotors ? 4.0 * a.rotor_thrust_max_n : a.thrust_max_n;
+  return z;
+}
 
 }  // namespace quadtrack

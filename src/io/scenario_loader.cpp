@@ -717,6 +717,11 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     if (s.controller == "fully_actuated_hinf_mpcxyz") {
       s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag, positive, "finite weights > 0");
       s.outer_z.R = out.number("R_z", s.outer_z.R, positive, "a finite weight > 0 [1/N^2]");
+      if (out.has("thrust_min_n")) s.outer_z.thrust_min_n = out.number("thrust_min_n", 0.0, any_finite, "a finite thrust [N]");
+      if (out.has("thrust_max_n")) s.outer_z.thrust_max_n = out.number("thrust_max_n", 0.0, any_finite, "a finite thrust [N]");
+      if (s.outer_z.thrust_min_n && s.outer_z.thrust_max_n && !(*s.outer_z.thrust_min_n < *s.outer_z.thrust_max_n))
+        fail(c, out.node("thrust_max_n"), out.key("thrust_max_n"), num(*s.outer_z.thrust_max_n),
+             "a thrust > thrust_min_n = " + num(*s.outer_z.thrust_min_n));
     }
     o.max_tilt_rad = out.number("max_tilt_rad", o.max_tilt_rad,
                                 [](double v) { return v > 0 && v < std::numbers::pi / 2; }, "an angle in (0, pi/2) [rad]");

@@ -203,6 +203,9 @@ std::string scenario_to_yaml(const Scenario& s) {
     e << YAML::Key << "Q_z_diag" << YAML::Value;
     seq(e, s.outer_z.Q_diag);
     e << YAML::Key << "R_z" << YAML::Value << s.outer_z.R;
+    const ZWeights z = resolved_z_block(s);  // the bounds the controller uses
+    e << YAML::Key << "thrust_min_n" << YAML::Value << *z.thrust_min_n;
+    e << YAML::Key << "thrust_max_n" << YAML::Value << *z.thrust_max_n;
   }
   e << YAML::Key << "terminal" << YAML::Value << name(s.outer.terminal);
   e << YAML::Key << "max_tilt_rad" << YAML::Value << s.outer.max_tilt_rad;

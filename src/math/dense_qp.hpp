@@ -12,9 +12,10 @@
 // degenerate and redundant constraint sets safe. A constraint that can be added neither by a primal nor
 // by a dual step proves the problem infeasible.
 //
-// This version keeps H⁻¹ and recomputes the reduced quantities from the active normals at each step
-// (O(n² q + q³) with q ≤ n active constraints) instead of the paper's factor updates: for the MPC's sizes
-// that is as fast and much simpler to check. All storage is allocated by `reserve` (or the constructor);
+// This version keeps H⁻¹ and the Cholesky factor of the reduced matrix NᵀH⁻¹N of the active normals N,
+// appending a row when a constraint is added (O(n q) per addition, q ≤ n active constraints) and
+// refactoring when one is dropped, instead of the paper's QR-factor updates: for the MPC's sizes that is
+// as fast and much simpler to check. All storage is allocated by `reserve` (or the constructor);
 // `solve` does not allocate for problems within the reserved sizes.
 //
 // Warm start: `solve` may be given the previous solution's active set; those constraints are tried
@@ -64,18 +65,24 @@ class DenseQp {
 
   int max_iterations = 100;
   /// A constraint counts as violated when a_iᵀz − b_i > feasibility_tol·(1 + |b_i| + ‖a_i‖∞‖z‖∞).
-  double feasibility_tol = 1e-11;
+  /// At a degenerate vertex (more constraints tight than variables) the iterate's residuals are rounding
+  /// amplified by the conditioning of NᵀH⁻¹N: on the random degenerate problems of tests/test_qp.cpp they
+  /// reach 6e-11 (1e-11 declared one of 7,636 feasible problems infeasible), hence 1e-10.
+  double feasibility_tol = 1e-10;
 
  private:
   bool reduced_directions(int q);  ///< z-step and r-step for adding the constraint in h_np_ to q active ones
+  void append_to_factor(int q, double np_hinv_np);  ///< the constraint in h_np_ became the (q+1)-th active one
 
   int n_ = 0, m_ = 0;
   Eigen::MatrixXd factor_;          ///< Cholesky factor of H (lower)
   Eigen::MatrixXd h_inverse_;        ///< H⁻¹
   Eigen::MatrixXd normals_;          ///< active normals, as columns (n × q)
   Eigen::MatrixXd g_active_;         ///< H⁻¹ N (n × q)
-  Eigen::MatrixXd reduced_;          ///< Nᵀ H⁻¹ N, then its Cholesky factor (q × q)
-  Eigen::VectorXd z_, step_z_, step_r_, h_np_, w_, lambda_all_, row_norm_, residual_;
+  Eigen::MatrixXd reduced_;          ///< the Cholesky factor L of Nᵀ H⁻¹ N (q × q, lower)
+  int factored_ = 0;                 ///< how many active constraints reduced_ and g_active_ hold (−1: none)
+  Eigen::VectorXd factor_inv_diag_, reduced_inv_diag_;  ///< 1/diagonal of factor_ and reduced_
+  Eigen::VectorXd z_, step_z_, step_r_, h_np_, forward_, w_, lambda_all_, residual_;
   std::vector<int> active_;
   std::vector<double> lambda_;
   std::vector<char> is_active_;
