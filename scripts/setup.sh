@@ -3,7 +3,8 @@
 # ./build (Release): the targets given as arguments (reproduce.sh builds only `quadtrack`), or everything.
 # Used by scripts/reproduce.sh and scripts/test.sh; safe to run again. With QUADTRACK_TEST_PACKAGES=1
 # (scripts/test.sh) it also installs what only the tests use: python3-h5py (reads MAT 7.3 back) and
-# chromium (loads the HTML pages headless, with the network off).
+# chromium (loads the HTML pages headless, with the network off), and Slurm with munge (the campaign test
+# starts a single-node cluster).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -11,7 +12,7 @@ packages=(build-essential cmake libeigen3-dev libyaml-cpp-dev libcli11-dev nlohm
           libgtest-dev libbenchmark-dev python3-matplotlib python3-jinja2
           pybind11-dev python3-dev python3-numpy python3-pytest python3-yaml python3-cvxopt python3-pandas
           pkg-config libmatio-dev python3-plotly python3-scipy)
-if [ "${QUADTRACK_TEST_PACKAGES:-0}" = 1 ]; then packages+=(python3-h5py chromium); fi
+if [ "${QUADTRACK_TEST_PACKAGES:-0}" = 1 ]; then packages+=(python3-h5py chromium slurmctld slurmd slurm-client munge); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

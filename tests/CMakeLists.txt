@@ -43,6 +43,14 @@ add_test(NAME Outputs.pytest
 set_tests_properties(Outputs.pytest PROPERTIES TIMEOUT 900 COST 10000
   ENVIRONMENT "QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
+# `quadtrack campaign slurm --submit` against a real single-node Slurm started by the test (root, Debian's
+# slurmctld, slurmd, munge). It reports itself skipped (77) where the daemons cannot start, unless
+# QUADTRACK_REQUIRE_SLURM=1 (scripts/test.sh as root, i.e. CI). COST: start it early; most of its ~25 s is
+# Slurm's scheduling latency, which overlaps the other tests.
+add_test(NAME Slurm.campaign
+         COMMAND ${_outputs_python} ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_campaign.py $<TARGET_FILE:quadtrack>)
+set_tests_properties(Slurm.campaign PROPERTIES TIMEOUT 900 COST 8000 SKIP_RETURN_CODE 77)
+
 # Randomised tests of the loader and the controllers; scripts/test.sh also builds and runs them under
 # AddressSanitizer + UndefinedBehaviorSanitizer (-DQUADTRACK_SANITIZE=ON).
 add_executable(quadtrack_fuzz_tests test_fuzz.cpp)

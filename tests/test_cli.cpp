@@ -52,7 +52,7 @@ std::string read(const fs::path& p) {
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "design", "l2gain", "compare", "sweep", "merge", "controllers", "presets", "sensitivity", "view", "animate"}) {
+  for (const char* c : {"", "run", "validate", "reproduce", "tune-baseline", "gains", "design", "l2gain", "compare", "sweep", "merge", "controllers", "presets", "sensitivity", "view", "animate", "campaign slurm"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.output.find("--"), std::string::npos) << c;
@@ -443,4 +443,83 @@ TEST(Cli, ControllersListsTheRegistryAndTheReadmeTablesAreItsOutput) {
                         "<!-- /controllers -->"),
             std::string::npos)
       << "README.md's controller tables differ from `quadtrack controllers --markdown`";
+}
+
+namespace {
+
+struct ArgvResult {
+  int code;
+  std::string output;
+};
+ArgvResult run_argv(std::vector<std::string> argv) {
+  ArgvResult r;
+  argv.insert(argv.begin(), QUADTRACK_BIN);
+  r.code = quadtrack::run_process(argv, {.output = &r.output});
+  return r;
+}
+
+}  // namespace
+
+// The campaign's scripts without a cluster: bash runs them as Slurm would (SLURM_ARRAY_TASK_ID set per
+// task), from a directory whose name the shell must not parse; the merged result is the unsharded sweep's,
+// byte for byte. (tests/slurm/test_slurm_campaign.py does the same through a real slurmctld.)
+TEST(Cli, CampaignScriptsQuoteEveryPathAndReproduceTheUnshardedSweep) {
+  const fs::path root = scratch("campaign");
+  const fs::path dir = root / "a b" / "it's $(touch pwned)";
+  fs::create_directories(dir.parent_path());
+  const std::vector<std::string> sweep_args{kScenarios + "circle_uncertainty.yaml", "--samples", "6", "--set", "duration_s=3"};
+  std::vector<std::string> argv{"campaign", "slurm"};
+  argv.insert(argv.end(), sweep_args.begin(), sweep_args.end());
+  for (const char* a : {"--shards", "3", "--partition", "debug", "--time", "0:10:00", "--out"}) argv.push_back(a);
+  argv.push_back(dir.string());
+  const ArgvResult made = run_argv(argv);
+  ASSERT_EQ(made.code, 0) << made.output;
+  EXPECT_NE(made.output.find("shards to run: 1-3"), std::string::npos) << made.output;
+  const std::string script = read(dir / "campaign.sbatch");
+  EXPECT_NE(script.find("#SBATCH --array=1-3\n"), std::string::npos);
+  EXPECT_NE(script.find("#SBATCH --partition=debug\n"), std::string::npos);
+  EXPECT_NE(script.find("#SBATCH --time=0:10:00\n"), std::string::npos);
+  EXPECT_NE(script.find("campaign='" + (root / "a b").string() + "/it'\\''s $(touch pwned)'\n"), std::string::npos) << script;
+  for (const char* f : {"campaign.sbatch", "merge.sbatch"})
+    EXPECT_EQ(quadtrack::run_process({"bash", "-n", (dir / f).string()}), 0) << f;
+  for (int k = 1; k <= 3; ++k)
+    ASSERT_EQ(quadtrack::run_process({"env", "SLURM_ARRAY_TASK_ID=" + std::to_string(k), "SLURM_CPUS_PER_TASK=1", "bash",
+                                      (dir / "campaign.sbatch").string()}),
+              0)
+        << read(dir / "logs" / ("shard_" + std::to_string(k) + ".log"));
+  ASSERT_EQ(quadtrack::run_process({"bash", (dir / "merge.sbatch").string()}), 0) << read(dir / "logs" / "merge.log");
+  EXPECT_FALSE(fs::exists(fs::current_path() / "pwned"));
+  EXPECT_FALSE(fs::exists(dir.parent_path() / "pwned"));
+  std::vector<std::string> plain{"sweep"};
+  plain.insert(plain.end(), sweep_args.begin(), sweep_args.end());
+  for (const char* a : {"--threads", "1", "--no-figures", "--out"}) plain.push_back(a);
+  plain.push_back((root / "unsharded").string());
+  ASSERT_EQ(run_argv(plain).code, 0);
+  for (const char* f : {"runs.csv", "summary.json"}) EXPECT_EQ(read(dir / "merged" / f), read(root / "unsharded" / f)) << f;
+  // Everything is there now: a re-run has no shard to submit.
+  const ArgvResult again = run_argv(argv);
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("shards to run: none"), std::string::npos) << again.output;
+  fs::remove_all(root);
+}
+
+TEST(Cli, CampaignRefusesBadSchedulerOptionsAndDirectoriesNotItsOwn) {
+  const fs::path root = scratch("campaign_bad");
+  fs::create_directories(root / "mine");
+  std::ofstream(root / "mine" / "notes.txt") << "a user's file\n";
+  const std::string sc = kScenarios + "circle_uncertainty.yaml";
+  const ArgvResult user = run_argv({"campaign", "slurm", sc, "--shards", "2", "--out", (root / "mine").string()});
+  EXPECT_EQ(user.code, 2) << user.output;
+  EXPECT_TRUE(fs::exists(root / "mine" / "notes.txt"));
+  const ArgvResult time = run_argv({"campaign", "slurm", sc, "--shards", "2", "--time", "1\n#SBATCH --x", "--out", (root / "t").string()});
+  EXPECT_EQ(time.code, 2) << time.output;
+  EXPECT_NE(time.output.find("--time"), std::string::npos) << time.output;
+  const ArgvResult part = run_argv({"campaign", "slurm", sc, "--shards", "2", "--partition", "a b", "--out", (root / "p").string()});
+  EXPECT_EQ(part.code, 2) << part.output;
+  EXPECT_NE(part.output.find("--partition"), std::string::npos) << part.output;
+  const ArgvResult none = run_argv({"campaign", "slurm", kScenarios + "paper_circle.yaml", "--shards", "2", "--out", (root / "n").string()});
+  EXPECT_EQ(none.code, 2) << none.output;
+  EXPECT_NE(none.output.find("uncertainty"), std::string::npos) << none.output;
+  EXPECT_FALSE(fs::exists(root / "t") || fs::exists(root / "p") || fs::exists(root / "n"));
+  fs::remove_all(root);
 }

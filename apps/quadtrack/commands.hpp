@@ -96,11 +96,35 @@ struct SweepOptions {
 
 int cmd_sweep(const SweepOptions& options);
 
+struct Scenario;
+/// The scenario a sweep flies: loaded with its overrides, then --samples (> 0), --sampling (non-empty)
+/// and --seed (>= 0) applied to its uncertainty section (std::invalid_argument if it has none).
+Scenario load_sweep_scenario(const std::string& file, const std::vector<std::string>& sets, int samples,
+                             const std::string& sampling, long seed);
+
+/// `quadtrack campaign slurm`: a sharded sweep as a Slurm job array and a merge job (docs in README.md,
+/// "On a cluster").
+struct CampaignOptions {
+  std::string scenario;
+  std::vector<std::string> sets;
+  int samples = 0;
+  std::string sampling;
+  long seed = -1;
+  int shards = 0;
+  std::string out_dir;
+  std::string partition;  ///< empty: the cluster's default
+  std::string time;       ///< empty: the partition's default
+  int cpus_per_task = 1;
+  bool submit = false;
+};
+
+int cmd_campaign_slurm(const CampaignOptions& options);
+
 /// `quadtrack view` and `quadtrack animate`: run tools/view.py or tools/animate.py with these arguments;
 /// the tool's exit code (0, 2 for bad input, else 1).
 int cmd_python_page(const std::string& tool, const std::vector<std::string>& args);
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat = false,
-              const std::string& mat_version = "5");
+              const std::string& mat_version = "5", bool figures = false);
 
 int cmd_reproduce(const ReproduceOptions& options);
 

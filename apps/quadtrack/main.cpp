@@ -371,8 +371,30 @@ int main(int argc, char** argv) {
   bool merge_mat = false;
   std::string merge_mat_version = "5";
   merge->add_flag("--mat", merge_mat, "Also write runs.mat, as sweep --mat does");
+  bool merge_figures = false;
+  merge->add_flag("--figures", merge_figures, "Also draw the sweep's distribution figures (python3-matplotlib)");
   merge->add_option("--mat-version", merge_mat_version, "MAT-file version: 5 or 7.3")->capture_default_str()
       ->check(CLI::IsMember({"5", "7.3"}));
+
+  qt::CampaignOptions camp;
+  auto* campaign = app.add_subcommand("campaign", "Run a sweep's shards on a cluster's scheduler.");
+  campaign->require_subcommand(1);
+  auto* slurm = campaign->add_subcommand(
+      "slurm", "Write a Slurm job array of `sweep --shard K/N` and a merge job into DIR (campaign.sbatch, merge.sbatch, the "
+               "resolved scenario.yaml every shard reads); with --submit, submit both with sbatch. Run again into the same "
+               "DIR to resubmit only the shards whose output is missing or incomplete.");
+  add_scenario_options(slurm, camp.scenario, camp.sets, "Scenario YAML file with an uncertainty section");
+  slurm->add_option("--shards", camp.shards, "Number of shards N (array tasks)")->required()->check(kWholeNumber)
+      ->check(CLI::Range(1, 100000));
+  slurm->add_option("--out", camp.out_dir, "Campaign directory (on a file system the compute nodes share)")->required();
+  slurm->add_option("--samples", camp.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(CLI::Range(1, 10000000));
+  slurm->add_option("--sampling", camp.sampling, "vertices, lhs or monte_carlo");
+  slurm->add_option("--seed", camp.seed, "Seed of the sample draw")->check(kWholeNumber)->check(CLI::Range(0L, 2147483647L));
+  slurm->add_option("--partition", camp.partition, "Slurm partition (default: the cluster's)");
+  slurm->add_option("--time", camp.time, "Time limit per shard, in Slurm's format (e.g. 30, 1:00:00, 1-00)");
+  slurm->add_option("--cpus-per-task", camp.cpus_per_task, "CPUs per shard; each shard runs that many threads")
+      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+  slurm->add_flag("--submit", camp.submit, "Submit the array and the merge (after it) with sbatch, and print their job ids");
 
   try {
     app.parse(argc, argv);
@@ -404,7 +426,8 @@ int main(int argc, char** argv) {
       if (anim_end >= 0) args.insert(args.end(), {"--end", std::to_string(anim_end)});
       return qt::cmd_python_page("animate.py", args);
     }
-    if (*merge) return qt::cmd_merge(merge_dirs, merge_out, merge_mat, merge_mat_version);
+    if (*merge) return qt::cmd_merge(merge_dirs, merge_out, merge_mat, merge_mat_version, merge_figures);
+    if (*slurm) return qt::cmd_campaign_slurm(camp);
     if (*presets) {
       nlohmann::json all = nlohmann::json::array();
       for (const qt::VehiclePreset& p : qt::vehicle_presets()) {

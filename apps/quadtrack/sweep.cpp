@@ -51,20 +51,27 @@ nlohmann::json sweep_identity(const Scenario& s, const UncertaintySet& u, std::s
 
 }  // namespace
 
-int cmd_sweep(const SweepOptions& o) {
-  Scenario s = load_scenario(o.scenario, o.sets);
+Scenario load_sweep_scenario(const std::string& file, const std::vector<std::string>& sets, int samples,
+                             const std::string& sampling, long seed) {
+  Scenario s = load_scenario(file, sets);
   UncertaintySet& u = s.uncertainty;
   if (u.empty())
-    throw std::invalid_argument(o.scenario + ": no uncertainty section; add e.g. `uncertainty: {parameters: {mass: [0.6, 1.4]}, "
+    throw std::invalid_argument(file + ": no uncertainty section; add e.g. `uncertainty: {parameters: {mass: [0.6, 1.4]}, "
                                 "sampling: lhs, samples: 100, seed: 1}`");
-  if (o.samples > 0) u.samples = o.samples;
-  if (!o.sampling.empty()) {
-    if (o.sampling == "vertices") u.sampling = Sampling::vertices;
-    else if (o.sampling == "lhs") u.sampling = Sampling::lhs;
-    else if (o.sampling == "monte_carlo") u.sampling = Sampling::monte_carlo;
-    else throw std::invalid_argument("--sampling " + o.sampling + ": expected vertices, lhs or monte_carlo");
+  if (samples > 0) u.samples = samples;
+  if (!sampling.empty()) {
+    if (sampling == "vertices") u.sampling = Sampling::vertices;
+    else if (sampling == "lhs") u.sampling = Sampling::lhs;
+    else if (sampling == "monte_carlo") u.sampling = Sampling::monte_carlo;
+    else throw std::invalid_argument("--sampling " + sampling + ": expected vertices, lhs or monte_carlo");
   }
-  if (o.seed >= 0) u.seed = static_cast<unsigned long>(o.seed);
+  if (seed >= 0) u.seed = static_cast<unsigned long>(seed);
+  return s;
+}
+
+int cmd_sweep(const SweepOptions& o) {
+  Scenario s = load_sweep_scenario(o.scenario, o.sets, o.samples, o.sampling, o.seed);
+  UncertaintySet& u = s.uncertainty;
   const auto [shard, shards] = parse_shard(o.shard);
   const std::vector<UncertaintySample> samples = draw_samples(u);
   AtomicDirectory out(o.out_dir, "sweep");  // refuses a directory that is not ours before any run
@@ -137,7 +144,8 @@ int cmd_sweep(const SweepOptions& o) {
   return interrupted ? 130 : 0;
 }
 
-int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat, const std::string& mat_version) {
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat, const std::string& mat_version,
+              bool figures) {
   AtomicDirectory out(out_dir, "merge");  // refuses a directory that is not ours before reading anything
   std::vector<std::string> names;
   std::vector<SweepRow> all;
@@ -212,6 +220,8 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
                    "summary", nlohmann::json::parse(summary_json(summarise(all), all, false)), "sweep",
                    fs::exists(yaml) ? read_file(yaml) : std::string());
   }
+  if (figures && !run_python_tool(data_path("tools") + "/plot_sweep.py", {out.staging().string()}))
+    std::cerr << "warning: merge figures not drawn (needs python3-matplotlib)\n";
   nlohmann::json merged = first;
   merged.erase("version");
   merged["shard"] = {1, 1};
