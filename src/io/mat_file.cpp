@@ -12,9 +12,12 @@
 #include "io/outputs.hpp"
 
 #ifdef QUADTRACK_HAVE_MATIO
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <matio.h>
 #include <unistd.h>
+
+#include <type_traits>
 #endif
 
 namespace quadtrack {
@@ -116,12 +119,55 @@ std::vector<MatColumn> csv_columns(const std::string& csv) {
 
 #ifdef QUADTRACK_HAVE_MATIO
 
-bool mat_supported() { return true; }
+namespace {
+
+// libmatio is loaded when a .mat file is first written, not linked: its HDF5 brings some 30 libraries
+// (curl, gnutls, krb5, ...) whose loading and relocation cost every quadtrack process ~15 ms at start,
+// a third of a whole `quadtrack run` (docs/PERFORMANCE.md). Only the seven functions below are used.
+struct MatioApi {
+  decltype(&::Mat_CreateVer) CreateVer = nullptr;
+  decltype(&::Mat_Close) Close = nullptr;
+  decltype(&::Mat_VarCreate) VarCreate = nullptr;
+  decltype(&::Mat_VarCreateStruct) VarCreateStruct = nullptr;
+  decltype(&::Mat_VarFree) VarFree = nullptr;
+  decltype(&::Mat_VarSetStructFieldByName) VarSetStructFieldByName = nullptr;
+  decltype(&::Mat_VarWrite) VarWrite = nullptr;
+  std::string error;  ///< why it could not be loaded ("" when it was)
+};
+
+const MatioApi& matio() {
+  static const MatioApi api = [] {
+    MatioApi a;
+    void* lib = ::dlopen(QUADTRACK_MATIO_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+      const char* why = ::dlerror();
+      a.error = std::string("cannot load ") + QUADTRACK_MATIO_SONAME + (why ? std::string(": ") + why : std::string());
+      return a;
+    }
+    auto bind = [&](auto& f, const char* name) {
+      f = reinterpret_cast<std::remove_reference_t<decltype(f)>>(::dlsym(lib, name));
+      if (!f && a.error.empty()) a.error = std::string(QUADTRACK_MATIO_SONAME) + " has no " + name;
+    };
+    bind(a.CreateVer, "Mat_CreateVer");
+    bind(a.Close, "Mat_Close");
+    bind(a.VarCreate, "Mat_VarCreate");
+    bind(a.VarCreateStruct, "Mat_VarCreateStruct");
+    bind(a.VarFree, "Mat_VarFree");
+    bind(a.VarSetStructFieldByName, "Mat_VarSetStructFieldByName");
+    bind(a.VarWrite, "Mat_VarWrite");
+    return a;
+  }();
+  return api;
+}
+
+}  // namespace
+
+bool mat_supported() { return matio().error.empty(); }
 
 namespace {
 
 struct VarDeleter {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  void operator()(matvar_t* v) const { matio().VarFree(v); }
 };
 using Var = std::unique_ptr<matvar_t, VarDeleter>;
 
@@ -168,13 +214,13 @@ Var char_var(const std::string& name, const std::string& text) {
   std::vector<mat_uint16_t> u = utf16(text);
   size_t dims[2] = {1, u.size()};
   if (u.empty()) dims[0] = 0;
-  return checked(Mat_VarCreate(name.c_str(), MAT_C_CHAR, MAT_T_UINT16, 2, dims, u.empty() ? nullptr : u.data(), 0), name);
+  return checked(matio().VarCreate(name.c_str(), MAT_C_CHAR, MAT_T_UINT16, 2, dims, u.empty() ? nullptr : u.data(), 0), name);
 }
 
 Var double_var(const std::string& name, const std::vector<double>& v) {
   size_t dims[2] = {v.size(), 1};
   if (v.empty()) dims[1] = 0;
-  return checked(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
+  return checked(matio().VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
                                v.empty() ? nullptr : const_cast<double*>(v.data()), 0),
                  name);
 }
@@ -183,15 +229,15 @@ Var cell_var(const std::string& name, std::vector<Var> items) {
   size_t dims[2] = {items.size(), 1};
   std::vector<matvar_t*> raw;
   for (Var& v : items) raw.push_back(v.get());
-  Var cell = checked(Mat_VarCreate(name.c_str(), MAT_C_CELL, MAT_T_CELL, 2, dims, raw.empty() ? nullptr : raw.data(), 0), name);
+  Var cell = checked(matio().VarCreate(name.c_str(), MAT_C_CELL, MAT_T_CELL, 2, dims, raw.empty() ? nullptr : raw.data(), 0), name);
   for (Var& v : items) v.release();  // owned by the cell now
   return cell;
 }
 
 /// Hands `field` to the struct (which frees it from then on); libmatio returns the field it replaced, if any.
 void set_field(matvar_t* s, const std::string& name, Var field) {
-  matvar_t* previous = Mat_VarSetStructFieldByName(s, name.c_str(), 0, field.release());
-  if (previous) Mat_VarFree(previous);
+  matvar_t* previous = matio().VarSetStructFieldByName(s, name.c_str(), 0, field.release());
+  if (previous) matio().VarFree(previous);
 }
 
 /// Field names made valid and unique (two keys that sanitise alike get _2, _3, ...).
@@ -213,7 +259,7 @@ Var json_var(const std::string& name, const nlohmann::json& j) {
     std::vector<const char*> raw;
     for (const std::string& n : names) raw.push_back(n.c_str());
     size_t dims[2] = {1, 1};
-    Var s = checked(Mat_VarCreateStruct(name.c_str(), 2, dims, raw.empty() ? nullptr : raw.data(),
+    Var s = checked(matio().VarCreateStruct(name.c_str(), 2, dims, raw.empty() ? nullptr : raw.data(),
                                         static_cast<unsigned>(raw.size())),
                     name);
     std::size_t k = 0;
@@ -225,7 +271,7 @@ Var json_var(const std::string& name, const nlohmann::json& j) {
   if (j.is_boolean()) {
     mat_uint8_t b = j.get<bool>() ? 1 : 0;
     size_t dims[2] = {1, 1};
-    return checked(Mat_VarCreate(name.c_str(), MAT_C_UINT8, MAT_T_UINT8, 2, dims, &b, MAT_F_LOGICAL), name);
+    return checked(matio().VarCreate(name.c_str(), MAT_C_UINT8, MAT_T_UINT8, 2, dims, &b, MAT_F_LOGICAL), name);
   }
   if (j.is_number()) return double_var(name, {j.get<double>()});
   if (j.is_string()) return char_var(name, j.get<std::string>());
@@ -250,7 +296,7 @@ Var table_var(const std::string& name, const std::vector<MatColumn>& columns) {
   std::vector<const char*> raw;
   for (const std::string& n : names) raw.push_back(n.c_str());
   size_t dims[2] = {1, 1};
-  Var s = checked(Mat_VarCreateStruct(name.c_str(), 2, dims, raw.data(), static_cast<unsigned>(raw.size())), name);
+  Var s = checked(matio().VarCreateStruct(name.c_str(), 2, dims, raw.data(), static_cast<unsigned>(raw.size())), name);
   for (std::size_t k = 0; k < columns.size(); ++k) {
     Var f;
     if (columns[k].text.empty()) {
@@ -274,23 +320,25 @@ void write_mat_file(const fs::path& file, MatVersion version, const std::string&
   tmp += ".partial";
   std::error_code ec;
   fs::remove(tmp, ec);
+  if (!matio().error.empty())
+    throw OutputError("cannot write " + file.string() + ": " + matio().error + " (Debian: apt-get install libmatio11)");
   const std::string header = "MATLAB 5.0 MAT-file, written by quadtrack " + quadtrack_version();
-  mat_t* mat = Mat_CreateVer(tmp.string().c_str(), header.c_str(), version == MatVersion::v73 ? MAT_FT_MAT73 : MAT_FT_MAT5);
+  mat_t* mat = matio().CreateVer(tmp.string().c_str(), header.c_str(), version == MatVersion::v73 ? MAT_FT_MAT73 : MAT_FT_MAT5);
   if (!mat)
     throw OutputError("cannot create " + file.string() +
                       (version == MatVersion::v73 ? " (MAT 7.3 needs libmatio built with HDF5)" : ""));
   try {
     Var vars[3] = {table_var(table_name, columns), json_var(json_name, object), char_var(text_name, text)};
     for (Var& v : vars) {
-      if (Mat_VarWrite(mat, v.get(), MAT_COMPRESSION_NONE) != 0)
+      if (matio().VarWrite(mat, v.get(), MAT_COMPRESSION_NONE) != 0)
         throw OutputError("cannot write the variable " + std::string(v->name) + " to " + file.string() + " (disk full?)");
     }
   } catch (...) {
-    Mat_Close(mat);
+    matio().Close(mat);
     fs::remove(tmp, ec);
     throw;
   }
-  if (Mat_Close(mat) != 0) {
+  if (matio().Close(mat) != 0) {
     fs::remove(tmp, ec);
     throw OutputError("cannot close " + file.string() + " (disk full?)");
   }
