@@ -167,7 +167,13 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
         throw OutputError("campaign: " + o.out_dir + " holds a campaign with another " + field + " (" +
                           was.value(field, nlohmann::json()).dump() + ", now " + identity[field].dump() +
                           "); choose a new --out for a new campaign");
-    // Same scenario and shards: the scripts are rewritten (partition, time and CPUs may change).
+    // Same scenario and shards: the scripts are rewritten (partition, time and CPUs may change), and the
+    // shards' copy of the scenario restored if it was deleted; one edited by hand is refused.
+    const fs::path copy = dir / "scenario.yaml";
+    if (!fs::exists(copy)) write_file_atomic(copy, yaml);
+    else if (fnv1a64_hex(read_file(copy)) != hash)
+      throw OutputError("campaign: " + copy.string() + " was edited since the campaign began (its shards would not " +
+                        "be slices of one campaign); restore it or choose a new --out");
     write_file_atomic(dir / "campaign.sbatch", shard_script(name, o, dir, bin));
     write_file_atomic(dir / "merge.sbatch", merge_script(name, o, dir, bin));
     fs::create_directories(dir / "logs");

@@ -122,11 +122,9 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
       u = qp_.z().head<3>();
       warm_active_ = qp_.active();  // capacity reserved: no allocation
     } else {
-      u = mpc_.minimise();  // the fallback: the unconstrained optimum, clamped below (and flagged)
+      u = mpc_.minimise();  // the fallback: the unconstrained optimum, clamped (tilt below) and flagged
       warm_active_.clear();
-      const double thrust = std::clamp(vr.thrust_n + u[2], thrust_min_n_, thrust_max_n_);
-      out.thrust_clamped = thrust != vr.thrust_n + u[2];
-      u[2] = thrust - vr.thrust_n;
+      u[2] = std::clamp(vr.thrust_n + u[2], thrust_min_n_, thrust_max_n_) - vr.thrust_n;
     }
   }
   out.xy.u_tilde = u.head<2>();

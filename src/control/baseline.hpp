@@ -64,7 +64,6 @@ class XyzMpc {
   struct Output {
     OuterOutput xy;          ///< u^c and the attitude setpoint, as in XyMpc (and the QP's status)
     double thrust_n = 0.0;   ///< U1 = U1d(k) + Ũ1(k|k)
-    bool thrust_clamped = false;  ///< constrained, QP fallback: U1 was clamped into its bounds
   };
   /// One step from the estimate and the setpoint; U1d over the horizon from the preview (setpoints at
   /// t + jΔt), or the setpoint's Taylor series without one.
