@@ -276,14 +276,19 @@ TEST(ConstrainedMpc, KeepsTheTiltWithinTheLimitWithoutEverClamping) {
   EXPECT_LE(max_reference_tilt(constrained.sim), constrained.scenario.outer.max_tilt_rad + 1e-9);
 }
 
-TEST(ConstrainedMpc, IsTheUnconstrainedMpcWhereNoLimitBinds) {
-  // The paper's circle never reaches its 0.6 rad limit: the QP's answer is the unconstrained optimum,
-  // computed through H⁻¹ instead of an LDLT solve, so the runs agree to rounding (1e-9 relative).
-  const std::string circle = QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml";
-  const RunOutput a = run_scenario(load_scenario(circle), Record::none);
-  const RunOutput b = run_scenario(load_scenario(circle, {"controller.outer.tilt_handling=constrained"}), Record::none);
+/// Flown clamped and constrained, a scenario whose limits never bind gives the same ISE: the QP's answer
+/// is then the unconstrained optimum, computed through H⁻¹ instead of an LDLT solve, so the runs agree to
+/// rounding (1e-9 relative).
+void expect_constrained_equals_clamped(const std::string& file) {
+  const RunOutput a = run_scenario(load_scenario(file), Record::none);
+  const RunOutput b = run_scenario(load_scenario(file, {"controller.outer.tilt_handling=constrained"}), Record::none);
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(a.metrics.ise[static_cast<std::size_t>(i)], b.metrics.ise[static_cast<std::size_t>(i)],
-                                          1e-9 * a.metrics.ise[static_cast<std::size_t>(i)]) << i;
+                                          1e-9 * a.metrics.ise[static_cast<std::size_t>(i)]) << file << " " << i;
+}
+
+TEST(ConstrainedMpc, IsTheUnconstrainedMpcWhereNoLimitBinds) {
+  // The paper's circle never reaches its 0.6 rad limit.
+  expect_constrained_equals_clamped(QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml");
 }
 
 // The baseline's 9-state MPC, constrained: the same tilt polygon on [ũx ũy] and the thrust bounds on Ũ1.
@@ -315,12 +320,8 @@ TEST(ConstrainedMpc, TheBaselineKeepsItsTiltAndThrustWithinTheirBounds) {
 }
 
 TEST(ConstrainedMpc, TheBaselineIsItsUnconstrainedMpcWhereNoLimitBinds) {
-  // The paper's baseline circle reaches neither its tilt limit nor the 0..20 N thrust range: 1e-9 relative.
-  const std::string circle = QUADTRACK_SOURCE_DIR "/scenarios/paper_circle_baseline.yaml";
-  const RunOutput a = run_scenario(load_scenario(circle), Record::none);
-  const RunOutput b = run_scenario(load_scenario(circle, {"controller.outer.tilt_handling=constrained"}), Record::none);
-  for (int i = 0; i < 6; ++i) EXPECT_NEAR(a.metrics.ise[static_cast<std::size_t>(i)], b.metrics.ise[static_cast<std::size_t>(i)],
-                                          1e-9 * a.metrics.ise[static_cast<std::size_t>(i)]) << i;
+  // The paper's baseline circle reaches neither its tilt limit nor the 0..20 N thrust range.
+  expect_constrained_equals_clamped(QUADTRACK_SOURCE_DIR "/scenarios/paper_circle_baseline.yaml");
 }
 
 TEST(ConstrainedMpc, ThrustBoundsOutOfOrderAreRefusedByName) {

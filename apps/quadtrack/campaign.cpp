@@ -68,12 +68,21 @@ std::string array_spec(const std::vector<int>& ks, int n) {
   return s;
 }
 
-std::string header(const std::string& name, const CampaignOptions& o) {
+/// The directives and the start of the body both scripts share: the job's name, the site's options, and
+/// `setup` (lines run before the output is redirected), and the output into `log` (a shell word relative to
+/// $campaign) with a first line naming the job.
+std::string preamble(const std::string& name, const CampaignOptions& o, const fs::path& dir, const std::string& setup,
+                     const std::string& log, const std::string& what) {
   std::ostringstream h;
   h << "#SBATCH --job-name=" << name << "\n";
   if (!o.partition.empty()) h << "#SBATCH --partition=" << o.partition << "\n";
   if (!o.time.empty()) h << "#SBATCH --time=" << o.time << "\n";
-  h << "#SBATCH --output=/dev/null\n";  // each task writes its own log under logs/
+  h << "#SBATCH --output=/dev/null\n"  // each job writes its own log under logs/
+    << "set -euo pipefail\n"
+    << "campaign=" << sh(dir.string()) << "\n"
+    << setup
+    << "exec >>\"$campaign/logs/" << log << "\" 2>&1\n"
+    << "echo \"" << what << " on $(hostname) at $(date -u +%FT%TZ), job ${SLURM_JOB_ID:-?}\"\n";
   return h.str();
 }
 
@@ -86,11 +95,7 @@ std::string shard_script(const std::string& name, const CampaignOptions& o, cons
     << "#SBATCH --array=1-" << o.shards << "\n"
     << "#SBATCH --ntasks=1\n"
     << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n"
-    << header(name, o) << "set -euo pipefail\n"
-    << "campaign=" << sh(dir.string()) << "\n"
-    << "k=\"$SLURM_ARRAY_TASK_ID\"\n"
-    << "exec >>\"$campaign/logs/shard_$k.log\" 2>&1\n"
-    << "echo \"shard $k/" << o.shards << " on $(hostname) at $(date -u +%FT%TZ), job ${SLURM_JOB_ID:-?}\"\n"
+    << preamble(name, o, dir, "k=\"$SLURM_ARRAY_TASK_ID\"\n", "shard_$k.log", "shard $k/" + std::to_string(o.shards))
     << "exec " << sh(bin.string()) << " sweep \"$campaign/scenario.yaml\" --shard \"$k/" << o.shards
     << "\" --threads \"${SLURM_CPUS_PER_TASK:-1}\" --out \"$campaign/shard_$k\" --no-figures\n";
   return s.str();
@@ -103,10 +108,7 @@ std::string merge_script(const std::string& name, const CampaignOptions& o, cons
     << "# `quadtrack campaign slurm`. Submit it after the array: sbatch --dependency=afterok:ARRAY_ID merge.sbatch\n"
     << "#SBATCH --ntasks=1\n"
     << "#SBATCH --cpus-per-task=1\n"
-    << header(name + "-merge", o) << "set -euo pipefail\n"
-    << "campaign=" << sh(dir.string()) << "\n"
-    << "exec >>\"$campaign/logs/merge.log\" 2>&1\n"
-    << "echo \"merge on $(hostname) at $(date -u +%FT%TZ), job ${SLURM_JOB_ID:-?}\"\n"
+    << preamble(name + "-merge", o, dir, "", "merge.log", "merge")
     << "shards=()\n"
     << "for k in $(seq 1 " << o.shards << "); do shards+=(\"$campaign/shard_$k\"); done\n"
     << "exec " << sh(bin.string()) << " merge \"${shards[@]}\" --out \"$campaign/merged\" --figures\n";

@@ -81,9 +81,7 @@ XyzMpc::XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZW
   if (std::isnan(thrust_min_n_) || std::isnan(thrust_max_n_) || !(thrust_min_n_ < thrust_max_n_))
     throw std::invalid_argument("controller.outer.thrust_min_n = " + std::to_string(thrust_min_n_) +
                                 ", thrust_max_n = " + std::to_string(thrust_max_n_) + ": expected min < max");
-  constraints_ = MoveConstraints(params_, nominal_.gravity_mps2, 3);
-  qp_.reserve(static_cast<int>(constraints_.A().cols()), static_cast<int>(constraints_.A().rows()));
-  warm_active_.reserve(static_cast<std::size_t>(constraints_.A().cols()));
+  constraints_ = MoveConstraints(params_, nominal_, 3);
 }
 
 XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview,
@@ -109,23 +107,12 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
     u = mpc_.solve(error_);
   } else {  // as XyMpc::update, with the z channel's thrust bounds on every move
     mpc_.form(error_);
-    u_d_[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
-    for (int j = 1; j < params_.control_horizon_Nu; ++j) {
-      const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, params_.dt_s), nominal_);
-      u_d_[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
-    }
-    constraints_.update(u_d_, &thrust_d_, thrust_min_n_, thrust_max_n_);
-    const QpResult qr = qp_.solve(mpc_.hessian(), mpc_.gradient(), constraints_.A(), constraints_.b(), &warm_active_);
+    QpResult qr;
+    u = constraints_.solve(mpc_, r, preview, vr, qr, &thrust_d_, thrust_min_n_, thrust_max_n_);
     out.xy.qp_status = qr.status;
     out.xy.qp_iterations = qr.iterations;
-    if (qr.status == QpStatus::optimal) {
-      u = qp_.z().head<3>();
-      warm_active_ = qp_.active();  // capacity reserved: no allocation
-    } else {
-      u = mpc_.minimise();  // the fallback: the unconstrained optimum, clamped (tilt below) and flagged
-      warm_active_.clear();
+    if (qr.status != QpStatus::optimal)  // the fallback: the tilt is clamped below (and flagged), U1 here
       u[2] = std::clamp(vr.thrust_n + u[2], thrust_min_n_, thrust_max_n_) - vr.thrust_n;
-    }
   }
   out.xy.u_tilde = u.head<2>();
   out.xy.u_c = out.xy.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);

@@ -74,7 +74,6 @@ class XyzMpc {
   void reset() {
     integral_.setZero();
     constraints_.reset();
-    warm_active_.clear();
   }
 
   /// The underlying problem's matrices (for tests).
@@ -90,10 +89,7 @@ class XyzMpc {
   // constrained mode (sized by the constructor; update does not allocate)
   double thrust_min_n_ = 0.0, thrust_max_n_ = 0.0;
   MoveConstraints constraints_;
-  DenseQp qp_;
-  std::vector<int> warm_active_;
-  std::array<Eigen::Vector2d, SetpointPreview::kCapacity> u_d_{};
-  std::array<double, SetpointPreview::kCapacity> thrust_d_{};
+  std::array<double, SetpointPreview::kCapacity> thrust_d_{};  ///< U1d over the control horizon
 };
 
 /// Ā (9×9) and B̄ (9×3) of the baseline's error model.

@@ -115,9 +115,9 @@ MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
 }
 }  // namespace
 
-MoveConstraints::MoveConstraints(const OuterParams& p, double gravity, int inputs)
-    : nu_(p.control_horizon_Nu), faces_(p.tilt_faces), inputs_(inputs), limit_(std::sin(p.max_tilt_rad)),
-      rate_step_(p.max_accel_rate_mps3 * p.dt_s / gravity) {
+MoveConstraints::MoveConstraints(const OuterParams& p, const VehicleParams& nominal, int inputs)
+    : nominal_(nominal), nu_(p.control_horizon_Nu), faces_(p.tilt_faces), inputs_(inputs), dt_s_(p.dt_s),
+      limit_(std::sin(p.max_tilt_rad)), rate_step_(p.max_accel_rate_mps3 * p.dt_s / nominal.gravity_mps2) {
   if (inputs != 2 && inputs != 3) throw std::invalid_argument("MoveConstraints: inputs must be 2 or 3");
   normals_.resize(faces_, 2);
   for (int i = 0; i < faces_; ++i) {
@@ -141,11 +141,19 @@ MoveConstraints::MoveConstraints(const OuterParams& p, double gravity, int input
         A_(row, inputs * j + c) = sign;
         A_(row, inputs * (j - 1) + c) = -sign;
       }
+  qp_.reserve(static_cast<int>(A_.cols()), static_cast<int>(A_.rows()));
+  warm_active_.reserve(static_cast<std::size_t>(A_.cols()));
 }
 
-void MoveConstraints::update(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d,
+void MoveConstraints::update(const Setpoint& r, const SetpointPreview* preview, const VirtualReference& vr,
                              const std::array<double, SetpointPreview::kCapacity>* thrust_d, double thrust_min,
                              double thrust_max) {
+  std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d = u_d_;
+  u_d[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
+  for (int j = 1; j < nu_; ++j) {
+    const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, dt_s_), nominal_);
+    u_d[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
+  }
   int row = 0;
   // Each commanded u^c_j lies in the polygon n_iᵀ u^c ≤ face_distance (inside the disk ‖u^c‖ ≤ sin(max_tilt)).
   for (int j = 0; j < nu_; ++j)
@@ -193,9 +201,7 @@ XyMpc::XyMpc(const VehicleParams& nominal, const OuterParams& params)
     : nominal_(nominal), params_(params), terminal_(make_problem(nominal, params).P),
       mpc_(make_problem(nominal, params)), B_(Eigen::Matrix<double, 6, 2>::Zero()) {
   if (params_.tilt_handling != TiltHandling::constrained) return;
-  constraints_ = MoveConstraints(params_, nominal_.gravity_mps2, 2);
-  qp_.reserve(static_cast<int>(constraints_.A().cols()), static_cast<int>(constraints_.A().rows()));
-  warm_active_.reserve(static_cast<std::size_t>(constraints_.A().cols()));
+  constraints_ = MoveConstraints(params_, nominal_, 2);
 }
 
 Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s) {
@@ -225,22 +231,10 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
     out.u_tilde = mpc_.solve(error_);
   } else {
     mpc_.form(error_);
-    u_d_[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
-    for (int j = 1; j < params_.control_horizon_Nu; ++j) {
-      const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, params_.dt_s), nominal_);
-      u_d_[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
-    }
-    constraints_.update(u_d_);
-    const QpResult qr = qp_.solve(mpc_.hessian(), mpc_.gradient(), constraints_.A(), constraints_.b(), &warm_active_);
+    QpResult qr;
+    out.u_tilde = constraints_.solve(mpc_, r, preview, vr, qr);  // on a fallback: clamped below, and flagged
     out.qp_status = qr.status;
     out.qp_iterations = qr.iterations;
-    if (qr.status == QpStatus::optimal) {
-      out.u_tilde = qp_.z().head<2>();
-      warm_active_ = qp_.active();  // capacity reserved: no allocation
-    } else {
-      out.u_tilde = mpc_.minimise();  // the fallback: the unconstrained optimum, clamped below (and flagged)
-      warm_active_.clear();
-    }
   }
   out.u_c = out.u_tilde + Eigen::Vector2d(vr.u_x, vr.u_y);
   out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad,

@@ -14,6 +14,7 @@
 #include "math/dense_qp.hpp"
 #include "model/vehicle.hpp"
 #include "control/setpoint.hpp"
+#include "control/virtual_vehicle.hpp"
 
 namespace quadtrack {
 
@@ -84,41 +85,66 @@ struct OuterOutput {
   int qp_iterations = 0;
 };
 
-/// The constraints of `tilt_handling: constrained` on the moves of the control horizon, shared by the xy
-/// MPC (variables [ũx ũy] per move) and the baseline's xyz MPC ([ũx ũy Ũ1] per move), as A z ≤ b over the
-/// stacked moves z (docs/CONSTRAINED_MPC.md). Rows, in order:
+/// `tilt_handling: constrained` for the xy MPC (variables [ũx ũy] per move) and the baseline's xyz MPC
+/// ([ũx ũy Ũ1] per move): the constraints A z ≤ b on the stacked moves z of the control horizon, and the
+/// warm-started QP under them (docs/CONSTRAINED_MPC.md). Rows, in order:
 ///  * per move j, the tilt polygon n_iᵀ u^c_j ≤ d (`tilt_faces` faces inscribed in ‖u^c‖ ≤ sin(max_tilt)),
 ///    with u^c_j = ũ_j + u_d,j;
 ///  * per move and axis, ±(u^c_j − u^c_{j−1}) ≤ max_accel_rate·Δt/g (u^c_{−1}: the last command);
 ///  * with the z channel, per move U1_min ≤ U1d,j + Ũ1_j ≤ U1_max.
 /// A row that does not apply (no rate limit, no last command yet, an infinite thrust bound) is 0 ≤ 1.
-/// The rows' normals are set by the constructor; per step only the right-hand sides move.
+/// The rows' normals and all storage are set by the constructor; per step only the right-hand sides move.
 class MoveConstraints {
  public:
   MoveConstraints() = default;
   /// `inputs`: variables per move, 2 (xy) or 3 (xyz, with the thrust rows).
-  MoveConstraints(const OuterParams& p, double gravity_mps2, int inputs);
+  MoveConstraints(const OuterParams& p, const VehicleParams& nominal, int inputs);
 
-  /// Right-hand sides for the references of the moves (u_d,j, and U1d,j with the z channel) and the
-  /// last command (set by `commanded`).
-  void update(const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d,
-              const std::array<double, SetpointPreview::kCapacity>* thrust_d = nullptr, double thrust_min_n = 0.0,
-              double thrust_max_n = 0.0);
+  /// Solves the QP that `mpc` formed last under this step's constraints: the moves' references u_d,j
+  /// (`vr` for j = 0, the preview's setpoints after it), with the z channel U1d,j = thrust_d[j] and the
+  /// thrust bounds, and the last command. Returns the first move: the QP's when `result` is optimal, else
+  /// the unconstrained optimum, which the caller clamps and flags.
+  template <int N, int M>
+  Eigen::Matrix<double, M, 1> solve(TimeVaryingMpc<N, M>& mpc, const Setpoint& r, const SetpointPreview* preview,
+                                    const VirtualReference& vr, QpResult& result,
+                                    const std::array<double, SetpointPreview::kCapacity>* thrust_d = nullptr,
+                                    double thrust_min_n = 0.0, double thrust_max_n = 0.0) {
+    update(r, preview, vr, thrust_d, thrust_min_n, thrust_max_n);
+    result = qp_.solve(mpc.hessian(), mpc.gradient(), A_, b_, &warm_active_);
+    if (result.status == QpStatus::optimal) {
+      warm_active_ = qp_.active();  // capacity reserved: no allocation
+      return qp_.z().template head<M>();
+    }
+    warm_active_.clear();
+    return mpc.minimise();
+  }
   /// The command sent after this step (scaled into the tilt disk, as the clamp does on a fallback).
   void commanded(const Eigen::Vector2d& u_c);
-  void reset() { has_previous_ = false; }
+  void reset() {
+    has_previous_ = false;
+    warm_active_.clear();
+  }
 
   const Eigen::MatrixXd& A() const { return A_; }
   const Eigen::VectorXd& b() const { return b_; }
 
  private:
+  /// The right-hand sides for this step.
+  void update(const Setpoint& r, const SetpointPreview* preview, const VirtualReference& vr,
+              const std::array<double, SetpointPreview::kCapacity>* thrust_d, double thrust_min_n, double thrust_max_n);
+
+  VehicleParams nominal_;
   int nu_ = 0, faces_ = 0, inputs_ = 2;
+  double dt_s_ = 0.0;
   double limit_ = 0.0;          ///< sin(max_tilt)
   double face_distance_ = 0.0;  ///< the polygon's inradius, sin(max_tilt)·(1 − 1e-12)·cos(π/faces)
   double rate_step_ = 0.0;      ///< max_accel_rate·Δt/g; 0: none
   Eigen::MatrixXd normals_;     ///< faces × 2, unit outward normals of the tilt polygon
   Eigen::MatrixXd A_;
   Eigen::VectorXd b_;
+  std::array<Eigen::Vector2d, SetpointPreview::kCapacity> u_d_{};
+  DenseQp qp_;
+  std::vector<int> warm_active_;
   Eigen::Vector2d previous_u_c_ = Eigen::Vector2d::Zero();
   bool has_previous_ = false;
 };
@@ -140,7 +166,6 @@ class XyMpc {
   void reset() {
     integral_.setZero();
     constraints_.reset();
-    warm_active_.clear();
   }
   const Eigen::MatrixXd& terminal_weight() const { return terminal_; }
 
@@ -154,9 +179,6 @@ class XyMpc {
   Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
   // constrained mode (sized by the constructor; update does not allocate)
   MoveConstraints constraints_;
-  DenseQp qp_;
-  std::vector<int> warm_active_;
-  std::array<Eigen::Vector2d, SetpointPreview::kCapacity> u_d_{};
 };
 
 /// The setpoint of the j-th step of the horizon: preview->at[j] when given, else the setpoint extrapolated.

@@ -67,10 +67,23 @@ std::string plant_case(const Scenario& s) {
     std::snprintf(b, sizeof b, "%g", v);
     return std::string(b);
   };
-  std::string j = p.inertia_scale.x() == p.inertia_scale.y() && p.inertia_scale.y() == p.inertia_scale.z()
-                      ? g(p.inertia_scale.x())
-                      : "(" + g(p.inertia_scale.x()) + ", " + g(p.inertia_scale.y()) + ", " + g(p.inertia_scale.z()) + ")";
-  return "plant: mass × " + g(p.mass_scale) + ", inertia × " + j + (cross ? ", cross inertia" : "");
+  // Appended piece by piece: GCC 12 warns (-Wstringop-overflow, a false positive) on "literal" + string.
+  std::string out = "plant: mass × ";
+  out += g(p.mass_scale);
+  out += ", inertia × ";
+  if (p.inertia_scale.x() == p.inertia_scale.y() && p.inertia_scale.y() == p.inertia_scale.z()) {
+    out += g(p.inertia_scale.x());
+  } else {
+    out += '(';
+    out += g(p.inertia_scale.x());
+    out += ", ";
+    out += g(p.inertia_scale.y());
+    out += ", ";
+    out += g(p.inertia_scale.z());
+    out += ')';
+  }
+  if (cross) out += ", cross inertia";
+  return out;
 }
 
 json run_metrics_data(const RunOutput& run) {

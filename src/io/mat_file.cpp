@@ -55,24 +55,13 @@ bool parse_double(const std::string& s, double& v) {
 
 }  // namespace
 
-MatLogSink::MatLogSink(long every, std::size_t expected_rows) : every_(every), data_(kTrajectoryColumns) {
+MatLogSink::MatLogSink(long every, std::size_t expected_rows) : LogRateSink(every), data_(kTrajectoryColumns) {
   for (std::vector<double>& c : data_) c.reserve(expected_rows);
 }
 
-void MatLogSink::add(const Sample& row) {
+void MatLogSink::keep(const Sample& row) {
   const TrajectoryRow r = trajectory_row(row);
   for (int k = 0; k < kTrajectoryColumns; ++k) data_[k].push_back(r[k]);
-}
-
-void MatLogSink::on_step(long step, const Sample& row) {
-  if (step % every_ != 0) return;
-  add(row);
-  last_written_ = step;
-}
-
-void MatLogSink::on_finish(long last_step, const Sample& last) {
-  if (last_step != last_written_) add(last);
-  last_written_ = last_step;
 }
 
 std::vector<MatColumn> MatLogSink::columns() const {

@@ -44,20 +44,16 @@ void write_mat_file(const std::filesystem::path& file, MatVersion version, const
 
 /// Collects the rows trajectory.csv holds (every `every`-th step and the last) as columns, for
 /// trajectory.mat. Memory grows with the logged rows only (45 doubles each).
-class MatLogSink final : public StepSink {
+class MatLogSink final : public LogRateSink {
  public:
   /// `expected_rows` (the log's length, e.g. duration × log rate + 2) is reserved up front, so that the
   /// simulation thread does not reallocate while the run goes.
   MatLogSink(long every, std::size_t expected_rows);
-  void on_step(long step, const Sample& row) override;
-  void on_finish(long last_step, const Sample& last) override;
   /// The columns, named as trajectory.csv's header.
   std::vector<MatColumn> columns() const;
 
  private:
-  void add(const Sample& row);
-  long every_;
-  long last_written_ = -1;
+  void keep(const Sample& row) override;
   std::vector<std::vector<double>> data_;  ///< per column
 };
 

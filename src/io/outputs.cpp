@@ -198,7 +198,7 @@ void write_trajectory_csv(std::ostream& os, const SimResult& sim, long every) {
 }
 
 CsvLogSink::CsvLogSink(const fs::path& file, long every)
-    : path_(file), buffer_(1 << 20), every_(std::max(1L, every)), ring_(kSlots) {
+    : LogRateSink(every), path_(file), buffer_(1 << 20), ring_(kSlots) {
   file_.rdbuf()->pubsetbuf(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   file_.open(file, std::ios::binary);
   if (!file_) throw std::runtime_error("cannot write " + file.string());
@@ -215,7 +215,7 @@ void CsvLogSink::stop_writer() {
 
 CsvLogSink::~CsvLogSink() { stop_writer(); }
 
-void CsvLogSink::push(const Sample& row) {
+void CsvLogSink::keep(const Sample& row) {
   const std::uint64_t n = produced_.load(std::memory_order_relaxed);
   // Full: wait for the writer to free a slot (it is far faster than the loop between logged rows, so
   // this does not happen in a run; a wake-up per row would cost a system call, so the writer polls).
@@ -238,17 +238,6 @@ void CsvLogSink::write_rows() {
     for (; next < available; ++next) put_row(file_, ring_[next % kSlots]);
     consumed_.store(next, std::memory_order_release);
   }
-}
-
-void CsvLogSink::on_step(long step, const Sample& row) {
-  if (step % every_ != 0) return;
-  push(row);
-  last_written_ = step;
-}
-
-void CsvLogSink::on_finish(long last_step, const Sample& last) {
-  if (last_step != last_written_) push(last);
-  last_written_ = last_step;
 }
 
 void CsvLogSink::close() {

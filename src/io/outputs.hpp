@@ -58,19 +58,17 @@ void write_trajectory_csv(std::ostream& os, const SimResult& sim, long every);
 /// preallocated slots, the writer formats and writes them in order. The file is byte-identical to a
 /// synchronous write; the simulation thread never allocates, makes no system call, and waits only if
 /// the ring is full.
-class CsvLogSink final : public StepSink {
+class CsvLogSink final : public LogRateSink {
  public:
   CsvLogSink(const std::filesystem::path& file, long every);
   ~CsvLogSink() override;
   CsvLogSink(const CsvLogSink&) = delete;
   CsvLogSink& operator=(const CsvLogSink&) = delete;
-  void on_step(long step, const Sample& row) override;
-  void on_finish(long last_step, const Sample& last) override;
   /// Waits for the writer, flushes and closes; throws std::runtime_error naming the file if any write failed.
   void close();
 
  private:
-  void push(const Sample& row);
+  void keep(const Sample& row) override;  ///< into the ring
   void stop_writer();  ///< lets the writer drain the ring and joins it (idempotent)
   void write_rows();  ///< the writer thread
 
@@ -78,8 +76,6 @@ class CsvLogSink final : public StepSink {
   std::filesystem::path path_;
   std::vector<char> buffer_;
   std::ofstream file_;
-  long every_;
-  long last_written_ = -1;
   std::vector<Sample> ring_;
   std::atomic<std::uint64_t> produced_{0}, consumed_{0};
   std::atomic<bool> done_{false};

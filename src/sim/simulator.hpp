@@ -112,6 +112,29 @@ class StepSink {
   virtual void on_finish(long /*last_step*/, const Sample& /*last*/) {}
 };
 
+/// A sink of the rows trajectory.csv holds: every `every`-th step and the last (the log rate's
+/// decimation, in one place for every log writer). Subclasses receive them through `keep`.
+class LogRateSink : public StepSink {
+ public:
+  explicit LogRateSink(long every) : every_(every < 1 ? 1 : every) {}
+  void on_step(long step, const Sample& row) final {
+    if (step % every_ != 0) return;
+    keep(row);
+    last_kept_ = step;
+  }
+  void on_finish(long last_step, const Sample& last) final {
+    if (last_step != last_kept_) keep(last);
+    last_kept_ = last_step;
+  }
+
+ protected:
+  virtual void keep(const Sample& row) = 0;
+
+ private:
+  long every_;
+  long last_kept_ = -1;
+};
+
 struct SimResult {
   std::vector<Sample> record;  ///< every SimConfig::record_every-th row and the last (empty for 0)
   long record_every = 1;       ///< the stride `record` was kept at
