@@ -75,20 +75,21 @@ TEST(Allocations, NoControllerAllocatesInTheLoop) {
   }
 }
 
-// `--timing` too: the timer reserved its samples before the run, so timing every loop allocates nothing.
+// `--timing` too: the timer's histograms are fixed in size, so timing every loop allocates nothing.
 TEST(Allocations, TimingTheLoopsDoesNotAllocate) {
   for (const std::string& c : controller_names()) {
     Scenario s = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/paper_helix.yaml"));
     s.controller = c;
     const auto ctl = make_controller(s);
-    UpdateTiming short_timer(ctl->loops(), ctl->period_s(), 7000), long_timer(ctl->loops(), ctl->period_s(), 7000);
+    UpdateTiming short_timer(ctl->loops(), ctl->period_s()), long_timer(ctl->loops(), ctl->period_s());
     const long short_run = allocations_of_simulate(s, 2.0, &short_timer);
     const long long_run = allocations_of_simulate(s, 6.0, &long_timer);
     EXPECT_EQ(long_run, short_run) << c;  // nothing per step
     // Before the loop, simulate asks the controller once for its loops (a vector, names beyond the
     // small-string buffer): at most one allocation per loop name and the vector, besides the record's.
     EXPECT_LE(short_run, 2 + 1 + static_cast<long>(ctl->loops().size())) << c;
-    EXPECT_EQ(long_timer.dropped(), 0u) << c;
+    const std::size_t update = long_timer.loops().size() - 1;  // every update timed, in fixed memory
+    EXPECT_GT(long_timer.histogram(update).count(), short_timer.histogram(update).count()) << c;
   }
 }
 

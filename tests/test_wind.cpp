@@ -138,3 +138,50 @@ TEST(Sensors, DelayAndNoiseReachTheControllerNotTheRecord) {
 
 }  // namespace
 }  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+// The series is generated as the run goes (two samples and the filters, whatever the duration), and it
+// is the series drawn in full before the run, bit for bit: every filter advances every step, each gust
+// masked to its window, the sum interpolated linearly. Asking for an earlier time replays the same series.
+TEST(Dryden, TheStreamedSeriesIsTheFullSeriesBitForBit) {
+  std::vector<Disturbance> ds(2);
+  ds[0].type = ds[1].type = DisturbanceType::dryden;
+  ds[0].altitude_m = 3, ds[0].wind_speed_20ft_mps = 7.5, ds[0].airspeed_mps = 3, ds[0].seed = 1;
+  ds[1].altitude_m = 10, ds[1].wind_speed_20ft_mps = 4, ds[1].airspeed_mps = 5, ds[1].seed = 8;
+  ds[1].t_s = 0.5, ds[1].duration_s = 1.0;
+  const double dt = 0.001, duration = 3.0;
+  const std::size_t n = static_cast<std::size_t>(std::ceil(duration / dt)) + 2;
+  std::vector<Eigen::Vector3d> full(n, Eigen::Vector3d::Zero());
+  for (const Disturbance& d : ds)
+    for (int c = 0; c < 3; ++c) {
+      const std::vector<double> v = dryden_component(dryden_scales(d.altitude_m, d.wind_speed_20ft_mps), d.airspeed_mps, c,
+                                                     dt, n, d.seed * 3 + c);
+      for (std::size_t k = 0; k < n; ++k) {
+        const double t = k * dt;
+        if (!(t < d.t_s || (d.duration_s > 0 && t > d.t_s + d.duration_s))) full[k][c] += v[k];
+      }
+    }
+  auto expected = [&](double t) -> Eigen::Vector3d {
+    const double s = t / dt;
+    const std::size_t k = static_cast<std::size_t>(s);
+    if (k + 1 >= n) return full.back();
+    const double f = s - static_cast<double>(k);
+    return (1 - f) * full[k] + f * full[k + 1];
+  };
+  WindSeries wind(ds, dt, duration);
+  for (int pass = 0; pass < 2; ++pass) {  // the second pass starts over at t = 0: a replay
+    for (long k = 0; k * dt <= duration + 0.01; ++k) {
+      // As RK4 asks: t, t + dt/2 twice, t + dt (which can round above the next step's t = (k + 1)·dt).
+      for (double tau : {k * dt, k * dt + dt / 2, k * dt + dt / 2, k * dt + dt}) {
+        const Eigen::Vector3d got = wind.at(tau), want = expected(tau);
+        ASSERT_EQ(got, want) << "t = " << tau;  // bit for bit
+      }
+    }
+  }
+  EXPECT_LE(sizeof(WindSeries), 256u) << "no per-sample storage in the object";
+}
+
+}  // namespace
+}  // namespace quadtrack

@@ -9,7 +9,11 @@
 //   Φ_v(ω) = σ_v² (L_v / (π V)) (1 + 3 (L_v ω / V)²) / (1 + (L_v ω / V)²)²,   Φ_w likewise with L_w, σ_w.
 // Realised by the shaping filters H_u = σ_u √(2L_u/(πV)) / (1 + (L_u/V) s) and
 // H_v = σ_v √(L_v/(πV)) (1 + √3 (L_v/V) s) / (1 + (L_v/V) s)², driven by seeded Gaussian white noise, and
-// sampled once per simulation step before the run (so the loop stays allocation-free).
+// sampled once per simulation step as the run goes: the filters' states and generators are all a series
+// keeps, so its memory does not grow with the run (and the loop stays allocation-free).
+#include <array>
+#include <cstddef>
+#include <random>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -28,19 +32,50 @@ DrydenScales dryden_scales(double altitude_m, double wind_speed_20ft_mps);
 /// Analytic one-sided PSD [(m/s)²/(rad/s)] of component 0 (u), 1 (v) or 2 (w) at ω [rad/s].
 double dryden_psd(const DrydenScales& s, double airspeed_mps, int component, double omega_radps);
 
-/// A precomputed wind-velocity series: the sum of a scenario's dryden disturbances, each active from its
-/// t_s for its duration_s (0: to the end), sampled every `dt_s` over [0, duration_s].
+/// One component's shaping filter driven by its own seeded white noise: next() is the next sample.
+class DrydenFilter {
+ public:
+  DrydenFilter() = default;
+  DrydenFilter(const DrydenScales& s, double airspeed_mps, int component, double dt_s, unsigned long seed);
+  double next();
+
+ private:
+  std::mt19937_64 gen_;
+  std::normal_distribution<double> noise_{0.0, 1.0};
+  int component_ = 0;
+  double a_ = 0, gain_ = 0, amplitude_ = 0, dt_over_T_ = 0;
+  double x1_ = 0, x2_ = 0;
+};
+
+/// A wind-velocity series generated as the run goes: the sum of a scenario's dryden disturbances, each
+/// active from its t_s for its duration_s (0: to the end), sampled every `dt_s` over [0, duration_s].
+/// It keeps two samples and the filters, whatever the duration; the samples are the same, bit for bit, as
+/// a series drawn in full before the run.
 class WindSeries {
  public:
   WindSeries() = default;
   WindSeries(const std::vector<Disturbance>& disturbances, double dt_s, double duration_s);
-  bool empty() const { return samples_.empty(); }
-  /// Linear interpolation between samples; zero outside the series or when empty.
-  Eigen::Vector3d at(double t_s) const;
+  bool empty() const { return sources_.empty(); }
+  /// Linear interpolation between samples; zero before 0 and when empty, the last sample after the end.
+  /// Times are asked in order as a run goes; an earlier time than the last one replays from the start.
+  Eigen::Vector3d at(double t_s);
 
  private:
+  struct Source {
+    std::array<DrydenFilter, 3> filters;
+    double t_s = 0, duration_s = 0;
+  };
+  void restart();
+  Eigen::Vector3d generate();  ///< the sample of index next_, then next_ + 1
+  std::vector<Disturbance> dryden_;
+  std::vector<Source> sources_;
   double dt_ = 1.0;
-  std::vector<Eigen::Vector3d> samples_;
+  std::size_t n_ = 0;      ///< samples in the series
+  std::size_t next_ = 0;   ///< index of the next sample generate() makes
+  // Samples k_, k_ + 1 and k_ + 2 (those that exist). Three, not two: a step's first time k·dt can round
+  // to just below the previous step's last, (k−1)·dt + dt, and must not send the series back to its start.
+  std::size_t k_ = 0;
+  std::array<Eigen::Vector3d, 3> window_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
 };
 
 /// One component's Dryden series with unit-variance noise driving the shaping filter at step dt (for tests).
