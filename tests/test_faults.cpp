@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/outputs.hpp"
 #include "io/process.hpp"
 
 extern char** environ;
@@ -142,11 +143,10 @@ TEST(Faults, AResultIsReplacedWholeAndItsManifestSaysWhatItIs) {
   const fs::path out = root / "out";
   const std::string hover = kScenarios + "hover_steps.yaml";
   ASSERT_EQ(q({"run", hover, "--out", out.string()}).code, 0);
-  write(out / "stale.txt", "from before");  // inside our own result: replaced with it
+  // (A file a user adds inside a result makes it the user's: Ownership.AFileAddedToOrEditedInAResultMakesItTheUsers.)
   const Result r = q({"run", hover, "--no-log", "--out", out.string()});
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_FALSE(fs::exists(out / "stale.txt"));
-  EXPECT_FALSE(fs::exists(out / "trajectory.csv"));  // the new result is --no-log: the old CSV is gone too
+  EXPECT_FALSE(fs::exists(out / "trajectory.csv"));  // the new result is --no-log: the old CSV is gone with the old result
   const nlohmann::json m = nlohmann::json::parse(read(out / "quadtrack.json"));
   EXPECT_EQ(m["command"], "run");
   EXPECT_EQ(m["scenario"], "hover_steps");
@@ -230,6 +230,14 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
     edit(d);
     return d.string();
   };
+  // Each edit is made to agree with the shard's manifest, as a forger would (an edit alone is refused by
+  // the hash: Ownership.MergeRefusesAnEditedShardAndFactorsTheSeedDidNotDraw), so that the checks of the
+  // rows themselves are reached.
+  auto rehash = [](const fs::path& d) {
+    nlohmann::json m = nlohmann::json::parse(read(d / "quadtrack.json"));
+    m["files"]["runs.csv"] = quadtrack::fnv1a64_hex(read(d / "runs.csv"));
+    write(d / "quadtrack.json", m.dump(2));
+  };
   auto replace_in = [](const fs::path& f, const std::string& from, const std::string& to) {
     std::string t = read(f);
     const auto p = t.find(from);
@@ -240,7 +248,10 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
   const std::vector<std::pair<std::string, std::string>> rows = {{"\n1,", "\n-1,"}, {",ok,", ",great,"}};
   int i = 0;
   for (const auto& [from, to] : rows) {
-    const std::string d = tampered("rows" + std::to_string(i++), [&](const fs::path& p) { replace_in(p / "runs.csv", from, to); });
+    const std::string d = tampered("rows" + std::to_string(i++), [&](const fs::path& p) {
+      replace_in(p / "runs.csv", from, to);
+      rehash(p);
+    });
     const Result r = q({"merge", s1, d, "--out", (root / "bad").string()});
     EXPECT_EQ(r.code, 2) << to << "\n" << r.output;
     EXPECT_NE(r.output.find("runs.csv:2"), std::string::npos) << r.output;
@@ -251,6 +262,7 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
     const auto comma = t.find(",ok,", line2) + 4;
     t.replace(comma, t.find(',', comma) - comma, "nan");
     write(p / "runs.csv", t);
+    rehash(p);
   });
   Result r = q({"merge", s1, nan_row, "--out", (root / "bad").string()});
   EXPECT_EQ(r.code, 2) << r.output;
@@ -265,6 +277,7 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
     std::string t = read(p / "runs.csv");
     t.erase(t.rfind('\n', t.size() - 2) + 1);  // drop the last row
     write(p / "runs.csv", t);
+    rehash(p);
   });
   r = q({"merge", s1, short_shard, "--out", (root / "bad").string()});
   EXPECT_EQ(r.code, 2) << r.output;
@@ -374,6 +387,28 @@ TEST(Faults, MemoryDoesNotGrowWithTheDuration) {
   EXPECT_LT(long_logged, short_run + 8.0) << "the log streams to the file: " << long_logged << " MiB";
   const nlohmann::json m = metrics_without_wall_time(root / "b");
   EXPECT_DOUBLE_EQ(m["duration_s"].get<double>(), 3000.0);
+  // --timing keeps a fixed histogram per loop (it kept every sample: 3·10^6 per loop, ~70 MB), and a
+  // Dryden gust is generated as the run goes (it was drawn in full before the run: 3·10^6 samples, ~70 MB).
+  const double timed = peak_rss_mib({"run", kScenarios + "hover_steps.yaml", "--set", "duration_s=3000", "--no-log",
+                                     "--timing", "--no-figures", "--out", (root / "t").string()}, code);
+  ASSERT_EQ(code, 0);
+  EXPECT_LT(timed, short_run + 8.0) << "--timing: " << timed << " MiB";
+  const double gust_short = peak_rss_mib({"run", kScenarios + "helix_turbulence.yaml", "--set", "duration_s=30", "--no-log",
+                                          "--out", (root / "g0").string()}, code);
+  ASSERT_EQ(code, 0);
+  const double gust_long = peak_rss_mib({"run", kScenarios + "helix_turbulence.yaml", "--set", "duration_s=3000", "--no-log",
+                                         "--out", (root / "g").string()}, code);
+  ASSERT_EQ(code, 0);
+  EXPECT_LT(gust_long, gust_short + 8.0) << "Dryden: " << gust_short << " MiB vs " << gust_long << " MiB";
+  // --mat holds its columns until the file is written (a MAT variable is written whole): a log over its
+  // budget is refused up front, before the run, with nothing left behind.
+  const auto start = std::chrono::steady_clock::now();
+  const Result r = q({"run", kScenarios + "hover_steps.yaml", "--mat", "--set", "duration_s=90000", "--out", (root / "m").string()});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 3.0);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--mat"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(root / "m"));
+  EXPECT_EQ(leftovers(root), 0);
 }
 
 TEST(Faults, ABlownUpRunEndsDivergedAtTheLastFiniteState) {

@@ -46,7 +46,8 @@ std::string job_name(const std::string& scenario) {
 }
 
 /// Shard K's output is complete: a committed sweep directory of shard K/N that was not interrupted,
-/// of this campaign's scenario (its hash), with its runs.csv and summary.json.
+/// of this campaign's scenario (its hash), with its runs.csv and summary.json, and every file as the sweep
+/// wrote it (a tampered shard, which merge would refuse, is run again).
 bool shard_complete(const fs::path& dir, int k, int n, const std::string& scenario_hash) {
   std::error_code ec;
   if (!fs::is_regular_file(dir / "runs.csv", ec) || !fs::is_regular_file(dir / "summary.json", ec)) return false;
@@ -54,7 +55,8 @@ bool shard_complete(const fs::path& dir, int k, int n, const std::string& scenar
   if (m.is_null() || m.value("command", "") != "sweep" || !m.contains("sweep") || !m["sweep"].is_object()) return false;
   const nlohmann::json& id = m["sweep"];
   return id.value("shard", nlohmann::json::array()) == nlohmann::json::array({k, n}) &&
-         !id.value("interrupted", true) && id.value("scenario_hash", "") == scenario_hash;
+         id.contains("interrupted") && id["interrupted"] == false && id.value("scenario_hash", "") == scenario_hash &&
+         tampering(dir).empty();
 }
 
 /// "1-4" for all, else "2,5,7".
@@ -180,7 +182,7 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
     write_file_atomic(dir / "merge.sbatch", merge_script(name, o, dir, bin));
     fs::create_directories(dir / "logs");
   } else {
-    AtomicDirectory out(dir, "campaign");  // refuses a directory that is not ours before writing anything
+    AtomicDirectory out(dir, "campaign", {o.scenario});  // refuses a directory that is not ours before writing anything
     write_file_atomic(out.staging() / "scenario.yaml", yaml);
     write_file_atomic(out.staging() / "campaign.sbatch", shard_script(name, o, dir, bin));
     write_file_atomic(out.staging() / "merge.sbatch", merge_script(name, o, dir, bin));
@@ -194,8 +196,22 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
     fs::permissions(dir / f, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
 
   std::vector<int> todo;
-  for (int k = 1; k <= o.shards; ++k)
-    if (!shard_complete(dir / ("shard_" + std::to_string(k)), k, o.shards, hash)) todo.push_back(k);
+  for (int k = 1; k <= o.shards; ++k) {
+    const fs::path shard = dir / ("shard_" + std::to_string(k));
+    if (shard_complete(shard, k, o.shards, hash)) continue;
+    todo.push_back(k);
+    // A shard whose files changed after the sweep wrote them would be refused by merge and, being no
+    // longer quadtrack's, by the resubmitted sweep too: it is moved aside (kept, never deleted) first.
+    std::error_code ec;
+    if (!read_manifest(shard).is_null() && !tampering(shard).empty()) {
+      const std::string why = tampering(shard);
+      fs::path aside;
+      for (int i = 1; i < 1000 && (aside.empty() || fs::symlink_status(aside, ec).type() != fs::file_type::not_found); ++i)
+        aside = dir / ("shard_" + std::to_string(k) + ".refused-" + std::to_string(i));
+      fs::rename(shard, aside);
+      std::cout << "  shard " << k << ": " << why << "; moved to " << aside.filename().string() << " and to be run again\n";
+    }
+  }
   std::cout << "campaign " << s.name << ": " << o.shards << " shards in " << o.out_dir << " ("
             << (resume ? "existing" : "new") << "): scenario.yaml, campaign.sbatch, merge.sbatch\n"
             << "  shards to run: " << (todo.empty() ? std::string("none") : array_spec(todo, o.shards)) << "\n";

@@ -46,7 +46,10 @@ int cmd_compare(const CompareOptions& o) {
         throw ConfigError(f + ": name '" + scenarios.back().name + "' is also the name of " + o.scenarios[i] +
                           "; compare writes runs/<name>__<controller>, so each scenario needs its own name");
   }
-  AtomicDirectory out(o.out_dir, "compare");  // refuses a directory that is not ours before any run
+  std::vector<fs::path> inputs(o.scenarios.begin(), o.scenarios.end());
+  if (!o.no_tune) inputs.push_back(o.tune_on);
+  AtomicDirectory out(o.out_dir, "compare", inputs);  // refuses a directory that is not ours before any run
+  const DocsDir docs(o.docs_dir, {"COMPARISON.md", "figures/compare/*"});  // and --docs pages that are not ours
 
   std::vector<BandwidthTuning> tunings;
   if (!o.no_tune) {
@@ -122,18 +125,17 @@ int cmd_compare(const CompareOptions& o) {
   const bool page = render_page(o.tools_dir, "compare.md.j2", json_file.string(), (out.staging() / "compare.md").string(), &why);
   if (!page) std::cerr << "warning: compare.md not written: " << why << " The numbers are in compare.json.\n";
   out.commit();
-  if (!o.docs_dir.empty()) {
-    const fs::path docs(o.docs_dir);
-    fs::create_directories(docs / "figures" / "compare");
+  if (docs.enabled()) {
     if (!figures.empty()) {
       for (const auto& e : fs::directory_iterator(fs::path(o.out_dir) / "figures")) {
         if (e.path().filename().string().find("_position_errors.png") == std::string::npos) continue;
-        copy_file_atomic(e.path(), docs / "figures" / "compare" / e.path().filename());
+        docs.copy_in(e.path(), "figures/compare/" + e.path().filename().string());
       }
     }
     const std::string committed = (fs::path(o.out_dir) / "compare.json").string();
-    if (!render_page(o.tools_dir, "COMPARISON.md.j2", committed, (docs / "COMPARISON.md").string(), &why))
-      std::cerr << "warning: " << (docs / "COMPARISON.md").string() << " not written: " << why << "\n";
+    const fs::path page_file = docs.page("COMPARISON.md");
+    if (!render_page(o.tools_dir, "COMPARISON.md.j2", committed, page_file.string(), &why))
+      std::cerr << "warning: " << page_file.string() << " not written: " << why << "\n";
   }
   std::cout << "wrote " << o.out_dir << "/{compare.csv,compare.md,runs/,figures/}"
             << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/COMPARISON.md") << "\n";

@@ -50,16 +50,15 @@ int cmd_design(const DesignOptions& o) {
   w.authority_fraction = o.authority_fraction;
   w.lag_fraction = o.lag_fraction;
   w.rate_fraction = o.rate_fraction;
+  // --write is checked before the design: a directory, a link, a missing folder, the input itself or a
+  // user's file of that name (one without quadtrack's mark) is refused, and nothing is written.
+  if (!o.write.empty())
+    if (const std::string why = refusal_to_replace_file(o.write, "--write", {o.scenario}); !why.empty()) throw OutputError(why);
   DesignReport r = e.design(s, w);
   if (!o.write.empty()) {
-    std::error_code ec;
-    if (fs::is_directory(o.write, ec))
-      throw std::invalid_argument("--write " + o.write + ": is a directory; give the YAML file to write");
-    if (fs::exists(o.write, ec) && fs::equivalent(o.write, o.scenario, ec))
-      throw std::invalid_argument("--write " + o.write + ": is the input scenario; write the design to another file");
     r.designed.name = s.name + "_designed";
-    const std::string yaml = "# Written by `quadtrack design " + o.scenario +
-                             "`: the scenario resolved, with controller.inner.channel_weights designed for its vehicle.\n" +
+    const std::string yaml = std::string("# ") + kProvenance + " design " + o.scenario +
+                             ": the scenario resolved, with controller.inner.channel_weights designed for its vehicle.\n" +
                              scenario_to_yaml(r.designed);
     write_file_atomic(o.write, yaml);
     load_scenario(o.write, {});  // what was written loads back (the Theorem is checked again there)
@@ -71,7 +70,8 @@ int cmd_design(const DesignOptions& o) {
 
 int cmd_l2gain(const L2Options& o) {
   const Scenario s = load_scenario(o.scenario, o.sets);
-  AtomicDirectory out(o.out_dir, "l2gain");  // refuses a directory that is not ours before measuring
+  AtomicDirectory out(o.out_dir, "l2gain", {o.scenario});  // refuses a directory that is not ours before measuring
+  const DocsDir docs(o.docs_dir, {"HINF.md", "figures/l2gain.png"});
   out.manifest()["scenario"] = s.name;
   L2GainOptions opt;
   opt.seed = o.seed;
@@ -129,14 +129,11 @@ int cmd_l2gain(const L2Options& o) {
   const bool page = render_page(o.tools_dir, "l2gain.md.j2", json_file.string(), (out.staging() / "l2gain.md").string(), &why);
   if (!page) std::cerr << "warning: l2gain.md not written: " << why << " The numbers are in l2gain.json.\n";
   out.commit();
-  if (!o.docs_dir.empty()) {
-    const fs::path docs(o.docs_dir);
-    fs::create_directories(docs / "figures");
-    if (figure) {
-      copy_file_atomic(fs::path(o.out_dir) / "l2gain.png", docs / "figures" / "l2gain.png");
-    }
-    if (!render_page(o.tools_dir, "HINF.md.j2", (fs::path(o.out_dir) / "l2gain.json").string(), (docs / "HINF.md").string(), &why))
-      std::cerr << "warning: " << (docs / "HINF.md").string() << " not written: " << why << "\n";
+  if (docs.enabled()) {
+    if (figure) docs.copy_in(fs::path(o.out_dir) / "l2gain.png", "figures/l2gain.png");
+    const fs::path page_file = docs.page("HINF.md");
+    if (!render_page(o.tools_dir, "HINF.md.j2", (fs::path(o.out_dir) / "l2gain.json").string(), page_file.string(), &why))
+      std::cerr << "warning: " << page_file.string() << " not written: " << why << "\n";
   }
   std::cout << "wrote " << o.out_dir << "/{l2gain.csv,l2gain.md,sigma_max.csv" << (figure ? ",l2gain.png" : "") << "}"
             << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/HINF.md") << "\n";

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -24,6 +25,7 @@
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
+#include "sim/interrupt.hpp"
 
 namespace qt = quadtrack;
 
@@ -106,7 +108,7 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
     throw qt::OutputError("--mat: this quadtrack was built without libmatio (Debian: apt-get install libmatio-dev, then rebuild)");
   // The name was validated as a plain file name by the loader, so the default stays under results/.
   const std::string dir = out.empty() ? ("results/" + s.name) : out;
-  qt::AtomicDirectory target(dir, "run");  // refuses a directory that is not ours before flying
+  qt::AtomicDirectory target(dir, "run", {file});  // refuses a directory that is not ours before flying
   // The log streams into the staging directory as the run goes: memory does not grow with the run.
   std::optional<qt::CsvLogSink> csv;
   if (!no_log) csv.emplace(target.staging() / "trajectory.csv", qt::log_every(s));
@@ -121,8 +123,7 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
   std::optional<qt::UpdateTiming> timer;
   if (timing.on) {
     const auto ctl = qt::make_controller(s);
-    const auto updates = static_cast<std::size_t>(std::ceil(s.duration_s / ctl->period_s())) + 2;
-    timer.emplace(ctl->loops(), ctl->period_s(), updates);
+    timer.emplace(ctl->loops(), ctl->period_s(), timing.budget_fraction);  // fixed memory, whatever the duration
   }
   const qt::RunOutput run = qt::run_scenario(s, qt::Record::none, log, timer ? &*timer : nullptr);
   if (csv) csv->close();
@@ -131,7 +132,7 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
     qt::write_mat_file(target.staging() / "trajectory.mat", mat_version, "trajectory", mat_rows->columns(), "metrics",
                        qt::metrics_json(run), "scenario", qt::scenario_to_yaml(s));
   if (timer) {
-    nlohmann::json t = timer->report(timing.budget_fraction);
+    nlohmann::json t = timer->report();
     t["controller"] = s.controller;
     t["scenario"] = s.name;
     qt::write_file_atomic(target.staging() / "timing.json", t.dump(2) + "\n");
@@ -171,6 +172,25 @@ static void add_scenario_options(CLI::App* cmd, std::string& file, std::vector<s
   cmd->add_option("scenario", file, what)->required();
   cmd->add_option("--set", sets, "Override a scenario key: KEY=VALUE (repeatable)");
 }
+
+namespace {
+
+extern "C" void on_stop_signal(int signal) {
+  int none = 0;  // the first signal is the one reported; a second Ctrl-C changes nothing
+  qt::interrupt_signal().compare_exchange_strong(none, signal);
+}
+
+/// Ctrl-C, SIGTERM (a scheduler's time limit) and SIGHUP set the stop flag that every long loop polls
+/// (sim/interrupt.hpp); SIGPIPE is ignored so that a closed stdout is a write error, reported below.
+void install_interrupt_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"quadtrack: robust quadrotor path tracking (Raffo, Ortega, Rubio: MPCxy + underactuated "
@@ -402,6 +422,8 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+  install_interrupt_handlers();
+  const int code = [&]() -> int {
   try {
     if (*run) return cmd_run(file, out, sets, no_log, timing);
     if (*validate) return cmd_validate(file, sets);
@@ -415,15 +437,16 @@ int main(int argc, char** argv) {
     if (*sensitivity) return qt::cmd_sensitivity(sen);
     if (*view) {
       std::vector<std::string> args{"--out", view_out.empty() ? (view_dirs.size() == 1 ? view_dirs[0] + "/view.html" : "report.html")
-                                                              : view_out};
+                                                              : view_out, "--"};  // after "--" a path is a path
       args.insert(args.end(), view_dirs.begin(), view_dirs.end());
       return qt::cmd_python_page("view.py", args);
     }
     if (*animate) {
-      std::vector<std::string> args{anim_dir, "--speed", std::to_string(anim_speed), "--fps", std::to_string(anim_fps),
+      std::vector<std::string> args{"--speed", std::to_string(anim_speed), "--fps", std::to_string(anim_fps),
                                     "--size", anim_size, "--start", std::to_string(anim_start)};
       if (!anim_out.empty()) args.insert(args.end(), {"--out", anim_out});
       if (anim_end >= 0) args.insert(args.end(), {"--end", std::to_string(anim_end)});
+      args.insert(args.end(), {"--", anim_dir});  // after "--" a path is a path, even one named like an option
       return qt::cmd_python_page("animate.py", args);
     }
     if (*merge) return qt::cmd_merge(merge_dirs, merge_out, merge_mat, merge_mat_version, merge_figures);
@@ -483,9 +506,20 @@ int main(int argc, char** argv) {
   } catch (const std::filesystem::filesystem_error& e) {
     std::cerr << "error: " << e.what() << "\n";  // an I/O failure (disk full, permissions changed)
     return 1;
+  } catch (const qt::Interrupted& e) {
+    std::cerr << "quadtrack: " << e.what() << "; nothing was replaced (a previous result stays as it was)\n";
+    return e.exit_code();
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";
     return 1;
   }
   return 1;
+  }();
+  // A full device or a closed pipe on stdout: say so and fail, instead of exiting 0 with the output lost.
+  std::cout.flush();
+  if (!std::cout) {
+    std::cerr << "error: cannot write to standard output (a full device or a closed pipe)\n";
+    return code == 0 ? 1 : code;
+  }
+  return code;
 }

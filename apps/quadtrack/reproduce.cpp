@@ -54,7 +54,10 @@ int cmd_reproduce(const ReproduceOptions& o) {
   const Scenario helix0 = load_scenario((scen / "paper_helix_no_integral.yaml").string());
   const Scenario circle = load_scenario((scen / "paper_circle.yaml").string());
   const Scenario circle_b = load_scenario((scen / "paper_circle_baseline.yaml").string());
-  AtomicDirectory out(o.out_dir, "reproduce");  // refuses a directory that is not ours before any run
+  // Refuses a directory that is not ours (or one holding the scenarios it reads) before any run, and
+  // --docs pages and figures that are not ours.
+  AtomicDirectory out(o.out_dir, "reproduce", {scen, o.tools_dir});
+  const DocsDir docs(o.docs_dir, {"RESULTS.md", "figures/helix_*", "figures/circle_*"});
 
   // Named runs whose records are kept (CSV, figures).
   struct Named {
@@ -153,15 +156,12 @@ int cmd_reproduce(const ReproduceOptions& o) {
   if (!pages) std::cerr << "warning: RESULTS.md not written: " << why << " The numbers are in report.json.\n";
   out.commit();
 
-  if (!o.docs_dir.empty()) {
-    const fs::path docs(o.docs_dir);
-    fs::create_directories(docs / "figures");
+  if (docs.enabled()) {
     if (fs::exists(fs::path(o.out_dir) / "figures")) {
-      for (const auto& entry : fs::directory_iterator(fs::path(o.out_dir) / "figures")) {
-        copy_file_atomic(entry.path(), docs / "figures" / entry.path().filename());
-      }
+      for (const auto& entry : fs::directory_iterator(fs::path(o.out_dir) / "figures"))
+        docs.copy_in(entry.path(), "figures/" + entry.path().filename().string());
     }
-    if (pages) copy_file_atomic(fs::path(o.out_dir) / "RESULTS.md", docs / "RESULTS.md");
+    if (pages) docs.copy_in(fs::path(o.out_dir) / "RESULTS.md", "RESULTS.md");
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << "wrote " << o.out_dir << "/RESULTS.md" << (o.docs_dir.empty() ? "" : " and " + o.docs_dir + "/RESULTS.md")

@@ -23,7 +23,8 @@ int cmd_sensitivity(const SensitivityOptions& o) {
   };
   // Every file and every override is checked before the first run (and before the output is touched).
   for (const std::string& f : {files.proposed, files.baseline, files.helix, files.helix_off}) load(f, o.sets);
-  AtomicDirectory out(o.out_dir, "sensitivity");
+  AtomicDirectory out(o.out_dir, "sensitivity", {files.proposed, files.baseline, files.helix, files.helix_off});
+  const DocsDir docs(o.docs_dir, {"SENSITIVITY.md", "figures/sensitivity_tornado.png"});
   const nlohmann::json data = sensitivity_study(files, load, o.sets, o.threads);
   const fs::path json_file = out.staging() / "sensitivity.json";
   write_file_atomic(json_file, data.dump(2) + "\n");
@@ -41,11 +42,9 @@ int cmd_sensitivity(const SensitivityOptions& o) {
       render_page(o.tools_dir, "SENSITIVITY.md.j2", json_file.string(), (out.staging() / "SENSITIVITY.md").string(), &why);
   if (!page) std::cerr << "warning: SENSITIVITY.md not written: " << why << " The numbers are in sensitivity.json.\n";
   out.commit();
-  if (!o.docs_dir.empty()) {
-    const fs::path docs(o.docs_dir);
-    fs::create_directories(docs / "figures");
-    if (!figure.empty()) copy_file_atomic(fs::path(o.out_dir) / figure, docs / "figures" / "sensitivity_tornado.png");
-    if (page) copy_file_atomic(fs::path(o.out_dir) / "SENSITIVITY.md", docs / "SENSITIVITY.md");
+  if (docs.enabled()) {
+    if (!figure.empty()) docs.copy_in(fs::path(o.out_dir) / figure, "figures/sensitivity_tornado.png");
+    if (page) docs.copy_in(fs::path(o.out_dir) / "SENSITIVITY.md", "SENSITIVITY.md");
   }
   std::cout << "  " << data["configurations"].get<int>() << " configurations of the open settings, "
             << data["hypotheses"].size() << " φ/θ hypotheses\n"

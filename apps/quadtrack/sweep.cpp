@@ -5,6 +5,7 @@
 #include <chrono>
 #include <csignal>
 #include <exception>
+#include <functional>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -17,6 +18,7 @@
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
 #include "io/campaign_files.hpp"
+#include "sim/interrupt.hpp"
 
 namespace quadtrack {
 
@@ -24,8 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_interrupt(int) { g_stop.store(true); }
 
 std::pair<int, int> parse_shard(const std::string& s) {
   const auto slash = s.find('/');
@@ -74,29 +74,28 @@ int cmd_sweep(const SweepOptions& o) {
   UncertaintySet& u = s.uncertainty;
   const auto [shard, shards] = parse_shard(o.shard);
   const std::vector<UncertaintySample> samples = draw_samples(u);
-  AtomicDirectory out(o.out_dir, "sweep");  // refuses a directory that is not ours before any run
+  AtomicDirectory out(o.out_dir, "sweep", {o.scenario});  // refuses a directory that is not ours before any run
   out.manifest()["scenario"] = s.name;
   out.manifest()["sweep"] = sweep_identity(s, u, samples.size(), shard, shards);
   int mine = 0;
   for (const UncertaintySample& x : samples) mine += x.index % shards == shard;
 
-  g_stop.store(false);
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
+  std::atomic<bool> stop{false};  // set from the process's interrupt flag (sim/interrupt.hpp)
   std::atomic<int> progress{0};
   std::vector<SweepRow> rows;
   std::exception_ptr error;
   std::atomic<bool> finished{false};
   std::thread work([&] {
     try {
-      rows = run_sweep(s, u, samples, o.threads, shard, shards, g_stop, progress);
+      rows = run_sweep(s, u, samples, o.threads, shard, shards, stop, progress);
     } catch (...) {
       error = std::current_exception();
     }
     finished.store(true);
   });
   const bool tty = ::isatty(STDERR_FILENO) && !std::getenv("CI");
-  while (!finished.load() && progress.load() < mine && !g_stop.load()) {
+  while (!finished.load() && progress.load() < mine) {
+    if (interrupt_signal().load() != 0) stop.store(true);
     if (tty) {
       const int k = progress.load(), width = 40, filled = mine ? width * k / mine : width;
       std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << k << "/" << mine << std::flush;
@@ -104,8 +103,6 @@ int cmd_sweep(const SweepOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   work.join();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
   if (error) std::rethrow_exception(error);
   const bool interrupted = static_cast<int>(rows.size()) < mine;
@@ -118,7 +115,7 @@ int cmd_sweep(const SweepOptions& o) {
   if (o.mat)
     write_mat_file(out.staging() / "runs.mat", parse_mat_version(o.mat_version), "runs", csv_columns(runs_csv(u, rows)),
                    "summary", nlohmann::json::parse(summary_json(sum, rows, interrupted)), "sweep", scenario_to_yaml(s));
-  if (!o.no_figures && !rows.empty() && shards == 1) {
+  if (!interrupted && !o.no_figures && !rows.empty() && shards == 1) {
     // The worst run (largest position ISE among ok runs, or the first failure) flown again with its record.
     const SweepRow* worst = &rows.front();
     for (const SweepRow& r : rows) {
@@ -136,22 +133,92 @@ int cmd_sweep(const SweepOptions& o) {
                              (out.staging() / "worst_run" / "trajectory.csv").string()});
     if (!drawn) std::cerr << "warning: sweep figures not drawn (needs python3-matplotlib)\n";
   }
-  out.commit();
+  // An interrupted sweep keeps its finished runs, but never over a complete result (then beside it).
+  const fs::path written = interrupted ? out.commit_partial() : (out.commit(), fs::path(o.out_dir));
   std::cout << s.name << ": " << rows.size() << "/" << mine << " runs" << (shards > 1 ? " (shard " + o.shard + ")" : "")
             << (interrupted ? ", interrupted" : "") << ", " << sum.failures << " diverged, " << sum.invalid_configs
-            << " invalid samples; wrote " << o.out_dir
+            << " invalid samples; wrote " << written.string()
             << "/{runs.csv,summary.json,sweep.yaml" << (o.mat ? ",runs.mat}\n" : "}\n");
-  return interrupted ? 130 : 0;
+  if (interrupted && written != fs::path(o.out_dir))
+    std::cout << "  " << o.out_dir << " keeps its complete result; the interrupted runs are in " << written.string() << "\n";
+  if (!interrupted) return 0;
+  const int sig = interrupt_signal().load();
+  return 128 + (sig != 0 ? sig : SIGINT);
 }
+
+namespace {
+
+/// A shard's claim about its campaign, read with its types checked (a wrong type is the shard's fault:
+/// exit 2 naming the shard and the field, never an internal error).
+struct ShardIdentity {
+  nlohmann::json id;  ///< the manifest's "sweep" object with "version" added, as compared across shards
+  long k = 0, n = 0, samples = 0;
+  UncertaintySet u;  ///< the plan it claims: what its factors must have been drawn from
+};
+
+ShardIdentity read_shard_identity(const nlohmann::json& m, const std::function<void(const std::string&)>& refuse) {
+  ShardIdentity r;
+  r.id = m["sweep"];
+  r.id["version"] = m["quadtrack"];
+  const nlohmann::json& id = r.id;
+  auto field = [&](const char* name) -> const nlohmann::json& {
+    if (!id.contains(name)) refuse(std::string("quadtrack.json: sweep.") + name + " is missing");
+    return id[name];
+  };
+  const nlohmann::json& shard = field("shard");
+  if (!shard.is_array() || shard.size() != 2 || !shard[0].is_number_integer() || !shard[1].is_number_integer() ||
+      shard[0].get<long>() < 1 || shard[0].get<long>() > shard[1].get<long>())
+    refuse("quadtrack.json: sweep.shard is not [K, N] with 1 <= K <= N");
+  r.k = shard[0].get<long>();
+  r.n = shard[1].get<long>();
+  const nlohmann::json& samples = field("samples");
+  // The CLI's own bound on --samples: a larger claim is refused before anything is allocated for it.
+  if (!samples.is_number_integer() || samples.get<long>() < 1 || samples.get<long>() > 10000000)
+    refuse("quadtrack.json: sweep.samples is " + samples.dump() + ", not a whole number from 1 to 10000000");
+  r.samples = samples.get<long>();
+  const nlohmann::json& seed = field("seed");
+  if (!seed.is_number_unsigned()) refuse("quadtrack.json: sweep.seed is " + seed.dump() + ", not a whole number >= 0");
+  r.u.seed = seed.get<unsigned long>();
+  const nlohmann::json& sampling = field("sampling");
+  const std::string plan = sampling.is_string() ? sampling.get<std::string>() : "";
+  if (plan == "vertices") r.u.sampling = Sampling::vertices;
+  else if (plan == "lhs") r.u.sampling = Sampling::lhs;
+  else if (plan == "monte_carlo") r.u.sampling = Sampling::monte_carlo;
+  else refuse("quadtrack.json: sweep.sampling is " + sampling.dump() + ", not vertices, lhs or monte_carlo");
+  const nlohmann::json& names = field("parameters");
+  const nlohmann::json& ranges = field("ranges");
+  if (!names.is_array() || !ranges.is_array() || names.size() != ranges.size() || names.size() > 20)
+    refuse("quadtrack.json: sweep.parameters and sweep.ranges are not two lists of equal length (at most 20)");
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const nlohmann::json& rg = ranges[i];
+    if (!names[i].is_string() || !rg.is_array() || rg.size() != 2 || !rg[0].is_number() || !rg[1].is_number())
+      refuse("quadtrack.json: sweep.parameters[" + std::to_string(i) + "] / sweep.ranges[" + std::to_string(i) +
+             "] is not a name with a range [lo, hi]");
+    r.u.names.push_back(names[i].get<std::string>());
+    r.u.ranges.emplace_back(rg[0].get<double>(), rg[1].get<double>());
+  }
+  r.u.samples = static_cast<int>(r.samples);
+  if (r.u.sampling == Sampling::vertices && r.samples != (1L << r.u.names.size()))
+    refuse("quadtrack.json: sweep.samples is " + std::to_string(r.samples) + ", but the vertices of " +
+           std::to_string(r.u.names.size()) + " parameters are " + std::to_string(1L << r.u.names.size()));
+  const nlohmann::json& hash = field("scenario_hash");
+  if (!hash.is_string()) refuse("quadtrack.json: sweep.scenario_hash is not a string");
+  if (id.contains("interrupted") && !id["interrupted"].is_boolean()) refuse("quadtrack.json: sweep.interrupted is not true or false");
+  return r;
+}
+
+}  // namespace
 
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat, const std::string& mat_version,
               bool figures) {
-  AtomicDirectory out(out_dir, "merge");  // refuses a directory that is not ours before reading anything
+  std::vector<fs::path> inputs(dirs.begin(), dirs.end());
+  AtomicDirectory out(out_dir, "merge", inputs);  // refuses a directory that is not ours before reading anything
   std::vector<std::string> names;
   std::vector<SweepRow> all;
   nlohmann::json first;  // the first shard's identity, which every other must match
   std::string first_dir;
   std::vector<std::string> seen;  // seen[K-1]: the directory of shard K
+  std::vector<UncertaintySample> drawn;  // the campaign's samples, redrawn from the first shard's claim
   for (const std::string& d : dirs) {
     auto refuse = [&](const std::string& why) { throw std::invalid_argument("merge: " + d + ": " + why); };
     for (const char* f : {"runs.csv", "summary.json"})
@@ -159,19 +226,18 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
     const nlohmann::json m = read_manifest(d);
     if (m.is_null() || m.value("command", "") != "sweep" || !m.contains("sweep") || !m["sweep"].is_object())
       refuse("has no quadtrack.json of a sweep: it cannot be checked to belong to this campaign");
-    nlohmann::json id = m["sweep"];
-    id["version"] = m["quadtrack"];
-    const auto shard = id.value("shard", nlohmann::json::array());
-    if (!shard.is_array() || shard.size() != 2 || !shard[0].is_number_integer() || !shard[1].is_number_integer() ||
-        shard[0].get<long>() < 1 || shard[0].get<long>() > shard[1].get<long>())
-      refuse("quadtrack.json: sweep.shard is not [K, N] with 1 <= K <= N");
+    // Every file is what the sweep wrote: an edited runs.csv (or anything added) is refused by name.
+    if (const std::string why = tampering(d); !why.empty()) refuse(why);
+    const ShardIdentity shard = read_shard_identity(m, refuse);
+    const nlohmann::json& id = shard.id;
     if (id.value("interrupted", false))
-      refuse("shard " + shard[0].dump() + "/" + shard[1].dump() + " was interrupted; run it again before merging");
-    const long k = shard[0].get<long>(), n = shard[1].get<long>();
+      refuse("shard " + std::to_string(shard.k) + "/" + std::to_string(shard.n) + " was interrupted; run it again before merging");
+    const long k = shard.k, n = shard.n;
     if (first.is_null()) {
       first = id;
       first_dir = d;
       seen.assign(static_cast<std::size_t>(n), "");
+      drawn = draw_samples(shard.u);
     } else {
       for (const char* field : {"version", "seed", "sampling", "samples", "parameters", "ranges", "scenario_hash"})
         if (id[field] != first[field])
@@ -185,15 +251,19 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
     slot = d;
     std::vector<std::string> shard_names;
     const std::vector<SweepRow> rows = parse_runs_csv(read_file(fs::path(d) / "runs.csv"), shard_names, d + "/runs.csv");
-    if (shard_names != id["parameters"].get<std::vector<std::string>>())
-      refuse("runs.csv's parameter columns differ from its quadtrack.json");
+    if (shard_names != shard.u.names) refuse("runs.csv's parameter columns differ from its quadtrack.json");
     // Exactly the samples this shard owns: index % N == K - 1, every one of them, each once.
-    const long samples = id["samples"].get<long>();
+    const long samples = shard.samples;
     const long expected = samples / n + (samples % n > k - 1 ? 1 : 0);
-    for (const SweepRow& r : rows)
+    for (const SweepRow& r : rows) {
       if (r.index >= samples || r.index % n != k - 1)
         refuse("runs.csv has sample " + std::to_string(r.index) + ", which is not shard " + std::to_string(k) + "/" +
                std::to_string(n) + "'s");
+      // Its factors are the ones the seed draws for that index (runs.csv keeps them at round-trip precision).
+      if (r.factors != drawn[static_cast<std::size_t>(r.index)].factors)
+        refuse("runs.csv: sample " + std::to_string(r.index) + "'s factors differ from those seed " + id["seed"].dump() +
+               " draws for it: the row was not flown by this campaign");
+    }
     if (static_cast<long>(rows.size()) != expected)
       refuse("runs.csv has " + std::to_string(rows.size()) + " runs; shard " + std::to_string(k) + "/" +
              std::to_string(n) + " of " + std::to_string(samples) + " samples has " + std::to_string(expected));

@@ -1,5 +1,9 @@
 #include "experiments/campaign.hpp"
 
+#include <optional>
+
+#include "sim/interrupt.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -172,6 +176,7 @@ std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, cons
   parallel_for(
       mine.size(), threads,
       [&](std::size_t i) {
+        if (interrupt_signal().load(std::memory_order_relaxed) != 0) return;  // stopping: start nothing new
         SweepRow& row = rows[i];
         row.index = mine[i]->index;
         row.factors = mine[i]->factors;
@@ -183,7 +188,13 @@ std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, cons
           row.reason = std::string("plant: ") + e.what();
         }
         if (row.status != ExitCode::invalid_config) {
-          const RunOutput r = run_scenario(sample, Record::none);
+          std::optional<RunOutput> flown;
+          try {
+            flown.emplace(run_scenario(sample, Record::none));
+          } catch (const Interrupted&) {
+            return;  // a run cut short is not a result: the sweep keeps only the finished ones
+          }
+          const RunOutput& r = *flown;
           row.status = r.sim.status.code;
           row.reason = r.sim.status.reason;
           row.ise = r.metrics.ise;

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -55,7 +56,21 @@ bool parse_double(const std::string& s, double& v) {
 
 }  // namespace
 
-MatLogSink::MatLogSink(long every, std::size_t expected_rows) : LogRateSink(every), data_(kTrajectoryColumns) {
+MatLogSink::MatLogSink(long every, std::size_t expected_rows) : LogRateSink(every) {
+  // A MAT-file variable is written whole, so the log's columns are held until the end (and copied once
+  // more into libmatio's variable): a log over half the record budget is refused before the run, as a
+  // kept record over the budget is, instead of growing the process without bound.
+  const double bytes = static_cast<double>(expected_rows) * kTrajectoryColumns * sizeof(double);
+  if (bytes > 0.5 * kRecordBudgetBytes) {
+    char msg[320];
+    std::snprintf(msg, sizeof msg,
+                  "--mat: the log's %.4g rows need %.4g MiB in memory (a MAT-file variable is written whole), over the "
+                  "%.4g MiB a .mat log may use; shorten duration_s, lower simulation.log_rate_hz, or drop --mat (trajectory.csv "
+                  "streams to its file)",
+                  static_cast<double>(expected_rows), 2 * bytes / 1048576.0, kRecordBudgetBytes / 1048576.0);
+    throw ResourceError(msg);
+  }
+  data_.resize(kTrajectoryColumns);
   for (std::vector<double>& c : data_) c.reserve(expected_rows);
 }
 
@@ -305,10 +320,10 @@ Var table_var(const std::string& name, const std::vector<MatColumn>& columns) {
 void write_mat_file(const fs::path& file, MatVersion version, const std::string& table_name,
                     const std::vector<MatColumn>& columns, const std::string& json_name, const nlohmann::json& object,
                     const std::string& text_name, const std::string& text) {
-  fs::path tmp = file;
-  tmp += ".partial";
+  // libmatio opens the name itself: a private folder (mode 0700) keeps a planted link out of its way.
+  const PrivateTempDir private_dir(file);
+  const fs::path& tmp = private_dir.file();
   std::error_code ec;
-  fs::remove(tmp, ec);
   if (!matio().error.empty())
     throw OutputError("cannot write " + file.string() + ": " + matio().error + " (Debian: apt-get install libmatio11)");
   const std::string header = "MATLAB 5.0 MAT-file, written by quadtrack " + quadtrack_version();
@@ -332,7 +347,7 @@ void write_mat_file(const fs::path& file, MatVersion version, const std::string&
     throw OutputError("cannot close " + file.string() + " (disk full?)");
   }
   // Durable before it gets its name, like every other result file.
-  const int fd = ::open(tmp.c_str(), O_RDONLY);
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_NOFOLLOW);
   const bool synced = fd >= 0 && ::fsync(fd) == 0;
   if (fd >= 0) ::close(fd);
   if (!synced) {

@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "io/scenario_writer.hpp"
+#include "sim/interrupt.hpp"
 
 #ifndef QUADTRACK_VERSION
 #define QUADTRACK_VERSION "unknown"
@@ -62,31 +63,311 @@ void fsync_tree(const fs::path& root) {
   fsync_path(root, true);
 }
 
-bool pid_alive(long pid) { return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM); }
-
-/// `.NAME.partial-PID-TAG` (or `...-TAG.old`): the PID, or -1 if the name is not a staging name.
-long staging_pid(const std::string& name) {
-  if (name.empty() || name[0] != '.') return -1;
-  const auto at = name.rfind(".partial-");
-  if (at == std::string::npos) return -1;
-  long pid = -1;
-  const char* first = name.data() + at + 9;
-  const auto [end, ec] = std::from_chars(first, name.data() + name.size(), pid);
-  if (ec != std::errc() || end == first || *end != '-') return -1;
-  return pid;
+/// FNV-1a 64 of a file's bytes, streamed (the manifest's per-file hash; not a security hash: it tells a
+/// file quadtrack wrote from one edited since). Empty when the file cannot be read as a regular file.
+std::string hash_file(const fs::path& p) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+  if (fd < 0) return "";
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return "";
+  }
+  std::uint64_t h = 14695981039346656037ull;
+  std::vector<unsigned char> buf(1 << 16);
+  for (;;) {
+    const ssize_t n = ::read(fd, buf.data(), buf.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      ::close(fd);
+      return "";
+    }
+    if (n == 0) break;
+    for (ssize_t i = 0; i < n; ++i) {
+      h ^= buf[static_cast<std::size_t>(i)];
+      h *= 1099511628211ull;
+    }
+  }
+  ::close(fd);
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
 }
 
-/// Removes staging leftovers of runs that are no longer alive (killed, or lost power) beside `target`.
+/// The first line of a small system file, or "".
+std::string first_line(const char* path) {
+  std::ifstream f(path);
+  std::string line;
+  std::getline(f, line);
+  return line;
+}
+
+/// The start time of process `pid` in clock ticks since boot (field 22 of /proc/PID/stat), or -1.
+long long process_start(long pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  if (!std::getline(f, stat)) return -1;
+  const auto close = stat.rfind(')');  // the command name may hold spaces and parentheses
+  if (close == std::string::npos) return -1;
+  std::istringstream rest(stat.substr(close + 2));
+  std::string field;
+  for (int i = 3; i <= 22 && rest >> field; ++i)
+    if (i == 22) return std::atoll(field.c_str());
+  return -1;
+}
+
+/// Host name reduced to the characters a file name keeps readable, at most 24.
+std::string host_token(const std::string& host) {
+  std::string t;
+  for (char c : host)
+    if (t.size() < 24) t += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.') ? c : '_';
+  return t.empty() ? std::string("host") : t;
+}
+
+/// 8 hex digits naming this node (host, boot id, PID namespace) in staging names.
+const std::string& node_token() {
+  static const std::string t = [] {
+    const NodeIdentity& n = this_node();
+    return fnv1a64_hex(n.host + '\n' + n.boot_id + '\n' + n.pid_ns).substr(0, 8);
+  }();
+  return t;
+}
+
+/// What a staging name `.NAME.partial-HOST-NODE-PID-TAG[.old]` says; ok false if it is not one.
+struct StagingName {
+  bool ok = false;
+  std::string node;
+  long pid = -1;
+};
+
+StagingName parse_staging_name(const std::string& name) {
+  StagingName r;
+  if (name.empty() || name[0] != '.') return r;
+  const auto at = name.rfind(".partial-");
+  if (at == std::string::npos) return r;
+  std::string rest = name.substr(at + 9);
+  if (rest.size() > 4 && rest.compare(rest.size() - 4, 4, ".old") == 0) rest.resize(rest.size() - 4);
+  // HOST-NODE-PID-TAG: the host may hold '-', so read the three fixed fields from the right.
+  const auto d3 = rest.rfind('-');
+  if (d3 == std::string::npos || d3 == 0) return r;
+  const auto d2 = rest.rfind('-', d3 - 1);
+  if (d2 == std::string::npos || d2 == 0) return r;
+  const auto d1 = rest.rfind('-', d2 - 1);
+  if (d1 == std::string::npos) return r;
+  const std::string node = rest.substr(d1 + 1, d2 - d1 - 1), pid = rest.substr(d2 + 1, d3 - d2 - 1);
+  if (node.size() != 8 || pid.empty() || pid.size() > 10 || pid.find_first_not_of("0123456789") != std::string::npos) return r;
+  r.ok = true;
+  r.node = node;
+  r.pid = std::atol(pid.c_str());
+  return r;
+}
+
+/// A staging directory as a command beside it sees it.
+enum class Staging {
+  none,         ///< not a staging directory (a user's file or folder, whatever its name)
+  ours_dead,    ///< made on this node by a process that is gone: a leftover to remove
+  ours_alive,   ///< a command on this node is writing it
+  other_fresh,  ///< another node's, younger than kForeignLeftoverAgeS: perhaps still being written
+  other_stale,  ///< another node's, older: a leftover to remove
+};
+
+nlohmann::json read_json_file(const fs::path& p, std::size_t max_bytes) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+  if (fd < 0) return nullptr;
+  ::close(fd);
+  try {
+    return nlohmann::json::parse(read_file(p, max_bytes));
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+}
+
+bool owned_result(const fs::path& dir);
+
+std::string quadtrack_quoted_old(const fs::path& target) {
+  return quoted(target) + " was written by an older quadtrack whose " + kManifestName +
+         " does not list the files it wrote, so what else it holds cannot be told apart";
+}
+
+Staging staging_state(const fs::directory_entry& e) {
+  const StagingName n = parse_staging_name(e.path().filename().string());
+  std::error_code ec;
+  if (!n.ok || e.is_symlink(ec) || !e.is_directory(ec)) return Staging::none;
+  const nlohmann::json m = read_json_file(e.path() / kStagingMarker, 1 << 16);
+  if (!m.is_object() || !m.contains("pid") || !m["pid"].is_number_integer()) {
+    // No marker: a staging directory between its commit and its swap, or the old result swapped out of
+    // the way. Ours only if its name says this node and it holds nothing but a listed quadtrack result.
+    if (n.node != node_token() || !owned_result(e.path())) return Staging::none;
+    const long long start = process_start(n.pid);
+    return start < 0 ? Staging::ours_dead : Staging::ours_alive;  // no start time recorded: alive if the pid is
+  }
+  const NodeIdentity& me = this_node();
+  if (m.value("host", "") == me.host && m.value("boot_id", "") == me.boot_id && m.value("pid_ns", "") == me.pid_ns) {
+    const long long start = process_start(m["pid"].get<long>());
+    const long long recorded = m.value("start_ticks", -1LL);
+    return start >= 0 && (recorded < 0 || start == recorded) ? Staging::ours_alive : Staging::ours_dead;
+  }
+  struct stat st {};
+  if (::lstat((e.path() / kStagingMarker).c_str(), &st) != 0) return Staging::other_fresh;
+  const double age = std::difftime(std::time(nullptr), st.st_mtime);
+  return age > kForeignLeftoverAgeS ? Staging::other_stale : Staging::other_fresh;
+}
+
+/// Removes the staging leftovers beside a target that this node's dead commands left (killed, or lost
+/// power), and other nodes' leftovers past kForeignLeftoverAgeS. Never another node's recent work.
 void remove_dead_leftovers(const fs::path& parent) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(parent, ec)) {
-    const std::string name = e.path().filename().string();
-    const long pid = staging_pid(name);
-    if (pid < 0 || pid_alive(pid) || e.is_symlink() || !e.is_directory()) continue;
-    if (!fs::exists(e.path() / kStagingMarker) && read_manifest(e.path()).is_null()) continue;
+    const Staging st = staging_state(e);
+    if (st != Staging::ours_dead && st != Staging::other_stale) continue;
     std::error_code rm;
     fs::remove_all(e.path(), rm);
   }
+}
+
+/// The path as the file system knows it: absolute, normal, its existing part with links resolved.
+fs::path resolved(const fs::path& p) {
+  std::error_code ec;
+  fs::path a = fs::absolute(p, ec).lexically_normal();
+  if (!a.empty() && a.filename().empty()) a = a.parent_path();
+  const fs::path c = fs::weakly_canonical(a, ec);
+  return ec ? a : c;
+}
+
+/// True if `inner` is `outer` or lies inside it (both resolved).
+bool within(const fs::path& inner, const fs::path& outer) {
+  auto i = inner.begin(), o = outer.begin();
+  for (; o != outer.end(); ++o, ++i)
+    if (i == inner.end() || *i != *o) return false;
+  return true;
+}
+
+/// Why writing `target` would replace, hold or alter one of the command's inputs; "" if it would not.
+std::string input_conflict(const fs::path& target, const std::vector<fs::path>& inputs, const std::string& what) {
+  const fs::path t = resolved(target);
+  for (const fs::path& in : inputs) {
+    if (in.empty()) continue;
+    const fs::path i = resolved(in);
+    std::error_code ec;
+    if (within(i, t))
+      return quoted(target) + (i == t ? " is " : " contains ") + "the input " + quoted(in) +
+             " of this command; replacing it would lose it. Choose another " + what;
+    if (fs::is_directory(i, ec) && within(t, i))
+      return quoted(target) + " lies inside the input " + quoted(in) +
+             " of this command; writing there would change it. Choose another " + what;
+  }
+  return "";
+}
+
+std::string short_list(std::vector<std::string> names) {
+  std::sort(names.begin(), names.end());
+  std::string list;
+  for (std::size_t i = 0; i < names.size() && i < 3; ++i) list += (i ? ", " : "") + names[i];
+  if (names.size() > 3) list += ", and " + std::to_string(names.size() - 3) + " more";
+  return list;
+}
+
+/// What in a result directory its manifest does not account for: entries it does not list, and files
+/// whose hash differs. Empty when the directory holds only what quadtrack wrote there.
+struct Unlisted {
+  std::vector<std::string> added, changed;
+  bool unreadable = false;
+};
+
+Unlisted unlisted_entries(const fs::path& dir, const nlohmann::json& m) {
+  Unlisted u;
+  const nlohmann::json files = m.value("files", nlohmann::json::object());
+  const nlohmann::json dirs = m.value("dirs", nlohmann::json::array());
+  std::error_code ec;
+  fs::recursive_directory_iterator it(dir, fs::directory_options::none, ec), end;
+  if (ec) u.unreadable = true;
+  for (; !ec && it != end; it.increment(ec)) {
+    const fs::path rel = it->path().lexically_relative(dir);
+    const std::string key = rel.generic_string();
+    if (key == kManifestName) continue;
+    std::error_code e2;
+    const fs::file_status st = it->symlink_status(e2);
+    if (st.type() == fs::file_type::directory) {
+      if (std::find(dirs.begin(), dirs.end(), key) == dirs.end()) {
+        u.added.push_back(key + "/");
+        it.disable_recursion_pending();
+      }
+    } else if (st.type() == fs::file_type::regular) {
+      const auto f = files.find(key);
+      if (f == files.end() || !f->is_string()) u.added.push_back(key);
+      else if (hash_file(it->path()) != f->get<std::string>()) u.changed.push_back(key);
+    } else {
+      u.added.push_back(key + (st.type() == fs::file_type::symlink ? " (a symbolic link)" : " (a special file)"));
+    }
+  }
+  if (ec) u.unreadable = true;
+  return u;
+}
+
+/// A directory with a manifest that lists exactly what it holds.
+bool owned_result(const fs::path& dir) {
+  const nlohmann::json m = read_manifest(dir);
+  if (m.is_null() || !m.contains("files")) return false;
+  const Unlisted u = unlisted_entries(dir, m);
+  return !u.unreadable && u.added.empty() && u.changed.empty();
+}
+
+}  // namespace
+
+std::string tampering(const fs::path& dir) {
+  const nlohmann::json m = read_manifest(dir);
+  if (m.is_null()) return "has no quadtrack.json";
+  if (!m.contains("files") || !m["files"].is_object())
+    return std::string("its ") + kManifestName + " does not list the files quadtrack wrote (an older quadtrack made it)";
+  const Unlisted u = unlisted_entries(dir, m);
+  if (u.unreadable) return "cannot be read in full";
+  if (!u.changed.empty())
+    return short_list(u.changed) + " changed since quadtrack wrote it (its hash differs from the one in " + kManifestName + ")";
+  if (!u.added.empty()) return "holds " + short_list(u.added) + ", which quadtrack did not write";
+  return "";
+}
+
+namespace {
+
+/// Writes the listing (every file with its hash, every folder) into the manifest json of `dir`.
+void add_listing(const fs::path& dir, nlohmann::json& m) {
+  nlohmann::json files = nlohmann::json::object(), dirs = nlohmann::json::array();
+  std::vector<std::string> dir_names;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string key = e.path().lexically_relative(dir).generic_string();
+    if (key == kManifestName || key == kStagingMarker) continue;
+    if (e.is_symlink()) continue;  // quadtrack writes none; one found here stays unlisted, so foreign
+    if (e.is_directory()) dir_names.push_back(key);
+    else if (e.is_regular_file()) files[key] = hash_file(e.path());
+  }
+  std::sort(dir_names.begin(), dir_names.end());
+  for (const std::string& d : dir_names) dirs.push_back(d);
+  m["files"] = files;
+  m["dirs"] = dirs;
+}
+
+/// Opens `path` for writing, created exclusively: a name that exists (a planted link included) fails.
+int create_exclusive(const fs::path& path) {
+  return ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+}
+
+/// Writes all of `content` to `fd`; false on an error.
+bool write_all(int fd, const std::string& content) {
+  std::size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+std::string random_tag() {
+  std::random_device rd;
+  char tag[16];
+  std::snprintf(tag, sizeof tag, "%08x", static_cast<unsigned>(rd()));
+  return tag;
 }
 
 std::string utc_now() {
@@ -98,11 +379,13 @@ std::string utc_now() {
   return buf;
 }
 
+/// Writes a new file inside a folder quadtrack created (a staging directory); it must not exist yet.
 void write_plain(const fs::path& path, const std::string& content) {
-  std::ofstream f(path, std::ios::binary);
-  f << content;
-  f.close();
-  if (!f) throw std::runtime_error("cannot write " + path.string());
+  const int fd = create_exclusive(path);
+  if (fd < 0) throw std::runtime_error("cannot write " + path.string() + ": " + errno_text(errno));
+  const bool ok = write_all(fd, content);
+  const int e = errno;
+  if (::close(fd) != 0 || !ok) throw std::runtime_error("cannot write " + path.string() + ": " + errno_text(ok ? errno : e));
 }
 
 }  // namespace
@@ -289,41 +572,93 @@ nlohmann::json read_manifest(const fs::path& dir) {
   return nullptr;
 }
 
-std::string refusal_to_replace(const fs::path& target) {
+const NodeIdentity& this_node() {
+  static const NodeIdentity n = [] {
+    NodeIdentity id;
+    char host[256] = {0};
+    if (::gethostname(host, sizeof host - 1) == 0) id.host = host;
+    id.boot_id = first_line("/proc/sys/kernel/random/boot_id");
+    std::error_code ec;
+    id.pid_ns = fs::read_symlink("/proc/self/ns/pid", ec).string();
+    return id;
+  }();
+  return n;
+}
+
+std::string fit_name(const std::string& name, std::size_t suffix_bytes) {
+  constexpr std::size_t kNameMax = 255;
+  if (name.size() + suffix_bytes <= kNameMax) return name;
+  const std::size_t keep = kNameMax - suffix_bytes > 9 + 16 ? kNameMax - suffix_bytes - 9 : 16;
+  return name.substr(0, std::min(keep, name.size())) + "~" + fnv1a64_hex(name).substr(0, 8);
+}
+
+namespace {
+
+/// What at `target` is not quadtrack's to replace ("" if nothing: absent, empty, ours).
+std::string content_refusal(const fs::path& target) {
   std::error_code ec;
-  const fs::file_status st = fs::symlink_status(target, ec);
-  if (ec || st.type() == fs::file_type::not_found) return "";
+  // "dir/" names the directory itself: lstat of it would follow a link, so drop the slash first.
+  fs::path t = target;
+  if (!t.empty() && t.filename().empty()) t = t.parent_path();
+  const fs::file_status st = fs::symlink_status(t, ec);
+  if (ec && st.type() != fs::file_type::not_found) return "cannot inspect " + quoted(target) + ": " + ec.message();
+  if (st.type() == fs::file_type::not_found) return "";
   const std::string advice = "; nothing was written. Choose another --out, or move it away yourself";
   if (st.type() == fs::file_type::symlink)
     return quoted(target) + " is a symbolic link, not a quadtrack result directory" + advice;
   if (st.type() != fs::file_type::directory)
     return quoted(target) + " is a file, not a quadtrack result directory" + advice;
-  if (!read_manifest(target).is_null()) return "";
-  std::vector<std::string> foreign;
-  for (const auto& e : fs::directory_iterator(target, ec)) {
+  if (const nlohmann::json m = read_manifest(t); !m.is_null()) {
+    if (!m.contains("files") || !m["files"].is_object())
+      return quadtrack_quoted_old(target) + advice;
+    const Unlisted u = unlisted_entries(t, m);
+    if (u.unreadable) return "cannot read all of " + quoted(target) + advice;
+    if (!u.added.empty())
+      return quoted(target) + " is a quadtrack result that now also holds " + short_list(u.added) +
+             ", which quadtrack did not write (its " + kManifestName + " lists every file it wrote)" + advice;
+    if (!u.changed.empty())
+      return quoted(target) + " is a quadtrack result whose " + short_list(u.changed) +
+             " changed since quadtrack wrote it (the hash in its " + kManifestName + " differs)" + advice;
+    return "";
+  }
+  std::vector<std::string> foreign, busy;
+  for (const auto& e : fs::directory_iterator(t, ec)) {
     const std::string name = e.path().filename().string();
-    if (staging_pid(name) >= 0) continue;
-    if (!e.is_symlink() && e.is_directory() && !read_manifest(e.path()).is_null()) continue;  // a result inside
+    switch (staging_state(e)) {
+      case Staging::ours_dead:
+      case Staging::other_stale: continue;  // a leftover: nothing of anyone's
+      case Staging::ours_alive:
+      case Staging::other_fresh: busy.push_back(name); continue;
+      case Staging::none: break;
+    }
+    if (!e.is_symlink() && e.is_directory() && owned_result(e.path())) continue;  // a result inside
     foreign.push_back(name);
   }
   if (ec) return "cannot read the directory " + quoted(target) + ": " + ec.message() + advice;
+  if (!busy.empty())
+    return quoted(target) + " holds " + short_list(busy) +
+           ", which another quadtrack command (on this or another node) is writing now" + advice;
   if (foreign.empty()) return "";  // empty, or holding only quadtrack results: nothing of anyone else's is lost
-  std::sort(foreign.begin(), foreign.end());
-  std::string list;
-  for (std::size_t i = 0; i < foreign.size() && i < 3; ++i) list += (i ? ", " : "") + foreign[i];
-  if (foreign.size() > 3) list += ", and " + std::to_string(foreign.size() - 3) + " more";
   return quoted(target) + " exists and is not a quadtrack result directory (it has no " + kManifestName +
-         " and holds " + list + "); quadtrack replaces only its own results" + advice;
+         " and holds " + short_list(foreign) + "); quadtrack replaces only its own results" + advice;
 }
 
-AtomicDirectory::AtomicDirectory(fs::path target, const std::string& command) {
+}  // namespace
+
+std::string refusal_to_replace(const fs::path& target, const std::vector<fs::path>& inputs) {
+  // What is there first (the more telling reason), then whether it is, holds or lies in an input.
+  if (std::string why = content_refusal(target); !why.empty()) return why;
+  return input_conflict(target, inputs, "--out");
+}
+
+AtomicDirectory::AtomicDirectory(fs::path target, const std::string& command, const std::vector<fs::path>& inputs) {
   if (target.empty()) throw OutputError("the output directory is an empty path; give --out DIR");
   shown_ = target;
   const fs::path& shown = shown_;
   target_ = fs::absolute(target).lexically_normal();
   if (target_.filename().empty()) target_ = target_.parent_path();  // "dir/" → "dir"
   if (target_ == target_.root_path()) throw OutputError(quoted(shown) + " is the root directory; give another --out");
-  if (const std::string why = refusal_to_replace(shown_); !why.empty()) throw OutputError(why);
+  if (const std::string why = refusal_to_replace(shown_, inputs); !why.empty()) throw OutputError(why);
   const fs::path parent = target_.parent_path();
   std::error_code ec;
   fs::create_directories(parent, ec);
@@ -331,17 +666,25 @@ AtomicDirectory::AtomicDirectory(fs::path target, const std::string& command) {
     throw OutputError("cannot create the output directory's parent " + quoted(parent) + ": " +
                       (ec ? ec.message() : std::string("not a directory")));
   remove_dead_leftovers(parent);
-  std::random_device rd;
-  char tag[16];
-  std::snprintf(tag, sizeof tag, "%08x", static_cast<unsigned>(rd()));
+  const std::string suffix = ".partial-" + host_token(this_node().host) + "-" + node_token() + "-" +
+                             std::to_string(::getpid()) + "-" + random_tag();
   std::string name(1, '.');  // built in steps: GCC 12's -Wrestrict misfires on "." + std::string
-  name += target_.filename().string();
-  name += ".partial-" + std::to_string(::getpid()) + "-" + tag;
+  name += fit_name(target_.filename().string(), suffix.size() + 1 + 4 + 12);  // '.', ".old", an ".interrupted"
+  name += suffix;
   staging_ = parent / name;
   if (!fs::create_directory(staging_, ec) || ec)
     throw OutputError("cannot create " + quoted(staging_) + " beside the output directory: " +
                       (ec ? ec.message() : std::string("it exists")));
-  write_plain(staging_ / kStagingMarker, std::to_string(::getpid()) + "\n");
+  try {
+    const NodeIdentity& me = this_node();
+    const nlohmann::json marker = {{"host", me.host}, {"boot_id", me.boot_id}, {"pid_ns", me.pid_ns},
+                                   {"pid", static_cast<long>(::getpid())}, {"start_ticks", process_start(::getpid())},
+                                   {"target", target_.filename().string()}, {"created_utc", utc_now()}};
+    write_plain(staging_ / kStagingMarker, marker.dump() + "\n");
+  } catch (const std::exception& e) {
+    fs::remove_all(staging_, ec);  // a command that fails while starting leaves nothing behind
+    throw OutputError("cannot write in " + quoted(parent) + ": " + e.what());
+  }
   manifest_ = {{"quadtrack", {{"version", quadtrack_version()}, {"build_commit", quadtrack_build_commit()}}},
                {"command", command},
                {"created_utc", utc_now()}};
@@ -355,53 +698,213 @@ AtomicDirectory::~AtomicDirectory() {
 }
 
 void AtomicDirectory::commit() {
-  fs::remove(staging_ / kStagingMarker);
-  write_plain(staging_ / kManifestName, manifest_.dump(2) + "\n");
-  fsync_tree(staging_);
-  // The target may have changed while we worked: check again right before the swap.
-  if (const std::string why = refusal_to_replace(target_); !why.empty()) throw OutputError(why + " (it changed while the command ran)");
+  // An interrupted command commits nothing complete; commit_partial() marks its work incomplete first.
+  if (manifest_.value("complete", true)) throw_if_interrupted();
+  manifest_["complete"] = manifest_.value("complete", true);
+  // Nested results (a compare's runs) list their own files first; then the whole tree is listed here.
+  std::vector<fs::path> nested;
+  for (const auto& e : fs::recursive_directory_iterator(staging_))
+    if (!e.is_symlink() && e.is_directory() && fs::is_regular_file(e.path() / kManifestName)) nested.push_back(e.path());
+  std::sort(nested.begin(), nested.end(), [](const fs::path& a, const fs::path& b) {
+    return std::distance(a.begin(), a.end()) > std::distance(b.begin(), b.end());
+  });
+  for (const fs::path& d : nested) {
+    nlohmann::json m = nlohmann::json::parse(read_file(d / kManifestName, 1 << 20));
+    add_listing(d, m);
+    fs::remove(d / kManifestName);
+    write_plain(d / kManifestName, m.dump(2) + "\n");
+  }
+  add_listing(staging_, manifest_);
   std::error_code ec;
-  const bool exists = fs::symlink_status(target_, ec).type() != fs::file_type::not_found;
+  fs::remove(staging_ / kManifestName, ec);  // `run` wrote the run's own manifest already: this one replaces it
+  write_plain(staging_ / kManifestName, manifest_.dump(2) + "\n");
+  fs::remove(staging_ / kStagingMarker);
+  fsync_tree(staging_);
+  swap_into(target_);
+}
+
+fs::path AtomicDirectory::commit_partial() {
+  manifest_["complete"] = false;
+  const nlohmann::json there = read_manifest(target_);
+  std::error_code ec;
+  const bool absent = fs::symlink_status(target_, ec).type() == fs::file_type::not_found;
+  if (absent || (!there.is_null() && !there.value("complete", true))) {
+    commit();
+    return shown_;
+  }
+  // The target holds a complete result (or results): keep it, and the incomplete work beside it.
+  const fs::path sibling = target_.parent_path() / fit_name(target_.filename().string() + ".interrupted", 0);
+  if (const std::string why = refusal_to_replace(sibling); !why.empty()) throw OutputError(why);
+  const fs::path keep = target_;
+  target_ = sibling;
+  commit();
+  target_ = keep;
+  return shown_.parent_path() / sibling.filename();
+}
+
+void AtomicDirectory::swap_into(const fs::path& target) {
+  // The target may have changed while we worked: check again right before the swap.
+  if (const std::string why = refusal_to_replace(target); !why.empty()) throw OutputError(why + " (it changed while the command ran)");
+  std::error_code ec;
+  const bool exists = fs::symlink_status(target, ec).type() != fs::file_type::not_found;
   if (exists) {
-    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) == 0) {
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
       committed_ = true;
       fs::remove_all(staging_, ec);  // now holds the old result
     } else if (errno == EINVAL || errno == ENOSYS || errno == ENOTSUP) {
       // No atomic exchange on this file system: rename the old one aside, then the new one into place.
       const fs::path old = staging_.string() + ".old";
-      fs::rename(target_, old);
-      fs::rename(staging_, target_);
+      fs::rename(target, old);
+      fs::rename(staging_, target);
       committed_ = true;
       fs::remove_all(old, ec);
     } else {
-      throw std::runtime_error("cannot replace " + quoted(target_) + ": " + errno_text(errno));
+      throw std::runtime_error("cannot replace " + quoted(target) + ": " + errno_text(errno));
     }
   } else {
-    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE) == 0) {
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target.c_str(), RENAME_NOREPLACE) == 0) {
       committed_ = true;
     } else if (errno == EEXIST) {
-      throw OutputError(quoted(target_) + " appeared while the command ran; nothing was replaced");
+      throw OutputError(quoted(target) + " appeared while the command ran; nothing was replaced");
     } else if (errno == EINVAL || errno == ENOSYS || errno == ENOTSUP) {
-      fs::rename(staging_, target_);
+      fs::rename(staging_, target);
       committed_ = true;
     } else {
-      throw std::runtime_error("cannot create " + quoted(target_) + ": " + errno_text(errno));
+      throw std::runtime_error("cannot create " + quoted(target) + ": " + errno_text(errno));
     }
   }
-  fsync_path(target_.parent_path(), true);
+  fsync_path(target.parent_path(), true);
+}
+
+bool carries_provenance(const fs::path& file) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+  if (fd < 0) return false;
+  struct stat st {};
+  std::string head(4096, '\0');
+  ssize_t n = -1;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) n = ::read(fd, head.data(), head.size());
+  ::close(fd);
+  if (n <= 0) return false;
+  head.resize(static_cast<std::size_t>(n));
+  static const std::string png_sig("\x89PNG\r\n\x1a\n", 8);
+  if (head.compare(0, 8, png_sig) == 0) {
+    // A tEXt chunk "Software\0quadtrack..." among the chunks before the image data (matplotlib writes its
+    // metadata there, right after IHDR).
+    std::size_t at = 8;
+    while (at + 8 <= head.size()) {
+      const std::uint32_t len = (std::uint32_t(static_cast<unsigned char>(head[at])) << 24) |
+                                (std::uint32_t(static_cast<unsigned char>(head[at + 1])) << 16) |
+                                (std::uint32_t(static_cast<unsigned char>(head[at + 2])) << 8) |
+                                std::uint32_t(static_cast<unsigned char>(head[at + 3]));
+      const std::string type = head.substr(at + 4, 4);
+      if (type == "IDAT" || type == "IEND") return false;
+      if (type == "tEXt" && at + 8 + len <= head.size()) {
+        const std::string text = head.substr(at + 8, len);
+        if (text.compare(0, 18, std::string("Software\0quadtrack", 18)) == 0) return true;
+      }
+      at += 12 + static_cast<std::size_t>(len);
+    }
+    return false;
+  }
+  return head.find(kProvenance) != std::string::npos;
+}
+
+std::string refusal_to_replace_file(const fs::path& file, const std::string& option, const std::vector<fs::path>& inputs) {
+  const std::string shown = option + " " + file.string();
+  if (file.empty()) return option + ": an empty path";
+  if (file.filename().empty()) return shown + ": ends in '/'; give the file to write";
+  if (const std::string why = input_conflict(file, inputs, option); !why.empty()) return option + ": " + why;
+  std::error_code ec;
+  const fs::path parent = fs::absolute(file, ec).parent_path();
+  if (!fs::is_directory(parent, ec)) return shown + ": its folder " + quoted(parent) + " does not exist; create it first";
+  const fs::file_status st = fs::symlink_status(file, ec);
+  if (st.type() == fs::file_type::not_found) return "";
+  if (st.type() == fs::file_type::symlink) return shown + ": is a symbolic link; quadtrack writes only a file of its own there";
+  if (st.type() == fs::file_type::directory) return shown + ": is a directory; give the file to write";
+  if (st.type() != fs::file_type::regular) return shown + ": is not a regular file";
+  if (!carries_provenance(file))
+    return shown + ": exists and was not written by quadtrack (it carries no \"" + kProvenance +
+           "\" mark); nothing was written. Choose another path, or move it away yourself";
+  return "";
+}
+
+DocsDir::DocsDir(const std::string& dir, const std::vector<std::string>& pages) {
+  if (dir.empty()) return;
+  fs::path d(dir);
+  if (d.filename().empty()) d = d.parent_path();
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(d, ec);
+  if (st.type() == fs::file_type::symlink)
+    throw OutputError("--docs " + dir + ": is a symbolic link; give the folder itself");
+  if (st.type() != fs::file_type::not_found && st.type() != fs::file_type::directory)
+    throw OutputError("--docs " + dir + ": is a file, not a folder; nothing was written");
+  if (st.type() == fs::file_type::not_found && !fs::is_directory(fs::absolute(d).parent_path(), ec))
+    throw OutputError("--docs " + dir + ": its parent folder does not exist; nothing was written");
+  dir_ = d;
+  for (const std::string& p : pages) {
+    if (!p.empty() && p.back() == '*') {
+      const fs::path rel(p.substr(0, p.size() - 1));
+      const fs::path folder = dir_ / rel.parent_path();
+      const std::string prefix = rel.filename().string();
+      if (fs::symlink_status(folder, ec).type() == fs::file_type::symlink)
+        throw OutputError("--docs " + dir + ": " + quoted(folder) + " is a symbolic link; nothing was written");
+      for (const auto& e : fs::directory_iterator(folder, ec))
+        if (e.path().filename().string().rfind(prefix, 0) == 0)
+          if (const std::string why = refusal_to_replace_file(e.path(), "--docs"); !why.empty()) throw OutputError(why);
+    } else if (const std::string why = refusal_to_replace_file(dir_ / p, "--docs"); !why.empty() &&
+               fs::is_directory((dir_ / p).parent_path(), ec)) {
+      throw OutputError(why);
+    }
+  }
+}
+
+fs::path DocsDir::page(const std::string& relative) const {
+  const fs::path p = dir_ / relative;
+  std::error_code ec;
+  fs::create_directories(p.parent_path(), ec);
+  if (ec) throw OutputError("--docs: cannot create " + quoted(p.parent_path()) + ": " + ec.message());
+  if (const std::string why = refusal_to_replace_file(p, "--docs"); !why.empty()) throw OutputError(why);
+  return p;
+}
+
+void DocsDir::copy_in(const fs::path& from, const std::string& relative) const {
+  write_file_atomic(page(relative), read_file(from));
+}
+
+PrivateTempDir::PrivateTempDir(const fs::path& target) {
+  const fs::path parent = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  std::string name(1, '.');
+  name += fit_name(target.filename().string(), 12);
+  name += ".tmp-XXXXXX";
+  std::string templ = (parent / name).string();
+  if (::mkdtemp(templ.data()) == nullptr)  // mode 0700, created exclusively: nobody else can plant inside
+    throw std::runtime_error("cannot create a temporary folder beside " + target.string() + ": " + errno_text(errno));
+  dir_ = templ;
+  file_ = dir_ / fit_name(target.filename().string(), 0);
+}
+
+PrivateTempDir::~PrivateTempDir() {
+  std::error_code ec;
+  fs::remove_all(dir_, ec);
 }
 
 void write_file_atomic(const fs::path& path, const std::string& content) {
-  const fs::path tmp = path.string() + ".tmp-" + std::to_string(::getpid());
-  try {
-    write_plain(tmp, content);
-    fsync_path(tmp, false);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
+  const PrivateTempDir tmp(path);
+  const int fd = create_exclusive(tmp.file());
+  if (fd < 0) throw std::runtime_error("cannot write " + path.string() + ": " + errno_text(errno));
+  bool ok = write_all(fd, content);
+  int e = errno;
+  if (ok && ::fsync(fd) != 0 && errno != EINVAL) {
+    ok = false;
+    e = errno;
   }
-  fs::rename(tmp, path);
+  if (::close(fd) != 0 && ok) {
+    ok = false;
+    e = errno;
+  }
+  if (!ok) throw std::runtime_error("cannot write " + path.string() + ": " + errno_text(e));
+  if (::rename(tmp.file().c_str(), path.c_str()) != 0)
+    throw std::runtime_error("cannot write " + path.string() + ": " + errno_text(errno));
 }
 
 std::string read_file(const fs::path& path, std::size_t max_bytes) {

@@ -6,9 +6,12 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <mutex>
 #include <stdexcept>
+
+#include "sim/interrupt.hpp"
 
 extern char** environ;
 
@@ -34,9 +37,18 @@ int run_process(const std::vector<std::string>& argv, const ProcessOptions& opti
     posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
     posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
   }
+  // The CLI ignores SIGPIPE (a closed stdout is its write error to report); a child gets the default back.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t defaults;
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGPIPE);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF);
   pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  const int rc = posix_spawnp(&pid, args[0], &actions, &attr, args.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
   if (options.output) {
     ::close(pipe_fd[1]);
     if (rc == 0) {
@@ -54,6 +66,7 @@ int run_process(const std::vector<std::string>& argv, const ProcessOptions& opti
   while (::waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) return 127;
   }
+  throw_if_interrupted();  // a Ctrl-C reached the child too: the command stops here, not with a half result
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
   return 127;

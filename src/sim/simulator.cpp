@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "control/cascade.hpp"
+#include "sim/interrupt.hpp"
 #include "sim/sampler.hpp"
 #include "math/rotations.hpp"
 #include "model/wind.hpp"
@@ -62,7 +63,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
   }
   if (config.record_every > 0) result.record.reserve(static_cast<std::size_t>(steps / config.record_every) + 2);
   // Everything the loop needs is allocated here: the wind series, the sensors' delay line and noise.
-  const WindSeries wind(disturbances, config.dt_s, config.duration_s);
+  WindSeries wind(disturbances, config.dt_s, config.duration_s);  // generated as the run goes
   PlantVector x = QuadrotorPlant::from_state(initial, Vector4d::Zero());
   // What the sensors report before their first delayed sample: the plant's own view of its initial state
   // (through the quaternion, so equal to the t = 0 row to the last bit).
@@ -78,6 +79,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
 
   for (long k = 0; k <= steps; ++k) {
     const double t = k * config.dt_s;
+    if ((k & 255) == 0) throw_if_interrupted();  // a Ctrl-C stops even a long run within milliseconds
     // A blown-up state ends the run at the previous row, the last finite one.
     if (!x.allFinite() || x.cwiseAbs().maxCoeff() > kBlowUpMagnitude) {
       result.status = {ExitCode::diverged, "non-finite state (a component beyond 1e150)", t};
