@@ -10,10 +10,18 @@ length and rotor layout from scenario.yaml), the reference path and the flown tr
 state at t = T0 + k·S/N, so the video runs at S × real time (S = 1 by default). MP4 needs ffmpeg
 (Debian: ffmpeg); GIF uses Pillow (a matplotlib dependency). A progress bar goes to stderr while encoding.
 
-Exit 0 when written; 2 for bad input (no trajectory.csv, an unknown extension, an empty time window);
-3 without matplotlib, or ffmpeg for MP4."""
+The file is written atomically (tools/safeio.py) and carries quadtrack's provenance mark (the MP4's
+comment metadata, a GIF comment): an existing output, DIR/flight.* or --out, is replaced only if it
+carries the mark, so a previous animation is replaced and anything else is left alone. At most
+20,000 frames are drawn (MAX_FRAMES); a longer window is refused (raise --speed, lower --fps or shorten
+--start/--end). Put DIR after `--` when it starts with a dash: `animate.py --fps 5 -- --odd-name`.
+
+Exit 0 when written; 2 for bad input, before anything is written (no or a malformed trajectory.csv,
+named with the row and column, a DIR that is not a directory, an --out whose folder does not exist or
+with an unknown extension, a file at the output that quadtrack did not write, an empty time window,
+too many frames); 1 for an unexpected error or a write error; 130 when interrupted; 3 without
+matplotlib, or ffmpeg for MP4."""
 import argparse
-import csv
 import math
 import os
 import re
@@ -22,6 +30,8 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import figstyle  # noqa: E402
+import resultfiles as rf  # noqa: E402
+import safeio  # noqa: E402
 
 try:
     import matplotlib
@@ -34,32 +44,66 @@ except ImportError as exc:
     sys.exit(3)
 
 
-def load(path):
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0]} if rows else {}
+TOOL = "quadtrack animate"
+MAX_FRAMES = 20000  # a 40 s run at 25 fps is 1001; more is a mistake in --fps/--speed/--start/--end
+
+
+class MarkedPillowWriter(animation.PillowWriter):
+    """matplotlib's GIF writer, with quadtrack's provenance mark as the GIF's comment (Pillow >= 9.0).
+    matplotlib calls finish() also when the encoding fails or is interrupted (its `saving` context's
+    `finally`); then there is nothing to save, and the exception on its way out must stay the one seen."""
+
+    def finish(self):
+        if not self._frames or sys.exc_info()[0] is not None:
+            self._frames = []
+            return
+        self._frames[0].save(self.outfile, save_all=True, append_images=self._frames[1:],
+                             duration=int(1000 / self.fps), loop=0, comment=safeio.PROVENANCE)
+
+
+class MarkedFFMpegWriter(animation.FFMpegWriter):
+    """matplotlib's MP4 writer with quadtrack's provenance mark (ffmpeg's `-metadata comment=`). When the
+    encoding fails or is interrupted, finish() stops ffmpeg instead of waiting for it and checking its
+    exit status, so that the exception on its way out stays the one seen (130 for Ctrl-C, not 1)."""
+
+    def __init__(self, fps):
+        super().__init__(fps=fps, metadata={"comment": safeio.PROVENANCE})
+
+    def finish(self):
+        proc = getattr(self, "_proc", None)
+        if sys.exc_info()[0] is not None and proc is not None:
+            try:
+                proc.kill()
+                proc.communicate()
+            except Exception:  # noqa: BLE001 - already failing; the first exception is the one to report
+                pass
+            return
+        super().finish()
 
 
 def vehicle_geometry(scenario):
-    """Arm length [m] and rotor layout ('plus' or 'x') of a resolved scenario.yaml."""
+    """Arm length [m] and rotor layout ('plus' or 'x') of a resolved scenario.yaml; the defaults without one."""
     arm, layout, section, sub = 0.21, "plus", "", ""
-    try:
-        with open(scenario, encoding="utf-8") as f:
-            for line in f:
-                m = re.match(r"^(\w+):", line)
-                if m:
-                    section, sub = m.group(1), ""
-                    continue
-                m = re.match(r"^  (\w+):\s*(.*)$", line)
-                if m:
-                    sub = m.group(1)
-                    if section == "vehicle" and sub == "arm_length_m":
-                        arm = float(m.group(2))
-                m = re.match(r"^    layout:\s*(\w+)", line)
-                if m and section == "plant":
-                    layout = m.group(1)
-    except (OSError, ValueError):
-        pass
+    if not os.path.lexists(scenario):
+        return arm, layout
+    for line in rf.read_text(scenario).splitlines():
+        m = re.match(r"^(\w+):", line)
+        if m:
+            section, sub = m.group(1), ""
+            continue
+        m = re.match(r"^  (\w+):\s*(.*)$", line)
+        if m:
+            sub = m.group(1)
+            if section == "vehicle" and sub == "arm_length_m":
+                try:
+                    arm = float(m.group(2))
+                except ValueError:
+                    arm = float("nan")
+                if not (math.isfinite(arm) and arm > 0):
+                    raise safeio.BadInput(f"{scenario}: vehicle.arm_length_m: {m.group(2).strip()!r} is not a length > 0")
+        m = re.match(r"^    layout:\s*(\w+)", line)
+        if m and section == "plant":
+            layout = m.group(1)
     return arm, layout
 
 
@@ -77,7 +121,7 @@ def apply(R, v):
 
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("dir")
+    ap.add_argument("dir", metavar="DIR")
     ap.add_argument("--out", default="")
     ap.add_argument("--speed", type=float, default=1.0)
     ap.add_argument("--fps", type=int, default=25)
@@ -85,8 +129,9 @@ def main(argv):
     ap.add_argument("--start", type=float, default=0.0)
     ap.add_argument("--end", type=float, default=-1.0)
     a = ap.parse_args(argv[1:])
+    rf.directory(a.dir)
     traj = os.path.join(a.dir, "trajectory.csv")
-    if not os.path.exists(traj):
+    if not os.path.lexists(traj):
         print(f"animate.py: {traj}: no such file (a run made with --no-log has no trajectory to animate)", file=sys.stderr)
         return 2
     out = a.out
@@ -94,8 +139,11 @@ def main(argv):
         out = os.path.join(a.dir, "flight.mp4" if shutil.which("ffmpeg") else "flight.gif")
         if not shutil.which("ffmpeg"):
             print("animate.py: no ffmpeg (Debian: apt-get install ffmpeg), so writing a GIF", file=sys.stderr)
-    if a.out and os.path.exists(out):
-        print(f"animate.py: --out {out} exists; not replacing it (remove it or choose another name)", file=sys.stderr)
+    else:
+        rf.out_folder(out)
+    refusal = safeio.refusal(out, TOOL)  # a previous animation (it carries the mark) is replaced; nothing else
+    if refusal:
+        print(f"animate.py: {'--out ' if a.out else ''}{refusal}", file=sys.stderr)
         return 2
     ext = os.path.splitext(out)[1].lower()
     if ext not in (".mp4", ".gif"):
@@ -108,10 +156,13 @@ def main(argv):
     if not m or not (64 <= int(m.group(1)) <= 4096 and 64 <= int(m.group(2)) <= 4096):
         print(f"animate.py: --size {a.size}: expected WxH in pixels, each 64-4096", file=sys.stderr)
         return 2
+    if not (math.isfinite(a.start) and math.isfinite(a.end)):
+        print(f"animate.py: --start {a.start} / --end {a.end}: expected finite times in seconds", file=sys.stderr)
+        return 2
     if ext == ".mp4" and shutil.which("ffmpeg") is None:
         print("animate.py: MP4 needs ffmpeg (Debian: apt-get install ffmpeg); or write a .gif", file=sys.stderr)
         return 3
-    d = load(traj)
+    d = rf.read_trajectory(traj)
     t = d["t"]
     t1 = t[-1] if a.end < 0 else min(a.end, t[-1])
     if not t1 > a.start:
@@ -119,6 +170,11 @@ def main(argv):
               file=sys.stderr)
         return 2
     frames = int(math.floor((t1 - a.start) * a.fps / a.speed + 1e-9)) + 1
+    if frames > MAX_FRAMES:
+        print(f"animate.py: {frames} frames ({t1 - a.start:g} s from --start {a.start:g} to --end {t1:g} at --fps {a.fps} "
+              f"and --speed {a.speed:g}) is more than the cap of {MAX_FRAMES} frames; nothing was written. Raise --speed, "
+              "lower --fps or shorten the window with --start/--end", file=sys.stderr)
+        return 2
     times = [a.start + k * a.speed / a.fps for k in range(frames)]
     arm, layout = vehicle_geometry(os.path.join(a.dir, "scenario.yaml"))
     angles = [0, 90, 180, 270] if layout == "plus" else [45, 135, 225, 315]
@@ -173,21 +229,13 @@ def main(argv):
         print(f"\r  encoding {out}: [{'#' * done}{'.' * (width - done)}] {k + 1}/{total} frames", end="", file=sys.stderr)
 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-    writer = animation.FFMpegWriter(fps=a.fps) if ext == ".mp4" else animation.PillowWriter(fps=a.fps)
-    tmp = out + ".partial" + ext
-    try:
-        anim.save(tmp, writer=writer, dpi=dpi, progress_callback=progress)
-    except Exception:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    writer = MarkedFFMpegWriter(fps=a.fps) if ext == ".mp4" else MarkedPillowWriter(fps=a.fps)
+    safeio.refuse_unless_owned(out, TOOL)  # again, just before: the frames took a while to set up
+    safeio.save_atomic(out, lambda tmp: anim.save(tmp, writer=writer, dpi=dpi, progress_callback=progress))
     print(file=sys.stderr)
-    with open(tmp, "rb") as f:
-        os.fsync(f.fileno())
-    os.replace(tmp, out)
-    print(f"wrote {out}: {frames} frames at {a.fps} fps, {a.speed:g}× real time")
+    safeio.say(f"wrote {out}: {frames} frames at {a.fps} fps, {a.speed:g}× real time")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(safeio.run_main(main, "animate.py"))

@@ -19,7 +19,9 @@ import os
 import subprocess
 import sys
 
-from pagedata import write_json_atomic
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import safeio  # noqa: E402
+from pagedata import write_json_atomic  # noqa: E402
 
 SCENARIO = "scenarios/aggressive_circle.yaml"
 NOMINAL = ["plant.mass_scale=1", "plant.inertia_scale=1"]
@@ -113,9 +115,7 @@ def main(argv):
     ax2.set_xlabel("t [s]"), ax2.set_ylabel("tilt of the attitude reference [rad]"), ax2.legend(fontsize=8)
     fig.suptitle("aggressive_circle (+40 % plant): tilt limit clamped vs constrained")
     fig.tight_layout()
-    tmp = figure + ".partial.png"
-    fig.savefig(tmp, dpi=100)
-    os.replace(tmp, figure)
+    safeio.savefig(fig, figure, dpi=100)
     write_json_atomic(out_json, data)
 
 

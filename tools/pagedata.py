@@ -1,15 +1,13 @@
 """Shared by the scripts that gather a page's numbers (robustness_data.py, perf_data.py, rotor_cases.py)."""
 import json
 import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import safeio  # noqa: E402
 
 
 def write_json_atomic(path, data):
-    """Writes `data` as indented JSON to `path` via a temporary file and a rename, so a reader never sees
-    half a file."""
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.write("\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    """Writes `data` as indented JSON to `path` atomically (safeio.write_atomic: a private temporary
+    directory beside it, fsync, a rename), so a reader never sees half a file."""
+    safeio.write_atomic(path, json.dumps(data, indent=2) + "\n")

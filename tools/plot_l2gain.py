@@ -7,6 +7,9 @@ import csv
 import os
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import safeio  # noqa: E402
+
 try:
     import matplotlib
     matplotlib.use("Agg")
@@ -34,4 +37,4 @@ ax.set_ylabel("L2 gain  ||zeta|| / ||d||")
 ax.grid(alpha=0.3, which="both")
 ax.legend(fontsize=8)
 fig.tight_layout()
-fig.savefig(os.path.join(d, "l2gain.png"), dpi=90)
+safeio.savefig(fig, os.path.join(d, "l2gain.png"), dpi=90)

@@ -18,6 +18,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import figstyle  # noqa: E402
+import safeio  # noqa: E402
 
 try:
     import matplotlib
@@ -60,7 +61,7 @@ def main():
         if a.title:
             fig.suptitle(a.title, fontsize=10)
         fig.tight_layout()
-        fig.savefig(os.path.join(a.out, f"{a.prefix}_{name}.png"), dpi=figstyle.DPI)
+        safeio.savefig(fig, os.path.join(a.out, f"{a.prefix}_{name}.png"), dpi=figstyle.DPI)
         plt.close(fig)
 
     fig = plt.figure(figsize=(6.5, 5.5))

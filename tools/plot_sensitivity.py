@@ -11,6 +11,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import figstyle  # noqa: E402
+import safeio  # noqa: E402
 
 try:
     import matplotlib
@@ -74,7 +75,7 @@ def main(argv):
     fig.suptitle("Circle, +40 % mass and inertia: span of each Table 2 ratio over each open setting's levels "
                  "(grey: a level of that setting diverged and is left out)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(argv[2], dpi=figstyle.DPI)
+    safeio.savefig(fig, argv[2], dpi=figstyle.DPI)
     plt.close(fig)
     return 0
 

@@ -13,6 +13,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import figstyle  # noqa: E402
+import safeio  # noqa: E402
 
 try:
     import matplotlib
@@ -86,7 +87,7 @@ def main(d):
     else:
         fig.tight_layout()
     os.makedirs(os.path.join(d, "figures"), exist_ok=True)
-    fig.savefig(os.path.join(d, "figures", "ise_distributions.png"), dpi=figstyle.DPI)
+    safeio.savefig(fig, os.path.join(d, "figures", "ise_distributions.png"), dpi=figstyle.DPI)
     return 0
 
 

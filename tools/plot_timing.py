@@ -5,6 +5,9 @@ import json
 import os
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import safeio  # noqa: E402
+
 try:
     import matplotlib
     matplotlib.use("Agg")
@@ -33,4 +36,4 @@ for ax, lp in zip(axes[:, 0], loops):
 axes[-1, 0].set_xlabel("latency [ns]")
 fig.tight_layout()
 os.makedirs(os.path.join(d, "figures"), exist_ok=True)
-fig.savefig(os.path.join(d, "figures", "timing.png"), dpi=90)
+safeio.savefig(fig, os.path.join(d, "figures", "timing.png"), dpi=90)

@@ -16,6 +16,9 @@ import sys
 
 from cvxopt import matrix, solvers
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import safeio  # noqa: E402
+
 LADDER = [1e-14, 1e-12, 1e-10]  # abstol = reltol; feastol is 10x: tried in order until CVXOPT converges
 
 
@@ -51,10 +54,7 @@ def main(argv):
         sys.exit(__doc__.strip().splitlines()[2])
     cases = json.load(open(argv[1]))["cases"]
     out = {"solutions": [solve(c) for c in cases]}
-    tmp = argv[2] + ".partial"
-    with open(tmp, "w") as f:
-        json.dump(out, f)
-    os.replace(tmp, argv[2])
+    safeio.write_atomic(argv[2], json.dumps(out))
 
 
 if __name__ == "__main__":
