@@ -60,6 +60,8 @@ def main(argv):
     if len(argv) != 5:
         sys.exit(__doc__.strip().splitlines()[2])
     qt, out_dir, out_json, figure = argv[1:]
+    # Before any run: the figure is replaced only if quadtrack wrote it (safeio.savefig does not check).
+    safeio.refuse_unless_owned(figure, "constrained_mpc.py", "choose another FIGURE.png, or move it away yourself")
     data = {"scenario": SCENARIO, "variants": [], "baseline_variants": []}
     traces = {}
     for k, (name, mode, sets, plant, tilt_limit) in enumerate(VARIANTS + BASELINE_VARIANTS):
@@ -120,4 +122,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    main(sys.argv)
+    sys.exit(safeio.run_main(main, "constrained_mpc.py"))
