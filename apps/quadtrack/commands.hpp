@@ -115,6 +115,8 @@ struct CampaignOptions {
   std::string partition;  ///< empty: the cluster's default
   std::string time;       ///< empty: the partition's default
   int cpus_per_task = 1;
+  std::string preamble;  ///< a file of lines (module load, exports) every job runs first; copied into DIR
+  std::string account, qos, mem, constraint, gres;  ///< passed to sbatch as they are (checked for their form)
   bool submit = false;
 };
 

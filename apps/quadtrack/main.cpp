@@ -414,7 +414,16 @@ int main(int argc, char** argv) {
   slurm->add_option("--time", camp.time, "Time limit per shard, in Slurm's format (e.g. 30, 1:00:00, 1-00)");
   slurm->add_option("--cpus-per-task", camp.cpus_per_task, "CPUs per shard; each shard runs that many threads")
       ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
-  slurm->add_flag("--submit", camp.submit, "Submit the array and the merge (after it) with sbatch, and print their job ids");
+  slurm->add_option("--preamble", camp.preamble, "A file of shell lines (module load, exports) every job runs first; "
+                                                 "copied into DIR and reused by every re-run");
+  slurm->add_option("--account", camp.account, "Passed to sbatch (kept for re-runs)");
+  slurm->add_option("--qos", camp.qos, "Passed to sbatch (kept for re-runs)");
+  slurm->add_option("--mem", camp.mem, "Memory per shard, in sbatch's form (e.g. 2G); kept for re-runs");
+  slurm->add_option("--constraint", camp.constraint, "Node features, passed to sbatch (kept for re-runs)");
+  slurm->add_option("--gres", camp.gres, "Generic resources, passed to sbatch (kept for re-runs)");
+  slurm->add_flag("--submit", camp.submit, "Check the request with `sbatch --test-only`, then submit the array and the merge "
+                                           "(after it) with sbatch, and print their job ids; a re-run submits nothing that is "
+                                           "still queued or running");
 
   try {
     app.parse(argc, argv);

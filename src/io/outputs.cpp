@@ -390,6 +390,8 @@ void write_plain(const fs::path& path, const std::string& content) {
 
 }  // namespace
 
+std::string utc_timestamp() { return utc_now(); }
+
 const std::string& quadtrack_version() {
   static const std::string v = QUADTRACK_VERSION;
   return v;

@@ -50,6 +50,9 @@ class OutputError : public std::runtime_error {
 const std::string& quadtrack_version();
 const std::string& quadtrack_build_commit();
 
+/// The current time as ISO 8601 UTC ("2026-12-17T04:15:06Z"), as manifests record it.
+std::string utc_timestamp();
+
 /// FNV-1a 64-bit hash of a text, as 16 hex digits (identifies a resolved scenario; not a security hash).
 std::string fnv1a64_hex(const std::string& text);
 
