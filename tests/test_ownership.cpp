@@ -121,6 +121,15 @@ TEST(Ownership, AFileAddedToOrEditedInAResultMakesItTheUsers) {
   EXPECT_EQ(m["files"].size(), 2u) << m.dump();
   EXPECT_EQ(m["files"]["metrics.json"], quadtrack::fnv1a64_hex(read(out / "metrics.json")));
 
+  // A page quadtrack made of the result afterwards (view's DIR/view.html, animate's flight.gif) carries
+  // the mark: the result stays quadtrack's, and so does a folder of results beside view's report.html.
+  write(out / "view.html", std::string("<!DOCTYPE html><html><head><meta name=generator content=\"") +
+                               quadtrack::kProvenance + " view\"></head></html>\n");
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", out.string()}).code, 0) << "its own page does not make it foreign";
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", (root / "results" / "a").string()}).code, 0);
+  write(root / "results" / "report.html", std::string("<!-- ") + quadtrack::kProvenance + " view -->\n");
+  EXPECT_EQ(q({"run", hover, "--no-log", "--out", (root / "results").string()}).code, 0);
+
   write(out / "notes.md", "my analysis");
   Result r = q({"run", hover, "--no-log", "--out", out.string()});
   EXPECT_EQ(r.code, 2) << r.output;

@@ -521,7 +521,10 @@ def _unlisted(directory, manifest):
             elif stat.S_ISREG(st.st_mode):
                 want = files.get(key)
                 if not isinstance(want, str):
-                    added.append(key)
+                    # Unlisted, but a page or video quadtrack made of the result afterwards (view.html,
+                    # flight.mp4): it carries the mark, so it is quadtrack's too (as in C++).
+                    if not carries_provenance(path):
+                        added.append(key)
                 elif file_hash(path) != want:
                     changed.append(key)
             else:
@@ -595,7 +598,9 @@ def dir_refusal(target):
         return f"cannot read the directory {_quoted(shown)}: {e.strerror}{advice}"
     # A C++ staging leftover (.NAME.partial-...) counts as foreign here: telling a dead one from a live
     # one needs the node's identity, and refusing loses nothing.
-    foreign = [name for name, path, st in entries if not (stat.S_ISDIR(st.st_mode) and owned_result(path))]
+    foreign = [name for name, path, st in entries
+               if not (stat.S_ISDIR(st.st_mode) and owned_result(path))
+               and not (stat.S_ISREG(st.st_mode) and carries_provenance(path))]  # e.g. view's report.html
     if not foreign:
         return None
     return (f"{_quoted(shown)} exists and is not a quadtrack result directory (it has no {MANIFEST} and holds "

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <chrono>
@@ -294,8 +295,13 @@ Unlisted unlisted_entries(const fs::path& dir, const nlohmann::json& m) {
       }
     } else if (st.type() == fs::file_type::regular) {
       const auto f = files.find(key);
-      if (f == files.end() || !f->is_string()) u.added.push_back(key);
-      else if (hash_file(it->path()) != f->get<std::string>()) u.changed.push_back(key);
+      // Unlisted, but a page or video quadtrack made of the result afterwards (view.html, flight.mp4):
+      // it carries the mark, so it is quadtrack's too.
+      if (f == files.end() || !f->is_string()) {
+        if (!carries_provenance(it->path())) u.added.push_back(key);
+      } else if (hash_file(it->path()) != f->get<std::string>()) {
+        u.changed.push_back(key);
+      }
     } else {
       u.added.push_back(key + (st.type() == fs::file_type::symlink ? " (a symbolic link)" : " (a special file)"));
     }
@@ -634,6 +640,7 @@ std::string content_refusal(const fs::path& target) {
       case Staging::none: break;
     }
     if (!e.is_symlink() && e.is_directory() && owned_result(e.path())) continue;  // a result inside
+    if (!e.is_symlink() && e.is_regular_file() && carries_provenance(e.path())) continue;  // e.g. view's report.html
     foreign.push_back(name);
   }
   if (ec) return "cannot read the directory " + quoted(target) + ": " + ec.message() + advice;
@@ -782,6 +789,24 @@ bool carries_provenance(const fs::path& file) {
   const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
   if (fd < 0) return false;
   struct stat st {};
+  std::string ext = file.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".gif" || ext == ".mp4" || ext == ".m4v" || ext == ".mov") {
+    // A video's mark is its comment, which ffmpeg may put at the end of the file: search all of it.
+    bool found = false;
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
+      const std::string mark = kProvenance;
+      std::string window;
+      std::vector<char> buf(1 << 16);
+      for (ssize_t n; !found && (n = ::read(fd, buf.data(), buf.size())) > 0;) {
+        window.append(buf.data(), static_cast<std::size_t>(n));
+        found = window.find(mark) != std::string::npos;
+        if (window.size() > mark.size()) window.erase(0, window.size() - mark.size());
+      }
+    }
+    ::close(fd);
+    return found;
+  }
   std::string head(4096, '\0');
   ssize_t n = -1;
   if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) n = ::read(fd, head.data(), head.size());
@@ -808,7 +833,7 @@ bool carries_provenance(const fs::path& file) {
     }
     return false;
   }
-  return head.find(kProvenance) != std::string::npos;
+  return head.find(kProvenance) != std::string::npos || head.find("<meta name=generator content=\"quadtrack view\">") != std::string::npos;
 }
 
 std::string refusal_to_replace_file(const fs::path& file, const std::string& option, const std::vector<fs::path>& inputs) {

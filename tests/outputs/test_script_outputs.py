@@ -244,6 +244,23 @@ def test_a_listed_file_that_was_deleted_makes_the_result_no_less_quadtracks_in_b
     run_into(target)
 
 
+@needs_bin
+def test_a_marked_page_added_to_a_result_keeps_it_quadtracks_in_both(tmp_path):
+    # `quadtrack view DIR` writes DIR/view.html and `view ... --out results/report.html` a page beside the
+    # results: both carry the mark, so neither side takes the folder for a user's. An unmarked page does.
+    out = tmp_path / "results" / "run"
+    run_into(out)
+    (out / "view.html").write_text(f'<!DOCTYPE html><meta name=generator content="{safeio.PROVENANCE} view">\n')
+    (tmp_path / "results" / "report.html").write_text(f"<!-- {safeio.PROVENANCE} view -->\n")
+    assert safeio.owned_result(out) and safeio.dir_refusal(tmp_path / "results") is None
+    run_into(out)
+    run_into(tmp_path / "results")
+    run_into(out)
+    (out / "mine.html").write_text("<p>my notes</p>\n")
+    assert not safeio.owned_result(out)
+    refused(quadtrack("run", HOVER, "--no-log", "--out", str(out)), "mine.html")
+
+
 # --- (c) publish_dir and stage never take what is not quadtrack's ------------------------------------------
 
 def user_folder(path):
