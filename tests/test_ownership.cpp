@@ -459,3 +459,153 @@ TEST(Ownership, AFullStdoutIsExitOneWithAMessage) {
 }
 
 }  // namespace
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------------
+// The neighbourhood a hostile review found (each failed before its fix).
+
+TEST(Ownership, ALinkFollowedByDotDotIsResolvedAsTheKernelDoesNotByText) {
+  const fs::path root = scratch("dotdot");
+  const fs::path p = root / "P";
+  ASSERT_EQ(q(sweep_args(p / "s1", "1", "4", "1/2")).code, 0);
+  ASSERT_EQ(q(sweep_args(p / "s2", "1", "4", "2/2")).code, 0);
+  fs::create_directory_symlink(p / "s1", root / "L");  // L/.. is P, not root
+  const std::string runs = read(p / "s1" / "runs.csv");
+  Result r = q({"merge", (root / "L" / ".." / "s1").string(), (root / "L" / ".." / "s2").string(), "--out", p.string()});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_EQ(read(p / "s1" / "runs.csv"), runs) << "the shards are still there";
+  // --out L/../x lands beside what L points to, where the shell would put it, and says so.
+  r = q({"run", kScenarios + "hover_steps.yaml", "--no-log", "--out", (root / "L" / ".." / "x").string()});
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(p / "x" / "metrics.json"));
+  EXPECT_FALSE(fs::exists(root / "x"));
+}
+
+TEST(Ownership, InterruptedWorkNeverReplacesAnythingNotEvenAnEarlierInterruptedOne) {
+  const fs::path root = scratch("interrupted_twice");
+  // A complete result already at t.interrupted, and an incomplete one at t: both stay.
+  ASSERT_EQ(q(sweep_args(root / "t.interrupted", "1")).code, 0);
+  const std::string complete = read(root / "t.interrupted" / "runs.csv");
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const pid_t pid = spawn(sweep_args(root / "t", "2000"), root / "log.txt");
+    ASSERT_TRUE(wait_for_staging(root));
+    ::kill(pid, SIGINT);
+    EXPECT_EQ(wait_code(pid), 130) << read(root / "log.txt");
+  }
+  EXPECT_EQ(read(root / "t.interrupted" / "runs.csv"), complete) << "the complete result at the sibling's name stays";
+  EXPECT_TRUE(fs::exists(root / "t" / "summary.json")) << "the first interruption went to the free target";
+  EXPECT_TRUE(fs::exists(root / "t.interrupted-2" / "summary.json")) << "the second to the next free sibling";
+}
+
+TEST(Ownership, ACtrlCWhileASweepDrawsItsFiguresKeepsEveryFinishedRun) {
+  if (quadtrack::find_python().empty()) GTEST_SKIP() << "no Python with matplotlib: the sweep draws no figures";
+  const fs::path root = scratch("figures_interrupt");
+  // Six runs of 1 s flight finish in a fraction of a second; the figures take seconds: the signal lands there.
+  std::vector<std::string> args = sweep_args(root / "s", "1", "6");
+  args.erase(std::find(args.begin(), args.end(), "--no-figures"));
+  const pid_t pid = spawn(args, root / "log.txt");
+  bool drawing = false;
+  for (int i = 0; i < 2000 && !drawing; ++i) {
+    for (const auto& e : fs::directory_iterator(root))
+      drawing |= e.path().filename().string().find(".partial-") != std::string::npos && fs::exists(e.path() / "worst_run");
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(drawing) << read(root / "log.txt");
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(wait_code(pid), 130) << read(root / "log.txt");
+  ASSERT_TRUE(fs::exists(root / "s" / "runs.csv")) << read(root / "log.txt");
+  const std::string runs = read(root / "s" / "runs.csv");
+  EXPECT_EQ(std::count(runs.begin(), runs.end(), '\n'), 7) << "the header and all six runs";
+  EXPECT_FALSE(nlohmann::json::parse(read(root / "s" / "summary.json"))["interrupted"].get<bool>());
+  EXPECT_EQ(leftovers(root), 0);
+}
+
+TEST(Ownership, NestedResultsWrittenOrReplacedLaterStayQuadtracks) {
+  const fs::path root = scratch("nested");
+  const fs::path r = root / "results";
+  const std::vector<std::string> compare = {"compare", kScenarios + "hover_steps.yaml", "--no-tune", "--no-vertices", "--controllers",
+                                            "underactuated_hinf,cascade_pid", "--set", "duration_s=1", "--no-figures", "--out", r.string()};
+  ASSERT_EQ(q(compare).code, 0);
+  // Another command writes a result inside it, and replaces one of its runs.
+  ASSERT_EQ(q({"run", kScenarios + "hover_steps.yaml", "--no-log", "--out", (r / "extra").string()}).code, 0);
+  ASSERT_EQ(q({"run", kScenarios + "hover_steps.yaml", "--no-log", "--out", (r / "runs" / "hover_steps__cascade_pid").string()}).code, 0);
+  const Result again = q(compare);
+  EXPECT_EQ(again.code, 0) << again.output;
+  // The current directory (or one holding it) is never replaced.
+  const fs::path cwd = fs::current_path();
+  fs::current_path(root);
+  const Result dot = q({"run", kScenarios + "hover_steps.yaml", "--no-log", "--out", "."});
+  fs::current_path(cwd);
+  EXPECT_EQ(dot.code, 2) << dot.output;
+  EXPECT_NE(dot.output.find("current directory"), std::string::npos) << dot.output;
+}
+
+TEST(Ownership, ACampaignReRunRefusesToRewriteAnEditedScript) {
+  const fs::path root = scratch("campaign_edit");
+  const fs::path c = root / "c";
+  const std::vector<std::string> args = {"campaign", "slurm", kScenarios + "circle_uncertainty.yaml", "--samples", "4",
+                                         "--shards", "2", "--out", c.string()};
+  ASSERT_EQ(q(args).code, 0);
+  ASSERT_EQ(q(args).code, 0) << "an untouched campaign is written again";
+  write(c / "campaign.sbatch", read(c / "campaign.sbatch") + "#SBATCH --mail-user=me@example.org  # MY EDIT\n");
+  const std::string edited = read(c / "campaign.sbatch");
+  const Result r = q(args);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("campaign.sbatch was edited"), std::string::npos) << r.output;
+  EXPECT_EQ(read(c / "campaign.sbatch"), edited);
+  // A preamble that cannot be read is the user's mistake: exit 2 naming it, not an internal error.
+  for (const std::string& bad : std::vector<std::string>{"/dev/zero", (root / "missing.sh").string(), root.string()}) {
+    std::vector<std::string> a = args;
+    a.back() = (root / "c2").string();
+    a.insert(a.end(), {"--preamble", bad});
+    const Result p = q(a);
+    EXPECT_EQ(p.code, 2) << bad << "\n" << p.output;
+    EXPECT_NE(p.output.find("--preamble"), std::string::npos) << p.output;
+    EXPECT_FALSE(fs::exists(root / "c2"));
+  }
+}
+
+TEST(Ownership, AForgedSampleCountIsRefusedBeforeAnythingIsAllocatedForIt) {
+  const fs::path root = scratch("forged_count");
+  ASSERT_EQ(q(sweep_args(root / "s", "1", "2")).code, 0);
+  nlohmann::json m = nlohmann::json::parse(read(root / "s" / "quadtrack.json"));
+  m["sweep"]["samples"] = 10000000;
+  write(root / "s" / "quadtrack.json", m.dump(2));
+  int code = 0;
+  const auto start = std::chrono::steady_clock::now();
+  const Result r = q({"merge", (root / "s").string(), "--out", (root / "m").string()});
+  code = r.code;
+  EXPECT_EQ(code, 2) << r.output;
+  EXPECT_NE(r.output.find("has 2 runs"), std::string::npos) << r.output;
+  // Drawing 10^7 samples took ~5 s and 1.2 GB before this check came first.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
+}
+
+TEST(Ownership, HelpToAFullStdoutAndAFolderNamedLikeAnOptionAreHandled) {
+  std::vector<std::string> argv{QUADTRACK_BIN, "--help"};
+  std::vector<char*> c;
+  for (std::string& a : argv) c.push_back(a.data());
+  c.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/full", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, c[0], &fa, nullptr, c.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  EXPECT_EQ(wait_code(pid), 1);
+  if (quadtrack::find_python().empty()) return;
+  // view of a folder named "--help", given after "--": a path, not an option, down to the page tool.
+  const fs::path root = scratch("dash_folder");
+  const fs::path cwd = fs::current_path();
+  fs::current_path(root);
+  const Result run = q({"run", kScenarios + "hover_steps.yaml", "--set", "duration_s=1", "--out", "--help"});
+  const Result view = q({"view", "--", "--help"});
+  fs::current_path(cwd);
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(view.code, 1) << view.output;  // written (0), or 3 without plotly: never an option error
+  EXPECT_EQ(view.output.find("expected one argument"), std::string::npos) << view.output;
+}
+
+}  // namespace

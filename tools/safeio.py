@@ -336,6 +336,23 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
+def _quiet_interrupt_hook(kind, value, tb):
+    """For a tool without run_main (the plot scripts): a Ctrl-C reaches them with the CLI that started them
+    (one process group); it ends them with one line and 130, not a traceback. By the time this hook runs
+    every `finally` has (temporary folders are gone); os._exit skips the teardown that would print more."""
+    if issubclass(kind, KeyboardInterrupt):
+        try:
+            print(f"{os.path.basename(sys.argv[0] or 'tool')}: interrupted", file=sys.stderr)
+            sys.stderr.flush()
+        finally:
+            os._exit(130)
+    _previous_hook(kind, value, tb)
+
+
+_previous_hook = sys.excepthook
+sys.excepthook = _quiet_interrupt_hook
+
+
 def one_line(text):
     return " ".join(str(text).split())
 
@@ -514,6 +531,10 @@ def _unlisted(directory, manifest):
             if key == MANIFEST:
                 continue
             if stat.S_ISDIR(st.st_mode):
+                # A folder that is itself a whole quadtrack result (a run another command wrote inside
+                # this one, or replaced since) answers for itself through its own manifest (as in C++).
+                if os.path.isfile(os.path.join(path, MANIFEST)) and owned_result(path):
+                    continue
                 if key in dirs:
                     walk(path, key + "/")
                 else:

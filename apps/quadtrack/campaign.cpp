@@ -34,6 +34,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
+std::string hash_of_file(const fs::path& p) {
+  try {
+    return fnv1a64_hex(read_file(p));
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
 /// A word for bash: single-quoted, with each ' written as '\''.
 std::string sh(const std::string& s) {
   std::string out = "'";
@@ -271,7 +279,11 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
   const std::string name = job_name(s.name) + "-" + fnv1a64_hex(hash + "\n" + dir.string()).substr(0, 6);
   std::string preamble_text;
   if (!o.preamble.empty()) {
-    preamble_text = read_file(o.preamble, 1 << 20);
+    try {
+      preamble_text = read_file(o.preamble, 1 << 20);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("--preamble " + o.preamble + ": " + e.what());
+    }
     if (preamble_text.find('\0') != std::string::npos)
       throw std::invalid_argument("--preamble " + o.preamble + ": not a text file of shell lines");
   }
@@ -347,7 +359,20 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
       if (was.value(field, nlohmann::json()) != identity[field])
         throw OutputError("campaign: " + o.out_dir + " holds a campaign with another " + field + " (" +
                           was.value(field, nlohmann::json()).dump() + ", now " + identity[field].dump() +
+                          (std::string(field) == "scenario_hash" ? "; --set, --samples, --sampling and --seed change it" : "") +
                           "); choose a new --out for a new campaign");
+    // The scripts and the preamble are rewritten below: one edited by hand would lose its edit. Site lines
+    // belong in --preamble; a preamble edited in place is refused unless --preamble gives the new one.
+    const nlohmann::json listed = existing.value("files", nlohmann::json::object());
+    for (const char* f : {"campaign.sbatch", "merge.sbatch", "preamble.sh"}) {
+      if (std::string(f) == "preamble.sh" && !o.preamble.empty()) continue;
+      const fs::path p = dir / f;
+      if (!fs::exists(p) || !listed.is_object() || !listed.contains(f)) continue;
+      if (hash_of_file(p) != listed[f])
+        throw OutputError("campaign: " + p.string() + " was edited since quadtrack wrote it, and a re-run would rewrite it; " +
+                          "put site lines in a file given with --preamble (kept for every re-run), restore it, or choose " +
+                          "a new --out");
+    }
     // Same scenario and shards: the scripts are rewritten (partition, time and CPUs may change), and the
     // shards' copy of the scenario restored if it was deleted; one edited by hand is refused.
     const fs::path copy = dir / "scenario.yaml";
@@ -458,6 +483,10 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
       std::cout << "  shard " << k << ": " << status << (why.empty() ? "" : " (" + why + ")") << "\n";
   }
   std::cout << "  shards to run: " << (todo.empty() ? std::string("none") : array_spec(todo, o.shards)) << "\n";
+  if (!o.submit && todo.empty()) {
+    std::cout << "  every shard is done; to merge them by hand: sbatch " << sh((dir / "merge.sbatch").string()) << "\n";
+    return 0;
+  }
 
   std::vector<std::string> array_argv{"sbatch", "--parsable"};
   array_argv.insert(array_argv.end(), site_args.begin(), site_args.end());
@@ -467,7 +496,7 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
   merge_argv.push_back("--output=" + (dir / "logs" / "slurm-%j.out").string());
   if (!o.submit) {
     std::vector<std::string> a = array_argv, m = merge_argv;
-    a.push_back("--array=" + (todo.empty() ? "1-" + std::to_string(o.shards) : array_spec(todo, o.shards)));
+    a.push_back("--array=" + array_spec(todo, o.shards));
     a.push_back((dir / "campaign.sbatch").string());
     m.push_back("--dependency=afterok:ARRAY_ID");
     m.push_back((dir / "merge.sbatch").string());

@@ -49,7 +49,7 @@ int cmd_compare(const CompareOptions& o) {
   std::vector<fs::path> inputs(o.scenarios.begin(), o.scenarios.end());
   if (!o.no_tune) inputs.push_back(o.tune_on);
   AtomicDirectory out(o.out_dir, "compare", inputs);  // refuses a directory that is not ours before any run
-  const DocsDir docs(o.docs_dir, {"COMPARISON.md", "figures/compare/*"});  // and --docs pages that are not ours
+  const DocsDir docs(o.docs_dir, {"COMPARISON.md", "figures/compare/*"}, o.out_dir);  // and --docs pages that are not ours
 
   std::vector<BandwidthTuning> tunings;
   if (!o.no_tune) {

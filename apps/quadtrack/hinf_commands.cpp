@@ -58,7 +58,8 @@ int cmd_design(const DesignOptions& o) {
   if (!o.write.empty()) {
     r.designed.name = s.name + "_designed";
     const std::string yaml = std::string("# ") + kProvenance + " design " + o.scenario +
-                             ": the scenario resolved, with controller.inner.channel_weights designed for its vehicle.\n" +
+                             ": the scenario resolved, with controller.inner.channel_weights designed for its vehicle; "
+                             "a later design --write to this file overwrites edits (remove this line to keep them).\n" +
                              scenario_to_yaml(r.designed);
     write_file_atomic(o.write, yaml);
     load_scenario(o.write, {});  // what was written loads back (the Theorem is checked again there)
@@ -71,7 +72,7 @@ int cmd_design(const DesignOptions& o) {
 int cmd_l2gain(const L2Options& o) {
   const Scenario s = load_scenario(o.scenario, o.sets);
   AtomicDirectory out(o.out_dir, "l2gain", {o.scenario});  // refuses a directory that is not ours before measuring
-  const DocsDir docs(o.docs_dir, {"HINF.md", "figures/l2gain.png"});
+  const DocsDir docs(o.docs_dir, {"HINF.md", "figures/l2gain.png"}, o.out_dir);
   out.manifest()["scenario"] = s.name;
   L2GainOptions opt;
   opt.seed = o.seed;

@@ -428,7 +428,13 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
+    std::signal(SIGPIPE, SIG_IGN);
+    const int code = app.exit(e);  // --help and --version print to stdout: a write error there is an error too
+    std::cout.flush();
+    if (code == 0 && !std::cout) {
+      std::cerr << "error: cannot write to standard output (a full device or a closed pipe)\n";
+      return 1;
+    }
     return code == 0 ? 0 : 2;
   }
   install_interrupt_handlers();
@@ -445,15 +451,16 @@ int main(int argc, char** argv) {
     if (*sweep) return qt::cmd_sweep(sw);
     if (*sensitivity) return qt::cmd_sensitivity(sen);
     if (*view) {
-      std::vector<std::string> args{"--out", view_out.empty() ? (view_dirs.size() == 1 ? view_dirs[0] + "/view.html" : "report.html")
-                                                              : view_out, "--"};  // after "--" a path is a path
+      // "--out=PATH" and "--" before the folders: a path that starts with '-' is a path, never an option.
+      std::vector<std::string> args{"--out=" + (view_out.empty() ? (view_dirs.size() == 1 ? view_dirs[0] + "/view.html" : "report.html")
+                                                                 : view_out), "--"};
       args.insert(args.end(), view_dirs.begin(), view_dirs.end());
       return qt::cmd_python_page("view.py", args);
     }
     if (*animate) {
       std::vector<std::string> args{"--speed", std::to_string(anim_speed), "--fps", std::to_string(anim_fps),
                                     "--size", anim_size, "--start", std::to_string(anim_start)};
-      if (!anim_out.empty()) args.insert(args.end(), {"--out", anim_out});
+      if (!anim_out.empty()) args.push_back("--out=" + anim_out);
       if (anim_end >= 0) args.insert(args.end(), {"--end", std::to_string(anim_end)});
       args.insert(args.end(), {"--", anim_dir});  // after "--" a path is a path, even one named like an option
       return qt::cmd_python_page("animate.py", args);
@@ -516,7 +523,7 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";  // an I/O failure (disk full, permissions changed)
     return 1;
   } catch (const qt::Interrupted& e) {
-    std::cerr << "quadtrack: " << e.what() << "; nothing was replaced (a previous result stays as it was)\n";
+    std::cerr << "quadtrack: " << e.what() << "; nothing was committed (a previous result at the output stays as it was)\n";
     return e.exit_code();
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";

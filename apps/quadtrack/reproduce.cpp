@@ -57,7 +57,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
   // Refuses a directory that is not ours (or one holding the scenarios it reads) before any run, and
   // --docs pages and figures that are not ours.
   AtomicDirectory out(o.out_dir, "reproduce", {scen, o.tools_dir});
-  const DocsDir docs(o.docs_dir, {"RESULTS.md", "figures/helix_*", "figures/circle_*"});
+  const DocsDir docs(o.docs_dir, {"RESULTS.md", "figures/helix_*", "figures/circle_*"}, o.out_dir);
 
   // Named runs whose records are kept (CSV, figures).
   struct Named {

@@ -24,7 +24,7 @@ int cmd_sensitivity(const SensitivityOptions& o) {
   // Every file and every override is checked before the first run (and before the output is touched).
   for (const std::string& f : {files.proposed, files.baseline, files.helix, files.helix_off}) load(f, o.sets);
   AtomicDirectory out(o.out_dir, "sensitivity", {files.proposed, files.baseline, files.helix, files.helix_off});
-  const DocsDir docs(o.docs_dir, {"SENSITIVITY.md", "figures/sensitivity_tornado.png"});
+  const DocsDir docs(o.docs_dir, {"SENSITIVITY.md", "figures/sensitivity_tornado.png"}, o.out_dir);
   const nlohmann::json data = sensitivity_study(files, load, o.sets, o.threads);
   const fs::path json_file = out.staging() / "sensitivity.json";
   write_file_atomic(json_file, data.dump(2) + "\n");

@@ -115,23 +115,36 @@ int cmd_sweep(const SweepOptions& o) {
   if (o.mat)
     write_mat_file(out.staging() / "runs.mat", parse_mat_version(o.mat_version), "runs", csv_columns(runs_csv(u, rows)),
                    "summary", nlohmann::json::parse(summary_json(sum, rows, interrupted)), "sweep", scenario_to_yaml(s));
+  int figures_stopped_by = 0;  // a signal that came while the figures were drawn, after every run finished
   if (!interrupted && !o.no_figures && !rows.empty() && shards == 1) {
-    // The worst run (largest position ISE among ok runs, or the first failure) flown again with its record.
-    const SweepRow* worst = &rows.front();
-    for (const SweepRow& r : rows) {
-      const double a = r.ise[0] + r.ise[1] + r.ise[2], b = worst->ise[0] + worst->ise[1] + worst->ise[2];
-      if ((r.status != ExitCode::ok && worst->status == ExitCode::ok) || (r.status == worst->status && a > b)) worst = &r;
+    try {
+      // The worst run (largest position ISE among ok runs, or the first failure) flown again with its record.
+      const SweepRow* worst = &rows.front();
+      for (const SweepRow& r : rows) {
+        const double a = r.ise[0] + r.ise[1] + r.ise[2], b = worst->ise[0] + worst->ise[1] + worst->ise[2];
+        if ((r.status != ExitCode::ok && worst->status == ExitCode::ok) || (r.status == worst->status && a > b)) worst = &r;
+      }
+      const RunOutput wr = run_scenario(apply_sample(s, u, UncertaintySample{worst->index, worst->factors}), Record::log_rate);
+      fs::create_directories(out.staging() / "worst_run");
+      write_run_files(out.staging() / "worst_run", wr);
+      const bool drawn =
+          run_python_tool(o.tools_dir + "/plot_sweep.py", {out.staging().string()}) &&
+          run_python_tool(o.tools_dir + "/plot_run.py",
+                          {"--out", (out.staging() / "figures").string(), "--prefix", "worst_run",
+                           "worst run (sample " + std::to_string(worst->index) + ")=" +
+                               (out.staging() / "worst_run" / "trajectory.csv").string()});
+      if (!drawn) std::cerr << "warning: sweep figures not drawn (needs python3-matplotlib)\n";
+    } catch (const Interrupted& e) {
+      // Every run is done: the campaign is complete, only its figures are not. It is committed without
+      // them (they are half drawn: removed), and the exit code still says interrupted.
+      figures_stopped_by = e.signal();
+      interrupt_signal().store(0);
+      std::error_code ec;
+      fs::remove_all(out.staging() / "figures", ec);
+      fs::remove_all(out.staging() / "worst_run", ec);
+      std::cerr << "quadtrack: " << e.what() << " while drawing the figures; every run had finished, so the result is "
+                << "written without its figures (draw them with `quadtrack merge " << o.out_dir << " --out DIR --figures`)\n";
     }
-    const RunOutput wr = run_scenario(apply_sample(s, u, UncertaintySample{worst->index, worst->factors}), Record::log_rate);
-    fs::create_directories(out.staging() / "worst_run");
-    write_run_files(out.staging() / "worst_run", wr);
-    const bool drawn =
-        run_python_tool(o.tools_dir + "/plot_sweep.py", {out.staging().string()}) &&
-        run_python_tool(o.tools_dir + "/plot_run.py",
-                        {"--out", (out.staging() / "figures").string(), "--prefix", "worst_run",
-                         "worst run (sample " + std::to_string(worst->index) + ")=" +
-                             (out.staging() / "worst_run" / "trajectory.csv").string()});
-    if (!drawn) std::cerr << "warning: sweep figures not drawn (needs python3-matplotlib)\n";
   }
   // An interrupted sweep keeps its finished runs, but never over a complete result (then beside it).
   const fs::path written = interrupted ? out.commit_partial() : (out.commit(), fs::path(o.out_dir));
@@ -141,6 +154,7 @@ int cmd_sweep(const SweepOptions& o) {
             << "/{runs.csv,summary.json,sweep.yaml" << (o.mat ? ",runs.mat}\n" : "}\n");
   if (interrupted && written != fs::path(o.out_dir))
     std::cout << "  " << o.out_dir << " keeps its complete result; the interrupted runs are in " << written.string() << "\n";
+  if (figures_stopped_by != 0) return 128 + figures_stopped_by;
   if (!interrupted) return 0;
   const int sig = interrupt_signal().load();
   return 128 + (sig != 0 ? sig : SIGINT);
@@ -237,7 +251,6 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
       first = id;
       first_dir = d;
       seen.assign(static_cast<std::size_t>(n), "");
-      drawn = draw_samples(shard.u);
     } else {
       for (const char* field : {"version", "seed", "sampling", "samples", "parameters", "ranges", "scenario_hash"})
         if (id[field] != first[field])
@@ -255,18 +268,21 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
     // Exactly the samples this shard owns: index % N == K - 1, every one of them, each once.
     const long samples = shard.samples;
     const long expected = samples / n + (samples % n > k - 1 ? 1 : 0);
-    for (const SweepRow& r : rows) {
+    for (const SweepRow& r : rows)
       if (r.index >= samples || r.index % n != k - 1)
         refuse("runs.csv has sample " + std::to_string(r.index) + ", which is not shard " + std::to_string(k) + "/" +
                std::to_string(n) + "'s");
+    if (static_cast<long>(rows.size()) != expected)
+      refuse("runs.csv has " + std::to_string(rows.size()) + " runs; shard " + std::to_string(k) + "/" +
+             std::to_string(n) + " of " + std::to_string(samples) + " samples has " + std::to_string(expected));
+    // Only now, with the claimed sample count borne out by the rows (runs.csv is at most 64 MiB), are the
+    // campaign's samples drawn: a forged count cannot make merge allocate for it.
+    if (drawn.empty()) drawn = draw_samples(shard.u);
+    for (const SweepRow& r : rows)
       // Its factors are the ones the seed draws for that index (runs.csv keeps them at round-trip precision).
       if (r.factors != drawn[static_cast<std::size_t>(r.index)].factors)
         refuse("runs.csv: sample " + std::to_string(r.index) + "'s factors differ from those seed " + id["seed"].dump() +
                " draws for it: the row was not flown by this campaign");
-    }
-    if (static_cast<long>(rows.size()) != expected)
-      refuse("runs.csv has " + std::to_string(rows.size()) + " runs; shard " + std::to_string(k) + "/" +
-             std::to_string(n) + " of " + std::to_string(samples) + " samples has " + std::to_string(expected));
     names = shard_names;
     all.insert(all.end(), rows.begin(), rows.end());
   }

@@ -226,14 +226,28 @@ void remove_dead_leftovers(const fs::path& parent) {
   }
 }
 
-/// The path as the file system knows it: absolute, normal, its existing part with links resolved.
+/// The path as the file system knows it: absolute, with links and "..", in its existing part, resolved
+/// as the kernel does (a link first, then ".."; never by text, which would put "L/.." beside L).
 fs::path resolved(const fs::path& p) {
   std::error_code ec;
-  fs::path a = fs::absolute(p, ec).lexically_normal();
-  if (!a.empty() && a.filename().empty()) a = a.parent_path();
+  fs::path a = fs::absolute(p, ec);
+  while (!a.empty() && a.filename().empty() && a != a.root_path()) a = a.parent_path();  // "dir/" → "dir"
   const fs::path c = fs::weakly_canonical(a, ec);
-  return ec ? a : c;
+  return ec ? a.lexically_normal() : c;
 }
+
+}  // namespace
+
+fs::path physical_target(const fs::path& given) {
+  std::error_code ec;
+  fs::path a = fs::absolute(given, ec);
+  while (!a.empty() && a.filename().empty() && a != a.root_path()) a = a.parent_path();
+  if (a.filename() == "." || a.filename() == ".." || a == a.root_path()) return resolved(a);
+  // The folder it goes in, resolved; the name itself is not followed (a link there is refused, not used).
+  return resolved(a.parent_path()) / a.filename();
+}
+
+namespace {
 
 /// True if `inner` is `outer` or lies inside it (both resolved).
 bool within(const fs::path& inner, const fs::path& outer) {
@@ -245,7 +259,7 @@ bool within(const fs::path& inner, const fs::path& outer) {
 
 /// Why writing `target` would replace, hold or alter one of the command's inputs; "" if it would not.
 std::string input_conflict(const fs::path& target, const std::vector<fs::path>& inputs, const std::string& what) {
-  const fs::path t = resolved(target);
+  const fs::path t = physical_target(target);
   for (const fs::path& in : inputs) {
     if (in.empty()) continue;
     const fs::path i = resolved(in);
@@ -289,6 +303,12 @@ Unlisted unlisted_entries(const fs::path& dir, const nlohmann::json& m) {
     std::error_code e2;
     const fs::file_status st = it->symlink_status(e2);
     if (st.type() == fs::file_type::directory) {
+      // A folder that is itself a whole quadtrack result (a run another command wrote inside this one,
+      // or replaced since) answers for itself through its own manifest.
+      if (fs::is_regular_file(it->path() / kManifestName) && owned_result(it->path())) {
+        it.disable_recursion_pending();
+        continue;
+      }
       if (std::find(dirs.begin(), dirs.end(), key) == dirs.end()) {
         u.added.push_back(key + "/");
         it.disable_recursion_pending();
@@ -664,9 +684,13 @@ AtomicDirectory::AtomicDirectory(fs::path target, const std::string& command, co
   if (target.empty()) throw OutputError("the output directory is an empty path; give --out DIR");
   shown_ = target;
   const fs::path& shown = shown_;
-  target_ = fs::absolute(target).lexically_normal();
-  if (target_.filename().empty()) target_ = target_.parent_path();  // "dir/" → "dir"
+  inputs_ = inputs;
+  target_ = physical_target(target);  // where the kernel puts it: "L/../x" beside what L points to
   if (target_ == target_.root_path()) throw OutputError(quoted(shown) + " is the root directory; give another --out");
+  std::error_code cwd_ec;
+  if (const fs::path cwd = fs::current_path(cwd_ec); !cwd_ec && within(resolved(cwd), target_))
+    throw OutputError(quoted(shown) + " is the current directory or holds it; replacing it would leave your shell in a "
+                      "deleted folder. Give a folder inside it as --out");
   if (const std::string why = refusal_to_replace(shown_, inputs); !why.empty()) throw OutputError(why);
   const fs::path parent = target_.parent_path();
   std::error_code ec;
@@ -734,21 +758,27 @@ void AtomicDirectory::commit() {
 
 fs::path AtomicDirectory::commit_partial() {
   manifest_["complete"] = false;
-  const nlohmann::json there = read_manifest(target_);
+  // Incomplete work replaces nothing: it goes to the target if nothing is there, else to the first free
+  // sibling NAME.interrupted, NAME.interrupted-2, ... (an earlier result there, complete or not, stays).
   std::error_code ec;
-  const bool absent = fs::symlink_status(target_, ec).type() == fs::file_type::not_found;
-  if (absent || (!there.is_null() && !there.value("complete", true))) {
+  auto free_path = [&](const fs::path& p) {
+    return fs::symlink_status(p, ec).type() == fs::file_type::not_found && input_conflict(p, inputs_, "--out").empty();
+  };
+  if (free_path(target_)) {
     commit();
     return shown_;
   }
-  // The target holds a complete result (or results): keep it, and the incomplete work beside it.
-  const fs::path sibling = target_.parent_path() / fit_name(target_.filename().string() + ".interrupted", 0);
-  if (const std::string why = refusal_to_replace(sibling); !why.empty()) throw OutputError(why);
-  const fs::path keep = target_;
-  target_ = sibling;
-  commit();
-  target_ = keep;
-  return shown_.parent_path() / sibling.filename();
+  for (int i = 1; i < 1000; ++i) {
+    const std::string suffix = i == 1 ? ".interrupted" : ".interrupted-" + std::to_string(i);
+    const fs::path sibling = target_.parent_path() / fit_name(target_.filename().string() + suffix, 0);
+    if (!free_path(sibling)) continue;
+    const fs::path keep = target_;
+    target_ = sibling;
+    commit();
+    target_ = keep;
+    return shown_.parent_path() / sibling.filename();
+  }
+  throw OutputError("no free name beside " + quoted(target_) + " for the interrupted work; it was discarded");
 }
 
 void AtomicDirectory::swap_into(const fs::path& target) {
@@ -855,8 +885,11 @@ std::string refusal_to_replace_file(const fs::path& file, const std::string& opt
   return "";
 }
 
-DocsDir::DocsDir(const std::string& dir, const std::vector<std::string>& pages) {
+DocsDir::DocsDir(const std::string& dir, const std::vector<std::string>& pages, const std::string& out_dir) {
   if (dir.empty()) return;
+  if (!out_dir.empty() && within(physical_target(dir), physical_target(out_dir)))
+    throw OutputError("--docs " + dir + ": lies inside --out " + out_dir + ", whose result the pages would change; give "
+                      "a folder outside it");
   fs::path d(dir);
   if (d.filename().empty()) d = d.parent_path();
   std::error_code ec;

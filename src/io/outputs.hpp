@@ -141,16 +141,21 @@ class AtomicDirectory {
   /// and swaps it into place.
   void commit();
   /// For an interrupted command: commits the incomplete work (manifest "complete": false) into the target
-  /// if it holds no complete result, else into the sibling NAME.interrupted (replacing an earlier one of
-  /// ours). Returns where it went, as given by the user.
+  /// if nothing is there, else into the first free sibling NAME.interrupted, NAME.interrupted-2, ...; it
+  /// never replaces anything. Returns where it went, as given by the user.
   std::filesystem::path commit_partial();
 
  private:
   void swap_into(const std::filesystem::path& target);
-  std::filesystem::path shown_, target_, staging_;  ///< as given (for messages), absolute, the sibling
+  std::filesystem::path shown_, target_, staging_;  ///< as given (for messages), physical, the sibling
+  std::vector<std::filesystem::path> inputs_;
   nlohmann::json manifest_;
   bool committed_ = false;
 };
+
+/// Where a path given as --out lands: its folder resolved as the kernel resolves it (links, then ".."),
+/// its own name kept (a link there is refused, never followed).
+std::filesystem::path physical_target(const std::filesystem::path& given);
 
 /// Why `target` may not be replaced by a quadtrack result, or "" if it may (absent, empty, ours), also
 /// checking that it is none of `inputs`, holds none and lies inside none.
@@ -174,7 +179,8 @@ class DocsDir {
  public:
   /// `dir` empty: no docs. `pages`: the files the command will write, relative to `dir`; a name ending in
   /// '*' stands for every existing file with that prefix (figure sets).
-  DocsDir(const std::string& dir, const std::vector<std::string>& pages);
+  /// `out_dir`: the command's --out, inside which --docs may not lie (its pages would make the result foreign).
+  DocsDir(const std::string& dir, const std::vector<std::string>& pages, const std::string& out_dir = "");
   bool enabled() const { return !dir_.empty(); }
   /// The path of a page, its folder created, checked (OutputError if it is not ours to write).
   std::filesystem::path page(const std::string& relative) const;
