@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/outputs.hpp"
+#include "cli_support.hpp"
 #include "io/process.hpp"
 
 extern char** environ;
@@ -32,42 +33,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
+using namespace quadtrack::cli_test;
 
-struct Result {
-  int code;
-  std::string output;
-};
-
-Result q(std::vector<std::string> args) {
-  args.insert(args.begin(), QUADTRACK_BIN);
-  Result r;
-  r.code = quadtrack::run_process(args, {.output = &r.output});
-  return r;
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("quadtrack_faults_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
-
-/// Names in `dir` that are staging leftovers (".NAME.partial-...").
-int leftovers(const fs::path& dir) {
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(dir)) n += e.path().filename().string().find(".partial-") != std::string::npos;
-  return n;
-}
+fs::path scratch(const std::string& name) { return scratch_dir("quadtrack_faults_", name); }
 
 nlohmann::json metrics_without_wall_time(const fs::path& dir) {
   nlohmann::json m = nlohmann::json::parse(read(dir / "metrics.json"));

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/outputs.hpp"
+#include "cli_support.hpp"
 #include "io/process.hpp"
 
 extern char** environ;
@@ -31,41 +32,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
+using namespace quadtrack::cli_test;
 
-struct Result {
-  int code;
-  std::string output;
-};
-
-Result q(std::vector<std::string> args) {
-  args.insert(args.begin(), QUADTRACK_BIN);
-  Result r;
-  r.code = quadtrack::run_process(args, {.output = &r.output});
-  return r;
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("quadtrack_owner_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
-
-int leftovers(const fs::path& dir) {
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(dir)) n += e.path().filename().string().find(".partial-") != std::string::npos;
-  return n;
-}
+fs::path scratch(const std::string& name) { return scratch_dir("quadtrack_owner_", name); }
 
 /// Starts quadtrack with `args` (stdout and stderr to `log`) without waiting for it.
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bool own_pid_namespace = false) {
