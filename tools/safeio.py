@@ -105,21 +105,16 @@ def write_atomic(path, data):
     """Writes `data` (str, as UTF-8, or bytes) to `path` atomically; see the module's description."""
     if isinstance(data, str):
         data = data.encode("utf-8")
-    folder, base, tmpdir = _private_dir(path)
-    try:
-        tmp = os.path.join(tmpdir, base)
+
+    def write(tmp):
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
         try:
             view = memoryview(data)
             while view:
                 view = view[os.write(fd, view):]
-            os.fsync(fd)
         finally:
             os.close(fd)
-        os.replace(tmp, path)
-        _fsync_dir(folder)
-    finally:
-        _remove(tmpdir)
+    save_atomic(path, write)
 
 
 def save_atomic(path, save_fn):

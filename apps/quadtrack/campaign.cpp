@@ -457,10 +457,11 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
     } else {
       status = array.empty() ? "to submit" : "to resubmit";
       std::error_code ec;
-      if (!read_manifest(shard).is_null() && !tampering(shard).empty()) {
+      const std::string tampered = read_manifest(shard).is_null() ? "" : tampering(shard);
+      if (!tampered.empty()) {
         // Changed after the sweep wrote it: merge would refuse it and, being no longer quadtrack's, the
         // resubmitted sweep too. It is moved aside (kept, never deleted) and run again.
-        why = tampering(shard);
+        why = tampered;
         fs::path aside;
         for (int i = 1; i < 1000 && (aside.empty() || fs::symlink_status(aside, ec).type() != fs::file_type::not_found); ++i)
           aside = dir / ("shard_" + std::to_string(k) + ".refused-" + std::to_string(i));

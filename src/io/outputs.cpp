@@ -172,10 +172,10 @@ enum class Staging {
   other_stale,  ///< another node's, older: a leftover to remove
 };
 
+/// A small JSON file that is a regular file (never read through a link), or null.
 nlohmann::json read_json_file(const fs::path& p, std::size_t max_bytes) {
-  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
-  if (fd < 0) return nullptr;
-  ::close(fd);
+  std::error_code ec;
+  if (!fs::is_regular_file(fs::symlink_status(p, ec))) return nullptr;
   try {
     return nlohmann::json::parse(read_file(p, max_bytes));
   } catch (const std::exception&) {
@@ -588,15 +588,9 @@ nlohmann::json metrics_json(const RunOutput& run) {
 }
 
 nlohmann::json read_manifest(const fs::path& dir) {
-  std::error_code ec;
-  const fs::path file = dir / kManifestName;
-  if (!fs::is_regular_file(fs::symlink_status(file, ec))) return nullptr;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(read_file(file, 1 << 20));
-    if (j.is_object() && j.contains("quadtrack") && j["quadtrack"].is_object() && j["quadtrack"].contains("version"))
-      return j;
-  } catch (const std::exception&) {
-  }
+  nlohmann::json j = read_json_file(dir / kManifestName, 1 << 20);
+  if (j.is_object() && j.contains("quadtrack") && j["quadtrack"].is_object() && j["quadtrack"].contains("version"))
+    return j;
   return nullptr;
 }
 
