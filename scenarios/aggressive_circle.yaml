@@ -8,7 +8,8 @@ name: aggressive_circle
 description: "Circle of 1 m at 1.5 rad/s, z = 2 m, tilt limit 0.45 rad; MPCxy + underactuated NL Hinf"
 duration_s: 20
 
-vehicle: {mass_kg: 0.74, arm_length_m: 0.21, gravity_mps2: 9.81, inertia_kgm2: [0.004, 0.004, 0.0084]}
+vehicle: {mass_kg: 0.74, arm_length_m: 0.21, gravity_mps2: 9.81, inertia_kgm2: [0.004, 0.004, 0.0084],
+          inertia_check: positive_definite}   # Table 1: Izz = 0.0084 > Ixx + Iyy = 0.008, no rigid body's
 
 plant:
   mass_scale: 1.4

@@ -3,7 +3,8 @@
 # Nominal plant with cross inertia terms. Not a paper experiment: a realistic-actuator check.
 name: hover_rotors
 duration_s: 30
-vehicle: {mass_kg: 0.74, arm_length_m: 0.21, gravity_mps2: 9.81, inertia_kgm2: [0.004, 0.004, 0.0084]}
+vehicle: {mass_kg: 0.74, arm_length_m: 0.21, gravity_mps2: 9.81, inertia_kgm2: [0.004, 0.004, 0.0084],
+          inertia_check: positive_definite}   # Table 1: Izz = 0.0084 > Ixx + Iyy = 0.008, no rigid body's
 plant:
   mass_scale: 1.0
   inertia_scale: 1.0

@@ -6,7 +6,8 @@ name: paper_circle
 description: "Circle x=0.5cos(pi t/20), y=0.5sin(pi t/20), z=3-2cos(pi t/20), psi=pi/3; MPCxy + underactuated NL Hinf"
 duration_s: 40                 # one period of the circle
 
-vehicle: {mass_kg: 0.74, arm_length_m: 0.21, gravity_mps2: 9.81, inertia_kgm2: [0.004, 0.004, 0.0084]}
+vehicle: {mass_kg: 0.74, arm_length_m: 0.21, gravity_mps2: 9.81, inertia_kgm2: [0.004, 0.004, 0.0084],
+          inertia_check: positive_definite}   # Table 1: Izz = 0.0084 > Ixx + Iyy = 0.008, no rigid body's
 
 plant:
   mass_scale: 1.4              # "a parametric uncertainty of 40 %" (reconstruction: +40 % for the headline row)

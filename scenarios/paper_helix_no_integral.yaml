@@ -11,6 +11,7 @@ vehicle:                       # nominal model, paper Table 1 (what the controll
   arm_length_m: 0.21
   gravity_mps2: 9.81
   inertia_kgm2: [0.004, 0.004, 0.0084]
+  inertia_check: positive_definite   # Table 1: Izz = 0.0084 > Ixx + Iyy = 0.008, no rigid body's (docs/RESULTS.md)
 
 plant:                         # the simulated "more accurate model"
   mass_scale: 1.4              # reconstruction: +40 % parametric uncertainty, as in the circle experiment

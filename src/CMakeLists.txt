@@ -31,7 +31,7 @@ target_link_libraries(qt_metrics PUBLIC qt_sim)
 
 # Experiments: scenarios as data, the controller registry, runs and batches on a thread pool, tuning
 # protocols, campaigns (sampling, statistics). No files, no YAML: that is io/.
-add_library(qt_experiments experiments/scenario.cpp experiments/controllers.cpp experiments/gains.cpp experiments/design.cpp
+add_library(qt_experiments experiments/scenario.cpp experiments/schema.cpp experiments/controllers.cpp experiments/gains.cpp experiments/design.cpp
                            experiments/runner.cpp experiments/tuning.cpp experiments/compare.cpp
                            experiments/campaign.cpp experiments/report_data.cpp experiments/timing.cpp
                            experiments/sensitivity.cpp)

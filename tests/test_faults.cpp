@@ -379,9 +379,10 @@ TEST(Faults, MemoryDoesNotGrowWithTheDuration) {
   EXPECT_EQ(leftovers(root), 0);
 }
 
+// The largest moment the schema admits (1e6 N m, 5e5 times the torque limit) spins the vehicle over at once.
 TEST(Faults, ABlownUpRunEndsDivergedAtTheLastFiniteState) {
   const fs::path root = scratch("blowup");
-  const Result r = q({"run", kScenarios + "paper_helix.yaml", "--set", "disturbances.0.moment_nm=[1e300, 0, 0]", "--out",
+  const Result r = q({"run", kScenarios + "paper_helix.yaml", "--set", "disturbances.0.moment_nm=[1e6, 0, 0]", "--out",
                       (root / "out").string()});
   ASSERT_EQ(r.code, 0) << r.output;
   const std::string metrics = read(root / "out" / "metrics.json"), csv = read(root / "out" / "trajectory.csv");

@@ -49,7 +49,7 @@ TEST(ScenarioIo, ErrorsNameFileLineKeyValueAndExpectation) {
   EXPECT_NE(m.find("test.yaml:3:"), std::string::npos) << m;
   EXPECT_NE(m.find("vehicle.mass_kg"), std::string::npos) << m;
   EXPECT_NE(m.find("'-1'"), std::string::npos) << m;
-  EXPECT_NE(m.find("> 0"), std::string::npos) << m;
+  EXPECT_NE(m.find("in [0.0001, 100000] [kg]"), std::string::npos) << m;  // the declared range, with its unit
 
   m = error_of(kMinimal + "vehicle: {mas_kg: 1}\n");
   EXPECT_NE(m.find("vehicle.mas_kg"), std::string::npos) << m;

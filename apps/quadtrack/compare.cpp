@@ -40,7 +40,7 @@ int cmd_compare(const CompareOptions& o) {
   }
   std::vector<Scenario> scenarios;
   for (const std::string& f : o.scenarios) {
-    scenarios.push_back(load_scenario(f, o.sets));
+    scenarios.push_back(load_scenario(f, o.sets, /*every_controller=*/true));
     for (std::size_t i = 0; i + 1 < scenarios.size(); ++i)
       if (scenarios[i].name == scenarios.back().name)
         throw ConfigError(f + ": name '" + scenarios.back().name + "' is also the name of " + o.scenarios[i] +
@@ -53,7 +53,7 @@ int cmd_compare(const CompareOptions& o) {
 
   std::vector<BandwidthTuning> tunings;
   if (!o.no_tune) {
-    const Scenario tuning = load_scenario(o.tune_on, o.sets);
+    const Scenario tuning = load_scenario(o.tune_on, o.sets, /*every_controller=*/true);
     for (const std::string& c : controllers) {
       if (controller_entry(c).tuning_key.empty()) continue;  // the registry says which controllers are tuned
       tunings.push_back(tune_bandwidth(tuning, c, o.threads));

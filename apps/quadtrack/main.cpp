@@ -24,6 +24,8 @@
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
+#include "experiments/schema.hpp"
+#include "experiments/campaign.hpp"
 #include "io/scenario_writer.hpp"
 #include "sim/interrupt.hpp"
 
@@ -90,6 +92,20 @@ const CLI::Validator kRealNumber(
       return std::regex_match(v, plain) ? std::string() : "expected a decimal number, got '" + v + "'";
     },
     "NUMBER");
+
+/// A validator from a range of the scenario schema's kind (experiments/schema.hpp), with the loader's
+/// wording: "got '-1', expected a finite number > 0 [m]". Runs after kWholeNumber or kRealNumber.
+CLI::Validator within(const qt::Range& r, const std::string& unit = "") {
+  return CLI::Validator(
+      [r, unit](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size() || !r.admits(v))
+          return "got '" + text + "', expected " + r.expected(unit);
+        return std::string();
+      },
+      r.table());
+}
 
 struct TimingOptions {
   bool on = false;
@@ -158,7 +174,11 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
 int cmd_validate(const std::string& file, const std::vector<std::string>& sets) {
   const qt::Scenario s = qt::load_scenario(file, sets);
   // Build everything a run builds (DARE, gains, reference) so that validate catches what run would.
-  // The loader has built the controller and the reference once already (DARE, gains, spline).
+  // The loader has built the controller and the reference once already (DARE, gains, spline). A
+  // campaign in which no sample can be flown is refused as `sweep` refuses it.
+  if (!s.uncertainty.empty())
+    if (const auto why = qt::no_sample_flies(s, s.uncertainty, qt::draw_samples(s.uncertainty)))
+      throw qt::ConfigError(file + ": uncertainty: " + *why);
   std::cout << file << ": ok (" << s.name << ", " << qt::to_string(s.reference.type) << ", "
             << s.duration_s << " s)\n";
   return 0;
@@ -216,7 +236,7 @@ int main(int argc, char** argv) {
                                        "DIR/timing.json (p50/p99/p99.9/max in ns, overruns of the budget per loop) and "
                                        "DIR/figures/timing.png. Off, it costs nothing.");
   run->add_option("--timing-budget", timing.budget_fraction, "Budget of each loop as a fraction of its period")
-      ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-6, 1.0));
+      ->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0, 1)));
   run->add_flag("--no-figures", timing.no_figures, "Skip the timing figure");
   run->add_flag("--mat", timing.mat, "Also write DIR/trajectory.mat for MATLAB, Octave or scipy: struct trajectory (a column "
                                      "per trajectory.csv column), struct metrics (metrics.json), char scenario (the "
@@ -236,7 +256,7 @@ int main(int argc, char** argv) {
   reproduce->add_option("--scenarios", rep.scenario_dir, "Where the paper scenarios are")->capture_default_str();
   reproduce->add_flag("--no-figures", rep.no_figures, "Skip the matplotlib figures");
   reproduce->add_option("--threads", rep.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
 
   qt::TuneOptions tune;
   auto* tune_cmd = app.add_subcommand(
@@ -246,11 +266,11 @@ int main(int argc, char** argv) {
   tune_cmd->add_option("proposed", tune.proposed, "Scenario flown by underactuated_hinf")->required();
   tune_cmd->add_option("baseline", tune.baseline, "Scenario flown by fully_actuated_hinf_mpcxyz")->required();
   tune_cmd->add_option("--set", tune.sets, "Override a key in both scenarios: KEY=VALUE (repeatable)");
-  tune_cmd->add_option("--tolerance", tune.tolerance, "Relative ISE match")->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
-  tune_cmd->add_option("--r-min", tune.r_min, "Smallest R_z searched")->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
-  tune_cmd->add_option("--r-max", tune.r_max, "Largest R_z searched")->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--tolerance", tune.tolerance, "Relative ISE match")->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
+  tune_cmd->add_option("--r-min", tune.r_min, "Smallest R_z searched")->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
+  tune_cmd->add_option("--r-max", tune.r_max, "Largest R_z searched")->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
   tune_cmd->add_option("--threads", tune.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
   tune_cmd->add_flag("--json", tune.json, "Print the result as JSON");
 
   bool gains_json = false;
@@ -268,13 +288,13 @@ int main(int argc, char** argv) {
                 "Prints the gains' poles and the margin to authority per channel (docs/CONTROLLERS.md).");
   add_scenario_options(design, des.scenario, des.sets);
   design->add_option("--envelope", des.envelope, "Error envelope: z [m], phi, theta, psi [rad]")
-      ->expected(4)->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+      ->expected(4)->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
   design->add_option("--authority-fraction", des.authority_fraction, "Share of the authority the envelope may demand, in (0, 1]")
-      ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-6, 1.0));
+      ->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0, 1)));
   design->add_option("--lag-fraction", des.lag_fraction, "Fastest pole <= this / motor time constant (1: 45 deg phase margin)")
-      ->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
   design->add_option("--rate-fraction", des.rate_fraction, "Fastest pole <= this x inner-loop rate [rad/s per Hz]")
-      ->capture_default_str()->check(kRealNumber)->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
   design->add_option("--write", des.write, "Write the scenario with the designed weights (controller.inner.channel_weights) to this YAML file");
   design->add_flag("--json", des.json, "Print as JSON");
 
@@ -305,7 +325,7 @@ int main(int argc, char** argv) {
   compare->add_flag("--no-vertices", cmp.no_vertices, "Fly only the scenarios as written, not the vertices of their uncertainty sets");
   compare->add_flag("--no-figures", cmp.no_figures, "Skip the matplotlib figures");
   compare->add_option("--threads", cmp.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
 
   qt::SweepOptions sw;
   auto* sweep = app.add_subcommand(
@@ -314,10 +334,10 @@ int main(int argc, char** argv) {
                "interval), sweep.yaml and figures. Results are bit-identical for a seed whatever T or the shards. "
                "Ctrl-C stops cleanly, keeping the finished runs (exit 130).");
   add_scenario_options(sweep, sw.scenario, sw.sets, "Scenario YAML file with an uncertainty section");
-  sweep->add_option("--samples", sw.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(CLI::Range(1, 10000000));
+  sweep->add_option("--samples", sw.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(within(qt::field("uncertainty.samples").range));
   sweep->add_option("--sampling", sw.sampling, "vertices, lhs or monte_carlo");
-  sweep->add_option("--seed", sw.seed, "Seed of the sample draw")->check(kWholeNumber)->check(CLI::Range(0L, 2147483647L));
-  sweep->add_option("--threads", sw.threads, "Worker threads")->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+  sweep->add_option("--seed", sw.seed, "Seed of the sample draw")->check(kWholeNumber)->check(within(qt::field("uncertainty.seed").range));
+  sweep->add_option("--threads", sw.threads, "Worker threads")->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
   sweep->add_option("--shard", sw.shard, "Run the K-th of N disjoint slices (K/N), for job arrays")->capture_default_str();
   sweep->add_option("--out", sw.out_dir, "Output directory")->capture_default_str();
   sweep->add_flag("--no-figures", sw.no_figures, "Skip the figures");
@@ -345,9 +365,9 @@ int main(int argc, char** argv) {
   animate->add_option("dir", anim_dir, "A run directory with trajectory.csv")->required();
   animate->add_option("--out", anim_out, "flight.mp4 or flight.gif (default: DIR/flight.mp4 with ffmpeg, else DIR/flight.gif)");
   animate->add_option("--speed", anim_speed, "Playback speed as a multiple of real time")
-      ->capture_default_str()->check(kRealNumber)->check(CLI::Range(1e-3, 1e3));
+      ->capture_default_str()->check(kRealNumber)->check(within(qt::number_in(1e-3, 1e3)));
   animate->add_option("--fps", anim_fps, "Frames per second of the video")->capture_default_str()->check(kWholeNumber)
-      ->check(CLI::Range(1, 240));
+      ->check(within(qt::integer_in(1, 240)));
   animate->add_option("--size", anim_size, "Frame size WxH in pixels")->capture_default_str();
   animate->add_option("--start", anim_start, "First time drawn [s]")->capture_default_str()->check(kRealNumber);
   animate->add_option("--end", anim_end, "Last time drawn [s] (default: the end of the run)")->check(kRealNumber);
@@ -369,13 +389,19 @@ int main(int argc, char** argv) {
   sensitivity->add_option("--docs", sen.docs_dir, "Also write DIR/SENSITIVITY.md and DIR/figures/sensitivity_tornado.png");
   sensitivity->add_flag("--no-figures", sen.no_figures, "Skip the tornado figure");
   sensitivity->add_option("--threads", sen.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
 
   bool controllers_json = false, controllers_markdown = false;
   auto* controllers = app.add_subcommand("controllers", "List the registered controllers with their parameters (key, unit, "
                                                         "default, range, description).");
   controllers->add_flag("--json", controllers_json, "Print as JSON");
   controllers->add_flag("--markdown", controllers_markdown, "Print as the README's Markdown tables");
+
+  bool schema_json = false, schema_markdown = false;
+  auto* schema = app.add_subcommand("schema", "List every scenario key (unit, default, range, meaning) and the cross-field "
+                                              "rules, as the loader checks them (src/experiments/schema.cpp declares them).");
+  schema->add_flag("--json", schema_json, "Print as JSON (fields with their numeric ranges, and the rules)");
+  schema->add_flag("--markdown", schema_markdown, "Print as the README's Markdown table");
 
   bool presets_json = false;
   auto* presets = app.add_subcommand("presets", "List the vehicle presets (`vehicle: {preset: NAME}`) with their "
@@ -405,15 +431,15 @@ int main(int argc, char** argv) {
                "DIR to resubmit only the shards whose output is missing or incomplete.");
   add_scenario_options(slurm, camp.scenario, camp.sets, "Scenario YAML file with an uncertainty section");
   slurm->add_option("--shards", camp.shards, "Number of shards N (array tasks)")->required()->check(kWholeNumber)
-      ->check(CLI::Range(1, 100000));
+      ->check(within(qt::integer_in(1, 100000)));
   slurm->add_option("--out", camp.out_dir, "Campaign directory (on a file system the compute nodes share)")->required();
-  slurm->add_option("--samples", camp.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(CLI::Range(1, 10000000));
+  slurm->add_option("--samples", camp.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(within(qt::field("uncertainty.samples").range));
   slurm->add_option("--sampling", camp.sampling, "vertices, lhs or monte_carlo");
-  slurm->add_option("--seed", camp.seed, "Seed of the sample draw")->check(kWholeNumber)->check(CLI::Range(0L, 2147483647L));
+  slurm->add_option("--seed", camp.seed, "Seed of the sample draw")->check(kWholeNumber)->check(within(qt::field("uncertainty.seed").range));
   slurm->add_option("--partition", camp.partition, "Slurm partition (default: the cluster's)");
   slurm->add_option("--time", camp.time, "Time limit per shard, in Slurm's format (e.g. 30, 1:00:00, 1-00)");
   slurm->add_option("--cpus-per-task", camp.cpus_per_task, "CPUs per shard; each shard runs that many threads")
-      ->capture_default_str()->check(kWholeNumber)->check(CLI::Range(1, 256));
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
   slurm->add_option("--preamble", camp.preamble, "A file of shell lines (module load, exports) every job runs first; "
                                                  "copied into DIR and reused by every re-run");
   slurm->add_option("--account", camp.account, "Passed to sbatch (kept for re-runs)");
@@ -492,6 +518,18 @@ int main(int argc, char** argv) {
         for (const nlohmann::json& j : all)
           std::cout << j["name"].get<std::string>() << ": " << j["vehicle"].dump() << " " << j["actuator"].dump() << "\n  source: "
                     << j["source"].get<std::string>() << "\n";
+      }
+      return 0;
+    }
+    if (*schema) {
+      if (schema_json) {
+        std::cout << qt::schema_json_text();
+      } else if (schema_markdown) {
+        std::cout << qt::schema_markdown();
+      } else {
+        for (const qt::Field& f : qt::scenario_fields())
+          std::cout << f.key << (f.when.empty() ? "" : " (" + f.when + ")") << " [" << (f.unit.empty() ? "-" : f.unit)
+                    << "] default " << f.default_text << ", " << f.range.table() << ": " << f.description << "\n";
       }
       return 0;
     }

@@ -74,6 +74,7 @@ int cmd_sweep(const SweepOptions& o) {
   UncertaintySet& u = s.uncertainty;
   const auto [shard, shards] = parse_shard(o.shard);
   const std::vector<UncertaintySample> samples = draw_samples(u);
+  if (const auto why = no_sample_flies(s, u, samples)) throw ConfigError(o.scenario + ": uncertainty: " + *why);
   AtomicDirectory out(o.out_dir, "sweep", {o.scenario});  // refuses a directory that is not ours before any run
   out.manifest()["scenario"] = s.name;
   out.manifest()["sweep"] = sweep_identity(s, u, samples.size(), shard, shards);

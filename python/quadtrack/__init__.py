@@ -162,7 +162,10 @@ def load_scenario(path_or_yaml_text: str | os.PathLike | Mapping[str, Any] | Sce
     if not isinstance(path_or_yaml_text, str):
         raise TypeError(f"load_scenario(): expected a path, YAML text or a dict, got {type(path_or_yaml_text).__name__}")
     text = path_or_yaml_text
-    if not os.path.exists(text) and ("\n" in text or ": " in text or text.lstrip().startswith("{")):
+    # A one-line string naming a .yaml/.yml file is a path, whether or not it exists (a missing file is
+    # an error naming it, never YAML text by accident); otherwise text is YAML when it looks like YAML.
+    looks_like_path = "\n" not in text and text.rstrip().lower().endswith((".yaml", ".yml"))
+    if not looks_like_path and not os.path.exists(text) and ("\n" in text or ": " in text or text.lstrip().startswith("{")):
         return Scenario(_core.load_text(text, "<text>", _overrides(overrides)))
     return Scenario(_core.load_file(text, _overrides(overrides)))
 
@@ -249,6 +252,13 @@ def sweep(scenario: Scenario | str | os.PathLike | Mapping[str, Any], samples: O
     samples not flown), ``summary`` is the dict of summary.json. Bit-identical for any ``threads``.
     """
     s = _scenario(scenario)
+    # The CLI's checks (--samples, --seed), from the same declarations: never a silent fallback.
+    if samples is not None:
+        _core.check_value("samples", "uncertainty.samples", samples)
+    if seed is not None:
+        _core.check_value("seed", "uncertainty.seed", seed)
+    if sampling is not None and sampling not in ("vertices", "lhs", "monte_carlo"):
+        raise ConfigError(f"sampling: got {sampling!r}, expected one of vertices|lhs|monte_carlo")
     runs_text, summary_text = _core.sweep(s._core, -1 if samples is None else int(samples), sampling or "",
                                           -1 if seed is None else int(seed), int(threads))
     return _runs_table(runs_text), json.loads(summary_text)
@@ -446,6 +456,8 @@ class Env(_EnvBase):
     def reset(self, seed: Optional[int] = None, options: Optional[dict] = None):
         """A new episode from the scenario's initial state; ``seed`` reseeds the sensor noise
         (``sensors.seed``). Returns ``(obs, info)``."""
+        if seed is not None:
+            _core.check_value("seed", "sensors.seed", seed)
         self._core.reset(None if seed is None else int(seed))
         self._reason = ""
         return np.array(self._core.observation()), self._info()

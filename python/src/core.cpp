@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -20,6 +21,7 @@
 #include "io/campaign_files.hpp"
 #include "io/outputs.hpp"
 #include "io/scenario_loader.hpp"
+#include "experiments/schema.hpp"
 #include "io/scenario_writer.hpp"
 #include "model/wind.hpp"
 #include "sim/sampler.hpp"
@@ -160,6 +162,7 @@ py::tuple sweep(const PyScenario& sc, int samples, const std::string& sampling, 
   {
     const py::gil_scoped_release release;
     const std::vector<qt::UncertaintySample> drawn = qt::draw_samples(u);
+    if (const auto why = qt::no_sample_flies(s, u, drawn)) throw qt::ConfigError(s.source_file + ": uncertainty: " + *why);
     const std::atomic<bool> stop{false};
     std::atomic<int> progress{0};
     const std::vector<qt::SweepRow> rows = qt::run_sweep(s, u, drawn, threads, 0, 1, stop, progress);
@@ -190,12 +193,22 @@ class PyController {
         plant_(s_.plant_params()), allocate_(allocate) {}
 
   void reset(const State12& state, double t) {
+    if (!std::isfinite(t)) throw py::value_error("reset: t = " + std::to_string(t) + " s: expected a finite time");
     controller_->reset(to_state(state), t);
     last_act_ = {};
+    last_t_ = t;
   }
 
   /// (the 7 _cmd values, the 18 setpoint values, the law's failure reason or "")
   py::tuple update(const State12& state, double t, const std::optional<Setpoint18>& setpoint) {
+    if (!std::isfinite(t)) throw py::value_error("update: t = " + std::to_string(t) + " s: expected a finite time");
+    if (t < last_t_) {
+      char msg[200];
+      std::snprintf(msg, sizeof msg, "update: t = %.9g s is before the previous update's %.9g s: time may not go backwards "
+                    "(call reset to start again)", t, last_t_);
+      throw py::value_error(msg);
+    }
+    last_t_ = t;
     const qt::VehicleState est = to_state(state);
     qt::ControlOutput out;
     qt::Setpoint sp;
@@ -228,8 +241,9 @@ class PyController {
   std::string name() const { return controller_->name(); }
 
  private:
+  double last_t_ = -std::numeric_limits<double>::infinity();  ///< the last update's (or reset's) time
   qt::Scenario s_;
-  std::unique_ptr<qt::Reference> reference_;
+  std::shared_ptr<const qt::Reference> reference_;
   std::unique_ptr<qt::Controller> controller_;
   qt::QuadrotorPlant plant_;
   bool allocate_;
@@ -370,7 +384,7 @@ class EnvCore {
   qt::Scenario s_;
   qt::SimConfig config_;
   qt::QuadrotorPlant plant_;
-  std::unique_ptr<qt::Reference> reference_;
+  std::shared_ptr<const qt::Reference> reference_;
   std::unique_ptr<qt::Controller> controller_;
   qt::WindSeries wind_;
   int control_every_;
@@ -420,6 +434,16 @@ PYBIND11_MODULE(_core, m) {
   m.def("run", &run);
   m.def("sweep", &sweep);
   m.def("controllers_json", [] { return qt::controllers_json().dump(); });
+  m.def("schema_json", [] { return qt::schema_json_text(); });
+  // An argument checked against a scenario key's declared range, with the CLI's wording: "samples: got
+  // '0', expected an integer in [1, 10000000]". Booleans and non-numbers are refused, not converted.
+  m.def("check_value", [](const std::string& option, const std::string& key, const py::object& value) {
+    const qt::Field& f = qt::field(key);
+    const std::string shown = py::str(py::repr(value));
+    const bool numeric = !py::isinstance<py::bool_>(value) && (py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value));
+    if (!numeric || !f.range.admits(value.cast<double>()))
+      throw qt::ConfigError(option + ": got '" + shown + "', expected " + f.range.expected(f.unit));
+  });
   m.def("state_from_quaternion", &state_from_quaternion);
 
   py::class_<PyController>(m, "Controller")

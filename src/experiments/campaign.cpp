@@ -140,6 +140,7 @@ SweepSummary summarise(const std::vector<SweepRow>& rows) {
   for (const SweepRow& r : rows) {
     s.invalid_configs += r.status == ExitCode::invalid_config;
     s.failures += r.status == ExitCode::diverged;
+    s.ok_runs += r.status == ExitCode::ok;
   }
   std::tie(s.failure_rate_ci_low, s.failure_rate_ci_high) = clopper_pearson_95(s.failures, s.runs - s.invalid_configs);
   for (int i = 0; i < 6; ++i) {
@@ -163,6 +164,22 @@ SweepSummary summarise(const std::vector<SweepRow>& rows) {
     st.cvar95 = cvar95(v);
   }
   return s;
+}
+
+std::optional<std::string> no_sample_flies(const Scenario& s, const UncertaintySet& u,
+                                           const std::vector<UncertaintySample>& samples) {
+  std::string first;
+  for (const UncertaintySample& x : samples) {
+    try {
+      apply_sample(s, u, x).plant_params().validate();
+      return std::nullopt;
+    } catch (const std::invalid_argument& e) {
+      if (first.empty()) first = "sample " + std::to_string(x.index) + ": " + e.what();
+    }
+  }
+  if (samples.empty()) return std::nullopt;
+  return "none of the " + std::to_string(samples.size()) + " samples gives a plant that can be flown (" + first +
+         "); narrow uncertainty.parameters";
 }
 
 std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, const std::vector<UncertaintySample>& samples,

@@ -10,6 +10,7 @@
 // shards is the unsharded sweep.
 #include <array>
 #include <atomic>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,7 @@ struct SweepSummary {
   int runs = 0;             ///< every sample, flown or not
   int invalid_configs = 0;  ///< samples whose plant failed validation: not flown, not controller failures
   int failures = 0;         ///< flown runs that did not end ok (the controller's failures)
+  int ok_runs = 0;          ///< runs that ended ok: the statistics are over these (none: no statistics)
   double failure_rate_ci_low = 0, failure_rate_ci_high = 0;  ///< Clopper–Pearson 95 % over the flown runs
 };
 
@@ -55,6 +57,11 @@ std::pair<double, double> clopper_pearson_95(int k, int n);
 double cvar95(std::vector<double> values);
 
 SweepSummary summarise(const std::vector<SweepRow>& rows);
+
+/// Whether any of `samples` gives a plant that passes validation (stopping at the first that does);
+/// if none does, the reason of the first, for the message of a campaign that cannot fly at all.
+std::optional<std::string> no_sample_flies(const Scenario& s, const UncertaintySet& u,
+                                           const std::vector<UncertaintySample>& samples);
 
 /// Runs the samples with index % shard_count == shard_index (0-based) on `threads` threads; stops early
 /// (returning the finished rows, in index order) when `stop` becomes true. `progress` counts finished runs.

@@ -51,6 +51,9 @@ struct Scenario {
   double duration_s = 40.0;
   VehicleParams vehicle;
   PlantSpec plant;
+  /// vehicle.inertia_check: the plant's (and the nominal) inertia must be a rigid body's (true), or only
+  /// positive definite (false: the paper's Table 1 default, which is not a rigid body's; docs/RESULTS.md).
+  bool rigid_body_inertia = false;
   VehicleState initial_state;
   ReferenceParams reference;
   std::string controller = "underactuated_hinf";  ///< controller.type: a name in the registry (experiments/controllers.hpp)
@@ -78,6 +81,7 @@ struct Scenario {
     PlantParams p = PlantParams::from_nominal(vehicle, plant.mass_scale, plant.inertia_scale, plant.cross_inertia_kgm2,
                                               plant.actuator);
     p.linear_drag_nspm = plant.linear_drag_nspm;
+    p.require_rigid_body = rigid_body_inertia;
     return p;
   }
   SimConfig sim_config() const { return SimConfig{sim_dt_s, duration_s, max_position_error_m, sensors}; }

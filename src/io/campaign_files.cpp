@@ -140,7 +140,9 @@ std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>&, bo
   j["failures"] = s.failures;
   j["failure_rate_ci95"] = {s.failure_rate_ci_low, s.failure_rate_ci_high};
   j["interrupted"] = interrupted;
-  for (int i = 0; i < 6; ++i) {
+  j["ok_runs"] = s.ok_runs;
+  // Statistics over the runs that ended ok; with none there are none (not zeros), and the key is absent.
+  for (int i = 0; s.ok_runs > 0 && i < 6; ++i) {
     const StateSummary& x = s.ise[i];
     j["ise"][kStateNames[i]] = {{"mean", x.mean}, {"median", x.median}, {"p95", x.p95}, {"worst", x.worst}, {"cvar95", x.cvar95}};
   }

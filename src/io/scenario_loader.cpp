@@ -1,6 +1,7 @@
 #include "io/scenario_loader.hpp"
 
 #include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "model/presets.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/controllers.hpp"
+#include "experiments/schema.hpp"
 #include "io/outputs.hpp"
 
 namespace quadtrack {
@@ -37,8 +39,11 @@ std::string num(T v) {
   }
 }
 
-/// Text safe to print: control bytes and bytes that are not UTF-8 as \xNN, at most `max` bytes shown.
+/// Text safe to print: ASCII as it is; control bytes and bytes that are not UTF-8 as \xNN; every other
+/// code point escaped as \uXXXX (\UXXXXXXXX beyond the BMP), so that a zero-width space, a no-break space
+/// or a look-alike letter is seen for what it is; an empty string as '' (empty); at most `max` bytes shown.
 std::string printable(const std::string& s, std::size_t max = 80) {
+  if (s.empty()) return "'' (empty)";
   std::string out;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (out.size() >= max) {
@@ -50,18 +55,20 @@ std::string printable(const std::string& s, std::size_t max = 80) {
       out += static_cast<char>(c);
       continue;
     }
-    // A well-formed multi-byte UTF-8 sequence passes through whole.
-    const int len = c >= 0xf0 && c < 0xf5 ? 4 : c >= 0xe0 ? 3 : c >= 0xc2 && c < 0xe0 ? 2 : 0;
-    bool ok = len > 0 && i + len <= s.size() && c < 0xf5;
+    // A well-formed multi-byte UTF-8 sequence: its code point, escaped.
+    const int len = c >= 0xf0 && c < 0xf5 ? 4 : c >= 0xe0 && c < 0xf0 ? 3 : c >= 0xc2 && c < 0xe0 ? 2 : 0;
+    bool ok = len > 0 && i + len <= s.size();
     for (int k = 1; ok && k < len; ++k) ok = (static_cast<unsigned char>(s[i + k]) & 0xc0) == 0x80;
+    char buf[16];
     if (ok) {
-      out.append(s, i, static_cast<std::size_t>(len));
+      unsigned long cp = c & (len == 2 ? 0x1f : len == 3 ? 0x0f : 0x07);
+      for (int k = 1; k < len; ++k) cp = (cp << 6) | (static_cast<unsigned char>(s[i + k]) & 0x3f);
+      std::snprintf(buf, sizeof buf, cp > 0xffff ? "\\U%08lx" : "\\u%04lx", cp);
       i += static_cast<std::size_t>(len - 1);
     } else {
-      char buf[8];
       std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      out += buf;
     }
+    out += buf;
   }
   return out;
 }
@@ -79,6 +86,10 @@ std::string dotted(const std::string& key) {
 struct Context {
   std::string file;
   std::map<std::string, std::string> overridden;  ///< dotted key set from the command line → "--set KEY=VALUE"
+  /// The chosen controller (controller.type), the one the file names before --set, and whether every
+  /// controller's section is read (compare flies them all).
+  std::string controller = "underactuated_hinf", file_controller = "underactuated_hinf";
+  bool every_controller = false;
 
   std::string where(const YAML::Node& n, const std::string& key) const {
     const std::string k = dotted(key);
@@ -91,11 +102,23 @@ struct Context {
     if (n.IsDefined() && n.Mark().line >= 0) os << ":" << n.Mark().line + 1 << ":" << n.Mark().column + 1;
     return os.str();
   }
+  /// Whether a key owned by `owners` (empty: every scenario) is read for the chosen controller. A file
+  /// written for one controller and switched to another by --set controller.type keeps its own
+  /// controller's sections (unread).
+  bool reads(const std::vector<std::string>& owners, const std::string& key) const {
+    if (owners.empty() || every_controller) return true;
+    bool set_now = false;  // given with --set: for the chosen controller only
+    const std::string k = dotted(key);
+    for (const auto& [o, text] : overridden) set_now = set_now || k == o || k.rfind(o + ".", 0) == 0;
+    for (const std::string& o : owners)
+      if (o == controller || (o == file_controller && overridden.count("controller.type") && !set_now)) return true;
+    return false;
+  }
 };
 
 std::string show(const YAML::Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "null";
-  if (n.IsScalar()) return "'" + printable(n.Scalar()) + "'";
+  if (n.IsScalar()) return n.Scalar().empty() ? printable("") : "'" + printable(n.Scalar()) + "'";
   if (n.IsSequence() && n.size() > 32) return "a list of " + num(n.size()) + " entries";
   if (n.IsMap() && n.size() > 32) return "a mapping of " + num(n.size()) + " keys";
   YAML::Emitter e;
@@ -108,23 +131,76 @@ std::string show(const YAML::Node& n) {
   throw ConfigError(c.where(n, key) + ": " + key + ": got " + got + ", expected " + expected);
 }
 
-using Check = std::function<bool(double)>;
-const Check any_finite = [](double) { return true; };
-const Check positive = [](double v) { return v > 0; };
-const Check non_negative = [](double v) { return v >= 0; };
+/// "disturbances[2].t_s" → "disturbances[].t_s": the schema's name of a list entry's key.
+std::string schema_key(const std::string& key) {
+  std::string out;
+  bool in_index = false;
+  for (char ch : key) {
+    if (ch == '[') in_index = true, out += '[';
+    else if (ch == ']') in_index = false, out += ']';
+    else if (!in_index) out += ch;
+  }
+  return out;
+}
 
-/// Reads the keys of one YAML map and reports any it was not asked about.
+/// A plain decimal number as YAML 1.2's core schema writes one: no quotes, no tag, no hex or octal, no
+/// leading zero (010 could be ten or eight), no .inf or .nan.
+bool plain_decimal(const YAML::Node& n) {
+  if (!n.IsScalar() || n.Tag() != "?") return false;  // "!" is a quoted scalar; anything else an explicit tag
+  const std::string& t = n.Scalar();
+  std::size_t i = 0;
+  if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+  const std::size_t int_start = i;
+  while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i;
+  const std::size_t int_digits = i - int_start;
+  if (int_digits > 1 && t[int_start] == '0') return false;
+  std::size_t frac_digits = 0;
+  if (i < t.size() && t[i] == '.') {
+    ++i;
+    while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i, ++frac_digits;
+  }
+  if (int_digits + frac_digits == 0) return false;
+  if (i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+    const std::size_t e0 = i;
+    while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i;
+    if (i == e0) return false;
+  }
+  return i == t.size();
+}
+
+/// Why a scalar is not read as a number, for the message ("" when nothing in particular).
+std::string not_a_number_because(const YAML::Node& n) {
+  if (!n.IsScalar()) return "";
+  if (n.Tag() == "!") return " (a quoted string, not a number)";
+  if (n.Tag() != "?") return " (an explicit tag " + printable(n.Tag()) + ": write the number plainly)";
+  const std::string& t = n.Scalar();
+  const std::size_t d = t.find_first_not_of("+-");
+  if (d != std::string::npos && t.size() > d + 1 && t[d] == '0' && std::isdigit(static_cast<unsigned char>(t[d + 1])))
+    return " (a leading zero is ambiguous: octal or decimal?)";
+  return "";
+}
+
+/// Reads the keys of one YAML map and reports any it was not asked about. Every key's range and the
+/// "expected ..." of its message come from the scenario schema (experiments/schema.hpp); asking for a
+/// key the schema does not declare is a logic_error.
 class MapReader {
  public:
-  MapReader(const Context& c, YAML::Node node, std::string path) : c_(c), node_(node), path_(std::move(path)) {
+  MapReader(const Context& c, YAML::Node node, std::string path, std::string when = "")
+      : c_(c), node_(node), path_(std::move(path)), when_(std::move(when)) {
     if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap())
       fail(c_, node_, path_.empty() ? "(top level)" : path_, show(node_), "a mapping of keys");
   }
 
   std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  const Field& declaration(const std::string& k) const { return field(schema_key(key(k)), when_); }
+  void set_when(std::string when) { when_ = std::move(when); }
   bool has(const std::string& k) {
     used_.insert(k);
-    return node_.IsMap() && node_[k].IsDefined() && !node_[k].IsNull();
+    const bool present = node_.IsMap() && node_[k].IsDefined() && !node_[k].IsNull();
+    if (present) owned(k);
+    return present;
   }
   YAML::Node node(const std::string& k) {
     used_.insert(k);
@@ -132,53 +208,57 @@ class MapReader {
   }
   const YAML::Node& self() const { return node_; }
 
-  double number(const std::string& k, double def, const Check& ok = any_finite,
-                const std::string& expected = "a finite number") {
+  double number(const std::string& k, double def) {
     if (!has(k)) return def;
-    return to_number(node(k), key(k), ok, expected);
+    const Field& f = declaration(k);
+    return to_number(node(k), key(k), f.range, f.range.expected(f.unit));
   }
-  int integer(const std::string& k, int def, int lo, int hi) {
+  int integer(const std::string& k, int def) {
     if (!has(k)) return def;
-    const YAML::Node n = node(k);
-    const std::string exp = "an integer in [" + num(lo) + ", " + num(hi) + "]";
-    const double v = to_number(n, key(k), any_finite, exp);
-    if (v != std::floor(v) || v < lo || v > hi) fail(c_, n, key(k), show(n), exp);
-    return static_cast<int>(v);
+    const Field& f = declaration(k);
+    return static_cast<int>(to_number(node(k), key(k), f.range, f.range.expected(f.unit)));
   }
   std::string text(const std::string& k, const std::string& def) {
     if (!has(k)) return def;
     const YAML::Node n = node(k);
     if (!n.IsScalar()) fail(c_, n, key(k), show(n), "a string");
+    if (n.Tag() != "?" && n.Tag() != "!" && n.Tag() != "tag:yaml.org,2002:str")
+      fail(c_, n, key(k), show(n), "a string without an explicit tag (" + printable(n.Tag()) + ")");
     return n.Scalar();
   }
-  std::string choice(const std::string& k, const std::string& def, const std::vector<std::string>& options) {
+  /// A word from the declaration's choices (or `options` where the choices are known only at run time).
+  std::string choice(const std::string& k, const std::string& def, std::vector<std::string> options = {}) {
+    if (options.empty()) options = declaration(k).range.choices;
     const std::string v = text(k, def);
     for (const std::string& o : options)
       if (o == v) return v;
     std::string list;
     for (const std::string& o : options) list += (list.empty() ? "" : "|") + o;
-    fail(c_, node(k), key(k), "'" + v + "'", "one of " + list);
+    fail(c_, node(k), key(k), v.empty() ? printable(v) : "'" + printable(v) + "'", "one of " + list);
   }
   template <int N>
-  Eigen::Matrix<double, N, 1> vector(const std::string& k, const Eigen::Matrix<double, N, 1>& def,
-                                     const Check& ok = any_finite,
-                                     const std::string& expected = "finite numbers") {
+  Eigen::Matrix<double, N, 1> vector(const std::string& k, const Eigen::Matrix<double, N, 1>& def) {
     if (!has(k)) return def;
     const YAML::Node n = node(k);
-    const std::string exp = "a list of " + num(N) + " " + expected;
+    const Field& f = declaration(k);
+    Range each = f.range;
+    each.count = 0;
+    const std::string exp = "a list of " + num(N) + ": " + each.expected(f.unit);
     if (!n.IsSequence() || static_cast<int>(n.size()) != N) fail(c_, n, key(k), show(n), exp);
     Eigen::Matrix<double, N, 1> v;
-    for (int i = 0; i < N; ++i) v[i] = to_number(n[i], key(k) + "[" + num(i) + "]", ok, expected);
+    for (int i = 0; i < N; ++i) v[i] = to_number(n[i], key(k) + "[" + num(i) + "]", each, each.expected(f.unit));
     return v;
   }
   bool boolean(const std::string& k, bool def) {
     if (!has(k)) return def;
     const YAML::Node n = node(k);
-    try {
-      return n.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail(c_, n, key(k), show(n), "true or false");
+    // YAML 1.2's core schema: true or false (yaml-cpp would also take yes/no/on/off/y/n, YAML 1.1's).
+    if (n.IsScalar() && n.Tag() == "?") {
+      const std::string& t = n.Scalar();
+      if (t == "true" || t == "True" || t == "TRUE") return true;
+      if (t == "false" || t == "False" || t == "FALSE") return false;
     }
+    fail(c_, n, key(k), show(n) + not_a_number_because(n), "true or false");
   }
 
   /// Keys this mapping accepts besides those read (for the "expected one of" list).
@@ -197,9 +277,9 @@ class MapReader {
     }
   }
 
-  double to_number(const YAML::Node& n, const std::string& k, const Check& ok, const std::string& expected) const {
+  double to_number(const YAML::Node& n, const std::string& k, const Range& range, const std::string& expected) const {
     double v = 0.0;
-    bool parsed = n.IsScalar();
+    bool parsed = plain_decimal(n);
     if (parsed) {
       try {
         v = n.as<double>();
@@ -207,14 +287,28 @@ class MapReader {
         parsed = false;
       }
     }
-    if (!parsed || !std::isfinite(v) || !ok(v)) fail(c_, n, k, show(n), expected);
+    if (!parsed || !range.admits(v)) fail(c_, n, k, show(n) + not_a_number_because(n), expected);
     return v;
   }
 
  private:
+  /// A key present for a controller that does not read it is refused, naming who does.
+  void owned(const std::string& k) const {
+    const std::string full = schema_key(key(k));
+    if (!declared(full)) return;  // the caller reads it through its own declaration (or reports it unknown)
+    const Field& f = field(full, when_);
+    if (c_.reads(f.owners, key(k))) return;
+    std::string who;
+    for (const std::string& o : f.owners) who += (who.empty() ? "" : " or ") + o;
+    fail(c_, node_[k], key(k), "a setting of " + who,
+         "only the chosen controller's (controller.type = " + c_.controller +
+             "); remove it, or choose that controller (compare, which flies every controller, reads every section)");
+  }
+
   const Context& c_;
   YAML::Node node_;
   std::string path_;
+  std::string when_;
   std::set<std::string> used_;
 };
 
@@ -278,11 +372,23 @@ bool has_second_document(const std::string& text, int& second_line, const std::s
 /// omission?), a key that is not a plain scalar. `where(node)` names the place in messages. Counts
 /// nodes so that an alias bomb is refused instead of walked for ever.
 template <class Where>
-void check_tree(const YAML::Node& n, const std::string& path, const Where& where, long* budget = nullptr) {
+void check_tree(const YAML::Node& n, const std::string& path, const Where& where, long* budget = nullptr, int depth = 0) {
   long local = 10000000;
   long& left = budget ? *budget : local;
   if (--left < 0)
     throw ConfigError(where(n) + ": the document expands to more than 10,000,000 nodes (aliases?); a scenario is smaller");
+  // A scenario nests at most 5 levels (controller.inner.weights.Q[i][j]); 64 leaves room and keeps the
+  // walk's recursion shallow.
+  if (depth > 64)
+    throw ConfigError(where(n) + ": " + (path.empty() ? "(top level)" : path) + ": nested deeper than 64 levels; a scenario nests at most 5");
+  // An explicit tag (!!map, !!seq, !!int, !custom) would change what a value means; yaml-cpp keeps the
+  // tag but reads the value as if it were not there. Only !!str (on text) is honoured; the rest refused.
+  if (!n.IsScalar() && n.IsDefined() && !n.IsNull() && n.Tag() != "?" && !n.Tag().empty())
+    throw ConfigError(where(n) + ": " + (path.empty() ? "(top level)" : path) + ": an explicit YAML tag " + printable(n.Tag()) +
+                      "; write the value without a tag");
+  if (n.IsScalar() && n.Tag() != "?" && n.Tag() != "!" && n.Tag() != "tag:yaml.org,2002:str")
+    throw ConfigError(where(n) + ": " + (path.empty() ? "(top level)" : path) + ": an explicit YAML tag " + printable(n.Tag()) +
+                      " on " + show(n) + "; write the value without a tag (only !!str, on text, is honoured)");
   if (n.IsMap()) {
     std::map<std::string, int> first_line;
     for (const auto& kv : n) {
@@ -296,30 +402,33 @@ void check_tree(const YAML::Node& n, const std::string& path, const Where& where
                           "); a key may appear once");
       if (!kv.second.IsDefined() || kv.second.IsNull())
         throw ConfigError(where(kv.first) + ": " + full + ": present with no value; give a value, or remove the key to use its default");
-      check_tree(kv.second, full, where, &left);
+      check_tree(kv.second, full, where, &left, depth + 1);
     }
   } else if (n.IsSequence()) {
     for (std::size_t i = 0; i < n.size(); ++i) {
       const std::string full = path + "[" + num(i) + "]";
       if (!n[i].IsDefined() || n[i].IsNull())
         throw ConfigError(where(n[i].IsDefined() ? n[i] : n) + ": " + full + ": an empty entry (null) in a list");
-      check_tree(n[i], full, where, &left);
+      check_tree(n[i], full, where, &left, depth + 1);
     }
   }
 }
 
-void apply_override(YAML::Node& root, const std::string& assignment, Context& c) {
+void apply_override(YAML::Node& root, const std::string& assignment, Context& c, const std::set<long>& aliased) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ConfigError("--set " + assignment + ": expected KEY=VALUE with a dotted key, e.g. plant.mass_scale=1.4");
   const std::string key = assignment.substr(0, eq);
-  const std::string shown = "--set " + printable(key) + "=" + printable(assignment.substr(eq + 1), 60);
+  const std::string text = assignment.substr(eq + 1);
+  const std::string shown = "--set " + printable(key) + "=" + (text.empty() ? std::string() : printable(text, 60));
   YAML::Node value;
   try {
     int line = 0;
     if (has_second_document(assignment.substr(eq + 1), line, shown))
       throw ConfigError(shown + ": the value holds more than one YAML document");
     value = YAML::Load(assignment.substr(eq + 1));
+  } catch (const YAML::DeepRecursion& e) {
+    throw ConfigError(shown + ": the value is nested deeper than the parser's limit of " + num(e.depth()) + " levels");
   } catch (const YAML::Exception& e) {
     throw ConfigError(shown + ": the value is not valid YAML: " + e.msg);
   }
@@ -332,6 +441,11 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
     if (p.empty()) throw ConfigError(shown + ": empty segment in the dotted key");
     parts.push_back(p);
   }
+  // yaml-cpp shares one node between an anchor and its aliases, and assigning to a node changes it in
+  // every place that shares it. So a shared node on the way is first replaced, at this place only, by a
+  // copy of itself: in a mapping by removing the key and adding it again, in a list by rebuilding the
+  // list around the copy (the list itself is unshared by then, so assigning to it changes one place).
+  const auto shared = [&](const YAML::Node& n) { return n.IsDefined() && aliased.count(n.Mark().pos) > 0; };
   YAML::Node cur = root;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const std::string& p = parts[i];
@@ -347,9 +461,12 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
         throw ConfigError(shown + ": '" + printable(p) + "' must be an index into a list");
       if (idx >= cur.size())
         throw ConfigError(shown + ": index " + p + " is past the end of a list of " + num(cur.size()));
-      if (last) {
-        cur[idx] = value;
-      } else {
+      if (last || shared(cur[idx])) {
+        YAML::Node rebuilt(YAML::NodeType::Sequence);
+        for (std::size_t j = 0; j < cur.size(); ++j) rebuilt.push_back(j != idx ? cur[j] : last ? value : YAML::Clone(cur[j]));
+        cur = rebuilt;
+      }
+      if (!last) {
         YAML::Node next = cur[idx];
         cur.reset(next);
       }
@@ -357,9 +474,15 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c)
     }
     if (cur.IsDefined() && !cur.IsNull() && !cur.IsMap())
       throw ConfigError(shown + ": '" + printable(p) + "' is below a value that is not a mapping");
-    if (last) {
+    const bool present = cur.IsMap() && cur[p].IsDefined();
+    if (present && shared(cur[p])) {
+      const YAML::Node copy = last ? value : YAML::Clone(cur[p]);
+      cur.remove(p);
+      cur[p] = copy;
+    } else if (last) {
       cur[p] = value;
-    } else {
+    }
+    if (!last) {
       YAML::Node next = cur[p];
       cur.reset(next);
     }
@@ -400,7 +523,7 @@ HinfGeneralWeights read_general_weights(const Context& c, YAML::Node n, const st
   w.Q = read_matrix<12, 12>(c, r.node("Q"), r.key("Q"));
   w.S = read_matrix<12, 4>(c, r.node("S"), r.key("S"));
   w.R = read_matrix<4, 4>(c, r.node("R"), r.key("R"));
-  w.gamma = r.number("gamma", 0.0, positive, "a finite number > sqrt(sigma_max(R))");
+  w.gamma = r.number("gamma", 0.0);
   r.finish();
   try {
     synthesize_hinf(w);
@@ -413,20 +536,20 @@ HinfGeneralWeights read_general_weights(const Context& c, YAML::Node n, const st
 Disturbance read_disturbance(const Context& c, YAML::Node n, const std::string& path) {
   MapReader r(c, n, path);
   Disturbance d;
-  const std::string type = r.choice("type", "step", {"step", "ramp", "pulse", "one_minus_cosine", "dryden"});
+  const std::string type = r.choice("type", "step");
   d.type = type == "step"               ? DisturbanceType::step
            : type == "ramp"             ? DisturbanceType::ramp
            : type == "pulse"            ? DisturbanceType::pulse
            : type == "one_minus_cosine" ? DisturbanceType::one_minus_cosine
                                         : DisturbanceType::dryden;
-  d.t_s = r.number("t_s", 0.0, non_negative, "a finite time >= 0 [s]");
+  d.t_s = r.number("t_s", 0.0);
   if (d.type == DisturbanceType::dryden) {
-    d.duration_s = r.number("duration_s", 0.0, non_negative, "a finite duration >= 0 [s] (0: to the end)");
-    d.airspeed_mps = r.number("airspeed_mps", d.airspeed_mps, positive, "a finite airspeed > 0 [m/s]");
-    d.altitude_m = r.number("altitude_m", d.altitude_m, positive, "a finite altitude > 0 [m] (low-altitude forms: < 300 m)");
+    d.duration_s = r.number("duration_s", 0.0);
+    d.airspeed_mps = r.number("airspeed_mps", d.airspeed_mps);
+    d.altitude_m = r.number("altitude_m", d.altitude_m);
     if (d.altitude_m > 304.8) fail(c, r.node("altitude_m"), r.key("altitude_m"), num(d.altitude_m), "at most 304.8 m (1000 ft)");
-    d.wind_speed_20ft_mps = r.number("wind_speed_20ft_mps", d.wind_speed_20ft_mps, non_negative, "a finite speed >= 0 [m/s]");
-    d.seed = static_cast<unsigned long>(r.integer("seed", 1, 0, 2147483647));
+    d.wind_speed_20ft_mps = r.number("wind_speed_20ft_mps", d.wind_speed_20ft_mps);
+    d.seed = static_cast<unsigned long>(r.integer("seed", 1));
     for (const char* k : {"force_n", "moment_nm"})
       if (r.has(k)) fail(c, r.node(k), r.key(k), show(r.node(k)), "no force or moment: Dryden turbulence acts through plant.linear_drag_nspm");
     r.finish();
@@ -434,7 +557,9 @@ Disturbance read_disturbance(const Context& c, YAML::Node n, const std::string& 
   }
   if (d.type != DisturbanceType::step) {
     if (!r.has("duration_s")) fail(c, n, r.key("duration_s"), "nothing", "a duration > 0 [s] for a " + type);
-    d.duration_s = r.number("duration_s", 0.0, positive, "a finite duration > 0 [s]");
+    d.duration_s = r.number("duration_s", 0.0);
+    if (!(d.duration_s > 0))
+      fail(c, r.node("duration_s"), r.key("duration_s"), show(r.node("duration_s")), "a duration > 0 [s] for a " + type);
   } else if (r.has("duration_s")) {
     fail(c, r.node("duration_s"), r.key("duration_s"), show(r.node("duration_s")),
          "no duration for a step (it is persistent); use type: pulse");
@@ -456,7 +581,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
          "a plain name: 1 to 100 letters, digits, '.', '_' or '-', starting with a letter or digit (it names "
          "output directories such as results/<name>; put free text in description)");
   s.description = top.text("description", "");
-  s.duration_s = top.number("duration_s", s.duration_s, positive, "a finite duration > 0 [s]");
+  s.duration_s = top.number("duration_s", s.duration_s);
 
   bool preset_rotors = false;  // a preset brings rotors: plant.actuator defaults to them
   {
@@ -471,20 +596,44 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       s.plant.actuator = preset->actuator;
       preset_rotors = true;
     }
-    s.vehicle.mass_kg = v.number("mass_kg", s.vehicle.mass_kg, positive, "a finite mass > 0 [kg]");
-    s.vehicle.arm_length_m = v.number("arm_length_m", s.vehicle.arm_length_m, positive, "a finite length > 0 [m]");
-    s.vehicle.gravity_mps2 = v.number("gravity_mps2", s.vehicle.gravity_mps2, positive, "a finite number > 0 [m/s^2]");
-    s.vehicle.inertia_kgm2 = v.vector<3>("inertia_kgm2", s.vehicle.inertia_kgm2, positive, "finite inertias > 0 [kg m^2]");
+    s.vehicle.mass_kg = v.number("mass_kg", s.vehicle.mass_kg);
+    s.vehicle.arm_length_m = v.number("arm_length_m", s.vehicle.arm_length_m);
+    s.vehicle.gravity_mps2 = v.number("gravity_mps2", s.vehicle.gravity_mps2);
+    // The paper's Table 1 inertia (the default) has Izz = 0.0084 > Ixx + Iyy = 0.008, which no rigid body
+    // has, and RotorPy's Crazyflie (the crazyflie2 preset) Izz = 2.89e-5 > 2 x 1.43e-5. An inertia taken
+    // from such a source unchanged is flown as given (inertia_check defaults to positive_definite); one a
+    // scenario writes must be a rigid body's unless the scenario says inertia_check: positive_definite.
+    const auto rigid = [](const Vector3d& J) {
+      for (int i = 0; i < 3; ++i)
+        if (J[i] > (J[(i + 1) % 3] + J[(i + 2) % 3]) * (1 + 1e-12)) return false;
+      return true;
+    };
+    const bool table1 = !v.has("inertia_kgm2") && !rigid(s.vehicle.inertia_kgm2);
+    s.vehicle.inertia_kgm2 = v.vector<3>("inertia_kgm2", s.vehicle.inertia_kgm2);
+    s.rigid_body_inertia = v.choice("inertia_check", table1 ? "positive_definite" : "rigid_body") == "rigid_body";
+    if (s.rigid_body_inertia) {
+      // A rigid body's principal moments obey the triangle inequality (I_x = ∫(y² + z²) dm ≤ I_y + I_z,
+      // equal for a lamina). Relative slack 1e-12: a lamina written in decimals rounds either way.
+      const Vector3d& J = s.vehicle.inertia_kgm2;
+      for (int i = 0; i < 3; ++i) {
+        const double others = J[(i + 1) % 3] + J[(i + 2) % 3];
+        if (J[i] > others * (1 + 1e-12))
+          fail(c, v.node("inertia_kgm2"), v.key("inertia_kgm2"), show(v.node("inertia_kgm2")),
+               "principal moments of a rigid body: each at most the sum of the other two (" +
+                   std::string("xyz").substr(i, 1) + ": " + num(J[i]) + " > " + num(others) +
+                   "); or set vehicle.inertia_check: positive_definite to fly a model that is not one (the paper's Table 1 is not)");
+      }
+    }
     v.finish();
   }
   {
     MapReader p(c, top.node("plant"), "plant");
-    s.plant.mass_scale = p.number("mass_scale", 1.0, positive, "a finite factor > 0");
-    s.plant.linear_drag_nspm = p.vector<3>("linear_drag_nspm", Vector3d::Zero(), non_negative, "finite coefficients >= 0 [N s/m]");
+    s.plant.mass_scale = p.number("mass_scale", 1.0);
+    s.plant.linear_drag_nspm = p.vector<3>("linear_drag_nspm", Vector3d::Zero());
     if (p.has("inertia_scale") && p.node("inertia_scale").IsSequence()) {
-      s.plant.inertia_scale = p.vector<3>("inertia_scale", Vector3d::Ones(), positive, "finite factors > 0");
+      s.plant.inertia_scale = p.vector<3>("inertia_scale", Vector3d::Ones());
     } else {
-      s.plant.inertia_scale = Vector3d::Constant(p.number("inertia_scale", 1.0, positive, "a finite factor > 0 (or a list of 3)"));
+      s.plant.inertia_scale = Vector3d::Constant(p.number("inertia_scale", 1.0));
     }
     if (p.has("cross_inertia_kgm2")) {
       MapReader x(c, p.node("cross_inertia_kgm2"), "plant.cross_inertia_kgm2");
@@ -495,19 +644,19 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     }
     MapReader a(c, p.node("actuator"), "plant.actuator");
     ActuatorParams& ap = s.plant.actuator;
-    const std::string mode = a.choice("mode", preset_rotors ? "rotors" : "wrench", {"wrench", "rotors"});
+    const std::string mode = a.choice("mode", preset_rotors ? "rotors" : "wrench");
     ap.mode = mode == "wrench" ? ActuatorMode::wrench : ActuatorMode::rotors;
     if (ap.mode == ActuatorMode::wrench) {
-      ap.thrust_min_n = a.number("thrust_min_n", ap.thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
-      ap.thrust_max_n = a.number("thrust_max_n", ap.thrust_max_n, positive, "a finite thrust > 0 [N]");
+      ap.thrust_min_n = a.number("thrust_min_n", ap.thrust_min_n);
+      ap.thrust_max_n = a.number("thrust_max_n", ap.thrust_max_n);
       if (ap.thrust_max_n <= ap.thrust_min_n)
         fail(c, a.node("thrust_max_n"), a.key("thrust_max_n"), num(ap.thrust_max_n),
              "a thrust above thrust_min_n = " + num(ap.thrust_min_n));
-      ap.torque_max_nm = a.vector<3>("torque_max_nm", ap.torque_max_nm, positive, "finite torques > 0 [N m]");
+      ap.torque_max_nm = a.vector<3>("torque_max_nm", ap.torque_max_nm);
     } else {
       const std::string default_layout = preset_rotors && ap.layout == RotorLayout::x ? "x" : "plus";
-      ap.layout = a.choice("layout", default_layout, {"plus", "x"}) == "plus" ? RotorLayout::plus : RotorLayout::x;
-      ap.motor_time_constant_s = a.number("motor_time_constant_s", ap.motor_time_constant_s, non_negative, "a finite time >= 0 [s]");
+      ap.layout = a.choice("layout", default_layout) == "plus" ? RotorLayout::plus : RotorLayout::x;
+      ap.motor_time_constant_s = a.number("motor_time_constant_s", ap.motor_time_constant_s);
       if (a.has("thrust_coefficient_n_s2") || ap.thrust_coefficient > 0) {
         // The datasheet model: thrust k_F ω², drag torque k_M ω², motor lag on ω. The thrust-level keys
         // are derived from it, so giving them too would be ambiguous.
@@ -516,10 +665,10 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
             fail(c, a.node(k), a.key(k), show(a.node(k)),
                  "no value: with thrust_coefficient_n_s2 (k_F) the rotor thrusts are k_F w^2 and the drag-to-thrust "
                  "ratio is k_M/k_F; set rotor_speed_min_radps / rotor_speed_max_radps / moment_coefficient_nm_s2 instead");
-        ap.thrust_coefficient = a.number("thrust_coefficient_n_s2", ap.thrust_coefficient, positive, "a finite k_F > 0 [N/(rad/s)^2]");
-        ap.moment_coefficient = a.number("moment_coefficient_nm_s2", ap.moment_coefficient, positive, "a finite k_M > 0 [N m/(rad/s)^2]");
-        ap.rotor_speed_min_radps = a.number("rotor_speed_min_radps", ap.rotor_speed_min_radps, non_negative, "a finite speed >= 0 [rad/s]");
-        ap.rotor_speed_max_radps = a.number("rotor_speed_max_radps", ap.rotor_speed_max_radps, positive, "a finite speed > 0 [rad/s]");
+        ap.thrust_coefficient = a.number("thrust_coefficient_n_s2", ap.thrust_coefficient);
+        ap.moment_coefficient = a.number("moment_coefficient_nm_s2", ap.moment_coefficient);
+        ap.rotor_speed_min_radps = a.number("rotor_speed_min_radps", ap.rotor_speed_min_radps);
+        ap.rotor_speed_max_radps = a.number("rotor_speed_max_radps", ap.rotor_speed_max_radps);
         if (ap.rotor_speed_max_radps <= ap.rotor_speed_min_radps)
           fail(c, a.node("rotor_speed_max_radps"), a.key("rotor_speed_max_radps"), num(ap.rotor_speed_max_radps),
                "a speed above rotor_speed_min_radps = " + num(ap.rotor_speed_min_radps));
@@ -528,12 +677,12 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
         for (const char* k : {"moment_coefficient_nm_s2", "rotor_speed_min_radps", "rotor_speed_max_radps"})
           if (a.has(k))
             fail(c, a.node(k), a.key(k), show(a.node(k)), "no value without thrust_coefficient_n_s2 (the speed model's k_F)");
-        ap.rotor_thrust_min_n = a.number("rotor_thrust_min_n", ap.rotor_thrust_min_n, non_negative, "a finite thrust >= 0 [N]");
-        ap.rotor_thrust_max_n = a.number("rotor_thrust_max_n", ap.rotor_thrust_max_n, positive, "a finite thrust > 0 [N]");
+        ap.rotor_thrust_min_n = a.number("rotor_thrust_min_n", ap.rotor_thrust_min_n);
+        ap.rotor_thrust_max_n = a.number("rotor_thrust_max_n", ap.rotor_thrust_max_n);
         if (ap.rotor_thrust_max_n <= ap.rotor_thrust_min_n)
           fail(c, a.node("rotor_thrust_max_n"), a.key("rotor_thrust_max_n"), num(ap.rotor_thrust_max_n),
                "a thrust above rotor_thrust_min_n");
-        ap.drag_to_thrust_m = a.number("drag_to_thrust_m", ap.drag_to_thrust_m, positive, "a finite ratio > 0 [m]");
+        ap.drag_to_thrust_m = a.number("drag_to_thrust_m", ap.drag_to_thrust_m);
       }
     }
     a.finish();
@@ -547,9 +696,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   {
     MapReader i(c, top.node("initial_state"), "initial_state");
     s.initial_state.position_m = i.vector<3>("position_m", Vector3d::Zero());
-    s.initial_state.euler_rad = i.vector<3>("euler_rad", Vector3d::Zero(),
-                                            [](double v) { return std::abs(v) < std::numbers::pi / 2 + 2.0; },
-                                            "finite angles [rad]");
+    s.initial_state.euler_rad = i.vector<3>("euler_rad", Vector3d::Zero());
     if (std::abs(s.initial_state.euler_rad.x()) >= std::numbers::pi / 2 ||
         std::abs(s.initial_state.euler_rad.y()) >= std::numbers::pi / 2)
       fail(c, i.node("euler_rad"), i.key("euler_rad"), show(i.node("euler_rad")),
@@ -563,12 +710,13 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     MapReader r(c, top.node("reference"), "reference");
     if (!r.has("type")) fail(c, top.node("reference"), "reference.type", "nothing", "one of helix|circle3d|lemniscate|hover|waypoints");
     ReferenceParams& rp = s.reference;
-    const std::string type = r.choice("type", "", {"helix", "circle3d", "lemniscate", "hover", "waypoints"});
+    const std::string type = r.choice("type", "");
+    if (type == "lemniscate") r.set_when("reference.type=lemniscate");
     rp.yaw_rad = r.number("yaw_rad", 0.0);
     if (type == "helix" || type == "circle3d") {
       rp.type = type == "helix" ? ReferenceType::helix : ReferenceType::circle3d;
       rp.center_m = r.vector<2>("center_m", Eigen::Vector2d::Zero());
-      rp.radius_m = r.number("radius_m", rp.radius_m, non_negative, "a finite radius >= 0 [m]");
+      rp.radius_m = r.number("radius_m", rp.radius_m);
       rp.angular_rate_radps = r.number("angular_rate_radps", rp.angular_rate_radps);
       rp.z0_m = r.number("z0_m", rp.z0_m);
       if (rp.type == ReferenceType::helix) {
@@ -610,6 +758,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   {
     MapReader ctl(c, top.node("controller"), "controller");
     s.controller = ctl.choice("type", "underactuated_hinf", controller_names());
+    c.controller = s.controller;
     // Controllers registered from outside the built-in sections: their generic parameters, with ranges.
     for (const ControllerEntry& entry : registered_controllers()) {
       if (entry.generic.empty()) continue;
@@ -618,9 +767,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
         std::ostringstream expected;
         expected << "a finite number " << (p.min_exclusive ? "> " : ">= ") << p.min
                  << (p.max < 1e300 ? ", <= " + num(p.max) : std::string()) << (p.unit.empty() ? "" : " [" + p.unit + "]");
-        const double v = g.number(p.key, p.default_value, [&](double x) {
-          return (p.min_exclusive ? x > p.min : x >= p.min) && x <= p.max;
-        }, expected.str());
+        const double v = g.number(p.key, p.default_value);
         s.extra_params[g.key(p.key)] = v;
       }
       g.finish();
@@ -628,18 +775,17 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     {
       MapReader cp(c, ctl.node("cascade_pid"), "controller.cascade_pid");
       CascadePidParams& k = s.cascade;
-      k.bandwidth_radps = cp.number("bandwidth_radps", k.bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
-      k.max_tilt_rad = cp.number("max_tilt_rad", k.max_tilt_rad, [](double v) { return v > 0 && v < std::numbers::pi / 2; },
-                                 "an angle in (0, pi/2) [rad]");
-      k.velocity_integral_limit_mps2 = cp.number("velocity_integral_limit_mps2", k.velocity_integral_limit_mps2, non_negative, "a finite number >= 0");
-      k.rate_integral_limit_radps2 = cp.number("rate_integral_limit_radps2", k.rate_integral_limit_radps2, non_negative, "a finite number >= 0");
-      k.rate_hz = cp.number("rate_hz", k.rate_hz, positive, "a finite rate > 0 [Hz]");
-      k.attitude_rate_hz = cp.number("attitude_rate_hz", k.attitude_rate_hz, positive, "a finite rate > 0 [Hz]");
-      k.position_rate_hz = cp.number("position_rate_hz", k.position_rate_hz, positive, "a finite rate > 0 [Hz]");
+      k.bandwidth_radps = cp.number("bandwidth_radps", k.bandwidth_radps);
+      k.max_tilt_rad = cp.number("max_tilt_rad", k.max_tilt_rad);
+      k.velocity_integral_limit_mps2 = cp.number("velocity_integral_limit_mps2", k.velocity_integral_limit_mps2);
+      k.rate_integral_limit_radps2 = cp.number("rate_integral_limit_radps2", k.rate_integral_limit_radps2);
+      k.rate_hz = cp.number("rate_hz", k.rate_hz);
+      k.attitude_rate_hz = cp.number("attitude_rate_hz", k.attitude_rate_hz);
+      k.position_rate_hz = cp.number("position_rate_hz", k.position_rate_hz);
       // The rate loop's design lag: the motors' time constant when the plant models them.
       const double lag = s.plant.actuator.mode == ActuatorMode::rotors ? s.plant.actuator.motor_time_constant_s : 0.0;
-      k.actuator_lag_s = cp.number("actuator_lag_s", lag, non_negative, "a finite time >= 0 [s]");
-      k.derivative_filter_ratio = cp.number("derivative_filter_ratio", k.derivative_filter_ratio, positive, "a finite ratio > 0");
+      k.actuator_lag_s = cp.number("actuator_lag_s", lag);
+      k.derivative_filter_ratio = cp.number("derivative_filter_ratio", k.derivative_filter_ratio);
       for (const char* key : {"attitude_rate_hz", "position_rate_hz"}) {
         const double rate = std::string(key) == "attitude_rate_hz" ? k.attitude_rate_hz : k.position_rate_hz;
         try {
@@ -651,11 +797,11 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       cp.finish();
       MapReader g(c, ctl.node("geometric_se3"), "controller.geometric_se3");
       GeometricSe3Params& e = s.se3;
-      e.attitude_bandwidth_radps = g.number("attitude_bandwidth_radps", e.attitude_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
-      e.position_bandwidth_radps = g.number("position_bandwidth_radps", e.position_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
+      e.attitude_bandwidth_radps = g.number("attitude_bandwidth_radps", e.attitude_bandwidth_radps);
+      e.position_bandwidth_radps = g.number("position_bandwidth_radps", e.position_bandwidth_radps);
       e.integral = g.boolean("integral", e.integral);
-      e.integral_limit_n = g.number("integral_limit_n", e.integral_limit_n, non_negative, "a finite force >= 0 [N]");
-      e.rate_hz = g.number("rate_hz", e.rate_hz, positive, "a finite rate > 0 [Hz]");
+      e.integral_limit_n = g.number("integral_limit_n", e.integral_limit_n);
+      e.rate_hz = g.number("rate_hz", e.rate_hz);
       g.finish();
     }
     MapReader in(c, ctl.node("inner"), "controller.inner");
@@ -676,11 +822,11 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       HinfChannelWeights ch;
       for (const char* k : {"omega1", "omega2", "omega3", "omega_u", "gamma"})
         if (!cw.has(k)) fail(c, in.node("channel_weights"), cw.key(k), "nothing", "omega1, omega2, omega3, omega_u ([z, phi, theta, psi] each) and gamma");
-      ch.omega1 = cw.vector<4>("omega1", ch.omega1, positive, "four finite weights > 0 [z, phi, theta, psi]");
-      ch.omega2 = cw.vector<4>("omega2", ch.omega2, non_negative, "four finite weights >= 0 [z, phi, theta, psi]");
-      ch.omega3 = cw.vector<4>("omega3", ch.omega3, non_negative, "four finite weights >= 0 [z, phi, theta, psi]");
-      ch.omega_u = cw.vector<4>("omega_u", ch.omega_u, positive, "four finite weights > 0 [z, phi, theta, psi]");
-      ch.gamma = cw.number("gamma", ch.gamma, positive, "a finite number > max(omega_u)");
+      ch.omega1 = cw.vector<4>("omega1", ch.omega1);
+      ch.omega2 = cw.vector<4>("omega2", ch.omega2);
+      ch.omega3 = cw.vector<4>("omega3", ch.omega3);
+      ch.omega_u = cw.vector<4>("omega_u", ch.omega_u);
+      ch.gamma = cw.number("gamma", ch.gamma);
       validated_at(c, cw, [&] { ch.validate(); });  // gamma > omega_u on every channel
       try {
         synthesize_hinf(channel_general_weights(ch));
@@ -692,49 +838,47 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       s.inner.general = channel_general_weights(ch);
     }
     if (!s.inner.general) {
-    w.omega1 = in.number("omega1", w.omega1, positive, "a finite number > 0");
-    w.omega2 = in.number("omega2", w.omega2, non_negative, "a finite number >= 0");
-    w.omega3 = in.number("omega3", w.omega3, non_negative, "a finite number >= 0");
-    w.omega_u = in.number("omega_u", w.omega_u, positive, "a finite number > 0");
-    w.gamma = in.number("gamma", w.gamma, positive, "a finite number > omega_u");
+    w.omega1 = in.number("omega1", w.omega1);
+    w.omega2 = in.number("omega2", w.omega2);
+    w.omega3 = in.number("omega3", w.omega3);
+    w.omega_u = in.number("omega_u", w.omega_u);
+    w.gamma = in.number("gamma", w.gamma);
     validated_at(c, in, [&] { w.validate(); });  // gamma > omega_u: the rule lives in HinfWeights::validate
     }
-    s.inner.rate_hz = in.number("rate_hz", s.inner.rate_hz, positive, "a finite rate > 0 [Hz]");
+    s.inner.rate_hz = in.number("rate_hz", s.inner.rate_hz);
     in.finish();
 
     MapReader out(c, ctl.node("outer"), "controller.outer");
     OuterParams& o = s.outer;
-    o.dt_s = out.number("dt_s", o.dt_s, positive, "a finite time > 0 [s]");
-    o.control_horizon_Nu = out.integer("control_horizon_Nu", o.control_horizon_Nu, 1, 200);
-    o.horizon_N2 = out.integer("horizon_N2", o.horizon_N2, 1, 200);
-    o.Q_diag = out.vector<6>("Q_diag", o.Q_diag, positive, "finite weights > 0");
-    o.R_diag = out.vector<2>("R_diag", o.R_diag, positive, "finite weights > 0");
-    const std::string term = out.choice("terminal", "dare", {"dare", "dare_plus_q", "none", "Q"});
+    o.dt_s = out.number("dt_s", o.dt_s);
+    o.control_horizon_Nu = out.integer("control_horizon_Nu", o.control_horizon_Nu);
+    o.horizon_N2 = out.integer("horizon_N2", o.horizon_N2);
+    o.Q_diag = out.vector<6>("Q_diag", o.Q_diag);
+    o.R_diag = out.vector<2>("R_diag", o.R_diag);
+    const std::string term = out.choice("terminal", "dare");
     o.terminal = term == "dare"          ? TerminalWeight::dare
                  : term == "dare_plus_q" ? TerminalWeight::dare_plus_q
                  : term == "none"        ? TerminalWeight::none
                                          : TerminalWeight::Q;
     if (s.controller == "fully_actuated_hinf_mpcxyz") {
-      s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag, positive, "finite weights > 0");
-      s.outer_z.R = out.number("R_z", s.outer_z.R, positive, "a finite weight > 0 [1/N^2]");
-      if (out.has("thrust_min_n")) s.outer_z.thrust_min_n = out.number("thrust_min_n", 0.0, any_finite, "a finite thrust [N]");
-      if (out.has("thrust_max_n")) s.outer_z.thrust_max_n = out.number("thrust_max_n", 0.0, any_finite, "a finite thrust [N]");
+      s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag);
+      s.outer_z.R = out.number("R_z", s.outer_z.R);
+      if (out.has("thrust_min_n")) s.outer_z.thrust_min_n = out.number("thrust_min_n", 0.0);
+      if (out.has("thrust_max_n")) s.outer_z.thrust_max_n = out.number("thrust_max_n", 0.0);
       if (s.outer_z.thrust_min_n && s.outer_z.thrust_max_n && !(*s.outer_z.thrust_min_n < *s.outer_z.thrust_max_n))
         fail(c, out.node("thrust_max_n"), out.key("thrust_max_n"), num(*s.outer_z.thrust_max_n),
              "a thrust > thrust_min_n = " + num(*s.outer_z.thrust_min_n));
     }
-    o.max_tilt_rad = out.number("max_tilt_rad", o.max_tilt_rad,
-                                [](double v) { return v > 0 && v < std::numbers::pi / 2; }, "an angle in (0, pi/2) [rad]");
+    o.max_tilt_rad = out.number("max_tilt_rad", o.max_tilt_rad);
     o.prefilter_bandwidth_radps =
-        out.number("prefilter_bandwidth_radps", o.prefilter_bandwidth_radps, positive, "a finite rate > 0 [rad/s]");
-    const std::string tilt = out.choice("tilt_handling", "clamp", {"clamp", "constrained"});
+        out.number("prefilter_bandwidth_radps", o.prefilter_bandwidth_radps);
+    const std::string tilt = out.choice("tilt_handling", "clamp");
     o.tilt_handling = tilt == "constrained" ? TiltHandling::constrained : TiltHandling::clamp;
     o.prefilter = out.boolean("prefilter", o.prefilter);
-    const std::string inversion = out.choice("attitude_inversion", "exact", {"exact", "small_angle"});
+    const std::string inversion = out.choice("attitude_inversion", "exact");
     o.attitude_inversion = inversion == "small_angle" ? AttitudeInversion::small_angle : AttitudeInversion::exact;
-    o.tilt_faces = out.integer("tilt_faces", o.tilt_faces, 3, 64);
-    o.max_accel_rate_mps3 = out.number("max_accel_rate_mps3", o.max_accel_rate_mps3, non_negative,
-                                       "a finite number >= 0 [m/s^3] (0: no limit)");
+    o.tilt_faces = out.integer("tilt_faces", o.tilt_faces);
+    o.max_accel_rate_mps3 = out.number("max_accel_rate_mps3", o.max_accel_rate_mps3);
     validated_at(c, out, [&] { o.validate(); });  // N2 >= Nu and the rest: OuterParams::validate
     try {
       whole_ratio(o.dt_s, 1.0 / s.inner.rate_hz, "dt");
@@ -756,19 +900,19 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   {
     MapReader sn(c, top.node("sensors"), "sensors");
     SensorModel& m = s.sensors;
-    m.position_noise_m = sn.number("position_noise_m", 0.0, non_negative, "a standard deviation >= 0 [m]");
-    m.velocity_noise_mps = sn.number("velocity_noise_mps", 0.0, non_negative, "a standard deviation >= 0 [m/s]");
-    m.euler_noise_rad = sn.number("euler_noise_rad", 0.0, non_negative, "a standard deviation >= 0 [rad]");
-    m.euler_rate_noise_radps = sn.number("euler_rate_noise_radps", 0.0, non_negative, "a standard deviation >= 0 [rad/s]");
-    m.delay_s = sn.number("delay_s", 0.0, non_negative, "a delay >= 0 [s]");
-    m.seed = static_cast<unsigned long>(sn.integer("seed", 1, 0, 2147483647));
+    m.position_noise_m = sn.number("position_noise_m", 0.0);
+    m.velocity_noise_mps = sn.number("velocity_noise_mps", 0.0);
+    m.euler_noise_rad = sn.number("euler_noise_rad", 0.0);
+    m.euler_rate_noise_radps = sn.number("euler_rate_noise_radps", 0.0);
+    m.delay_s = sn.number("delay_s", 0.0);
+    m.seed = static_cast<unsigned long>(sn.integer("seed", 1));
     sn.finish();
   }
   {
     MapReader sim(c, top.node("simulation"), "simulation");
-    s.sim_dt_s = sim.number("dt_s", s.sim_dt_s, positive, "a finite step > 0 [s]");
-    s.log_rate_hz = sim.number("log_rate_hz", s.log_rate_hz, positive, "a finite rate > 0 [Hz]");
-    s.max_position_error_m = sim.number("max_position_error_m", s.max_position_error_m, positive, "a finite distance > 0 [m]");
+    s.sim_dt_s = sim.number("dt_s", s.sim_dt_s);
+    s.log_rate_hz = sim.number("log_rate_hz", s.log_rate_hz);
+    s.max_position_error_m = sim.number("max_position_error_m", s.max_position_error_m);
     s.write_mat = sim.boolean("mat", s.write_mat);
     const double controller_rate = controller_entry(s.controller).rate_hz(s);
     try {
@@ -791,6 +935,13 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     }
     if (s.duration_s / s.sim_dt_s > 1e8)
       fail(c, top.node("duration_s"), "duration_s", num(s.duration_s), "at most 1e8 simulation steps");
+    // A run is at least one step long, and its log holds a row after the first.
+    if (s.duration_s < s.sim_dt_s * (1 - 1e-12))
+      fail(c, top.node("duration_s"), "duration_s", num(s.duration_s),
+           "at least one simulation step (simulation.dt_s = " + num(s.sim_dt_s) + " s)");
+    if (1.0 / s.log_rate_hz > s.duration_s * (1 + 1e-12))
+      fail(c, sim.node("log_rate_hz"), sim.key("log_rate_hz"), num(s.log_rate_hz),
+           "a rate of at least one row per run after the first: >= 1/duration_s = " + num(1.0 / s.duration_s) + " Hz");
     sim.finish();
   }
   if (top.has("uncertainty")) {
@@ -804,29 +955,44 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     for (const auto& kv : params) {
       const std::string name = kv.first.as<std::string>();
       if (std::find(kUncertainParameters.begin(), kUncertainParameters.end(), name) == kUncertainParameters.end()) continue;
-      const Eigen::Vector2d r = pr.vector<2>(name, Eigen::Vector2d::Ones(), positive, "factors > 0");
+      const Eigen::Vector2d r = pr.vector<2>(name, Eigen::Vector2d::Ones());
       if (!(r[1] >= r[0])) fail(c, pr.node(name), pr.key(name), show(pr.node(name)), "[lo, hi] with lo <= hi");
       us.names.push_back(name);
       us.ranges.emplace_back(r[0], r[1]);
     }
     pr.finish();  // reports any name that is not a known parameter
-    const std::string sampling = u.choice("sampling", "lhs", {"vertices", "lhs", "monte_carlo"});
+    // A parameter the chosen plant does not have would be sampled to no effect: refused, with why.
+    const ActuatorParams& ap = s.plant.actuator;
+    for (const std::string& name : us.names) {
+      std::string why;
+      if ((name == "motor_time_constant" || name == "drag_to_thrust") && ap.mode == ActuatorMode::wrench)
+        why = "the plant is in wrench mode (plant.actuator.mode), which has no motors";
+      else if (name == "motor_time_constant" && ap.motor_time_constant_s == 0)
+        why = "plant.actuator.motor_time_constant_s is 0: a factor on no lag is no lag";
+      else if (name == "drag_to_thrust" && ap.speed_model())
+        why = "the datasheet rotor model derives the drag-to-thrust ratio from k_M/k_F; vary them instead";
+      else if (name == "cross_inertia" && s.plant.cross_inertia_kgm2.isZero(0))
+        why = "plant.cross_inertia_kgm2 is zero: a factor on zero is zero";
+      if (!why.empty())
+        fail(c, pr.node(name), pr.key(name), show(pr.node(name)), "a parameter that changes this plant; " + why);
+    }
+    const std::string sampling = u.choice("sampling", "lhs");
     us.sampling = sampling == "vertices" ? Sampling::vertices : sampling == "lhs" ? Sampling::lhs : Sampling::monte_carlo;
-    us.samples = u.integer("samples", us.samples, 1, 10000000);
-    us.seed = static_cast<unsigned long>(u.integer("seed", 1, 0, 2147483647));
+    us.samples = u.integer("samples", us.samples);
+    us.seed = static_cast<unsigned long>(u.integer("seed", 1));
     u.finish();
   }
   {
     MapReader m(c, top.node("metrics"), "metrics");
     if (m.has("window_s")) {
-      const Eigen::Vector2d w = m.vector<2>("window_s", Eigen::Vector2d::Zero(), non_negative, "times >= 0 [s]");
+      const Eigen::Vector2d w = m.vector<2>("window_s", Eigen::Vector2d::Zero());
       if (!(w[1] > w[0]) || w[0] >= s.duration_s)
         fail(c, m.node("window_s"), m.key("window_s"), show(m.node("window_s")),
              "[start, end] with start < end and start < duration_s");
       s.metrics_window_start_s = w[0];
       s.metrics_window_end_s = w[1];
     }
-    const std::string ref = m.choice("attitude_reference", "filtered", {"filtered", "unfiltered"});
+    const std::string ref = m.choice("attitude_reference", "filtered");
     s.metrics_attitude_reference = ref == "unfiltered" ? AttitudeReference::unfiltered : AttitudeReference::filtered;
     m.finish();
   }
@@ -838,9 +1004,36 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
 /// that a design that cannot be built is a configuration error at load, named by its key, in every
 /// command alike — not an internal error once a run starts.
 void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
+  const YAML::Node ref_node = root.IsMap() && root["reference"].IsDefined() ? root["reference"] : root;
+  std::shared_ptr<const Reference> reference;
+  try {
+    reference = make_reference(s.reference);
+  } catch (const std::invalid_argument& e) {
+    // "reference.points[3].t_s = 2: expected ...": the key the message starts with.
+    const std::string what = e.what();
+    const std::string key = what.rfind("reference", 0) == 0 ? what.substr(0, what.find_first_of(" :")) : "reference";
+    throw ConfigError(c.where(ref_node, key) + ": " + what);
+  }
+  // The reference is flown and scored over the whole run: its position and first four derivatives must
+  // be finite there, or a run would be scored against NaN (written as zeros). Sampled at up to 10^5
+  // evenly spaced times and at both ends; each sample is a few multiplications.
+  {
+    const long n = std::clamp<long>(std::lround(s.duration_s / s.sim_dt_s), 1, 100000);
+    static const char* kOrder[] = {"position", "velocity", "acceleration", "jerk", "snap"};
+    for (long k = 0; k <= n; ++k) {
+      const double t = s.duration_s * static_cast<double>(k) / static_cast<double>(n);
+      const ReferenceSample r = reference->sample(t);
+      for (int d = 0; d < 5; ++d) {
+        if (r.position[d].allFinite() && std::isfinite(r.yaw[d]) && r.position[d].cwiseAbs().maxCoeff() < 1e150) continue;
+        throw ConfigError(c.where(ref_node, "reference") + ": reference: its " + kOrder[d] + " at t = " + num(t) +
+                          " s is not finite (or beyond 1e150); expected a path whose position and first four "
+                          "derivatives stay finite over the run: lower angular_rate_radps, radius_m or amplitude_m, "
+                          "or space the waypoints further apart");
+      }
+    }
+  }
   std::string key = "controller";
   try {
-    (void)make_reference(s.reference);
     (void)make_controller(s);
   } catch (const std::exception& e) {
     const std::string what = e.what();
@@ -854,7 +1047,29 @@ void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
 Scenario load(YAML::Node root, Context& c, const std::vector<std::string>& overrides) {
   if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   check_tree(root, "", [&](const YAML::Node& n) { return c.where(n, ""); });
-  for (const std::string& o : overrides) apply_override(root, o, c);
+  // The controller the file was written for (before --set): its sections stay valid under a switch.
+  if (root.IsMap() && root["controller"].IsMap() && root["controller"]["type"].IsScalar())
+    c.file_controller = root["controller"]["type"].Scalar();
+  else
+    c.file_controller = "underactuated_hinf";
+  // The nodes an alias shares with its anchor (yaml-cpp shares one node between them): an override
+  // below either place must change that place only, so the shared node is copied there first.
+  std::set<long> aliased;
+  {
+    std::map<long, int> seen;
+    std::function<void(const YAML::Node&)> walk = [&](const YAML::Node& n) {
+      if (n.Mark().pos >= 0 && ++seen[n.Mark().pos] > 1) {
+        aliased.insert(n.Mark().pos);
+        return;  // its children were counted the first time
+      }
+      if (n.IsMap())
+        for (const auto& kv : n) walk(kv.second);
+      else if (n.IsSequence())
+        for (const auto& e : n) walk(e);
+    };
+    walk(root);
+  }
+  for (const std::string& o : overrides) apply_override(root, o, c, aliased);
   try {
     Scenario s = read_scenario(root, c);
     check_design(s, root, c);
@@ -904,9 +1119,10 @@ bool valid_scenario_name(const std::string& name) {
 }
 
 Scenario load_scenario_text(const std::string& text, const std::string& label,
-                            const std::vector<std::string>& overrides) {
+                            const std::vector<std::string>& overrides, bool every_controller) {
   Context c;
   c.file = label;
+  c.every_controller = every_controller;
   if (const auto nul = text.find('\0'); nul != std::string::npos)
     throw ConfigError(label + ":" + position(text, nul) + ": a NUL byte; a scenario is YAML text, not binary data");
   if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
@@ -918,6 +1134,11 @@ Scenario load_scenario_text(const std::string& text, const std::string& label,
       throw ConfigError(label + (line >= 0 ? ":" + num(line + 1) : std::string()) +
                         ": a second YAML document (after ---); a scenario file holds exactly one");
     root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    std::ostringstream os;
+    os << label << ":" << e.mark.line + 1 << ":" << e.mark.column + 1 << ": malformed YAML: nested deeper than the parser's limit of "
+       << e.depth() << " levels; a scenario nests at most 5";
+    throw ConfigError(os.str());
   } catch (const YAML::Exception& e) {
     std::ostringstream os;
     os << label << ":" << e.mark.line + 1 << ":" << e.mark.column + 1 << ": malformed YAML: " << e.msg;
@@ -926,14 +1147,14 @@ Scenario load_scenario_text(const std::string& text, const std::string& label,
   return load(root, c, overrides);
 }
 
-Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides, bool every_controller) {
   std::string text;
   try {
     text = read_file(path, kMaxScenarioBytes);
   } catch (const std::runtime_error& e) {
     throw ConfigError(std::string(e.what()) + " (the scenario file)");
   }
-  return load_scenario_text(text, path, overrides);
+  return load_scenario_text(text, path, overrides, every_controller);
 }
 
 }  // namespace quadtrack

@@ -27,10 +27,13 @@ bool valid_scenario_name(const std::string& name);
 /// Only a regular file of at most kMaxScenarioBytes is read. The file must hold one YAML document of
 /// UTF-8 text with no NUL byte, no key given twice and no key without a value. The controller is built
 /// once (DARE, H∞ gains), so a design that cannot be built is a ConfigError here.
-Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+/// A controller's section (controller.inner, controller.cascade_pid, ...) is read only for a controller
+/// that reads it and refused otherwise, unless `every_controller` (compare, which flies them all).
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {},
+                       bool every_controller = false);
 
 /// The same from text; `label` stands for the file name in messages.
 Scenario load_scenario_text(const std::string& text, const std::string& label,
-                            const std::vector<std::string>& overrides = {});
+                            const std::vector<std::string>& overrides = {}, bool every_controller = false);
 
 }  // namespace quadtrack

@@ -1,6 +1,9 @@
 #include "io/scenario_writer.hpp"
 
 #include "experiments/controllers.hpp"
+#include "experiments/schema.hpp"
+
+#include <algorithm>
 
 #include <yaml-cpp/yaml.h>
 
@@ -52,6 +55,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "gravity_mps2" << YAML::Value << s.vehicle.gravity_mps2;
   e << YAML::Key << "inertia_kgm2" << YAML::Value;
   seq(e, s.vehicle.inertia_kgm2);
+  e << YAML::Key << "inertia_check" << YAML::Value << (s.rigid_body_inertia ? "rigid_body" : "positive_definite");
   e << YAML::EndMap;
 
   e << YAML::Key << "plant" << YAML::Value << YAML::BeginMap;
@@ -151,6 +155,12 @@ std::string scenario_to_yaml(const Scenario& s) {
 
   e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "type" << YAML::Value << s.controller;
+  // Only the sections the chosen controller reads: the loader refuses another controller's.
+  const auto reads = [&](const std::string& section) {
+    const std::vector<std::string>& o = field("controller." + section).owners;
+    return o.empty() || std::find(o.begin(), o.end(), s.controller) != o.end();
+  };
+  if (reads("inner")) {
   e << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
   if (s.inner.channels) {
     const HinfChannelWeights& w = *s.inner.channels;
@@ -218,6 +228,8 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "attitude_inversion" << YAML::Value
     << (s.outer.attitude_inversion == AttitudeInversion::small_angle ? "small_angle" : "exact");
   e << YAML::EndMap;
+  }
+  if (reads("cascade_pid")) {
   e << YAML::Key << "cascade_pid" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "bandwidth_radps" << YAML::Value << s.cascade.bandwidth_radps;
   e << YAML::Key << "max_tilt_rad" << YAML::Value << s.cascade.max_tilt_rad;
@@ -229,6 +241,8 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "actuator_lag_s" << YAML::Value << s.cascade.actuator_lag_s;
   e << YAML::Key << "derivative_filter_ratio" << YAML::Value << s.cascade.derivative_filter_ratio;
   e << YAML::EndMap;
+  }
+  if (reads("geometric_se3")) {
   e << YAML::Key << "geometric_se3" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "attitude_bandwidth_radps" << YAML::Value << s.se3.attitude_bandwidth_radps;
   e << YAML::Key << "position_bandwidth_radps" << YAML::Value << s.se3.position_bandwidth_radps;
@@ -236,8 +250,9 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "integral_limit_n" << YAML::Value << s.se3.integral_limit_n;
   e << YAML::Key << "rate_hz" << YAML::Value << s.se3.rate_hz;
   e << YAML::EndMap;
+  }
   for (const ControllerEntry& entry : registered_controllers()) {  // registered controllers' own sections
-    if (entry.generic.empty()) continue;
+    if (entry.generic.empty() || entry.name != s.controller) continue;
     e << YAML::Key << entry.name << YAML::Value << YAML::BeginMap;
     for (const GenericParam& p : entry.generic) {
       const auto it = s.extra_params.find("controller." + entry.name + "." + p.key);

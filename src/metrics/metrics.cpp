@@ -18,17 +18,25 @@ std::array<double, 6> tracking_errors(const Sample& s, AttitudeReference ref) {
 }
 
 void MetricsAccumulator::on_step(long, const Sample& s) {
-  if (s.t < t0_ - 1e-12 || s.t > t1_ + 1e-12) return;
+  if (overflowed_ || s.t < t0_ - 1e-12 || s.t > t1_ + 1e-12) return;
   const std::array<double, 6> e = tracking_errors(s, ref_);
   if (first_) {
+    for (double x : e)
+      if (!std::isfinite(x * x)) overflowed_ = true;
+    if (overflowed_) return;
     m_.t_start_s = s.t;
     first_ = false;
   } else {
     const double h = s.t - m_.t_end_s;
+    std::array<double, 6> ise = m_.ise, iae = m_.iae;
     for (int i = 0; i < 6; ++i) {
-      m_.ise[i] += 0.5 * h * (prev_[i] * prev_[i] + e[i] * e[i]);
-      m_.iae[i] += 0.5 * h * (std::abs(prev_[i]) + std::abs(e[i]));
+      ise[i] += 0.5 * h * (prev_[i] * prev_[i] + e[i] * e[i]);
+      iae[i] += 0.5 * h * (std::abs(prev_[i]) + std::abs(e[i]));
+      if (!std::isfinite(ise[i]) || !std::isfinite(iae[i])) overflowed_ = true;
     }
+    if (overflowed_) return;  // keep the last finite values
+    m_.ise = ise;
+    m_.iae = iae;
   }
   for (int i = 0; i < 6; ++i) m_.max_abs_error[i] = std::max(m_.max_abs_error[i], std::abs(e[i]));
   prev_ = e;

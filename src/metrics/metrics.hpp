@@ -40,8 +40,12 @@ class MetricsAccumulator final : public StepSink {
   void add(const Sample& row) { on_step(0, row); }
   /// The metrics of the rows added so far (RMSE over the window they cover).
   TrackingMetrics result() const;
+  /// Set when adding a row would make an ISE or IAE overflow to infinity: that row was not added, so
+  /// the metrics hold their last finite values, and the simulator ends the run `diverged`.
+  const char* stop_reason() const override { return overflowed_ ? "the tracking error's integral (ISE) overflowed" : nullptr; }
 
  private:
+  bool overflowed_ = false;
   double t0_, t1_;
   AttitudeReference ref_;
   TrackingMetrics m_;

@@ -32,6 +32,10 @@ struct PlantParams {
   Matrix3d inertia_kgm2 = Vector3d(0.004, 0.004, 0.0084).asDiagonal();  ///< full, symmetric
   ActuatorParams actuator;
   Vector3d linear_drag_nspm = Vector3d::Zero();  ///< F_drag = D ⊙ (wind − ξ̇), inertial axes [N·s/m]
+  /// validate() also asks of J the triangle inequality of a rigid body's principal moments. Off by
+  /// default: the default J is the paper's Table 1, whose Izz = 0.0084 exceeds Ixx + Iyy = 0.008 (no rigid
+  /// body has it); the scenario loader turns it on for every inertia a user or a preset gives.
+  bool require_rigid_body = false;
 
   /// Plant from the nominal vehicle: m_p = mass_scale·m, J_p = diag(inertia_scale ∘ [Ixx Iyy Izz]) + cross
   /// terms (J_p(0,1) = J_p(1,0) = xy, etc.; the cross terms are absolute, not scaled).

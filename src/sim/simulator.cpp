@@ -103,6 +103,13 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
       controller.allocation_result(allocation_feedback(act));
       if (k == 0 && rotors) plant.set_rotor_thrust(x, act.rotor_thrust_cmd_n);  // motors spun up at t = 0
     }
+    // A controller whose output is not finite (NaN from an overflow inside it) ends the run here, before
+    // the row is recorded: nothing non-finite reaches the log or the metrics.
+    if (!out.command.allFinite() || !out.position_ref.allFinite() || !out.euler_ref.allFinite() ||
+        (out.has_unfiltered_ref && !out.euler_ref_unfiltered.allFinite()) || !out.generalized.allFinite()) {
+      result.status = {ExitCode::diverged, "non-finite controller output (command or setpoint)", t};
+      break;
+    }
     Sample row;
     row.t = t;
     row.state = s;
@@ -126,6 +133,12 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
     for (StepSink* sink : sinks) sink->on_step(k, row);
     result.last = row;
     result.steps = k + 1;
+    for (StepSink* sink : sinks)
+      if (const char* why = sink->stop_reason()) {
+        result.status = {ExitCode::diverged, why, t};
+        break;
+      }
+    if (result.status.code == ExitCode::diverged) break;
 
     // Divergence checks, in order of severity.
     std::string reason;

@@ -108,6 +108,9 @@ class StepSink {
  public:
   virtual ~StepSink() = default;
   virtual void on_step(long step, const Sample& row) = 0;
+  /// Why the run must end now (nullptr: it may go on), asked after every step; the run then ends
+  /// `diverged` with this reason. The metrics use it when an integral would overflow.
+  virtual const char* stop_reason() const { return nullptr; }
   /// After the last row (the run ended ok or diverged); `last` is that row. Not called if no row was made.
   virtual void on_finish(long /*last_step*/, const Sample& /*last*/) {}
 };

@@ -156,14 +156,28 @@ void ReferenceParams::validate() const {
   }
 }
 
-std::unique_ptr<Reference> make_reference(const ReferenceParams& p) {
+std::shared_ptr<const Reference> make_reference(const ReferenceParams& p) {
   p.validate();
+  if (p.type == ReferenceType::waypoints) {
+    const auto same = [&] {
+      if (!p.built_spline || p.built_yaw_rad != p.yaw_rad || p.built_points.size() != p.points.size()) return false;
+      for (std::size_t i = 0; i < p.points.size(); ++i)
+        if (p.points[i].t_s != p.built_points[i].t_s || p.points[i].position_m != p.built_points[i].position_m) return false;
+      return true;
+    };
+    if (!same()) {
+      p.built_spline = std::make_shared<MinimumJerkSpline>(p.points, p.yaw_rad);
+      p.built_points = p.points;
+      p.built_yaw_rad = p.yaw_rad;
+    }
+    return p.built_spline;
+  }
   switch (p.type) {
     case ReferenceType::helix: return std::make_unique<Helix>(p);
     case ReferenceType::circle3d: return std::make_unique<Circle3d>(p);
     case ReferenceType::lemniscate: return std::make_unique<Lemniscate>(p);
     case ReferenceType::hover: return std::make_unique<Hover>(p);
-    case ReferenceType::waypoints: return std::make_unique<MinimumJerkSpline>(p.points, p.yaw_rad);
+    case ReferenceType::waypoints: break;  // above
   }
   throw std::invalid_argument("unknown reference type");
 }

@@ -23,6 +23,8 @@ struct Waypoint {
 };
 
 /// Parameters of every reference type (only the fields of `type` are used).
+class Reference;
+
 struct ReferenceParams {
   ReferenceType type = ReferenceType::hover;
   double yaw_rad = 0.0;  ///< constant yaw, all types
@@ -44,6 +46,12 @@ struct ReferenceParams {
   std::vector<Waypoint> points;
 
   void validate() const;  ///< throws std::invalid_argument naming the parameter
+
+  /// The spline built from `points` (make_reference's cache): copies of these parameters share it, so a
+  /// sweep's samples do not solve the same spline again. Rebuilt when the points or yaw change.
+  mutable std::shared_ptr<const Reference> built_spline;
+  mutable std::vector<Waypoint> built_points;
+  mutable double built_yaw_rad = 0.0;
 };
 
 class Reference {
@@ -52,7 +60,9 @@ class Reference {
   virtual ReferenceSample sample(double t_s) const = 0;
 };
 
-std::unique_ptr<Reference> make_reference(const ReferenceParams& params);
+/// The reference `params` describe (validated first; throws std::invalid_argument naming the key). A
+/// waypoint spline is solved once per set of points and shared (ReferenceParams::built_spline).
+std::shared_ptr<const Reference> make_reference(const ReferenceParams& params);
 
 std::string to_string(ReferenceType type);
 

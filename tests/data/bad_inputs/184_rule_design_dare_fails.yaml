@@ -1,6 +1,6 @@
 # expect: 2
 # command: validate
-# message: controller.outer: the controller cannot be built
+# message: controller.outer.R_diag[0]: got '1e300', expected a finite number in (0, 1e+12]
 name: bad_case
 reference: {type: hover}
 duration_s: 1

@@ -1,0 +1,475 @@
+#include "experiments/schema.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "model/presets.hpp"
+
+namespace quadtrack {
+
+namespace {
+
+constexpr double kBig = std::numeric_limits<double>::max();
+
+std::string g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::string markdown_cell(const std::string& text) {
+  std::string out;
+  for (char ch : text) {
+    if (ch == '|') out += '\\';
+    out += ch;
+  }
+  return out;
+}
+
+namespace {
+
+std::string joined(const std::vector<std::string>& words, const char* sep) {
+  std::string out;
+  for (const std::string& w : words) out += (out.empty() ? "" : sep) + w;
+  return out;
+}
+
+}  // namespace
+
+bool Range::admits(double v) const {
+  if (!std::isfinite(v)) return false;
+  if (kind == Kind::boolean || kind == Kind::choice || kind == Kind::text || kind == Kind::section) return false;
+  if (kind == Kind::integer && v != std::floor(v)) return false;
+  if (lo_open ? !(v > lo) : !(v >= lo)) return false;
+  if (hi_open ? !(v < hi) : !(v <= hi)) return false;
+  return true;
+}
+
+bool Range::admits(const std::string& word) const {
+  for (const std::string& c : choices)
+    if (c == word) return true;
+  return false;
+}
+
+std::string Range::table() const {
+  switch (kind) {
+    case Kind::boolean: return "true|false";
+    case Kind::choice: return choices.empty() ? "a registered controller" : joined(choices, "|");
+    case Kind::text: return "text";
+    case Kind::section: return shape;
+    default: break;
+  }
+  const bool has_lo = lo > -kBig, has_hi = hi < kBig;
+  std::string interval;
+  if (has_lo && has_hi) {
+    interval = std::string(lo_open ? "(" : "[") + g(lo) + ", " + g(hi) + (hi_open ? ")" : "]");
+  } else if (has_lo) {
+    interval = std::string(lo_open ? "> " : ">= ") + g(lo);
+  } else if (has_hi) {
+    interval = std::string(hi_open ? "< " : "<= ") + g(hi);
+  } else {
+    interval = "finite";
+  }
+  if (kind == Kind::integer) interval = "integer in " + interval;
+  if (count > 0) interval = g(count) + " × " + interval;
+  return interval;
+}
+
+std::string Range::expected(const std::string& unit) const {
+  const std::string u = unit.empty() ? "" : " [" + unit + "]";
+  switch (kind) {
+    case Kind::boolean: return "true or false";
+    case Kind::choice: return "one of " + joined(choices, "|");
+    case Kind::text: return "a string";
+    case Kind::section: return shape;
+    default: break;
+  }
+  const bool has_lo = lo > -kBig, has_hi = hi < kBig;
+  std::string what = kind == Kind::integer ? "an integer" : "a finite number";
+  if (count > 0) what = "a list of " + g(count) + (kind == Kind::integer ? " integers" : " finite numbers");
+  if (count > 0 && (has_lo || has_hi)) what += ", each";
+  if (has_lo && has_hi) {
+    what += std::string(" in ") + (lo_open ? "(" : "[") + g(lo) + ", " + g(hi) + (hi_open ? ")" : "]");
+  } else if (has_lo) {
+    what += std::string(lo_open ? " > " : " >= ") + g(lo);
+  } else if (has_hi) {
+    what += std::string(hi_open ? " < " : " <= ") + g(hi);
+  }
+  return what + u;
+}
+
+Range number_any() { return Range{}; }
+Range number_gt(double lo, double hi) {
+  Range r;
+  r.lo = lo;
+  r.lo_open = true;
+  r.hi = hi;
+  return r;
+}
+Range number_ge(double lo, double hi) {
+  Range r;
+  r.lo = lo;
+  r.hi = hi;
+  return r;
+}
+Range number_open(double lo, double hi) {
+  Range r = number_gt(lo, hi);
+  r.hi_open = true;
+  return r;
+}
+Range number_in(double lo, double hi) { return number_ge(lo, hi); }
+Range integer_in(double lo, double hi) {
+  Range r = number_ge(lo, hi);
+  r.kind = Range::Kind::integer;
+  return r;
+}
+Range boolean_range() {
+  Range r;
+  r.kind = Range::Kind::boolean;
+  return r;
+}
+Range choice_of(std::vector<std::string> words) {
+  Range r;
+  r.kind = Range::Kind::choice;
+  r.choices = std::move(words);
+  return r;
+}
+Range text_range() {
+  Range r;
+  r.kind = Range::Kind::text;
+  return r;
+}
+Range section(std::string shape) {
+  Range r;
+  r.kind = Range::Kind::section;
+  r.shape = std::move(shape);
+  return r;
+}
+Range list_of(int count, Range each) {
+  each.count = count;
+  return each;
+}
+
+namespace {
+
+const std::vector<std::string> kHinf{"underactuated_hinf", "fully_actuated_hinf_mpcxyz"};
+const std::vector<std::string> kBaseline{"fully_actuated_hinf_mpcxyz"};
+const std::vector<std::string> kPid{"cascade_pid"};
+const std::vector<std::string> kSe3{"geometric_se3"};
+
+std::vector<Field> declarations() {
+  const double pi = std::numbers::pi;
+  std::vector<std::string> presets;
+  for (const VehiclePreset& p : vehicle_presets()) presets.push_back(p.name);
+  const Range seed = integer_in(0, 2147483647);
+  const Range position = list_of(3, number_in(-kMaxPositionM, kMaxPositionM));
+  std::vector<Field> f = {
+      {"name", "", "unnamed", text_range(),
+       "a plain name: 1 to 100 letters, digits, '.', '_' or '-', starting with a letter or digit (it names output directories)",
+       {}, "", "renamed"},
+      {"description", "", "\"\"", text_range(), "free text", {}, "", "'a described scenario'"},
+      {"duration_s", "s", "40", number_gt(0, 1e9), "run length (at least one simulation step, at most 1e8 of them)",
+       {}, "", "3"},
+
+      {"vehicle.preset", "", "—", choice_of(presets),
+       "sets the vehicle and its rotors (`quadtrack presets` lists them with their sources); any other key overrides a field of it",
+       {}, "", ""},
+      {"vehicle.mass_kg", "kg", "0.74", number_in(1e-4, 1e5), "nominal mass the controllers use (paper Table 1)", {}, "", "0.8"},
+      {"vehicle.arm_length_m", "m", "0.21", number_in(1e-3, 1e2),
+       "rotor arm length: places the rotors (rotors mode); in wrench mode it only describes the vehicle (`animate` draws it)",
+       {}, "", "0.25"},
+      {"vehicle.gravity_mps2", "m/s^2", "9.81", number_gt(0, 1e3), "gravity", {}, "", "9.80665"},
+      {"vehicle.inertia_kgm2", "kg m^2", "[0.004, 0.004, 0.0084]", list_of(3, number_in(1e-12, 1e5)),
+       "nominal principal moments [Ixx, Iyy, Izz]; each at most the sum of the other two (a rigid body's)",
+       {}, "", "[0.005, 0.005, 0.009]"},
+
+      {"vehicle.inertia_check", "", "rigid_body (positive_definite for an inertia taken unchanged from a source that is not a rigid body's)",
+       choice_of({"rigid_body", "positive_definite"}),
+       "rigid_body: the nominal and the plant's inertia must be a rigid body's (each principal moment at most the sum of the "
+       "other two); positive_definite: only positive definite, for a source's inertia that is not a rigid body's: the paper's "
+       "Table 1 (Izz = 0.0084 > Ixx + Iyy = 0.008; the default, and what the paper's scenarios say) and RotorPy's Crazyflie "
+       "(the crazyflie2 preset, Izz = 2.89e-5 > 2 × 1.43e-5)", {}, "", "positive_definite"},
+      {"plant.mass_scale", "", "1", number_in(1e-3, 1e3), "simulated mass = mass_scale × vehicle.mass_kg", {}, "", "1.2"},
+      {"plant.inertia_scale", "", "1", number_in(1e-3, 1e3),
+       "simulated principal moments = inertia_scale × vehicle.inertia_kgm2: one factor or a list [sx, sy, sz]", {}, "", "1.2"},
+      {"plant.cross_inertia_kgm2", "", "0", section("{xy, xz, yz}"),
+       "off-diagonal entries of the simulated inertia tensor (absolute); the tensor must be a rigid body's", {}, "", ""},
+      {"plant.cross_inertia_kgm2.xy", "kg m^2", "0", number_in(-1e5, 1e5), "J_xy of the plant", {}, "", "0.0001"},
+      {"plant.cross_inertia_kgm2.xz", "kg m^2", "0", number_in(-1e5, 1e5), "J_xz of the plant", {}, "", "0.0001"},
+      {"plant.cross_inertia_kgm2.yz", "kg m^2", "0", number_in(-1e5, 1e5), "J_yz of the plant", {}, "", "0.0001"},
+      {"plant.linear_drag_nspm", "N s/m", "[0, 0, 0]", list_of(3, number_in(0, 1e6)),
+       "linear drag F = D ⊙ (wind − ξ̇); Dryden turbulence acts through it", {}, "", "[0.1, 0.1, 0.1]"},
+      {"plant.actuator", "", "", section("{mode, ...}"), "how the commands reach the plant", {}, "", ""},
+      {"plant.actuator.mode", "", "wrench (rotors with a preset)", choice_of({"wrench", "rotors"}),
+       "wrench: U1 and each τ_η clamped (the paper's mode); rotors: four rotors with allocation, clipping and motor lag",
+       {}, "", "rotors"},
+      {"plant.actuator.thrust_min_n", "N", "0", number_in(0, 1e7), "wrench: lower bound on U1", {}, "", "0.5"},
+      {"plant.actuator.thrust_max_n", "N", "20", number_gt(0, 1e7), "wrench: upper bound on U1 (> thrust_min_n and above the plant's weight)", {}, "", "25"},
+      {"plant.actuator.torque_max_nm", "N m", "[2, 2, 2]", list_of(3, number_gt(0, 1e7)), "wrench: bound on each |τ_η|", {}, "", "[3, 3, 3]"},
+      {"plant.actuator.layout", "", "plus", choice_of({"plus", "x"}), "rotors: rotor 1 on +x (plus) or at 45° (x)", {}, "", "x"},
+      {"plant.actuator.rotor_thrust_min_n", "N", "0", number_in(0, 1e7), "rotors: lower bound on each rotor's thrust", {}, "", "0.1"},
+      {"plant.actuator.rotor_thrust_max_n", "N", "5", number_gt(0, 1e7), "rotors: upper bound on each rotor's thrust", {}, "", "6"},
+      {"plant.actuator.motor_time_constant_s", "s", "0.02", number_in(0, 10), "rotors: first-order motor lag (0: none)", {}, "", "0.03"},
+      {"plant.actuator.drag_to_thrust_m", "m", "0.016", number_in(1e-6, 1), "rotors: yaw reaction torque per unit thrust", {}, "", "0.02"},
+      {"plant.actuator.thrust_coefficient_n_s2", "N/(rad/s)^2", "— (the thrust-level model)", number_in(1e-12, 1),
+       "rotors, the datasheet model: thrust k_F ω² (then the rotor thrusts and the drag-to-thrust ratio are derived)", {}, "", ""},
+      {"plant.actuator.moment_coefficient_nm_s2", "N m/(rad/s)^2", "—", number_in(1e-15, 1), "rotors, datasheet model: drag torque k_M ω²", {}, "", ""},
+      {"plant.actuator.rotor_speed_min_radps", "rad/s", "—", number_in(0, 1e5), "rotors, datasheet model: lowest rotor speed", {}, "", ""},
+      {"plant.actuator.rotor_speed_max_radps", "rad/s", "—", number_gt(0, 1e5), "rotors, datasheet model: highest rotor speed", {}, "", ""},
+
+      {"initial_state.position_m", "m", "[0, 0, 0]", position, "initial position", {}, "", "[0.1, 0, 0.5]"},
+      {"initial_state.euler_rad", "rad", "[0, 0, 0]", list_of(3, number_open(-pi / 2 - 2, pi / 2 + 2)),
+       "initial [φ, θ, ψ]; roll and pitch inside (−π/2, π/2)", {}, "", "[0.1, 0, 0.5]"},
+      {"initial_state.velocity_mps", "m/s", "[0, 0, 0]", list_of(3, number_in(-kMaxSpeedMps, kMaxSpeedMps)), "initial velocity", {}, "", "[0.1, 0, 0]"},
+      {"initial_state.euler_rate_radps", "rad/s", "[0, 0, 0]", list_of(3, number_in(-kMaxRateRadps, kMaxRateRadps)), "initial Euler rates", {}, "", "[0.1, 0, 0]"},
+
+      {"reference.type", "", "— (required)", choice_of({"helix", "circle3d", "lemniscate", "hover", "waypoints"}), "the path", {}, "", ""},
+      {"reference.yaw_rad", "rad", "0", number_in(-1e3, 1e3), "constant yaw, every type", {}, "", "0.5"},
+      {"reference.center_m", "m", "[0, 0]", list_of(2, number_in(-kMaxPositionM, kMaxPositionM)),
+       "helix, circle3d: centre [cx, cy]", {}, "", "[0.5, 0]"},
+      {"reference.center_m", "m", "[0, 0, 1]", position, "lemniscate: centre [cx, cy, cz]", {}, "reference.type=lemniscate", "[0.5, 0, 1]"},
+      {"reference.radius_m", "m", "0.5", number_in(0, 1e5), "helix, circle3d: radius r", {}, "", "0.75"},
+      {"reference.angular_rate_radps", "rad/s", "0.5", number_in(-kMaxRateRadps, kMaxRateRadps),
+       "helix, circle3d, lemniscate: ω (its 4th power times the radius or amplitude must stay finite)", {}, "", "0.6"},
+      {"reference.phase_rad", "rad", "0", number_in(-1e3, 1e3), "helix: φ0 in x = cx + r cos(ωt + φ0)", {}, "", "0.3"},
+      {"reference.z0_m", "m", "1", number_in(-kMaxPositionM, kMaxPositionM), "helix, circle3d: base height", {}, "", "1.5"},
+      {"reference.climb_rate_mps", "m/s", "0", number_in(-kMaxSpeedMps, kMaxSpeedMps), "helix: z = z0 + c t", {}, "", "0.1"},
+      {"reference.z_amplitude_m", "m", "0", number_in(-1e5, 1e5), "circle3d: z = z0 − a cos ωt", {}, "", "0.2"},
+      {"reference.amplitude_m", "m", "[1, 0.5]", list_of(2, number_in(-1e5, 1e5)), "lemniscate: x = cx + ax sin ωt, y = cy + ay sin 2ωt", {}, "", "[1.2, 0.5]"},
+      {"reference.position_m", "m", "[0, 0, 1]", position, "hover: the point held", {}, "", "[0, 0, 1.5]"},
+      {"reference.points", "", "—", section("a list of {t_s, position_m}"),
+       "waypoints: a C⁴ minimum-jerk spline through timed points, at rest at the first and last, held outside", {}, "", ""},
+      {"reference.points[].t_s", "s", "— (required)", number_in(-1e9, 1e9), "waypoint time, strictly increasing", {}, "", ""},
+      {"reference.points[].position_m", "m", "— (required)", position, "waypoint position", {}, "", ""},
+
+      {"controller.type", "", "underactuated_hinf", choice_of({}), "one of the registered controllers (`quadtrack controllers`)", {}, "", ""},
+      {"controller.inner", "", "", section("{omega1, ...}"), "the H∞ inner loop", kHinf, "", ""},
+      {"controller.inner.omega1", "", "0.1", number_gt(0, 1e6), "eq. 28 weight on the error rate", kHinf, "", "0.2"},
+      {"controller.inner.omega2", "", "3", number_in(0, 1e6), "eq. 28 weight on the error", kHinf, "", "2.5"},
+      {"controller.inner.omega3", "", "9", number_in(0, 1e6), "eq. 28 weight on the error integral (0 removes integral action: the paper's ablation)", kHinf, "", "8"},
+      {"controller.inner.omega_u", "", "1.5", number_gt(0, 1e6), "eq. 28 weight on the additional control u", kHinf, "", "1.4"},
+      {"controller.inner.gamma", "", "3", number_gt(0, 1e12), "attenuation level γ (> omega_u)", kHinf, "", "3.5"},
+      {"controller.inner.weights", "", "—", section("{Q: 12x12, S: 12x4, R: 4x4, gamma}"),
+       "instead of the ω's: general W'W = [[Q, S], [Sᵀ, R]], eq. 25 solved numerically (docs/HINF.md)", kHinf, "", ""},
+      {"controller.inner.weights.Q", "", "—", section("12 rows of 12 finite numbers"), "general weights: Q", kHinf, "", ""},
+      {"controller.inner.weights.S", "", "—", section("12 rows of 4 finite numbers"), "general weights: S", kHinf, "", ""},
+      {"controller.inner.weights.R", "", "—", section("4 rows of 4 finite numbers"), "general weights: R", kHinf, "", ""},
+      {"controller.inner.weights.gamma", "", "—", number_gt(0, 1e12), "general weights: γ (> sqrt(σ_max(R)))", kHinf, "", ""},
+      {"controller.inner.channel_weights", "", "—", section("{omega1, omega2, omega3, omega_u: [z, phi, theta, psi], gamma}"),
+       "instead of the ω's: eq. 28 weights per channel (what `quadtrack design --write` writes; docs/CONTROLLERS.md)", kHinf, "", ""},
+      {"controller.inner.channel_weights.omega1", "", "—", list_of(4, number_gt(0, 1e6)), "per channel [z, φ, θ, ψ]", kHinf, "", ""},
+      {"controller.inner.channel_weights.omega2", "", "—", list_of(4, number_in(0, 1e6)), "per channel [z, φ, θ, ψ]", kHinf, "", ""},
+      {"controller.inner.channel_weights.omega3", "", "—", list_of(4, number_in(0, 1e6)), "per channel [z, φ, θ, ψ]", kHinf, "", ""},
+      {"controller.inner.channel_weights.omega_u", "", "—", list_of(4, number_gt(0, 1e6)), "per channel [z, φ, θ, ψ]", kHinf, "", ""},
+      {"controller.inner.channel_weights.gamma", "", "—", number_gt(0, 1e12), "γ (> every omega_u)", kHinf, "", ""},
+      {"controller.inner.rate_hz", "Hz", "1000", number_gt(0, 1e6), "inner-loop rate", kHinf, "", "500"},
+      {"controller.outer", "", "", section("{dt_s, ...}"), "the MPC outer loop", kHinf, "", ""},
+      {"controller.outer.dt_s", "s", "0.1", number_gt(0, 1e3), "MPC sampling time Δt (a whole number of inner periods)", kHinf, "", "0.05"},
+      {"controller.outer.horizon_N2", "", "6", integer_in(1, 200), "prediction horizon N2 (>= control_horizon_Nu)", kHinf, "", "8"},
+      {"controller.outer.control_horizon_Nu", "", "3", integer_in(1, 200), "control horizon Nu", kHinf, "", "2"},
+      {"controller.outer.Q_diag", "", "[5, 5, 10, 5, 5, 10]", list_of(6, number_gt(0, 1e12)), "weights on [x̃ ũ0 ∫x̃ ỹ ṽ0 ∫ỹ]", kHinf, "", "[4, 5, 10, 4, 5, 10]"},
+      {"controller.outer.R_diag", "", "[65, 65]", list_of(2, number_gt(0, 1e12)), "weights on [ũx ũy]", kHinf, "", "[60, 60]"},
+      {"controller.outer.terminal", "", "dare", choice_of({"dare", "dare_plus_q", "none", "Q"}),
+       "terminal weight on the last predicted error, on top of Q: dare (total X, the DARE cost-to-go), dare_plus_q (total Q + X), none (total Q), Q (total 2Q)", kHinf, "", "none"},
+      {"controller.outer.max_tilt_rad", "rad", "0.6", number_open(0, pi / 2), "limit on the thrust-axis tilt of the attitude setpoints", kHinf, "", "0.5"},
+      {"controller.outer.tilt_handling", "", "clamp", choice_of({"clamp", "constrained"}),
+       "clamp: the unconstrained optimum scaled into the tilt limit afterwards (the paper's experiments); constrained: the MPC solved as a QP with the tilt (and rate) limits on every move", kHinf, "", "constrained"},
+      {"controller.outer.tilt_faces", "", "16", integer_in(3, 64), "constrained: faces of the polygon inscribed in the tilt disk", kHinf, "", "12"},
+      {"controller.outer.max_accel_rate_mps3", "m/s^3", "0", number_in(0, 1e6),
+       "constrained: limit on the change of the commanded horizontal acceleration per axis (0: none)", kHinf, "", "50"},
+      {"controller.outer.prefilter_bandwidth_radps", "rad/s", "10", number_gt(0, 1e6), "second-order prefilter of φ_d, θ_d (reconstruction)", kHinf, "", "12"},
+      {"controller.outer.prefilter", "", "true", boolean_range(),
+       "false: no prefilter, the attitude loop gets the MPC's staircase φ_d, θ_d with zero rate and acceleration (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "false"},
+      {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
+       "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle"},
+      {"controller.outer.Q_z_diag", "", "[5, 5, 10]", list_of(3, number_gt(0, 1e12)), "the z block's weights on [z̃ w̃0 ∫z̃]", kBaseline, "", "[4, 5, 10]"},
+      {"controller.outer.R_z", "1/N^2", "1e-4 (tuned)", number_gt(0, 1e12), "the z block's weight on Ũ1 (the tune-baseline protocol's result)", kBaseline, "", "0.0002"},
+      {"controller.outer.thrust_min_n", "N", "the actuator's", number_in(-1e7, 1e7),
+       "constrained: lower bound on U1 on every move (unset: plant.actuator's collective minimum)", kBaseline, "", "0.5"},
+      {"controller.outer.thrust_max_n", "N", "the actuator's", number_in(-1e7, 1e7),
+       "constrained: upper bound on U1 on every move, > thrust_min_n (unset: plant.actuator's collective maximum)", kBaseline, "", "19"},
+
+      {"controller.cascade_pid", "", "", section("{bandwidth_radps, ...}"), "the PX4-style cascade", kPid, "", ""},
+      {"controller.cascade_pid.bandwidth_radps", "rad/s", "≈ 39.88 (tuned)", number_gt(0, 1e5), "ω_r: every gain from it by the triple-pole rule", kPid, "", "30"},
+      {"controller.cascade_pid.max_tilt_rad", "rad", "0.6", number_open(0, pi / 2), "tilt limit of the thrust vector", kPid, "", "0.5"},
+      {"controller.cascade_pid.velocity_integral_limit_mps2", "m/s^2", "8", number_in(0, 1e6), "cap of the velocity integral's contribution", kPid, "", "6"},
+      {"controller.cascade_pid.rate_integral_limit_radps2", "rad/s^2", "500", number_in(0, 1e9), "cap of the rate integral's contribution", kPid, "", "400"},
+      {"controller.cascade_pid.rate_hz", "Hz", "1000", number_gt(0, 1e6), "body-rate loop rate", kPid, "", "500"},
+      {"controller.cascade_pid.attitude_rate_hz", "Hz", "250", number_gt(0, 1e6), "attitude loop rate (divides rate_hz)", kPid, "", "200"},
+      {"controller.cascade_pid.position_rate_hz", "Hz", "100", number_gt(0, 1e6), "position and velocity loop rate (divides rate_hz)", kPid, "", "50"},
+      {"controller.cascade_pid.actuator_lag_s", "s", "the motor time constant in rotors mode, else 0", number_in(0, 10),
+       "the lag the rate loop's D term is designed against", kPid, "", "0.01"},
+      {"controller.cascade_pid.derivative_filter_ratio", "", "10", number_gt(0, 1e6), "D terms low-passed at this multiple of the loop's bandwidth", kPid, "", "8"},
+
+      {"controller.geometric_se3", "", "", section("{attitude_bandwidth_radps, ...}"), "the geometric SE(3) law", kSe3, "", ""},
+      {"controller.geometric_se3.attitude_bandwidth_radps", "rad/s", "≈ 34.2 (tuned)", number_gt(0, 1e5), "ω_a: k_R = ω_a², k_Ω = 2ω_a (normalised by J)", kSe3, "", "30"},
+      {"controller.geometric_se3.position_bandwidth_radps", "rad/s", "≈ 2.85", number_gt(0, 1e5), "ω_p: k_x = m ω_p², k_v = 2 m ω_p", kSe3, "", "2.5"},
+      {"controller.geometric_se3.integral", "", "true", boolean_range(), "the position integral (false: the original law)", kSe3, "", "false"},
+      {"controller.geometric_se3.integral_limit_n", "N", "5", number_in(0, 1e6), "cap of |k_i ∫e_x| per axis", kSe3, "", "4"},
+      {"controller.geometric_se3.rate_hz", "Hz", "1000", number_gt(0, 1e6), "update rate", kSe3, "", "500"},
+
+      {"disturbances", "", "none", section("a list of disturbances"), "forces inertial, moments body", {}, "", ""},
+      {"disturbances[].type", "", "step", choice_of({"step", "ramp", "pulse", "one_minus_cosine", "dryden"}), "the disturbance's shape", {}, "", ""},
+      {"disturbances[].t_s", "s", "0", number_in(0, 1e9), "start time", {}, "", ""},
+      {"disturbances[].duration_s", "s", "— (none for a step; 0 for dryden: to the end)", number_in(0, 1e9),
+       "ramp, pulse, one_minus_cosine: > 0; dryden: >= 0 (0: to the end); a step has none", {}, "", ""},
+      {"disturbances[].force_n", "N", "[0, 0, 0]", list_of(3, number_in(-kMaxForceN, kMaxForceN)), "force, inertial frame", {}, "", ""},
+      {"disturbances[].moment_nm", "N m", "[0, 0, 0]", list_of(3, number_in(-kMaxForceN, kMaxForceN)), "moment, body frame", {}, "", ""},
+      {"disturbances[].airspeed_mps", "m/s", "5", number_gt(0, 1e3), "dryden: mean airspeed V", {}, "", ""},
+      {"disturbances[].altitude_m", "m", "3", number_gt(0, 304.8), "dryden: altitude h (low-altitude forms: at most 304.8 m = 1000 ft)", {}, "", ""},
+      {"disturbances[].wind_speed_20ft_mps", "m/s", "5", number_in(0, 100), "dryden: wind speed at 6 m (20 ft), W20", {}, "", ""},
+      {"disturbances[].seed", "", "1", seed, "dryden: the turbulence's seed", {}, "", ""},
+
+      {"sensors.position_noise_m", "m", "0", number_in(0, 1e3), "standard deviation of the position noise", {}, "", "0.01"},
+      {"sensors.velocity_noise_mps", "m/s", "0", number_in(0, 1e3), "standard deviation of the velocity noise", {}, "", "0.01"},
+      {"sensors.euler_noise_rad", "rad", "0", number_in(0, 10), "standard deviation of the Euler-angle noise", {}, "", "0.01"},
+      {"sensors.euler_rate_noise_radps", "rad/s", "0", number_in(0, 1e3), "standard deviation of the Euler-rate noise", {}, "", "0.01"},
+      {"sensors.delay_s", "s", "0", number_in(0, 1e3), "the state the controllers see is this late (a whole number of steps)", {}, "", "0.002"},
+      {"sensors.seed", "", "1", seed, "the noise's seed", {}, "", "7"},
+
+      {"simulation.dt_s", "s", "0.001", number_gt(0, 1), "RK4 step (divides the controller period)", {}, "", "0.0005"},
+      {"simulation.log_rate_hz", "Hz", "100", number_gt(0, 1e6), "trajectory.csv rate (its period a whole number of steps, at most the run's length)", {}, "", "50"},
+      {"simulation.max_position_error_m", "m", "10", number_gt(0, kMaxPositionM), "divergence bound on ‖ξ − ξ_d‖", {}, "", "5"},
+      {"simulation.mat", "", "false", boolean_range(), "`quadtrack run` also writes trajectory.mat", {}, "", "true"},
+
+      {"uncertainty", "", "none", section("{parameters, sampling, samples, seed}"), "a campaign for `sweep`", {}, "", ""},
+      {"uncertainty.parameters", "", "—", section("a mapping of NAME: [lo, hi]"),
+       "relative factors on the plant's parameters (multiplying the scenario's own values)", {}, "", ""},
+      {"uncertainty.sampling", "", "lhs", choice_of({"vertices", "lhs", "monte_carlo"}), "how samples are drawn", {}, "", "monte_carlo"},
+      {"uncertainty.samples", "", "100", integer_in(1, 10000000), "samples for lhs and monte_carlo (vertices: 2^k)", {}, "", "20"},
+      {"uncertainty.seed", "", "1", seed, "the sampler's seed", {}, "", "3"},
+
+      {"metrics.window_s", "s", "whole run", list_of(2, number_in(0, 1e9)), "[t0, t1] window for the metrics (t0 < t1, t0 < duration_s)", {}, "", "[1, 2]"},
+      {"metrics.attitude_reference", "", "filtered", choice_of({"filtered", "unfiltered"}),
+       "what φ, θ errors are taken against: the prefiltered setpoints the attitude loop tracks, or the outer loop's own staircase before the prefilter (a hypothesis switch, docs/SENSITIVITY.md)", {}, "", "unfiltered"},
+  };
+  const std::vector<std::pair<const char*, const char*>> uncertain = {
+      {"mass", "plant mass"}, {"Ixx", "plant Ixx"}, {"Iyy", "plant Iyy"}, {"Izz", "plant Izz"},
+      {"cross_inertia", "every cross term of the plant's inertia (needs one that is not zero)"},
+      {"motor_time_constant", "motor lag (rotors mode with a lag)"},
+      {"drag_to_thrust", "yaw reaction per unit thrust (rotors mode, the thrust-level model)"}};
+  for (const auto& [name, what] : uncertain)
+    f.push_back({std::string("uncertainty.parameters.") + name, "", "—", list_of(2, number_gt(0, 1e3)),
+                 std::string("[lo, hi] factors, lo <= hi, on the ") + what, {}, "", ""});
+  return f;
+}
+
+std::vector<Field>& table() {
+  static std::vector<Field> fields = declarations();
+  return fields;
+}
+
+std::mutex& table_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+}  // namespace
+
+const std::vector<Field>& scenario_fields() { return table(); }
+
+const Field& field(const std::string& key, const std::string& when) {
+  const Field* fallback = nullptr;
+  for (const Field& f : table()) {
+    if (f.key != key) continue;
+    if (f.when == when) return f;
+    if (f.when.empty()) fallback = &f;
+  }
+  if (fallback) return *fallback;
+  throw std::logic_error("the scenario schema declares no key '" + key + "' (src/experiments/schema.cpp)");
+}
+
+bool declared(const std::string& key) {
+  for (const Field& f : table())
+    if (f.key == key) return true;
+  return false;
+}
+
+void declare_fields(const std::vector<Field>& fields) {
+  const std::lock_guard<std::mutex> lock(table_mutex());
+  for (const Field& f : fields) {
+    for (const Field& e : table())
+      if (e.key == f.key && e.when == f.when) throw std::invalid_argument("the scenario schema declares '" + f.key + "' twice");
+    table().push_back(f);
+  }
+}
+
+const std::vector<CrossFieldRule>& cross_field_rules() {
+  static const std::vector<CrossFieldRule> rules = {
+      {{"vehicle.inertia_kgm2"}, "each principal moment at most the sum of the other two (a rigid body's inertia)"},
+      {{"plant.inertia_scale", "plant.cross_inertia_kgm2"},
+       "the plant's tensor diag(inertia_scale ∘ vehicle.inertia_kgm2) + cross terms positive definite, its principal moments each at most the sum of the other two; a sweep's sample that breaks it is `invalid_config`"},
+      {{"plant.actuator.thrust_min_n", "plant.actuator.thrust_max_n"}, "thrust_min_n < thrust_max_n, and thrust_max_n above the plant's weight"},
+      {{"plant.actuator.rotor_thrust_min_n", "plant.actuator.rotor_thrust_max_n"}, "rotor_thrust_min_n < rotor_thrust_max_n, and four of them above the plant's weight"},
+      {{"plant.actuator.rotor_speed_min_radps", "plant.actuator.rotor_speed_max_radps"}, "rotor_speed_min_radps < rotor_speed_max_radps"},
+      {{"plant.actuator.thrust_coefficient_n_s2"}, "with k_F the rotor thrusts and the drag-to-thrust ratio are derived, so rotor_thrust_*_n and drag_to_thrust_m may not be given beside it; without it moment_coefficient_nm_s2 and rotor_speed_*_radps may not be given"},
+      {{"plant.actuator.mode"}, "wrench keys in wrench mode, rotor keys in rotors mode, never the other mode's"},
+      {{"controller.inner.gamma", "controller.inner.omega_u"}, "gamma > omega_u (every channel's, with channel_weights)"},
+      {{"controller.inner.weights", "controller.inner.channel_weights", "controller.inner.omega1"}, "one form of the weights: the four ω's, weights or channel_weights"},
+      {{"controller.outer.horizon_N2", "controller.outer.control_horizon_Nu"}, "horizon_N2 >= control_horizon_Nu"},
+      {{"controller.outer.dt_s", "controller.inner.rate_hz"}, "dt_s a whole number of inner periods 1/rate_hz"},
+      {{"controller.outer.thrust_min_n", "controller.outer.thrust_max_n"}, "thrust_min_n < thrust_max_n"},
+      {{"controller.cascade_pid.attitude_rate_hz", "controller.cascade_pid.position_rate_hz"}, "each divides rate_hz"},
+      {{"controller.type"}, "a controller's section (controller.inner, controller.outer, controller.cascade_pid, …) only for a controller that reads it; `compare`, which flies every controller, takes every section"},
+      {{"simulation.dt_s"}, "divides the controller's period"},
+      {{"duration_s", "simulation.dt_s"}, "duration_s >= simulation.dt_s (at least one step) and at most 1e8 steps"},
+      {{"simulation.log_rate_hz", "duration_s"}, "its period a whole number of simulation steps and at most duration_s (a row after the first)"},
+      {{"sensors.delay_s"}, "a whole number of simulation steps, at most 1e6"},
+      {{"initial_state.euler_rad"}, "roll and pitch inside (−π/2, π/2)"},
+      {{"reference.points[].t_s"}, "strictly increasing"},
+      {{"reference"}, "its position and first four derivatives finite over the whole run (checked by sampling it), never scored as zeros"},
+      {{"disturbances[].duration_s", "disturbances[].type"}, "> 0 for ramp, pulse and one_minus_cosine; none for a step; >= 0 for dryden; dryden has no force_n or moment_nm"},
+      {{"metrics.window_s", "duration_s"}, "start < end and start < duration_s"},
+      {{"uncertainty.parameters"}, "a parameter the chosen plant has: motor_time_constant in rotors mode with a lag, drag_to_thrust in rotors mode's thrust-level model, cross_inertia with a cross term that is not zero"},
+  };
+  return rules;
+}
+
+std::string schema_markdown() {
+  std::ostringstream os;
+  os << "| key | unit | default | range | meaning |\n|---|---|---|---|---|\n";
+  for (const Field& f : table()) {
+    if (f.key.rfind("controller.", 0) == 0 && f.key != "controller.type") continue;  // under Controllers
+    std::string meaning = f.description;
+    if (!f.when.empty()) meaning = "(" + f.when + ") " + meaning;
+    os << "| `" << f.key << "` | " << (f.unit.empty() ? "—" : markdown_cell(f.unit)) << " | " << markdown_cell(f.default_text)
+       << " | " << markdown_cell(f.range.table()) << " | " << markdown_cell(meaning) << " |\n";
+  }
+  os << "\nCross-field rules, checked after every key is read:\n\n";
+  for (const CrossFieldRule& r : cross_field_rules()) {
+    std::string keys;
+    for (const std::string& k : r.keys) keys += (keys.empty() ? "" : ", ") + ("`" + k + "`");
+    os << "- " << keys << ": " << markdown_cell(r.rule) << "\n";
+  }
+  return os.str();
+}
+
+std::string schema_json_text() {
+  nlohmann::json all = nlohmann::json::array();
+  for (const Field& f : table()) {
+    nlohmann::json j = {{"key", f.key}, {"unit", f.unit}, {"default", f.default_text}, {"range", f.range.table()},
+                        {"description", f.description}, {"owners", f.owners}, {"when", f.when}};
+    if (f.range.kind == Range::Kind::number || f.range.kind == Range::Kind::integer) {
+      j["min"] = f.range.lo;
+      j["max"] = f.range.hi;
+      j["min_exclusive"] = f.range.lo_open;
+      j["max_exclusive"] = f.range.hi_open;
+      j["integer"] = f.range.kind == Range::Kind::integer;
+      j["count"] = f.range.count;
+    }
+    all.push_back(j);
+  }
+  nlohmann::json rules = nlohmann::json::array();
+  for (const CrossFieldRule& r : cross_field_rules()) rules.push_back({{"keys", r.keys}, {"rule", r.rule}});
+  return nlohmann::json{{"fields", all}, {"rules", rules}}.dump(2) + "\n";
+}
+
+}  // namespace quadtrack
