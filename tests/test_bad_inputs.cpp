@@ -55,7 +55,7 @@ TEST(BadInputs, EveryCaseOfTheCorpusIsRefusedWithItsCodeAndMessage) {
   // The issue asks for at least 150 cases; fewer means the corpus was lost, not that all is well.
   ASSERT_GE(files.size(), 150u);
   const fs::path out = fs::temp_directory_path() / "quadtrack_bad_inputs_out";
-  int refused = 0, naming = 0;
+  int refused = 0, naming = 0, agree = 0, validated = 0;
   for (const fs::path& f : files) {
     const Case c = read_case(f);
     ASSERT_GE(c.expect, 0) << f << ": no '# expect:' line";
@@ -81,9 +81,24 @@ TEST(BadInputs, EveryCaseOfTheCorpusIsRefusedWithItsCodeAndMessage) {
     EXPECT_LT(output.size(), 1500u) << f.filename();
     refused += code == 2;
     naming += output.find(c.message) != std::string::npos;
+    // `validate` and `run` agree on every refusal: the same code and the same message, nothing written.
+    if (c.command == "validate") {
+      std::vector<std::string> run_argv = argv;
+      run_argv[1] = "run";
+      run_argv.push_back("--out");
+      run_argv.push_back(out.string());
+      std::string run_output;
+      const int run_code = quadtrack::run_process(run_argv, {.output = &run_output});
+      EXPECT_EQ(run_code, code) << f.filename() << ": run exits " << run_code << ", validate " << code << "\n" << run_output;
+      EXPECT_EQ(run_output, output) << f.filename() << ": run and validate word the refusal differently";
+      EXPECT_FALSE(fs::exists(out)) << f.filename() << ": run wrote " << out;
+      agree += run_code == code && run_output == output;
+      ++validated;
+    }
   }
   std::cout << "[bad inputs] " << files.size() << " cases, " << refused << " exit 2, " << naming
-            << " with the expected key or phrase in the message\n";
+            << " with the expected key or phrase in the message; run agrees with validate on " << agree << " of "
+            << validated << "\n";
 }
 
 }  // namespace

@@ -174,11 +174,7 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
 int cmd_validate(const std::string& file, const std::vector<std::string>& sets) {
   const qt::Scenario s = qt::load_scenario(file, sets);
   // Build everything a run builds (DARE, gains, reference) so that validate catches what run would.
-  // The loader has built the controller and the reference once already (DARE, gains, spline). A
-  // campaign in which no sample can be flown is refused as `sweep` refuses it.
-  if (!s.uncertainty.empty())
-    if (const auto why = qt::no_sample_flies(s, s.uncertainty, qt::draw_samples(s.uncertainty)))
-      throw qt::ConfigError(file + ": uncertainty: " + *why);
+  // The loader has built the controller and the reference once already (DARE, gains, spline).
   std::cout << file << ": ok (" << s.name << ", " << qt::to_string(s.reference.type) << ", "
             << s.duration_s << " s)\n";
   return 0;

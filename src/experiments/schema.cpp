@@ -160,12 +160,13 @@ Range list_of(int count, Range each) {
 
 namespace {
 
-const std::vector<std::string> kHinf{"underactuated_hinf", "fully_actuated_hinf_mpcxyz"};
-const std::vector<std::string> kBaseline{"fully_actuated_hinf_mpcxyz"};
-const std::vector<std::string> kPid{"cascade_pid"};
-const std::vector<std::string> kSe3{"geometric_se3"};
-
 std::vector<Field> declarations() {
+  // Local, not namespace-scope: a controller registered from another file's static initialiser declares
+  // its fields before this file's globals would be constructed.
+  const std::vector<std::string> kHinf{"underactuated_hinf", "fully_actuated_hinf_mpcxyz"};
+  const std::vector<std::string> kBaseline{"fully_actuated_hinf_mpcxyz"};
+  const std::vector<std::string> kPid{"cascade_pid"};
+  const std::vector<std::string> kSe3{"geometric_se3"};
   const double pi = std::numbers::pi;
   std::vector<std::string> presets;
   for (const VehiclePreset& p : vehicle_presets()) presets.push_back(p.name);
@@ -179,6 +180,7 @@ std::vector<Field> declarations() {
       {"duration_s", "s", "40", number_gt(0, 1e9), "run length (at least one simulation step, at most 1e8 of them)",
        {}, "", "3"},
 
+      {"vehicle", "", "", section("{mass_kg, ...}"), "the nominal model the controllers use", {}, "", ""},
       {"vehicle.preset", "", "—", choice_of(presets),
        "sets the vehicle and its rotors (`quadtrack presets` lists them with their sources); any other key overrides a field of it",
        {}, "", ""},
@@ -197,6 +199,7 @@ std::vector<Field> declarations() {
        "other two); positive_definite: only positive definite, for a source's inertia that is not a rigid body's: the paper's "
        "Table 1 (Izz = 0.0084 > Ixx + Iyy = 0.008; the default, and what the paper's scenarios say) and RotorPy's Crazyflie "
        "(the crazyflie2 preset, Izz = 2.89e-5 > 2 × 1.43e-5)", {}, "", "positive_definite"},
+      {"plant", "", "", section("{mass_scale, ...}"), "the simulated \"more accurate\" plant", {}, "", ""},
       {"plant.mass_scale", "", "1", number_in(1e-3, 1e3), "simulated mass = mass_scale × vehicle.mass_kg", {}, "", "1.2"},
       {"plant.inertia_scale", "", "1", number_in(1e-3, 1e3),
        "simulated principal moments = inertia_scale × vehicle.inertia_kgm2: one factor or a list [sx, sy, sz]", {}, "", "1.2"},
@@ -225,12 +228,14 @@ std::vector<Field> declarations() {
       {"plant.actuator.rotor_speed_min_radps", "rad/s", "—", number_in(0, 1e5), "rotors, datasheet model: lowest rotor speed", {}, "", ""},
       {"plant.actuator.rotor_speed_max_radps", "rad/s", "—", number_gt(0, 1e5), "rotors, datasheet model: highest rotor speed", {}, "", ""},
 
+      {"initial_state", "", "", section("{position_m, ...}"), "the state at t = 0", {}, "", ""},
       {"initial_state.position_m", "m", "[0, 0, 0]", position, "initial position", {}, "", "[0.1, 0, 0.5]"},
       {"initial_state.euler_rad", "rad", "[0, 0, 0]", list_of(3, number_open(-pi / 2 - 2, pi / 2 + 2)),
        "initial [φ, θ, ψ]; roll and pitch inside (−π/2, π/2)", {}, "", "[0.1, 0, 0.5]"},
       {"initial_state.velocity_mps", "m/s", "[0, 0, 0]", list_of(3, number_in(-kMaxSpeedMps, kMaxSpeedMps)), "initial velocity", {}, "", "[0.1, 0, 0]"},
       {"initial_state.euler_rate_radps", "rad/s", "[0, 0, 0]", list_of(3, number_in(-kMaxRateRadps, kMaxRateRadps)), "initial Euler rates", {}, "", "[0.1, 0, 0]"},
 
+      {"reference", "", "— (required)", section("{type, ...}"), "the path to track", {}, "", ""},
       {"reference.type", "", "— (required)", choice_of({"helix", "circle3d", "lemniscate", "hover", "waypoints"}), "the path", {}, "", ""},
       {"reference.yaw_rad", "rad", "0", number_in(-1e3, 1e3), "constant yaw, every type", {}, "", "0.5"},
       {"reference.center_m", "m", "[0, 0]", list_of(2, number_in(-kMaxPositionM, kMaxPositionM)),
@@ -250,6 +255,7 @@ std::vector<Field> declarations() {
       {"reference.points[].t_s", "s", "— (required)", number_in(-1e9, 1e9), "waypoint time, strictly increasing", {}, "", ""},
       {"reference.points[].position_m", "m", "— (required)", position, "waypoint position", {}, "", ""},
 
+      {"controller", "", "", section("{type, ...}"), "the controller and its sections", {}, "", ""},
       {"controller.type", "", "underactuated_hinf", choice_of({}), "one of the registered controllers (`quadtrack controllers`)", {}, "", ""},
       {"controller.inner", "", "", section("{omega1, ...}"), "the H∞ inner loop", kHinf, "", ""},
       {"controller.inner.omega1", "", "0.1", number_gt(0, 1e6), "eq. 28 weight on the error rate", kHinf, "", "0.2"},
@@ -328,6 +334,7 @@ std::vector<Field> declarations() {
       {"disturbances[].wind_speed_20ft_mps", "m/s", "5", number_in(0, 100), "dryden: wind speed at 6 m (20 ft), W20", {}, "", ""},
       {"disturbances[].seed", "", "1", seed, "dryden: the turbulence's seed", {}, "", ""},
 
+      {"sensors", "", "", section("{position_noise_m, ...}"), "what the controllers see: the state, delayed, plus seeded Gaussian noise", {}, "", ""},
       {"sensors.position_noise_m", "m", "0", number_in(0, 1e3), "standard deviation of the position noise", {}, "", "0.01"},
       {"sensors.velocity_noise_mps", "m/s", "0", number_in(0, 1e3), "standard deviation of the velocity noise", {}, "", "0.01"},
       {"sensors.euler_noise_rad", "rad", "0", number_in(0, 10), "standard deviation of the Euler-angle noise", {}, "", "0.01"},
@@ -335,6 +342,7 @@ std::vector<Field> declarations() {
       {"sensors.delay_s", "s", "0", number_in(0, 1e3), "the state the controllers see is this late (a whole number of steps)", {}, "", "0.002"},
       {"sensors.seed", "", "1", seed, "the noise's seed", {}, "", "7"},
 
+      {"simulation", "", "", section("{dt_s, ...}"), "the integration and the log", {}, "", ""},
       {"simulation.dt_s", "s", "0.001", number_gt(0, 1), "RK4 step (divides the controller period)", {}, "", "0.0005"},
       {"simulation.log_rate_hz", "Hz", "100", number_gt(0, 1e6), "trajectory.csv rate (its period a whole number of steps, at most the run's length)", {}, "", "50"},
       {"simulation.max_position_error_m", "m", "10", number_gt(0, kMaxPositionM), "divergence bound on ‖ξ − ξ_d‖", {}, "", "5"},
@@ -347,6 +355,7 @@ std::vector<Field> declarations() {
       {"uncertainty.samples", "", "100", integer_in(1, 10000000), "samples for lhs and monte_carlo (vertices: 2^k)", {}, "", "20"},
       {"uncertainty.seed", "", "1", seed, "the sampler's seed", {}, "", "3"},
 
+      {"metrics", "", "", section("{window_s, attitude_reference}"), "how the metrics are taken", {}, "", ""},
       {"metrics.window_s", "s", "whole run", list_of(2, number_in(0, 1e9)), "[t0, t1] window for the metrics (t0 < t1, t0 < duration_s)", {}, "", "[1, 2]"},
       {"metrics.attitude_reference", "", "filtered", choice_of({"filtered", "unfiltered"}),
        "what φ, θ errors are taken against: the prefiltered setpoints the attitude loop tracks, or the outer loop's own staircase before the prefilter (a hypothesis switch, docs/SENSITIVITY.md)", {}, "", "unfiltered"},

@@ -19,6 +19,7 @@
 #include "control/cascade.hpp"
 #include "model/presets.hpp"
 #include "experiments/runner.hpp"
+#include "experiments/campaign.hpp"
 #include "experiments/controllers.hpp"
 #include "experiments/schema.hpp"
 #include "io/outputs.hpp"
@@ -860,7 +861,9 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
                  : term == "dare_plus_q" ? TerminalWeight::dare_plus_q
                  : term == "none"        ? TerminalWeight::none
                                          : TerminalWeight::Q;
-    if (s.controller == "fully_actuated_hinf_mpcxyz") {
+    if (s.controller != "fully_actuated_hinf_mpcxyz") {
+      for (const char* k : {"Q_z_diag", "R_z", "thrust_min_n", "thrust_max_n"}) (void)out.has(k);  // refused, naming its reader
+    } else {
       s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag);
       s.outer_z.R = out.number("R_z", s.outer_z.R);
       if (out.has("thrust_min_n")) s.outer_z.thrust_min_n = out.number("thrust_min_n", 0.0);
@@ -981,6 +984,12 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     us.samples = u.integer("samples", us.samples);
     us.seed = static_cast<unsigned long>(u.integer("seed", 1));
     u.finish();
+    // A campaign in which no sample gives a plant that can be flown is refused here, by every command
+    // alike (drawn whole up to 10^5 samples; `sweep` checks larger ones itself before any run).
+    if (us.sampling == Sampling::vertices || us.samples <= 100000) {
+      if (const auto why = no_sample_flies(s, us, draw_samples(us)))
+        throw ConfigError(c.where(top.node("uncertainty"), "uncertainty") + ": uncertainty: " + *why);
+    }
   }
   {
     MapReader m(c, top.node("metrics"), "metrics");

@@ -1,0 +1,11 @@
+# expect: 2
+# command: validate
+# arg: --set
+# arg: plant.inertia_scale=[1, 1, 1.5]
+# message: plant.inertia_scale
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+disturbances:
+  - {type: step, t_s: 1, force_n: [1, 0, 0]}
+vehicle: {inertia_kgm2: [0.004, 0.004, 0.008]}

@@ -1,0 +1,9 @@
+# expect: 2
+# command: validate
+# message: explicit YAML tag
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+disturbances:
+  - {type: step, t_s: 1, force_n: [1, 0, 0]}
+plant: !!map {mass_scale: 1}

@@ -1,0 +1,9 @@
+# expect: 2
+# command: validate
+# message: vehicle.mass_kg
+name: bad_case
+reference: {type: hover}
+duration_s: 1
+disturbances:
+  - {type: step, t_s: 1, force_n: [1, 0, 0]}
+vehicle: {mass_kg: 0x1}
