@@ -4,6 +4,8 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
+#include <string>
 #include <chrono>
 #include <random>
 
@@ -278,6 +280,21 @@ void BM_Sweep10000Runs(benchmark::State& st) {
   st.SetItemsProcessed(static_cast<long>(batch.size()) * st.iterations());
 }
 BENCHMARK(BM_Sweep10000Runs)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// Loading (validating) a waypoint reference of n points: the YAML parse, the banded spline solve and the
+// sampled finiteness check (issue 28: 10^5 waypoints well under a second, linear in n).
+void BM_LoadWaypoints(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  std::string text = "name: wp\nduration_s: 10\nreference:\n  type: waypoints\n  points:\n";
+  for (int i = 0; i < n; ++i)
+    text += "    - {t_s: " + std::to_string(10.0 * i / n) + ", position_m: [" + std::to_string(std::sin(0.001 * i)) + ", 0, 1]}\n";
+  for (auto _ : st) {
+    const qt::Scenario s = qt::load_scenario_text(text, "wp.yaml");
+    benchmark::DoNotOptimize(s.reference.points.size());
+  }
+  st.SetComplexityN(n);
+}
+BENCHMARK(BM_LoadWaypoints)->RangeMultiplier(10)->Range(1000, 100000)->Unit(benchmark::kMillisecond)->Complexity();
 
 }  // namespace
 

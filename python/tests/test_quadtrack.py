@@ -314,3 +314,66 @@ def test_sweep_and_compare_take_the_constrained_outer_loop(tmp_path):
     text = next((tmp_path / "baseline").rglob("scenario.yaml")).read_text()
     outer_z = text[text.index("R_z:"):]  # the baseline's z block, written right after R_z
     assert "tilt_handling: constrained" in text and "thrust_min_n: 0" in outer_z and "thrust_max_n: 20" in outer_z
+
+
+def test_the_python_layer_is_as_strict_as_the_cli(tmp_path):
+    """Issue 28, item 6: each bad argument raises with the CLI's message (from the same schema
+    declaration), never a silent fallback to the scenario's own value."""
+    s = quadtrack.load_scenario(SWEEP, overrides={"duration_s": 1})
+    for kwargs, option, cli_args in [({"samples": 0}, "samples", ["--samples", "0"]),
+                                     ({"seed": -1}, "seed", None),
+                                     ({"seed": 2**31}, "seed", ["--seed", str(2**31)]),
+                                     ({"samples": 2.5}, "samples", None),
+                                     ({"samples": True}, "samples", None)]:
+        with pytest.raises(quadtrack.ConfigError) as e:
+            quadtrack.sweep(s, **kwargs)
+        message = str(e.value)
+        assert message.startswith(f"{option}: got ") and "expected" in message, message
+        if cli_args:  # the CLI's message is the same but for the option's spelling (--samples)
+            proc = subprocess.run([BIN, "sweep", SWEEP, *cli_args, "--out", tmp_path / "x"], capture_output=True, text=True)
+            assert proc.returncode == 2 and "--" + message in proc.stderr, proc.stderr
+    with pytest.raises(quadtrack.ConfigError, match="sampling"):
+        quadtrack.sweep(s, sampling="latin")
+    env = quadtrack.Env(quadtrack.load_scenario(HELIX, overrides={"duration_s": 1}))
+    for bad in (-1, 2**31):
+        with pytest.raises(quadtrack.ConfigError, match=r"^seed: got"):
+            env.reset(seed=bad)
+    env.reset(seed=2**31 - 1)  # just inside
+
+
+def test_a_controller_refuses_non_finite_or_backward_time():
+    c = quadtrack.make_controller(HELIX)
+    state = {"position_m": [0, 0, 0.5], "velocity_mps": [0, 0, 0], "euler_rad": [0, 0, 0.5], "euler_rate_radps": [0, 0, 0]}
+    c.reset(state, 0.0)
+    c.update(state, 0.0)
+    c.update(state, 0.001)
+    for t in (math.nan, math.inf, -math.inf):
+        with pytest.raises(ValueError, match="finite time"):
+            c.update(state, t)
+    with pytest.raises(ValueError, match="before the previous update"):
+        c.update(state, 0.0005)
+    c.update(state, 0.001)  # the same time again is not backwards
+    with pytest.raises(ValueError, match="finite time"):
+        c.reset(state, math.nan)
+    c.reset(state, 0.0)  # reset starts the clock again
+    c.update(state, 0.0)
+
+
+def test_a_path_that_names_no_file_is_an_error_not_yaml_text(tmp_path):
+    missing = str(tmp_path / "results" / "my: run.yaml")  # ": " in it, as in YAML text
+    with pytest.raises(quadtrack.ConfigError, match="my: run.yaml"):
+        quadtrack.load_scenario(missing)
+    with pytest.raises(quadtrack.ConfigError, match="nope.yml"):
+        quadtrack.load_scenario("nope.yml")
+    # One-line YAML text still reads as text.
+    assert quadtrack.load_scenario("{name: t, reference: {type: hover}}").name == "t"
+
+
+def test_schema_declarations_are_the_cli_s(tmp_path):
+    """The Python layer reads the same declarations as the CLI: `quadtrack schema --json`."""
+    from quadtrack import _core
+    mine = json.loads(_core.schema_json())
+    theirs = json.loads(cli("schema", "--json").stdout)
+    assert mine == theirs
+    keys = {f["key"] for f in mine["fields"]}
+    assert {"vehicle.mass_kg", "uncertainty.samples", "controller.outer.horizon_N2"} <= keys

@@ -18,8 +18,9 @@ namespace {
 std::vector<ParamInfo> params_of(const std::string& controller) {
   std::vector<ParamInfo> out;
   for (const Field& f : scenario_fields())
-    for (const std::string& o : f.owners)
-      if (o == controller) out.push_back({f.key, f.unit, f.default_text, f.range.table(), f.description});
+    if (in_controller_table(f))
+      for (const std::string& o : f.owners)
+        if (o == controller) out.push_back({f.key, f.unit, f.default_text, f.range.table(), f.description});
   return out;
 }
 

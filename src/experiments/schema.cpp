@@ -1,11 +1,13 @@
 #include "experiments/schema.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 #include <nlohmann/json.hpp>
 
@@ -385,22 +387,34 @@ std::mutex& table_mutex() {
 
 const std::vector<Field>& scenario_fields() { return table(); }
 
+/// key → the indices of its declarations in table(), rebuilt when a controller declares more.
+const std::unordered_map<std::string, std::vector<std::size_t>>& index() {
+  static std::unordered_map<std::string, std::vector<std::size_t>> by_key;
+  static std::size_t indexed = 0;
+  const std::lock_guard<std::mutex> lock(table_mutex());  // loaders on several threads
+  if (indexed != table().size()) {
+    by_key.clear();
+    for (std::size_t i = 0; i < table().size(); ++i) by_key[table()[i].key].push_back(i);
+    indexed = table().size();
+  }
+  return by_key;
+}
+
 const Field& field(const std::string& key, const std::string& when) {
+  const auto it = index().find(key);
+  if (it == index().end())
+    throw std::logic_error("the scenario schema declares no key '" + key + "' (src/experiments/schema.cpp)");
   const Field* fallback = nullptr;
-  for (const Field& f : table()) {
-    if (f.key != key) continue;
+  for (std::size_t i : it->second) {
+    const Field& f = table()[i];
     if (f.when == when) return f;
     if (f.when.empty()) fallback = &f;
   }
   if (fallback) return *fallback;
-  throw std::logic_error("the scenario schema declares no key '" + key + "' (src/experiments/schema.cpp)");
+  throw std::logic_error("the scenario schema declares '" + key + "' only for " + table()[it->second.front()].when);
 }
 
-bool declared(const std::string& key) {
-  for (const Field& f : table())
-    if (f.key == key) return true;
-  return false;
-}
+bool declared(const std::string& key) { return index().count(key) > 0; }
 
 void declare_fields(const std::vector<Field>& fields) {
   const std::lock_guard<std::mutex> lock(table_mutex());
@@ -442,11 +456,17 @@ const std::vector<CrossFieldRule>& cross_field_rules() {
   return rules;
 }
 
+bool in_controller_table(const Field& f) {
+  // controller.SECTION.KEY of a controller: its own table lists it (`quadtrack controllers`); the sections
+  // themselves and the keys nested deeper (controller.inner.weights.Q) stay in the schema's table.
+  return !f.owners.empty() && std::count(f.key.begin(), f.key.end(), '.') == 2;
+}
+
 std::string schema_markdown() {
   std::ostringstream os;
   os << "| key | unit | default | range | meaning |\n|---|---|---|---|---|\n";
   for (const Field& f : table()) {
-    if (f.key.rfind("controller.", 0) == 0 && f.key != "controller.type") continue;  // under Controllers
+    if (in_controller_table(f)) continue;  // under Controllers
     std::string meaning = f.description;
     if (!f.when.empty()) meaning = "(" + f.when + ") " + meaning;
     os << "| `" << f.key << "` | " << (f.unit.empty() ? "—" : markdown_cell(f.unit)) << " | " << markdown_cell(f.default_text)

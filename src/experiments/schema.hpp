@@ -77,6 +77,9 @@ void declare_fields(const std::vector<Field>& fields);
 
 const std::vector<CrossFieldRule>& cross_field_rules();
 
+/// Whether a key is listed in its controller's table rather than in the schema's (controller.SECTION.KEY).
+bool in_controller_table(const Field& f);
+
 /// The declarations as README's tables (`quadtrack schema --markdown`) and as JSON.
 std::string schema_markdown();
 std::string schema_json_text();

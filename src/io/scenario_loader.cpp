@@ -14,6 +14,7 @@
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <type_traits>
 
 #include "control/cascade.hpp"
@@ -212,12 +213,12 @@ class MapReader {
   double number(const std::string& k, double def) {
     if (!has(k)) return def;
     const Field& f = declaration(k);
-    return to_number(node(k), key(k), f.range, f.range.expected(f.unit));
+    return to_number(node(k), key(k), f.range, f.unit);
   }
   int integer(const std::string& k, int def) {
     if (!has(k)) return def;
     const Field& f = declaration(k);
-    return static_cast<int>(to_number(node(k), key(k), f.range, f.range.expected(f.unit)));
+    return static_cast<int>(to_number(node(k), key(k), f.range, f.unit));
   }
   std::string text(const std::string& k, const std::string& def) {
     if (!has(k)) return def;
@@ -244,10 +245,10 @@ class MapReader {
     const Field& f = declaration(k);
     Range each = f.range;
     each.count = 0;
-    const std::string exp = "a list of " + num(N) + ": " + each.expected(f.unit);
-    if (!n.IsSequence() || static_cast<int>(n.size()) != N) fail(c_, n, key(k), show(n), exp);
+    if (!n.IsSequence() || static_cast<int>(n.size()) != N)
+      fail(c_, n, key(k), show(n), "a list of " + num(N) + ": " + each.expected(f.unit));
     Eigen::Matrix<double, N, 1> v;
-    for (int i = 0; i < N; ++i) v[i] = to_number(n[i], key(k) + "[" + num(i) + "]", each, each.expected(f.unit));
+    for (int i = 0; i < N; ++i) v[i] = to_number(n[i], key(k), each, f.unit, i);
     return v;
   }
   bool boolean(const std::string& k, bool def) {
@@ -260,6 +261,11 @@ class MapReader {
       if (t == "false" || t == "False" || t == "FALSE") return false;
     }
     fail(c_, n, key(k), show(n) + not_a_number_because(n), "true or false");
+  }
+
+  /// A key of another controller's: refused if present (naming who reads it), not listed as accepted.
+  void refuse_if_present(const std::string& k) const {
+    if (node_.IsMap() && node_[k].IsDefined() && !node_[k].IsNull()) owned(k);
   }
 
   /// Keys this mapping accepts besides those read (for the "expected one of" list).
@@ -278,7 +284,9 @@ class MapReader {
     }
   }
 
-  double to_number(const YAML::Node& n, const std::string& k, const Range& range, const std::string& expected) const {
+  /// The number at `n` if the range admits it; the message (built only then) names `k`, or `k[index]`.
+  double to_number(const YAML::Node& n, const std::string& k, const Range& range, const std::string& unit,
+                   int index = -1) const {
     double v = 0.0;
     bool parsed = plain_decimal(n);
     if (parsed) {
@@ -288,7 +296,8 @@ class MapReader {
         parsed = false;
       }
     }
-    if (!parsed || !range.admits(v)) fail(c_, n, k, show(n) + not_a_number_because(n), expected);
+    if (!parsed || !range.admits(v))
+      fail(c_, n, index < 0 ? k : k + "[" + num(index) + "]", show(n) + not_a_number_because(n), range.expected(unit));
     return v;
   }
 
@@ -329,43 +338,70 @@ void validated_at(const Context& c, MapReader& r, F&& validate) {
   }
 }
 
-/// Whether a second YAML document follows the first in `text` (its line in `second_line`), checking on
-/// the way that every quoted scalar is closed. yaml-cpp 0.7's LoadAll can loop for ever on some malformed
-/// input, so the documents are counted with the event parser, asked at most twice; and it accepts a
-/// quote left open at the end of the file, silently swallowing every key after it into one string.
-bool has_second_document(const std::string& text, int& second_line, const std::string& label) {
-  struct Events : YAML::EventHandler {
-    const std::string& text;
-    const std::string& label;
-    int doc_line = -1;
-    Events(const std::string& t, const std::string& l) : text(t), label(l) {}
-    void OnDocumentStart(const YAML::Mark& m) override { doc_line = m.line; }
-    void OnDocumentEnd() override {}
-    void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
-    void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-    void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override {
-      if (m.pos < 0 || static_cast<std::size_t>(m.pos) >= text.size()) return;
-      const char q = text[static_cast<std::size_t>(m.pos)];
-      if (q != '"' && q != '\'') return;
-      for (std::size_t i = static_cast<std::size_t>(m.pos) + 1; i < text.size(); ++i) {
-        if (q == '"' && text[i] == '\\') ++i;                                    // \" and \\ inside "..."
-        else if (q == '\'' && text[i] == '\'' && i + 1 < text.size() && text[i + 1] == '\'') ++i;  // '' inside '...'
-        else if (text[i] == q) return;
+/// Whether `text` holds a second YAML document (its 0-based line in `second_line`): a document marker, `---`
+/// or `...` at column 0 followed by a space, a tab or the end of the line, after the first document's
+/// content (or anything after a `...`). The YAML spec forbids such a line inside any scalar
+/// (c-forbidden), so the lines say it without a second parse (a parse costs seconds for a large file).
+bool has_second_document(const std::string& text, int& second_line, const std::string&) {
+  bool content = false, ended = false;
+  int line = 0;
+  for (std::size_t start = 0; start <= text.size(); ++line) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view l(text.data() + start, end - start);
+    const auto marker = [&](const char* m) {
+      return l.rfind(m, 0) == 0 && (l.size() == 3 || l[3] == ' ' || l[3] == '\t' || l[3] == '\r');
+    };
+    const std::size_t first = l.find_first_not_of(" \t\r");
+    const bool blank = first == std::string_view::npos || l[first] == '#';
+    if (marker("---")) {
+      if (content || ended) {
+        second_line = line;
+        return true;
       }
-      throw ConfigError(label + ":" + num(m.line + 1) + ":" + num(m.column + 1) +
-                        ": malformed YAML: a quoted string that is never closed");
+      const std::size_t rest = l.find_first_not_of(" \t\r", 3);
+      content = rest != std::string_view::npos && l[rest] != '#';  // "--- value" starts with content
+    } else if (marker("...")) {
+      ended = ended || content;
+    } else if (!blank && !(l.rfind('%', 0) == 0 && !content)) {  // a directive before the content is not content
+      if (ended) {
+        second_line = line;
+        return true;
+      }
+      content = true;
     }
-    void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
-    void OnSequenceEnd() override {}
-    void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
-    void OnMapEnd() override {}
-  } events(text, label);
-  std::istringstream in(text);
-  YAML::Parser parser(in);
-  if (!parser.HandleNextDocument(events)) return false;
-  if (!parser.HandleNextDocument(events)) return false;
-  second_line = events.doc_line;
-  return true;
+    if (end == text.size()) break;
+    start = end + 1;
+  }
+  return false;
+}
+
+/// yaml-cpp 0.7 accepts a quote left open at the end of the text, silently swallowing every key after it
+/// into one string: each quoted scalar of the tree (keys too) must close in `text` where it starts.
+void check_quotes(const YAML::Node& n, const std::string& text, const std::string& label) {
+  const auto check = [&](const YAML::Node& s) {
+    if (!s.IsScalar() || s.Tag() == "?" || s.Mark().pos < 0 || static_cast<std::size_t>(s.Mark().pos) >= text.size()) return;
+    const std::size_t pos = static_cast<std::size_t>(s.Mark().pos);
+    const char q = text[pos];
+    if (q != '"' && q != '\'') return;
+    for (std::size_t i = pos + 1; i < text.size(); ++i) {
+      if (q == '"' && text[i] == '\\') ++i;                                      // \" and \\ inside "..."
+      else if (q == '\'' && text[i] == '\'' && i + 1 < text.size() && text[i + 1] == '\'') ++i;  // '' inside '...'
+      else if (text[i] == q) return;
+    }
+    throw ConfigError(label + ":" + num(s.Mark().line + 1) + ":" + num(s.Mark().column + 1) +
+                      ": malformed YAML: a quoted string that is never closed");
+  };
+  if (n.IsMap()) {
+    for (const auto& kv : n) {
+      check(kv.first);
+      check_quotes(kv.second, text, label);
+    }
+  } else if (n.IsSequence()) {
+    for (const auto& e : n) check_quotes(e, text, label);
+  } else {
+    check(n);
+  }
 }
 
 /// Refuses what cannot be read one way only, anywhere in a document: a key given twice (yaml-cpp keeps
@@ -428,6 +464,7 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c,
     if (has_second_document(assignment.substr(eq + 1), line, shown))
       throw ConfigError(shown + ": the value holds more than one YAML document");
     value = YAML::Load(assignment.substr(eq + 1));
+    check_quotes(value, assignment.substr(eq + 1), shown);
   } catch (const YAML::DeepRecursion& e) {
     throw ConfigError(shown + ": the value is nested deeper than the parser's limit of " + num(e.depth()) + " levels");
   } catch (const YAML::Exception& e) {
@@ -862,7 +899,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
                  : term == "none"        ? TerminalWeight::none
                                          : TerminalWeight::Q;
     if (s.controller != "fully_actuated_hinf_mpcxyz") {
-      for (const char* k : {"Q_z_diag", "R_z", "thrust_min_n", "thrust_max_n"}) (void)out.has(k);  // refused, naming its reader
+      for (const char* k : {"Q_z_diag", "R_z", "thrust_min_n", "thrust_max_n"}) out.refuse_if_present(k);  // naming its reader
     } else {
       s.outer_z.Q_diag = out.vector<3>("Q_z_diag", s.outer_z.Q_diag);
       s.outer_z.R = out.number("R_z", s.outer_z.R);
@@ -1064,7 +1101,7 @@ Scenario load(YAML::Node root, Context& c, const std::vector<std::string>& overr
   // The nodes an alias shares with its anchor (yaml-cpp shares one node between them): an override
   // below either place must change that place only, so the shared node is copied there first.
   std::set<long> aliased;
-  {
+  if (!overrides.empty()) {  // only an override can write through an alias
     std::map<long, int> seen;
     std::function<void(const YAML::Node&)> walk = [&](const YAML::Node& n) {
       if (n.Mark().pos >= 0 && ++seen[n.Mark().pos] > 1) {
@@ -1143,6 +1180,7 @@ Scenario load_scenario_text(const std::string& text, const std::string& label,
       throw ConfigError(label + (line >= 0 ? ":" + num(line + 1) : std::string()) +
                         ": a second YAML document (after ---); a scenario file holds exactly one");
     root = YAML::Load(text);
+    check_quotes(root, text, label);
   } catch (const YAML::DeepRecursion& e) {
     std::ostringstream os;
     os << label << ":" << e.mark.line + 1 << ":" << e.mark.column + 1 << ": malformed YAML: nested deeper than the parser's limit of "
