@@ -123,9 +123,13 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
     constraints_.commanded(out.xy.u_c);
     if (out.xy.qp_status != QpStatus::optimal) out.xy.attitude.clamped = true;
   }
-  integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, xy_saturated);
-  integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, xy_saturated);
-  integral_.z() = integrate_conditionally(integral_.z(), error_[6], params_.dt_s, z_saturated);
+  // Anti-windup on the MPC's own limits, as in XyMpc::update: the tilt (clamped or on the polygon) for
+  // ∫x̃, ∫ỹ, and in constrained mode the thrust bound for ∫z̃.
+  const bool tilt = params_.anti_windup_on_limits && (constrained ? constraints_.tilt_bound() : out.xy.attitude.clamped);
+  const bool thrust = params_.anti_windup_on_limits && constrained && constraints_.thrust_bound();
+  integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, xy_saturated || tilt);
+  integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, xy_saturated || tilt);
+  integral_.z() = integrate_conditionally(integral_.z(), error_[6], params_.dt_s, z_saturated || thrust);
   return out;
 }
 

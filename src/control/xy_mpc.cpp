@@ -243,8 +243,13 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
     constraints_.commanded(out.u_c);
     if (out.qp_status != QpStatus::optimal) out.attitude.clamped = true;
   }
-  integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, saturated);
-  integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, saturated);
+  // Anti-windup: while the outer loop's own tilt limit binds (the clamp scaled the request, or the QP's
+  // first move is on the polygon), ∫x̃, ∫ỹ integrate conditionally, as they do when the allocator reports
+  // the attitude undelivered (docs/CONSTRAINED_MPC.md, "Long saturation").
+  const bool bound = params_.anti_windup_on_limits &&
+                     (params_.tilt_handling == TiltHandling::clamp ? out.attitude.clamped : constraints_.tilt_bound());
+  integral_.x() = integrate_conditionally(integral_.x(), error_[0], params_.dt_s, saturated || bound);
+  integral_.y() = integrate_conditionally(integral_.y(), error_[3], params_.dt_s, saturated || bound);
   return out;
 }
 

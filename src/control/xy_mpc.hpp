@@ -55,6 +55,11 @@ struct OuterParams {
   /// acceleration (a hypothesis switch, docs/SENSITIVITY.md; the shipped scenarios filter).
   bool prefilter = true;
   AttitudeInversion attitude_inversion = AttitudeInversion::exact;
+  /// controller.outer.anti_windup: `limits` (true): ∫x̃, ∫ỹ (and the baseline's ∫z̃) integrate
+  /// conditionally while the outer loop's own tilt or thrust limit binds, as well as when the allocator
+  /// reports its request undelivered; `allocator` (false): only the latter (what quadtrack did before,
+  /// and in the paper's wrench mode nothing at all).
+  bool anti_windup_on_limits = true;
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
 };
@@ -113,11 +118,22 @@ class MoveConstraints {
     result = qp_.solve(mpc.hessian(), mpc.gradient(), A_, b_, &warm_active_);
     if (result.status == QpStatus::optimal) {
       warm_active_ = qp_.active();  // capacity reserved: no allocation
+      tilt_bound_ = thrust_bound_ = false;
+      const int thrust_rows = nu_ * faces_ + 4 * nu_;  // move 0's two thrust rows start here
+      for (int i : warm_active_) {
+        tilt_bound_ |= i < faces_;  // a face of move 0's tilt polygon
+        thrust_bound_ |= inputs_ == 3 && (i == thrust_rows || i == thrust_rows + 1);
+      }
       return qp_.z().template head<M>();
     }
     warm_active_.clear();
+    tilt_bound_ = thrust_bound_ = true;  // the fallback clamps
     return mpc.minimise();
   }
+  /// Whether the last solve's first move sits on the tilt polygon (or fell back to the clamp), and on a
+  /// thrust bound: the outer loop's own limits bind, so its integral states integrate conditionally.
+  bool tilt_bound() const { return tilt_bound_; }
+  bool thrust_bound() const { return thrust_bound_; }
   /// The command sent after this step (scaled into the tilt disk, as the clamp does on a fallback).
   void commanded(const Eigen::Vector2d& u_c);
   void reset() {
@@ -147,6 +163,7 @@ class MoveConstraints {
   std::vector<int> warm_active_;
   Eigen::Vector2d previous_u_c_ = Eigen::Vector2d::Zero();
   bool has_previous_ = false;
+  bool tilt_bound_ = false, thrust_bound_ = false;
 };
 
 class XyMpc {

@@ -41,12 +41,14 @@ RunOutput run_scenario(const Scenario& s, Record record, StepSink* log, LoopTime
   const QuadrotorPlant plant(out.plant);
   const double t_end = s.metrics_window_end_s > 0 ? s.metrics_window_end_s : 1e300;
   MetricsAccumulator metrics(s.metrics_window_start_s, t_end, s.metrics_attitude_reference);
-  std::vector<StepSink*> sinks{&metrics};
+  SettleMonitor settle(s.duration_s, s.settle_window_fraction, s.settle_tolerance_m);
+  std::vector<StepSink*> sinks{&metrics, &settle};
   if (log) sinks.push_back(log);
   const auto start = std::chrono::steady_clock::now();
   out.sim = simulate(plant, *controller, *reference, s.disturbances, s.initial_state, config, sinks);
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.metrics = metrics.result();
+  out.settling = settle.result(out.sim.steps > 0 ? out.sim.last.t : 0.0, out.sim.status.code == ExitCode::ok);
   return out;
 }
 

@@ -20,6 +20,7 @@ struct RunOutput {
   PlantParams plant;
   SimResult sim;
   TrackingMetrics metrics;  ///< over the scenario's metrics window
+  Settling settling;        ///< converged or merely bounded, over the run's final window
   double wall_time_s = 0.0;
 };
 

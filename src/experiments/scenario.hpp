@@ -74,6 +74,8 @@ struct Scenario {
   double metrics_window_start_s = 0.0;
   double metrics_window_end_s = -1.0;  ///< < 0: the end of the run
   AttitudeReference metrics_attitude_reference = AttitudeReference::filtered;  ///< metrics.attitude_reference
+  double settle_window_fraction = 0.25;  ///< metrics.settle_window_fraction: the final window's share of the run
+  double settle_tolerance_m = 0.1;       ///< metrics.settle_tolerance_m: the largest error there of a settled run
 
   std::string source_file;  ///< where it was loaded from (for messages), not part of the schema
 

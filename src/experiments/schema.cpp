@@ -298,6 +298,10 @@ std::vector<Field> declarations() {
        "false: no prefilter, the attitude loop gets the MPC's staircase φ_d, θ_d with zero rate and acceleration (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "false"},
       {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
        "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle"},
+      {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
+       "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, thrust) limit binds "
+       "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "
+       "docs/CONSTRAINED_MPC.md, \"Long saturation\"", kHinf, "", "allocator"},
       {"controller.outer.Q_z_diag", "", "[5, 5, 10]", list_of(3, number_gt(0, 1e12)), "the z block's weights on [z̃ w̃0 ∫z̃]", kBaseline, "", "[4, 5, 10]"},
       {"controller.outer.R_z", "1/N^2", "1e-4 (tuned)", number_gt(0, 1e12), "the z block's weight on Ũ1 (the tune-baseline protocol's result)", kBaseline, "", "0.0002"},
       {"controller.outer.thrust_min_n", "N", "the actuator's", number_in(-1e7, 1e7),
@@ -359,6 +363,10 @@ std::vector<Field> declarations() {
 
       {"metrics", "", "", section("{window_s, attitude_reference}"), "how the metrics are taken", {}, "", ""},
       {"metrics.window_s", "s", "whole run", list_of(2, number_in(0, 1e9)), "[t0, t1] window for the metrics (t0 < t1, t0 < duration_s)", {}, "", "[1, 2]"},
+      {"metrics.settle_window_fraction", "", "0.25", number_gt(0, 1),
+       "the final window of metrics.json's `settled`: the last fraction of the time flown", {}, "", "0.5"},
+      {"metrics.settle_tolerance_m", "m", "0.1", number_gt(0, kMaxPositionM),
+       "a run is `settled` when it ended ok and its position error stayed within this over the final window", {}, "", "0.05"},
       {"metrics.attitude_reference", "", "filtered", choice_of({"filtered", "unfiltered"}),
        "what φ, θ errors are taken against: the prefiltered setpoints the attitude loop tracks, or the outer loop's own staircase before the prefilter (a hypothesis switch, docs/SENSITIVITY.md)", {}, "", "unfiltered"},
   };

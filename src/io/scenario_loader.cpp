@@ -917,6 +917,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.prefilter = out.boolean("prefilter", o.prefilter);
     const std::string inversion = out.choice("attitude_inversion", "exact");
     o.attitude_inversion = inversion == "small_angle" ? AttitudeInversion::small_angle : AttitudeInversion::exact;
+    o.anti_windup_on_limits = out.choice("anti_windup", "limits") == "limits";
     o.tilt_faces = out.integer("tilt_faces", o.tilt_faces);
     o.max_accel_rate_mps3 = out.number("max_accel_rate_mps3", o.max_accel_rate_mps3);
     validated_at(c, out, [&] { o.validate(); });  // N2 >= Nu and the rest: OuterParams::validate
@@ -1040,6 +1041,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     }
     const std::string ref = m.choice("attitude_reference", "filtered");
     s.metrics_attitude_reference = ref == "unfiltered" ? AttitudeReference::unfiltered : AttitudeReference::filtered;
+    s.settle_window_fraction = m.number("settle_window_fraction", s.settle_window_fraction);
+    s.settle_tolerance_m = m.number("settle_tolerance_m", s.settle_tolerance_m);
     m.finish();
   }
   top.finish();

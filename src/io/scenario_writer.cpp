@@ -227,6 +227,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "prefilter" << YAML::Value << s.outer.prefilter;
   e << YAML::Key << "attitude_inversion" << YAML::Value
     << (s.outer.attitude_inversion == AttitudeInversion::small_angle ? "small_angle" : "exact");
+  e << YAML::Key << "anti_windup" << YAML::Value << (s.outer.anti_windup_on_limits ? "limits" : "allocator");
   e << YAML::EndMap;
   }
   if (reads("cascade_pid")) {
@@ -313,12 +314,19 @@ std::string scenario_to_yaml(const Scenario& s) {
     e << YAML::EndMap;
   }
   const bool unfiltered = s.metrics_attitude_reference == AttitudeReference::unfiltered;
-  if (s.metrics_window_end_s > 0 || unfiltered) {
+  const Scenario defaults;
+  const bool settle = s.settle_window_fraction != defaults.settle_window_fraction ||
+                      s.settle_tolerance_m != defaults.settle_tolerance_m;  // written when not the default
+  if (s.metrics_window_end_s > 0 || unfiltered || settle) {
     e << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
     if (s.metrics_window_end_s > 0)
       e << YAML::Key << "window_s" << YAML::Value << YAML::Flow << YAML::BeginSeq << s.metrics_window_start_s
         << s.metrics_window_end_s << YAML::EndSeq;
     if (unfiltered) e << YAML::Key << "attitude_reference" << YAML::Value << "unfiltered";
+    if (settle) {
+      e << YAML::Key << "settle_window_fraction" << YAML::Value << s.settle_window_fraction;
+      e << YAML::Key << "settle_tolerance_m" << YAML::Value << s.settle_tolerance_m;
+    }
     e << YAML::EndMap;
   }
   e << YAML::EndMap;

@@ -43,6 +43,31 @@ void MetricsAccumulator::on_step(long, const Sample& s) {
   m_.t_end_s = s.t;
 }
 
+void SettleMonitor::on_step(long, const Sample& s) {
+  const double e = (s.state.position_m - s.position_ref).norm();
+  const int b = std::clamp(static_cast<int>(s.t / duration_ * kBuckets), 0, kBuckets - 1);
+  if (std::isfinite(e)) max_[static_cast<std::size_t>(b)] = std::max(max_[static_cast<std::size_t>(b)], e);
+}
+
+Settling SettleMonitor::result(double t_end_s, bool ok) const {
+  Settling r;
+  r.window_end_s = t_end_s;
+  r.window_start_s = t_end_s * (1.0 - fraction_);
+  const double mid = 0.5 * (r.window_start_s + r.window_end_s);
+  double first = 0.0, second = 0.0;
+  for (int b = 0; b < kBuckets; ++b) {
+    const double v = max_[static_cast<std::size_t>(b)];
+    if (v < 0) continue;
+    const double lo = duration_ * b / kBuckets, hi = duration_ * (b + 1) / kBuckets;
+    if (hi <= r.window_start_s || lo > r.window_end_s) continue;  // slices that overlap the window
+    (lo < mid ? first : second) = std::max(lo < mid ? first : second, v);
+  }
+  r.max_position_error_m = std::max(first, second);
+  r.trend = first > 0 ? second / first : (second > 0 ? 1e9 : 1.0);  // growth from nothing reads as large
+  r.settled = ok && r.max_position_error_m <= tolerance_;
+  return r;
+}
+
 TrackingMetrics MetricsAccumulator::result() const {
   TrackingMetrics m = m_;
   const double T = m.t_end_s - m.t_start_s;

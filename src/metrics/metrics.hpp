@@ -53,6 +53,33 @@ class MetricsAccumulator final : public StepSink {
   std::array<double, 6> prev_{};
 };
 
+/// Converged or merely bounded: the position error ‖ξ − ξ_d‖ over the run's final window, the last
+/// `fraction` of the time flown. `settled` when the run ended ok and the largest error in that window is
+/// at most `tolerance_m`; `trend` is the largest error in the window's second half over its first half
+/// (about 1 for a limit cycle or a steady offset, < 1 for a decay still under way, > 1 for growth).
+struct Settling {
+  bool settled = false;
+  double window_start_s = 0.0, window_end_s = 0.0;
+  double max_position_error_m = 0.0;
+  double trend = 1.0;
+};
+
+/// Keeps the largest position error in each of kBuckets equal slices of the planned duration (O(1)
+/// memory), so that the final window of a run that ends early (diverged) is found afterwards too.
+class SettleMonitor final : public StepSink {
+ public:
+  static constexpr int kBuckets = 1024;
+  SettleMonitor(double duration_s, double fraction, double tolerance_m)
+      : duration_(duration_s), fraction_(fraction), tolerance_(tolerance_m), max_(kBuckets, -1.0) {}
+  void on_step(long step, const Sample& row) override;
+  /// The verdict for a run that ended at `t_end_s` with `ok`.
+  Settling result(double t_end_s, bool ok) const;
+
+ private:
+  double duration_, fraction_, tolerance_;
+  std::vector<double> max_;  ///< per slice; −1: no row in it
+};
+
 /// The same metrics over a stored record (tests, reports): feeds it through a MetricsAccumulator.
 TrackingMetrics compute_metrics(const std::vector<Sample>& record, double t_start_s = 0.0,
                                 double t_end_s = 1e300);

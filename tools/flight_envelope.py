@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""The flight-envelope map of the outer loop (docs/CONSTRAINED_MPC.md, "Where each mode flies").
+
+Usage: flight_envelope.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png
+
+Circles of every radius in RADII at every rate in RATES, entered from rest at their start point
+(scenarios/envelope_circle.yaml), for each tilt limit in LIMITS, each tilt handling (clamp, constrained),
+each anti-windup (controller.outer.anti_windup: allocator, as before; limits, the default) and both paper
+structures (the proposed MPCxy + underactuated H-infinity, the baseline MPCxyz + fully
+actuated H-infinity): one `quadtrack run --no-log` per cell, two at a time. Each cell is "ok" (ended ok and
+settled: metrics.json's `settled`, the position error within 0.1 m over the last quarter of the run), "ok,
+not settled" (ended ok, but the error over the last quarter exceeds 0.1 m) or "diverged". Steady flight on
+a circle needs the tilt atan(r w^2 / g); a cell is feasible when that is below the limit, and the figure
+draws that boundary. OUT.json holds every cell and, per structure and mode, the fraction of the feasible
+cells that fly (ok and settled), overall and where the steady tilt is at most 90 % of the limit.
+"""
+import concurrent.futures
+import json
+import math
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import safeio  # noqa: E402
+from pagedata import write_json_atomic  # noqa: E402
+
+SCENARIO = "scenarios/envelope_circle.yaml"
+G = 9.81
+RADII = [0.5, 1.0, 1.5, 2.0]
+RATES = [0.6, 0.9, 1.2, 1.5, 1.8]
+LIMITS = [0.2, 0.3, 0.45]
+MODES = ["clamp", "constrained"]
+# controller.outer.anti_windup: "allocator" is the outer loop before its own limits stopped its integrators
+# (what every cell did before); "limits" is the default now.
+ANTI_WINDUP = ["allocator", "limits"]
+STRUCTURES = [("proposed", "underactuated_hinf"), ("baseline", "fully_actuated_hinf_mpcxyz")]
+MARGIN = 0.9  # the issue's test band: steady tilt at most 90 % of the limit
+
+
+def steady_tilt(r, w):
+    return math.atan(r * w * w / G)
+
+
+def settled_from_log(path, ok, fraction=0.25, tolerance=0.1):
+    """metrics.json's `settled` rule over a logged run: the largest position error over the last quarter."""
+    import csv
+    with open(path, newline="") as f:
+        rows = [(float(r["t"]), math.dist((float(r["x"]), float(r["y"]), float(r["z"])),
+                                          (float(r["x_ref"]), float(r["y_ref"]), float(r["z_ref"]))))
+                for r in csv.DictReader(f)]
+    t_end = rows[-1][0]
+    a = t_end * (1 - fraction)
+    mid = 0.5 * (a + t_end)
+    first = max([e for t, e in rows if a <= t < mid] or [0.0])
+    second = max([e for t, e in rows if t >= mid] or [0.0])
+    worst = max(first, second)
+    return {"settled": ok and worst <= tolerance, "max_position_error_m": worst,
+            "trend": second / first if first > 0 else 1.0}
+
+
+def fly(qt, out_dir, cell):
+    name = "{structure}_{mode}_{anti_windup}_L{limit}_r{radius}_w{rate}".format(**cell)
+    run_dir = os.path.join(out_dir, name)
+    sets = [f"controller.type={cell['controller']}", f"controller.outer.tilt_handling={cell['mode']}",
+            f"controller.outer.max_tilt_rad={cell['limit']}", f"controller.outer.anti_windup={cell['anti_windup']}",
+            f"reference.radius_m={cell['radius']}",
+            f"reference.angular_rate_radps={cell['rate']}", f"initial_state.position_m=[{cell['radius']}, 0, 1]"]
+    cmd = [qt, "run", SCENARIO, "--no-figures", "--out", run_dir]
+    for s in sets:
+        cmd += ["--set", s]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    with open(os.path.join(run_dir, "metrics.json")) as f:
+        m = json.load(f)
+    if "settled" not in m:  # a binary from before metrics.json had it: the same rule, from the 20 Hz log
+        m["settled"] = settled_from_log(os.path.join(run_dir, "trajectory.csv"), m["status"] == "ok")
+    settled = m["settled"]["settled"]
+    verdict = "diverged" if m["status"] != "ok" else ("ok" if settled else "ok, not settled")
+    return dict(cell, verdict=verdict, status_reason=m["status_reason"], status_time_s=m["status_time_s"],
+                max_error_final_m=m.get("settled", {}).get("max_position_error_m"),
+                trend=m.get("settled", {}).get("trend"), position_ise=m["ise"]["x"] + m["ise"]["y"] + m["ise"]["z"])
+
+
+def main(argv):
+    if len(argv) != 5:
+        sys.exit(__doc__.strip().splitlines()[2])
+    qt, out_dir, out_json, figure = argv[1:]
+    safeio.refuse_unless_owned(figure, "flight_envelope.py", "choose another FIGURE.png, or move it away yourself")
+    cells = []
+    for structure, controller in STRUCTURES:
+        for mode in MODES:
+            for anti in ANTI_WINDUP:
+                for limit in LIMITS:
+                    for radius in RADII:
+                        for rate in RATES:
+                            tilt = steady_tilt(radius, rate)
+                            cells.append({"structure": structure, "controller": controller, "mode": mode,
+                                          "anti_windup": anti, "limit": limit, "radius": radius, "rate": rate,
+                                          "steady_tilt_rad": tilt, "feasible": tilt < limit,
+                                          "margin_ok": tilt <= MARGIN * limit})
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        results = list(pool.map(lambda c: fly(qt, out_dir, c), cells))
+    summary = []
+    for (structure, _), mode, anti in [(st, m, a) for st in STRUCTURES for m in MODES for a in ANTI_WINDUP]:
+        mine = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["anti_windup"] == anti]
+        feasible = [c for c in mine if c["feasible"]]
+        band = [c for c in mine if c["margin_ok"]]
+        summary.append({
+            "structure": structure, "mode": mode, "anti_windup": anti, "feasible": len(feasible),
+            "feasible_fly": sum(c["verdict"] == "ok" for c in feasible),
+            "band": len(band), "band_fly": sum(c["verdict"] == "ok" for c in band),
+            "feasible_diverged": sum(c["verdict"] == "diverged" for c in feasible),
+            "feasible_not_settled": sum(c["verdict"] == "ok, not settled" for c in feasible),
+            "infeasible_ok": sum(c["verdict"] == "ok" for c in mine if not c["feasible"]),
+        })
+    data = {"scenario": SCENARIO, "radii_m": RADII, "rates_radps": RATES, "limits_rad": LIMITS,
+            "margin": MARGIN, "settle_tolerance_m": 0.1, "cells": results, "summary": summary,
+            "command": f"python3 tools/flight_envelope.py build/bin/quadtrack DIR OUT.json FIGURE.png"}
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colors = {"ok": "tab:green", "ok, not settled": "tab:orange", "diverged": "tab:red"}
+    markers = {"ok": "o", "ok, not settled": "s", "diverged": "x"}
+    rows = [(s, m) for s, _ in STRUCTURES for m in MODES]
+    fig, axes = plt.subplots(len(rows), len(LIMITS), figsize=(3.6 * len(LIMITS), 2.8 * len(rows)), sharex=True, sharey=True)
+    w_line = [0.4 + 1.6 * k / 200 for k in range(201)]
+    for i, (structure, mode) in enumerate(rows):
+        for j, limit in enumerate(LIMITS):
+            ax = axes[i][j]
+            # The feasibility boundary: r w^2 = g tan(limit); below it the circle can be flown in steady state.
+            ax.plot(w_line, [G * math.tan(limit) / (w * w) for w in w_line], "k-", lw=1, label="steady tilt = limit")
+            ax.plot(w_line, [G * math.tan(MARGIN * limit) / (w * w) for w in w_line], "k:", lw=1,
+                    label=f"steady tilt = {MARGIN:.0%} of the limit")
+            for verdict in colors:
+                pts = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["limit"] == limit
+                       and c["anti_windup"] == "limits" and c["verdict"] == verdict]
+                ax.scatter([c["rate"] for c in pts], [c["radius"] for c in pts], c=colors[verdict],
+                           marker=markers[verdict], s=36, label=verdict)
+            ax.set_ylim(0.3, 2.2)
+            ax.set_xlim(0.45, 1.95)
+            ax.set_title(f"{structure}, {mode}, limit {limit} rad", fontsize=9)
+            if i == len(rows) - 1:
+                ax.set_xlabel("angular rate ω [rad/s]")
+            if j == 0:
+                ax.set_ylabel("radius r [m]")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle("Flight envelope of the outer loop (anti_windup: limits): circles from rest, +40 % plant", fontsize=11)
+    fig.tight_layout(rect=(0, 0.04, 1, 0.97))
+    safeio.savefig(fig, figure, dpi=150)
+    write_json_atomic(out_json, data)
+
+
+if __name__ == "__main__":
+    sys.exit(safeio.run_main(main, "flight_envelope.py"))
