@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Fly scenarios/aggressive_circle.yaml with the tilt limit clamped and constrained (docs/CONSTRAINED_MPC.md).
 
-Usage: constrained_mpc.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png
+Usage: constrained_mpc.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png [ENVELOPE.json]
 
 Variants, each one `quadtrack run scenarios/aggressive_circle.yaml --set ...` into RESULTS_DIR/<name>:
 clamp (the unconstrained MPC, its optimum scaled into the tilt disk afterwards), constrained (the MPC's
@@ -10,6 +10,7 @@ both modes on the nominal plant; then the baseline's 9-state MPC both ways, with
 with an 11.6 N thrust cap. From each run's metrics.json: status, ISE per state, the fraction of
 steps clamped; from its trajectory.csv: the largest tilt acos(cos φ_ref cos θ_ref) of the attitude
 reference. The figure shows the xy paths and the reference tilt over time of clamp and constrained.
+With ENVELOPE.json (tools/flight_envelope.py's output), its data goes into OUT.json as `envelope`.
 The page is tools/templates/CONSTRAINED_MPC.md.j2 (tools/render_page.py).
 """
 import csv
@@ -36,6 +37,8 @@ VARIANTS = [
     ("constrained, limit 0.4", "constrained", [], "+40 %", 0.4),
     ("clamp, limit 0.3", "clamp", [], "+40 %", 0.3),
     ("constrained, limit 0.3", "constrained", [], "+40 %", 0.3),
+    ("clamp, limit 0.4, anti-windup off", "clamp", ["controller.outer.anti_windup=allocator"], "+40 %", 0.4),
+    ("clamp, limit 0.3, anti-windup off", "clamp", ["controller.outer.anti_windup=allocator"], "+40 %", 0.3),
 ]
 # The baseline's 9-state MPC (fully_actuated_hinf_mpcxyz): the tilt polygon on [ũx ũy] and the thrust
 # bounds on Ũ1, which default to the actuator's range; the cap rows lower the wrench actuator's
@@ -57,9 +60,9 @@ def read_columns(path, names):
 
 
 def main(argv):
-    if len(argv) != 5:
+    if len(argv) not in (5, 6):
         sys.exit(__doc__.strip().splitlines()[2])
-    qt, out_dir, out_json, figure = argv[1:]
+    qt, out_dir, out_json, figure = argv[1:5]
     # Before any run: the figure is replaced only if quadtrack wrote it (safeio.savefig does not check).
     safeio.refuse_unless_owned(figure, "constrained_mpc.py", "choose another FIGURE.png, or move it away yourself")
     data = {"scenario": SCENARIO, "variants": [], "baseline_variants": []}
@@ -91,7 +94,9 @@ def main(argv):
     data["ise_ratio_nominal"] = (by["constrained, nominal plant"]["position_ise"]
                                  / by["clamp, nominal plant"]["position_ise"])
     data["clamp_diverged_limits"] = sorted({v["max_tilt_rad"] for v in data["variants"]
-                                            if v["mode"] == "clamp" and v["status"] != "ok"})
+                                            if v["mode"] == "clamp" and v["status"] != "ok" and "off" not in v["name"]})
+    data["off_diverged_limits"] = sorted({v["max_tilt_rad"] for v in data["variants"]
+                                          if "anti-windup off" in v["name"] and v["status"] != "ok"})
     bb = {v["name"]: v for v in data["baseline_variants"]}
     data["baseline_ise_ratio"] = bb["baseline, constrained"]["position_ise"] / bb["baseline, clamp"]["position_ise"]
     data["baseline_cap_ise_ratio"] = (bb["baseline, constrained, thrust cap 11.6 N"]["position_ise"]
@@ -117,7 +122,10 @@ def main(argv):
     ax2.set_xlabel("t [s]"), ax2.set_ylabel("tilt of the attitude reference [rad]"), ax2.legend(fontsize=8)
     fig.suptitle("aggressive_circle (+40 % plant): tilt limit clamped vs constrained")
     fig.tight_layout()
-    safeio.savefig(fig, figure, dpi=100)
+    safeio.savefig(fig, figure, dpi=150)
+    if len(argv) == 6:
+        with open(argv[5]) as f:
+            data["envelope"] = json.load(f)
     write_json_atomic(out_json, data)
 
 

@@ -34,6 +34,9 @@ MODES = ["clamp", "constrained"]
 # controller.outer.anti_windup: "allocator" is the outer loop before its own limits stopped its integrators
 # (what every cell did before); "limits" is the default now.
 ANTI_WINDUP = ["allocator", "limits"]
+# One more row: the proposed structure's constrained loop with a 3 s horizon (N2 = 30, Nu = 10) instead of
+# the paper's 0.6 s (N2 = 6, Nu = 3): the catch-up manoeuvre from a saturated chase fits in it.
+LONG_HORIZON = ["controller.outer.horizon_N2=30", "controller.outer.control_horizon_Nu=10"]
 STRUCTURES = [("proposed", "underactuated_hinf"), ("baseline", "fully_actuated_hinf_mpcxyz")]
 MARGIN = 0.9  # the issue's test band: steady tilt at most 90 % of the limit
 
@@ -42,43 +45,25 @@ def steady_tilt(r, w):
     return math.atan(r * w * w / G)
 
 
-def settled_from_log(path, ok, fraction=0.25, tolerance=0.1):
-    """metrics.json's `settled` rule over a logged run: the largest position error over the last quarter."""
-    import csv
-    with open(path, newline="") as f:
-        rows = [(float(r["t"]), math.dist((float(r["x"]), float(r["y"]), float(r["z"])),
-                                          (float(r["x_ref"]), float(r["y_ref"]), float(r["z_ref"]))))
-                for r in csv.DictReader(f)]
-    t_end = rows[-1][0]
-    a = t_end * (1 - fraction)
-    mid = 0.5 * (a + t_end)
-    first = max([e for t, e in rows if a <= t < mid] or [0.0])
-    second = max([e for t, e in rows if t >= mid] or [0.0])
-    worst = max(first, second)
-    return {"settled": ok and worst <= tolerance, "max_position_error_m": worst,
-            "trend": second / first if first > 0 else 1.0}
-
-
 def fly(qt, out_dir, cell):
-    name = "{structure}_{mode}_{anti_windup}_L{limit}_r{radius}_w{rate}".format(**cell)
+    name = "{structure}_{mode}_{anti_windup}_{horizon}_L{limit}_r{radius}_w{rate}".format(**cell)
     run_dir = os.path.join(out_dir, name)
     sets = [f"controller.type={cell['controller']}", f"controller.outer.tilt_handling={cell['mode']}",
             f"controller.outer.max_tilt_rad={cell['limit']}", f"controller.outer.anti_windup={cell['anti_windup']}",
             f"reference.radius_m={cell['radius']}",
             f"reference.angular_rate_radps={cell['rate']}", f"initial_state.position_m=[{cell['radius']}, 0, 1]"]
-    cmd = [qt, "run", SCENARIO, "--no-figures", "--out", run_dir]
+    if cell["horizon"] == "3 s":
+        sets += LONG_HORIZON
+    cmd = [qt, "run", SCENARIO, "--no-log", "--no-figures", "--out", run_dir]
     for s in sets:
         cmd += ["--set", s]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     with open(os.path.join(run_dir, "metrics.json")) as f:
         m = json.load(f)
-    if "settled" not in m:  # a binary from before metrics.json had it: the same rule, from the 20 Hz log
-        m["settled"] = settled_from_log(os.path.join(run_dir, "trajectory.csv"), m["status"] == "ok")
     settled = m["settled"]["settled"]
     verdict = "diverged" if m["status"] != "ok" else ("ok" if settled else "ok, not settled")
     return dict(cell, verdict=verdict, status_reason=m["status_reason"], status_time_s=m["status_time_s"],
-                max_error_final_m=m.get("settled", {}).get("max_position_error_m"),
-                trend=m.get("settled", {}).get("trend"), position_ise=m["ise"]["x"] + m["ise"]["y"] + m["ise"]["z"])
+                max_error_final_m=m["settled"]["max_position_error_m"], trend=m["settled"]["trend"], position_ise=m["ise"]["x"] + m["ise"]["y"] + m["ise"]["z"])
 
 
 def main(argv):
@@ -87,26 +72,24 @@ def main(argv):
     qt, out_dir, out_json, figure = argv[1:]
     safeio.refuse_unless_owned(figure, "flight_envelope.py", "choose another FIGURE.png, or move it away yourself")
     cells = []
-    for structure, controller in STRUCTURES:
-        for mode in MODES:
-            for anti in ANTI_WINDUP:
-                for limit in LIMITS:
-                    for radius in RADII:
-                        for rate in RATES:
-                            tilt = steady_tilt(radius, rate)
-                            cells.append({"structure": structure, "controller": controller, "mode": mode,
-                                          "anti_windup": anti, "limit": limit, "radius": radius, "rate": rate,
-                                          "steady_tilt_rad": tilt, "feasible": tilt < limit,
-                                          "margin_ok": tilt <= MARGIN * limit})
+    configs = [(st, ctl, m, a, "0.6 s") for st, ctl in STRUCTURES for m in MODES for a in ANTI_WINDUP]
+    configs.append(("proposed", "underactuated_hinf", "constrained", "limits", "3 s"))
+    for structure, controller, mode, anti, horizon in configs:
+        for limit, radius, rate in [(l, r, w) for l in LIMITS for r in RADII for w in RATES]:
+            tilt = steady_tilt(radius, rate)
+            cells.append({"structure": structure, "controller": controller, "mode": mode, "anti_windup": anti,
+                          "horizon": horizon, "limit": limit, "radius": radius, "rate": rate,
+                          "steady_tilt_rad": tilt, "feasible": tilt < limit, "margin_ok": tilt <= MARGIN * limit})
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
         results = list(pool.map(lambda c: fly(qt, out_dir, c), cells))
     summary = []
-    for (structure, _), mode, anti in [(st, m, a) for st in STRUCTURES for m in MODES for a in ANTI_WINDUP]:
-        mine = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["anti_windup"] == anti]
+    for structure, _, mode, anti, horizon in configs:
+        mine = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["anti_windup"] == anti
+                and c["horizon"] == horizon]
         feasible = [c for c in mine if c["feasible"]]
         band = [c for c in mine if c["margin_ok"]]
         summary.append({
-            "structure": structure, "mode": mode, "anti_windup": anti, "feasible": len(feasible),
+            "structure": structure, "mode": mode, "anti_windup": anti, "horizon": horizon, "feasible": len(feasible),
             "feasible_fly": sum(c["verdict"] == "ok" for c in feasible),
             "band": len(band), "band_fly": sum(c["verdict"] == "ok" for c in band),
             "feasible_diverged": sum(c["verdict"] == "diverged" for c in feasible),
@@ -124,10 +107,10 @@ def main(argv):
 
     colors = {"ok": "tab:green", "ok, not settled": "tab:orange", "diverged": "tab:red"}
     markers = {"ok": "o", "ok, not settled": "s", "diverged": "x"}
-    rows = [(s, m) for s, _ in STRUCTURES for m in MODES]
+    rows = [(st, m, "0.6 s") for st, _ in STRUCTURES for m in MODES] + [("proposed", "constrained", "3 s")]
     fig, axes = plt.subplots(len(rows), len(LIMITS), figsize=(3.6 * len(LIMITS), 2.8 * len(rows)), sharex=True, sharey=True)
     w_line = [0.4 + 1.6 * k / 200 for k in range(201)]
-    for i, (structure, mode) in enumerate(rows):
+    for i, (structure, mode, horizon) in enumerate(rows):
         for j, limit in enumerate(LIMITS):
             ax = axes[i][j]
             # The feasibility boundary: r w^2 = g tan(limit); below it the circle can be flown in steady state.
@@ -136,12 +119,12 @@ def main(argv):
                     label=f"steady tilt = {MARGIN:.0%} of the limit")
             for verdict in colors:
                 pts = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["limit"] == limit
-                       and c["anti_windup"] == "limits" and c["verdict"] == verdict]
+                       and c["anti_windup"] == "limits" and c["horizon"] == horizon and c["verdict"] == verdict]
                 ax.scatter([c["rate"] for c in pts], [c["radius"] for c in pts], c=colors[verdict],
                            marker=markers[verdict], s=36, label=verdict)
             ax.set_ylim(0.3, 2.2)
             ax.set_xlim(0.45, 1.95)
-            ax.set_title(f"{structure}, {mode}, limit {limit} rad", fontsize=9)
+            ax.set_title(f"{structure}, {mode}, {horizon} horizon, limit {limit} rad", fontsize=8)
             if i == len(rows) - 1:
                 ax.set_xlabel("angular rate ω [rad/s]")
             if j == 0:
