@@ -64,6 +64,12 @@ TEST(Inputs, AnInertiaNoRigidBodyHasIsRefusedWrittenScaledOrSampled) {
   EXPECT_EQ(error_of(kBase), "");
   EXPECT_REFUSED_WITH(error_of(kBase + "vehicle: {inertia_kgm2: [0.004, 0.004, 0.0084]}\n"), "inertia_check: positive_definite");
   EXPECT_EQ(error_of(kBase + "vehicle: {inertia_kgm2: [0.004, 0.004, 0.0084], inertia_check: positive_definite}\n"), "");
+  // Scaled from such a source: no worse than the source's own ratio (1.05) by more than 1 %. A uniform
+  // scale keeps the ratio; the paper's +40 % plant with its cross terms is 0.03 % worse.
+  EXPECT_EQ(error_of(kBase, {"plant.inertia_scale=1.4", "plant.cross_inertia_kgm2={xy: 0.0001, xz: 0.00008, yz: 0.00006}"}), "");
+  EXPECT_EQ(error_of(kBase, {"plant.inertia_scale=[1, 1, 1.0099]"}), "");   // ratio 1.0604, inside 1.0605
+  EXPECT_REFUSED_WITH(error_of(kBase, {"plant.inertia_scale=[1, 1, 1.0101]"}), "1 % beyond the source's own inertia");
+  EXPECT_REFUSED_WITH(error_of(kBase + "vehicle: {preset: crazyflie2}\n", {"plant.inertia_scale=[1, 1, 100]"}), "plant.inertia_scale");
   // Drawn by a sweep: the sample is invalid_config, not flown; the others fly.
   Scenario s = load_scenario_text(lamina + "uncertainty: {parameters: {Izz: [0.9, 1.1]}, sampling: vertices}\n", "t.yaml");
   const std::vector<UncertaintySample> samples = draw_samples(s.uncertainty);
@@ -145,9 +151,16 @@ TEST(Inputs, ASweepWithNoOkRunHasNoStatisticsRatherThanZeros) {
 
 TEST(Inputs, ACampaignInWhichNoSampleCanFlyIsRefusedBeforeAnyRun) {
   const std::string lamina = kBase + "vehicle: {inertia_kgm2: [0.004, 0.004, 0.008]}\n";
-  // Refused at load, by every command alike (validate, run, sweep).
-  EXPECT_REFUSED_WITH(error_of(lamina + "uncertainty: {parameters: {Izz: [1.01, 1.5]}, samples: 5}\n"),
-                      "uncertainty: none of the 5 samples gives a plant that can be flown");
+  // Refused by check_campaign, which validate, run and sweep call on the plan they use (the corpus shows
+  // the CLI refusing it), and by Python's sweep.
+  const Scenario none = load_scenario_text(lamina + "uncertainty: {parameters: {Izz: [1.01, 1.5]}, samples: 5}\n", "t.yaml");
+  try {
+    check_campaign(none);
+    ADD_FAILURE() << "a campaign in which no sample can fly was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("uncertainty: none of the 5 samples gives a plant that can be flown"), std::string::npos)
+        << e.what();
+  }
   // Just inside: one sample of five below the lamina flies.
   Scenario s = load_scenario_text(lamina + "uncertainty: {parameters: {Izz: [0.5, 1.5]}, samples: 5}\n", "t.yaml");
   EXPECT_FALSE(no_sample_flies(s, s.uncertainty, draw_samples(s.uncertainty)).has_value());

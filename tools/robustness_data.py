@@ -52,6 +52,7 @@ def main(argv):
             fig = f"figures/robustness/{key}_{ctl}_ise.png"
             c["controllers"][ctl] = {
                 "runs": s["runs"], "failures": s["failures"], "failure_rate_ci95": s["failure_rate_ci95"],
+                "invalid_configs": s.get("invalid_configs", 0),
                 "interrupted": bool(s.get("interrupted")),
                 "figure": fig if os.path.exists(os.path.join(docs, fig)) else "",
             }

@@ -118,6 +118,7 @@ struct TimingOptions {
 int cmd_run(const std::string& file, const std::string& out, const std::vector<std::string>& sets, bool no_log,
             const TimingOptions& timing) {
   const qt::Scenario s = qt::load_scenario(file, sets);
+  qt::check_campaign(s);  // refused as validate and sweep refuse it, though run flies no sample
   const bool mat = timing.mat || s.write_mat;
   const qt::MatVersion mat_version = qt::parse_mat_version(timing.mat_version);
   if (mat && !qt::mat_supported())
@@ -175,6 +176,7 @@ int cmd_validate(const std::string& file, const std::vector<std::string>& sets) 
   const qt::Scenario s = qt::load_scenario(file, sets);
   // Build everything a run builds (DARE, gains, reference) so that validate catches what run would.
   // The loader has built the controller and the reference once already (DARE, gains, spline).
+  qt::check_campaign(s);  // as sweep checks it: a campaign in which no sample can fly
   std::cout << file << ": ok (" << s.name << ", " << qt::to_string(s.reference.type) << ", "
             << s.duration_s << " s)\n";
   return 0;

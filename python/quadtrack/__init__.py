@@ -273,6 +273,14 @@ def controllers() -> list[dict]:
 # Controllers in your own loop
 
 
+def _time(t: Any, what: str) -> float:
+    """A time argument: a real number (not a bool, not a string that looks like one)."""
+    import numbers
+    if isinstance(t, bool) or not isinstance(t, numbers.Real):
+        raise ValueError(f"{what}: t = {t!r}: expected a finite time in seconds (a number)")
+    return float(t)
+
+
 def _vec(d: Mapping[str, Any], key: str, n: int = 3) -> list[float]:
     v = np.asarray(d[key], dtype=np.float64).reshape(-1)
     if v.shape != (n,):
@@ -352,7 +360,7 @@ class Controller:
 
     def reset(self, state: Any, t: float = 0.0) -> None:
         """Starts from ``state`` at time ``t`` [s] (integral states zeroed, slower loops due)."""
-        self._core.reset(_state12(state), float(t))
+        self._core.reset(_state12(state), _time(t, "reset"))
         self.law_failure = None
 
     def update(self, state: Any, t: float, setpoint: Optional[Mapping[str, Any]] = None) -> dict:
@@ -368,7 +376,7 @@ class Controller:
         Returns a dict with the :data:`COMMAND_COLUMNS` (U1_cmd [N], tau_phi/theta/psi_cmd [N m]
         generalised torques, tau_body_x/y/z_cmd [N m]) and ``setpoint``, the setpoint used.
         """
-        cmd, sp, failure = self._core.update(_state12(state), float(t),
+        cmd, sp, failure = self._core.update(_state12(state), _time(t, "update"),
                                              None if setpoint is None else _setpoint18(setpoint))
         self.law_failure = failure or None
         out: dict[str, Any] = dict(zip(COMMAND_COLUMNS, cmd))

@@ -33,6 +33,9 @@ namespace {
 
 /// The 12 numbers of a state in trajectory.csv order: x y z, φ θ ψ, ẋ ẏ ż, φ̇ θ̇ ψ̇.
 using State12 = std::array<double, 12>;
+/// The entries of a State12, for messages.
+constexpr const char* kStateNames12[12] = {"x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz",
+                                          "phi_dot", "theta_dot", "psi_dot"};
 
 qt::VehicleState to_state(const State12& v) {
   qt::VehicleState s;
@@ -204,10 +207,19 @@ class PyController {
     if (!std::isfinite(t)) throw py::value_error("update: t = " + std::to_string(t) + " s: expected a finite time");
     if (t < last_t_) {
       char msg[200];
-      std::snprintf(msg, sizeof msg, "update: t = %.9g s is before the previous update's %.9g s: time may not go backwards "
-                    "(call reset to start again)", t, last_t_);
+      std::snprintf(msg, sizeof msg, "update: t = %.17g s is before the previous update's %.17g s: time may not go "
+                    "backwards (call reset to start again)", t, last_t_);
       throw py::value_error(msg);
     }
+    // A non-finite estimate or setpoint would come back as a zero command (motors off): refused instead.
+    for (std::size_t i = 0; i < state.size(); ++i)
+      if (!std::isfinite(state[i]))
+        throw py::value_error("update: state entry " + std::to_string(i) + " (" + std::string(kStateNames12[i]) +
+                              ") is not finite: expected a finite state");
+    if (setpoint)
+      for (std::size_t i = 0; i < setpoint->size(); ++i)
+        if (!std::isfinite((*setpoint)[i]))
+          throw py::value_error("update: setpoint entry " + std::to_string(i) + " is not finite: expected a finite setpoint");
     last_t_ = t;
     const qt::VehicleState est = to_state(state);
     qt::ControlOutput out;

@@ -357,6 +357,14 @@ def test_a_controller_refuses_non_finite_or_backward_time():
         c.reset(state, math.nan)
     c.reset(state, 0.0)  # reset starts the clock again
     c.update(state, 0.0)
+    with pytest.raises(ValueError, match="a number"):
+        c.update(state, "2")
+    # A non-finite estimate or setpoint raises instead of coming back as a zero command (motors off).
+    for bad in ({**state, "position_m": [math.nan, 0, 0.5]}, {**state, "velocity_mps": [1e308 * 10, 0, 0]}):
+        with pytest.raises(ValueError, match="not finite"):
+            c.update(bad, 0.01)
+    with pytest.raises(ValueError, match="setpoint entry"):
+        c.update(state, 0.01, {"position_m": [math.nan, 0, 1]})
 
 
 def test_a_path_that_names_no_file_is_an_error_not_yaml_text(tmp_path):

@@ -1,6 +1,7 @@
 #pragma once
 // A scenario: everything one run needs, in SI units, as loaded from YAML (io/scenario_loader.hpp) and
 // written back resolved (io/scenario_writer.hpp). The schema is documented in README.md.
+#include <algorithm>
 #include <array>
 #include <map>
 #include <string>
@@ -83,7 +84,12 @@ struct Scenario {
     PlantParams p = PlantParams::from_nominal(vehicle, plant.mass_scale, plant.inertia_scale, plant.cross_inertia_kgm2,
                                               plant.actuator);
     p.linear_drag_nspm = plant.linear_drag_nspm;
-    p.require_rigid_body = rigid_body_inertia;
+    // A rigid body's triangle inequality; for a source's inertia that is not one (inertia_check:
+    // positive_definite), no worse than that source's own ratio, with 1 % for the cross terms.
+    const Vector3d& J = vehicle.inertia_kgm2;
+    double ratio = 0.0;
+    for (int i = 0; i < 3; ++i) ratio = std::max(ratio, J[i] / (J[(i + 1) % 3] + J[(i + 2) % 3]));
+    p.max_principal_ratio = rigid_body_inertia ? 1.0 : 1.01 * std::max(1.0, ratio);
     return p;
   }
   SimConfig sim_config() const { return SimConfig{sim_dt_s, duration_s, max_position_error_m, sensors}; }

@@ -296,6 +296,8 @@ class MapReader {
         parsed = false;
       }
     }
+    if (parsed && range.kind == Range::Kind::integer && n.Scalar().find_first_of(".eE") != std::string::npos)
+      parsed = false;  // 6.0 or 1e1 for an integer key: write the integer
     if (!parsed || !range.admits(v))
       fail(c_, n, index < 0 ? k : k + "[" + num(index) + "]", show(n) + not_a_number_because(n), range.expected(unit));
     return v;
@@ -656,7 +658,9 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       for (int i = 0; i < 3; ++i) {
         const double others = J[(i + 1) % 3] + J[(i + 2) % 3];
         if (J[i] > others * (1 + 1e-12))
-          fail(c, v.node("inertia_kgm2"), v.key("inertia_kgm2"), show(v.node("inertia_kgm2")),
+          fail(c, v.node("inertia_kgm2"), v.key("inertia_kgm2"),
+               v.has("inertia_kgm2") ? show(v.node("inertia_kgm2"))
+                                     : "[" + num(J[0]) + ", " + num(J[1]) + ", " + num(J[2]) + "] (not written: the default or the preset's)",
                "principal moments of a rigid body: each at most the sum of the other two (" +
                    std::string("xyz").substr(i, 1) + ": " + num(J[i]) + " > " + num(others) +
                    "); or set vehicle.inertia_check: positive_definite to fly a model that is not one (the paper's Table 1 is not)");
@@ -735,10 +739,12 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     MapReader i(c, top.node("initial_state"), "initial_state");
     s.initial_state.position_m = i.vector<3>("position_m", Vector3d::Zero());
     s.initial_state.euler_rad = i.vector<3>("euler_rad", Vector3d::Zero());
-    if (std::abs(s.initial_state.euler_rad.x()) >= std::numbers::pi / 2 ||
-        std::abs(s.initial_state.euler_rad.y()) >= std::numbers::pi / 2)
+    // The Euler-angle laws stop at |φ|, |θ| = π/2, and the plant's quaternion can round an angle a hair
+    // below it onto it: an initial state must keep 1e-3 rad from the singularity, or the run ends at t = 0.
+    if (std::abs(s.initial_state.euler_rad.x()) > std::numbers::pi / 2 - 1e-3 ||
+        std::abs(s.initial_state.euler_rad.y()) > std::numbers::pi / 2 - 1e-3)
       fail(c, i.node("euler_rad"), i.key("euler_rad"), show(i.node("euler_rad")),
-           "roll and pitch inside (-pi/2, pi/2)");
+           "roll and pitch within pi/2 - 0.001 = 1.5697963 rad of level (the Euler angles' singularity)");
     s.initial_state.velocity_mps = i.vector<3>("velocity_mps", Vector3d::Zero());
     s.initial_state.euler_rate_radps = i.vector<3>("euler_rate_radps", Vector3d::Zero());
     i.finish();
@@ -968,6 +974,9 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       fail(c, sim.node("log_rate_hz"), sim.key("log_rate_hz"), num(s.log_rate_hz),
            "a rate whose period is a whole number of simulation steps (dt_s = " + num(s.sim_dt_s) + " s)");
     }
+    if (s.sensors.delay_s >= s.duration_s)
+      fail(c, top.node("sensors"), "sensors.delay_s", num(s.sensors.delay_s),
+           "a delay shorter than the run (duration_s = " + num(s.duration_s) + " s): the controllers would see only the initial state");
     if (s.sensors.delay_s > 0) {
       const double steps = s.sensors.delay_s / s.sim_dt_s;
       if (std::abs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps) || steps > 1e6)
@@ -977,6 +986,13 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     if (s.duration_s / s.sim_dt_s > 1e8)
       fail(c, top.node("duration_s"), "duration_s", num(s.duration_s), "at most 1e8 simulation steps");
     // A run is at least one step long, and its log holds a row after the first.
+    {
+      const double steps = s.duration_s / s.sim_dt_s;  // the simulator flies round(steps): refuse what it would change
+      if (std::abs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps) && steps >= 1)
+        fail(c, top.node("duration_s"), "duration_s", num(s.duration_s),
+             "a whole number of simulation steps (simulation.dt_s = " + num(s.sim_dt_s) + " s), e.g. " +
+                 num(std::round(steps) * s.sim_dt_s) + " s");
+    }
     if (s.duration_s < s.sim_dt_s * (1 - 1e-12))
       fail(c, top.node("duration_s"), "duration_s", num(s.duration_s),
            "at least one simulation step (simulation.dt_s = " + num(s.sim_dt_s) + " s)");
@@ -1022,12 +1038,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     us.samples = u.integer("samples", us.samples);
     us.seed = static_cast<unsigned long>(u.integer("seed", 1));
     u.finish();
-    // A campaign in which no sample gives a plant that can be flown is refused here, by every command
-    // alike (drawn whole up to 10^5 samples; `sweep` checks larger ones itself before any run).
-    if (us.sampling == Sampling::vertices || us.samples <= 100000) {
-      if (const auto why = no_sample_flies(s, us, draw_samples(us)))
-        throw ConfigError(c.where(top.node("uncertainty"), "uncertainty") + ": uncertainty: " + *why);
-    }
+    // Whether any sample can fly is checked by the commands that use the plan (check_campaign), once
+    // their own options (--samples, --seed, --sampling) have changed it.
   }
   {
     MapReader m(c, top.node("metrics"), "metrics");
@@ -1072,6 +1084,13 @@ void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
     for (long k = 0; k <= n; ++k) {
       const double t = s.duration_s * static_cast<double>(k) / static_cast<double>(n);
       const ReferenceSample r = reference->sample(t);
+      // A waypoint spline through badly spaced points stays finite but rings far outside any path
+      // (10^23 m between points 1 m apart): its position must stay within the declared range.
+      if (r.position[0].allFinite() && r.position[0].cwiseAbs().maxCoeff() > kMaxPositionM)
+        throw ConfigError(c.where(ref_node, "reference") + ": reference: its position at t = " + num(t) + " s is " +
+                          num(r.position[0].cwiseAbs().maxCoeff()) + " m from the origin; expected a path within " +
+                          num(kMaxPositionM) + " m (waypoints this close in time to a distant point make the spline ring: "
+                          "space them further apart)");
       for (int d = 0; d < 5; ++d) {
         if (r.position[d].allFinite() && std::isfinite(r.yaw[d]) && r.position[d].cwiseAbs().maxCoeff() < 1e150) continue;
         throw ConfigError(c.where(ref_node, "reference") + ": reference: its " + kOrder[d] + " at t = " + num(t) +
@@ -1157,6 +1176,12 @@ std::size_t first_invalid_utf8(const std::string& s) {
 }
 
 }  // namespace
+
+void check_campaign(const Scenario& s) {
+  if (s.uncertainty.empty()) return;
+  if (const auto why = no_sample_flies(s, s.uncertainty, draw_samples(s.uncertainty)))
+    throw ConfigError(s.source_file + ": uncertainty: " + *why);
+}
 
 bool valid_scenario_name(const std::string& name) {
   if (name.empty() || name.size() > 100 || !std::isalnum(static_cast<unsigned char>(name[0]))) return false;

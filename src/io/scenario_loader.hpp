@@ -32,6 +32,10 @@ bool valid_scenario_name(const std::string& name);
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {},
                        bool every_controller = false);
 
+/// Refuses (ConfigError) a campaign in which no sample gives a plant that can be flown: `validate`, `run`
+/// and `sweep` call it on the plan they use (after --samples, --seed, --sampling), as does Python's sweep.
+void check_campaign(const Scenario& s);
+
 /// The same from text; `label` stands for the file name in messages.
 Scenario load_scenario_text(const std::string& text, const std::string& label,
                             const std::vector<std::string>& overrides = {}, bool every_controller = false);

@@ -47,6 +47,7 @@ void SettleMonitor::on_step(long, const Sample& s) {
   const double e = (s.state.position_m - s.position_ref).norm();
   const int b = std::clamp(static_cast<int>(s.t / duration_ * kBuckets), 0, kBuckets - 1);
   if (std::isfinite(e)) max_[static_cast<std::size_t>(b)] = std::max(max_[static_cast<std::size_t>(b)], e);
+  if (std::isfinite(e)) last_ = e;
 }
 
 Settling SettleMonitor::result(double t_end_s, bool ok) const {
@@ -54,7 +55,7 @@ Settling SettleMonitor::result(double t_end_s, bool ok) const {
   r.window_end_s = t_end_s;
   r.window_start_s = t_end_s * (1.0 - fraction_);
   const double mid = 0.5 * (r.window_start_s + r.window_end_s);
-  double first = 0.0, second = 0.0;
+  double first = -1.0, second = -1.0;
   for (int b = 0; b < kBuckets; ++b) {
     const double v = max_[static_cast<std::size_t>(b)];
     if (v < 0) continue;
@@ -62,9 +63,12 @@ Settling SettleMonitor::result(double t_end_s, bool ok) const {
     if (hi <= r.window_start_s || lo > r.window_end_s) continue;  // slices that overlap the window
     (lo < mid ? first : second) = std::max(lo < mid ? first : second, v);
   }
-  r.max_position_error_m = std::max(first, second);
-  r.trend = first > 0 ? second / first : (second > 0 ? 1e9 : 1.0);  // growth from nothing reads as large
-  r.settled = ok && r.max_position_error_m <= tolerance_;
+  const bool empty = first < 0 && second < 0;  // no row in the window (a run shorter than a slice)
+  first = std::max(first, 0.0), second = std::max(second, 0.0);
+  r.max_position_error_m = empty ? last_ : std::max(first, second);
+  // Growth over the window, defined also from zero: (second + ε)/(first + ε) with ε = 1 µm.
+  r.trend = (second + 1e-6) / (first + 1e-6);
+  r.settled = ok && !empty && r.max_position_error_m <= tolerance_;
   return r;
 }
 

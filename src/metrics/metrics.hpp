@@ -56,7 +56,8 @@ class MetricsAccumulator final : public StepSink {
 /// Converged or merely bounded: the position error ‖ξ − ξ_d‖ over the run's final window, the last
 /// `fraction` of the time flown. `settled` when the run ended ok and the largest error in that window is
 /// at most `tolerance_m`; `trend` is the largest error in the window's second half over its first half
-/// (about 1 for a limit cycle or a steady offset, < 1 for a decay still under way, > 1 for growth).
+/// (about 1 for a limit cycle or a steady offset, < 1 for a decay still under way, > 1 for growth), each
+/// plus 1 µm so that it is defined from zero. A window holding no row is never settled.
 struct Settling {
   bool settled = false;
   double window_start_s = 0.0, window_end_s = 0.0;
@@ -78,6 +79,7 @@ class SettleMonitor final : public StepSink {
  private:
   double duration_, fraction_, tolerance_;
   std::vector<double> max_;  ///< per slice; −1: no row in it
+  double last_ = 0.0;        ///< the last row's error (the verdict of a window no slice reaches)
 };
 
 /// The same metrics over a stored record (tests, reports): feeds it through a MetricsAccumulator.

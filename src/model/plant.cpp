@@ -31,12 +31,16 @@ void PlantParams::validate() const {
   } else if (!inertia_kgm2.allFinite() || (inertia_kgm2 - inertia_kgm2.transpose()).norm() > 1e-15) {
     os << "plant inertia tensor must be finite and symmetric";
   } else if (const Vector3d e = Eigen::SelfAdjointEigenSolver<Matrix3d>(inertia_kgm2).eigenvalues();
-             e.minCoeff() <= 0 || (require_rigid_body && e.maxCoeff() > (e.sum() - e.maxCoeff()) * (1 + 1e-12))) {
+             e.minCoeff() <= 0 || e.maxCoeff() > max_principal_ratio * (e.sum() - e.maxCoeff()) * (1 + 1e-12)) {
     // A rigid body's tensor is positive definite and its principal moments (the eigenvalues) obey the
     // triangle inequality I_1 <= I_2 + I_3; slack 1e-12 relative, for a lamina written in decimals.
     os << "plant.inertia_scale, plant.cross_inertia_kgm2: the plant's inertia tensor has principal moments "
        << e[0] << ", " << e[1] << ", " << e[2] << " kg m^2: expected "
-       << (e.minCoeff() <= 0 ? "all > 0 (a positive definite tensor)" : "each at most the sum of the other two (a rigid body's)");
+       << (e.minCoeff() <= 0 ? std::string("all > 0 (a positive definite tensor)")
+           : max_principal_ratio <= 1 ? std::string("each at most the sum of the other two (a rigid body's)")
+                                      : "each at most " + std::to_string(max_principal_ratio) +
+                                            " times the sum of the other two (1 % beyond the source's own inertia, "
+                                            "which is not a rigid body's; scale it uniformly)");
   } else {
     actuator.validate();
     if (actuator.mode == ActuatorMode::rotors &&

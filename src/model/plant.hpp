@@ -1,4 +1,5 @@
 #pragma once
+#include <limits>
 // The simulated vehicle, the paper's "more accurate model" (section 6): a Newton–Euler rigid body with
 // its own mass and a full inertia tensor (cross terms), so that plant ≠ nominal model.
 //
@@ -32,10 +33,12 @@ struct PlantParams {
   Matrix3d inertia_kgm2 = Vector3d(0.004, 0.004, 0.0084).asDiagonal();  ///< full, symmetric
   ActuatorParams actuator;
   Vector3d linear_drag_nspm = Vector3d::Zero();  ///< F_drag = D ⊙ (wind − ξ̇), inertial axes [N·s/m]
-  /// validate() also asks of J the triangle inequality of a rigid body's principal moments. Off by
-  /// default: the default J is the paper's Table 1, whose Izz = 0.0084 exceeds Ixx + Iyy = 0.008 (no rigid
-  /// body has it); the scenario loader turns it on for every inertia a user or a preset gives.
-  bool require_rigid_body = false;
+  /// validate() asks of J's principal moments I_1 ≥ I_2 ≥ I_3 that I_1 ≤ max_principal_ratio·(I_2 + I_3):
+  /// 1 is a rigid body's triangle inequality. The default (no limit) is only positive definiteness, for
+  /// the default J, the paper's Table 1, whose Izz = 0.0084 exceeds Ixx + Iyy = 0.008 (no rigid body has
+  /// it). The scenario loader sets 1 for a rigid body's inertia, and for a source's that is not, 1 % above
+  /// that source's own ratio (Scenario::plant_params).
+  double max_principal_ratio = std::numeric_limits<double>::infinity();
 
   /// Plant from the nominal vehicle: m_p = mass_scale·m, J_p = diag(inertia_scale ∘ [Ixx Iyy Izz]) + cross
   /// terms (J_p(0,1) = J_p(1,0) = xy, etc.; the cross terms are absolute, not scaled).
