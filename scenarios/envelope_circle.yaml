@@ -42,4 +42,4 @@ controller:
     tilt_handling: clamp
     prefilter_bandwidth_radps: 10
 
-simulation: {dt_s: 0.001, log_rate_hz: 20, max_position_error_m: 10}
+simulation: {dt_s: 0.001, log_rate_hz: 100, max_position_error_m: 10}

@@ -269,9 +269,10 @@ TEST(Faults, ADesignThatCannotBeBuiltIsAConfigurationErrorInRunValidateAndSweep)
 
 TEST(Faults, SampledPlantsThatCannotFlyAreInvalidConfigNotScoredRuns) {
   const fs::path root = scratch("invalid_samples");
-  // Mass factors 2–4 on a 0.74 kg vehicle: those above 2.75 weigh more than the 20 N thrust limit.
+  // Mass factors 2–4 on a 0.74 kg vehicle: those above 2.75 weigh more than the 20 N thrust limit. (Only
+  // the mass: the file's independent Ixx, Iyy, Izz factors would also make samples that are no rigid body.)
   const Result r = q({"sweep", kScenarios + "circle_uncertainty.yaml", "--samples", "8", "--set", "duration_s=2", "--set",
-                      "uncertainty.parameters.mass=[2, 4]", "--no-figures", "--out", (root / "out").string()});
+                      "uncertainty.parameters={mass: [2, 4]}", "--no-figures", "--out", (root / "out").string()});
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json s = nlohmann::json::parse(read(root / "out" / "summary.json"));
   const std::string csv = read(root / "out" / "runs.csv");

@@ -303,7 +303,9 @@ def test_sweep_and_compare_take_the_constrained_outer_loop(tmp_path):
     assert "tilt_handling: constrained" in (tmp_path / "sweep" / "sweep.yaml").read_text()
     runs, _ = quadtrack.sweep(quadtrack.load_scenario(SWEEP, overrides={"controller.outer.tilt_handling": "constrained",
                                                                       "duration_s": 4}), samples=3, seed=2)
-    assert list(runs["ise_x"]) == [float(v) for v in read_csv(tmp_path / "sweep" / "runs.csv")["ise_x"]]
+    # A sample that is not flown (invalid_config: no rigid body) has an empty cell in runs.csv and NaN here.
+    assert list(runs["ise_x"]) == pytest.approx([float(v) if v else math.nan for v in read_csv(tmp_path / "sweep" / "runs.csv")["ise_x"]],
+                                                rel=0, abs=0, nan_ok=True)
     cli("compare", SOURCE / "scenarios" / "aggressive_circle.yaml", "--controllers", "underactuated_hinf,cascade_pid",
         *sets, "--no-tune", "--no-vertices", "--no-figures", "--out", tmp_path / "compare")
     written = list((tmp_path / "compare").rglob("scenario.yaml"))
