@@ -470,7 +470,7 @@ TEST(Cli, ReadmesKeyTablesListExactlyTheDeclaredKeys) {
   }
   for (const std::string& k : declared_keys) EXPECT_TRUE(rows.count(k)) << "README lists no row for " << k;
   for (const std::string& k : rows) EXPECT_TRUE(declared_keys.count(k)) << "README lists " << k << ", which is not declared";
-  EXPECT_GE(declared_keys.size(), 140u);  // 144 when this was written: fewer means declarations were lost
+  EXPECT_GE(declared_keys.size(), 140u);  // 147 when this was written: fewer means declarations were lost
 }
 
 namespace {
