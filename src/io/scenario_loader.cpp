@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string_view>
 #include <type_traits>
+#include <unordered_set>
 
 #include "control/cascade.hpp"
 #include "model/presets.hpp"
@@ -380,7 +381,13 @@ bool has_second_document(const std::string& text, int& second_line, const std::s
 
 /// yaml-cpp 0.7 accepts a quote left open at the end of the text, silently swallowing every key after it
 /// into one string: each quoted scalar of the tree (keys too) must close in `text` where it starts.
-void check_quotes(const YAML::Node& n, const std::string& text, const std::string& label) {
+void check_quotes(const YAML::Node& n, const std::string& text, const std::string& label,
+                  std::unordered_set<long>* seen = nullptr) {
+  // An alias is the node it names (the same mark): each node is looked at once, so an alias bomb costs
+  // its distinct nodes, not its expansion.
+  std::unordered_set<long> local;
+  std::unordered_set<long>& visited = seen ? *seen : local;
+  if (n.IsDefined() && !n.IsScalar() && n.Mark().pos >= 0 && !visited.insert(n.Mark().pos).second) return;
   const auto check = [&](const YAML::Node& s) {
     if (!s.IsScalar() || s.Tag() == "?" || s.Mark().pos < 0 || static_cast<std::size_t>(s.Mark().pos) >= text.size()) return;
     const std::size_t pos = static_cast<std::size_t>(s.Mark().pos);
@@ -397,10 +404,10 @@ void check_quotes(const YAML::Node& n, const std::string& text, const std::strin
   if (n.IsMap()) {
     for (const auto& kv : n) {
       check(kv.first);
-      check_quotes(kv.second, text, label);
+      check_quotes(kv.second, text, label, &visited);
     }
   } else if (n.IsSequence()) {
-    for (const auto& e : n) check_quotes(e, text, label);
+    for (const auto& e : n) check_quotes(e, text, label, &visited);
   } else {
     check(n);
   }
@@ -1076,13 +1083,19 @@ void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
     throw ConfigError(c.where(ref_node, key) + ": " + what);
   }
   // The reference is flown and scored over the whole run: its position and first four derivatives must
-  // be finite there, or a run would be scored against NaN (written as zeros). Sampled at up to 10^5
-  // evenly spaced times and at both ends; each sample is a few multiplications.
+  // be finite there, or a run would be scored against NaN (written as zeros). Sampled at up to 2000
+  // evenly spaced times, both ends and, for waypoints, the middle of every segment (where a badly spaced
+  // spline rings); each sample is a few multiplications.
   {
-    const long n = std::clamp<long>(std::lround(s.duration_s / s.sim_dt_s), 1, 100000);
+    const long n = std::clamp<long>(std::lround(s.duration_s / s.sim_dt_s), 1, 2000);
+    std::vector<double> times;
+    times.reserve(static_cast<std::size_t>(n) + 1 + s.reference.points.size());
+    for (long k = 0; k <= n; ++k) times.push_back(s.duration_s * static_cast<double>(k) / static_cast<double>(n));
+    if (s.reference.type == ReferenceType::waypoints)
+      for (std::size_t i = 0; i + 1 < s.reference.points.size(); ++i)
+        times.push_back(0.5 * (s.reference.points[i].t_s + s.reference.points[i + 1].t_s));
     static const char* kOrder[] = {"position", "velocity", "acceleration", "jerk", "snap"};
-    for (long k = 0; k <= n; ++k) {
-      const double t = s.duration_s * static_cast<double>(k) / static_cast<double>(n);
+    for (const double t : times) {
       const ReferenceSample r = reference->sample(t);
       // A waypoint spline through badly spaced points stays finite but rings far outside any path
       // (10^23 m between points 1 m apart): its position must stay within the declared range.
