@@ -90,8 +90,14 @@ TEST(Design, HoverAuthorityOfTheMixerMatchesTheClosedForm) {
     const qt::Vector4d a = qt::hover_authority(p.vehicle, p.actuator);
     const double fh = p.vehicle.mass_kg * p.vehicle.gravity_mps2 / 4;
     const double slack = std::min(p.actuator.rotor_thrust_max_n - fh, fh - p.actuator.rotor_thrust_min_n);
-    const double arm = p.actuator.layout == qt::RotorLayout::x ? p.vehicle.arm_length_m / std::sqrt(2.0) : p.vehicle.arm_length_m;
-    const double roll = (p.actuator.layout == qt::RotorLayout::x ? 4 : 2) * arm * slack;
+    // Every preset's rotors sit on the diagonals (x layout or a RotorPy table): all four at |y| = a give
+    // roll authority 4·a·slack; a plus layout (two rotors at |y| = l) gives 2·l·slack.
+    const qt::RotorTable t = p.actuator.rotor_table(p.vehicle.arm_length_m);
+    const double a_y = std::abs(t[0].position_m.y());
+    bool diagonal = true;
+    for (const qt::Rotor& r : t) diagonal &= std::abs(std::abs(r.position_m.y()) - a_y) < 1e-15 && a_y > 0;
+    const double roll = diagonal ? 4 * a_y * slack : 2 * p.vehicle.arm_length_m * slack;
+    ASSERT_TRUE(diagonal) << p.name;  // the presets are all quad-x
     // 1e-12 relative: the allocation matrix's inverse is exact to rounding.
     EXPECT_NEAR(a[0], 4 * slack, 1e-12 * 4 * slack) << p.name;
     EXPECT_NEAR(a[1], roll, 1e-12 * roll) << p.name;

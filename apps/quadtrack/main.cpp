@@ -499,9 +499,30 @@ int main(int argc, char** argv) {
                             {"vehicle", {{"mass_kg", p.vehicle.mass_kg}, {"arm_length_m", p.vehicle.arm_length_m},
                                          {"gravity_mps2", p.vehicle.gravity_mps2},
                                          {"inertia_kgm2", {p.vehicle.inertia_kgm2.x(), p.vehicle.inertia_kgm2.y(), p.vehicle.inertia_kgm2.z()}}}},
-                            {"actuator", {{"layout", a.layout == qt::RotorLayout::x ? "x" : "plus"},
+                            {"actuator", {{"layout", a.layout == qt::RotorLayout::table ? "table" : a.layout == qt::RotorLayout::x ? "x" : "plus"},
                                           {"rotor_thrust_min_n", a.rotor_thrust_min_n}, {"rotor_thrust_max_n", a.rotor_thrust_max_n},
                                           {"drag_to_thrust_m", a.drag_to_thrust_m}, {"motor_time_constant_s", a.motor_time_constant_s}}}};
+        // The rotor table as the mixer and the plant read it (direction +1: drag torque on the body along
+        // +z_B, the rotor spinning clockwise seen from above).
+        nlohmann::json rotors = nlohmann::json::array();
+        for (const qt::Rotor& r : a.rotor_table(p.vehicle.arm_length_m)) {
+          nlohmann::json row = {{"position_m", {r.position_m.x(), r.position_m.y(), r.position_m.z()}},
+                                {"direction", r.direction}};
+          if (a.speed_model()) {
+            row["thrust_coefficient_n_s2"] = r.thrust_coefficient;
+            row["moment_coefficient_nm_s2"] = r.moment_coefficient;
+          } else {
+            row["drag_to_thrust_m"] = r.drag_to_thrust_m;
+          }
+          rotors.push_back(row);
+        }
+        j["actuator"]["rotors"] = rotors;
+        const qt::AeroParams& ae = p.vehicle.aero;
+        j["vehicle"]["aero"] = {{"enabled", ae.enabled},
+                                {"parasitic_drag_n_s2_per_m2", {ae.parasitic_drag.x(), ae.parasitic_drag.y(), ae.parasitic_drag.z()}},
+                                {"rotor_drag_n_s2_per_m", ae.rotor_drag}, {"induced_inflow_n_s2_per_m", ae.induced_inflow},
+                                {"translational_lift_n_s2_per_m2", ae.translational_lift},
+                                {"flapping_moment_n_s2", ae.flapping_moment}};
         if (a.speed_model()) {
           j["actuator"]["thrust_coefficient_n_s2"] = a.thrust_coefficient;
           j["actuator"]["moment_coefficient_nm_s2"] = a.moment_coefficient;

@@ -93,12 +93,14 @@ class Scenario:
     their defaults, exactly as in a file. An invalid scenario raises :class:`ConfigError`.
     """
 
-    def __init__(self, source: Mapping[str, Any] | "Scenario" | Any, overrides: Optional[Mapping[str, Any]] = None):
+    def __init__(self, source: Mapping[str, Any] | "Scenario" | Any, overrides: Optional[Mapping[str, Any]] = None,
+                 require_reference: bool = True):
         if isinstance(source, Scenario):
-            self._core = source._core if not overrides else _core.load_text(source.to_yaml(), source.source, _overrides(overrides))
+            self._core = source._core if not overrides else _core.load_text(
+                source.to_yaml(), source.source, _overrides(overrides), not source.has_reference)
         elif isinstance(source, Mapping):
             text = json.dumps(dict(source), default=_json_default)  # JSON is YAML
-            self._core = _core.load_text(text, "<dict>", _overrides(overrides))
+            self._core = _core.load_text(text, "<dict>", _overrides(overrides), not require_reference)
         elif isinstance(source, _core.Scenario):
             self._core = source
         else:
@@ -142,23 +144,33 @@ class Scenario:
         """The file (or ``<text>``, ``<dict>``) the scenario came from, as error messages name it."""
         return self._core.source
 
+    @property
+    def has_reference(self) -> bool:
+        """False for a scenario loaded with ``require_reference=False`` and no ``reference``: only
+        :func:`make_controller` takes it (every update then brings its setpoint)."""
+        return self._core.reference_given
+
     def __repr__(self) -> str:
         return f"Scenario(name={self.name!r}, controller={self.controller!r}, duration_s={self.duration_s})"
 
 
 def load_scenario(path_or_yaml_text: str | os.PathLike | Mapping[str, Any] | Scenario,
-                  overrides: Optional[Mapping[str, Any]] = None) -> Scenario:
+                  overrides: Optional[Mapping[str, Any]] = None, require_reference: bool = True) -> Scenario:
     """Loads and validates a scenario, as the CLI does.
 
     ``path_or_yaml_text`` is a file path, the YAML text itself (anything with a newline or a
     ``key: value``), a dict with the schema, or a Scenario. ``overrides`` maps dotted keys to values,
     like ``--set``: ``{"plant.mass_scale": 1.4, "controller.type": "baseline"}``.
+    With ``require_reference=False`` the scenario may leave out ``reference``: a controller for your own
+    loop whose every update brings its setpoint (:func:`make_controller`); runs, sweeps and
+    :class:`Env` refuse such a scenario.
     Raises :class:`ConfigError` naming the file, line, key and value of the first problem.
     """
+    optional = not require_reference
     if isinstance(path_or_yaml_text, (Scenario, Mapping)):
-        return Scenario(path_or_yaml_text, overrides)
+        return Scenario(path_or_yaml_text, overrides, require_reference)
     if isinstance(path_or_yaml_text, os.PathLike):
-        return Scenario(_core.load_file(os.fspath(path_or_yaml_text), _overrides(overrides)))
+        return Scenario(_core.load_file(os.fspath(path_or_yaml_text), _overrides(overrides), optional))
     if not isinstance(path_or_yaml_text, str):
         raise TypeError(f"load_scenario(): expected a path, YAML text or a dict, got {type(path_or_yaml_text).__name__}")
     text = path_or_yaml_text
@@ -166,12 +178,12 @@ def load_scenario(path_or_yaml_text: str | os.PathLike | Mapping[str, Any] | Sce
     # an error naming it, never YAML text by accident); otherwise text is YAML when it looks like YAML.
     looks_like_path = "\n" not in text and text.rstrip().lower().endswith((".yaml", ".yml"))
     if not looks_like_path and not os.path.exists(text) and ("\n" in text or ": " in text or text.lstrip().startswith("{")):
-        return Scenario(_core.load_text(text, "<text>", _overrides(overrides)))
-    return Scenario(_core.load_file(text, _overrides(overrides)))
+        return Scenario(_core.load_text(text, "<text>", _overrides(overrides), optional))
+    return Scenario(_core.load_file(text, _overrides(overrides), optional))
 
 
-def _scenario(s: Any) -> Scenario:
-    return s if isinstance(s, Scenario) else load_scenario(s)
+def _scenario(s: Any, require_reference: bool = True) -> Scenario:
+    return s if isinstance(s, Scenario) else load_scenario(s, require_reference=require_reference)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -337,10 +349,13 @@ class Controller:
     """A scenario's controller, to call from your own simulator (e.g. RotorPy's).
 
     Call :meth:`reset` once, then :meth:`update` every :attr:`period_s` seconds with the estimated
-    state. The controller owns its integral states and schedules its slower loops (the MPC) by time.
-    With ``allocate=True`` (the default) each command also goes through the scenario's allocator at
-    the estimated attitude, and what it had to give up is reported back to the controller (its
-    anti-windup), as in quadtrack's own runs; :meth:`last_allocation` gives the rotor thrusts.
+    state. The controller owns its integral states and schedules its slower loops (the MPC) by time,
+    so an update that comes more than 1 % of the period early or late (or with time going backwards)
+    raises ``ValueError`` naming both periods; the first update after :meth:`reset` may come at the
+    reset's time or one period later. With ``allocate=True`` (the default) each command also goes
+    through the scenario's allocator at the estimated attitude, and what it had to give up is reported
+    back to the controller (its anti-windup), as in quadtrack's own runs; :meth:`last_allocation` gives
+    the rotor thrusts and speeds in the rotor table's order.
     """
 
     def __init__(self, scenario: Scenario, allocate: bool = True):
@@ -384,15 +399,24 @@ class Controller:
         return out
 
     def last_allocation(self) -> dict:
-        """The last allocation (``allocate=True``): ``rotor_thrust_cmd_n`` (rotors mode) and flags."""
+        """The last allocation (``allocate=True``), in the rotor table's order (``quadtrack presets
+        --json``; README, "Rotors"): ``rotor_thrust_cmd_n`` [N] (rotors mode), ``rotor_speed_cmd_radps``
+        [rad/s] (the speed model, else None: f_i = k_F,i w_i^2), ``rotor_direction`` (+1: the rotor's
+        drag torque on the body along +z_B, spinning clockwise seen from above, as RotorPy's
+        ``rotor_directions``), ``rotor_position_m`` (body frame, x forward, y left, z up), and the flags
+        ``saturated``, ``thrust_limited``, ``roll_pitch_limited``, ``yaw_limited``."""
         f, saturated, thrust, roll_pitch, yaw = self._core.last_allocation()
-        return {"rotor_thrust_cmd_n": np.array(f), "saturated": saturated, "thrust_limited": thrust,
-                "roll_pitch_limited": roll_pitch, "yaw_limited": yaw}
+        pos, direction, kf = self._core.rotor_table()
+        speeds = (np.sqrt(np.maximum(np.array(f), 0.0) / np.array(kf)) if all(k > 0 for k in kf) else None)
+        return {"rotor_thrust_cmd_n": np.array(f), "rotor_speed_cmd_radps": speeds,
+                "rotor_direction": np.array(direction), "rotor_position_m": np.array(pos), "saturated": saturated,
+                "thrust_limited": thrust, "roll_pitch_limited": roll_pitch, "yaw_limited": yaw}
 
 
 def make_controller(scenario: Scenario | str | os.PathLike | Mapping[str, Any], allocate: bool = True) -> Controller:
-    """The scenario's controller (its type, nominal model and parameters) for your own loop."""
-    return Controller(_scenario(scenario), allocate)
+    """The scenario's controller (its type, nominal model and parameters) for your own loop. The
+    scenario may leave out ``reference`` when every :meth:`Controller.update` brings its setpoint."""
+    return Controller(_scenario(scenario, require_reference=False), allocate)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -421,7 +445,9 @@ class Env(_EnvBase):
     quadtrack's runs do, so stepping with :meth:`controller_action` reproduces :func:`run`.
 
     ``action``: wrench mode ``[U1, tau_Bx, tau_By, tau_Bz]`` [N, N m] (passed through the scenario's
-    actuator limits); rotors mode the four rotor thrust commands [N] (clipped to the rotors' range).
+    actuator limits); rotors mode the four rotor thrust commands [N] in the rotor table's order (each
+    clipped to its rotor's range), or with ``action="rotor_speeds"`` (the speed model) the four rotor
+    speeds [rad/s], each >= 0, its spin direction the table's. :meth:`state` gives the plant's state.
     ``obs``: the true state, ``info["obs_layout"]`` names its entries (the 12 of :data:`STATE_COLUMNS`,
     then the acting rotor thrusts in rotors mode). ``reward(obs, info)`` defaults to the negative
     squared position error times the period. ``terminated`` means the run diverged (the reason is in
@@ -431,12 +457,18 @@ class Env(_EnvBase):
     metadata = {"render_modes": []}
 
     def __init__(self, scenario: Scenario | str | os.PathLike | Mapping[str, Any],
-                 reward: Optional[Callable[[np.ndarray, dict], float]] = None):
+                 reward: Optional[Callable[[np.ndarray, dict], float]] = None, action: str = "rotor_thrusts"):
         self.scenario = _scenario(scenario)
-        self._core = _core.EnvCore(self.scenario._core)
+        if action not in ("rotor_thrusts", "rotor_speeds"):
+            raise ValueError(f"Env: action={action!r}: expected 'rotor_thrusts' (the default; in wrench mode "
+                             "[U1, tau_B]) or 'rotor_speeds'")
+        self.action = action
+        self._core = _core.EnvCore(self.scenario._core, action == "rotor_speeds")
         self.reward_fn = reward or _position_reward
         self.obs_layout = list(STATE_COLUMNS) + (["rotor_1", "rotor_2", "rotor_3", "rotor_4"] if self._core.rotors else [])
-        self.action_layout = (["rotor_1", "rotor_2", "rotor_3", "rotor_4"] if self._core.rotors
+        self.action_layout = (["rotor_1_speed_radps", "rotor_2_speed_radps", "rotor_3_speed_radps",
+                               "rotor_4_speed_radps"] if action == "rotor_speeds"
+                              else ["rotor_1", "rotor_2", "rotor_3", "rotor_4"] if self._core.rotors
                               else ["U1", "tau_body_x", "tau_body_y", "tau_body_z"])
         if _gym is not None:
             from gymnasium import spaces
@@ -469,6 +501,15 @@ class Env(_EnvBase):
         self._core.reset(None if seed is None else int(seed))
         self._reason = ""
         return np.array(self._core.observation()), self._info()
+
+    def state(self) -> dict:
+        """The plant's true state now: ``position_m``, ``velocity_mps`` (inertial), ``quaternion_wxyz``
+        (body to inertial), ``body_rate_radps``, ``rotor_thrust_n`` and ``rotor_speed_radps`` (the
+        speed model's motor states; None without it), rotors in the rotor table's order."""
+        p, v, q, w, f, speed = self._core.state()
+        return {"position_m": np.array(p), "velocity_mps": np.array(v), "quaternion_wxyz": np.array(q),
+                "body_rate_radps": np.array(w), "rotor_thrust_n": np.array(f),
+                "rotor_speed_radps": np.array(speed) if speed else None}
 
     def controller_action(self) -> np.ndarray:
         """The scenario controller's action now, from the sensors' measurement (noise and delay as

@@ -101,14 +101,21 @@ std::array<double, 7> command_columns(const qt::ControlOutput& out) {
 
 bool rotors_mode(const qt::Scenario& s) { return s.plant.actuator.mode == qt::ActuatorMode::rotors; }
 
-/// Rotor thrust commands as the plant takes them: clipped to the rotors' range (flagged saturated).
-qt::ActuatorCommand rotor_command(const qt::QuadrotorPlant& plant, const std::array<double, 4>& f) {
-  const qt::ActuatorParams& a = plant.params().actuator;
+/// Rotor commands as the plant takes them, in the rotor table's order: thrusts [N], or with `speeds`
+/// rotor speeds [rad/s] (the speed model: f = k_F,i ω²), each clipped to its rotor's range (flagged
+/// saturated).
+qt::ActuatorCommand rotor_command(const qt::QuadrotorPlant& plant, const std::array<double, 4>& action, bool speeds) {
   qt::ActuatorCommand c;
   for (int i = 0; i < 4; ++i) {
-    if (!std::isfinite(f[i])) throw py::value_error("action: rotor thrust " + std::to_string(i + 1) + " is not finite");
-    c.rotor_thrust_cmd_n[i] = std::clamp(f[i], a.rotor_thrust_min_n, a.rotor_thrust_max_n);
-    c.saturated = c.saturated || c.rotor_thrust_cmd_n[i] != f[i];
+    const qt::Rotor& r = plant.actuator().rotors()[i];
+    if (!std::isfinite(action[i]))
+      throw py::value_error("action: rotor " + std::to_string(i + 1) + (speeds ? " speed" : " thrust") + " is not finite");
+    if (speeds && action[i] < 0)
+      throw py::value_error("action: rotor " + std::to_string(i + 1) + " speed " + std::to_string(action[i]) +
+                            " rad/s: expected a speed >= 0 (the spin direction is the rotor table's)");
+    const double f = speeds ? r.thrust_coefficient * action[i] * action[i] : action[i];
+    c.rotor_thrust_cmd_n[i] = std::clamp(f, r.thrust_min_n, r.thrust_max_n);
+    c.saturated = c.saturated || c.rotor_thrust_cmd_n[i] != f;
   }
   const qt::Vector4d w = plant.actuator().wrench_from_rotors(c.rotor_thrust_cmd_n);
   c.thrust_n = w[0];
@@ -116,19 +123,41 @@ qt::ActuatorCommand rotor_command(const qt::QuadrotorPlant& plant, const std::ar
   return c;
 }
 
+/// A plant's rotor table: (4 positions [m], 4 directions, 4 k_F [N/(rad/s)²] (0 without the speed model)).
+py::tuple rotor_table_of(const qt::QuadrotorPlant& plant) {
+  std::vector<std::array<double, 3>> pos;
+  std::vector<int> dir;
+  std::vector<double> kf;
+  for (const qt::Rotor& r : plant.actuator().rotors()) {
+    pos.push_back({r.position_m.x(), r.position_m.y(), r.position_m.z()});
+    dir.push_back(r.direction);
+    kf.push_back(r.thrust_coefficient);
+  }
+  return py::make_tuple(pos, dir, kf);
+}
+
 struct PyScenario {
   qt::Scenario s;
 };
 
-PyScenario load_file(const std::string& path, const std::vector<std::string>& overrides) {
-  return {qt::load_scenario(path, overrides)};
+PyScenario load_file(const std::string& path, const std::vector<std::string>& overrides, bool reference_optional) {
+  return {qt::load_scenario(path, overrides, false, reference_optional)};
 }
-PyScenario load_text(const std::string& text, const std::string& label, const std::vector<std::string>& overrides) {
-  return {qt::load_scenario_text(text, label, overrides)};
+PyScenario load_text(const std::string& text, const std::string& label, const std::vector<std::string>& overrides,
+                     bool reference_optional) {
+  return {qt::load_scenario_text(text, label, overrides, false, reference_optional)};
+}
+
+/// A run, a sweep or an Env flies the scenario's reference: one loaded without it is refused.
+void require_reference(const qt::Scenario& s, const char* what) {
+  if (!s.reference_given)
+    throw qt::ConfigError(s.source_file + ": reference: nothing: expected a reference with a type (" + what +
+                          " flies the scenario's path; only make_controller takes a scenario without one)");
 }
 
 /// One run, as the CLI's `run` makes it: (metrics.json text, the logged rows as an n × 45 array).
 py::tuple run(const PyScenario& sc, bool log) {
+  require_reference(sc.s, "run");
   qt::RunOutput out;
   {
     const py::gil_scoped_release release;
@@ -147,6 +176,7 @@ py::tuple run(const PyScenario& sc, bool log) {
 /// A campaign, as `quadtrack sweep` makes it: (runs.csv text, summary.json text). Negative or empty
 /// arguments keep the scenario's own values.
 py::tuple sweep(const PyScenario& sc, int samples, const std::string& sampling, long seed, int threads) {
+  require_reference(sc.s, "sweep");
   qt::Scenario s = sc.s;
   qt::UncertaintySet& u = s.uncertainty;
   if (u.empty())
@@ -200,7 +230,14 @@ class PyController {
     controller_->reset(to_state(state), t);
     last_act_ = {};
     last_t_ = t;
+    updated_ = false;
   }
+
+  /// Updates come every period_s, to within kPeriodTolerance of it: the controller schedules its slower
+  /// loops and integrates its integral states by that period, so a caller at another rate would fly a
+  /// different (often unstable) controller without a word. The first update after reset may come at
+  /// the reset's time or one period later.
+  static constexpr double kPeriodTolerance = 0.01;
 
   /// (the 7 _cmd values, the 18 setpoint values, the law's failure reason or "")
   py::tuple update(const State12& state, double t, const std::optional<Setpoint18>& setpoint) {
@@ -211,6 +248,20 @@ class PyController {
                     "backwards (call reset to start again)", t, last_t_);
       throw py::value_error(msg);
     }
+    const double period = controller_->period_s(), step = t - last_t_;
+    if (last_t_ == -std::numeric_limits<double>::infinity()) throw py::value_error("update: call reset(state, t) first");
+    if (std::abs(step - period) > kPeriodTolerance * period && (updated_ || step > period * (1 + kPeriodTolerance))) {
+      char msg[400];
+      std::snprintf(msg, sizeof msg,
+                    "update: t = %.9g s comes %.9g s after the previous %s at %.9g s, but the controller's period is "
+                    "%.9g s: expected updates every %.9g s (within 1 %%; the controller's slower loops and integrators "
+                    "run on that period: set the scenario's controller period to your loop's, or call at its rate)",
+                    t, step, updated_ ? "update" : "reset", last_t_, period, period);
+      throw py::value_error(msg);
+    }
+    if (!setpoint && !s_.reference_given)
+      throw py::value_error("update: the scenario has no reference, so every update needs a setpoint "
+                            "(a dict with position_m, ...)");
     // A non-finite estimate or setpoint would come back as a zero command (motors off): refused instead.
     for (std::size_t i = 0; i < state.size(); ++i)
       if (!std::isfinite(state[i]))
@@ -221,6 +272,7 @@ class PyController {
         if (!std::isfinite((*setpoint)[i]))
           throw py::value_error("update: setpoint entry " + std::to_string(i) + " is not finite: expected a finite setpoint");
     last_t_ = t;
+    updated_ = true;
     const qt::VehicleState est = to_state(state);
     qt::ControlOutput out;
     qt::Setpoint sp;
@@ -248,12 +300,15 @@ class PyController {
                           last_act_.saturated, last_act_.thrust_limited, last_act_.roll_pitch_limited,
                           last_act_.yaw_limited);
   }
+  /// The rotor table as the allocation uses it: (positions [m], directions, k_F or 0 per rotor).
+  py::tuple rotor_table() const { return rotor_table_of(plant_); }
 
   double period_s() const { return controller_->period_s(); }
   std::string name() const { return controller_->name(); }
 
  private:
   double last_t_ = -std::numeric_limits<double>::infinity();  ///< the last update's (or reset's) time
+  bool updated_ = false;  ///< an update came since the last reset
   qt::Scenario s_;
   std::shared_ptr<const qt::Reference> reference_;
   std::unique_ptr<qt::Controller> controller_;
@@ -269,13 +324,16 @@ class PyController {
 /// controller_action() reproduces a run.
 class EnvCore {
  public:
-  explicit EnvCore(const PyScenario& sc)
-      : s_(sc.s), config_(s_.sim_config()), plant_(s_.plant_params()), reference_(qt::make_reference(s_.reference)),
+  explicit EnvCore(const PyScenario& sc, bool speeds)
+      : s_((require_reference(sc.s, "Env"), sc.s)), config_(s_.sim_config()), plant_(s_.plant_params()), reference_(qt::make_reference(s_.reference)),
         controller_(qt::make_controller(s_)),
         wind_(s_.disturbances, config_.dt_s, config_.duration_s),
         control_every_(qt::whole_ratio(controller_->period_s(), config_.dt_s, "controller period")),
         steps_(std::lround(config_.duration_s / config_.dt_s)),
-        rotors_(rotors_mode(s_)) {
+        rotors_(rotors_mode(s_)), speeds_(speeds) {
+    if (speeds_ && !s_.plant.actuator.speed_model())
+      throw qt::ConfigError(s_.source_file + ": action='rotor_speeds' needs the speed model (plant.actuator.mode: rotors "
+                            "with thrust_coefficient_n_s2, or a preset that has it); this plant takes rotor thrusts");
     reset(std::nullopt);
   }
 
@@ -318,6 +376,11 @@ class EnvCore {
       const qt::ActuatorCommand act = plant_.actuator().command_given_w(out.command, w_, rotors_ ? w_ : w_inverse_);
       controller_->allocation_result(qt::allocation_feedback(act));
       law_failure_ = out.law_failure;
+      if (speeds_) {
+        action_.clear();
+        for (int i = 0; i < 4; ++i)
+          action_.push_back(std::sqrt(act.rotor_thrust_cmd_n[i] / plant_.actuator().rotors()[i].thrust_coefficient));
+      } else
       action_ = rotors_ ? std::vector<double>(act.rotor_thrust_cmd_n.data(), act.rotor_thrust_cmd_n.data() + 4)
                         : std::vector<double>{out.command.thrust_n, out.command.torque_nm[0], out.command.torque_nm[1],
                                               out.command.torque_nm[2]};
@@ -332,7 +395,7 @@ class EnvCore {
     if (law_failure_ && action_step_ == k_) return end(true, law_failure_);
     qt::ActuatorCommand act;
     if (rotors_) {
-      act = rotor_command(plant_, action);
+      act = rotor_command(plant_, action, speeds_);
     } else {
       for (double a : action)
         if (!std::isfinite(a)) throw py::value_error("action: every entry of [U1, tau_x, tau_y, tau_z] must be finite");
@@ -362,6 +425,18 @@ class EnvCore {
     }
     return py::make_tuple(false, false, std::string());
   }
+
+  /// The plant's state: (position, velocity, quaternion w x y z body → inertial, body rate, rotor thrusts
+  /// [N] (0 in wrench mode), rotor speeds [rad/s] (the speed model; empty otherwise)).
+  py::tuple state() const {
+    auto three = [&](int at) { return std::array<double, 3>{x_[at], x_[at + 1], x_[at + 2]}; };
+    const qt::Vector4d f = rotors_ ? plant_.rotor_thrust(x_) : qt::Vector4d::Zero();
+    std::vector<double> speed;
+    if (s_.plant.actuator.speed_model()) speed.assign(x_.data() + 13, x_.data() + 17);
+    return py::make_tuple(three(0), three(3), std::array<double, 4>{x_[6], x_[7], x_[8], x_[9]}, three(10),
+                          std::array<double, 4>{f[0], f[1], f[2], f[3]}, speed);
+  }
+  py::tuple rotor_table() const { return rotor_table_of(plant_); }
 
   double time_s() const { return static_cast<double>(k_) * config_.dt_s; }
   double period_s() const { return control_every_ * config_.dt_s; }
@@ -402,6 +477,7 @@ class EnvCore {
   int control_every_;
   long steps_;
   bool rotors_;
+  bool speeds_;  ///< actions are rotor speeds [rad/s] (else thrusts)
   std::optional<qt::SensorStage> sensors_;
   qt::PlantVector x_;
   qt::VehicleState state_, meas_;
@@ -440,7 +516,9 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("controller", [](const PyScenario& s) { return s.s.controller; })
       .def_property_readonly("duration_s", [](const PyScenario& s) { return s.s.duration_s; })
       .def_property_readonly("rotors", [](const PyScenario& s) { return rotors_mode(s.s); })
-      .def_property_readonly("source", [](const PyScenario& s) { return s.s.source_file; });
+      .def_property_readonly("source", [](const PyScenario& s) { return s.s.source_file; })
+      .def_property_readonly("reference_given", [](const PyScenario& s) { return s.s.reference_given; })
+      .def_property_readonly("speed_model", [](const PyScenario& s) { return s.s.plant.actuator.speed_model(); });
   m.def("load_file", &load_file);
   m.def("load_text", &load_text);
   m.def("run", &run);
@@ -463,12 +541,15 @@ PYBIND11_MODULE(_core, m) {
       .def("reset", &PyController::reset)
       .def("update", &PyController::update)
       .def("last_allocation", &PyController::last_allocation)
+      .def("rotor_table", &PyController::rotor_table)
       .def_property_readonly("period_s", &PyController::period_s)
       .def_property_readonly("name", &PyController::name);
 
   py::class_<EnvCore>(m, "EnvCore")
-      .def(py::init<const PyScenario&>())
+      .def(py::init<const PyScenario&, bool>())
       .def("reset", &EnvCore::reset, py::arg("seed") = py::none())
+      .def("state", &EnvCore::state)
+      .def("rotor_table", &EnvCore::rotor_table)
       .def("observation", &EnvCore::observation)
       .def("controller_action", &EnvCore::controller_action)
       .def("step", &EnvCore::step)

@@ -346,15 +346,17 @@ def test_the_python_layer_is_as_strict_as_the_cli(tmp_path):
 def test_a_controller_refuses_non_finite_or_backward_time():
     c = quadtrack.make_controller(HELIX)
     state = {"position_m": [0, 0, 0.5], "velocity_mps": [0, 0, 0], "euler_rad": [0, 0, 0.5], "euler_rate_radps": [0, 0, 0]}
+    P = c.period_s
     c.reset(state, 0.0)
     c.update(state, 0.0)
-    c.update(state, 0.001)
+    c.update(state, P)
     for t in (math.nan, math.inf, -math.inf):
         with pytest.raises(ValueError, match="finite time"):
             c.update(state, t)
     with pytest.raises(ValueError, match="before the previous update"):
-        c.update(state, 0.0005)
-    c.update(state, 0.001)  # the same time again is not backwards
+        c.update(state, P / 2)
+    with pytest.raises(ValueError, match="period"):  # the same time again is not the next period
+        c.update(state, P)
     with pytest.raises(ValueError, match="finite time"):
         c.reset(state, math.nan)
     c.reset(state, 0.0)  # reset starts the clock again
@@ -364,9 +366,9 @@ def test_a_controller_refuses_non_finite_or_backward_time():
     # A non-finite estimate or setpoint raises instead of coming back as a zero command (motors off).
     for bad in ({**state, "position_m": [math.nan, 0, 0.5]}, {**state, "velocity_mps": [1e308 * 10, 0, 0]}):
         with pytest.raises(ValueError, match="not finite"):
-            c.update(bad, 0.01)
+            c.update(bad, P)
     with pytest.raises(ValueError, match="setpoint entry"):
-        c.update(state, 0.01, {"position_m": [math.nan, 0, 1]})
+        c.update(state, P, {"position_m": [math.nan, 0, 1]})
 
 
 def test_a_path_that_names_no_file_is_an_error_not_yaml_text(tmp_path):
@@ -387,3 +389,93 @@ def test_schema_declarations_are_the_cli_s(tmp_path):
     assert mine == theirs
     keys = {f["key"] for f in mine["fields"]}
     assert {"vehicle.mass_kg", "uncertainty.samples", "controller.outer.horizon_N2"} <= keys
+
+
+# ---------------------------------------------------------------------------------------------------
+# Controllers in any simulator (issue 30): the period contract, no reference, the rotor table's order
+
+
+def _level(z=1.0):
+    return {"position_m": [0, 0, z], "velocity_mps": [0, 0, 0], "euler_rad": [0, 0, 0], "euler_rate_radps": [0, 0, 0]}
+
+
+def test_a_controller_refuses_updates_off_its_period_naming_both():
+    c = quadtrack.make_controller(HELIX)
+    P = c.period_s
+    st = _level(0.5)
+    c.reset(st, 0.0)
+    c.update(st, 0.0)  # the first update may come at the reset's time
+    c.update(st, P * 1.009)  # just inside the 1 % tolerance
+    t = P * 1.009
+    for off in (10 * P, 2 * P, P * 1.011, P * 0.989, 0.0):  # ten times slower, twice, just outside, early, again
+        with pytest.raises(ValueError, match=rf"controller's period is {P:.9g} s") as e:
+            c.update(st, t + off)
+        assert f"{off:.9g} s after" in str(e.value)
+    c.update(st, t + P)  # refused updates leave the clock where it was
+    c2 = quadtrack.make_controller(HELIX)
+    with pytest.raises(ValueError, match="reset"):
+        c2.update(st, 0.0)
+    c2.reset(st, 0.0)
+    c2.update(st, P)  # or one period after it
+    with pytest.raises(ValueError, match="before the previous update"):
+        c2.update(st, 0.0)
+
+
+def test_make_controller_takes_a_scenario_without_a_reference_when_setpoints_come_with_every_update():
+    text = "name: bare\nvehicle: {preset: hummingbird}\n"
+    c = quadtrack.make_controller(text)
+    st = _level(1.0)
+    c.reset(st, 0.0)
+    out = c.update(st, 0.0, setpoint={"position_m": [0, 0, 1.0]})
+    assert out["U1_cmd"] == pytest.approx(0.5 * 9.81, rel=1e-3)  # at the setpoint, at rest: the weight
+    with pytest.raises(ValueError, match="no reference"):
+        c.update(st, c.period_s)
+    # Everything that flies the scenario's own path refuses it, naming the missing key.
+    with pytest.raises(quadtrack.ConfigError, match="reference"):
+        quadtrack.load_scenario(text)
+    bare = quadtrack.load_scenario(text, require_reference=False)
+    assert not bare.has_reference and "reference" not in bare.to_yaml()
+    for fly in (quadtrack.run, quadtrack.Env):
+        with pytest.raises(quadtrack.ConfigError, match="reference: nothing"):
+            fly(bare)
+    assert not bare.with_overrides({"plant.mass_scale": 1.1}).has_reference
+
+
+def test_last_allocation_and_env_state_are_in_the_rotor_tables_order_and_spin():
+    s = {"name": "hb", "duration_s": 0.2, "vehicle": {"preset": "hummingbird"}, "reference": {"type": "hover", "position_m": [0, 0, 1]}}
+    presets = {p["name"]: p for p in json.loads(cli("presets", "--json").stdout)}
+    table = presets["hummingbird"]["actuator"]["rotors"]
+    c = quadtrack.make_controller(s)
+    st = _level(1.0)
+    c.reset(st, 0.0)
+    c.update(st, 0.0, setpoint={"position_m": [0, 0, 1.0], "yaw_rad": 0.2})  # a yaw step: a yaw torque
+    a = c.last_allocation()
+    assert list(a["rotor_direction"]) == [r["direction"] for r in table] == [1, -1, 1, -1]  # RotorPy's
+    assert np.allclose(a["rotor_position_m"], [r["position_m"] for r in table], rtol=0, atol=1e-15)
+    kf = presets["hummingbird"]["actuator"]["thrust_coefficient_n_s2"]
+    assert np.allclose(kf * a["rotor_speed_cmd_radps"] ** 2, a["rotor_thrust_cmd_n"], rtol=1e-12)
+    # A positive yaw torque needs more drag torque along +z_B: the +1 rotors speed up.
+    f = a["rotor_thrust_cmd_n"]
+    assert f[0] + f[2] > f[1] + f[3]
+    # The Env takes rotor speeds with an option, and reports its state as a dict in the same order.
+    env = quadtrack.Env(s, action="rotor_speeds")
+    env.reset()
+    w = env.controller_action()
+    assert w.shape == (4,) and np.all(w > 100)  # rad/s, not newtons
+    env.step(w)
+    state = env.state()
+    assert set(state) == {"position_m", "velocity_mps", "quaternion_wxyz", "body_rate_radps", "rotor_thrust_n",
+                          "rotor_speed_radps"}
+    assert np.allclose(kf * state["rotor_speed_radps"] ** 2, state["rotor_thrust_n"], rtol=1e-12)
+    assert abs(np.linalg.norm(state["quaternion_wxyz"]) - 1) < 1e-12
+    thrusts = quadtrack.Env(s)  # the default action stays rotor thrusts
+    thrusts.reset()
+    assert np.allclose(kf * w ** 2, thrusts.controller_action(), rtol=1e-12)
+    with pytest.raises(ValueError, match="speed >= 0"):
+        env.step([-1.0, 400, 400, 400])
+    with pytest.raises(quadtrack.ConfigError, match="speed model"):
+        quadtrack.Env({**s, "vehicle": {"preset": "paper_rotors"}}, action="rotor_speeds")
+    with pytest.raises(ValueError, match="rotor_thrusts"):
+        quadtrack.Env(s, action="speeds")
+    wrench = quadtrack.Env(HELIX)
+    assert wrench.state()["rotor_speed_radps"] is None

@@ -79,6 +79,9 @@ struct Scenario {
   double settle_tolerance_m = 0.1;       ///< metrics.settle_tolerance_m: the largest error there of a settled run
 
   std::string source_file;  ///< where it was loaded from (for messages), not part of the schema
+  /// False for a scenario loaded without a reference (reference_optional): only a controller whose every
+  /// update brings its setpoint may use it; a run, a sweep or an Env refuse it.
+  bool reference_given = true;
 
   PlantParams plant_params() const {
     PlantParams p = PlantParams::from_nominal(vehicle, plant.mass_scale, plant.inertia_scale, plant.cross_inertia_kgm2,

@@ -93,6 +93,7 @@ struct Context {
   /// controller's section is read (compare flies them all).
   std::string controller = "underactuated_hinf", file_controller = "underactuated_hinf";
   bool every_controller = false;
+  bool reference_optional = false;  ///< a scenario for a controller whose every update brings its setpoint
 
   std::string where(const YAML::Node& n, const std::string& key) const {
     const std::string k = dotted(key);
@@ -631,6 +632,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
   s.duration_s = top.number("duration_s", s.duration_s);
 
   bool preset_rotors = false;  // a preset brings rotors: plant.actuator defaults to them
+  YAML::Node aero_node;        // vehicle.aero, for a message about it once the actuator is known
   {
     MapReader v(c, top.node("vehicle"), "vehicle");
     if (v.has("preset")) {
@@ -658,6 +660,18 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     const bool table1 = !v.has("inertia_kgm2") && !rigid(s.vehicle.inertia_kgm2);
     s.vehicle.inertia_kgm2 = v.vector<3>("inertia_kgm2", s.vehicle.inertia_kgm2);
     s.rigid_body_inertia = v.choice("inertia_check", table1 ? "positive_definite" : "rigid_body") == "rigid_body";
+    {
+      MapReader a(c, v.node("aero"), "vehicle.aero");
+      AeroParams& ae = s.vehicle.aero;
+      ae.enabled = a.boolean("enabled", ae.enabled);
+      ae.parasitic_drag = a.vector<3>("parasitic_drag_n_s2_per_m2", ae.parasitic_drag);
+      ae.rotor_drag = a.number("rotor_drag_n_s2_per_m", ae.rotor_drag);
+      ae.induced_inflow = a.number("induced_inflow_n_s2_per_m", ae.induced_inflow);
+      ae.translational_lift = a.number("translational_lift_n_s2_per_m2", ae.translational_lift);
+      ae.flapping_moment = a.number("flapping_moment_n_s2", ae.flapping_moment);
+      a.finish();
+      aero_node = v.node("aero");
+    }
     if (s.rigid_body_inertia) {
       // A rigid body's principal moments obey the triangle inequality (I_x = ∫(y² + z²) dm ≤ I_y + I_z,
       // equal for a lamina). Relative slack 1e-12: a lamina written in decimals rounds either way.
@@ -703,8 +717,39 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
              "a thrust above thrust_min_n = " + num(ap.thrust_min_n));
       ap.torque_max_nm = a.vector<3>("torque_max_nm", ap.torque_max_nm);
     } else {
-      const std::string default_layout = preset_rotors && ap.layout == RotorLayout::x ? "x" : "plus";
-      ap.layout = a.choice("layout", default_layout) == "plus" ? RotorLayout::plus : RotorLayout::x;
+      // The rotor table: `rotors` as written, or the `layout` shorthand's expansion (a preset's table
+      // unless the scenario gives either).
+      if (a.has("layout") && a.has("rotors"))
+        fail(c, a.node("layout"), a.key("layout"), show(a.node("layout")),
+             "no value beside plant.actuator.rotors (the layout is a shorthand for a rotor table: give one of them)");
+      if (a.has("layout")) {
+        ap.layout = a.choice("layout", "plus") == "plus" ? RotorLayout::plus : RotorLayout::x;
+      } else if (a.has("rotors")) {
+        const YAML::Node rows = a.node("rotors");
+        if (!rows.IsSequence() || rows.size() != 4)
+          fail(c, rows, a.key("rotors"), show(rows),
+               "a list of 4 rotors {position_m: [x, y, z], direction: +1|-1} (quadtrack flies quadrotors)");
+        ap.layout = RotorLayout::table;
+        for (std::size_t k = 0; k < 4; ++k) {
+          const std::string path = a.key("rotors") + "[" + num(k) + "]";
+          MapReader w(c, rows[k], path);
+          RotorSpec& r = ap.rotors[k];
+          if (!w.has("position_m")) fail(c, rows[k], path + ".position_m", "nothing", "a list of 3 numbers [m]");
+          r.position_m = w.vector<3>("position_m", Vector3d::Zero());
+          if (!w.has("direction"))
+            fail(c, rows[k], path + ".direction", "nothing",
+                 "+1 (drag torque on the body along +z_B: spins clockwise seen from above) or -1");
+          r.direction = w.integer("direction", 1);
+          if (r.direction == 0)
+            fail(c, w.node("direction"), path + ".direction", show(w.node("direction")),
+                 "+1 (drag torque on the body along +z_B: spins clockwise seen from above) or -1");
+          r.thrust_coefficient = w.number("thrust_coefficient_n_s2", 0.0);
+          r.moment_coefficient = w.number("moment_coefficient_nm_s2", 0.0);
+          w.finish();
+        }
+      } else if (!preset_rotors) {
+        ap.layout = RotorLayout::plus;
+      }
       ap.motor_time_constant_s = a.number("motor_time_constant_s", ap.motor_time_constant_s);
       if (a.has("thrust_coefficient_n_s2") || ap.thrust_coefficient > 0) {
         // The datasheet model: thrust k_F ω², drag torque k_M ω², motor lag on ω. The thrust-level keys
@@ -734,6 +779,18 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
         ap.drag_to_thrust_m = a.number("drag_to_thrust_m", ap.drag_to_thrust_m);
       }
     }
+    if (ap.layout == RotorLayout::table && ap.mode == ActuatorMode::rotors)
+      for (std::size_t k = 0; k < 4; ++k)
+        for (const char* key : {"thrust_coefficient_n_s2", "moment_coefficient_nm_s2"})
+          if ((key[0] == 't' ? ap.rotors[k].thrust_coefficient : ap.rotors[k].moment_coefficient) > 0 && !ap.speed_model())
+            fail(c, a.node("rotors")[k][key], a.key("rotors") + "[" + num(k) + "]." + key, show(a.node("rotors")[k][key]),
+                 "no value without plant.actuator.thrust_coefficient_n_s2 (the speed model's k_F; the thrust-level "
+                 "model's yaw torque per unit thrust is drag_to_thrust_m)");
+    if (s.vehicle.aero.enabled && s.vehicle.aero.rotor_terms() && !ap.speed_model())
+      fail(c, aero_node["enabled"].IsDefined() ? aero_node["enabled"] : aero_node, "vehicle.aero.enabled", "true",
+           "false here, or the speed model (plant.actuator.mode: rotors with thrust_coefficient_n_s2): the rotor terms "
+           "(rotor_drag, induced_inflow, translational_lift, flapping_moment) act on the rotor speeds; set those 0 "
+           "for parasitic drag alone");
     a.finish();
     p.finish();
     try {
@@ -757,6 +814,11 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     i.finish();
   }
   {
+    if (!top.has("reference") && c.reference_optional) {
+      // A controller for another simulator's loop, every update bringing its own setpoint: no path here.
+      s.reference_given = false;
+      s.reference.type = ReferenceType::hover;
+    } else {
     if (!top.has("reference")) fail(c, root, "reference", "nothing", "a reference with a type");
     MapReader r(c, top.node("reference"), "reference");
     if (!r.has("type")) fail(c, top.node("reference"), "reference.type", "nothing", "one of helix|circle3d|lemniscate|hover|waypoints");
@@ -805,6 +867,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       }
     }
     r.finish();
+    }
   }
   {
     MapReader ctl(c, top.node("controller"), "controller");
@@ -1206,10 +1269,11 @@ bool valid_scenario_name(const std::string& name) {
 }
 
 Scenario load_scenario_text(const std::string& text, const std::string& label,
-                            const std::vector<std::string>& overrides, bool every_controller) {
+                            const std::vector<std::string>& overrides, bool every_controller, bool reference_optional) {
   Context c;
   c.file = label;
   c.every_controller = every_controller;
+  c.reference_optional = reference_optional;
   if (const auto nul = text.find('\0'); nul != std::string::npos)
     throw ConfigError(label + ":" + position(text, nul) + ": a NUL byte; a scenario is YAML text, not binary data");
   if (const auto bad = first_invalid_utf8(text); bad != std::string::npos)
@@ -1235,14 +1299,15 @@ Scenario load_scenario_text(const std::string& text, const std::string& label,
   return load(root, c, overrides);
 }
 
-Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides, bool every_controller) {
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides, bool every_controller,
+                       bool reference_optional) {
   std::string text;
   try {
     text = read_file(path, kMaxScenarioBytes);
   } catch (const std::runtime_error& e) {
     throw ConfigError(std::string(e.what()) + " (the scenario file)");
   }
-  return load_scenario_text(text, path, overrides, every_controller);
+  return load_scenario_text(text, path, overrides, every_controller, reference_optional);
 }
 
 }  // namespace quadtrack

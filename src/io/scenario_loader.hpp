@@ -29,8 +29,10 @@ bool valid_scenario_name(const std::string& name);
 /// once (DARE, H∞ gains), so a design that cannot be built is a ConfigError here.
 /// A controller's section (controller.inner, controller.cascade_pid, ...) is read only for a controller
 /// that reads it and refused otherwise, unless `every_controller` (compare, which flies them all).
+/// With `reference_optional` a scenario may leave out `reference` (Scenario::reference_given is then
+/// false): a controller for another simulator's loop, whose every update brings its own setpoint.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {},
-                       bool every_controller = false);
+                       bool every_controller = false, bool reference_optional = false);
 
 /// Refuses (ConfigError) a campaign in which no sample gives a plant that can be flown: `validate`, `run`
 /// and `sweep` call it on the plan they use (after --samples, --seed, --sampling), as does Python's sweep.
@@ -38,6 +40,7 @@ void check_campaign(const Scenario& s);
 
 /// The same from text; `label` stands for the file name in messages.
 Scenario load_scenario_text(const std::string& text, const std::string& label,
-                            const std::vector<std::string>& overrides = {}, bool every_controller = false);
+                            const std::vector<std::string>& overrides = {}, bool every_controller = false,
+                            bool reference_optional = false);
 
 }  // namespace quadtrack

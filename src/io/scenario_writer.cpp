@@ -56,6 +56,18 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::Key << "inertia_kgm2" << YAML::Value;
   seq(e, s.vehicle.inertia_kgm2);
   e << YAML::Key << "inertia_check" << YAML::Value << (s.rigid_body_inertia ? "rigid_body" : "positive_definite");
+  if (!(s.vehicle.aero == AeroParams{})) {  // only when set, so scenarios without aerodynamics hash as before
+    const AeroParams& a = s.vehicle.aero;
+    e << YAML::Key << "aero" << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "enabled" << YAML::Value << a.enabled;
+    e << YAML::Key << "parasitic_drag_n_s2_per_m2" << YAML::Value;
+    seq(e, a.parasitic_drag);
+    e << YAML::Key << "rotor_drag_n_s2_per_m" << YAML::Value << a.rotor_drag;
+    e << YAML::Key << "induced_inflow_n_s2_per_m" << YAML::Value << a.induced_inflow;
+    e << YAML::Key << "translational_lift_n_s2_per_m2" << YAML::Value << a.translational_lift;
+    e << YAML::Key << "flapping_moment_n_s2" << YAML::Value << a.flapping_moment;
+    e << YAML::EndMap;
+  }
   e << YAML::EndMap;
 
   e << YAML::Key << "plant" << YAML::Value << YAML::BeginMap;
@@ -83,7 +95,20 @@ std::string scenario_to_yaml(const Scenario& s) {
     seq(e, a.torque_max_nm);
   } else {
     e << YAML::Key << "mode" << YAML::Value << "rotors";
-    e << YAML::Key << "layout" << YAML::Value << (a.layout == RotorLayout::plus ? "plus" : "x");
+    if (a.layout == RotorLayout::table) {
+      e << YAML::Key << "rotors" << YAML::Value << YAML::BeginSeq;
+      for (const RotorSpec& r : a.rotors) {
+        e << YAML::Flow << YAML::BeginMap << YAML::Key << "position_m" << YAML::Value;
+        seq(e, r.position_m);
+        e << YAML::Key << "direction" << YAML::Value << r.direction;
+        if (r.thrust_coefficient > 0) e << YAML::Key << "thrust_coefficient_n_s2" << YAML::Value << r.thrust_coefficient;
+        if (r.moment_coefficient > 0) e << YAML::Key << "moment_coefficient_nm_s2" << YAML::Value << r.moment_coefficient;
+        e << YAML::EndMap;
+      }
+      e << YAML::EndSeq;
+    } else {
+      e << YAML::Key << "layout" << YAML::Value << (a.layout == RotorLayout::plus ? "plus" : "x");
+    }
     if (a.speed_model()) {
       e << YAML::Key << "thrust_coefficient_n_s2" << YAML::Value << a.thrust_coefficient;
       e << YAML::Key << "moment_coefficient_nm_s2" << YAML::Value << a.moment_coefficient;
@@ -111,6 +136,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   e << YAML::EndMap;
 
   const ReferenceParams& r = s.reference;
+  if (s.reference_given) {  // a scenario loaded without one (reference_optional) is written without one
   e << YAML::Key << "reference" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "type" << YAML::Value << to_string(r.type);
   switch (r.type) {
@@ -152,6 +178,7 @@ std::string scenario_to_yaml(const Scenario& s) {
   }
   e << YAML::Key << "yaw_rad" << YAML::Value << r.yaw_rad;
   e << YAML::EndMap;
+  }
 
   e << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "type" << YAML::Value << s.controller;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -45,7 +46,90 @@ void ActuatorParams::validate() const {
       if (!std::isfinite(rotor_speed_max_radps) || rotor_speed_max_radps <= rotor_speed_min_radps)
         bad("rotor_speed_max_radps", rotor_speed_max_radps, "a finite speed > rotor_speed_min_radps");
     }
+    if (layout == RotorLayout::table) validate_table();
   }
+}
+
+void ActuatorParams::validate_table() const {
+  auto bad_row = [](int i, const char* key, const std::string& value, const char* expected) {
+    std::ostringstream os;
+    os << "plant.actuator.rotors[" << i << "]." << key << " = " << value << ": expected " << expected;
+    throw std::invalid_argument(os.str());
+  };
+  for (int i = 0; i < 4; ++i) {
+    const RotorSpec& r = rotors[i];
+    if (!r.position_m.allFinite()) bad_row(i, "position_m", "(not finite)", "finite coordinates [m]");
+    if (r.direction != 1 && r.direction != -1)
+      bad_row(i, "direction", std::to_string(r.direction), "+1 (drag torque along +z_B: spins clockwise seen from above) or -1");
+    for (const auto& [key, v] : {std::pair{"thrust_coefficient_n_s2", r.thrust_coefficient},
+                                 std::pair{"moment_coefficient_nm_s2", r.moment_coefficient}}) {
+      std::ostringstream value;
+      value << v;
+      if (!std::isfinite(v) || v < 0) bad_row(i, key, value.str(), "a finite number > 0");
+      if (v > 0 && thrust_coefficient <= 0)
+        bad_row(i, key, value.str(), "no value without plant.actuator.thrust_coefficient_n_s2 (the speed model's k_F)");
+    }
+  }
+  // Thrust, roll, pitch and yaw must be independent, or the mixer has no inverse to work with.
+  const RotorTable t = rotor_table(1.0);
+  Eigen::Matrix4d a;
+  for (int i = 0; i < 4; ++i) {
+    const Vector3d m = t[i].position_m.cross(Vector3d::UnitZ());
+    a.col(i) << 1.0, m.x(), m.y(), t[i].direction * t[i].drag_to_thrust_m;
+  }
+  const Vector4d sv = Eigen::JacobiSVD<Eigen::Matrix4d>(a).singularValues();
+  if (!(sv[3] > 1e-9 * sv[0])) {
+    std::ostringstream os;
+    os << "plant.actuator.rotors: the four rotors cannot give thrust, roll, pitch and yaw torque independently "
+          "(the allocation matrix's singular values "
+       << sv[0] << " .. " << sv[3] << "): expected rotors around the centre of mass, two of each spin direction "
+          "on each diagonal";
+    throw std::invalid_argument(os.str());
+  }
+  // Hover with no torque needs every rotor to push: the centre of mass inside the rotors' polygon.
+  const Vector4d share = a.inverse().col(0);
+  for (int i = 0; i < 4; ++i)
+    if (!(share[i] > 1e-9)) {
+      std::ostringstream os;
+      os << "plant.actuator.rotors[" << i << "].position_m: at zero torque this rotor's share of the thrust is "
+         << share[i] << ": expected > 0 for every rotor (the centre of mass inside the rotors' polygon)";
+      throw std::invalid_argument(os.str());
+    }
+}
+
+std::array<RotorSpec, 4> ActuatorParams::rotor_specs(double l) const {
+  if (layout == RotorLayout::table) return rotors;
+  std::array<RotorSpec, 4> out;
+  const double base = layout == RotorLayout::plus ? 0.0 : std::numbers::pi / 4.0;
+  const std::array<int, 4> spin{-1, 1, -1, 1};
+  for (int i = 0; i < 4; ++i) {
+    const double a = base + i * std::numbers::pi / 2.0;
+    out[i].position_m = Vector3d(l * std::cos(a), l * std::sin(a), 0.0);
+    out[i].direction = spin[i];
+  }
+  return out;
+}
+
+RotorTable ActuatorParams::rotor_table(double l) const {
+  const std::array<RotorSpec, 4> specs = rotor_specs(l);
+  RotorTable out;
+  for (int i = 0; i < 4; ++i) {
+    Rotor& r = out[i];
+    r.position_m = specs[i].position_m;
+    r.direction = specs[i].direction;
+    if (speed_model()) {
+      r.thrust_coefficient = specs[i].thrust_coefficient > 0 ? specs[i].thrust_coefficient : thrust_coefficient;
+      r.moment_coefficient = specs[i].moment_coefficient > 0 ? specs[i].moment_coefficient : moment_coefficient;
+      r.drag_to_thrust_m = r.moment_coefficient / r.thrust_coefficient;
+      r.thrust_min_n = r.thrust_coefficient * rotor_speed_min_radps * rotor_speed_min_radps;
+      r.thrust_max_n = r.thrust_coefficient * rotor_speed_max_radps * rotor_speed_max_radps;
+    } else {
+      r.drag_to_thrust_m = drag_to_thrust_m;
+      r.thrust_min_n = rotor_thrust_min_n;
+      r.thrust_max_n = rotor_thrust_max_n;
+    }
+  }
+  return out;
 }
 
 void ActuatorParams::derive_from_speed_model() {
@@ -61,21 +145,27 @@ double RotorAuthority::yaw_torque_max_nm(double thrust_n) const {
 
 std::optional<RotorAuthority> rotor_authority(const ActuatorParams& p) {
   if (p.mode != ActuatorMode::rotors) return std::nullopt;
-  return RotorAuthority{p.rotor_thrust_min_n, p.rotor_thrust_max_n, p.drag_to_thrust_m};
+  // With rotors of different coefficients, what every rotor can give (the geometry does not enter).
+  RotorAuthority a{0.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  for (const Rotor& r : p.rotor_table(1.0)) {
+    a.rotor_thrust_min_n = std::max(a.rotor_thrust_min_n, r.thrust_min_n);
+    a.rotor_thrust_max_n = std::min(a.rotor_thrust_max_n, r.thrust_max_n);
+    a.drag_to_thrust_m = std::min(a.drag_to_thrust_m, r.drag_to_thrust_m);
+  }
+  return a;
 }
 
-Actuator::Actuator(const ActuatorParams& params, double arm_length_m) : params_(params) {
-  const double l = arm_length_m, c = params.drag_to_thrust_m;
-  const double base = params.layout == RotorLayout::plus ? 0.0 : std::numbers::pi / 4.0;
-  const std::array<double, 4> spin{-1.0, 1.0, -1.0, 1.0};
+Actuator::Actuator(const ActuatorParams& params, double arm_length_m)
+    : params_(params), rotors_(params.rotor_table(arm_length_m)) {
   for (int i = 0; i < 4; ++i) {
-    const double a = base + i * std::numbers::pi / 2.0;
-    const Vector3d r(l * std::cos(a), l * std::sin(a), 0.0);
-    const Vector3d moment = r.cross(Vector3d::UnitZ());  // per unit thrust along body z
+    const Rotor& r = rotors_[i];
+    const Vector3d moment = r.position_m.cross(Vector3d::UnitZ());  // per unit thrust along body z
     allocation_(0, i) = 1.0;
     allocation_(1, i) = moment.x();
     allocation_(2, i) = moment.y();
-    allocation_(3, i) = spin[i] * c;
+    allocation_(3, i) = r.direction * r.drag_to_thrust_m;
+    thrust_min_n_[i] = r.thrust_min_n;
+    thrust_max_n_[i] = r.thrust_max_n;
   }
   allocation_inverse_ = allocation_.inverse();
 }
@@ -113,14 +203,24 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
   }
   // Priority mixing (thrust > roll/pitch > yaw), as autopilot mixers do: each lower-priority part is
   // scaled by the largest factor in [0, 1] that keeps every rotor inside its limits.
-  const double lo = params_.rotor_thrust_min_n, hi = params_.rotor_thrust_max_n;
-  const double thrust = std::clamp(body[0], 4.0 * lo, 4.0 * hi);
-  const Vector4d base = allocation_inverse_.col(0) * thrust;
+  const Vector4d& lo = thrust_min_n_;
+  const Vector4d& hi = thrust_max_n_;
+  // The collective range where the zero-torque distribution keeps every rotor inside its limits.
+  const Vector4d share = allocation_inverse_.col(0);
+  double u_lo = 0.0, u_hi = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 4; ++i) {
+    if (share[i] > 0) {
+      u_lo = std::max(u_lo, lo[i] / share[i]);
+      u_hi = std::min(u_hi, hi[i] / share[i]);
+    }
+  }
+  const double thrust = std::clamp(body[0], u_lo, std::max(u_lo, u_hi));
+  const Vector4d base = share * thrust;
   auto largest_scale = [&](const Vector4d& from, const Vector4d& dir) {
     double s = 1.0;
     for (int i = 0; i < 4; ++i) {
-      if (dir[i] > 0 && from[i] + dir[i] > hi) s = std::min(s, std::max(0.0, (hi - from[i]) / dir[i]));
-      if (dir[i] < 0 && from[i] + dir[i] < lo) s = std::min(s, std::max(0.0, (lo - from[i]) / dir[i]));
+      if (dir[i] > 0 && from[i] + dir[i] > hi[i]) s = std::min(s, std::max(0.0, (hi[i] - from[i]) / dir[i]));
+      if (dir[i] < 0 && from[i] + dir[i] < lo[i]) s = std::min(s, std::max(0.0, (lo[i] - from[i]) / dir[i]));
     }
     return s;
   };
@@ -134,7 +234,7 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
   out.roll_pitch_limited = s_rp < 1.0;
   out.yaw_limited = s_y < 1.0;
   out.saturated |= out.thrust_limited || out.roll_pitch_limited || out.yaw_limited;
-  for (int i = 0; i < 4; ++i) out.rotor_thrust_cmd_n[i] = std::clamp(f[i], lo, hi);  // rounding only
+  for (int i = 0; i < 4; ++i) out.rotor_thrust_cmd_n[i] = std::clamp(f[i], lo[i], hi[i]);  // rounding only
   const Vector4d applied = allocation_ * out.rotor_thrust_cmd_n;
   out.thrust_n = applied[0];
   out.torque_body_nm = applied.tail<3>();

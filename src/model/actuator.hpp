@@ -5,15 +5,23 @@
 //  * wrench (the paper's mode): the paper's limits are on the generalised torques of its model, so the
 //    request is expressed as τ_η = W(η)ᵀ·τ_B, U1 is clamped to [thrust_min_n, thrust_max_n] and each τ_η,i
 //    to ±torque_max_nm[i], and τ_B = W(η)⁻ᵀ·τ_η is held until the next control update.
-//  * rotors: allocation [U1; τ_B] = A·f to four rotor thrusts f within
-//    [rotor_thrust_min_n, rotor_thrust_max_n] by priority mixing: the thrust is clamped to what four
-//    rotors give, then the roll/pitch torque and then the yaw torque are each scaled by the largest
-//    factor in [0, 1] that keeps every rotor inside its limits (yaw is given up first, as in autopilot
-//    mixers: losing roll/pitch authority to a yaw demand flips the vehicle). Then a first-order motor
-//    lag f' = (f_cmd − f)/T_m
-//    (integrated with the rigid body). Layout `plus`: rotors 1..4 on +x, +y, −x, −y; layout `x`: at
-//    45°, 135°, 225°, 315°. Reaction torque about body z is ±c·f_i (c = drag_to_thrust_m), rotors 1 and
-//    3 negative, 2 and 4 positive.
+//  * rotors: allocation [U1; τ_B] = A·f to four rotor thrusts f, each within its limits, by priority
+//    mixing: the thrust is clamped to what four rotors give, then the roll/pitch torque and then the yaw
+//    torque are each scaled by the largest factor in [0, 1] that keeps every rotor inside its limits (yaw
+//    is given up first, as in autopilot mixers: losing roll/pitch authority to a yaw demand flips the
+//    vehicle). Then a first-order motor lag f' = (f_cmd − f)/T_m (on ω in the speed model), integrated with
+//    the rigid body.
+//
+// The rotor table. A and the plant read only the table `rotors` (like PX4's control-allocation geometry):
+// each rotor's hub position r_i in the body frame (x forward, y left, z up, from the centre of mass), its
+// spin `direction` and, in the speed model, its own k_F and k_M. Every rotor thrusts along +z_B; column i
+// of A is [1; (r_i × e3)_x; (r_i × e3)_y; direction_i·c_i] with c_i = k_M,i/k_F,i (drag_to_thrust_m in the
+// thrust-level model). Spin convention (RotorPy's `rotor_directions`): direction +1 means the rotor's drag
+// torque on the body is along +z_B, that is the rotor spins clockwise seen from above (about −z_B);
+// −1 counter-clockwise. The shorthand `layout` expands to a table at the arm length l:
+//    plus: rotors 1..4 at l on +x, +y, −x, −y;   x: at 45°, 135°, 225°, 315° (1 front-left, numbered
+//    counter-clockwise seen from above); both with directions −1, +1, −1, +1.
+// `layout: table` flies `rotors` as written; the presets taken from RotorPy carry their sources' tables.
 #include <array>
 #include <optional>
 
@@ -25,7 +33,28 @@
 namespace quadtrack {
 
 enum class ActuatorMode { wrench, rotors };
-enum class RotorLayout { plus, x };
+enum class RotorLayout { plus, x, table };
+
+/// One row of the rotor table, as a scenario writes it.
+struct RotorSpec {
+  Vector3d position_m = Vector3d::Zero();  ///< hub in the body frame (x forward, y left, z up) [m]
+  int direction = 1;                       ///< +1: drag torque on the body along +z_B (spins clockwise seen from above)
+  double thrust_coefficient = 0.0;         ///< k_F,i [N/(rad/s)²]; 0 = the actuator's (speed model only)
+  double moment_coefficient = 0.0;         ///< k_M,i [N·m/(rad/s)²]; 0 = the actuator's (speed model only)
+  bool operator==(const RotorSpec&) const = default;
+};
+
+/// A rotor with every coefficient resolved: what the mixer and the plant read.
+struct Rotor {
+  Vector3d position_m = Vector3d::Zero();
+  int direction = 1;
+  double thrust_coefficient = 0.0;  ///< k_F [N/(rad/s)²]; 0 in the thrust-level model
+  double moment_coefficient = 0.0;  ///< k_M [N·m/(rad/s)²]; 0 in the thrust-level model
+  double drag_to_thrust_m = 0.0;    ///< c = k_M/k_F (the speed model) or the actuator's drag_to_thrust_m
+  double thrust_min_n = 0.0;        ///< k_F ω²_min, or the actuator's rotor_thrust_min_n
+  double thrust_max_n = 0.0;
+};
+using RotorTable = std::array<Rotor, 4>;
 
 struct ActuatorParams {
   ActuatorMode mode = ActuatorMode::wrench;
@@ -35,6 +64,7 @@ struct ActuatorParams {
   Vector3d torque_max_nm{2.0, 2.0, 2.0};
   // rotors mode
   RotorLayout layout = RotorLayout::plus;
+  std::array<RotorSpec, 4> rotors{};  ///< the table, flown when layout == table
   double rotor_thrust_min_n = 0.0;
   double rotor_thrust_max_n = 5.0;
   double motor_time_constant_s = 0.02;  ///< 0 = no lag
@@ -49,8 +79,15 @@ struct ActuatorParams {
   bool speed_model() const { return mode == ActuatorMode::rotors && thrust_coefficient > 0.0; }
   /// Sets rotor_thrust_min_n/max_n and drag_to_thrust_m from k_F, k_M and the speed range.
   void derive_from_speed_model();
+  /// The rows of the table as written: `rotors` for layout table, else the shorthand's expansion at arm l.
+  std::array<RotorSpec, 4> rotor_specs(double arm_length_m) const;
+  /// The table with every coefficient and limit resolved.
+  RotorTable rotor_table(double arm_length_m) const;
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
+
+ private:
+  void validate_table() const;
 };
 
 /// What the actuator stage hands the rigid body for one control period.
@@ -93,6 +130,8 @@ class Actuator {
   ActuatorCommand command_given_w(const BodyCommand& body_cmd, const Matrix3d& euler_rate_to_body_rate,
                                   const Matrix3d& body_rate_to_euler_rate) const;
 
+  /// The rotors, in the table's order and spin convention (rotors mode).
+  const RotorTable& rotors() const { return rotors_; }
   /// [U1; τ_B] produced by rotor thrusts f (rotors mode).
   Vector4d wrench_from_rotors(const Vector4d& rotor_thrust_n) const { return allocation_ * rotor_thrust_n; }
 
@@ -101,6 +140,8 @@ class Actuator {
 
  private:
   ActuatorParams params_;
+  RotorTable rotors_;
+  Vector4d thrust_min_n_, thrust_max_n_;  ///< each rotor's limits
   Eigen::Matrix4d allocation_;          ///< [U1; τ_B] = A f
   Eigen::Matrix4d allocation_inverse_;  ///< f = A⁻¹ [U1; τ_B]
 };

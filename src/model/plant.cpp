@@ -19,6 +19,7 @@ PlantParams PlantParams::from_nominal(const VehicleParams& nominal, double mass_
   p.inertia_kgm2(0, 2) = p.inertia_kgm2(2, 0) = cross[1];
   p.inertia_kgm2(1, 2) = p.inertia_kgm2(2, 1) = cross[2];
   p.actuator = actuator;
+  p.aero = nominal.aero;
   return p;
 }
 
@@ -41,13 +42,19 @@ void PlantParams::validate() const {
                                       : "each at most " + std::to_string(max_principal_ratio) +
                                             " times the sum of the other two (1 % beyond the source's own inertia, "
                                             "which is not a rigid body's; scale it uniformly)");
+  } else if (aero.enabled && aero.rotor_terms() && !actuator.speed_model()) {
+    os << "vehicle.aero: the rotor terms (rotor_drag, induced_inflow, translational_lift, flapping_moment) act on "
+          "the rotor speeds: expected the speed model (plant.actuator.mode: rotors with thrust_coefficient_n_s2), "
+          "or those coefficients 0";
   } else {
     actuator.validate();
-    if (actuator.mode == ActuatorMode::rotors &&
-        4.0 * actuator.rotor_thrust_max_n <= mass_kg * gravity_mps2) {
+    double all_rotors_n = 0.0;
+    if (actuator.mode == ActuatorMode::rotors)
+      for (const Rotor& r : actuator.rotor_table(arm_length_m)) all_rotors_n += r.thrust_max_n;
+    if (actuator.mode == ActuatorMode::rotors && all_rotors_n <= mass_kg * gravity_mps2) {
       std::ostringstream t;
       t << "plant.actuator.rotor_thrust_max_n = " << actuator.rotor_thrust_max_n
-        << ": four rotors give " << 4.0 * actuator.rotor_thrust_max_n << " N, not more than the plant weight "
+        << ": four rotors give " << all_rotors_n << " N, not more than the plant weight "
         << mass_kg * gravity_mps2 << " N (thrust-to-weight must exceed 1)";
       throw std::invalid_argument(t.str());
     }
@@ -64,17 +71,44 @@ void PlantParams::validate() const {
 
 Vector4d QuadrotorPlant::rotor_thrust(const PlantVector& x) const {
   const ActuatorParams& a = params_.actuator;
-  return a.speed_model() ? Vector4d(a.thrust_coefficient * x.segment<4>(13).array().square()) : Vector4d(x.segment<4>(13));
+  return a.speed_model() ? Vector4d(thrust_coefficient_.array() * x.segment<4>(13).array().square()) : Vector4d(x.segment<4>(13));
 }
 
 void QuadrotorPlant::set_rotor_thrust(PlantVector& x, const Vector4d& f) const {
   const ActuatorParams& a = params_.actuator;
-  x.segment<4>(13) = a.speed_model() ? Vector4d((f.cwiseMax(0.0) / a.thrust_coefficient).array().sqrt()) : f;
+  x.segment<4>(13) = a.speed_model() ? Vector4d((f.cwiseMax(0.0).array() / thrust_coefficient_.array()).sqrt()) : f;
+}
+
+Vector4d QuadrotorPlant::acting_rotor_speed(const PlantVector& x, const ActuatorCommand& u) const {
+  if (params_.actuator.motor_time_constant_s > 0) return x.segment<4>(13);
+  return (u.rotor_thrust_cmd_n.cwiseMax(0.0).array() / thrust_coefficient_.array()).sqrt();
+}
+
+void QuadrotorPlant::aero_wrench(const PlantVector& x, const ActuatorCommand& u, const Vector3d& wind, Vector3d& force,
+                                 Vector3d& moment) const {
+  const AeroParams& a = params_.aero;
+  const Matrix3d R = attitude(x).toRotationMatrix();
+  const Vector3d va = R.transpose() * (x.segment<3>(3) - wind);  // airspeed, body frame
+  force = -va.norm() * a.parasitic_drag.cwiseProduct(va);
+  moment.setZero();
+  if (!a.rotor_terms()) return;
+  const Vector3d w = body_rate(x);
+  const Vector4d speed = acting_rotor_speed(x, u);
+  for (int i = 0; i < 4; ++i) {
+    const Vector3d& r = actuator_.rotors()[i].position_m;
+    const Vector3d vi = va + w.cross(r);  // the hub's airspeed
+    Vector3d h = -speed[i] * Vector3d(a.rotor_drag * vi.x(), a.rotor_drag * vi.y(), a.induced_inflow * vi.z());
+    h.z() += a.translational_lift * (vi.x() * vi.x() + vi.y() * vi.y());
+    force += h;
+    moment += r.cross(h) - a.flapping_moment * speed[i] * vi.cross(Vector3d::UnitZ());
+  }
 }
 
 QuadrotorPlant::QuadrotorPlant(const PlantParams& params)
     : params_(params), actuator_(params.actuator, params.arm_length_m),
-      inertia_inverse_(params.inertia_kgm2.inverse()) {}
+      inertia_inverse_(params.inertia_kgm2.inverse()) {
+  for (int i = 0; i < 4; ++i) thrust_coefficient_[i] = actuator_.rotors()[i].thrust_coefficient;
+}
 
 Vector4d QuadrotorPlant::applied_body_wrench(const PlantVector& x, const ActuatorCommand& u) const {
   if (params_.actuator.mode == ActuatorMode::wrench) {
@@ -107,9 +141,15 @@ PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorComma
   dx[8] = 0.5 * (q.w() * w.y() + q.z() * w.x() - q.x() * w.z());
   dx[9] = 0.5 * (q.w() * w.z() + q.x() * w.y() - q.y() * w.x());
   dx.segment<3>(10) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));
+  if (params_.aero.enabled) {
+    Vector3d force, moment;
+    aero_wrench(x, u, wind, force, moment);
+    dx.segment<3>(3) += attitude(x).toRotationMatrix() * force / params_.mass_kg;
+    dx.segment<3>(10) += inertia_inverse_ * moment;
+  }
   if (params_.actuator.mode == ActuatorMode::rotors && params_.actuator.motor_time_constant_s > 0) {
     const ActuatorParams& a = params_.actuator;
-    const Vector4d target = a.speed_model() ? Vector4d((u.rotor_thrust_cmd_n.cwiseMax(0.0) / a.thrust_coefficient).array().sqrt())
+    const Vector4d target = a.speed_model() ? Vector4d((u.rotor_thrust_cmd_n.cwiseMax(0.0).array() / thrust_coefficient_.array()).sqrt())
                                             : u.rotor_thrust_cmd_n;
     dx.segment<4>(13) = (target - x.segment<4>(13)) / a.motor_time_constant_s;
   } else {

@@ -33,6 +33,7 @@ struct PlantParams {
   Matrix3d inertia_kgm2 = Vector3d(0.004, 0.004, 0.0084).asDiagonal();  ///< full, symmetric
   ActuatorParams actuator;
   Vector3d linear_drag_nspm = Vector3d::Zero();  ///< F_drag = D ⊙ (wind − ξ̇), inertial axes [N·s/m]
+  AeroParams aero;  ///< RotorPy's aerodynamics (vehicle.aero), acting on the airspeed ξ̇ − wind
   /// validate() asks of J's principal moments I_1 ≥ I_2 ≥ I_3 that I_1 ≤ max_principal_ratio·(I_2 + I_3):
   /// 1 is a rigid body's triangle inequality. The default (no limit) is only positive definiteness, for
   /// the default J, the paper's Table 1, whose Izz = 0.0084 exceeds Ixx + Iyy = 0.008 (no rigid body has
@@ -77,8 +78,14 @@ class QuadrotorPlant {
     return Eigen::Quaterniond(x[6], x[7], x[8], x[9]).normalized();
   }
   static Vector3d body_rate(const PlantVector& x) { return x.segment<3>(10); }
-  /// Rotor thrusts [N] of the motor states (k_F ω² in the speed model).
+  /// Rotor thrusts [N] of the motor states (k_F,i ω_i² in the speed model).
   Vector4d rotor_thrust(const PlantVector& x) const;
+  /// Rotor speeds [rad/s] acting at state x under command u (the speed model only): the motor states
+  /// with a motor lag, the command's without one.
+  Vector4d acting_rotor_speed(const PlantVector& x, const ActuatorCommand& u) const;
+  /// The aerodynamic force and moment in the body frame (AeroParams) at state x, command u and wind.
+  void aero_wrench(const PlantVector& x, const ActuatorCommand& u, const Vector3d& wind_mps, Vector3d& force_body_n,
+                   Vector3d& moment_body_nm) const;
   /// The rotor thrusts acting at state x under command u (rotors mode): the motor states' with a motor
   /// lag, the command's without one.
   Vector4d acting_rotor_thrust(const PlantVector& x, const ActuatorCommand& u) const {
@@ -95,6 +102,7 @@ class QuadrotorPlant {
  private:
   PlantParams params_;
   Actuator actuator_;
+  Vector4d thrust_coefficient_;  ///< each rotor's k_F (speed model)
   Matrix3d inertia_inverse_;
 };
 

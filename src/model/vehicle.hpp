@@ -10,12 +10,35 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 using Eigen::Vector4d;
 
+/// The vehicle's aerodynamics, as RotorPy models them (rotorpy/vehicles/multirotor.py,
+/// `compute_body_wrench`; docs/ROTOR_FLIGHT.md gives the equations and their sources). With airspeed
+/// v_a = Rᵀ(ξ̇ − wind) in the body frame and rotor i's local airspeed v_i = v_a + ω_B × r_i:
+///   parasitic drag  D = −|v_a| diag(c_D) v_a                 (at the centre of mass)
+///   rotor drag      H_i = −ω_i diag(k_d, k_d, k_z) v_i        (at the hub: the H force and the induced inflow)
+///   translational lift  T_i += k_h (v_i,x² + v_i,y²)          (along z_B)
+///   flapping moment M_i = −k_flap ω_i (v_i × e3)
+/// The rotor terms need the rotor speeds ω_i, so they fly only with the speed model (k_F). The paper's
+/// experiments never use it (enabled = false).
+struct AeroParams {
+  bool enabled = false;
+  Vector3d parasitic_drag{0.0, 0.0, 0.0};  ///< c_D,x/y/z [N/(m/s)²]
+  double rotor_drag = 0.0;                 ///< k_d [N/((rad/s)·(m/s))]
+  double induced_inflow = 0.0;             ///< k_z [N/((rad/s)·(m/s))]
+  double translational_lift = 0.0;         ///< k_h [N/(m/s)²]
+  double flapping_moment = 0.0;            ///< k_flap [N·m/((rad/s)·(m/s))]
+  bool rotor_terms() const {
+    return rotor_drag != 0 || induced_inflow != 0 || translational_lift != 0 || flapping_moment != 0;
+  }
+  bool operator==(const AeroParams&) const = default;
+};
+
 /// Nominal parameters, paper Table 1. J is diagonal in the nominal model (section 2.1).
 struct VehicleParams {
   double mass_kg = 0.74;
   double arm_length_m = 0.21;
   double gravity_mps2 = 9.81;
   Vector3d inertia_kgm2{0.004, 0.004, 0.0084};  ///< [Ixx, Iyy, Izz]
+  AeroParams aero;  ///< the plant's aerodynamics (the controllers do not model them)
 
   /// Throws std::invalid_argument naming the offending value.
   void validate() const;
