@@ -44,26 +44,38 @@ def preset_sets(p):
     weight = 1.4 * v["mass_kg"] * v["gravity_mps2"]
     hover = weight / 4
     margin = min(a["rotor_thrust_max_n"] - hover, hover - a["rotor_thrust_min_n"])
-    arm = v["arm_length_m"] / math.sqrt(2) if a["layout"] == "x" else v["arm_length_m"]
-    roll = 4 * arm * margin
+    # From the preset's rotor table: every rotor moves by the margin, its lever about x is |y_i|.
+    roll = margin * sum(abs(r["position_m"][1]) for r in a["rotors"])
     yaw = a["drag_to_thrust_m"] * min(weight - 4 * a["rotor_thrust_min_n"], 4 * a["rotor_thrust_max_n"] - weight)
     ixx = v["inertia_kgm2"][0]
     f, r, y = 0.04 * weight, 0.035 * roll, 0.25 * yaw
     steps = [(5, "moment_nm", [0, 0, y]), (10, "force_n", [0, 0, -0.07 * weight]), (15, "moment_nm", [r, 0, 0]),
              (20, "force_n", [f, 0, 0]), (25, "moment_nm", [0, r, 0]), (30, "force_n", [0, f, 0])]
     dist = ", ".join(f"{{type: step, t_s: {t}, {k}: [{x[0]!r}, {x[1]!r}, {x[2]!r}]}}" for t, k, x in steps)
-    return ["--set", f"vehicle.preset={p['name']}",
+    return ["--set", f"vehicle.preset={p['name']}"] + (["--set", "vehicle.aero.enabled=true"] if p.get("aero") else []) + [
             "--set", f"plant.cross_inertia_kgm2={{xy: {0.025 * ixx!r}, xz: {0.02 * ixx!r}, yz: {0.015 * ixx!r}}}",
             "--set", f"disturbances=[{dist}]"]
 
 
 def case_sets(sc, layout, preset):
-    """The --set arguments of a case's vehicle: its layout and, for a preset, preset_sets."""
-    return ["--set", f"plant.actuator.layout={layout}"] + (preset_sets(preset) if preset else [])
+    """The --set arguments of a case's vehicle: its layout and, for a preset, preset_sets. A preset's
+    "x" is its own rotor table (every preset is a quad-x, numbered and spinning as its source); "plus"
+    the plus shorthand at its arm length."""
+    own_table = preset is not None and layout == "x"
+    return ([] if own_table else ["--set", f"plant.actuator.layout={layout}"]) + (preset_sets(preset) if preset else [])
+
+
+def tag(preset):
+    """A file-name tag of a vehicle: the preset's name, with __aero for its aerodynamics on."""
+    return (preset["name"] + ("__aero" if preset.get("aero") else "")) if preset else "scenario"
+
+
+def label(preset):
+    return (preset["name"] + (", aero on" if preset.get("aero") else "")) if preset else None
 
 
 def design_path(root, sc, layout, preset):
-    return os.path.join(root, "designs", f"{sc}__{layout}__{preset['name'] if preset else 'scenario'}.yaml")
+    return os.path.join(root, "designs", f"{sc}__{layout}__{tag(preset)}.yaml")
 
 
 def design(args):
@@ -74,12 +86,12 @@ def design(args):
                        capture_output=True, text=True)
     if p.returncode != 0:
         raise RuntimeError(f"quadtrack design {sc} {layout} {preset and preset['name']}: {p.stderr.strip()}")
-    return {"scenario": sc, "layout": layout, "preset": preset["name"] if preset else None, "design": json.loads(p.stdout)}
+    return {"scenario": sc, "layout": layout, "preset": label(preset), "design": json.loads(p.stdout)}
 
 
 def fly(args):
     q, root, sc, start, euler, layout, ctl, preset, designed = args
-    name = (f"{sc}__{layout}__{STARTS.index((start, euler))}__{ctl}" + (f"__{preset['name']}" if preset else "")
+    name = (f"{sc}__{layout}__{STARTS.index((start, euler))}__{ctl}" + (f"__{tag(preset)}" if preset else "")
             + ("__designed" if designed else ""))
     out = os.path.join(root, name)
     yaw = math.remainder(REFERENCE_YAW[sc] + euler[2], 2 * math.pi)  # the initial yaw lies in [-pi, pi]
@@ -91,7 +103,7 @@ def fly(args):
             "--set", f"controller.type={ctl}"] + ([] if designed else case_sets(sc, layout, preset)))
     p = subprocess.run(cmd, capture_output=True, text=True)
     base = {"scenario": sc, "start": start, "layout": layout, "controller": ctl,
-            "preset": preset["name"] if preset else None, "weights": "designed" if designed else "default"}
+            "preset": label(preset), "weights": "designed" if designed else "default"}
     try:
         with open(os.path.join(out, "metrics.json"), encoding="utf-8") as f:
             m = json.load(f)
@@ -131,6 +143,24 @@ def summarise(cases, ctls):
     return out
 
 
+def beside_rotorpy(q, root):
+    """scenarios/rotorpy_helix.yaml flown here with aerodynamics off and on, beside RotorPy's flights of it
+    (docs/data/rotorpy_tracking.json, made by python/examples/rotorpy_loop.py with RotorPy on the path)."""
+    with open("docs/data/rotorpy_tracking.json", encoding="utf-8") as f:
+        stored = json.load(f)
+    rows = []
+    for r in stored["rows"]:
+        out = os.path.join(root, "rotorpy_helix__aero" if r["aero"] else "rotorpy_helix")
+        subprocess.run([q, "run", "scenarios/rotorpy_helix.yaml", "--out", out, "--no-figures",
+                        "--set", f"vehicle.aero.enabled={'true' if r['aero'] else 'false'}"], check=True, capture_output=True)
+        with open(os.path.join(out, "metrics.json"), encoding="utf-8") as f:
+            m = json.load(f)
+        os.remove(os.path.join(out, "trajectory.csv"))
+        rows.append({"aero": r["aero"], "quadtrack": {"status": m["status"], "ise": {k: m["ise"][k] for k in "xyz"}},
+                     "rotorpy": r["rotorpy"], "quadtrack_when_stored": r["quadtrack"]})
+    return {"commit": stored["rotorpy_commit"], "command": stored["command"], "rows": rows}
+
+
 def counts(cs):
     table = {}
     for c in cs:
@@ -148,7 +178,12 @@ def main(argv):
     ctls = [c["name"] for c in registry]
     designable = [c["name"] for c in registry if c["has_design"]]
     presets = json.loads(subprocess.run([q, "presets", "--json"], check=True, capture_output=True, text=True).stdout)
-    vehicles = [None] + presets  # None: the scenarios as written (the paper's vehicle)
+    # None: the scenarios as written (the paper's vehicle); then every preset, and again with its source's
+    # aerodynamics on where it has any (vehicle.aero).
+    def has_aero(p):
+        ae = p["vehicle"]["aero"]
+        return any((any(v) if isinstance(v, list) else v) for k, v in ae.items() if k != "enabled")
+    vehicles = [None] + presets + [dict(p, aero=True) for p in presets if has_aero(p)]
     os.makedirs(os.path.join(root, "designs"), exist_ok=True)
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as ex:
         designs = list(ex.map(design, [(q, root, sc, lay, v) for v in vehicles for sc in SCENARIOS for lay in LAYOUTS]))
@@ -158,7 +193,7 @@ def main(argv):
     cases = [k for k in flown if k["preset"] is None and k["weights"] == "default"]
     vehicle_rows = []
     for v in vehicles:
-        name = v["name"] if v else None
+        name = label(v)
         mine = [k for k in flown if k["preset"] == name]
         # The three scenarios share vehicle and actuator, so their designs agree; the table shows the helix's.
         table = {lay: next(d["design"] for d in designs if d["preset"] == name and d["layout"] == lay
@@ -166,7 +201,8 @@ def main(argv):
         for d in designs:
             if d["preset"] == name and d["design"]["channels"] != table[d["layout"]]["channels"]:
                 raise RuntimeError(f"{name}: the design of {d['scenario']} differs from {SCENARIOS[0]}'s")
-        vehicle_rows.append({"name": name or "scenarios as written", "source": v["source"] if v else "",
+        vehicle_rows.append({"name": name or "scenarios as written", "source": v["source"] if v and not v.get("aero") else "",
+                             "aero": bool(v and v.get("aero")), "preset": v["name"] if v else None,
                              "default": summarise([k for k in mine if k["weights"] == "default"], ctls),
                              "designed": summarise([k for k in mine if k["weights"] == "designed"], designable),
                              "design": table})
@@ -174,7 +210,7 @@ def main(argv):
     if len(argv) == 5:
         with open(argv[4], encoding="utf-8") as f:
             before = counts(json.load(f)["cases"])
-    data = {"scenarios": SCENARIOS, "starts": [s for s, _ in STARTS], "layouts": LAYOUTS, "controllers": ctls,
+    data = {"rotorpy": beside_rotorpy(q, root), "presets": presets, "scenarios": SCENARIOS, "starts": [s for s, _ in STARTS], "layouts": LAYOUTS, "controllers": ctls,
             "designable": designable, "settled_after_s": SETTLED_AFTER_S, "cases": cases, "counts": counts(cases),
             "counts_before": before, "vehicles": vehicle_rows,
             "designed_cases": [k for k in flown if k["weights"] == "designed"]}

@@ -188,7 +188,9 @@ std::vector<Field> declarations() {
        {}, "", ""},
       {"vehicle.mass_kg", "kg", "0.74", number_in(1e-4, 1e5), "nominal mass the controllers use (paper Table 1)", {}, "", "0.8"},
       {"vehicle.arm_length_m", "m", "0.21", number_in(1e-3, 1e2),
-       "rotor arm length: places the rotors (rotors mode); in wrench mode it only describes the vehicle (`animate` draws it)",
+       "rotor arm length: places the rotors of the layout shorthand (rotors mode); with a rotor table (a preset's, or "
+       "plant.actuator.rotors) it is the table's hub distance (derived when not written); in wrench mode it only describes "
+       "the vehicle (`animate` draws it)",
        {}, "", "0.25"},
       {"vehicle.gravity_mps2", "m/s^2", "9.81", number_gt(0, 1e3), "gravity", {}, "", "9.80665"},
       {"vehicle.inertia_kgm2", "kg m^2", "[0.004, 0.004, 0.0084]", list_of(3, number_in(1e-12, 1e5)),
@@ -241,7 +243,7 @@ std::vector<Field> declarations() {
        "rotors: the rotor table (PX4's allocation geometry), every rotor thrusting along +z_B", {}, "", ""},
       {"plant.actuator.rotors[].position_m", "m", "— (required)", list_of(3, number_in(-100, 100)),
        "hub position in the body frame (x forward, y left, z up) from the centre of mass", {}, "", ""},
-      {"plant.actuator.rotors[].direction", "", "— (required)", integer_in(-1, 1),
+      {"plant.actuator.rotors[].direction", "", "— (required)", choice_of({"+1", "-1"}),
        "+1: the rotor's drag torque on the body is along +z_B (it spins clockwise seen from above, RotorPy's convention); -1: "
        "counter-clockwise", {}, "", ""},
       {"plant.actuator.rotors[].thrust_coefficient_n_s2", "N/(rad/s)^2", "plant.actuator.thrust_coefficient_n_s2",

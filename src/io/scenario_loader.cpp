@@ -633,6 +633,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
 
   bool preset_rotors = false;  // a preset brings rotors: plant.actuator defaults to them
   YAML::Node aero_node;        // vehicle.aero, for a message about it once the actuator is known
+  YAML::Node arm_node;         // vehicle.arm_length_m when written, checked against a rotor table
+  bool arm_written = false;
   {
     MapReader v(c, top.node("vehicle"), "vehicle");
     if (v.has("preset")) {
@@ -672,6 +674,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       a.finish();
       aero_node = v.node("aero");
     }
+    arm_written = v.has("arm_length_m");
+    if (arm_written) arm_node = v.node("arm_length_m");
     if (s.rigid_body_inertia) {
       // A rigid body's principal moments obey the triangle inequality (I_x = ∫(y² + z²) dm ≤ I_y + I_z,
       // equal for a lamina). Relative slack 1e-12: a lamina written in decimals rounds either way.
@@ -739,10 +743,16 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
           if (!w.has("direction"))
             fail(c, rows[k], path + ".direction", "nothing",
                  "+1 (drag torque on the body along +z_B: spins clockwise seen from above) or -1");
-          r.direction = w.integer("direction", 1);
-          if (r.direction == 0)
-            fail(c, w.node("direction"), path + ".direction", show(w.node("direction")),
+          const YAML::Node d = w.node("direction");
+          const std::string word = d.IsScalar() && (d.Tag() == "?" || d.Tag() == "!") ? d.Scalar() : "";
+          if (word == "1" || word == "+1") {
+            r.direction = 1;
+          } else if (word == "-1") {
+            r.direction = -1;
+          } else {
+            fail(c, d, path + ".direction", show(d),
                  "+1 (drag torque on the body along +z_B: spins clockwise seen from above) or -1");
+          }
           r.thrust_coefficient = w.number("thrust_coefficient_n_s2", 0.0);
           r.moment_coefficient = w.number("moment_coefficient_nm_s2", 0.0);
           w.finish();
@@ -786,6 +796,21 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
             fail(c, a.node("rotors")[k][key], a.key("rotors") + "[" + num(k) + "]." + key, show(a.node("rotors")[k][key]),
                  "no value without plant.actuator.thrust_coefficient_n_s2 (the speed model's k_F; the thrust-level "
                  "model's yaw torque per unit thrust is drag_to_thrust_m)");
+    if (ap.mode == ActuatorMode::rotors && ap.layout == RotorLayout::table) {
+      // A rotor table places the rotors itself; the arm length then only describes the vehicle (animate
+      // draws it), so it must be the table's: derived when not written, refused when it disagrees.
+      double hub = 0.0;
+      for (const RotorSpec& r : ap.rotors) hub = std::max(hub, std::hypot(r.position_m.x(), r.position_m.y()));
+      if (arm_written) {
+        if (std::abs(s.vehicle.arm_length_m - hub) > 1e-6 * hub)
+          fail(c, arm_node, "vehicle.arm_length_m", show(arm_node),
+               "the rotor table's hub distance " + num(hub) + " m (the rotors come from " +
+                   (a.has("rotors") ? std::string("plant.actuator.rotors") : "the preset's table") +
+                   ", which places them; set plant.actuator.layout: x|plus to place them at an arm length)");
+      } else if (a.has("rotors")) {
+        s.vehicle.arm_length_m = hub;
+      }
+    }
     if (s.vehicle.aero.enabled && s.vehicle.aero.rotor_terms() && !ap.speed_model())
       fail(c, aero_node["enabled"].IsDefined() ? aero_node["enabled"] : aero_node, "vehicle.aero.enabled", "true",
            "false here, or the speed model (plant.actuator.mode: rotors with thrust_coefficient_n_s2): the rotor terms "
