@@ -1,4 +1,7 @@
 // The Theorem's promise (eq. 20) measured: in setting (a) no signal's L2 gain exceeds γ.
+#include <cmath>
+#include <tuple>
+
 #include <gtest/gtest.h>
 
 #include "control/hinf_synthesis.hpp"
@@ -49,6 +52,31 @@ TEST(L2Gain, CoupledGeneralWeightsMeetTheBound) {
   p.general = w;
   ASSERT_NO_THROW(synthesize_hinf(w));
   expect_bound(p, "coupled weights, gamma = 2");
+}
+
+}  // namespace
+}  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+// The (a) system's H∞ norm peaks at DC, and there equals √(2ω_u² − ω_u⁴/γ²), which depends on ω_u and
+// γ alone (the closed form issue 32 states; checked here, not derived, over 27 weight sets, including
+// ω1, ω2, ω3 far from the paper's). With the paper's ω_u = 1.5, γ = 3: √(4.5 − 0.5625) = 1.9843, the
+// number docs/HINF.md measures.
+TEST(L2Gain, TheErrorDynamicsNormPeaksAtDcAtItsClosedForm) {
+  for (const double omega_u : {0.5, 1.5, 4.0})
+    for (const double ratio : {1.05, 2.0, 10.0})
+      for (const auto& [w1, w2, w3] : {std::tuple{0.1, 3.0, 9.0}, std::tuple{1.0, 2.0, 0.5}, std::tuple{0.3, 8.0, 20.0}}) {
+        InnerParams p;
+        p.weights = HinfWeights{w1, w2, w3, omega_u, ratio * omega_u};
+        const double g = p.weights.gamma;
+        const double closed = std::sqrt(2 * omega_u * omega_u - std::pow(omega_u, 4) / (g * g));
+        // The sweep starts at 1e-4 rad/s; σ_max leaves its DC value as ω², so 1e-6 relative is ample,
+        // and a peak anywhere above DC would show as a norm above the closed form.
+        EXPECT_NEAR(hinf_norm_at_hover(VehicleParams{}, p), closed, 1e-6 * closed)
+            << "omega_u " << omega_u << " gamma " << g << " omega1-3 " << w1 << " " << w2 << " " << w3;
+      }
 }
 
 }  // namespace

@@ -98,6 +98,8 @@ int cmd_l2gain(const L2Options& o) {
   data["worst"] = {{"a", worst("a")}, {"a_prime", worst("a'")}, {"b", worst("b")}};
   data["hinf_norm_a"] = r.hinf_norm_a;
   data["hinf_norm_frequency_radps"] = r.hinf_norm_frequency_radps;
+  // The eq. 28 weights' ω_u, for the DC closed form √(2ω_u² − ω_u⁴/γ²) the page prints beside the norm.
+  data["omega_u"] = s.inner.general ? nlohmann::json(nullptr) : nlohmann::json(s.inner.weights.omega_u);
   data["measurements"] = nlohmann::json::array();
   for (const L2Measurement& m : r.measurements)
     data["measurements"].push_back({{"setting", m.setting}, {"family", m.family}, {"signal", m.signal},
