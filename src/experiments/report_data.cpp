@@ -1,6 +1,7 @@
 #include "experiments/report_data.hpp"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 #include <map>
 
@@ -332,9 +333,26 @@ void add_unique(std::vector<T>& v, const T& x) {
   if (std::find(v.begin(), v.end(), x) == v.end()) v.push_back(x);
 }
 
+/// The states compare scores against a reference every controller shares: x, y, z, ψ (φ and θ are each
+/// controller's own attitude setpoint).
+bool common_reference(int state) { return state != 3 && state != 4; }
+
+/// Whether `value` wins against the others' (`all`, its own included, of the controllers in the running):
+/// the lowest, and every other more than kCompareTieBand above it. `tied` is set when it is within the
+/// band of the lowest but not alone there.
+bool sole_best(double value, const std::vector<double>& all, bool& tied) {
+  const double best = *std::min_element(all.begin(), all.end());
+  tied = false;
+  if (value > best * (1 + kCompareTieBand)) return false;
+  int within = 0;
+  for (double v : all) within += v <= best * (1 + kCompareTieBand);
+  tied = within > 1;
+  return within == 1;
+}
+
 // Worst ISE per state of each controller over a scenario's vertices (null when it has none).
 json vertex_data(const std::vector<ComparisonRow>& rows, const std::string& sc,
-                 std::map<std::string, int>& wins) {
+                 std::map<std::string, int>& wins, std::set<int>& ties) {
   std::vector<std::string> ctls, variants;
   const VertexFactors* factors = nullptr;  // the parameter names, from any vertex
   std::map<std::string, std::array<double, 6>> worst;
@@ -357,19 +375,20 @@ json vertex_data(const std::vector<ComparisonRow>& rows, const std::string& sc,
     }
   }
   if (ctls.empty()) return nullptr;
-  std::array<double, 6> best;
-  best.fill(1e300);
+  std::array<std::vector<double>, 6> finished;  // the worst ISE of each controller that finished every vertex
   for (const std::string& c : ctls)
     if (failed[c] == 0)
-      for (int i = 0; i < 6; ++i) best[i] = std::min(best[i], worst[c][i]);
+      for (int i = 0; i < 6; ++i) finished[i].push_back(worst[c][i]);
   std::vector<std::string> names;
   for (const auto& f : *factors) names.push_back(f.first);
   json out = {{"count", variants.size()}, {"factor_names", names}, {"controllers", json::array()}};
   for (const std::string& c : ctls) {
     std::vector<bool> is_best;
     for (int i = 0; i < 6; ++i) {
-      is_best.push_back(failed[c] == 0 && worst[c][i] == best[i]);
+      bool tied = false;
+      is_best.push_back(failed[c] == 0 && common_reference(i) && sole_best(worst[c][i], finished[i], tied));
       if (is_best.back()) ++wins[c];
+      if (tied && failed[c] == 0) ties.insert(i);
     }
     out["controllers"].push_back({{"controller", c}, {"ok", ok[c]}, {"failed", failed[c]},
                                   {"first_failure", first_failure[c]}, {"worst", arr(worst[c])}, {"best", is_best}});
@@ -397,39 +416,50 @@ json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<Band
     std::vector<const ComparisonRow*> rs;
     for (const ComparisonRow& r : rows)
       if (r.scenario == sc && r.variant == "nominal") rs.push_back(&r);
-    std::array<double, 6> best_ise;
-    best_ise.fill(1e300);
-    std::array<double, 3> best_rmse{1e300, 1e300, 1e300};
+    std::array<std::vector<double>, 6> ok_ise;
+    std::array<std::vector<double>, 3> ok_rmse;
     for (const ComparisonRow* r : rs) {
       if (r->run->sim.status.code != ExitCode::ok) continue;
-      for (int i = 0; i < 6; ++i) best_ise[i] = std::min(best_ise[i], r->run->metrics.ise[i]);
-      for (int i = 0; i < 3; ++i) best_rmse[i] = std::min(best_rmse[i], r->run->metrics.rmse[i]);
+      for (int i = 0; i < 6; ++i) ok_ise[i].push_back(r->run->metrics.ise[i]);
+      for (int i = 0; i < 3; ++i) ok_rmse[i].push_back(r->run->metrics.rmse[i]);
     }
     std::map<std::string, int> wins, vertex_wins;
+    std::set<int> ties, vertex_ties;  // the states where two or more controllers tie for the lowest
     json runs = json::array();
     for (const ComparisonRow* r : rs) {
       const bool ok = r->run->sim.status.code == ExitCode::ok;
       std::vector<bool> ise_best, rmse_best;
       for (int i = 0; i < 6; ++i) {
-        ise_best.push_back(ok && r->run->metrics.ise[i] == best_ise[i]);
+        bool tied = false;
+        ise_best.push_back(ok && common_reference(i) && sole_best(r->run->metrics.ise[i], ok_ise[i], tied));
         if (ise_best.back()) ++wins[r->controller];
+        if (ok && tied) ties.insert(i);
       }
-      for (int i = 0; i < 3; ++i) rmse_best.push_back(ok && r->run->metrics.rmse[i] == best_rmse[i]);
+      for (int i = 0; i < 3; ++i) {
+        bool tied = false;
+        rmse_best.push_back(ok && sole_best(r->run->metrics.rmse[i], ok_rmse[i], tied));
+      }
       runs.push_back({{"controller", r->controller}, {"status", to_string(r->run->sim.status.code)},
                       {"ok", ok}, {"reason", r->run->sim.status.reason}, {"ise", arr(r->run->metrics.ise)},
                       {"ise_best", ise_best},
                       {"rmse", {r->run->metrics.rmse[0], r->run->metrics.rmse[1], r->run->metrics.rmse[2]}},
                       {"rmse_best", rmse_best}});
     }
-    const json vertices = vertex_data(rows, sc, vertex_wins);
+    const json vertices = vertex_data(rows, sc, vertex_wins, vertex_ties);
     j["scenarios"].push_back({{"name", sc}, {"runs", runs}, {"vertices", vertices}});
     auto counts = [&](std::map<std::string, int>& w) {
       std::vector<int> v;
       for (const std::string& c : ctls) v.push_back(w[c]);
       return v;
     };
-    wins_rows.push_back({{"key", sc}, {"counts", counts(wins)}});
-    if (!vertices.is_null()) wins_rows.push_back({{"key", sc + " (worst vertex)"}, {"counts", counts(vertex_wins)}});
+    auto tied_states = [&](const std::set<int>& t) {
+      std::vector<std::string> v;
+      for (int i : t) v.push_back(kStateNames[i]);
+      return v;
+    };
+    wins_rows.push_back({{"key", sc}, {"counts", counts(wins)}, {"ties", tied_states(ties)}});
+    if (!vertices.is_null())
+      wins_rows.push_back({{"key", sc + " (worst vertex)"}, {"counts", counts(vertex_wins)}, {"ties", tied_states(vertex_ties)}});
   }
   j["wins"] = wins_rows;
   return j;

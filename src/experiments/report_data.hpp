@@ -45,6 +45,10 @@ struct HelixThresholds {
 
 /// Table 2 verdicts: a ratio within 1 ± this is "similar", above 1 + this is "better".
 inline constexpr double kTable2RatioBand = 0.05;
+/// Who wins where (compare): a controller wins a state when its ISE (or RMSE) is the lowest by more than
+/// this fraction; within it of the lowest is a tie (not a win, not bold). Only x, y, z and ψ are compared:
+/// φ and θ are scored against each controller's own attitude setpoint.
+inline constexpr double kCompareTieBand = 0.05;
 
 /// The paper's Table 2 (ISE; proposed = MPCxy + underactuated NL H∞, baseline = MPCxyz + NL H∞).
 inline constexpr std::array<double, 6> kPaperTable2Proposed{14.3968, 3.2658, 10.1827, 4.3876, 1.8097, 5.9508};
