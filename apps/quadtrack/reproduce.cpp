@@ -143,10 +143,45 @@ int cmd_reproduce(const ReproduceOptions& o) {
       {"nominal", &find("paper_circle_nominal"), &find("paper_circle_baseline_nominal")},
       {"+40 %", &find("paper_circle_plus40"), &find("paper_circle_baseline_plus40")},
       {"−40 %", &find("paper_circle_minus40"), &find("paper_circle_baseline_minus40")}};
+  // Transient against steady state: each Table 2 case again, scored over [0, 5] s and [5, end] (the
+  // metrics window keys), metrics only. The whole-run ISE is their sum (one trapezoid rule).
+  const double split_s = 5.0;
+  std::vector<Scenario> split_batch;
+  for (const char* dir : {"paper_circle_nominal", "paper_circle_baseline_nominal", "paper_circle_plus40",
+                          "paper_circle_baseline_plus40", "paper_circle_minus40", "paper_circle_baseline_minus40"}) {
+    const Scenario* base = nullptr;
+    for (const Named& n : named)
+      if (n.dir == dir) base = &n.scenario;
+    for (const auto& [from, to] : {std::pair{0.0, split_s}, std::pair{split_s, -1.0}}) {
+      Scenario v = *base;
+      v.metrics_window_start_s = from;
+      v.metrics_window_end_s = to;
+      split_batch.push_back(v);
+    }
+  }
+  const std::vector<RunOutput> split_runs = run_scenarios(split_batch, o.threads, Record::none);
+  nlohmann::json split = nlohmann::json::array();
+  {
+    const char* labels[] = {"nominal", "+40 %", "−40 %"};
+    for (int k = 0; k < 3; ++k) {
+      // split_runs: [proposed 0–5, proposed 5–end, baseline 0–5, baseline 5–end] per case
+      const RunOutput* r = &split_runs[4 * k];
+      nlohmann::json windows = nlohmann::json::array();
+      for (int w = 0; w < 2; ++w) {
+        const ComparisonCase c{labels[k], &r[w], &r[2 + w]};
+        windows.push_back({{"from_s", w == 0 ? 0.0 : split_s}, {"to_s", w == 0 ? split_s : circle.duration_s},
+                           {"proposed", r[w].metrics.ise}, {"baseline", r[2 + w].metrics.ise},
+                           {"ratio", ise_ratios(c)}});
+      }
+      split.push_back({{"label", labels[k]}, {"windows", windows}});
+    }
+  }
+
   // The numbers once, as JSON; the pages are its templates (tools/templates/RESULTS.md.j2, table2.md.j2).
   nlohmann::json report;
   report["helix"] = helix_data(find("paper_helix"), find("paper_helix_no_integral"));
   report["circle"] = circle_data(cases, tuning, circle_b.outer_z.R, ratio_spread(vertex_cases));
+  report["circle"]["split"] = split;
   report["figures"] = {{"helix", helix_fig}, {"circle", circle_fig}, {"note", note}};
   const fs::path data = out.staging() / "report.json";
   write_file_atomic(data, report.dump(2) + "\n");
