@@ -117,7 +117,8 @@ class Scenario:
         return self._core.yaml()
 
     def to_dict(self) -> dict:
-        """The resolved scenario as a dict with the YAML schema (``Scenario(s.to_dict())`` is ``s``)."""
+        """The resolved scenario as a dict with the YAML schema (``Scenario(s.to_dict())`` is ``s``; for a
+        scenario without a reference, ``Scenario(s.to_dict(), require_reference=False)``)."""
         import yaml  # python3-yaml; only needed here
 
         return yaml.safe_load(self.to_yaml())
@@ -404,13 +405,18 @@ class Controller:
         [rad/s] (the speed model, else None: f_i = k_F,i w_i^2), ``rotor_direction`` (+1: the rotor's
         drag torque on the body along +z_B, spinning clockwise seen from above, as RotorPy's
         ``rotor_directions``), ``rotor_position_m`` (body frame, x forward, y left, z up), and the flags
-        ``saturated``, ``thrust_limited``, ``roll_pitch_limited``, ``yaw_limited``."""
+        ``saturated``, ``thrust_limited``, ``roll_pitch_limited``, ``yaw_limited``. In wrench mode the rotor
+        entries are None. Raises ``ValueError`` before the first update after :meth:`reset` (or with
+        ``allocate=False``): there is nothing allocated to report."""
         f, saturated, thrust, roll_pitch, yaw = self._core.last_allocation()
+        flags = {"saturated": saturated, "thrust_limited": thrust, "roll_pitch_limited": roll_pitch, "yaw_limited": yaw}
+        if not self._core.rotors:  # wrench mode: no rotors to report
+            return {"rotor_thrust_cmd_n": None, "rotor_speed_cmd_radps": None, "rotor_direction": None,
+                    "rotor_position_m": None, **flags}
         pos, direction, kf = self._core.rotor_table()
         speeds = (np.sqrt(np.maximum(np.array(f), 0.0) / np.array(kf)) if all(k > 0 for k in kf) else None)
         return {"rotor_thrust_cmd_n": np.array(f), "rotor_speed_cmd_radps": speeds,
-                "rotor_direction": np.array(direction), "rotor_position_m": np.array(pos), "saturated": saturated,
-                "thrust_limited": thrust, "roll_pitch_limited": roll_pitch, "yaw_limited": yaw}
+                "rotor_direction": np.array(direction), "rotor_position_m": np.array(pos), **flags}
 
 
 def make_controller(scenario: Scenario | str | os.PathLike | Mapping[str, Any], allocate: bool = True) -> Controller:
@@ -504,11 +510,12 @@ class Env(_EnvBase):
 
     def state(self) -> dict:
         """The plant's true state now: ``position_m``, ``velocity_mps`` (inertial), ``quaternion_wxyz``
-        (body to inertial), ``body_rate_radps``, ``rotor_thrust_n`` and ``rotor_speed_radps`` (the
-        speed model's motor states; None without it), rotors in the rotor table's order."""
+        (body to inertial), ``body_rate_radps``, ``rotor_thrust_n`` (None in wrench mode) and
+        ``rotor_speed_radps`` (the speed model's motor states; None without it), rotors in the rotor
+        table's order."""
         p, v, q, w, f, speed = self._core.state()
         return {"position_m": np.array(p), "velocity_mps": np.array(v), "quaternion_wxyz": np.array(q),
-                "body_rate_radps": np.array(w), "rotor_thrust_n": np.array(f),
+                "body_rate_radps": np.array(w), "rotor_thrust_n": np.array(f) if self._core.rotors else None,
                 "rotor_speed_radps": np.array(speed) if speed else None}
 
     def controller_action(self) -> np.ndarray:

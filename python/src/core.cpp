@@ -231,6 +231,7 @@ class PyController {
     last_act_ = {};
     last_t_ = t;
     updated_ = false;
+    allocated_ = false;
   }
 
   /// Updates come every period_s, to within kPeriodTolerance of it: the controller schedules its slower
@@ -250,7 +251,9 @@ class PyController {
     }
     const double period = controller_->period_s(), step = t - last_t_;
     if (last_t_ == -std::numeric_limits<double>::infinity()) throw py::value_error("update: call reset(state, t) first");
-    if (std::abs(step - period) > kPeriodTolerance * period && (updated_ || step > period * (1 + kPeriodTolerance))) {
+    const bool on_period = std::abs(step - period) <= kPeriodTolerance * period;
+    const bool at_reset = !updated_ && std::abs(step) <= kPeriodTolerance * period;
+    if (!on_period && !at_reset) {
       char msg[400];
       std::snprintf(msg, sizeof msg,
                     "update: t = %.9g s comes %.9g s after the previous %s at %.9g s, but the controller's period is "
@@ -288,6 +291,7 @@ class PyController {
     if (allocate_) {
       last_act_ = plant_.actuator().command(out.command, est.euler_rad);
       controller_->allocation_result(qt::allocation_feedback(last_act_));
+      allocated_ = true;
     }
     return py::make_tuple(command_columns(out), from_setpoint(sp), std::string(out.law_failure ? out.law_failure : ""));
   }
@@ -295,6 +299,9 @@ class PyController {
   /// (rotor thrust commands [N], saturated, thrust_limited, roll_pitch_limited, yaw_limited) of the
   /// last allocation.
   py::tuple last_allocation() const {
+    if (!allocated_)
+      throw py::value_error(allocate_ ? "last_allocation: nothing allocated yet: call update first"
+                                      : "last_allocation: this controller was made with allocate=False, so nothing is allocated");
     return py::make_tuple(std::array<double, 4>{last_act_.rotor_thrust_cmd_n[0], last_act_.rotor_thrust_cmd_n[1],
                                                 last_act_.rotor_thrust_cmd_n[2], last_act_.rotor_thrust_cmd_n[3]},
                           last_act_.saturated, last_act_.thrust_limited, last_act_.roll_pitch_limited,
@@ -302,13 +309,15 @@ class PyController {
   }
   /// The rotor table as the allocation uses it: (positions [m], directions, k_F or 0 per rotor).
   py::tuple rotor_table() const { return rotor_table_of(plant_); }
+  bool rotors() const { return rotors_mode(s_); }
 
   double period_s() const { return controller_->period_s(); }
   std::string name() const { return controller_->name(); }
 
  private:
   double last_t_ = -std::numeric_limits<double>::infinity();  ///< the last update's (or reset's) time
-  bool updated_ = false;  ///< an update came since the last reset
+  bool updated_ = false;    ///< an update came since the last reset
+  bool allocated_ = false;  ///< an update since the last reset was allocated (last_act_ holds it)
   qt::Scenario s_;
   std::shared_ptr<const qt::Reference> reference_;
   std::unique_ptr<qt::Controller> controller_;
@@ -542,6 +551,7 @@ PYBIND11_MODULE(_core, m) {
       .def("update", &PyController::update)
       .def("last_allocation", &PyController::last_allocation)
       .def("rotor_table", &PyController::rotor_table)
+      .def_property_readonly("rotors", &PyController::rotors)
       .def_property_readonly("period_s", &PyController::period_s)
       .def_property_readonly("name", &PyController::name);
 

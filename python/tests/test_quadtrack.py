@@ -478,4 +478,57 @@ def test_last_allocation_and_env_state_are_in_the_rotor_tables_order_and_spin():
     with pytest.raises(ValueError, match="rotor_thrusts"):
         quadtrack.Env(s, action="speeds")
     wrench = quadtrack.Env(HELIX)
-    assert wrench.state()["rotor_speed_radps"] is None
+    assert wrench.state()["rotor_speed_radps"] is None and wrench.state()["rotor_thrust_n"] is None
+
+
+def test_a_written_rotor_table_loads_in_python_as_in_the_cli_and_its_neighbourhood_is_refused(tmp_path):
+    # A user-written table (no arm length: derived from the hubs), with per-rotor coefficients and a z offset.
+    table = [{"position_m": [0.12, 0.12, 0.01], "direction": 1, "thrust_coefficient_n_s2": 5.6e-6},
+             {"position_m": [0.12, -0.12, 0.01], "direction": -1.0},  # 1.0 as a float array writes it
+             {"position_m": [-0.12, -0.12, 0.01], "direction": 1},
+             {"position_m": [-0.12, 0.12, 0.01], "direction": -1}]
+    s = quadtrack.Scenario({"name": "t", "duration_s": 1, "vehicle": {"preset": "hummingbird"},
+                            "plant": {"actuator": {"rotors": table}}, "reference": {"type": "hover"}})
+    d = s.to_dict()
+    assert "arm_length_m" not in d["vehicle"]  # the table's hub distance, derived again on loading
+    with pytest.raises(quadtrack.ConfigError, match="hub distance 0.169705627"):  # a written one must agree
+        s.with_overrides({"vehicle.arm_length_m": 0.2})
+    s.with_overrides({"vehicle.arm_length_m": 0.12 * math.sqrt(2)})
+    path = tmp_path / "t.yaml"
+    path.write_text(s.to_yaml())
+    cli("validate", path)  # what Python writes, the CLI reads
+    assert quadtrack.Scenario(d).to_yaml() == s.to_yaml()  # and it round-trips
+    # Just outside: a weak rotor (k_F and k_M both 14 times smaller: the same drag-to-thrust ratio, so still
+    # a quarter of the zero-torque thrust) cannot carry its share of the weight: refused by the mixer's
+    # zero-torque ceiling, 4 x 0.9 N < 4.9 N, though the four maxima sum to 38 N. Hubs the arm length's
+    # range refuses are refused too.
+    weak = [dict(table[0], thrust_coefficient_n_s2=4e-7, moment_coefficient_nm_s2=9.77e-9)] + table[1:]
+    with pytest.raises(quadtrack.ConfigError, match="with no torque, not more than the plant weight"):
+        s.with_overrides({"plant.actuator.rotors": weak})
+    tiny = [dict(r, position_m=[x * 1e-3 for x in r["position_m"]]) for r in table]
+    with pytest.raises(quadtrack.ConfigError, match="vehicle.arm_length_m admits"):
+        s.with_overrides({"plant.actuator.rotors": tiny})
+    for bad in ("1", 0.5, 2):  # a quoted word, a fraction, a number that is not a spin
+        with pytest.raises(quadtrack.ConfigError, match=r"direction: got .*expected \+1"):
+            s.with_overrides({"plant.actuator.rotors": [dict(table[0], direction=bad)] + table[1:]})
+
+
+def test_the_first_update_comes_at_the_reset_or_one_period_later_and_nothing_is_allocated_before_it():
+    c = quadtrack.make_controller(HELIX)
+    P, st = c.period_s, _level(0.5)
+    for first in (0.3 * P, 0.5 * P, 1.5 * P):
+        c.reset(st, 0.0)
+        with pytest.raises(ValueError, match="period"):
+            c.update(st, first)
+    c.reset(st, 0.0)
+    with pytest.raises(ValueError, match="nothing allocated yet"):
+        c.last_allocation()
+    c.update(st, P)
+    a = c.last_allocation()  # wrench mode: the flags, no rotors
+    assert a["rotor_thrust_cmd_n"] is None and a["rotor_direction"] is None and a["saturated"] in (True, False)
+    c2 = quadtrack.make_controller(HELIX, allocate=False)
+    c2.reset(st, 0.0)
+    c2.update(st, 0.0)
+    with pytest.raises(ValueError, match="allocate=False"):
+        c2.last_allocation()
+    assert quadtrack.Env(HELIX).state()["rotor_thrust_n"] is None

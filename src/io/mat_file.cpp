@@ -280,6 +280,24 @@ Var json_var(const std::string& name, const nlohmann::json& j) {
   if (j.is_number()) return double_var(name, {j.get<double>()});
   if (j.is_string()) return char_var(name, j.get<std::string>());
   if (j.is_null()) return double_var(name, {});
+  // An array of rows of numbers, all of one length (the plant's 3×3 inertia): an m×n double matrix.
+  if (!j.empty() && j[0].is_array() && !j[0].empty()) {
+    const std::size_t cols = j[0].size();
+    bool matrix = true;
+    for (const auto& row : j) {
+      matrix = matrix && row.is_array() && row.size() == cols;
+      if (matrix)
+        for (const auto& e : row) matrix = matrix && (e.is_number() || e.is_null());
+    }
+    if (matrix) {
+      std::vector<double> v;  // column-major, as MATLAB stores it
+      for (std::size_t c = 0; c < cols; ++c)
+        for (const auto& row : j)
+          v.push_back(row[c].is_null() ? std::numeric_limits<double>::quiet_NaN() : row[c].get<double>());
+      size_t dims[2] = {j.size(), cols};
+      return checked(matio().VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, v.data(), 0), name);  // 0: matio copies v
+    }
+  }
   // An array: numbers → a column of doubles (null → NaN), anything else → a cell array.
   bool numeric = true;
   for (const auto& e : j) numeric = numeric && (e.is_number() || e.is_null());

@@ -709,7 +709,8 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     } else {
       p.node("cross_inertia_kgm2");
     }
-    MapReader a(c, p.node("actuator"), "plant.actuator");
+    MapReader actuator_reader(c, p.node("actuator"), "plant.actuator");
+    MapReader& a = actuator_reader;
     ActuatorParams& ap = s.plant.actuator;
     const std::string mode = a.choice("mode", preset_rotors ? "rotors" : "wrench");
     ap.mode = mode == "wrench" ? ActuatorMode::wrench : ActuatorMode::rotors;
@@ -743,12 +744,18 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
           if (!w.has("direction"))
             fail(c, rows[k], path + ".direction", "nothing",
                  "+1 (drag torque on the body along +z_B: spins clockwise seen from above) or -1");
+          // A plain number equal to +1 or -1 (1.0 too, as a float array from Python writes it).
           const YAML::Node d = w.node("direction");
-          const std::string word = d.IsScalar() && (d.Tag() == "?" || d.Tag() == "!") ? d.Scalar() : "";
-          if (word == "1" || word == "+1") {
-            r.direction = 1;
-          } else if (word == "-1") {
-            r.direction = -1;
+          double value = 0.0;
+          if (d.IsScalar() && d.Tag() == "?" && plain_decimal(d)) {
+            try {
+              value = d.as<double>();
+            } catch (const YAML::Exception&) {
+              value = 0.0;
+            }
+          }
+          if (value == 1.0 || value == -1.0) {
+            r.direction = value > 0 ? 1 : -1;
           } else {
             fail(c, d, path + ".direction", show(d),
                  "+1 (drag torque on the body along +z_B: spins clockwise seen from above) or -1");
@@ -796,21 +803,6 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
             fail(c, a.node("rotors")[k][key], a.key("rotors") + "[" + num(k) + "]." + key, show(a.node("rotors")[k][key]),
                  "no value without plant.actuator.thrust_coefficient_n_s2 (the speed model's k_F; the thrust-level "
                  "model's yaw torque per unit thrust is drag_to_thrust_m)");
-    if (ap.mode == ActuatorMode::rotors && ap.layout == RotorLayout::table) {
-      // A rotor table places the rotors itself; the arm length then only describes the vehicle (animate
-      // draws it), so it must be the table's: derived when not written, refused when it disagrees.
-      double hub = 0.0;
-      for (const RotorSpec& r : ap.rotors) hub = std::max(hub, std::hypot(r.position_m.x(), r.position_m.y()));
-      if (arm_written) {
-        if (std::abs(s.vehicle.arm_length_m - hub) > 1e-6 * hub)
-          fail(c, arm_node, "vehicle.arm_length_m", show(arm_node),
-               "the rotor table's hub distance " + num(hub) + " m (the rotors come from " +
-                   (a.has("rotors") ? std::string("plant.actuator.rotors") : "the preset's table") +
-                   ", which places them; set plant.actuator.layout: x|plus to place them at an arm length)");
-      } else if (a.has("rotors")) {
-        s.vehicle.arm_length_m = hub;
-      }
-    }
     if (s.vehicle.aero.enabled && s.vehicle.aero.rotor_terms() && !ap.speed_model())
       fail(c, aero_node["enabled"].IsDefined() ? aero_node["enabled"] : aero_node, "vehicle.aero.enabled", "true",
            "false here, or the speed model (plant.actuator.mode: rotors with thrust_coefficient_n_s2): the rotor terms "
@@ -822,6 +814,31 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       s.plant_params().validate();
     } catch (const std::invalid_argument& e) {
       throw ConfigError(c.where(top.node("plant"), "plant") + ": plant: " + e.what());
+    }
+    {
+    MapReader& a = actuator_reader;
+    if (ap.mode == ActuatorMode::rotors && ap.layout == RotorLayout::table) {
+      // A rotor table places the rotors itself; the arm length then only describes the vehicle (animate
+      // draws it), so it must be the table's: derived when not written, refused when it disagrees.
+      double hub = 0.0;
+      for (const RotorSpec& r : ap.rotors) hub = std::max(hub, std::hypot(r.position_m.x(), r.position_m.y()));
+      if (arm_written) {
+        if (std::abs(s.vehicle.arm_length_m - hub) > 1e-6 * hub)
+          fail(c, arm_node, "vehicle.arm_length_m", show(arm_node),
+               "the rotor table's hub distance " + num(hub) + " m (the rotors come from " +
+                   (a.has("rotors") ? std::string("plant.actuator.rotors") : "the preset's table") +
+                   ", which places them; set plant.actuator.layout: x|plus to place them at an arm length)");
+      } else if (ap.layout == RotorLayout::table) {
+        // The derived arm length must lie in the key's own range, or the scenario.yaml a run writes
+        // would not load again.
+        const Range& range = field("vehicle.arm_length_m").range;
+        if (!range.admits(hub))
+          fail(c, a.node("rotors"), "plant.actuator.rotors", a.has("rotors") ? show(a.node("rotors")) : "the preset's table",
+               "rotor hubs whose largest distance from the centre of mass in the xy-plane (" + num(hub) +
+                   " m here) is what vehicle.arm_length_m admits: " + range.expected("m"));
+        s.vehicle.arm_length_m = hub;
+      }
+    }
     }
   }
   {

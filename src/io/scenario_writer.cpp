@@ -4,6 +4,10 @@
 #include "experiments/schema.hpp"
 
 #include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <string>
+#include <type_traits>
 
 #include <yaml-cpp/yaml.h>
 
@@ -11,8 +15,40 @@ namespace quadtrack {
 
 namespace {
 
-template <class V>
-void seq(YAML::Emitter& e, const V& v) {
+/// yaml-cpp's emitter with every double written as the shortest decimal that reads back to the same
+/// double (std::to_chars: 0.74, not 0.73999999999999999 as a fixed 17 digits give), so scenario.yaml
+/// shows the numbers as a person wrote them and still round-trips exactly. Everything else passes
+/// through unchanged.
+class ShortestEmitter {
+ public:
+  template <class T>
+  ShortestEmitter& operator<<(const T& v) {
+    if constexpr (std::is_floating_point_v<T>) {
+      const double d = static_cast<double>(v);
+      if (std::isfinite(d)) {
+        char buf[32];
+        const auto r = std::to_chars(buf, buf + sizeof buf, d);
+        std::string text(buf, r.ptr);
+        // YAML 1.1 readers (PyYAML's safe_load) take an exponent form as a float only with a dot in its
+        // mantissa: 6e-05 would come back a string there, 6.0e-05 is a float in both 1.1 and 1.2.
+        if (const auto e = text.find('e'); e != std::string::npos && text.find('.') == std::string::npos)
+          text.insert(e, ".0");
+        e_ << text;
+        return *this;
+      }
+    }
+    e_ << v;
+    return *this;
+  }
+  const char* c_str() const { return e_.c_str(); }
+  void SetDoublePrecision(int n) { e_.SetDoublePrecision(n); }
+
+ private:
+  YAML::Emitter e_;
+};
+
+template <class E, class V>
+void seq(E& e, const V& v) {
   e << YAML::Flow << YAML::BeginSeq;
   for (int i = 0; i < v.size(); ++i) e << v[i];
   e << YAML::EndSeq;
@@ -42,8 +78,7 @@ const char* name(TerminalWeight t) {
 }  // namespace
 
 std::string scenario_to_yaml(const Scenario& s) {
-  YAML::Emitter e;
-  e.SetDoublePrecision(17);
+  ShortestEmitter e;
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << s.name;
   if (!s.description.empty()) e << YAML::Key << "description" << YAML::Value << s.description;
@@ -51,7 +86,10 @@ std::string scenario_to_yaml(const Scenario& s) {
 
   e << YAML::Key << "vehicle" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "mass_kg" << YAML::Value << s.vehicle.mass_kg;
-  e << YAML::Key << "arm_length_m" << YAML::Value << s.vehicle.arm_length_m;
+  // With a rotor table the arm length is the table's hub distance, derived on loading: not written, so
+  // the table can be replaced (--set, with_overrides) without an arm length of the old one standing by.
+  if (!(s.plant.actuator.mode == ActuatorMode::rotors && s.plant.actuator.layout == RotorLayout::table))
+    e << YAML::Key << "arm_length_m" << YAML::Value << s.vehicle.arm_length_m;
   e << YAML::Key << "gravity_mps2" << YAML::Value << s.vehicle.gravity_mps2;
   e << YAML::Key << "inertia_kgm2" << YAML::Value;
   seq(e, s.vehicle.inertia_kgm2);

@@ -97,6 +97,29 @@ void ActuatorParams::validate_table() const {
     }
 }
 
+namespace {
+Eigen::Matrix4d allocation_of(const RotorTable& t) {
+  Eigen::Matrix4d a;
+  for (int i = 0; i < 4; ++i) {
+    const Vector3d m = t[i].position_m.cross(Vector3d::UnitZ());
+    a.col(i) << 1.0, m.x(), m.y(), t[i].direction * t[i].drag_to_thrust_m;
+  }
+  return a;
+}
+}  // namespace
+
+std::pair<double, double> ActuatorParams::collective_thrust_range(double l) const {
+  const RotorTable t = rotor_table(l);
+  const Vector4d share = allocation_of(t).inverse().col(0);
+  double lo = 0.0, hi = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 4; ++i)
+    if (share[i] > 0) {
+      lo = std::max(lo, t[i].thrust_min_n / share[i]);
+      hi = std::min(hi, t[i].thrust_max_n / share[i]);
+    }
+  return {lo, hi};
+}
+
 std::array<RotorSpec, 4> ActuatorParams::rotor_specs(double l) const {
   if (layout == RotorLayout::table) return rotors;
   std::array<RotorSpec, 4> out;
@@ -145,13 +168,12 @@ double RotorAuthority::yaw_torque_max_nm(double thrust_n) const {
 
 std::optional<RotorAuthority> rotor_authority(const ActuatorParams& p) {
   if (p.mode != ActuatorMode::rotors) return std::nullopt;
-  // With rotors of different coefficients, what every rotor can give (the geometry does not enter).
-  RotorAuthority a{0.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  for (const Rotor& r : p.rotor_table(1.0)) {
-    a.rotor_thrust_min_n = std::max(a.rotor_thrust_min_n, r.thrust_min_n);
-    a.rotor_thrust_max_n = std::min(a.rotor_thrust_max_n, r.thrust_max_n);
-    a.drag_to_thrust_m = std::min(a.drag_to_thrust_m, r.drag_to_thrust_m);
-  }
+  // The collective range the mixer gives with zero torque, as four equal rotors would (for four equal
+  // rotors around the centre of mass, their own limits), and the smallest yaw reaction per thrust. The
+  // table's shares do not depend on its scale, so any arm length gives the same range for a shorthand.
+  const auto [lo, hi] = p.collective_thrust_range(1.0);
+  RotorAuthority a{lo / 4.0, hi / 4.0, std::numeric_limits<double>::infinity()};
+  for (const Rotor& r : p.rotor_table(1.0)) a.drag_to_thrust_m = std::min(a.drag_to_thrust_m, r.drag_to_thrust_m);
   return a;
 }
 

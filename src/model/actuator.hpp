@@ -83,6 +83,10 @@ struct ActuatorParams {
   std::array<RotorSpec, 4> rotor_specs(double arm_length_m) const;
   /// The table with every coefficient and limit resolved.
   RotorTable rotor_table(double arm_length_m) const;
+  /// The collective thrust range [N] the mixer gives with zero torque (each rotor at its share A⁻¹e1 of
+  /// it, within its own limits): for four equal rotors 4·f_min .. 4·f_max; for a table whose centre of
+  /// mass is off-centre, or one weak rotor, less. Rotors mode only.
+  std::pair<double, double> collective_thrust_range(double arm_length_m) const;
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
 

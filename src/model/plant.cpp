@@ -48,13 +48,17 @@ void PlantParams::validate() const {
           "or those coefficients 0";
   } else {
     actuator.validate();
-    double all_rotors_n = 0.0;
-    if (actuator.mode == ActuatorMode::rotors)
-      for (const Rotor& r : actuator.rotor_table(arm_length_m)) all_rotors_n += r.thrust_max_n;
+    // What the mixer can give with zero torque: each rotor at its share of the collective, within its own
+    // limits (four equal rotors around the centre: 4 f_max; off-centre or with a weak rotor: less).
+    const double all_rotors_n =
+        actuator.mode == ActuatorMode::rotors ? actuator.collective_thrust_range(arm_length_m).second : 0.0;
     if (actuator.mode == ActuatorMode::rotors && all_rotors_n <= mass_kg * gravity_mps2) {
       std::ostringstream t;
-      t << "plant.actuator.rotor_thrust_max_n = " << actuator.rotor_thrust_max_n
-        << ": four rotors give " << all_rotors_n << " N, not more than the plant weight "
+      if (actuator.layout == RotorLayout::table)
+        t << "plant.actuator.rotors";
+      else
+        t << "plant.actuator.rotor_thrust_max_n = " << actuator.rotor_thrust_max_n;
+      t << ": the rotors give at most " << all_rotors_n << " N with no torque, not more than the plant weight "
         << mass_kg * gravity_mps2 << " N (thrust-to-weight must exceed 1)";
       throw std::invalid_argument(t.str());
     }

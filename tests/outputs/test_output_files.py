@@ -66,6 +66,10 @@ def check_metrics(m, j, path=""):
             assert got == v or (v == "" and np.size(got) == 0), (path + k, got, v)
         elif v is None:
             assert np.size(got) == 0, path + k
+        elif isinstance(v, list) and v and all(isinstance(r, list) and len(r) == len(v[0]) for r in v):
+            # Rows of numbers (the plant's inertia) come back as the m x n matrix, not a cell array.
+            assert np.shape(got) == (len(v), len(v[0])), (path + k, np.shape(got))
+            assert np.array_equal(np.asarray(got, dtype=float), np.array(v, dtype=float)), path + k
 
 
 def test_mat_v5_reads_back_in_scipy_as_the_csv_and_json(runs):
@@ -85,6 +89,8 @@ def test_mat_v5_reads_back_in_scipy_as_the_csv_and_json(runs):
     def as_dict(s):
         return {k: (as_dict(v) if hasattr(v, "_fieldnames") else v) for k, v in ((k, getattr(s, k)) for k in s._fieldnames)}
     check_metrics(as_dict(m["metrics"]), j)
+    J = np.asarray(m["metrics"].plant.inertia_kgm2)
+    assert J.shape == (3, 3) and np.array_equal(J, J.T)  # the tensor, as MATLAB's J(1, 2) reads it
     with open(os.path.join(out5, "scenario.yaml"), encoding="utf-8") as f:
         assert m["scenario"] == f.read()
 
