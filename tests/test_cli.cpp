@@ -1,4 +1,6 @@
 // The command-line contract (README "Command line"), run against the built binary.
+#include <map>
+
 #include <gtest/gtest.h>
 
 #include <set>
@@ -342,8 +344,20 @@ TEST(Cli, SensitivityRowsAreWhatPlainRunsGive) {
   for (int i = 0; i < 6; ++i)
     EXPECT_NEAR(j["independent"]["result"]["helix_ise"][i].get<double>(), h[names[i]].get<double>(),
                 1e-14 * h[names[i]].get<double>()) << names[i];
+  // Like for like (issue 32): a pair that flies exactly one of its switches is marked as that switch, and
+  // scored against the same setpoints (H1+H2, or the prefilter off for both, H8) the baseline's φ and θ
+  // are no longer 2-3 times the proposed controller's (1.5: well below the paper's 2.03 and 2.83, well
+  // above the 0.09-1.0 measured).
+  std::map<std::string, nlohmann::json> hyp;
+  for (const auto& h : j["hypotheses"]) hyp[h["id"].get<std::string>()] = h;
+  EXPECT_EQ(hyp.at("H2+H7").value("same_as", ""), "H2");
+  EXPECT_EQ(hyp.at("H2+H8").value("same_as", ""), "H8");
+  EXPECT_FALSE(hyp.at("H2+H4").contains("same_as"));
+  for (const char* id : {"H1+H2", "H8"})
+    for (int i : {3, 4}) EXPECT_LT(hyp.at(id)["result"]["ratio"][i].get<double>(), 1.5) << id << " " << names[i];
   const std::string md = read(docs / "SENSITIVITY.md");
   EXPECT_NE(md.find("## What might explain the paper's 2–3× in φ and θ"), std::string::npos);
+  EXPECT_NE(md.find("**Like for like.**"), std::string::npos);
   EXPECT_NE(md.find("--set 'plant.cross_inertia_kgm2={xy: 0, xz: 0, yz: 0}'"), std::string::npos);
   fs::remove_all(out);
   fs::remove_all(docs);

@@ -166,6 +166,8 @@ std::vector<Hypothesis> phi_theta_hypotheses() {
       {"H5", "the baseline's attitude loop at 20 Hz", {{}, {"controller.inner.rate_hz=20"}, {}}},
       {"H6", "the baseline's attitude law without integral action (ω3 = 0)", {{}, {"controller.inner.omega3=0"}, {}}},
       {"H7", "the baseline's prefilter slower, 5 rad/s", {{}, {"controller.outer.prefilter_bandwidth_radps=5"}, {}}},
+      {"H8", "the attitude prefilter off for both structures (each scored against the MPC's staircase angles)",
+       {{"controller.outer.prefilter=false"}, {}, {}}},
   };
 }
 
@@ -339,6 +341,21 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
     for (std::size_t b = a + 1; b < hs.size(); ++b)
       if (!(hs[a].id == "H4" && hs[b].id == "H5"))  // two rates for the same loop
         score(hs[a].id + "+" + hs[b].id, hs[a].text + "; and " + hs[b].text, joined(hs[a].sets, hs[b].sets));
+  // A pair that flies exactly what one of its switches flies alone (H2+H7: with the prefilter off, its
+  // bandwidth does nothing) is marked, so the pages do not rank it as a combination.
+  for (json& h : hyp) {
+    const std::string id = h["id"];
+    if (id.find('+') == std::string::npos || !h["result"]["circle_ok"].get<bool>()) continue;
+    for (const json& single : hyp) {
+      const std::string sid = single["id"];
+      if (sid.find('+') != std::string::npos || sid == "H0" || !single["result"]["circle_ok"].get<bool>()) continue;
+      if (id.rfind(sid + "+", 0) != 0 && id.substr(id.find('+') + 1) != sid) continue;  // one of its two switches
+      if (single["result"]["ratio"] == h["result"]["ratio"] && single["result"]["proposed_ise"] == h["result"]["proposed_ise"]) {
+        h["same_as"] = sid;
+        break;
+      }
+    }
+  }
   out["hypotheses"] = hyp;
   out["fit_threshold"] = std::log(1.25);  // "reproduces" a ratio: within 25 % of the paper's
   return out;
