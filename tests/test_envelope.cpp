@@ -128,5 +128,36 @@ TEST(Settling, ARunThatEndsEarlyIsJudgedOnItsOwnLastQuarter) {
   EXPECT_FALSE(r.settled);
 }
 
+TEST(Settling, TheFinalWindowWaitsForTheRecoveryFromTheLastDisturbance) {
+  // The paper circle's last step comes at 30 s, where the last-quarter window of a 40 s run starts: its
+  // recovery transient (a 0.2 m bump decaying with a 1 s time constant) is not a limit cycle. With the
+  // window starting 5 s after the step the run is settled; starting with the step, it was not.
+  auto bump = [](double t) { return t < 30 ? 0.01 : 0.01 + 0.2 * (t - 30) * std::exp(1.0 - (t - 30)); };
+  auto run = [&](double earliest) {
+    SettleMonitor m(40, 0.25, 0.1, earliest);
+    Sample s;
+    for (long k = 0; k <= 40000; ++k) {
+      s.t = k * 1e-3;
+      s.state.position_m = Vector3d(bump(s.t), 0, 0);
+      m.on_step(k, s);
+    }
+    return m.result(40, true);
+  };
+  EXPECT_FALSE(run(0.0).settled);  // the bump (0.21 m at 31 s) is in the last quarter
+  const Settling after = run(35.0);
+  EXPECT_DOUBLE_EQ(after.window_start_s, 35.0);
+  EXPECT_TRUE(after.settled) << after.max_position_error_m;  // 0.2·5·e^{-4} + 0.01 = 0.028 m at 35 s
+  // A disturbance that leaves less than its recovery time before the end: no window, never settled.
+  EXPECT_FALSE(run(41.0).settled);
+  // Through a scenario: the key sets the window's start from the last disturbance's onset.
+  Scenario sc = load_scenario_text("name: s\nduration_s: 8\nreference: {type: hover}\n"
+                                   "disturbances: [{type: step, t_s: 5, force_n: [0.1, 0, 0]}]\n", "s");
+  const Settling late = run_scenario(sc, Record::none).settling;  // 5 s + 5 s is after the end (8 s)
+  EXPECT_DOUBLE_EQ(late.window_start_s, 8.0);
+  EXPECT_FALSE(late.settled);
+  sc.settle_after_disturbance_s = 0.5;
+  EXPECT_DOUBLE_EQ(run_scenario(sc, Record::none).settling.window_start_s, 6.0);  // max(6, 5.5)
+}
+
 }  // namespace
 }  // namespace quadtrack

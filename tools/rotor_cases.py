@@ -123,6 +123,7 @@ def fly(args):
             sq, worst, n = sq + e2, max(worst, e2 ** 0.5), n + 1
     os.remove(log)
     return dict(base, status=m["status"], reason=m.get("status_reason", ""), rmse_position_m=pos,
+                settled=bool(ok and m.get("settled", {}).get("settled", False)),
                 settled_rms_m=(sq / n) ** 0.5 if ok and n else None, settled_max_m=worst if ok and n else None,
                 saturated_fraction=m.get("saturated_fraction"))
 
@@ -134,7 +135,7 @@ def summarise(cases, ctls):
         mine = [k for k in cases if k["controller"] == c]
         ok = [k for k in mine if k["status"] == "ok"]
         failed = [k for k in mine if k["status"] != "ok"]
-        out[c] = {"ok": len(ok), "total": len(mine),
+        out[c] = {"ok": len(ok), "total": len(mine), "not_settled": sum(not k.get("settled", True) for k in ok),
                   "worst_settled_rms_m": max((k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None), default=None),
                   "median_settled_rms_m": statistics.median([k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None])
                   if ok else None,
@@ -164,8 +165,9 @@ def beside_rotorpy(q, root):
 def counts(cs):
     table = {}
     for c in cs:
-        t = table.setdefault(c["controller"], {}).setdefault(c["scenario"], {"ok": 0, "not_ok": 0})
+        t = table.setdefault(c["controller"], {}).setdefault(c["scenario"], {"ok": 0, "not_ok": 0, "not_settled": 0})
         t["ok" if c["status"] == "ok" else "not_ok"] += 1
+        t["not_settled"] += c["status"] == "ok" and not c.get("settled", True)  # cases from before `settled`: unknown
     return table
 
 

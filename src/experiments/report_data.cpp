@@ -229,6 +229,11 @@ json helix_data(const RunOutput& on, const RunOutput& off) {
   return j;
 }
 
+std::string outcome(const RunOutput& r) {
+  if (r.sim.status.code != ExitCode::ok) return to_string(r.sim.status.code);
+  return r.settling.settled ? "ok" : "ok, not settled";
+}
+
 std::array<double, 6> ise_ratios(const ComparisonCase& c) {
   std::array<double, 6> r{};
   for (int i = 0; i < 6; ++i) r[i] = c.baseline->metrics.ise[i] / c.proposed->metrics.ise[i];
@@ -439,7 +444,7 @@ json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<Band
         bool tied = false;
         rmse_best.push_back(ok && sole_best(r->run->metrics.rmse[i], ok_rmse[i], tied));
       }
-      runs.push_back({{"controller", r->controller}, {"status", to_string(r->run->sim.status.code)},
+      runs.push_back({{"controller", r->controller}, {"status", outcome(*r->run)},
                       {"ok", ok}, {"reason", r->run->sim.status.reason}, {"ise", arr(r->run->metrics.ise)},
                       {"ise_best", ise_best},
                       {"rmse", {r->run->metrics.rmse[0], r->run->metrics.rmse[1], r->run->metrics.rmse[2]}},

@@ -61,6 +61,11 @@ struct ComparisonCase {
   const RunOutput* baseline = nullptr;
 };
 
+/// How every page prints a run's outcome: "ok" for a run that ended ok and settled over its final window,
+/// "ok, not settled" for one that ended ok without settling (a limit cycle, a steady offset or a decay
+/// still under way: metrics.json `settled`, docs/METRICS rule in README "Outputs"), else its status.
+std::string outcome(const RunOutput& r);
+
 /// Ratio baseline/proposed of each state's ISE.
 std::array<double, 6> ise_ratios(const ComparisonCase& c);
 

@@ -1,6 +1,7 @@
 #include "experiments/runner.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -41,7 +42,11 @@ RunOutput run_scenario(const Scenario& s, Record record, StepSink* log, LoopTime
   const QuadrotorPlant plant(out.plant);
   const double t_end = s.metrics_window_end_s > 0 ? s.metrics_window_end_s : 1e300;
   MetricsAccumulator metrics(s.metrics_window_start_s, t_end, s.metrics_attitude_reference);
-  SettleMonitor settle(s.duration_s, s.settle_window_fraction, s.settle_tolerance_m);
+  // The final window starts after the last disturbance has had settle_after_disturbance_s to act.
+  double last_onset = -std::numeric_limits<double>::infinity();
+  for (const Disturbance& d : s.disturbances) last_onset = std::max(last_onset, d.t_s);
+  const double earliest = s.disturbances.empty() || s.settle_after_disturbance_s <= 0 ? 0.0 : last_onset + s.settle_after_disturbance_s;
+  SettleMonitor settle(s.duration_s, s.settle_window_fraction, s.settle_tolerance_m, earliest);
   std::vector<StepSink*> sinks{&metrics, &settle};
   if (log) sinks.push_back(log);
   const auto start = std::chrono::steady_clock::now();

@@ -77,6 +77,9 @@ struct Scenario {
   AttitudeReference metrics_attitude_reference = AttitudeReference::filtered;  ///< metrics.attitude_reference
   double settle_window_fraction = 0.25;  ///< metrics.settle_window_fraction: the final window's share of the run
   double settle_tolerance_m = 0.1;       ///< metrics.settle_tolerance_m: the largest error there of a settled run
+  /// metrics.settle_after_disturbance_s: the final window starts no earlier than this long after the last
+  /// disturbance begins (a recovery still under way is not a limit cycle); 0: the fraction alone.
+  double settle_after_disturbance_s = 5.0;
 
   std::string source_file;  ///< where it was loaded from (for messages), not part of the schema
   /// False for a scenario loaded without a reference (reference_optional): only a controller whose every

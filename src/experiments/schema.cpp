@@ -397,6 +397,8 @@ std::vector<Field> declarations() {
        "the final window of metrics.json's `settled`: the last fraction of the time flown", {}, "", "0.5"},
       {"metrics.settle_tolerance_m", "m", "0.1", number_gt(0, kMaxPositionM),
        "a run is `settled` when it ended ok and its position error stayed within this over the final window", {}, "", "0.05"},
+      {"metrics.settle_after_disturbance_s", "s", "5", number_in(0, 1e9),
+       "the final window starts no earlier than this long after the last disturbance begins (0: the fraction alone)", {}, "", "2"},
       {"metrics.attitude_reference", "", "filtered", choice_of({"filtered", "unfiltered"}),
        "what φ, θ errors are taken against: the prefiltered setpoints the attitude loop tracks, or the outer loop's own staircase before the prefilter (a hypothesis switch, docs/SENSITIVITY.md)", {}, "", "unfiltered"},
   };

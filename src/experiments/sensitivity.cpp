@@ -66,6 +66,9 @@ json evaluate(const SensitivityFiles& f, const ScenarioSource& load, const std::
   bool ok = true;
   for (const RunOutput& r : c) ok = ok && r.sim.status.code == ExitCode::ok;
   j["circle_ok"] = ok;
+  bool settled = ok;  // every circle run ended ok and settled (report_data.hpp, outcome)
+  for (const RunOutput& r : c) settled = settled && r.settling.settled;
+  j["circle_settled"] = settled;
   const std::array<double, 6> r = ise_ratios(plus40), rn = ise_ratios(nominal);
   j["ratio"] = arr(r);
   j["ratio_nominal"] = arr(rn);
@@ -303,14 +306,19 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
   // Where the prefilter's lag costs the xy loop its margin: the proposed controller's +40 % circle.
   {
     std::vector<Scenario> probe;
-    const std::vector<double> w{4, 5, 6, 7, 8, 10, 20};
+    const std::vector<double> w{4, 5, 5.8, 6, 6.5, 7, 8, 10, 20};
     for (double v : w)
       probe.push_back(load(f.proposed, joined(user, {"controller.outer.prefilter_bandwidth_radps=" + std::to_string(v)})));
     const std::vector<RunOutput> r = run_scenarios(probe, threads, Record::none);
     json rows = json::array();
     for (std::size_t k = 0; k < w.size(); ++k)
-      rows.push_back({{"bandwidth_radps", w[k]}, {"status", to_string(r[k].sim.status.code)}, {"ise_x", r[k].metrics.ise[0]},
-                      {"ise_y", r[k].metrics.ise[1]}, {"t_end_s", r[k].sim.duration_s()}});
+      rows.push_back({{"bandwidth_radps", w[k]}, {"status", outcome(r[k])}, {"ise_x", r[k].metrics.ise[0]},
+                      {"ise_y", r[k].metrics.ise[1]}, {"t_end_s", r[k].sim.duration_s()},
+                      {"final_max_error_m", r[k].settling.max_position_error_m}, {"trend", r[k].settling.trend},
+                      {"final_window_s", {r[k].settling.window_start_s, r[k].settling.window_end_s}},
+                      {"tilt_clamped_fraction", r[k].sim.steps > 0 ? static_cast<double>(r[k].sim.tilt_clamped_steps) /
+                                                                         static_cast<double>(r[k].sim.steps)
+                                                                   : 0.0}});
     out["prefilter_probe"] = rows;
   }
 

@@ -1167,6 +1167,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     s.metrics_attitude_reference = ref == "unfiltered" ? AttitudeReference::unfiltered : AttitudeReference::filtered;
     s.settle_window_fraction = m.number("settle_window_fraction", s.settle_window_fraction);
     s.settle_tolerance_m = m.number("settle_tolerance_m", s.settle_tolerance_m);
+    s.settle_after_disturbance_s = m.number("settle_after_disturbance_s", s.settle_after_disturbance_s);
     m.finish();
   }
   top.finish();

@@ -381,7 +381,8 @@ std::string scenario_to_yaml(const Scenario& s) {
   const bool unfiltered = s.metrics_attitude_reference == AttitudeReference::unfiltered;
   const Scenario defaults;
   const bool settle = s.settle_window_fraction != defaults.settle_window_fraction ||
-                      s.settle_tolerance_m != defaults.settle_tolerance_m;  // written when not the default
+                      s.settle_tolerance_m != defaults.settle_tolerance_m ||
+                      s.settle_after_disturbance_s != defaults.settle_after_disturbance_s;  // written when not the default
   if (s.metrics_window_end_s > 0 || unfiltered || settle) {
     e << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
     if (s.metrics_window_end_s > 0)
@@ -391,6 +392,7 @@ std::string scenario_to_yaml(const Scenario& s) {
     if (settle) {
       e << YAML::Key << "settle_window_fraction" << YAML::Value << s.settle_window_fraction;
       e << YAML::Key << "settle_tolerance_m" << YAML::Value << s.settle_tolerance_m;
+      e << YAML::Key << "settle_after_disturbance_s" << YAML::Value << s.settle_after_disturbance_s;
     }
     e << YAML::EndMap;
   }

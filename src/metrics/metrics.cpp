@@ -53,7 +53,7 @@ void SettleMonitor::on_step(long, const Sample& s) {
 Settling SettleMonitor::result(double t_end_s, bool ok) const {
   Settling r;
   r.window_end_s = t_end_s;
-  r.window_start_s = t_end_s * (1.0 - fraction_);
+  r.window_start_s = std::min(t_end_s, std::max(t_end_s * (1.0 - fraction_), earliest_));
   const double mid = 0.5 * (r.window_start_s + r.window_end_s);
   double first = -1.0, second = -1.0;
   for (int b = 0; b < kBuckets; ++b) {
@@ -63,7 +63,8 @@ Settling SettleMonitor::result(double t_end_s, bool ok) const {
     if (hi <= r.window_start_s || lo > r.window_end_s) continue;  // slices that overlap the window
     (lo < mid ? first : second) = std::max(lo < mid ? first : second, v);
   }
-  const bool empty = first < 0 && second < 0;  // no row in the window (a run shorter than a slice)
+  // No row in the window (a run shorter than a slice), or the window would start only after the run ended.
+  const bool empty = (first < 0 && second < 0) || earliest_ >= t_end_s;
   first = std::max(first, 0.0), second = std::max(second, 0.0);
   r.max_position_error_m = empty ? last_ : std::max(first, second);
   // Growth over the window, defined also from zero: (second + ε)/(first + ε) with ε = 1 µm.

@@ -54,7 +54,8 @@ class MetricsAccumulator final : public StepSink {
 };
 
 /// Converged or merely bounded: the position error ‖ξ − ξ_d‖ over the run's final window, the last
-/// `fraction` of the time flown. `settled` when the run ended ok and the largest error in that window is
+/// `fraction` of the time flown, starting no earlier than a given time (the runner: 5 s after the last
+/// disturbance begins, metrics.settle_after_disturbance_s). `settled` when the run ended ok and the largest error in that window is
 /// at most `tolerance_m`; `trend` is the largest error in the window's second half over its first half
 /// (about 1 for a limit cycle or a steady offset, < 1 for a decay still under way, > 1 for growth), each
 /// plus 1 µm so that it is defined from zero. A window holding no row is never settled.
@@ -70,14 +71,17 @@ struct Settling {
 class SettleMonitor final : public StepSink {
  public:
   static constexpr int kBuckets = 1024;
-  SettleMonitor(double duration_s, double fraction, double tolerance_m)
-      : duration_(duration_s), fraction_(fraction), tolerance_(tolerance_m), max_(kBuckets, -1.0) {}
+  /// The window is the last `fraction` of the time flown, but starts no earlier than `earliest_start_s`
+  /// (after the last disturbance has had time to act); a run that ends before it has an empty window.
+  SettleMonitor(double duration_s, double fraction, double tolerance_m, double earliest_start_s = 0.0)
+      : duration_(duration_s), fraction_(fraction), tolerance_(tolerance_m), earliest_(earliest_start_s),
+        max_(kBuckets, -1.0) {}
   void on_step(long step, const Sample& row) override;
   /// The verdict for a run that ended at `t_end_s` with `ok`.
   Settling result(double t_end_s, bool ok) const;
 
  private:
-  double duration_, fraction_, tolerance_;
+  double duration_, fraction_, tolerance_, earliest_;
   std::vector<double> max_;  ///< per slice; −1: no row in it
   double last_ = 0.0;        ///< the last row's error (the verdict of a window no slice reaches)
 };
