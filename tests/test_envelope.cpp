@@ -155,6 +155,9 @@ TEST(Settling, TheFinalWindowWaitsForTheRecoveryFromTheLastDisturbance) {
   const Settling late = run_scenario(sc, Record::none).settling;  // 5 s + 5 s is after the end (8 s)
   EXPECT_DOUBLE_EQ(late.window_start_s, 8.0);
   EXPECT_FALSE(late.settled);
+  sc.disturbances.push_back(sc.disturbances[0]);
+  sc.disturbances.back().t_s = 8.0;  // starting at the end, it never acts: it does not move the window
+  EXPECT_DOUBLE_EQ(run_scenario(sc, Record::none).settling.window_start_s, 8.0);
   sc.settle_after_disturbance_s = 0.5;
   EXPECT_DOUBLE_EQ(run_scenario(sc, Record::none).settling.window_start_s, 6.0);  // max(6, 5.5)
 }

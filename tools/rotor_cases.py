@@ -123,7 +123,9 @@ def fly(args):
             sq, worst, n = sq + e2, max(worst, e2 ** 0.5), n + 1
     os.remove(log)
     return dict(base, status=m["status"], reason=m.get("status_reason", ""), rmse_position_m=pos,
-                settled=bool(ok and m.get("settled", {}).get("settled", False)),
+                # True, False, or None when the run left no window after its last disturbance to tell
+                settled=(None if ok and m["settled"]["window_s"][1] <= m["settled"]["window_s"][0]
+                         else bool(ok and m["settled"]["settled"])),
                 settled_rms_m=(sq / n) ** 0.5 if ok and n else None, settled_max_m=worst if ok and n else None,
                 saturated_fraction=m.get("saturated_fraction"))
 
@@ -135,7 +137,7 @@ def summarise(cases, ctls):
         mine = [k for k in cases if k["controller"] == c]
         ok = [k for k in mine if k["status"] == "ok"]
         failed = [k for k in mine if k["status"] != "ok"]
-        out[c] = {"ok": len(ok), "total": len(mine), "not_settled": sum(not k.get("settled", True) for k in ok),
+        out[c] = {"ok": len(ok), "total": len(mine), "not_settled": sum(k.get("settled", True) is False for k in ok),
                   "worst_settled_rms_m": max((k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None), default=None),
                   "median_settled_rms_m": statistics.median([k["settled_rms_m"] for k in ok if k["settled_rms_m"] is not None])
                   if ok else None,
@@ -167,7 +169,7 @@ def counts(cs):
     for c in cs:
         t = table.setdefault(c["controller"], {}).setdefault(c["scenario"], {"ok": 0, "not_ok": 0, "not_settled": 0})
         t["ok" if c["status"] == "ok" else "not_ok"] += 1
-        t["not_settled"] += c["status"] == "ok" and not c.get("settled", True)  # cases from before `settled`: unknown
+        t["not_settled"] += c["status"] == "ok" and c.get("settled", True) is False  # before `settled`: unknown
     return table
 
 

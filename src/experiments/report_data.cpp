@@ -231,7 +231,10 @@ json helix_data(const RunOutput& on, const RunOutput& off) {
 
 std::string outcome(const RunOutput& r) {
   if (r.sim.status.code != ExitCode::ok) return to_string(r.sim.status.code);
-  return r.settling.settled ? "ok" : "ok, not settled";
+  if (r.settling.settled) return "ok";
+  // No window left after the last disturbance's recovery time: whether it settles was not observed.
+  if (!(r.settling.window_end_s > r.settling.window_start_s)) return "ok, settling not observed";
+  return "ok, not settled";
 }
 
 std::array<double, 6> ise_ratios(const ComparisonCase& c) {

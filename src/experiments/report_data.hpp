@@ -63,7 +63,8 @@ struct ComparisonCase {
 
 /// How every page prints a run's outcome: "ok" for a run that ended ok and settled over its final window,
 /// "ok, not settled" for one that ended ok without settling (a limit cycle, a steady offset or a decay
-/// still under way: metrics.json `settled`, docs/METRICS rule in README "Outputs"), else its status.
+/// still under way: metrics.json `settled`), "ok, settling not observed" for one whose final window is
+/// empty (it ended within metrics.settle_after_disturbance_s of its last disturbance), else its status.
 std::string outcome(const RunOutput& r);
 
 /// Ratio baseline/proposed of each state's ISE.

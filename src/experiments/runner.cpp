@@ -44,8 +44,10 @@ RunOutput run_scenario(const Scenario& s, Record record, StepSink* log, LoopTime
   MetricsAccumulator metrics(s.metrics_window_start_s, t_end, s.metrics_attitude_reference);
   // The final window starts after the last disturbance has had settle_after_disturbance_s to act.
   double last_onset = -std::numeric_limits<double>::infinity();
-  for (const Disturbance& d : s.disturbances) last_onset = std::max(last_onset, d.t_s);
-  const double earliest = s.disturbances.empty() || s.settle_after_disturbance_s <= 0 ? 0.0 : last_onset + s.settle_after_disturbance_s;
+  for (const Disturbance& d : s.disturbances)
+    if (d.t_s < s.duration_s) last_onset = std::max(last_onset, d.t_s);  // one that starts at the end never acts
+  const double earliest =
+      std::isfinite(last_onset) && s.settle_after_disturbance_s > 0 ? last_onset + s.settle_after_disturbance_s : 0.0;
   SettleMonitor settle(s.duration_s, s.settle_window_fraction, s.settle_tolerance_m, earliest);
   std::vector<StepSink*> sinks{&metrics, &settle};
   if (log) sinks.push_back(log);

@@ -12,6 +12,16 @@
 namespace quadtrack {
 
 namespace {
+/// [U1; τ_B] = A f for a rotor table: column i is [1; (r_i × e3)_x; (r_i × e3)_y; direction_i c_i].
+Eigen::Matrix4d allocation_of(const RotorTable& t) {
+  Eigen::Matrix4d a;
+  for (int i = 0; i < 4; ++i) {
+    const Vector3d m = t[i].position_m.cross(Vector3d::UnitZ());  // per unit thrust along body z
+    a.col(i) << 1.0, m.x(), m.y(), t[i].direction * t[i].drag_to_thrust_m;
+  }
+  return a;
+}
+
 [[noreturn]] void bad(const char* key, double v, const char* expected) {
   std::ostringstream os;
   os << "plant.actuator." << key << " = " << v << ": expected " << expected;
@@ -71,12 +81,7 @@ void ActuatorParams::validate_table() const {
     }
   }
   // Thrust, roll, pitch and yaw must be independent, or the mixer has no inverse to work with.
-  const RotorTable t = rotor_table(1.0);
-  Eigen::Matrix4d a;
-  for (int i = 0; i < 4; ++i) {
-    const Vector3d m = t[i].position_m.cross(Vector3d::UnitZ());
-    a.col(i) << 1.0, m.x(), m.y(), t[i].direction * t[i].drag_to_thrust_m;
-  }
+  const Eigen::Matrix4d a = allocation_of(rotor_table(1.0));
   const Vector4d sv = Eigen::JacobiSVD<Eigen::Matrix4d>(a).singularValues();
   if (!(sv[3] > 1e-9 * sv[0])) {
     std::ostringstream os;
@@ -96,17 +101,6 @@ void ActuatorParams::validate_table() const {
       throw std::invalid_argument(os.str());
     }
 }
-
-namespace {
-Eigen::Matrix4d allocation_of(const RotorTable& t) {
-  Eigen::Matrix4d a;
-  for (int i = 0; i < 4; ++i) {
-    const Vector3d m = t[i].position_m.cross(Vector3d::UnitZ());
-    a.col(i) << 1.0, m.x(), m.y(), t[i].direction * t[i].drag_to_thrust_m;
-  }
-  return a;
-}
-}  // namespace
 
 std::pair<double, double> ActuatorParams::collective_thrust_range(double l) const {
   const RotorTable t = rotor_table(l);
@@ -178,18 +172,13 @@ std::optional<RotorAuthority> rotor_authority(const ActuatorParams& p) {
 }
 
 Actuator::Actuator(const ActuatorParams& params, double arm_length_m)
-    : params_(params), rotors_(params.rotor_table(arm_length_m)) {
+    : params_(params), rotors_(params.rotor_table(arm_length_m)), allocation_(allocation_of(rotors_)),
+      allocation_inverse_(allocation_.inverse()) {
   for (int i = 0; i < 4; ++i) {
-    const Rotor& r = rotors_[i];
-    const Vector3d moment = r.position_m.cross(Vector3d::UnitZ());  // per unit thrust along body z
-    allocation_(0, i) = 1.0;
-    allocation_(1, i) = moment.x();
-    allocation_(2, i) = moment.y();
-    allocation_(3, i) = r.direction * r.drag_to_thrust_m;
-    thrust_min_n_[i] = r.thrust_min_n;
-    thrust_max_n_[i] = r.thrust_max_n;
+    thrust_min_n_[i] = rotors_[i].thrust_min_n;
+    thrust_max_n_[i] = rotors_[i].thrust_max_n;
   }
-  allocation_inverse_ = allocation_.inverse();
+  if (params.mode == ActuatorMode::rotors) collective_ = params.collective_thrust_range(arm_length_m);
 }
 
 ActuatorCommand Actuator::command(const BodyCommand& body_cmd, const Vector3d& euler) const {
@@ -228,16 +217,9 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
   const Vector4d& lo = thrust_min_n_;
   const Vector4d& hi = thrust_max_n_;
   // The collective range where the zero-torque distribution keeps every rotor inside its limits.
-  const Vector4d share = allocation_inverse_.col(0);
-  double u_lo = 0.0, u_hi = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 4; ++i) {
-    if (share[i] > 0) {
-      u_lo = std::max(u_lo, lo[i] / share[i]);
-      u_hi = std::min(u_hi, hi[i] / share[i]);
-    }
-  }
+  const auto [u_lo, u_hi] = collective_;
   const double thrust = std::clamp(body[0], u_lo, std::max(u_lo, u_hi));
-  const Vector4d base = share * thrust;
+  const Vector4d base = allocation_inverse_.col(0) * thrust;
   auto largest_scale = [&](const Vector4d& from, const Vector4d& dir) {
     double s = 1.0;
     for (int i = 0; i < 4; ++i) {

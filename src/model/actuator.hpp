@@ -24,6 +24,7 @@
 // `layout: table` flies `rotors` as written; the presets taken from RotorPy carry their sources' tables.
 #include <array>
 #include <optional>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -146,6 +147,7 @@ class Actuator {
   ActuatorParams params_;
   RotorTable rotors_;
   Vector4d thrust_min_n_, thrust_max_n_;  ///< each rotor's limits
+  std::pair<double, double> collective_{0.0, 0.0};  ///< the zero-torque collective range (rotors mode)
   Eigen::Matrix4d allocation_;          ///< [U1; τ_B] = A f
   Eigen::Matrix4d allocation_inverse_;  ///< f = A⁻¹ [U1; τ_B]
 };
