@@ -816,29 +816,29 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
       throw ConfigError(c.where(top.node("plant"), "plant") + ": plant: " + e.what());
     }
     {
-    MapReader& a = actuator_reader;
-    if (ap.mode == ActuatorMode::rotors && ap.layout == RotorLayout::table) {
-      // A rotor table places the rotors itself; the arm length then only describes the vehicle (animate
-      // draws it), so it must be the table's: derived when not written, refused when it disagrees.
-      double hub = 0.0;
-      for (const RotorSpec& r : ap.rotors) hub = std::max(hub, std::hypot(r.position_m.x(), r.position_m.y()));
-      if (arm_written) {
-        if (std::abs(s.vehicle.arm_length_m - hub) > 1e-6 * hub)
-          fail(c, arm_node, "vehicle.arm_length_m", show(arm_node),
-               "the rotor table's hub distance " + num(hub) + " m (the rotors come from " +
-                   (a.has("rotors") ? std::string("plant.actuator.rotors") : "the preset's table") +
-                   ", which places them; set plant.actuator.layout: x|plus to place them at an arm length)");
-      } else if (ap.layout == RotorLayout::table) {
-        // The derived arm length must lie in the key's own range, or the scenario.yaml a run writes
-        // would not load again.
-        const Range& range = field("vehicle.arm_length_m").range;
-        if (!range.admits(hub))
-          fail(c, a.node("rotors"), "plant.actuator.rotors", a.has("rotors") ? show(a.node("rotors")) : "the preset's table",
-               "rotor hubs whose largest distance from the centre of mass in the xy-plane (" + num(hub) +
-                   " m here) is what vehicle.arm_length_m admits: " + range.expected("m"));
-        s.vehicle.arm_length_m = hub;
+      MapReader& a = actuator_reader;
+      if (ap.mode == ActuatorMode::rotors && ap.layout == RotorLayout::table) {
+        // A rotor table places the rotors itself; the arm length then only describes the vehicle (animate
+        // draws it), so it must be the table's: derived when not written, refused when it disagrees.
+        double hub = 0.0;
+        for (const RotorSpec& r : ap.rotors) hub = std::max(hub, std::hypot(r.position_m.x(), r.position_m.y()));
+        if (arm_written) {
+          if (std::abs(s.vehicle.arm_length_m - hub) > 1e-6 * hub)
+            fail(c, arm_node, "vehicle.arm_length_m", show(arm_node),
+                 "the rotor table's hub distance " + num(hub) + " m (the rotors come from " +
+                     (a.has("rotors") ? std::string("plant.actuator.rotors") : "the preset's table") +
+                     ", which places them; set plant.actuator.layout: x|plus to place them at an arm length)");
+        } else if (ap.layout == RotorLayout::table) {
+          // The derived arm length must lie in the key's own range, or the scenario.yaml a run writes
+          // would not load again.
+          const Range& range = field("vehicle.arm_length_m").range;
+          if (!range.admits(hub))
+            fail(c, a.node("rotors"), "plant.actuator.rotors", a.has("rotors") ? show(a.node("rotors")) : "the preset's table",
+                 "rotor hubs whose largest distance from the centre of mass in the xy-plane (" + num(hub) +
+                     " m here) is what vehicle.arm_length_m admits: " + range.expected("m"));
+          s.vehicle.arm_length_m = hub;
+        }
       }
-    }
     }
   }
   {
