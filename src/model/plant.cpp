@@ -90,8 +90,12 @@ Vector4d QuadrotorPlant::acting_rotor_speed(const PlantVector& x, const Actuator
 
 void QuadrotorPlant::aero_wrench(const PlantVector& x, const ActuatorCommand& u, const Vector3d& wind, Vector3d& force,
                                  Vector3d& moment) const {
+  aero_wrench(x, attitude(x).toRotationMatrix(), u, wind, force, moment);
+}
+
+void QuadrotorPlant::aero_wrench(const PlantVector& x, const Matrix3d& R, const ActuatorCommand& u, const Vector3d& wind,
+                                 Vector3d& force, Vector3d& moment) const {
   const AeroParams& a = params_.aero;
-  const Matrix3d R = attitude(x).toRotationMatrix();
   const Vector3d va = R.transpose() * (x.segment<3>(3) - wind);  // airspeed, body frame
   force = -va.norm() * a.parasitic_drag.cwiseProduct(va);
   moment.setZero();
@@ -147,8 +151,9 @@ PlantVector QuadrotorPlant::derivative(const PlantVector& x, const ActuatorComma
   dx.segment<3>(10) = inertia_inverse_ * (wrench.tail<3>() + d.tail<3>() - w.cross(J * w));
   if (params_.aero.enabled) {
     Vector3d force, moment;
-    aero_wrench(x, u, wind, force, moment);
-    dx.segment<3>(3) += attitude(x).toRotationMatrix() * force / params_.mass_kg;
+    const Matrix3d R = attitude(x).toRotationMatrix();  // once per evaluation, for both directions
+    aero_wrench(x, R, u, wind, force, moment);
+    dx.segment<3>(3) += R * force / params_.mass_kg;
     dx.segment<3>(10) += inertia_inverse_ * moment;
   }
   if (params_.actuator.mode == ActuatorMode::rotors && params_.actuator.motor_time_constant_s > 0) {

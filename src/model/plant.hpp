@@ -101,6 +101,10 @@ class QuadrotorPlant {
 
  private:
   PlantParams params_;
+  /// aero_wrench with the body → inertial rotation R of x already computed.
+  void aero_wrench(const PlantVector& x, const Matrix3d& R, const ActuatorCommand& u, const Vector3d& wind_mps,
+                   Vector3d& force_body_n, Vector3d& moment_body_nm) const;
+
   Actuator actuator_;
   Vector4d thrust_coefficient_;  ///< each rotor's k_F (speed model)
   Matrix3d inertia_inverse_;
