@@ -170,6 +170,14 @@ TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
   EXPECT_EQ(report["helix"]["thresholds"]["settled_z_m"].get<double>(), quadtrack::HelixThresholds::settled_z_m);
   EXPECT_EQ(report["circle"]["ratio_band"].get<double>(), quadtrack::kTable2RatioBand);
   EXPECT_TRUE(report["helix"]["claims"]["tracking"]["agrees"].is_boolean());
+  // Each claim's margin (issue 32: a near miss shows by how much) has the sign of its verdict, and (b)'s
+  // is the x, y error's distance below the 1 cm threshold it is judged on.
+  for (const char* c : {"tracking", "xy_integral", "z_offset", "angle_offsets", "compensation"}) {
+    const nlohmann::json& claim = report["helix"]["claims"][c];
+    EXPECT_EQ(claim["margin"].get<double>() > 0, claim["agrees"].get<bool>()) << c << ": " << claim.dump();
+  }
+  const nlohmann::json& xy = report["helix"]["claims"]["xy_integral"];
+  EXPECT_NEAR(xy["margin"].get<double>(), 1 - xy["xy_max"].get<double>() / quadtrack::HelixThresholds::final_xy_m, 1e-12);
   EXPECT_NE(md.find("settled errors below 0.005 m in z"), std::string::npos);
   EXPECT_NE(md.find("within 1 ± 0.05 (`kTable2RatioBand`)"), std::string::npos);
   fs::remove_all(out);

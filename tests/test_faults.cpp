@@ -227,7 +227,8 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
   const std::string nan_row = tampered("nan", [&](const fs::path& p) {
     std::string t = read(p / "runs.csv");
     const auto line2 = t.find('\n') + 1;
-    const auto comma = t.find(",ok,", line2) + 4;
+    auto comma = t.find(",ok,", line2) + 4;
+    comma = t.find(',', t.find(',', comma) + 1) + 1;  // past `settled` and `settle_max_error_m`: ise_x
     t.replace(comma, t.find(',', comma) - comma, "nan");
     write(p / "runs.csv", t);
     rehash(p);

@@ -136,5 +136,25 @@ TEST(Sensitivity, EveryLevelIsAcceptedAndChangesItsScenario) {
   check("independent", independent_choices().sets);
 }
 
+// One rule for every count (issue 32): a configuration that diverged is neither a configuration where a
+// verdict holds nor one where it fails. It leaves the denominator, is listed as diverged, and a verdict
+// that holds in every configuration that finished still reads "every".
+TEST(Sensitivity, ADivergedConfigurationIsLeftOutOfEveryCount) {
+  const nlohmann::json ok_holds = {{"ok", true}, {"v", true}}, ok_fails = {{"ok", true}, {"v", false}},
+                       diverged = {{"ok", false}, {"v", false}};
+  auto v = [](const nlohmann::json& r) { return r["v"].get<bool>(); };
+  const nlohmann::json t =
+      tally_verdicts({{"a", &ok_holds}, {"b", &diverged}, {"c", &ok_fails}, {"d", &ok_holds}}, v);
+  EXPECT_EQ(t["holds"], 2);
+  EXPECT_EQ(t["of"], 3);
+  EXPECT_EQ(t["failing"], nlohmann::json::array({"c"}));
+  EXPECT_EQ(t["diverged"], nlohmann::json::array({"b"}));
+  const nlohmann::json all = tally_verdicts({{"a", &ok_holds}, {"b", &diverged}}, v);
+  EXPECT_EQ(all["holds"], all["of"]);  // "every" among those that finished
+  const nlohmann::json none = tally_verdicts({{"b", &diverged}}, v);
+  EXPECT_EQ(none["of"], 0);
+  EXPECT_EQ(none["holds"], 0);
+}
+
 }  // namespace
 }  // namespace quadtrack

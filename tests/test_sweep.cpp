@@ -6,6 +6,7 @@
 
 #include "io/scenario_loader.hpp"
 #include "io/campaign_files.hpp"
+#include "experiments/runner.hpp"
 
 namespace quadtrack {
 namespace {
@@ -100,6 +101,61 @@ TEST(Sweep, ResultsAreBitIdenticalWhateverTheThreadCount) {
   const std::vector<SweepRow> parsed = parse_runs_csv(runs_csv(s.uncertainty, one), names, "runs.csv");
   EXPECT_EQ(names, s.uncertainty.names);
   EXPECT_EQ(runs_csv(s.uncertainty, parsed), runs_csv(s.uncertainty, one));
+}
+
+// Each row's `settled` is the verdict of the same sample flown alone (metrics.json's `settled`), and the
+// summary counts the ok runs that settled. The tolerance is moved across the runs' own final-window
+// errors, so the column must follow it: every run settles under a tolerance above the largest, none
+// under one below the smallest.
+TEST(Sweep, EachRowCarriesItsRunsSettlingVerdict) {
+  Scenario s = load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/circle_uncertainty.yaml", {"duration_s=12", "disturbances=[]"});
+  s.uncertainty.sampling = Sampling::lhs;
+  s.uncertainty.samples = 4;
+  const std::vector<UncertaintySample> samples = draw_samples(s.uncertainty);
+  std::atomic<bool> stop{false};
+  std::atomic<int> progress{0};
+  const std::vector<SweepRow> rows = run_sweep(s, s.uncertainty, samples, 2, 0, 1, stop, progress);
+  ASSERT_EQ(rows.size(), 4u);
+  double lo = 1e300, hi = 0;
+  for (const SweepRow& r : rows) {
+    if (r.status == ExitCode::invalid_config) continue;
+    const RunOutput alone = run_scenario(apply_sample(s, s.uncertainty, samples[r.index]), Record::none);
+    EXPECT_EQ(r.settled, alone.settling.settled) << r.index;
+    EXPECT_EQ(r.settle_max_error_m, alone.settling.max_position_error_m) << r.index;  // the same run: exact
+    lo = std::min(lo, r.settle_max_error_m);
+    hi = std::max(hi, r.settle_max_error_m);
+  }
+  ASSERT_GT(hi, 0.0) << "no sample was flown";
+  for (const auto& [tolerance, expect_all] : {std::pair{hi * 1.01, true}, std::pair{lo * 0.99, false}}) {
+    s.settle_tolerance_m = tolerance;
+    std::atomic<int> p{0};
+    const SweepSummary sum = summarise(run_sweep(s, s.uncertainty, samples, 2, 0, 1, stop, p));
+    EXPECT_EQ(sum.settled_runs, expect_all ? sum.ok_runs : 0) << "tolerance " << tolerance;
+  }
+}
+
+// merge reads runs.csv back: a `settled` that is not 0 or 1, or 1 on a run that did not end ok, is refused
+// with the file, line and column.
+TEST(Sweep, RunsCsvRefusesAnImpossibleSettledCell) {
+  UncertaintySet u = box(Sampling::lhs, 1);
+  SweepRow r;
+  r.factors = {1, 1, 1};
+  r.status = ExitCode::diverged;
+  const std::string good = runs_csv(u, {r});
+  std::vector<std::string> names;
+  EXPECT_EQ(parse_runs_csv(good, names, "runs.csv").size(), 1u);
+  const std::size_t at = good.find(",diverged,0,");
+  ASSERT_NE(at, std::string::npos) << good;
+  for (const char* cell : {"1", "2", "yes", ""}) {
+    std::string bad = good;
+    bad.replace(at + 10, 1, cell);
+    try {
+      parse_runs_csv(bad, names, "runs.csv");
+      ADD_FAILURE() << "accepted settled '" << cell << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("runs.csv:2: settled"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Sweep, UnknownUncertainParametersAreRejectedAtLoad) {

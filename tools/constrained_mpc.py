@@ -25,7 +25,8 @@ import safeio  # noqa: E402
 from pagedata import write_json_atomic  # noqa: E402
 
 SCENARIO = "scenarios/aggressive_circle.yaml"
-NOMINAL = ["plant.mass_scale=1", "plant.inertia_scale=1"]
+# Exactly the controllers' model, as "nominal" means on every page: scales 1 and no cross inertia.
+NOMINAL = ["plant.mass_scale=1", "plant.inertia_scale=1", "plant.cross_inertia_kgm2={xy: 0, xz: 0, yz: 0}"]
 # (name, tilt_handling, extra --set, plant label, tilt limit [rad]); the first two are the page's headline.
 VARIANTS = [
     ("clamp", "clamp", [], "+40 %", 0.45),

@@ -42,7 +42,7 @@ def main(argv):
         for k, f in enumerate(factors):
             lo, hi = f["low"][i], f["high"][i]
             span += [lo, hi]
-            failed = any(not lv["result"]["circle_ok"] for lv in f["levels"])
+            failed = any(not lv["result"]["ok"] for lv in f["levels"])
             color = "tab:gray" if failed else "tab:blue"
             if hi / lo > 1.002:
                 ax.barh(k, hi - lo, left=lo, height=0.6, color=color, alpha=0.85)

@@ -52,15 +52,18 @@ def main(d):
         allrows = list(csv.DictReader(f))
     rows = [r for r in allrows if r["status"] == "ok"]
     name, controller, sampling = campaign(d)
-    fixed = {"index", "status", "status_reason"}
+    fixed = {"index", "status", "status_reason", "settled", "settle_max_error_m"}
     params = [k for k in (allrows[0].keys() if allrows else []) if k not in fixed and not re.match(r"^(ise|iae|rmse)_", k)]
     dots = len(allrows) <= 64
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     for ax, s in zip(axes.flat, figstyle.STATES):
         label = f"ISE {figstyle.SYMBOLS[s]} [{figstyle.ISE_UNITS[s]}]"
         if dots:
-            idx = [int(r["index"]) for r in rows]
-            ax.plot(idx, [float(r[f"ise_{s}"]) for r in rows], "o", ms=4, color="tab:blue")
+            # Filled: ok and settled; open: ok, but its final window did not settle (bounded, no more).
+            for settled, style in ((True, dict(mfc="tab:blue")), (False, dict(mfc="none"))):
+                sel = [r for r in rows if (r.get("settled") == "1") == settled]
+                ax.plot([int(r["index"]) for r in sel], [float(r[f"ise_{s}"]) for r in sel], "o", ms=4,
+                        color="tab:blue", label="ok" if settled else "ok, not settled", **style)
             ax.set_xticks([int(r["index"]) for r in allrows])
             ax.tick_params(axis="x", labelsize=6)
             ax.set_xlabel("run (vertex) index", fontsize=8)
@@ -75,10 +78,15 @@ def main(d):
         ax.ticklabel_format(axis="y" if dots else "x", style="sci", scilimits=(-2, 3), useOffset=False)
         ax.set_title(figstyle.SYMBOLS[s], fontsize=9)
         ax.grid(alpha=0.3)
-    failed = len(allrows) - len(rows)
+    failed = sum(r["status"] == "diverged" for r in allrows)
+    unflown = sum(r["status"] == "invalid_config" for r in allrows)
+    unsettled = sum(r.get("settled") != "1" for r in rows)
     title = f"{name or os.path.basename(os.path.normpath(d))}: {figstyle.controller_name(controller)}" \
-            f"{', ' + sampling if sampling else ''}; {len(rows)} runs ended ok" + (f", {failed} failed (not drawn)" if failed else "")
+            f"{', ' + sampling if sampling else ''}; {len(rows)} runs ended ok ({unsettled} not settled)" + \
+            (f", {failed} diverged (not drawn)" if failed else "") + (f", {unflown} not flown" if unflown else "")
     fig.suptitle(title, fontsize=10)
+    if dots and unsettled:
+        axes.flat[0].legend(fontsize=7, loc="best")
     if dots and params:
         legend = "; ".join(
             f"{i}: " + ", ".join(f"{p} {float(r[p]):.3g}" for p in params) for i, r in enumerate(allrows) if i < 64)

@@ -63,11 +63,12 @@ RUN_TEXT_COLUMNS = ("status", "status_reason")
 
 
 def is_metric_column(name):
-    return re.match(r"^(ise|iae|rmse)_", name) is not None
+    return re.match(r"^(ise|iae|rmse)_", name) is not None or name in ("settled", "settle_max_error_m")
 
 
 def load_runs_csv(path):
-    """A sweep's runs.csv: index, the sampled parameters, status, ISE/IAE/RMSE per state, status_reason.
+    """A sweep's runs.csv: index, the sampled parameters, status, settled (1/0), settle_max_error_m,
+    ISE/IAE/RMSE per state, status_reason.
     Every cell is a number but status and status_reason; the metrics of a run that did not end ok may be
     empty (an invalid sample is not flown)."""
     return rf.read_csv(path, required=["index", "status"] + [f"ise_{s}" for s in figstyle.STATES],
@@ -328,6 +329,8 @@ def load_summary(path):
     rf.need(path, s, "failures", count, "a count (a whole number >= 0)")
     rf.need(path, s, "invalid_configs", count, "a count (a whole number >= 0)")
     rf.need(path, s, "failure_rate_ci95", rf.number_list(2), "a list of 2 numbers (the interval's ends)")
+    rf.need(path, s, "ok_runs", count, "a count (a whole number >= 0)")
+    rf.need(path, s, "settled_runs", count, "a count (a whole number >= 0)")
     return s
 
 
@@ -346,7 +349,8 @@ def sweep_page(d):
     ci = s["failure_rate_ci95"]
     parts = [f"<h1>Campaign {esc(name)}: {esc(ctl)}</h1>",
              f"<p>{n} runs; <b>{s['failures']} failed</b> (Clopper–Pearson 95 % interval of the failure rate "
-             f"{100 * ci[0]:.2f}–{100 * ci[1]:.2f} %); {s['invalid_configs']} invalid samples. "
+             f"{100 * ci[0]:.2f}–{100 * ci[1]:.2f} %); {s['ok_runs'] - s['settled_runs']} of the {s['ok_runs']} ok runs "
+             f"not settled; {s['invalid_configs']} invalid samples. "
              f"Directory <code>{esc(d)}</code>.</p>"]
     fig = make_subplots(rows=2, cols=3, subplot_titles=[f"ISE {figstyle.SYMBOLS[x]} [{figstyle.ISE_UNITS[x]}]" for x in figstyle.STATES])
     for k, st in enumerate(figstyle.STATES):

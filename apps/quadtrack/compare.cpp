@@ -70,7 +70,7 @@ int cmd_compare(const CompareOptions& o) {
   std::vector<ComparisonRow> rows;
   for (const Scenario& s : scenarios) {
     const std::vector<ComparisonVariant> variants = comparison_variants(s, !o.no_vertices);
-    if (variants.size() > 1) std::cout << "  " << s.name << ": nominal and " << variants.size() - 1 << " vertices\n";
+    if (variants.size() > 1) std::cout << "  " << s.name << ": as written and " << variants.size() - 1 << " vertices\n";
     for (const ComparisonVariant& var : variants) {
       for (std::string c : controllers) {
         Scenario v = with_controller(var.scenario, c, bandwidth(c));
@@ -85,7 +85,7 @@ int cmd_compare(const CompareOptions& o) {
     ComparisonRow& row = rows[i];
     row.run = &runs[i];
     const std::string key = row.scenario + " / " + row.controller;
-    if (row.variant == "nominal") {
+    if (row.variant == kAsWritten) {
       std::cout << "  " << key << ": " << to_string(runs[i].sim.status.code) << "\n";
     } else {
       auto& [ok, all] = vertex_ok[key];
@@ -98,7 +98,7 @@ int cmd_compare(const CompareOptions& o) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const ComparisonRow& l = rows[i];
     const fs::path d = out.staging() / "runs" /
-                       (l.scenario + (l.variant == "nominal" ? "" : "__" + l.variant) + "__" + l.controller);
+                       (l.scenario + (l.variant == kAsWritten ? "" : "__" + l.variant) + "__" + l.controller);
     fs::create_directories(d);
     write_run_files(d, runs[i]);
   }

@@ -180,6 +180,34 @@ int cmd_reproduce(const ReproduceOptions& o) {
   // The numbers once, as JSON; the pages are its templates (tools/templates/RESULTS.md.j2, table2.md.j2).
   nlohmann::json report;
   report["helix"] = helix_data(find("paper_helix"), find("paper_helix_no_integral"));
+  {
+    // The convergence row's overshoot is the attitude prefilter's as much as the MPC's: the helix's first
+    // 5 s again with the prefilter slower, faster and off (every other key as shipped).
+    const Scenario* helix_s = nullptr;
+    for (const Named& n : named)
+      if (n.dir == "paper_helix") helix_s = &n.scenario;
+    std::vector<Scenario> probe;
+    std::vector<nlohmann::json> labels;
+    for (double w : {5.0, 20.0, 0.0}) {
+      Scenario v = *helix_s;
+      v.duration_s = 5.0;
+      if (w > 0) v.outer.prefilter_bandwidth_radps = w;
+      else v.outer.prefilter = false;
+      probe.push_back(v);
+      labels.push_back(w > 0 ? nlohmann::json(w) : nlohmann::json(nullptr));
+    }
+    const std::vector<RunOutput> pr = run_scenarios(probe, o.threads, Record::full_rate);
+    nlohmann::json rows = nlohmann::json::array();
+    for (std::size_t k = 0; k < pr.size(); ++k) {
+      nlohmann::json row = x_overshoot(pr[k]);
+      row["prefilter_bandwidth_radps"] = labels[k];  // null: the prefilter off
+      row["status"] = to_string(pr[k].sim.status.code);
+      rows.push_back(row);
+    }
+    report["helix"]["claims"]["convergence"]["shipped_prefilter_radps"] =
+        helix_s->outer.prefilter ? nlohmann::json(helix_s->outer.prefilter_bandwidth_radps) : nlohmann::json(nullptr);
+    report["helix"]["claims"]["convergence"]["prefilter_probe"] = rows;
+  }
   report["circle"] = circle_data(cases, tuning, circle_b.outer_z.R, ratio_spread(vertex_cases));
   report["circle"]["split"] = split;
   report["figures"] = {{"helix", helix_fig}, {"circle", circle_fig}, {"note", note}};

@@ -141,6 +141,7 @@ SweepSummary summarise(const std::vector<SweepRow>& rows) {
     s.invalid_configs += r.status == ExitCode::invalid_config;
     s.failures += r.status == ExitCode::diverged;
     s.ok_runs += r.status == ExitCode::ok;
+    s.settled_runs += r.status == ExitCode::ok && r.settled;
   }
   std::tie(s.failure_rate_ci_low, s.failure_rate_ci_high) = clopper_pearson_95(s.failures, s.runs - s.invalid_configs);
   for (int i = 0; i < 6; ++i) {
@@ -217,6 +218,8 @@ std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, cons
           row.ise = r.metrics.ise;
           row.iae = r.metrics.iae;
           row.rmse = r.metrics.rmse;
+          row.settled = r.settling.settled;
+          row.settle_max_error_m = r.settling.max_position_error_m;
         }
         done[i] = 1;
         ++progress;

@@ -35,6 +35,10 @@ struct SweepRow {
   ExitCode status = ExitCode::ok;
   std::string reason;  ///< why a run is not ok (invalid_config: which check the sampled plant failed)
   std::array<double, 6> ise{}, iae{}, rmse{};  ///< not flown (zeros, empty in runs.csv) for invalid_config
+  /// The run's final-window verdict (RunOutput::settling): settled only when it ended ok and its largest
+  /// position error after the last disturbance's recovery stayed within metrics.settle_tolerance_m.
+  bool settled = false;
+  double settle_max_error_m = 0.0;  ///< the largest position error in that window (0 when not flown)
 };
 
 struct StateSummary {
@@ -47,6 +51,7 @@ struct SweepSummary {
   int invalid_configs = 0;  ///< samples whose plant failed validation: not flown, not controller failures
   int failures = 0;         ///< flown runs that did not end ok (the controller's failures)
   int ok_runs = 0;          ///< runs that ended ok: the statistics are over these (none: no statistics)
+  int settled_runs = 0;     ///< of the ok runs, those that settled (the rest stayed bounded, no more)
   double failure_rate_ci_low = 0, failure_rate_ci_high = 0;  ///< Clopper–Pearson 95 % over the flown runs
 };
 

@@ -19,7 +19,7 @@ Scenario with_controller(Scenario s, std::string type, double bw) {
 }
 
 std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices) {
-  std::vector<ComparisonVariant> v{{"nominal", {}, s}};
+  std::vector<ComparisonVariant> v{{kAsWritten, {}, s}};
   if (!vertices || s.uncertainty.empty()) return v;
   UncertaintySet box = s.uncertainty;
   box.sampling = Sampling::vertices;

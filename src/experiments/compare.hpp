@@ -8,7 +8,7 @@
 // closest to the paper controller's on the same run. Every controller then flies every scenario with
 // the same actuator limits.
 //
-// A scenario with an `uncertainty` section is flown as written ("nominal") and at every vertex of its
+// A scenario with an `uncertainty` section is flown as written ("as_written") and at every vertex of its
 // uncertainty box (whatever its own sampling plan); compare.md then adds, per controller, the worst ISE
 // over the vertices.
 #include <string>
@@ -35,9 +35,14 @@ BandwidthTuning tune_bandwidth(const Scenario& tuning_scenario, std::string type
 /// The uncertain parameters of one vertex and their factors (empty for the scenario as written).
 using VertexFactors = std::vector<std::pair<std::string, double>>;
 
-/// One plant a scenario is flown on: as written ("nominal") or one vertex of its uncertainty box.
+/// The variant label of a scenario flown on its own plant. Not "nominal": a scenario's plant may carry
+/// scales and cross inertia (paper_circle's +40 %), and "nominal" means on every page exactly the
+/// controllers' model (scales 1, no cross inertia).
+inline constexpr const char* kAsWritten = "as_written";
+
+/// One plant a scenario is flown on: as written (kAsWritten) or one vertex of its uncertainty box.
 struct ComparisonVariant {
-  std::string label;  ///< "nominal", "vertex_00", ...
+  std::string label;  ///< "as_written", "vertex_00", ...
   VertexFactors factors;
   Scenario scenario;
 };
@@ -49,7 +54,7 @@ struct ComparisonRow {
   std::string scenario;
   std::string controller;
   const RunOutput* run = nullptr;
-  std::string variant = "nominal";
+  std::string variant = kAsWritten;
   VertexFactors factors;  ///< written to compare.csv as "mass=0.6;Ixx=1.4;..."
 };
 

@@ -97,6 +97,21 @@ json run_metrics_data(const RunOutput& run) {
           {"max_abs", arr(run.metrics.max_abs_error)}};
 }
 
+json x_overshoot(const RunOutput& r) {
+  const double e0 = r.sim.record.empty() ? 0.0 : tracking_errors(r.sim.record.front())[0];
+  double overshoot = 0.0, t_overshoot = 0.0;
+  for (const Sample& smp : r.sim.record) {
+    if (smp.t > 5.0 + 1e-9) break;
+    const double past = -std::copysign(1.0, e0) * tracking_errors(smp)[0];
+    if (past > overshoot) {
+      overshoot = past;
+      t_overshoot = smp.t;
+    }
+  }
+  return {{"initial_x_error", e0}, {"overshoot_x", overshoot}, {"overshoot_t_s", t_overshoot},
+          {"overshoot_fraction", e0 != 0.0 ? overshoot / std::abs(e0) : 0.0}};
+}
+
 json helix_data(const RunOutput& on, const RunOutput& off) {
   const Scenario& s = on.scenario;
   json j;
@@ -178,16 +193,9 @@ json helix_data(const RunOutput& on, const RunOutput& off) {
   const double theta_ref_off = mean_attitude_setpoint(off.sim.record, 1, t_pitch + 3, end);
   // Convergence from t = 0: the x error's overshoot past zero (opposite to the initial error) in the
   // first 5 s, and when it peaks.
-  const double e0 = on.sim.record.empty() ? 0.0 : tracking_errors(on.sim.record.front())[0];
-  double overshoot = 0.0, t_overshoot = 0.0;
-  for (const Sample& smp : on.sim.record) {
-    if (smp.t > 5.0 + 1e-9) break;
-    const double past = -std::copysign(1.0, e0) * tracking_errors(smp)[0];
-    if (past > overshoot) {
-      overshoot = past;
-      t_overshoot = smp.t;
-    }
-  }
+  const json conv = x_overshoot(on);
+  const double e0 = conv["initial_x_error"].get<double>(), overshoot = conv["overshoot_x"].get<double>(),
+               t_overshoot = conv["overshoot_t_s"].get<double>();
   const double z_meas_before = window_stats(off.sim.record, 2, t_az - 2, t_az).mean;
   const double z_meas_after = settled(off, 2, end - 5);
   const double phi_off = settled(off, 3, t_roll + 3), theta_off = settled(off, 4, t_pitch + 3),
@@ -200,24 +208,42 @@ json helix_data(const RunOutput& on, const RunOutput& off) {
                      {"prediction_rel_tol", T::prediction_rel_tol},
                      {"visible_angle_offset_rad", T::visible_angle_offset_rad},
                      {"compensation_rel_tol", T::compensation_rel_tol}};
+  // Each claim's margin: the smallest of its conditions' relative slacks, (threshold − value)/threshold for
+  // "below", (value − threshold)/threshold for "above"; negative when the claim fails, by that fraction.
+  auto below = [](double v, double t) { return t > 0 ? (t - v) / t : (v < t ? 1.0 : -1.0); };
+  auto above = [](double v, double t) { return t > 0 ? (v - t) / t : (v > 0 ? 1.0 : -1.0); };
+  const double m_tracking = std::min({below(worst_on_z, T::settled_z_m), below(worst_on_angle, T::settled_angle_rad),
+                                      below(xy_max_on, T::final_xy_m)});
+  const double m_xy = below(xy_max_off, T::final_xy_m);
+  const double m_z = std::min(above(std::abs(z_meas_after), T::visible_z_offset_m),
+                              below(std::abs(z_meas_after - z_after), T::prediction_rel_tol * std::abs(z_after)));
+  const double m_angles = std::min({above(std::abs(phi_off), T::visible_angle_offset_rad),
+                                    above(std::abs(theta_off), T::visible_angle_offset_rad),
+                                    above(std::abs(psi_off), T::visible_angle_offset_rad)});
+  const double m_comp = std::min({below(std::abs(phi_shift + phi_off), T::compensation_rel_tol * std::abs(phi_off)),
+                                  below(std::abs(theta_shift + theta_off), T::compensation_rel_tol * std::abs(theta_off)),
+                                  above(std::abs(phi_ref_off), std::abs(phi_ref_on)),
+                                  above(std::abs(theta_ref_off), std::abs(theta_ref_on))});
   j["claims"] = {
       {"tracking",
        {{"worst_z", worst_on_z}, {"worst_angle", worst_on_angle}, {"xy_max", xy_max_on},
+        {"margin", m_tracking},
         {"agrees", worst_on_z < T::settled_z_m && worst_on_angle < T::settled_angle_rad && xy_max_on < T::final_xy_m}}},
-      {"xy_integral", {{"xy_max", xy_max_off}, {"agrees", xy_max_off < T::final_xy_m}}},
+      {"xy_integral", {{"xy_max", xy_max_off}, {"margin", m_xy}, {"agrees", xy_max_off < T::final_xy_m}}},
       {"z_offset",
        {{"measured_before", z_meas_before}, {"predicted_before", z_before}, {"measured_after", z_meas_after},
-        {"predicted_after", z_after},
+        {"predicted_after", z_after}, {"margin", m_z},
         {"agrees", std::abs(z_meas_after) > T::visible_z_offset_m &&
                        std::abs(z_meas_after - z_after) < T::prediction_rel_tol * std::abs(z_after)}}},
       {"angle_offsets",
-       {{"phi", phi_off}, {"theta", theta_off}, {"psi", psi_off}, {"predicted", angle_offset},
+       {{"phi", phi_off}, {"theta", theta_off}, {"psi", psi_off}, {"predicted", angle_offset}, {"margin", m_angles},
         {"agrees", std::abs(phi_off) > T::visible_angle_offset_rad && std::abs(theta_off) > T::visible_angle_offset_rad &&
                        std::abs(psi_off) > T::visible_angle_offset_rad}}},
       {"compensation",
        {{"phi_shift", phi_shift}, {"theta_shift", theta_shift},
         {"phi_ref_on", phi_ref_on}, {"phi_ref_off", phi_ref_off}, {"theta_ref_on", theta_ref_on}, {"theta_ref_off", theta_ref_off},
         {"magnitudes_increased", std::abs(phi_ref_off) > std::abs(phi_ref_on) && std::abs(theta_ref_off) > std::abs(theta_ref_on)},
+        {"margin", m_comp},
         {"agrees", std::abs(phi_shift + phi_off) < T::compensation_rel_tol * std::abs(phi_off) &&
                        std::abs(theta_shift + theta_off) < T::compensation_rel_tol * std::abs(theta_off) &&
                        std::abs(phi_ref_off) > std::abs(phi_ref_on) && std::abs(theta_ref_off) > std::abs(theta_ref_on)}}},
@@ -367,7 +393,7 @@ json vertex_data(const std::vector<ComparisonRow>& rows, const std::string& sc,
   std::map<std::string, int> ok, failed;
   std::map<std::string, std::string> first_failure;
   for (const ComparisonRow& r : rows) {
-    if (r.scenario != sc || r.variant == "nominal") continue;
+    if (r.scenario != sc || r.variant == kAsWritten) continue;
     const std::string& c = r.controller;
     if (!worst.count(c)) {
       ctls.push_back(c);
@@ -423,7 +449,7 @@ json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<Band
   for (const std::string& sc : scenarios) {
     std::vector<const ComparisonRow*> rs;
     for (const ComparisonRow& r : rows)
-      if (r.scenario == sc && r.variant == "nominal") rs.push_back(&r);
+      if (r.scenario == sc && r.variant == kAsWritten) rs.push_back(&r);
     std::array<std::vector<double>, 6> ok_ise;
     std::array<std::vector<double>, 3> ok_rmse;
     for (const ComparisonRow* r : rs) {

@@ -90,6 +90,11 @@ nlohmann::json run_metrics_data(const RunOutput& run);
 /// paper's text. `with_integral` is the ω3 = 9 run, `without` the ω3 = 0 run.
 nlohmann::json helix_data(const RunOutput& with_integral, const RunOutput& without);
 
+/// The x error's overshoot past zero in the first 5 s, from a full-rate record: {initial_x_error,
+/// overshoot_x [m], overshoot_t_s, overshoot_fraction (of the initial error)}. helix_data's convergence
+/// row, and the reproduction's probe of how it depends on the attitude prefilter.
+nlohmann::json x_overshoot(const RunOutput& r);
+
 /// Table 2: the paper's columns and our cases.
 nlohmann::json table2_data(const std::vector<ComparisonCase>& cases);
 

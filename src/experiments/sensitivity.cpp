@@ -52,6 +52,8 @@ std::string verdict(double r) {
 }
 
 constexpr std::array<const char*, 5> kClaimKeys{"tracking", "xy_integral", "z_offset", "angle_offsets", "compensation"};
+/// A claim that fails by less than this relative margin is a near miss: the page prints by how much.
+constexpr double kNearMissBand = 0.2;
 
 /// One configuration's runs and verdicts. Circle runs keep no record; the helix runs keep the full-rate
 /// record that helix_data() looks into, and are dropped before the next configuration.
@@ -95,8 +97,13 @@ json evaluate(const SensitivityFiles& f, const ScenarioSource& load, const std::
     j["helix_ok"] = hok;
     j["helix_ise"] = arr(h[0].metrics.ise);
     std::vector<bool> claims;
-    for (const char* k : kClaimKeys) claims.push_back(hok && hd["claims"][k]["agrees"].get<bool>());
+    std::vector<double> margins;  // report_data's relative margin of each claim (negative: misses by it)
+    for (const char* k : kClaimKeys) {
+      claims.push_back(hok && hd["claims"][k]["agrees"].get<bool>());
+      margins.push_back(hd["claims"][k]["margin"].get<double>());
+    }
     j["claims"] = claims;
+    j["claim_margins"] = margins;
   }
   j["ok"] = ok && (!with_helix || j["helix_ok"].get<bool>());
   return j;
@@ -182,6 +189,23 @@ Level independent_choices() {
                                        "plant.cross_inertia_kgm2={xy: 0, xz: 0, yz: 0}"})}};
 }
 
+json tally_verdicts(const std::vector<std::pair<std::string, const json*>>& configs,
+                    const std::function<bool(const json&)>& holds_in) {
+  int holds = 0, finished = 0;
+  std::vector<std::string> failing, diverged;
+  for (const auto& [label, r] : configs) {
+    if (!(*r)["ok"].get<bool>()) {
+      diverged.push_back(label);
+      continue;
+    }
+    ++finished;
+    const bool h = holds_in(*r);
+    holds += h;
+    if (!h) failing.push_back(label);
+  }
+  return json{{"holds", holds}, {"of", finished}, {"failing", failing}, {"diverged", diverged}};
+}
+
 json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, const std::vector<std::string>& user,
                        int threads) {
   const std::vector<OpenSetting> settings = open_settings(load(f.proposed, user), load(f.helix, user));
@@ -194,6 +218,7 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
   for (double p : paper_ratios()) paper_verdicts.push_back(verdict(p));
   out["paper_verdict"] = paper_verdicts;
   out["claim_keys"] = kClaimKeys;
+  out["near_miss_band"] = kNearMissBand;
   const json shipped = evaluate(f, load, user, {}, threads, true);
   out["shipped"] = shipped;
 
@@ -215,7 +240,7 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
       const json& r = results.back();
       flown.emplace_back(st.name + ": " + lv.value, results.size() - 1);
       double e = 0.0;
-      for (int i = 0; i < 6 && r["circle_ok"].get<bool>(); ++i) {  // a diverged run's ratio means nothing
+      for (int i = 0; i < 6 && r["ok"].get<bool>(); ++i) {  // a diverged configuration counts nowhere
         const double v = r["ratio"][i].get<double>();
         lo[i] = std::min(lo[i], v);
         hi[i] = std::max(hi[i], v);
@@ -260,39 +285,26 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
 
   // Ranges of the ratios and how often each verdict holds, over every configuration flown.
   auto result_of = [&](std::size_t idx) -> const json& { return idx == SIZE_MAX ? shipped : results[idx]; };
+  std::vector<std::pair<std::string, const json*>> configs;
+  for (const auto& [label, idx] : flown) configs.emplace_back(label, &result_of(idx));
   json ranges = json::array();
   for (int i = 0; i < 6; ++i) {
     double mn = 1e300, mx = -1e300;
     std::string at_min, at_max;
-    int agree = 0, finished = 0;
-    for (const auto& [label, idx] : flown) {
-      const json& r = result_of(idx);
-      if (!r["circle_ok"].get<bool>()) continue;  // counted below as failed, never as a ratio
-      ++finished;
-      const double v = r["ratio"][i].get<double>();
+    for (const auto& [label, r] : configs) {
+      if (!(*r)["ok"].get<bool>()) continue;  // diverged: listed once, never counted (the page's one rule)
+      const double v = (*r)["ratio"][i].get<double>();
       if (v < mn) { mn = v; at_min = label; }
       if (v > mx) { mx = v; at_max = label; }
-      agree += r["table2_agrees"][i].get<bool>();
     }
-    ranges.push_back({{"min", mn}, {"max", mx}, {"at_min", at_min}, {"at_max", at_max}, {"agree", agree},
-                      {"of", finished}});
+    const json agree = tally_verdicts(configs, [i](const json& r) { return r["table2_agrees"][i].get<bool>(); });
+    ranges.push_back({{"min", mn}, {"max", mx}, {"at_min", at_min}, {"at_max", at_max}, {"agree", agree["holds"]},
+                      {"of", agree["of"]}});
   }
   out["ranges"] = ranges;
-  std::vector<std::string> failed;
-  for (const auto& [label, idx] : flown)
-    if (!result_of(idx)["ok"].get<bool>()) failed.push_back(label);
-  out["failed_configurations"] = failed;
-  // How many configurations a verdict holds in, and where it does not.
-  auto tally = [&](const std::function<bool(const json&)>& holds_in) {
-    int holds = 0;
-    std::vector<std::string> failing;
-    for (const auto& [label, idx] : flown) {
-      const bool h = holds_in(result_of(idx));
-      holds += h;
-      if (!h) failing.push_back(label);
-    }
-    return json{{"holds", holds}, {"of", flown.size()}, {"failing", failing}};
-  };
+  out["failed_configurations"] = tally_verdicts(configs, [](const json&) { return true; })["diverged"];
+  out["finished_configurations"] = tally_verdicts(configs, [](const json&) { return true; })["of"];
+  auto tally = [&](const std::function<bool(const json&)>& holds_in) { return tally_verdicts(configs, holds_in); };
   json claims = json::array();
   for (std::size_t c = 0; c < kClaimKeys.size(); ++c) {
     json t = tally([c](const json& r) { return r["claims"][c].get<bool>(); });
@@ -339,7 +351,7 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
       all = std::max(all, d);
       if (i == 3 || i == 4) pt = std::max(pt, d);
     }
-    const bool ok = r["circle_ok"].get<bool>();  // a diverged run explains nothing: no distance
+    const bool ok = r["ok"].get<bool>();  // a diverged run explains nothing: no distance
     hyp.push_back({{"id", id}, {"text", text}, {"sets", sets_json(o)}, {"result", r},
                    {"distance_all", ok ? json(all) : json(nullptr)}, {"distance_phi_theta", ok ? json(pt) : json(nullptr)}});
   };
@@ -353,10 +365,10 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
   // bandwidth does nothing) is marked, so the pages do not rank it as a combination.
   for (json& h : hyp) {
     const std::string id = h["id"];
-    if (id.find('+') == std::string::npos || !h["result"]["circle_ok"].get<bool>()) continue;
+    if (id.find('+') == std::string::npos || !h["result"]["ok"].get<bool>()) continue;
     for (const json& single : hyp) {
       const std::string sid = single["id"];
-      if (sid.find('+') != std::string::npos || sid == "H0" || !single["result"]["circle_ok"].get<bool>()) continue;
+      if (sid.find('+') != std::string::npos || sid == "H0" || !single["result"]["ok"].get<bool>()) continue;
       if (id.rfind(sid + "+", 0) != 0 && id.substr(id.find('+') + 1) != sid) continue;  // one of its two switches
       if (single["result"]["ratio"] == h["result"]["ratio"] && single["result"]["proposed_ise"] == h["result"]["proposed_ise"]) {
         h["same_as"] = sid;

@@ -72,6 +72,13 @@ std::vector<Hypothesis> phi_theta_hypotheses();
 /// 30 N / 3 N·m, and the helix on the nominal plant.
 Level independent_choices();
 
+/// How often a verdict holds over configurations, by the one rule of every count on SENSITIVITY.md: a
+/// configuration whose `ok` is false (any of its runs diverged) is left out of the count and out of its
+/// denominator and listed under `diverged`; it neither holds the verdict nor fails it. Returns
+/// {holds, of (the configurations that finished), failing (their labels), diverged (labels)}.
+nlohmann::json tally_verdicts(const std::vector<std::pair<std::string, const nlohmann::json*>>& configs,
+                              const std::function<bool(const nlohmann::json&)>& holds_in);
+
 /// Runs the whole study and returns its numbers (the data of docs/SENSITIVITY.md). `user_sets` go first
 /// on every scenario. Deterministic: no wall times.
 nlohmann::json sensitivity_study(const SensitivityFiles& files, const ScenarioSource& load,

@@ -60,7 +60,7 @@ std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows)
   std::ostringstream os;
   os << "index";
   for (const std::string& n : u.names) os << "," << n;
-  os << ",status";
+  os << ",status,settled,settle_max_error_m";
   for (const char* m : {"ise", "iae", "rmse"})
     for (const char* n : kStateNames) os << "," << m << "_" << n;
   os << ",status_reason\n";
@@ -74,8 +74,10 @@ std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows)
     for (double f : r.factors) put(f);
     os << "," << to_string(r.status);
     if (r.status == ExitCode::invalid_config) {
-      os << std::string(18, ',');  // not flown: no metrics
+      os << std::string(20, ',');  // not flown: no verdict, no metrics
     } else {
+      os << "," << (r.settled ? 1 : 0);
+      put(r.settle_max_error_m);
       for (double v : r.ise) put(v);
       for (double v : r.iae) put(v);
       for (double v : r.rmse) put(v);
@@ -91,7 +93,7 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
   if (!std::getline(in, line)) throw std::invalid_argument(label + ": empty runs.csv");
   const std::vector<std::string> header = csv_fields(line);
   const auto st = std::find(header.begin(), header.end(), "status");
-  if (header.empty() || header[0] != "index" || st == header.end() || header.end() - st != 20 ||
+  if (header.empty() || header[0] != "index" || st == header.end() || header.end() - st != 22 ||
       header.back() != "status_reason")
     throw std::invalid_argument(label + ": not a quadtrack runs.csv (header '" + line.substr(0, 200) + "')");
   names.assign(header.begin() + 1, st);
@@ -119,6 +121,16 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
       else if (status == "diverged") r.status = ExitCode::diverged;
       else if (status == "invalid_config") r.status = ExitCode::invalid_config;
       else throw std::invalid_argument("status '" + status + "' is not one of ok, diverged, invalid_config");
+      const bool flown = r.status != ExitCode::invalid_config;
+      if (flown || !f[k].empty()) {
+        if (f[k] != "0" && f[k] != "1") throw std::invalid_argument("'" + f[k] + "' is not 0 or 1");
+        r.settled = f[k] == "1";
+        if (r.settled && r.status != ExitCode::ok)
+          throw std::invalid_argument("1 for a run that did not end ok (only an ok run can settle)");
+      }
+      ++k;
+      if (flown || !f[k].empty()) r.settle_max_error_m = strict_double(f[k]);
+      ++k;
       for (auto* arr : {&r.ise, &r.iae, &r.rmse})
         for (int i = 0; i < 6; ++i, ++k) {
           if (r.status == ExitCode::invalid_config && f[k].empty()) continue;
@@ -141,6 +153,7 @@ std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>&, bo
   j["failure_rate_ci95"] = {s.failure_rate_ci_low, s.failure_rate_ci_high};
   j["interrupted"] = interrupted;
   j["ok_runs"] = s.ok_runs;
+  j["settled_runs"] = s.settled_runs;  // ok runs whose final window settled (metrics.json's `settled`)
   // Statistics over the runs that ended ok; with none there are none (not zeros), and the key is absent.
   for (int i = 0; s.ok_runs > 0 && i < 6; ++i) {
     const StateSummary& x = s.ise[i];

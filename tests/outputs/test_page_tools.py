@@ -92,16 +92,18 @@ def make_run(d, duration=3.0, name="tiny"):
 
 def make_sweep(d):
     os.makedirs(d, exist_ok=True)
-    header = ["index", "plant.mass_scale", "status"] + [f"{m}_{s}" for m in ("ise", "iae", "rmse") for s in STATES] + ["status_reason"]
+    header = ["index", "plant.mass_scale", "status", "settled", "settle_max_error_m"] + \
+        [f"{m}_{s}" for m in ("ise", "iae", "rmse") for s in STATES] + ["status_reason"]
     rows = [",".join(header)]
     for i in range(4):
         status = "ok" if i < 3 else "invalid_config"
-        metrics = [f"{0.01 * (i + 1) + k * 1e-3:g}" for k in range(18)] if status == "ok" else [""] * 18
+        metrics = [str(i % 2), "0.05"] + [f"{0.01 * (i + 1) + k * 1e-3:g}" for k in range(18)] if status == "ok" else [""] * 20
         mass = ["0.6", "1", "1.4", "0.2"][i]
         rows.append(",".join([str(i), mass, status] + metrics + ["" if status == "ok" else "\"mass, too low\""]))
     with open(os.path.join(d, "runs.csv"), "w") as f:
         f.write("\n".join(rows) + "\n")
     summary = {"runs": 4, "invalid_configs": 1, "failures": 0, "failure_rate_ci95": [0.0, 0.7], "interrupted": False,
+               "ok_runs": 3, "settled_runs": 1,
                "ise": {s: {"mean": 0.02, "median": 0.02, "p95": 0.03, "worst": 0.03, "cvar95": 0.03} for s in STATES}}
     with open(os.path.join(d, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
@@ -559,8 +561,13 @@ VIEW_OTHER_CASES = [
     ("summary not json", "sweep", lambda d: corrupt(os.path.join(d, "summary.json"), "runs: 4"), ["summary.json", "not valid JSON"]),
     ("runs missing", "sweep", lambda d: os.remove(os.path.join(d, "runs.csv")), ["runs.csv", "no such file"]),
     ("runs empty ise of an ok run", "sweep",
-     lambda d: corrupt(os.path.join(d, "runs.csv"), open(os.path.join(d, "runs.csv")).read().replace("\n0,0.6,ok,0.01,", "\n0,0.6,ok,,", 1)),
+     lambda d: corrupt(os.path.join(d, "runs.csv"), open(os.path.join(d, "runs.csv")).read().replace("\n0,0.6,ok,0,0.05,0.01,", "\n0,0.6,ok,0,0.05,,", 1)),
      ["runs.csv", "row 1", "column 'ise_x'"]),
+    ("runs empty settled of an ok run", "sweep",
+     lambda d: corrupt(os.path.join(d, "runs.csv"), open(os.path.join(d, "runs.csv")).read().replace("\n0,0.6,ok,0,", "\n0,0.6,ok,,", 1)),
+     ["runs.csv", "row 1", "column 'settled'"]),
+    ("summary lacks settled_runs", "sweep", lambda d: edit_json(os.path.join(d, "summary.json"), lambda j: j.pop("settled_runs")),
+     ["summary.json", "\"settled_runs\""]),
     ("runs lacks status", "sweep",
      lambda d: corrupt(os.path.join(d, "runs.csv"), open(os.path.join(d, "runs.csv")).read().replace(",status,", ",state,", 1)),
      ["runs.csv", "'status'"]),
