@@ -132,6 +132,20 @@ TEST(Sweep, EachRowCarriesItsRunsSettlingVerdict) {
     const SweepSummary sum = summarise(run_sweep(s, s.uncertainty, samples, 2, 0, 1, stop, p));
     EXPECT_EQ(sum.settled_runs, expect_all ? sum.ok_runs : 0) << "tolerance " << tolerance;
   }
+  // Ended 2 s after the paper's last step: no window is left after the recovery time, so settling is
+  // not observed. runs.csv leaves both cells empty (never a 0 that reads as "bounded, not settled"),
+  // merge reads that back, and the summary counts it apart.
+  Scenario early = load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/circle_uncertainty.yaml", {"duration_s=12"});
+  early.uncertainty = s.uncertainty;
+  std::atomic<int> p{0};
+  const std::vector<SweepRow> unobserved = run_sweep(early, early.uncertainty, samples, 2, 0, 1, stop, p);
+  const SweepSummary sum = summarise(unobserved);
+  EXPECT_EQ(sum.settled_runs, 0);
+  EXPECT_EQ(sum.settling_not_observed_runs, sum.ok_runs);
+  const std::string csv = runs_csv(early.uncertainty, unobserved);
+  EXPECT_NE(csv.find(",ok,,,"), std::string::npos) << csv;
+  std::vector<std::string> names;
+  EXPECT_EQ(runs_csv(early.uncertainty, parse_runs_csv(csv, names, "runs.csv")), csv);
 }
 
 // merge reads runs.csv back: a `settled` that is not 0 or 1, or 1 on a run that did not end ok, is refused

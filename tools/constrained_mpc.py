@@ -23,6 +23,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import safeio  # noqa: E402
 from pagedata import write_json_atomic  # noqa: E402
+import figstyle  # noqa: E402
 
 SCENARIO = "scenarios/aggressive_circle.yaml"
 # Exactly the controllers' model, as "nominal" means on every page: scales 1 and no cross inertia.
@@ -114,16 +115,17 @@ def main(argv):
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     tr, _ = traces["clamp"]
     ax1.plot(tr["x_ref"], tr["y_ref"], "k--", lw=1, label="reference")
-    for name, style in (("clamp", "-"), ("constrained", "-")):
+    # The two modes differ in line style as well as colour; one legend above the panels, off the data.
+    for k, (name, style) in enumerate((("clamp", "-"), ("constrained", "--"))):
         tr, tilt = traces[name]
-        ax1.plot(tr["x"], tr["y"], style, lw=1.1, label=name)
-        ax2.plot(tr["t"], tilt, lw=1.1, label=name)
+        ax1.plot(tr["x"], tr["y"], linestyle=style, color=figstyle.COLORS[k], lw=1.1, label=name)
+        ax2.plot(tr["t"], tilt, linestyle=style, color=figstyle.COLORS[k], lw=1.1, label=name)
     ax2.axhline(0.45, color="k", ls=":", lw=1, label="max_tilt_rad")
-    ax1.set_xlabel("x [m]"), ax1.set_ylabel("y [m]"), ax1.set_aspect("equal"), ax1.legend(fontsize=8)
-    ax2.set_xlabel("t [s]"), ax2.set_ylabel("tilt of the attitude reference [rad]"), ax2.legend(fontsize=8)
-    fig.suptitle("aggressive_circle (+40 % plant): tilt limit clamped vs constrained")
-    fig.tight_layout()
-    safeio.savefig(fig, figure, dpi=150)
+    ax1.set_xlabel("x [m]"), ax1.set_ylabel("y [m]"), ax1.set_aspect("equal")
+    ax2.set_xlabel("t [s]"), ax2.set_ylabel("tilt of the attitude reference [rad]")
+    figstyle.legend_above(fig, [ax1, ax2], title="aggressive_circle (+40 % plant): tilt limit clamped vs constrained",
+                          ncol=4)
+    safeio.savefig(fig, figure)
     if len(argv) == 6:
         with open(argv[5]) as f:
             data["envelope"] = json.load(f)

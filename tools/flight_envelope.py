@@ -133,7 +133,7 @@ def main(argv):
     fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=8, frameon=False)
     fig.suptitle("Flight envelope of the outer loop (anti_windup: limits): circles from rest, +40 % plant", fontsize=11)
     fig.tight_layout(rect=(0, 0.04, 1, 0.97))
-    safeio.savefig(fig, figure, dpi=150)
+    safeio.savefig(fig, figure)
     write_json_atomic(out_json, data)
 
 

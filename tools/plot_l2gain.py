@@ -8,6 +8,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import figstyle  # noqa: E402
 import safeio  # noqa: E402
 
 try:
@@ -35,6 +36,5 @@ ax.axhline(gamma, color="r", ls="--", label=f"gamma = {gamma:g}")
 ax.set_xlabel("frequency [rad/s]")
 ax.set_ylabel("L2 gain  ||zeta|| / ||d||")
 ax.grid(alpha=0.3, which="both")
-ax.legend(fontsize=8)
-fig.tight_layout()
-safeio.savefig(fig, os.path.join(d, "l2gain.png"), dpi=90)
+figstyle.legend_above(fig, [ax], title="Measured L2 gain of the H∞ error dynamics against γ", ncol=2, fontsize=8)
+safeio.savefig(fig, os.path.join(d, "l2gain.png"))

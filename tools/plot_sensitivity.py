@@ -69,13 +69,11 @@ def main(argv):
         ax.set_yticklabels(names, fontsize=8)
         ax.grid(alpha=0.3, axis="x", which="both")
         ax.set_xlabel("baseline ISE / proposed ISE (log)", fontsize=8)
-        if i == 0:
-            ax.legend(fontsize=8, loc="lower right")
     axes[0][0].invert_yaxis()
-    fig.suptitle("Circle, +40 % mass and inertia: span of each Table 2 ratio over each open setting's levels "
-                 "(grey: a level of that setting diverged and is left out)", fontsize=10)
-    fig.tight_layout()
-    safeio.savefig(fig, argv[2], dpi=figstyle.DPI)
+    figstyle.legend_above(fig, [axes[0][0]], ncol=2, fontsize=8,
+                          title="Circle, +40 % mass and inertia: span of each Table 2 ratio over each open setting's levels "
+                                "(grey: a level of that setting diverged and is left out)")
+    safeio.savefig(fig, argv[2])
     plt.close(fig)
     return 0
 

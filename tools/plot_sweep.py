@@ -60,10 +60,12 @@ def main(d):
         label = f"ISE {figstyle.SYMBOLS[s]} [{figstyle.ISE_UNITS[s]}]"
         if dots:
             # Filled: ok and settled; open: ok, but its final window did not settle (bounded, no more).
-            for settled, style in ((True, dict(mfc="tab:blue")), (False, dict(mfc="none"))):
-                sel = [r for r in rows if (r.get("settled") == "1") == settled]
-                ax.plot([int(r["index"]) for r in sel], [float(r[f"ise_{s}"]) for r in sel], "o", ms=4,
-                        color="tab:blue", label="ok" if settled else "ok, not settled", **style)
+            # (empty `settled`: the run ended before a final window after the last disturbance: a square)
+            for cell, marker, style in (("1", "o", dict(mfc="tab:blue")), ("0", "o", dict(mfc="none")),
+                                        ("", "s", dict(mfc="none"))):
+                sel = [r for r in rows if r.get("settled", "") == cell]
+                ax.plot([int(r["index"]) for r in sel], [float(r[f"ise_{s}"]) for r in sel], marker, ms=4,
+                        color="tab:blue", **style)
             ax.set_xticks([int(r["index"]) for r in allrows])
             ax.tick_params(axis="x", labelsize=6)
             ax.set_xlabel("run (vertex) index", fontsize=8)
@@ -80,13 +82,13 @@ def main(d):
         ax.grid(alpha=0.3)
     failed = sum(r["status"] == "diverged" for r in allrows)
     unflown = sum(r["status"] == "invalid_config" for r in allrows)
-    unsettled = sum(r.get("settled") != "1" for r in rows)
+    unsettled = sum(r.get("settled") == "0" for r in rows)
+    unobserved = sum(r.get("settled", "") == "" for r in rows)
     title = f"{name or os.path.basename(os.path.normpath(d))}: {figstyle.controller_name(controller)}" \
-            f"{', ' + sampling if sampling else ''}; {len(rows)} runs ended ok ({unsettled} not settled)" + \
+            f"{', ' + sampling if sampling else ''}; {len(rows)} runs ended ok ({unsettled} not settled{': open circles' if dots and unsettled else ''}" \
+            f"{f', {unobserved} settling not observed' + (': squares' if dots else '') if unobserved else ''})" + \
             (f", {failed} diverged (not drawn)" if failed else "") + (f", {unflown} not flown" if unflown else "")
     fig.suptitle(title, fontsize=10)
-    if dots and unsettled:
-        axes.flat[0].legend(fontsize=7, loc="best")
     if dots and params:
         legend = "; ".join(
             f"{i}: " + ", ".join(f"{p} {float(r[p]):.3g}" for p in params) for i, r in enumerate(allrows) if i < 64)
@@ -95,7 +97,7 @@ def main(d):
     else:
         fig.tight_layout()
     os.makedirs(os.path.join(d, "figures"), exist_ok=True)
-    safeio.savefig(fig, os.path.join(d, "figures", "ise_distributions.png"), dpi=figstyle.DPI)
+    safeio.savefig(fig, os.path.join(d, "figures", "ise_distributions.png"))
     return 0
 
 

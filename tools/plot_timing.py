@@ -31,9 +31,9 @@ for ax, lp in zip(axes[:, 0], loops):
             ax.axvline(lp[key], color="k" if key != "budget_ns" else "tab:red", ls=style, lw=1, label=f"{label} {lp[key]:.0f} ns")
     ax.set_title(f"{lp['name']} (period {lp['period_s'] * 1e3:g} ms): {lp['calls']} calls, {lp['overruns']} over budget",
                  fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1), frameon=False)  # beside the panel, off the bars
     ax.grid(alpha=0.3)
 axes[-1, 0].set_xlabel("latency [ns]")
 fig.tight_layout()
 os.makedirs(os.path.join(d, "figures"), exist_ok=True)
-safeio.savefig(fig, os.path.join(d, "figures", "timing.png"), dpi=90)
+safeio.savefig(fig, os.path.join(d, "figures", "timing.png"))

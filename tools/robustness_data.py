@@ -54,6 +54,7 @@ def main(argv):
                 "runs": s["runs"], "failures": s["failures"], "failure_rate_ci95": s["failure_rate_ci95"],
                 "invalid_configs": s.get("invalid_configs", 0),
                 "ok_runs": s["ok_runs"], "settled_runs": s["settled_runs"],
+                "settling_not_observed_runs": s["settling_not_observed_runs"],
                 "interrupted": bool(s.get("interrupted")),
                 "figure": fig if os.path.exists(os.path.join(docs, fig)) else "",
             }

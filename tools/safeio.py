@@ -139,8 +139,14 @@ def save_atomic(path, save_fn):
         _remove(tmpdir)
 
 
+FIGURE_DPI = 150  # every figure quadtrack draws (figstyle.DPI is this)
+
+
 def savefig(fig, path, **kw):
-    """fig.savefig(path, **kw) through save_atomic; a PNG carries {"Software": "quadtrack"}."""
+    """fig.savefig(path, **kw) through save_atomic, at FIGURE_DPI (another dpi is refused: one resolution
+    for every figure); a PNG carries {"Software": "quadtrack"}."""
+    if kw.setdefault("dpi", FIGURE_DPI) != FIGURE_DPI:
+        raise ValueError(f"savefig({path}): dpi {kw['dpi']}, but every quadtrack figure is {FIGURE_DPI} dpi")
     if os.path.splitext(os.fspath(path))[1].lower() == ".png":
         metadata = dict(kw.pop("metadata", None) or {})
         metadata["Software"] = "quadtrack"

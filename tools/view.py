@@ -23,6 +23,7 @@ exist, or a file at an output path that quadtrack did not write); 1 for an unexp
 error; 130 when interrupted; 3 without python3-plotly."""
 import argparse
 import html
+import math
 import os
 import re
 import sys
@@ -62,8 +63,11 @@ def load_trajectory(path):
 RUN_TEXT_COLUMNS = ("status", "status_reason")
 
 
+SETTLE_COLUMNS = ("settled", "settle_max_error_m")
+
+
 def is_metric_column(name):
-    return re.match(r"^(ise|iae|rmse)_", name) is not None or name in ("settled", "settle_max_error_m")
+    return re.match(r"^(ise|iae|rmse)_", name) is not None or name in SETTLE_COLUMNS
 
 
 def load_runs_csv(path):
@@ -73,7 +77,10 @@ def load_runs_csv(path):
     empty (an invalid sample is not flown)."""
     return rf.read_csv(path, required=["index", "status"] + [f"ise_{s}" for s in figstyle.STATES],
                        numeric=lambda name: name not in RUN_TEXT_COLUMNS,
-                       empty_ok=lambda name, row: is_metric_column(name) and row.get("status") != "ok",
+                       # metrics are empty for a run not flown; `settled` also for an ok run whose final window
+                       # held no row (settling not observed), never for a diverged one
+                       empty_ok=lambda name, row: is_metric_column(name) and (
+                           row.get("status") != "ok" if name not in SETTLE_COLUMNS else row.get("status") != "diverged"),
                        number=seven)
 
 
@@ -158,8 +165,25 @@ def mark(fig, times, spans):
     fig.update_layout(shapes=shapes)
 
 
+def unique_legend(fig):
+    """Each legend entry once: a trace whose name an earlier shown trace already has is not shown again
+    (it stays in that entry's group, so clicking the entry still toggles both)."""
+    seen = set()
+    for tr in fig.data:
+        if tr.showlegend is False or not tr.name:
+            continue
+        if tr.name in seen:
+            tr.showlegend = False
+        seen.add(tr.name)
+    return fig
+
+
 def time_series(runs, with_refs=True, errors=True, inputs=True, values=True, div_id="ts"):
     """Linked time series of one or more runs: [(label, data)]."""
+    return fig_html(time_series_figure(runs, with_refs, errors, inputs, values), div_id)
+
+
+def time_series_figure(runs, with_refs=True, errors=True, inputs=True, values=True):
     groups = [("x", "x_ref", "x [m]"), ("y", "y_ref", "y [m]"), ("z", "z_ref", "z [m]"),
               ("phi", "phi_ref", "φ [rad]"), ("theta", "theta_ref", "θ [rad]"), ("psi", "psi_ref", "ψ [rad]")]
     rows = [(k, r, lab, False) for k, r, lab in groups] if values else []
@@ -185,8 +209,8 @@ def time_series(runs, with_refs=True, errors=True, inputs=True, values=True, div
             if with_refs and rk and not err and (i == 0 or k in ("phi", "theta")):
                 fig.add_trace(go.Scatter(x=d["t"], y=d[rk], mode="lines",
                                          name=(label + ": reference") if k in ("phi", "theta") and len(runs) > 1 else "reference",
-                                         legendgroup="ref" + (label if k in ("phi", "theta") else ""),
-                                         showlegend=row in (1, 4), line=dict(color="black" if k not in ("phi", "theta") else color,
+                                         legendgroup="ref" + (label if k in ("phi", "theta") and len(runs) > 1 else ""),
+                                         showlegend=True, line=dict(color="black" if k not in ("phi", "theta") else color,
                                                                              width=1, dash="dot")), row=row, col=1)
     ref = runs[0][1]
     mark(fig, figstyle.disturbance_times(ref), [figstyle.saturation_intervals(d) for _, d in runs])
@@ -194,10 +218,31 @@ def time_series(runs, with_refs=True, errors=True, inputs=True, values=True, div
                       legend=dict(orientation="h", y=1.0 + 30.0 / (170 * len(rows)), x=0))
     fig.update_xaxes(title_text="t [s]", row=len(rows), col=1)
     fig.update_annotations(font_size=11)
-    return fig_html(fig, div_id)
+    return unique_legend(fig)
+
+
+def scene_box(runs):
+    """Axis ranges that hold every path and the reference with a margin, and an aspect ratio true to the
+    data except that no axis is drawn shorter than a third of the longest (a 5 m tall helix of radius
+    0.5 m would otherwise be a needle); with the camera placed to see the whole box, nothing is cropped."""
+    ref = runs[0][1]
+    span = {}
+    for ax in ("x", "y", "z"):
+        vals = list(ref[f"{ax}_ref"]) + [v for _, d in runs for v in d[ax]]
+        vals = [v for v in vals if math.isfinite(v)] or [0.0]
+        lo, hi = min(vals), max(vals)
+        pad = 0.05 * (hi - lo) + 0.05
+        span[ax] = (lo - pad, hi + pad)
+    longest = max(b - a for a, b in span.values())
+    ratio = {ax: max((b - a) / longest, 1 / 3) for ax, (a, b) in span.items()}
+    return span, ratio
 
 
 def path3d(runs, div_id="path3d"):
+    return fig_html(path3d_figure(runs), div_id)
+
+
+def path3d_figure(runs):
     fig = go.Figure()
     ref = runs[0][1]
     fig.add_trace(go.Scatter3d(x=ref["x_ref"], y=ref["y_ref"], z=ref["z_ref"], mode="lines", name="reference",
@@ -205,9 +250,12 @@ def path3d(runs, div_id="path3d"):
     for i, (label, d) in enumerate(runs):
         fig.add_trace(go.Scatter3d(x=d["x"], y=d["y"], z=d["z"], mode="lines", name=label,
                                    line=dict(color=COLORS[i % len(COLORS)], width=4)))
-    fig.update_layout(height=520, margin=dict(l=0, r=0, t=30, b=0), legend=dict(x=0, y=1),
-                      scene=dict(xaxis_title="x [m]", yaxis_title="y [m]", zaxis_title="z [m]", aspectmode="data"))
-    return fig_html(fig, div_id)
+    span, ratio = scene_box(runs)
+    fig.update_layout(height=600, margin=dict(l=10, r=10, t=40, b=10), legend=dict(orientation="h", x=0, y=1.06),
+                      scene=dict(xaxis=dict(title="x [m]", range=span["x"]), yaxis=dict(title="y [m]", range=span["y"]),
+                                 zaxis=dict(title="z [m]", range=span["z"]), aspectmode="manual",
+                                 aspectratio=ratio, camera=dict(eye=dict(x=1.6, y=1.6, z=0.9))))
+    return unique_legend(fig)
 
 
 def metrics_table(m):
@@ -331,6 +379,7 @@ def load_summary(path):
     rf.need(path, s, "failure_rate_ci95", rf.number_list(2), "a list of 2 numbers (the interval's ends)")
     rf.need(path, s, "ok_runs", count, "a count (a whole number >= 0)")
     rf.need(path, s, "settled_runs", count, "a count (a whole number >= 0)")
+    rf.need(path, s, "settling_not_observed_runs", count, "a count (a whole number >= 0)")
     return s
 
 
@@ -349,8 +398,8 @@ def sweep_page(d):
     ci = s["failure_rate_ci95"]
     parts = [f"<h1>Campaign {esc(name)}: {esc(ctl)}</h1>",
              f"<p>{n} runs; <b>{s['failures']} failed</b> (Clopper–Pearson 95 % interval of the failure rate "
-             f"{100 * ci[0]:.2f}–{100 * ci[1]:.2f} %); {s['ok_runs'] - s['settled_runs']} of the {s['ok_runs']} ok runs "
-             f"not settled; {s['invalid_configs']} invalid samples. "
+             f"{100 * ci[0]:.2f}–{100 * ci[1]:.2f} %); {s['ok_runs'] - s['settled_runs'] - s['settling_not_observed_runs']} of the "
+             f"{s['ok_runs']} ok runs not settled, {s['settling_not_observed_runs']} with settling not observed; {s['invalid_configs']} invalid samples. "
              f"Directory <code>{esc(d)}</code>.</p>"]
     fig = make_subplots(rows=2, cols=3, subplot_titles=[f"ISE {figstyle.SYMBOLS[x]} [{figstyle.ISE_UNITS[x]}]" for x in figstyle.STATES])
     for k, st in enumerate(figstyle.STATES):
@@ -397,6 +446,23 @@ def make_page(d):
     raise NotAResult(f"{d}: not a quadtrack run, compare or sweep directory (no metrics.json, compare.json or summary.json)")
 
 
+def unique_names(pages):
+    """The pages with each link text unique: a name that two directories share (two runs of one scenario)
+    gets its directory's path after it, as short as still tells them apart."""
+    names = [name for _, _, (name, _) in pages]
+    out = []
+    for (d, kind, (name, text)) in pages:
+        if names.count(name) > 1:
+            parts = os.path.normpath(os.path.abspath(d)).split(os.sep)
+            others = [os.path.normpath(os.path.abspath(o)).split(os.sep) for o, _, (n, _) in pages if n == name and o != d]
+            k = 1
+            while k < len(parts) and any(o[-k:] == parts[-k:] for o in others):
+                k += 1
+            name = f"{name} ({'/'.join(parts[-k:])})"
+        out.append((d, kind, (name, text)))
+    return out
+
+
 def write(path, text):
     safeio.refuse_unless_owned(path, TOOL)  # again, just before: the page took a while to build
     safeio.write_atomic(path, text)
@@ -423,7 +489,7 @@ def main(argv):
         return 0
     index_dir = os.path.dirname(os.path.abspath(a.out))
     links = []
-    for d, kind, (name, text) in pages:
+    for d, kind, (name, text) in unique_names(pages):
         target = os.path.join(d, "view.html")
         write(target, text)
         links.append(f"<li>{esc(kind)}: <a href=\"{esc(os.path.relpath(os.path.abspath(target), index_dir))}\">{esc(name)}</a>"

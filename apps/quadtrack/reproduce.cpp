@@ -27,7 +27,9 @@ std::string draw(const std::string& python, const ReproduceOptions& o, const fs:
                  const std::vector<std::pair<std::string, std::string>>& runs, std::string& note) {
   if (python.empty()) return "";
   fs::create_directories(staging / "figures");
-  std::vector<std::string> args{"--out", (staging / "figures").string(), "--prefix", prefix, "--title", title};
+  // The prefix is the paper's experiment: each figure's title names the paper figure it stands beside.
+  std::vector<std::string> args{"--out", (staging / "figures").string(), "--prefix", prefix, "--title", title,
+                                "--paper", prefix};
   for (const auto& [label, dir] : runs) args.push_back(label + "=" + (staging / dir / "trajectory.csv").string());
   if (!run_python_tool(o.tools_dir + "/plot_run.py", args)) {
     note = "tools/plot_run.py failed (see its message above).";
@@ -125,11 +127,11 @@ int cmd_reproduce(const ReproduceOptions& o) {
     python = find_python(&note);
   }
   const std::string helix_fig =
-      draw(python, o, out.staging(), "helix", "Helix, " + plant_case(helix) + " (paper Figs 3–7)",
+      draw(python, o, out.staging(), "helix", "Helix, " + plant_case(helix),
            {{"ω3 = 9", "paper_helix"}, {"ω3 = 0", "paper_helix_no_integral"}}, note);
   const std::string circle_fig =
       draw(python, o, out.staging(), "circle",
-           "Circle, +40 % case, " + plant_case(scaled_plant(circle, hi, Vector3d::Constant(hi))) + " (paper Figs 8–13)",
+           "Circle, +40 % case, " + plant_case(scaled_plant(circle, hi, Vector3d::Constant(hi))),
            {{"underactuated_hinf", "paper_circle_plus40"}, {"fully_actuated_hinf_mpcxyz", "paper_circle_baseline_plus40"}},
            note);
   if (helix_fig.empty() || circle_fig.empty()) std::cerr << "warning: figures skipped: " << note << "\n";

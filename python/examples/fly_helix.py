@@ -36,5 +36,5 @@ for name in ("x", "y", "z"):
 ax2.set_xlabel("t [s]"), ax2.set_ylabel("error [m]")
 ax2.legend()
 fig.tight_layout()
-fig.savefig(args.out, dpi=110)
+fig.savefig(args.out, dpi=150)
 print(f"wrote {args.out}")

@@ -29,5 +29,5 @@ print(f"median ISE z {summary['ise']['z']['median']:.4g}, failures {summary['fai
 ax = df.plot(x="mass", y=["ise_x", "ise_y", "ise_z"], marker="o", logy=True, figsize=(6, 4))
 ax.set_xlabel("plant mass / nominal mass"), ax.set_ylabel("ISE")
 ax.figure.tight_layout()
-ax.figure.savefig(args.out, dpi=110)
+ax.figure.savefig(args.out, dpi=150)
 print(f"wrote {args.out}")

@@ -262,7 +262,7 @@ def sweep(scenario: Scenario | str | os.PathLike | Mapping[str, Any], samples: O
     ``samples``, ``sampling`` (``"vertices"``, ``"lhs"``, ``"monte_carlo"``) and ``seed`` override the
     scenario's plan. Returns ``(runs, summary)``: ``runs`` is runs.csv as a dict of arrays (``index``,
     one column per sampled factor, ``status``, ``settled`` (1.0 when the run ended ok and its final
-    window settled, else 0.0), ``settle_max_error_m``, ``ise_x`` … ``rmse_psi``, ``status_reason``; NaN for
+    window settled, 0.0 when not, NaN when that window held no row), ``settle_max_error_m``, ``ise_x`` … ``rmse_psi``, ``status_reason``; NaN for
     samples not flown), ``summary`` is the dict of summary.json. Bit-identical for any ``threads``.
     """
     s = _scenario(scenario)

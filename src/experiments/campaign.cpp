@@ -142,6 +142,7 @@ SweepSummary summarise(const std::vector<SweepRow>& rows) {
     s.failures += r.status == ExitCode::diverged;
     s.ok_runs += r.status == ExitCode::ok;
     s.settled_runs += r.status == ExitCode::ok && r.settled;
+    s.settling_not_observed_runs += r.status == ExitCode::ok && !r.settle_observed;
   }
   std::tie(s.failure_rate_ci_low, s.failure_rate_ci_high) = clopper_pearson_95(s.failures, s.runs - s.invalid_configs);
   for (int i = 0; i < 6; ++i) {
@@ -219,6 +220,7 @@ std::vector<SweepRow> run_sweep(const Scenario& s, const UncertaintySet& u, cons
           row.iae = r.metrics.iae;
           row.rmse = r.metrics.rmse;
           row.settled = r.settling.settled;
+          row.settle_observed = r.settling.observed;
           row.settle_max_error_m = r.settling.max_position_error_m;
         }
         done[i] = 1;

@@ -38,6 +38,7 @@ struct SweepRow {
   /// The run's final-window verdict (RunOutput::settling): settled only when it ended ok and its largest
   /// position error after the last disturbance's recovery stayed within metrics.settle_tolerance_m.
   bool settled = false;
+  bool settle_observed = false;     ///< false: the window held no row (runs.csv leaves `settled` empty)
   double settle_max_error_m = 0.0;  ///< the largest position error in that window (0 when not flown)
 };
 
@@ -51,7 +52,8 @@ struct SweepSummary {
   int invalid_configs = 0;  ///< samples whose plant failed validation: not flown, not controller failures
   int failures = 0;         ///< flown runs that did not end ok (the controller's failures)
   int ok_runs = 0;          ///< runs that ended ok: the statistics are over these (none: no statistics)
-  int settled_runs = 0;     ///< of the ok runs, those that settled (the rest stayed bounded, no more)
+  int settled_runs = 0;     ///< of the ok runs, those that settled (the rest stayed bounded, no more) ...
+  int settling_not_observed_runs = 0;  ///< ... but for these, whose final window held no row
   double failure_rate_ci_low = 0, failure_rate_ci_high = 0;  ///< Clopper–Pearson 95 % over the flown runs
 };
 

@@ -259,7 +259,7 @@ std::string outcome(const RunOutput& r) {
   if (r.sim.status.code != ExitCode::ok) return to_string(r.sim.status.code);
   if (r.settling.settled) return "ok";
   // No window left after the last disturbance's recovery time: whether it settles was not observed.
-  if (!(r.settling.window_end_s > r.settling.window_start_s)) return "ok, settling not observed";
+  if (!r.settling.observed) return "ok, settling not observed";
   return "ok, not settled";
 }
 

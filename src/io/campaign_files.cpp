@@ -76,8 +76,12 @@ std::string runs_csv(const UncertaintySet& u, const std::vector<SweepRow>& rows)
     if (r.status == ExitCode::invalid_config) {
       os << std::string(20, ',');  // not flown: no verdict, no metrics
     } else {
-      os << "," << (r.settled ? 1 : 0);
-      put(r.settle_max_error_m);
+      if (r.status == ExitCode::ok && !r.settle_observed) {
+        os << ",,";  // ok, but no window was left after the last disturbance: not observed
+      } else {
+        os << "," << (r.settled ? 1 : 0);
+        put(r.settle_max_error_m);
+      }
       for (double v : r.ise) put(v);
       for (double v : r.iae) put(v);
       for (double v : r.rmse) put(v);
@@ -121,15 +125,18 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
       else if (status == "diverged") r.status = ExitCode::diverged;
       else if (status == "invalid_config") r.status = ExitCode::invalid_config;
       else throw std::invalid_argument("status '" + status + "' is not one of ok, diverged, invalid_config");
-      const bool flown = r.status != ExitCode::invalid_config;
-      if (flown || !f[k].empty()) {
+      // Empty: not flown (invalid_config) or, for an ok run, settling not observed; then both cells are.
+      const bool may_be_empty = r.status != ExitCode::diverged;
+      r.settle_observed = !(may_be_empty && f[k].empty());
+      if (r.settle_observed) {
         if (f[k] != "0" && f[k] != "1") throw std::invalid_argument("'" + f[k] + "' is not 0 or 1");
         r.settled = f[k] == "1";
         if (r.settled && r.status != ExitCode::ok)
           throw std::invalid_argument("1 for a run that did not end ok (only an ok run can settle)");
       }
       ++k;
-      if (flown || !f[k].empty()) r.settle_max_error_m = strict_double(f[k]);
+      if (r.settle_observed) r.settle_max_error_m = strict_double(f[k]);
+      else if (!f[k].empty()) throw std::invalid_argument("'" + f[k] + "' beside an empty `settled` (expected empty)");
       ++k;
       for (auto* arr : {&r.ise, &r.iae, &r.rmse})
         for (int i = 0; i < 6; ++i, ++k) {
@@ -154,6 +161,7 @@ std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>&, bo
   j["interrupted"] = interrupted;
   j["ok_runs"] = s.ok_runs;
   j["settled_runs"] = s.settled_runs;  // ok runs whose final window settled (metrics.json's `settled`)
+  j["settling_not_observed_runs"] = s.settling_not_observed_runs;  // ok runs whose final window was empty
   // Statistics over the runs that ended ok; with none there are none (not zeros), and the key is absent.
   for (int i = 0; s.ok_runs > 0 && i < 6; ++i) {
     const StateSummary& x = s.ise[i];

@@ -69,6 +69,7 @@ Settling SettleMonitor::result(double t_end_s, bool ok) const {
   r.max_position_error_m = empty ? last_ : std::max(first, second);
   // Growth over the window, defined also from zero: (second + ε)/(first + ε) with ε = 1 µm.
   r.trend = (second + 1e-6) / (first + 1e-6);
+  r.observed = !empty;
   r.settled = ok && !empty && r.max_position_error_m <= tolerance_;
   return r;
 }

@@ -61,6 +61,9 @@ class MetricsAccumulator final : public StepSink {
 /// plus 1 µm so that it is defined from zero. A window holding no row is never settled.
 struct Settling {
   bool settled = false;
+  /// false when the window holds no row (the run ended within settle_after_disturbance_s of the last
+  /// disturbance, or before one slice): whether it settles was not observed, and it is not `settled`.
+  bool observed = false;
   double window_start_s = 0.0, window_end_s = 0.0;
   double max_position_error_m = 0.0;
   double trend = 1.0;

@@ -103,7 +103,7 @@ def make_sweep(d):
     with open(os.path.join(d, "runs.csv"), "w") as f:
         f.write("\n".join(rows) + "\n")
     summary = {"runs": 4, "invalid_configs": 1, "failures": 0, "failure_rate_ci95": [0.0, 0.7], "interrupted": False,
-               "ok_runs": 3, "settled_runs": 1,
+               "ok_runs": 3, "settled_runs": 1, "settling_not_observed_runs": 0,
                "ise": {s: {"mean": 0.02, "median": 0.02, "p95": 0.03, "worst": 0.03, "cvar95": 0.03} for s in STATES}}
     with open(os.path.join(d, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
@@ -370,11 +370,24 @@ def test_savefig_marks_the_png_and_keeps_the_resolution(tmp_path):
     victim = tmp_path / "victim"
     victim.write_bytes(b"keep")
     links = plant_links(p, str(victim))
-    safeio.savefig(fig, str(p), dpi=90)
-    with Image.open(p) as im:
-        assert im.info["Software"] == "quadtrack" and im.size == (180, 90)
+    safeio.savefig(fig, str(p))
+    with Image.open(p) as im:  # one resolution for every figure: 150 dpi
+        assert im.info["Software"] == "quadtrack" and im.size == (300, 150)
+        assert [round(v) for v in im.info["dpi"]] == [150, 150]
     assert safeio.carries_provenance(str(p))
     assert_links_untouched(links, victim, b"keep")
+    with pytest.raises(ValueError, match="150 dpi"):
+        safeio.savefig(fig, str(tmp_path / "g.png"), dpi=90)
+    assert not (tmp_path / "g.png").exists()
+
+
+def test_every_published_figure_is_150_dpi():
+    from PIL import Image
+    pngs = [os.path.join(r, f) for r, _, fs in os.walk(os.path.join(SRC, "docs", "figures")) for f in fs if f.endswith(".png")]
+    assert len(pngs) > 20, pngs  # the figure set exists (a glob that matched nothing would pass vacuously)
+    for png in pngs:
+        with Image.open(png) as im:
+            assert [round(v) for v in im.info.get("dpi", (0, 0))] == [150, 150], png
 
 
 def test_pagedata_writes_json_atomically_and_never_follows_a_planted_link(tmp_path):
@@ -563,8 +576,8 @@ VIEW_OTHER_CASES = [
     ("runs empty ise of an ok run", "sweep",
      lambda d: corrupt(os.path.join(d, "runs.csv"), open(os.path.join(d, "runs.csv")).read().replace("\n0,0.6,ok,0,0.05,0.01,", "\n0,0.6,ok,0,0.05,,", 1)),
      ["runs.csv", "row 1", "column 'ise_x'"]),
-    ("runs empty settled of an ok run", "sweep",
-     lambda d: corrupt(os.path.join(d, "runs.csv"), open(os.path.join(d, "runs.csv")).read().replace("\n0,0.6,ok,0,", "\n0,0.6,ok,,", 1)),
+    ("runs settled not a number", "sweep",
+     lambda d: corrupt(os.path.join(d, "runs.csv"), open(os.path.join(d, "runs.csv")).read().replace("\n0,0.6,ok,0,", "\n0,0.6,ok,maybe,", 1)),
      ["runs.csv", "row 1", "column 'settled'"]),
     ("summary lacks settled_runs", "sweep", lambda d: edit_json(os.path.join(d, "summary.json"), lambda j: j.pop("settled_runs")),
      ["summary.json", "\"settled_runs\""]),
@@ -870,3 +883,37 @@ def test_render_page_refuses_bad_data_and_a_missing_folder_before_writing(tmp_pa
         assert snapshot(tmp_path) == before
     data.write_text(json.dumps({"n": 1}))
     refused(render(t, data, tmp_path / "nowhere" / "PAGE.md"), "nowhere", "does not exist")
+
+
+@needs_plotly
+def test_view_figures_list_each_legend_entry_once_and_frame_the_whole_path(tmp_path):
+    # Issue 32: a reference drawn in several panels was listed in the legend once per panel, and the 3-D
+    # scene kept the data's aspect, so a tall helix was a needle cropped by the camera.
+    import view
+    run = make_run(tmp_path / "run")
+    other = make_run(tmp_path / "other")
+    runs = [("a", view.load_trajectory(os.path.join(run, "trajectory.csv"))),
+            ("b", view.load_trajectory(os.path.join(other, "trajectory.csv")))]
+    for figure in (view.time_series_figure(runs[:1]), view.time_series_figure(runs), view.path3d_figure(runs)):
+        shown = [t.name for t in figure.data if t.showlegend is not False and t.name]
+        assert len(shown) == len(set(shown)), shown
+        assert "reference" in shown
+    scene = view.path3d_figure(runs).layout.scene
+    for ax in ("x", "y", "z"):
+        lo, hi = getattr(scene, f"{ax}axis").range
+        values = [v for _, d in runs for v in d[ax]] + list(runs[0][1][f"{ax}_ref"])
+        assert lo < min(values) and max(values) < hi, ax  # every point inside the box, with a margin
+        assert getattr(scene.aspectratio, ax) >= 1 / 3 - 1e-12
+
+
+@needs_plotly
+def test_view_index_names_two_runs_of_one_scenario_apart(tmp_path):
+    a = make_run(tmp_path / "first" / "run", name="same")
+    b = make_run(tmp_path / "second" / "run", name="same")
+    index = tmp_path / "index.html"
+    r = view("--out", index, a, b)
+    assert r.returncode == 0, r.stderr
+    import re
+    links = re.findall(r"<a href=\"[^\"]+\">([^<]+)</a>", index.read_text())
+    assert len(links) == 2 and len(set(links)) == 2, links
+    assert all(link.startswith("same (") for link in links), links
