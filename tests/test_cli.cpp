@@ -20,6 +20,7 @@
 #include "experiments/report_data.hpp"
 
 #include "io/scenario_loader.hpp"
+#include "io/campaign_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -389,18 +390,21 @@ TEST(Cli, CompareRunsEveryControllerOnEveryScenario) {
 }
 
 TEST(Cli, CompareFliesTheVerticesOfAScenariosUncertaintySet) {
-  // circle_uncertainty has a 4-parameter box: the scenario as written plus 2^4 vertices, per controller.
+  // circle_uncertainty has a 4-parameter box: the scenario as written plus 2^4 vertices, per controller,
+  // of which the 6 whose inertia no rigid body has are not flown (as sweep does not fly them).
   const fs::path out = scratch("compare_vertices");
   const std::string base = "compare " + kScenarios + "circle_uncertainty.yaml --set duration_s=2 --controllers "
                            "underactuated_hinf,cascade_pid --no-tune --no-figures --out " + out.string();
   const Result r = run(base);
   ASSERT_EQ(r.code, 0) << r.output;
   const std::string csv = read(out / "compare.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 17 * 2);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 11 * 2);
   EXPECT_NE(csv.find("circle_uncertainty,vertex_15,mass=1.4;Ixx=1.4;Iyy=1.4;Izz=1.4,cascade_pid,ok"), std::string::npos) << csv;
   EXPECT_NE(csv.find("circle_uncertainty,vertex_00,mass=0.6;Ixx=0.6;Iyy=0.6;Izz=0.6,underactuated_hinf,ok"), std::string::npos);
   const std::string md = read(out / "compare.md");
-  EXPECT_NE(md.find("Over the 16 vertices"), std::string::npos) << md;
+  EXPECT_NE(md.find("Over the 10 vertices"), std::string::npos) << md;
+  EXPECT_NE(md.find("6 more are not flown"), std::string::npos) << md;
+  EXPECT_EQ(csv.find("vertex_08"), std::string::npos) << csv;  // mass, Ixx, Iyy 0.6 and Izz 1.4: no rigid body
   EXPECT_NE(md.find("| circle_uncertainty (worst vertex) |"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / "runs" / "circle_uncertainty__vertex_15__cascade_pid" / "trajectory.csv"));
   // --no-vertices flies the scenario only as written.
@@ -427,6 +431,26 @@ TEST(Cli, ShardedSweepMergesIntoExactlyTheUnshardedOutputs) {
   EXPECT_EQ(run("merge " + (root / "s1").string() + " " + (root / "s1").string() + " --out " + (root / "bad").string()).code, 2);
   EXPECT_EQ(run("sweep " + kScenarios + "paper_helix.yaml --out " + (root / "none").string()).code, 2);  // no uncertainty
   EXPECT_EQ(run(base + " --shard 3/2 --out " + (root / "x").string()).code, 2);
+  fs::remove_all(root);
+  // The worst run is flown again for the figures: never a sample that was not flown. With Izz raised
+  // alone, vertex 0 (everything else at 0.6) is no rigid body's and comes first.
+  const fs::path w = root / "worst";
+  const Result ws = run("sweep " + kScenarios + "circle_uncertainty.yaml --set duration_s=2 --set 'uncertainty.parameters.Izz=[1.4,1.6]' "
+                        "--sampling vertices --out " + w.string());
+  ASSERT_EQ(ws.code, 0) << ws.output;
+  const std::string runs = read(w / "runs.csv");
+  ASSERT_NE(runs.find("\n0,0.59999999999999998,0.59999999999999998,0.59999999999999998,1.3999999999999999,invalid_config"),
+            std::string::npos) << runs;
+  // Its metrics are those of the ok row with the largest position ISE (the same run: bit for bit).
+  std::vector<std::string> names;
+  const std::vector<quadtrack::SweepRow> rows = quadtrack::parse_runs_csv(runs, names, "runs.csv");
+  const quadtrack::SweepRow* want = nullptr;
+  for (const quadtrack::SweepRow& r : rows)
+    if (r.status == quadtrack::ExitCode::ok && (!want || r.ise[0] + r.ise[1] + r.ise[2] > want->ise[0] + want->ise[1] + want->ise[2]))
+      want = &r;
+  ASSERT_NE(want, nullptr);
+  const nlohmann::json wm = nlohmann::json::parse(read(w / "worst_run" / "metrics.json"));
+  EXPECT_EQ(wm["ise"]["x"].get<double>(), want->ise[0]) << "worst run is not sample " << want->index;
   fs::remove_all(root);
 }
 

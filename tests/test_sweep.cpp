@@ -7,6 +7,10 @@
 #include "io/scenario_loader.hpp"
 #include "io/campaign_files.hpp"
 #include "experiments/runner.hpp"
+#include "experiments/compare.hpp"
+
+#include <algorithm>
+#include <cstdio>
 
 namespace quadtrack {
 namespace {
@@ -170,6 +174,52 @@ TEST(Sweep, RunsCsvRefusesAnImpossibleSettledCell) {
       EXPECT_NE(std::string(e.what()).find("runs.csv:2: settled"), std::string::npos) << e.what();
     }
   }
+  auto refused = [&](const std::string& text, const std::string& words) {
+    try {
+      parse_runs_csv(text, names, "runs.csv");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  };
+  // A negative error size; a verdict on a sample that was not flown; a column renamed.
+  std::string negative = good;
+  negative.replace(negative.find(",diverged,0,") + 12, negative.find(',', negative.find(",diverged,0,") + 12) - (negative.find(",diverged,0,") + 12), "-1");
+  refused(negative, "runs.csv:2: settle_max_error_m");
+  SweepRow unflown = r;
+  unflown.status = ExitCode::invalid_config;
+  std::string planted = runs_csv(u, {unflown});
+  planted.replace(planted.find(",invalid_config,,") + 16, 0, "0");
+  refused(planted, "runs.csv:2: settled");
+  std::string renamed = good;
+  renamed.replace(renamed.find("settle_max_error_m"), 18, "bogus");
+  refused(renamed, "column 'bogus' where the writer puts 'settle_max_error_m'");
+}
+
+// compare flies a vertex only where sweep flies the same sample: a vertex whose plant fails the
+// loader's checks (circle_uncertainty's box holds inertias no rigid body has) is not flown by either.
+TEST(Sweep, CompareFliesTheVerticesThatSweepFlies) {
+  Scenario s = load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/circle_uncertainty.yaml");
+  s.uncertainty.sampling = Sampling::vertices;
+  std::vector<std::string> not_flown;
+  const std::vector<ComparisonVariant> v = comparison_variants(s, true, &not_flown);
+  int valid = 0;
+  for (const UncertaintySample& x : draw_samples(s.uncertainty)) {
+    bool ok = true;
+    try {
+      apply_sample(s, s.uncertainty, x).plant_params().validate();
+    } catch (const std::invalid_argument&) {
+      ok = false;
+    }
+    valid += ok;
+    char label[32];
+    std::snprintf(label, sizeof label, "vertex_%02d", x.index);
+    const bool flown = std::any_of(v.begin(), v.end(), [&](const ComparisonVariant& c) { return c.label == label; });
+    EXPECT_EQ(flown, ok) << label;
+  }
+  EXPECT_EQ(static_cast<int>(v.size()), 1 + valid);  // as written, then the valid vertices
+  EXPECT_EQ(not_flown.size(), 16u - valid);
+  EXPECT_GT(not_flown.size(), 0u);  // the box does hold invalid vertices: the test can fail
 }
 
 TEST(Sweep, UnknownUncertainParametersAreRejectedAtLoad) {

@@ -35,6 +35,9 @@ except ImportError as exc:  # reported by the caller, never fatal to a run
 def load(path):
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
+    if not rows:
+        print(f"plot_run.py: {path}: no rows after the header (a run that recorded nothing)", file=sys.stderr)
+        sys.exit(2)
     return {k: [float(r[k]) for r in rows] for k in rows[0]}
 
 

@@ -7,6 +7,7 @@ gets a dot per run instead, against the run's index, with each parameter's level
 axis: a histogram of 16 vertices only shows how the values bunch, a dot plot shows which vertex is worst.
 Titles carry the campaign's name, its controller and the ISE units."""
 import csv
+import textwrap
 import os
 import re
 import sys
@@ -88,7 +89,7 @@ def main(d):
             f"{', ' + sampling if sampling else ''}; {len(rows)} runs ended ok ({unsettled} not settled{': open circles' if dots and unsettled else ''}" \
             f"{f', {unobserved} settling not observed' + (': squares' if dots else '') if unobserved else ''})" + \
             (f", {failed} diverged (not drawn)" if failed else "") + (f", {unflown} not flown" if unflown else "")
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle("\n".join(textwrap.wrap(title, 150)), fontsize=10)  # a long title wraps, never clipped
     if dots and params:
         legend = "; ".join(
             f"{i}: " + ", ".join(f"{p} {float(r[p]):.3g}" for p in params) for i, r in enumerate(allrows) if i < 64)

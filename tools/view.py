@@ -383,6 +383,36 @@ def load_summary(path):
     return s
 
 
+def check_settling(runs_file, runs, summary_file, s):
+    """The cells `quadtrack sweep` can write, as merge checks them: `settled` 0 or 1, 1 only on an ok run,
+    empty only where settling was not observed (an ok run) or the sample not flown, and then the max error
+    empty too; a max error >= 0. The summary's counts must be those of the rows."""
+    if "settled" not in runs:
+        return
+    for i, (st, v, e) in enumerate(zip(runs["status"], runs["settled"], runs.get("settle_max_error_m", [None] * len(runs["status"])))):
+        where = f"{runs_file}: row {i + 1}, column 'settled'"
+        if st == "invalid_config" and (v is not None or e is not None):
+            raise rf.BadInput(f"{where}: a value for a sample that was not flown (expected empty)")
+        if v is None:
+            if st == "diverged":
+                raise rf.BadInput(f"{where}: empty for a run that diverged (expected 0)")
+            if e is not None:
+                raise rf.BadInput(f"{runs_file}: row {i + 1}, column 'settle_max_error_m': a value beside an empty 'settled'")
+            continue
+        if v not in (0, 1):
+            raise rf.BadInput(f"{where}: {v:g} is not 0 or 1")
+        if v == 1 and st != "ok":
+            raise rf.BadInput(f"{where}: 1 for a run that did not end ok")
+        if e is None or e < 0:
+            raise rf.BadInput(f"{runs_file}: row {i + 1}, column 'settle_max_error_m': expected an error size (>= 0)")
+    ok = [k for k, st in enumerate(runs["status"]) if st == "ok"]
+    counts = {"ok_runs": len(ok), "settled_runs": sum(runs["settled"][k] == 1 for k in ok),
+              "settling_not_observed_runs": sum(runs["settled"][k] is None for k in ok)}
+    for key, n in counts.items():
+        if s[key] != n:
+            raise rf.BadInput(f"{summary_file}: \"{key}\" is {s[key]:g}, but {runs_file} has {n}")
+
+
 def sweep_page(d):
     s = load_summary(os.path.join(d, "summary.json"))
     runs_file = os.path.join(d, "runs.csv")
@@ -390,6 +420,7 @@ def sweep_page(d):
     for i, v in enumerate(runs["index"]):
         if v < 0 or v != int(v):
             raise rf.BadInput(f"{runs_file}: row {i + 1}, column 'index': {v:g} is not a run index (a whole number >= 0)")
+    check_settling(runs_file, runs, os.path.join(d, "summary.json"), s)
     scen = os.path.join(d, "sweep.yaml")
     name = scenario_name(scen, d)
     ctl = figstyle.controller_name(yaml_value(scen, "controller", "type"))
@@ -477,6 +508,10 @@ def main(argv):
     rf.out_folder(a.out)
     for d in a.dirs:
         rf.directory(d)
+    real = [os.path.realpath(d) for d in a.dirs]
+    if len(set(real)) != len(real):
+        twice = sorted({d for d, r in zip(a.dirs, real) if real.count(r) > 1})
+        raise safeio.BadInput(f"the same directory is given twice ({', '.join(twice)}): give each once")
     targets = [a.out] if len(a.dirs) == 1 else [a.out] + [os.path.join(d, "view.html") for d in a.dirs]
     if len(a.dirs) > 1 and os.path.abspath(a.out) in {os.path.abspath(t) for t in targets[1:]}:
         raise safeio.BadInput(f"--out {a.out} is also the page of one of the directories (DIR/view.html); choose another --out")

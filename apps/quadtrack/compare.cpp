@@ -68,9 +68,13 @@ int cmd_compare(const CompareOptions& o) {
   // One row per (scenario, variant, controller), in batch order; the run pointers are set once all ran.
   std::vector<Scenario> batch;
   std::vector<ComparisonRow> rows;
+  std::map<std::string, std::vector<std::string>> not_flown;  // per scenario: vertices whose plant is invalid
   for (const Scenario& s : scenarios) {
-    const std::vector<ComparisonVariant> variants = comparison_variants(s, !o.no_vertices);
-    if (variants.size() > 1) std::cout << "  " << s.name << ": as written and " << variants.size() - 1 << " vertices\n";
+    std::vector<std::string>& skipped = not_flown[s.name];
+    const std::vector<ComparisonVariant> variants = comparison_variants(s, !o.no_vertices, &skipped);
+    if (variants.size() > 1 || !skipped.empty())
+      std::cout << "  " << s.name << ": as written and " << variants.size() - 1 << " vertices"
+                << (skipped.empty() ? "" : " (" + std::to_string(skipped.size()) + " more not flown: no valid plant)") << "\n";
     for (const ComparisonVariant& var : variants) {
       for (std::string c : controllers) {
         Scenario v = with_controller(var.scenario, c, bandwidth(c));
@@ -115,7 +119,7 @@ int cmd_compare(const CompareOptions& o) {
     if (ok) figures = "figures"; else std::cerr << "warning: figures not drawn (needs python3-matplotlib)\n";
   }
   // The numbers once (compare.json); compare.md and docs/COMPARISON.md are its templates.
-  nlohmann::json data = compare_data(rows, tunings);
+  nlohmann::json data = compare_data(rows, tunings, not_flown);
   data["figures_results"] = figures;
   data["figures_docs"] = figures.empty() ? "" : "figures/compare";
   const fs::path json_file = out.staging() / "compare.json";

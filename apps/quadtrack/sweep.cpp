@@ -114,17 +114,22 @@ int cmd_sweep(const SweepOptions& o) {
   write_file_atomic(out.staging() / "summary.json", summary_json(sum, rows, interrupted));
   write_file_atomic(out.staging() / "sweep.yaml", scenario_to_yaml(s));
   if (o.mat)
-    write_mat_file(out.staging() / "runs.mat", parse_mat_version(o.mat_version), "runs", csv_columns(runs_csv(u, rows)),
+    write_mat_file(out.staging() / "runs.mat", parse_mat_version(o.mat_version), "runs", csv_columns(runs_csv(u, rows), kRunsTextColumns),
                    "summary", nlohmann::json::parse(summary_json(sum, rows, interrupted)), "sweep", scenario_to_yaml(s));
   int figures_stopped_by = 0;  // a signal that came while the figures were drawn, after every run finished
   if (!interrupted && !o.no_figures && !rows.empty() && shards == 1) {
     try {
-      // The worst run (largest position ISE among ok runs, or the first failure) flown again with its record.
-      const SweepRow* worst = &rows.front();
+      // The worst run (the first that diverged, else the largest position ISE among ok runs) flown again
+      // with its record. A sample that was not flown (invalid_config) is never it.
+      const SweepRow* worst = nullptr;
       for (const SweepRow& r : rows) {
+        if (r.status == ExitCode::invalid_config) continue;
+        if (worst == nullptr) { worst = &r; continue; }
         const double a = r.ise[0] + r.ise[1] + r.ise[2], b = worst->ise[0] + worst->ise[1] + worst->ise[2];
-        if ((r.status != ExitCode::ok && worst->status == ExitCode::ok) || (r.status == worst->status && a > b)) worst = &r;
+        if ((r.status != ExitCode::ok && worst->status == ExitCode::ok) || (r.status == worst->status && worst->status == ExitCode::ok && a > b))
+          worst = &r;
       }
+      if (worst == nullptr) throw std::logic_error("sweep: no flown sample for the worst-run figures");
       const RunOutput wr = run_scenario(apply_sample(s, u, UncertaintySample{worst->index, worst->factors}), Record::log_rate);
       fs::create_directories(out.staging() / "worst_run");
       write_run_files(out.staging() / "worst_run", wr);
@@ -305,7 +310,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
     copy_file_atomic(fs::path(first_dir) / "sweep.yaml", out.staging() / "sweep.yaml");
   if (mat) {
     const fs::path yaml = fs::path(first_dir) / "sweep.yaml";
-    write_mat_file(out.staging() / "runs.mat", parse_mat_version(mat_version), "runs", csv_columns(runs_csv(u, all)),
+    write_mat_file(out.staging() / "runs.mat", parse_mat_version(mat_version), "runs", csv_columns(runs_csv(u, all), kRunsTextColumns),
                    "summary", nlohmann::json::parse(summary_json(summarise(all), all, false)), "sweep",
                    fs::exists(yaml) ? read_file(yaml) : std::string());
   }

@@ -18,7 +18,7 @@ Scenario with_controller(Scenario s, std::string type, double bw) {
   return s;
 }
 
-std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices) {
+std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices, std::vector<std::string>* not_flown) {
   std::vector<ComparisonVariant> v{{kAsWritten, {}, s}};
   if (!vertices || s.uncertainty.empty()) return v;
   UncertaintySet box = s.uncertainty;
@@ -28,7 +28,14 @@ std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool verti
     std::snprintf(label, sizeof label, "vertex_%02d", sample.index);
     VertexFactors f;
     for (std::size_t p = 0; p < box.names.size(); ++p) f.emplace_back(box.names[p], sample.factors[p]);
-    v.push_back({label, f, apply_sample(s, box, sample)});
+    Scenario vs = apply_sample(s, box, sample);
+    try {
+      vs.plant_params().validate();  // the check `sweep` makes of each sample (invalid_config)
+    } catch (const std::invalid_argument& e) {
+      if (not_flown) not_flown->push_back(std::string(label) + ": " + e.what());
+      continue;
+    }
+    v.push_back({label, f, std::move(vs)});
   }
   return v;
 }

@@ -48,7 +48,10 @@ struct ComparisonVariant {
 };
 
 /// The scenario as written, then (unless `vertices` is false or it has no uncertainty set) every vertex.
-std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices);
+/// A vertex whose plant fails the loader's checks (PlantParams::validate, e.g. an inertia no rigid body
+/// has) is not flown, as `sweep` does not fly it: its label and reason go to `not_flown`.
+std::vector<ComparisonVariant> comparison_variants(const Scenario& s, bool vertices,
+                                                   std::vector<std::string>* not_flown = nullptr);
 
 struct ComparisonRow {
   std::string scenario;

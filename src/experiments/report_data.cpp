@@ -432,7 +432,8 @@ json vertex_data(const std::vector<ComparisonRow>& rows, const std::string& sc,
 
 }  // namespace
 
-json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings) {
+json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings,
+                  const std::map<std::string, std::vector<std::string>>& not_flown) {
   json j;
   j["tunings"] = json::array();
   for (const BandwidthTuning& t : tunings)
@@ -479,7 +480,11 @@ json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<Band
                       {"rmse", {r->run->metrics.rmse[0], r->run->metrics.rmse[1], r->run->metrics.rmse[2]}},
                       {"rmse_best", rmse_best}});
     }
-    const json vertices = vertex_data(rows, sc, vertex_wins, vertex_ties);
+    json vertices = vertex_data(rows, sc, vertex_wins, vertex_ties);
+    if (!vertices.is_null()) {
+      const auto nf = not_flown.find(sc);
+      vertices["not_flown"] = nf == not_flown.end() ? json::array() : json(nf->second);
+    }
     j["scenarios"].push_back({{"name", sc}, {"runs", runs}, {"vertices", vertices}});
     auto counts = [&](std::map<std::string, int>& w) {
       std::vector<int> v;

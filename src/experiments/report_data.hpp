@@ -4,6 +4,7 @@
 // The verdicts ("agrees with the paper?") are decided here with the named thresholds below, and the data
 // carries the thresholds so the page prints what it judged with.
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -106,6 +107,8 @@ nlohmann::json circle_data(const std::vector<ComparisonCase>& cases, const Basel
 /// controller's status, ISE and RMSE with the best marked, the worst case over the vertices, and the
 /// count of states each controller wins. Best = lowest among the runs that ended `ok`; a vertex worst
 /// case is best only among controllers that finished every vertex (a failed vertex is unbounded).
-nlohmann::json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings);
+/// `not_flown`: per scenario, the vertices not flown (comparison_variants), for the pages' counts.
+nlohmann::json compare_data(const std::vector<ComparisonRow>& rows, const std::vector<BandwidthTuning>& tunings,
+                            const std::map<std::string, std::vector<std::string>>& not_flown = {});
 
 }  // namespace quadtrack

@@ -68,9 +68,15 @@ json evaluate(const SensitivityFiles& f, const ScenarioSource& load, const std::
   bool ok = true;
   for (const RunOutput& r : c) ok = ok && r.sim.status.code == ExitCode::ok;
   j["circle_ok"] = ok;
-  bool settled = ok;  // every circle run ended ok and settled (report_data.hpp, outcome)
-  for (const RunOutput& r : c) settled = settled && r.settling.settled;
+  bool settled = ok, any_unsettled = false;  // report_data.hpp, outcome(): the same words for four runs
+  for (const RunOutput& r : c) {
+    settled = settled && r.settling.settled;
+    any_unsettled = any_unsettled || (r.settling.observed && !r.settling.settled);
+  }
   j["circle_settled"] = settled;
+  // One that did not settle where it was observed makes "ok, not settled"; else, if any was not observed,
+  // "ok, settling not observed".
+  j["circle_outcome"] = !ok ? "diverged" : settled ? "ok" : any_unsettled ? "ok, not settled" : "ok, settling not observed";
   const std::array<double, 6> r = ise_ratios(plus40), rn = ise_ratios(nominal);
   j["ratio"] = arr(r);
   j["ratio_nominal"] = arr(rn);

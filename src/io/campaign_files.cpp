@@ -100,6 +100,17 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
   if (header.empty() || header[0] != "index" || st == header.end() || header.end() - st != 22 ||
       header.back() != "status_reason")
     throw std::invalid_argument(label + ": not a quadtrack runs.csv (header '" + line.substr(0, 200) + "')");
+  // Every column after the sampled factors is the writer's, by name and in order.
+  {
+    std::vector<std::string> want{"status", "settled", "settle_max_error_m"};
+    for (const char* m : {"ise", "iae", "rmse"})
+      for (const char* n : kStateNames) want.push_back(std::string(m) + "_" + n);
+    want.push_back("status_reason");
+    for (std::size_t i = 0; i < want.size(); ++i)
+      if (st[static_cast<std::ptrdiff_t>(i)] != want[i])
+        throw std::invalid_argument(label + ": not a quadtrack runs.csv: column '" + st[static_cast<std::ptrdiff_t>(i)] +
+                                    "' where the writer puts '" + want[i] + "'");
+  }
   names.assign(header.begin() + 1, st);
   std::vector<SweepRow> rows;
   int lineno = 1;
@@ -125,8 +136,10 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
       else if (status == "diverged") r.status = ExitCode::diverged;
       else if (status == "invalid_config") r.status = ExitCode::invalid_config;
       else throw std::invalid_argument("status '" + status + "' is not one of ok, diverged, invalid_config");
-      // Empty: not flown (invalid_config) or, for an ok run, settling not observed; then both cells are.
+      // Empty: not flown (invalid_config: always) or, for an ok run, settling not observed; then both are.
       const bool may_be_empty = r.status != ExitCode::diverged;
+      if (r.status == ExitCode::invalid_config && !f[k].empty())
+        throw std::invalid_argument("'" + f[k] + "' for a sample that was not flown (expected empty)");
       r.settle_observed = !(may_be_empty && f[k].empty());
       if (r.settle_observed) {
         if (f[k] != "0" && f[k] != "1") throw std::invalid_argument("'" + f[k] + "' is not 0 or 1");
@@ -135,7 +148,10 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
           throw std::invalid_argument("1 for a run that did not end ok (only an ok run can settle)");
       }
       ++k;
-      if (r.settle_observed) r.settle_max_error_m = strict_double(f[k]);
+      if (r.settle_observed) {
+        r.settle_max_error_m = strict_double(f[k]);
+        if (r.settle_max_error_m < 0) throw std::invalid_argument("'" + f[k] + "' is not an error size (>= 0)");
+      }
       else if (!f[k].empty()) throw std::invalid_argument("'" + f[k] + "' beside an empty `settled` (expected empty)");
       ++k;
       for (auto* arr : {&r.ise, &r.iae, &r.rmse})

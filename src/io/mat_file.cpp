@@ -86,7 +86,7 @@ std::vector<MatColumn> MatLogSink::columns() const {
   return out;
 }
 
-std::vector<MatColumn> csv_columns(const std::string& csv) {
+std::vector<MatColumn> csv_columns(const std::string& csv, const std::vector<std::string>& text_columns) {
   std::stringstream ss(csv);
   std::string line;
   if (!std::getline(ss, line)) return {};
@@ -108,15 +108,16 @@ std::vector<MatColumn> csv_columns(const std::string& csv) {
     for (std::size_t k = 0; k < cols.size(); ++k) fields[k].push_back(f[k]);
   }
   for (std::size_t k = 0; k < cols.size(); ++k) {
-    std::vector<double> v(fields[k].size());
-    bool numeric = true;
-    bool any_value = false;
-    for (std::size_t i = 0; i < v.size() && numeric; ++i) {
-      numeric = parse_double(fields[k][i], v[i]);
-      any_value |= !fields[k][i].empty();
+    if (std::find(text_columns.begin(), text_columns.end(), cols[k].name) != text_columns.end()) {
+      cols[k].text = std::move(fields[k]);
+      continue;
     }
-    if (numeric && (any_value || v.empty())) cols[k].numbers = std::move(v);
-    else cols[k].text = std::move(fields[k]);
+    std::vector<double> v(fields[k].size());
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (!parse_double(fields[k][i], v[i]))
+        throw std::invalid_argument("csv column " + cols[k].name + ", row " + std::to_string(i + 1) + ": '" +
+                                    fields[k][i] + "' is not a number");
+    cols[k].numbers = std::move(v);
   }
   return cols;
 }

@@ -72,8 +72,9 @@ class FanOutSink final : public StepSink {
   std::vector<StepSink*> sinks_;
 };
 
-/// The columns of a CSV text with a header row: a column whose every field parses as a number (empty
-/// fields as NaN) is numeric, any other is text.
-std::vector<MatColumn> csv_columns(const std::string& csv);
+/// The columns of a CSV text with a header row: the columns named in `text_columns` are text (cell
+/// arrays), every other is numeric with empty fields as NaN, whatever the data (a column of only empty
+/// cells is still numbers). A field of a numeric column that is not a number throws, naming it.
+std::vector<MatColumn> csv_columns(const std::string& csv, const std::vector<std::string>& text_columns);
 
 }  // namespace quadtrack

@@ -577,7 +577,7 @@ nlohmann::json metrics_json(const RunOutput& run) {
   j["rmse"] = per_state(run.metrics.rmse);
   j["max_abs_error"] = per_state(run.metrics.max_abs_error);
   const Settling& st = run.settling;
-  j["settled"] = {{"settled", st.settled}, {"window_s", {st.window_start_s, st.window_end_s}},
+  j["settled"] = {{"settled", st.settled}, {"observed", st.observed}, {"window_s", {st.window_start_s, st.window_end_s}},
                   {"max_position_error_m", st.max_position_error_m}, {"trend", st.trend},
                   {"tolerance_m", run.scenario.settle_tolerance_m}};
   json inertia = json::array();

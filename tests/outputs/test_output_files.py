@@ -133,6 +133,8 @@ def test_sweep_writes_runs_mat_with_every_column(tmp_path):
     for k, name in enumerate(header):
         col = np.atleast_1d(getattr(m["runs"], name))
         assert len(col) == len(rows) == 16, name
+        if name not in ("status", "status_reason"):  # numbers whatever the data (NaN where empty)
+            assert np.asarray(col).dtype.kind == "f", (name, np.asarray(col).dtype)
         for v, r in zip(col, rows):
             if name in ("status", "status_reason"):
                 assert (v if isinstance(v, str) else "") == r[k], name
