@@ -159,7 +159,9 @@ TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
   EXPECT_NE(table2.find("14.3968"), std::string::npos);  // the paper's column is there
   // 16 vertices × 2 controllers plus the header.
   const std::string vertices = read(out / "vertices.csv");
-  EXPECT_EQ(std::count(vertices.begin(), vertices.end(), '\n'), 33);
+  // Header and both controllers at each vertex whose plant is valid, as in sweep: 10 of 16 (Izz at 1.4
+  // with Ixx or Iyy at 0.6 gives an inertia no rigid body has).
+  EXPECT_EQ(std::count(vertices.begin(), vertices.end(), '\n'), 1 + 2 * 10);
   const std::string md = read(docs / "RESULTS.md");
   EXPECT_EQ(md, read(out / "RESULTS.md"));
   EXPECT_NE(md.find("Against the paper's text"), std::string::npos);

@@ -82,19 +82,31 @@ int cmd_reproduce(const ReproduceOptions& o) {
     std::cout << "  " << named[i].dir << ": " << to_string(runs[i].sim.status.code) << ", wall time "
               << runs[i].wall_time_s << " s\n";
 
-  // The 16 vertices of the ±40 % box in (m, Ixx, Iyy, Izz), both controllers, metrics only.
+  // The vertices of the ±40 % box in (m, Ixx, Iyy, Izz), both controllers, metrics only. A vertex whose
+  // plant fails the loader's checks (an inertia no rigid body has) is not flown, as sweep and compare do not.
   std::vector<Scenario> vertex_batch;
   std::vector<std::string> vertex_labels;
+  std::vector<int> vertex_index;  // the vertex's number k in the box (bit i: factor i high)
+  nlohmann::json vertices_not_flown = nlohmann::json::array();
   for (int k = 0; k < 16; ++k) {
     const double m = (k & 1) ? hi : lo;
     const Vector3d j((k & 2) ? hi : lo, (k & 4) ? hi : lo, (k & 8) ? hi : lo);
+    const Scenario p = scaled_plant(circle, m, j), b = scaled_plant(circle_b, m, j);
+    try {
+      p.plant_params().validate();
+    } catch (const std::invalid_argument& e) {
+      vertices_not_flown.push_back({{"vertex", vertex_label(m, j)}, {"reason", e.what()}});
+      continue;
+    }
     vertex_labels.push_back(vertex_label(m, j));
-    vertex_batch.push_back(scaled_plant(circle, m, j));
-    vertex_batch.push_back(scaled_plant(circle_b, m, j));
+    vertex_index.push_back(k);
+    vertex_batch.push_back(p);
+    vertex_batch.push_back(b);
   }
   const std::vector<RunOutput> vertex_runs = run_scenarios(vertex_batch, o.threads, Record::none);
   std::vector<ComparisonCase> vertex_cases;
-  for (int k = 0; k < 16; ++k) vertex_cases.push_back({vertex_labels[k], &vertex_runs[2 * k], &vertex_runs[2 * k + 1]});
+  for (std::size_t k = 0; k < vertex_labels.size(); ++k)
+    vertex_cases.push_back({vertex_labels[k], &vertex_runs[2 * k], &vertex_runs[2 * k + 1]});
 
   const BaselineTuning tuning = tune_baseline_z(circle, circle_b, 0.02, 1e-4, 1e3, o.threads);
   std::cout << "  tune-baseline: R_z = " << tuning.chosen_R_z << ", z ISE " << tuning.achieved_ise_z << " vs target "
@@ -111,7 +123,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
     csv << "\n";
     for (std::size_t i = 0; i < vertex_runs.size(); ++i) {
       const Scenario& s = vertex_batch[i];
-      csv << i / 2 << "," << s.plant.mass_scale << "," << s.plant.inertia_scale.x() << "," << s.plant.inertia_scale.y()
+      csv << vertex_index[i / 2] << "," << s.plant.mass_scale << "," << s.plant.inertia_scale.x() << "," << s.plant.inertia_scale.y()
           << "," << s.plant.inertia_scale.z() << "," << s.controller << ","
           << to_string(vertex_runs[i].sim.status.code);
       for (int k = 0; k < 6; ++k) csv << "," << vertex_runs[i].metrics.ise[k];
@@ -211,6 +223,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
     report["helix"]["claims"]["convergence"]["prefilter_probe"] = rows;
   }
   report["circle"] = circle_data(cases, tuning, circle_b.outer_z.R, ratio_spread(vertex_cases));
+  report["circle"]["vertices_not_flown"] = vertices_not_flown;
   report["circle"]["split"] = split;
   report["figures"] = {{"helix", helix_fig}, {"circle", circle_fig}, {"note", note}};
   const fs::path data = out.staging() / "report.json";
