@@ -224,6 +224,17 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
     EXPECT_EQ(r.code, 2) << to << "\n" << r.output;
     EXPECT_NE(r.output.find("runs.csv:2"), std::string::npos) << r.output;
   }
+  // A verdict the shard's own tolerance contradicts (settled 1 beside an error above 0.1 m, 2 s into the
+  // circle's start transient) is not what the sweep wrote, however consistent the file is otherwise.
+  const std::string flipped = tampered("flipped", [&](const fs::path& p) {
+    replace_in(p / "runs.csv", ",ok,0,", ",ok,1,");
+    rehash(p);
+  });
+  {
+    const Result r = q({"merge", s1, flipped, "--out", (root / "bad").string()});
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("against its tolerance of 0.1"), std::string::npos) << r.output;
+  }
   const std::string nan_row = tampered("nan", [&](const fs::path& p) {
     std::string t = read(p / "runs.csv");
     const auto line2 = t.find('\n') + 1;

@@ -291,6 +291,18 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
       if (r.factors != drawn[static_cast<std::size_t>(r.index)].factors)
         refuse("runs.csv: sample " + std::to_string(r.index) + "'s factors differ from those seed " + id["seed"].dump() +
                " draws for it: the row was not flown by this campaign");
+    // Each verdict is the one the shard's own scenario gives for its error (metrics.settle_tolerance_m).
+    double tolerance = 0.0;
+    try {
+      tolerance = load_scenario((fs::path(d) / "sweep.yaml").string()).settle_tolerance_m;
+    } catch (const std::exception& e) {
+      refuse(std::string("sweep.yaml: ") + e.what());
+    }
+    for (const SweepRow& r : rows)
+      if (r.settle_observed && r.settled != (r.status == ExitCode::ok && r.settle_max_error_m <= tolerance))
+        refuse("runs.csv: sample " + std::to_string(r.index) + " says settled " + (r.settled ? "1" : "0") +
+               " with a final-window error of " + std::to_string(r.settle_max_error_m) + " m against its tolerance of " +
+               std::to_string(tolerance) + " m: the row is not what the sweep wrote");
     names = shard_names;
     all.insert(all.end(), rows.begin(), rows.end());
   }
