@@ -40,6 +40,12 @@ endif()
 set(QUADTRACK_PCH_HEADERS <Eigen/Dense> <nlohmann/json.hpp> <algorithm> <cmath> <functional> <map> <memory>
     <sstream> <string> <vector>)
 
+# The firmware-grade core (issue 33): header-only, templated on the scalar; the host's tests and
+# controllers use it in double and float, firmware/ cross-builds it for a Cortex-M4F.
+add_library(qt_core INTERFACE)
+target_include_directories(qt_core INTERFACE ${PROJECT_SOURCE_DIR}/firmware/core/include)
+target_link_libraries(qt_core INTERFACE Eigen3::Eigen)
+
 add_subdirectory(src)
 add_subdirectory(apps/quadtrack)
 

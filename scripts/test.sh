@@ -8,6 +8,8 @@ QUADTRACK_TEST_PACKAGES=1 bash scripts/setup.sh quadtrack quadtrack_tests quadtr
   quadtrack_python
 # As root (CI) the Slurm campaign test must run, not skip: a cluster that does not come up is a failure.
 if [ "$(id -u)" -eq 0 ]; then export QUADTRACK_REQUIRE_SLURM="${QUADTRACK_REQUIRE_SLURM:-1}"; fi
+# Likewise the firmware cross-build: setup.sh installed the arm-none-eabi toolchain.
+if [ "$(id -u)" -eq 0 ]; then export QUADTRACK_REQUIRE_ARM="${QUADTRACK_REQUIRE_ARM:-1}"; fi
 ctest --test-dir build --output-on-failure -j"$(nproc)"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE= -DCMAKE_CXX_FLAGS=-O1 -DQUADTRACK_SANITIZE=ON -DQUADTRACK_BUILD_BENCHMARKS=OFF \
   -DQUADTRACK_BUILD_PYTHON=OFF

@@ -10,8 +10,8 @@ add_executable(quadtrack_tests
   test_rotations.cpp test_lagrangian.cpp test_plant.cpp test_integrator.cpp test_reference.cpp
   test_hinf.cpp test_mpc.cpp test_closed_loop.cpp test_scenario_io.cpp test_baseline.cpp
   test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp test_wind.cpp test_outputs.cpp test_registry.cpp
-  test_saturation.cpp test_design.cpp test_timing.cpp test_qp.cpp test_sensitivity.cpp test_inputs.cpp test_envelope.cpp test_rotorpy.cpp)
-target_link_libraries(quadtrack_tests PRIVATE qt_io qt_l2gain GTest::gtest)
+  test_saturation.cpp test_design.cpp test_timing.cpp test_qp.cpp test_sensitivity.cpp test_inputs.cpp test_envelope.cpp test_rotorpy.cpp test_inner_core.cpp)
+target_link_libraries(quadtrack_tests PRIVATE qt_io qt_l2gain qt_core GTest::gtest)
 target_compile_definitions(quadtrack_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(quadtrack_tests DISCOVERY_TIMEOUT 60)
 
@@ -70,3 +70,9 @@ if(QUADTRACK_PCH)
   # the fuzz tests.
   target_precompile_headers(quadtrack_fuzz_tests PRIVATE <gtest/gtest.h> ${QUADTRACK_PCH_HEADERS})
 endif()
+
+# The firmware core cross-built for the STM32F405's Cortex-M4F: no soft-double helpers, no heap or
+# exceptions linked, flash and RAM within the issue's budget (tests/firmware/check_image.sh).
+add_test(NAME Firmware.CrossBuildLinksNoSoftDoubleAndFits
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/firmware/check_image.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/firmware)
+set_tests_properties(Firmware.CrossBuildLinksNoSoftDoubleAndFits PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

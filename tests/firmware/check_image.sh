@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Cross-builds the firmware core for the Cortex-M4F and reads what was linked (issue 33):
+#   * no soft-double helper (__aeabi_d*): every float operation runs on the FPU in single precision;
+#   * no heap, no exception machinery (malloc, __cxa_throw, _Unwind_*);
+#   * flash (text + rodata + data image) <= 64 KiB and RAM (data + bss, the stack apart) <= 16 KiB.
+# A control object that does use double is checked the same way first, so the symbol test can fail.
+# Usage: check_image.sh SOURCE_DIR BUILD_DIR. Exit 77 (skip) without the toolchain, unless
+# QUADTRACK_REQUIRE_ARM=1 (CI, as root), when its absence is a failure.
+set -euo pipefail
+src=$1 out=$2
+if ! command -v arm-none-eabi-g++ > /dev/null; then
+  if [ "${QUADTRACK_REQUIRE_ARM:-0}" = 1 ]; then
+    echo "check_image: arm-none-eabi-g++ not found (apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib)" >&2
+    exit 1
+  fi
+  echo "check_image: no arm-none-eabi toolchain: skipped"
+  exit 77
+fi
+flags=(-mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2)
+mkdir -p "$out"
+# The control: one double multiply must bring __aeabi_dmul, or the check below proves nothing.
+printf 'double f(double a, double b) { return a * b; }\n' > "$out/control.c"
+arm-none-eabi-gcc "${flags[@]}" -c "$out/control.c" -o "$out/control.o"
+if ! arm-none-eabi-nm "$out/control.o" | grep -q ' __aeabi_dmul'; then
+  echo "check_image: the control object shows no __aeabi_dmul: the symbol check cannot see soft doubles" >&2
+  exit 1
+fi
+cmake -S "$src/firmware" -B "$out" -DCMAKE_TOOLCHAIN_FILE="$src/firmware/cmake/arm-none-eabi.cmake" > "$out/configure.log"
+cmake --build "$out" > "$out/build.log" || { cat "$out/build.log" >&2; exit 1; }
+elf="$out/qt_inner_f405.elf"
+bad=$(arm-none-eabi-nm "$elf" | awk '{print $NF}' | grep -E '^(__aeabi_d|__aeabi_[fil]2d|__aeabi_d2|malloc$|_malloc_r$|__cxa_throw$|_Unwind_)' || true)
+if [ -n "$bad" ]; then
+  echo "check_image: $elf links what the core must not:" >&2
+  echo "$bad" >&2
+  exit 1
+fi
+read -r flash ram < <(arm-none-eabi-size -A "$elf" | awk '
+  $1 == ".isr_vector" || $1 == ".text" || $1 == ".ARM.exidx" || $1 == ".init_array" || $1 == ".data" { flash += $2 }
+  $1 == ".data" || $1 == ".bss" { ram += $2 }
+  END { print flash + 0, ram + 0 }')
+echo "check_image: $elf: flash $flash bytes (limit 65536), RAM $ram bytes without the stack (limit 16384); no soft-double, heap or exception symbols"
+[ "$flash" -le 65536 ] || { echo "check_image: flash $flash > 64 KiB" >&2; exit 1; }
+[ "$ram" -le 16384 ] || { echo "check_image: RAM $ram > 16 KiB" >&2; exit 1; }
