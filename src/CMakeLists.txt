@@ -3,12 +3,12 @@
 # control/ never sees a trajectory: it is handed setpoints (control/setpoint.hpp) by sim/sampler.
 add_library(qt_math math/rotations.cpp math/dare.cpp math/care.cpp math/dense_qp.cpp)
 target_include_directories(qt_math PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(qt_math PUBLIC Eigen3::Eigen)
+target_link_libraries(qt_math PUBLIC Eigen3::Eigen PRIVATE qt_core)  # W, W⁻¹: the firmware core's, in double
 
 add_library(qt_model model/vehicle.cpp model/lagrangian.cpp model/plant.cpp model/actuator.cpp model/presets.cpp
                      model/disturbance.cpp
                      model/wind.cpp)
-target_link_libraries(qt_model PUBLIC qt_math)
+target_link_libraries(qt_model PUBLIC qt_math PRIVATE qt_core)  # C(η, η̇): the firmware core's, in double
 
 add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp)
 target_link_libraries(qt_trajectory PUBLIC qt_model)

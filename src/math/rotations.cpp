@@ -1,5 +1,7 @@
 #include "math/rotations.hpp"
 
+#include <qt_core/inner.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -41,22 +43,13 @@ Eigen::Vector2d roll_pitch_of(const Matrix3d& R) {
   return {std::atan2(R(2, 1), R(2, 2)), -std::asin(std::clamp(R(2, 0), -1.0, 1.0))};
 }
 
+// W and W⁻¹ of eq. 3: one source with the firmware core (qt_core), in double here.
 Matrix3d euler_rate_to_body_rate(const EulerTrig& t) {
-  const double cf = t.cf, sf = t.sf, ct = t.ct, st = t.st;
-  Matrix3d w;
-  w << 1.0, 0.0, -st,  //
-      0.0, cf, sf * ct,  //
-      0.0, -sf, cf * ct;
-  return w;
+  return qt_core::euler_rate_to_body_rate<double>(qt_core::Trig<double>(t.cf, t.sf, t.ct, t.st));
 }
 
 Matrix3d body_rate_to_euler_rate(const EulerTrig& t) {
-  const double cf = t.cf, sf = t.sf, ct = t.ct, tt = t.st / t.ct;
-  Matrix3d wi;
-  wi << 1.0, sf * tt, cf * tt,  //
-      0.0, cf, -sf,             //
-      0.0, sf / ct, cf / ct;
-  return wi;
+  return qt_core::body_rate_to_euler_rate<double>(qt_core::Trig<double>(t.cf, t.sf, t.ct, t.st));
 }
 
 Matrix3d euler_rate_to_body_rate_dot(const Vector3d& e, const Vector3d& ed) {

@@ -4,6 +4,8 @@
 
 #include "math/rotations.hpp"
 
+#include <qt_core/inner.hpp>
+
 namespace quadtrack {
 
 Matrix3d inertia_matrix(const Vector3d& e, const Vector3d& J) { return inertia_matrix(EulerTrig(e), J); }
@@ -17,25 +19,9 @@ Matrix3d coriolis_matrix(const Vector3d& e, const Vector3d& ed, const Vector3d& 
   return coriolis_matrix(EulerTrig(e), ed, J);
 }
 
+// Entries as printed under eq. 7: one source with the firmware core (qt_core::coriolis), in double here.
 Matrix3d coriolis_matrix(const EulerTrig& t, const Vector3d& ed, const Vector3d& J) {
-  const double Ixx = J.x(), Iyy = J.y(), Izz = J.z();
-  const double cf = t.cf, sf = t.sf, ct = t.ct, st = t.st;
-  const double fd = ed.x(), td = ed.y(), pd = ed.z();
-  const double cf2 = cf * cf, sf2 = sf * sf, ct2 = ct * ct;
-  Matrix3d c;
-  // Entries as printed under eq. 7 (c_ij, row i, column j).
-  c(0, 0) = 0.0;
-  c(0, 1) = (Iyy - Izz) * (td * cf * sf + pd * sf2 * ct) + (Izz - Iyy) * pd * cf2 * ct - Ixx * pd * ct;
-  c(0, 2) = (Izz - Iyy) * pd * cf * sf * ct2;
-  c(1, 0) = (Izz - Iyy) * (td * cf * sf + pd * sf2 * ct) + (Iyy - Izz) * pd * cf2 * ct + Ixx * pd * ct;
-  c(1, 1) = (Izz - Iyy) * fd * cf * sf;
-  c(1, 2) = -Ixx * pd * st * ct + Iyy * pd * sf2 * ct * st + Izz * pd * cf2 * st * ct;
-  c(2, 0) = (Iyy - Izz) * pd * ct2 * sf * cf - Ixx * td * ct;
-  c(2, 1) = (Izz - Iyy) * (td * cf * sf * st + fd * sf2 * ct) + (Iyy - Izz) * fd * cf2 * ct +
-            Ixx * pd * st * ct - Iyy * pd * sf2 * st * ct - Izz * pd * cf2 * st * ct;
-  c(2, 2) = (Iyy - Izz) * fd * cf * sf * ct2 - Iyy * td * sf2 * ct * st - Izz * td * cf2 * ct * st +
-            Ixx * td * ct * st;
-  return c;
+  return qt_core::coriolis<double>(qt_core::Trig<double>(t.cf, t.sf, t.ct, t.st), ed, J);
 }
 
 Vector3d translational_acceleration(const Vector3d& e, double thrust_n, const Vector3d& force_n,

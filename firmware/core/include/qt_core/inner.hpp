@@ -30,6 +30,7 @@ template <class S>
 struct Trig {
   S cf, sf, ct, st;
   explicit Trig(const Vec3<S>& e) : cf(std::cos(e.x())), sf(std::sin(e.x())), ct(std::cos(e.y())), st(std::sin(e.y())) {}
+  Trig(S cos_phi, S sin_phi, S cos_theta, S sin_theta) : cf(cos_phi), sf(sin_phi), ct(cos_theta), st(sin_theta) {}
 };
 
 /// W(η): ω_B = W η̇ (eq. 3).
