@@ -20,3 +20,10 @@ target_compile_definitions(qt_inner_f405.elf PRIVATE EIGEN_NO_MALLOC EIGEN_NO_DE
 target_compile_options(qt_inner_f405.elf PRIVATE -Wall -Wextra -Wdouble-promotion -fstack-usage)
 target_link_options(qt_inner_f405.elf PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/ld/stm32f405.ld
                     -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/qt_inner_f405.map)
+
+# The same core under QEMU's mps2-an386 (a Cortex-M4 with FPU), counting instructions per update.
+add_executable(qt_inner_bench_an386.elf src/startup.c src/inner_bench.cpp)
+target_include_directories(qt_inner_bench_an386.elf PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core/include ${EIGEN3_INCLUDE_DIR})
+target_compile_definitions(qt_inner_bench_an386.elf PRIVATE EIGEN_NO_MALLOC EIGEN_NO_DEBUG)
+target_compile_options(qt_inner_bench_an386.elf PRIVATE -Wall -Wextra -Wdouble-promotion)
+target_link_options(qt_inner_bench_an386.elf PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/ld/mps2_an386.ld)

@@ -12,9 +12,10 @@ packages=(build-essential cmake libeigen3-dev libyaml-cpp-dev libcli11-dev nlohm
           libgtest-dev libbenchmark-dev python3-matplotlib python3-jinja2
           pybind11-dev python3-dev python3-numpy python3-pytest python3-yaml python3-cvxopt python3-pandas
           pkg-config libmatio-dev python3-plotly python3-scipy)
-# The tests also cross-build the firmware core for a Cortex-M4F (Debian's arm-none-eabi toolchain and newlib).
+# The tests also cross-build the firmware core for a Cortex-M4F (Debian's arm-none-eabi toolchain and
+# newlib) and run it under QEMU's mps2-an386.
 if [ "${QUADTRACK_TEST_PACKAGES:-0}" = 1 ]; then packages+=(python3-h5py chromium slurmctld slurmd slurm-client munge
-  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib); fi
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -41,3 +41,24 @@ read -r flash ram < <(arm-none-eabi-size -A "$elf" | awk '
 echo "check_image: $elf: flash $flash bytes (limit 65536), RAM $ram bytes without the stack (limit 16384); no soft-double, heap or exception symbols"
 [ "$flash" -le 65536 ] || { echo "check_image: flash $flash > 64 KiB" >&2; exit 1; }
 [ "$ram" -le 16384 ] || { echo "check_image: RAM $ram > 16 KiB" >&2; exit 1; }
+
+# The inner update's instructions under QEMU's mps2-an386 (a Cortex-M4 with FPU), -icount shift=0.
+if ! command -v qemu-system-arm > /dev/null; then
+  if [ "${QUADTRACK_REQUIRE_ARM:-0}" = 1 ]; then echo "check_image: qemu-system-arm not found" >&2; exit 1; fi
+  echo "check_image: no qemu-system-arm: the instruction count is skipped"
+  exit 0
+fi
+# QEMU writes the semihosted text (SYS_WRITE0) to its stderr.
+timeout 120 qemu-system-arm -machine mps2-an386 -nographic -monitor none -serial none -icount shift=0 \
+  -semihosting-config enable=on,target=native -kernel "$out/qt_inner_bench_an386.elf" > /dev/null 2> "$out/inner_bench.txt"
+per_tick=$(awk '$1 == "calibration" { printf "%.3f", $2 / $3 }' "$out/inner_bench.txt")
+awk '$1 == "inner" { print $2 }' "$out/inner_bench.txt" | sort -n > "$out/inner_ticks.txt"
+awk -v per_tick="$per_tick" '
+  { n++; v[n] = $1 }
+  END {
+    # 40 instructions a tick: SysTick runs on the 25 MHz processor clock, one instruction per virtual ns.
+    if (per_tick < 39.5 || per_tick > 40.5) { print "check_image: calibration " per_tick " instructions a tick, expected 40" > "/dev/stderr"; exit 1 }
+    if (n != 200) { print "check_image: " n " updates measured, expected 200" > "/dev/stderr"; exit 1 }
+    i50 = int(0.50 * n + 0.5); i99 = int(0.99 * n + 0.5)
+    printf "check_image: inner update under QEMU mps2-an386: p50 %d, p99 %d, max %d instructions (+-40: one SysTick tick; target p99 <= 5000)\n", v[i50] * per_tick, v[i99] * per_tick, v[n] * per_tick
+  }' "$out/inner_ticks.txt"
