@@ -11,7 +11,9 @@ if [ "$(id -u)" -eq 0 ]; then export QUADTRACK_REQUIRE_SLURM="${QUADTRACK_REQUIR
 # Likewise the firmware cross-build: setup.sh installed the arm-none-eabi toolchain.
 if [ "$(id -u)" -eq 0 ]; then export QUADTRACK_REQUIRE_ARM="${QUADTRACK_REQUIRE_ARM:-1}"; fi
 ctest --test-dir build --output-on-failure -j"$(nproc)"
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE= -DCMAKE_CXX_FLAGS=-O1 -DQUADTRACK_SANITIZE=ON -DQUADTRACK_BUILD_BENCHMARKS=OFF \
+# A build type of its own (no flags of its own): an empty one became Release, whose -O3 overrode the -O1
+# meant here and made this build some 30 % slower to compile. NDEBUG as in Release: the same code runs.
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Sanitize "-DCMAKE_CXX_FLAGS=-O1 -DNDEBUG" -DQUADTRACK_SANITIZE=ON -DQUADTRACK_BUILD_BENCHMARKS=OFF \
   -DQUADTRACK_BUILD_PYTHON=OFF
 cmake --build build-asan -j"$(nproc)" --target quadtrack_fuzz_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
