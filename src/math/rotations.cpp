@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace quadtrack {
 
@@ -71,12 +70,6 @@ Matrix3d skew(const Vector3d& v) {
   return s;
 }
 
-double wrap_angle(double a) {
-  constexpr double pi = std::numbers::pi;
-  if (!std::isfinite(a)) return a;
-  double r = std::remainder(a, 2.0 * pi);  // in [−π, π]
-  if (r <= -pi) r += 2.0 * pi;
-  return r;
-}
+double wrap_angle(double a) { return qt_core::wrap_angle(a); }  // the firmware core's, in double
 
 }  // namespace quadtrack
