@@ -24,7 +24,12 @@ for sc in paper_circle rotor_helix; do
 done
 # The constrained MPC (the QP) on the circle whose tilt sits on its polygon.
 build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained \
-  --out "$stage/aggressive_circle_constrained" "${images[@]}" 
+  --out "$stage/aggressive_circle_constrained" "${images[@]}"
+# The QP's worst case found: every move on its polygon and its rate rows (a flight that cannot track and
+# diverges; only its instruction counts are read).
+worst=(--set controller.outer.tilt_handling=constrained --set controller.outer.max_tilt_rad=0.02
+       --set controller.outer.max_accel_rate_mps3=2)
+build/bin/quadtrack pil scenarios/aggressive_circle.yaml "${worst[@]}" --out "$stage/aggressive_circle_worst_qp" "${images[@]}"
 "$py" - "$stage" <<'PY'
 import json, os, sys
 sys.path.insert(0, "tools")
@@ -41,6 +46,9 @@ data = {"flights": flights, "targets": flights[0]["targets"], "clock_hz": 168e6,
         # FPU instructions are on a Cortex-M4F with zero wait states) to 6 (every fetch missing the ART cache
         # with the 5 wait states RM0090 gives at 168 MHz); sources on the page.
         "cpi": [1.0, 2.0, 6.0]}
+worst = json.load(open(os.path.join(stage, "aggressive_circle_worst_qp", "pil.json")))
+data["worst_qp"] = {"status": worst["status"], "instructions": worst["instructions"]["mpc_constrained"],
+                    "sets": "--set controller.outer.max_tilt_rad=0.02 --set controller.outer.max_accel_rate_mps3=2"}
 safeio.write_atomic(os.path.join(stage, "embedded.json"), json.dumps(data, indent=2) + "\n")
 PY
 "$py" tools/safeio.py publish "$stage" "$out" "scripts/embedded.sh"

@@ -296,6 +296,9 @@ TEST(CoreExport, RefusesWhatTheCoreCannotFlyNamingTheKey) {
   s = scenario("paper_helix");
   s.inner.rate_hz = 400;  // 2500 us: whole
   EXPECT_EQ(refusal(s), "");
+  s = scenario("paper_helix");
+  s.outer.feedforward_lead_s = 0.25;  // the core takes eq. 35 at t; its caller leads the setpoints instead
+  EXPECT_NE(refusal(s).find("controller.outer.feedforward_lead_s = 0.25"), std::string::npos) << refusal(s);
 }
 
 TEST(CoreCApi, RefusesMisuseWithACode) {

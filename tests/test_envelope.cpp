@@ -1,7 +1,8 @@
-// The outer loop under long saturation (issue 31) and the `settled` rule of metrics.json (issue 32): every
-// circle that needs at most 90 % of the tilt limit in steady flight is flown, from rest on it, to a settled
-// end by the constrained loop of both paper structures; and the rule tells a converging run from a limit
-// cycle and from a slow decay.
+// The outer loop under long saturation (issue 31) and the `settled` rule of metrics.json (issue 32): no
+// circle that needs at most 90 % of the tilt limit in steady flight diverges, from rest on it; with the
+// feedforward lead and a 1.5 s horizon the constrained loop of both paper structures flies every one of
+// them to a settled end; the lead removes the tracking lag the reference's jerk causes; and the rule
+// tells a converging run from a limit cycle and from a slow decay.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,16 +19,62 @@ namespace {
 const std::string kEnvelope = QUADTRACK_SOURCE_DIR "/scenarios/envelope_circle.yaml";
 
 Scenario circle(double radius, double rate, double limit, const std::string& mode, const std::string& controller,
-                const std::string& anti_windup = "limits") {
+                const std::string& anti_windup = "limits", const std::vector<std::string>& more = {}) {
   std::ostringstream r, w, p, l;
   r << radius;
   w << rate;
   l << limit;
-  return load_scenario(kEnvelope, {"reference.radius_m=" + r.str(), "reference.angular_rate_radps=" + w.str(),
+  std::vector<std::string> sets = {"reference.radius_m=" + r.str(), "reference.angular_rate_radps=" + w.str(),
                                    "initial_state.position_m=[" + r.str() + ", 0, 1]",
                                    "controller.outer.max_tilt_rad=" + l.str(),
                                    "controller.outer.tilt_handling=" + mode, "controller.type=" + controller,
-                                   "controller.outer.anti_windup=" + anti_windup});
+                                   "controller.outer.anti_windup=" + anti_windup};
+  sets.insert(sets.end(), more.begin(), more.end());
+  return load_scenario(kEnvelope, sets);
+}
+
+TEST(LongSaturation, EveryCircleWithinNinetyPercentOfTheLimitSettlesWithTheLeadAndA15sHorizon) {
+  // The issue's test, over the whole grid of the map (tools/flight_envelope.py): radii 0.5–2 m, rates
+  // 0.6–1.8 rad/s, limits 0.2, 0.3, 0.45 rad; 43 cells are in the band. The constrained loop with the
+  // feedforward lead (0.25 s = 2/ω_prefilter + Δt/2) and N2 = 15, Nu = 5 ends every one ok and settled
+  // (within 0.1 m over the last quarter). With the paper's 0.6 s horizon 41 of 43 settle, and without
+  // the lead 26 (docs/CONSTRAINED_MPC.md): this is the configuration the page recommends.
+  const std::vector<std::string> more = {"controller.outer.feedforward_lead_s=0.25", "controller.outer.horizon_N2=15",
+                                         "controller.outer.control_horizon_Nu=5"};
+  const double g = 9.81;
+  int flown = 0;
+  for (const char* controller : {"underactuated_hinf", "fully_actuated_hinf_mpcxyz"})
+    for (double limit : {0.2, 0.3, 0.45})
+      for (double radius : {0.5, 1.0, 1.5, 2.0})
+        for (double rate : {0.6, 0.9, 1.2, 1.5, 1.8}) {
+          if (std::atan(radius * rate * rate / g) > 0.9 * limit) continue;  // outside the band
+          const RunOutput r = run_scenario(circle(radius, rate, limit, "constrained", controller, "limits", more), Record::none);
+          EXPECT_EQ(r.sim.status.code, ExitCode::ok) << controller << " r " << radius << " w " << rate << " limit " << limit;
+          EXPECT_TRUE(r.settling.settled) << controller << " r " << radius << " w " << rate << " limit " << limit << ": "
+                                          << r.settling.max_position_error_m << " m";
+          ++flown;
+        }
+  EXPECT_EQ(flown, 2 * 43);  // the band the map counts
+}
+
+TEST(LongSaturation, TheLeadRemovesTheTrackingLagThatTheJerkCauses) {
+  // Far from the limit (0.45 rad; these circles need 0.11 and 0.23 rad), the paper's feedforward at t leaves a
+  // steady error proportional to the reference's jerk r ω³: the prefilter (critically damped, low-frequency
+  // delay 2/ω = 0.2 s) and the hold (Δt/2) delay the tilt that eq. 35 asks for. Two circles with the same
+  // ω and radii 1 and 0.5 m: errors in the ratio of their jerks, 2, to 10 % (the loop is linear to first
+  // order; the 10 % covers the tilt's nonlinearity and the inner loop's own small lag).
+  const RunOutput a = run_scenario(circle(1.0, 1.5, 0.45, "constrained", "underactuated_hinf"), Record::none);
+  const RunOutput small = run_scenario(circle(0.5, 1.5, 0.45, "constrained", "underactuated_hinf"), Record::none);
+  ASSERT_EQ(a.sim.status.code, ExitCode::ok);
+  ASSERT_EQ(small.sim.status.code, ExitCode::ok);
+  EXPECT_NEAR(a.settling.max_position_error_m / small.settling.max_position_error_m, 2.0, 0.2);
+  EXPECT_GT(a.settling.max_position_error_m, 0.15);  // measured 0.207 m: more than the 0.1 m tolerance
+  // With the lead the same circle's error falls by an order of magnitude (measured 0.007 m).
+  const RunOutput led = run_scenario(
+      circle(1.0, 1.5, 0.45, "constrained", "underactuated_hinf", "limits", {"controller.outer.feedforward_lead_s=0.25"}),
+      Record::none);
+  ASSERT_EQ(led.sim.status.code, ExitCode::ok);
+  EXPECT_LT(led.settling.max_position_error_m, 0.1 * a.settling.max_position_error_m);
 }
 
 TEST(LongSaturation, TheIssuesCircleStaysBoundedWithAntiWindupAndDivergesWithout) {

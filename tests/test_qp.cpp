@@ -13,6 +13,7 @@
 #include "experiments/runner.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
+#include "control/xy_mpc.hpp"
 #include "math/dense_qp.hpp"
 
 namespace quadtrack {
@@ -317,6 +318,71 @@ TEST(ConstrainedMpc, TheBaselineKeepsItsTiltAndThrustWithinTheirBounds) {
   // The QP's bounds hold to its feasibility tolerance (1e-10 relative): 1e-9 N, and 1e-9 rad of tilt.
   EXPECT_LE(max_thrust_cmd(constrained.sim), cap + 1e-9);
   EXPECT_LE(max_reference_tilt(constrained.sim), constrained.scenario.outer.max_tilt_rad + 1e-9);
+}
+
+// The rate limit |Δu^c| ≤ max_accel_rate·Δt/g per axis holds from the first move after a reset (the
+// vehicle's present thrust direction stands for the last command), and while a rate row holds the first
+// move back, the integrals integrate conditionally, as on the tilt polygon: a 2 m error held for 20 steps
+// never grows |∫x̃|. Before, the first move was free of the rate rows and ∫x̃ grew by 2 m·0.1 s a step.
+TEST(ConstrainedMpc, TheRateLimitHoldsFromTheFirstMoveAndStopsTheIntegrals) {
+  Scenario sc = load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/paper_helix.yaml",
+                              {"controller.outer.tilt_handling=constrained", "controller.outer.max_accel_rate_mps3=2"});
+  XyMpc mpc(sc.vehicle, sc.outer);
+  const double step = 2.0 * sc.outer.dt_s / sc.vehicle.gravity_mps2;  // 0.0204 per axis and MPC step
+  VehicleState s;
+  s.position_m = Vector3d(-2.0, 0.0, 1.0);  // 2 m behind a hover setpoint: the MPC wants a large tilt
+  s.euler_rad = Vector3d(0.0, 0.05, 0.0);   // already pitched: u_x = sin 0.05 to start from
+  Setpoint r;
+  r.position_m = Vector3d(0.0, 0.0, 1.0);
+  Eigen::Vector2d last = thrust_direction_xy(s.euler_rad);
+  for (int k = 0; k < 20; ++k) {
+    const OuterOutput o = mpc.update(s, r, nullptr, false);
+    ASSERT_TRUE(o.valid);
+    ASSERT_EQ(o.qp_status, QpStatus::optimal) << k;
+    // The QP's feasibility tolerance is 1e-10 relative: 1e-9 of a step.
+    EXPECT_LE((o.u_c - last).lpNorm<Eigen::Infinity>(), step * (1 + 1e-9)) << "step " << k;
+    last = o.u_c;
+    EXPECT_EQ(mpc.state().integral.x(), 0.0) << "step " << k << ": ∫x̃ grew while the rate row held the move";
+  }
+  // The tilt still ramps at the rate allowed: 20 steps of 0.0204 from 0.05 reach the 0.45 rad it wants.
+  EXPECT_GT(last.x(), 0.3);
+}
+
+// Recursive feasibility: the last command is kept inside the polygon (a fallback's clamp and the seed of
+// a vehicle tilted past the limit are scaled onto it), so u^c_j = that command for every move meets every
+// row and the QP is never infeasible, however tight the rate limit. Random runs just inside and outside the
+// limits: vehicles tilted to twice the 0.3 rad limit, rate limits from 0.05 m/s³ (Δu = 5e-4 a step, far
+// below the polygon's 1 − cos(π/faces) margin) to 50, 3 to 16 faces, errors to 3 m and references to
+// 3 m/s² (which alone need up to 0.3 rad). Before, a seed or a clamp on the disk could leave the polygon
+// out of the rate box's reach, and the step fell back to the clamp.
+TEST(ConstrainedMpc, TheQpIsFeasibleAtEveryStepHoweverTightTheRateLimit) {
+  std::mt19937_64 gen(3131);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int steps = 0;
+  for (int faces : {3, 4, 8, 16})
+    for (double rate : {0.05, 0.5, 50.0}) {
+      Scenario sc = load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/paper_helix.yaml",
+                                  {"controller.outer.tilt_handling=constrained", "controller.outer.max_tilt_rad=0.3"});
+      sc.outer.tilt_faces = faces;
+      sc.outer.max_accel_rate_mps3 = rate;
+      for (int run = 0; run < 20; ++run) {
+        XyMpc mpc(sc.vehicle, sc.outer);
+        VehicleState s;
+        s.euler_rad = Vector3d(0.6 * u(gen), 0.6 * u(gen), 3.0 * u(gen));
+        for (int k = 0; k < 25; ++k, ++steps) {
+          s.position_m = Vector3d(3 * u(gen), 3 * u(gen), 1.0);
+          s.velocity_mps = Vector3d(2 * u(gen), 2 * u(gen), 0.0);
+          Setpoint r;
+          r.position_m = Vector3d(0, 0, 1);
+          r.acceleration_mps2 = Vector3d(2.1 * u(gen), 2.1 * u(gen), 0.0);
+          const OuterOutput o = mpc.update(s, r, nullptr, false);
+          ASSERT_TRUE(o.valid);
+          ASSERT_EQ(o.qp_status, QpStatus::optimal) << faces << " faces, rate " << rate << ", run " << run << ", step " << k;
+          s.euler_rad.head<2>() = Eigen::Vector2d(o.attitude.roll_rad, o.attitude.pitch_rad);
+        }
+      }
+    }
+  EXPECT_EQ(steps, 4 * 3 * 20 * 25);
 }
 
 TEST(ConstrainedMpc, TheBaselineIsItsUnconstrainedMpcWhereNoLimitBinds) {

@@ -5,8 +5,10 @@ Usage: constrained_mpc.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png [ENVELOPE.js
 
 Variants, each one `quadtrack run scenarios/aggressive_circle.yaml --set ...` into RESULTS_DIR/<name>:
 clamp (the unconstrained MPC, its optimum scaled into the tilt disk afterwards), constrained (the MPC's
-QP with the tilt polygon on every move), constrained with a rate limit (max_accel_rate_mps3 = 20), and
-both modes on the nominal plant; then the baseline's 9-state MPC both ways, with the actuator's 20 N and
+QP with the tilt polygon on every move), constrained with a rate limit (max_accel_rate_mps3 = 20),
+both modes on the nominal plant, both at tighter limits, and the constrained loop with the feedforward
+lead (feedforward_lead_s = 0.25) at the paper's horizon and at 1.5 s; scenarios/rotor_helix.yaml
+constrained with a rate limit of 2 and 3 m/s³ (without a log); then the baseline's 9-state MPC both ways, with the actuator's 20 N and
 with an 11.6 N thrust cap. From each run's metrics.json: status, ISE per state, the fraction of
 steps clamped; from its trajectory.csv: the largest tilt acos(cos φ_ref cos θ_ref) of the attitude
 reference. The figure shows the xy paths and the reference tilt over time of clamp and constrained.
@@ -41,6 +43,11 @@ VARIANTS = [
     ("constrained, limit 0.3", "constrained", [], "+40 %", 0.3),
     ("clamp, limit 0.4, anti-windup off", "clamp", ["controller.outer.anti_windup=allocator"], "+40 %", 0.4),
     ("clamp, limit 0.3, anti-windup off", "clamp", ["controller.outer.anti_windup=allocator"], "+40 %", 0.3),
+    # The feedforward lead (docs/CONSTRAINED_MPC.md, "The tracking lag"), at the paper's horizon and at 1.5 s.
+    ("constrained, limit 0.3, lead 0.25 s", "constrained", ["controller.outer.feedforward_lead_s=0.25"], "+40 %", 0.3),
+    ("constrained, limit 0.3, lead 0.25 s, 1.5 s horizon", "constrained",
+     ["controller.outer.feedforward_lead_s=0.25", "controller.outer.horizon_N2=15", "controller.outer.control_horizon_Nu=5"],
+     "+40 %", 0.3),
 ]
 # The baseline's 9-state MPC (fully_actuated_hinf_mpcxyz): the tilt polygon on [ũx ũy] and the thrust
 # bounds on Ũ1, which default to the actuator's range; the cap rows lower the wrench actuator's
@@ -90,6 +97,20 @@ def main(argv):
             "command": " ".join(["quadtrack"] + cmd[1:3] + [a for s in sets for a in ("--set", s)]
                                 + ["--set", f"controller.outer.tilt_handling={mode}"]),
         })
+    # A tight rate limit on the paper's 0.6 s horizon: scenarios/rotor_helix.yaml, constrained, at 2 and 3 m/s³.
+    data["rate_limit_runs"] = []
+    for rate in (2, 3):
+        run_dir = os.path.join(out_dir, f"rotor_helix_rate{rate}")
+        sets = ["controller.outer.tilt_handling=constrained", "controller.outer.max_tilt_rad=0.6",
+                f"controller.outer.max_accel_rate_mps3={rate}"]
+        cmd = [qt, "run", "scenarios/rotor_helix.yaml", "--out", run_dir, "--no-figures", "--no-log"]
+        for a in sets:
+            cmd += ["--set", a]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        m = json.load(open(os.path.join(run_dir, "metrics.json")))
+        data["rate_limit_runs"].append({"rate_mps3": rate, "status": m["status"], "status_time_s": m["status_time_s"],
+                                        "settled": m["settled"]["settled"],
+                                        "command": " ".join(["quadtrack"] + cmd[1:3] + [a for x in sets for a in ("--set", x)])})
     by = {v["name"]: v for v in data["variants"]}
     data["max_tilt_rad"] = 0.45
     data["ise_ratio"] = by["constrained"]["position_ise"] / by["clamp"]["position_ise"]
@@ -105,6 +126,9 @@ def main(argv):
                                       / bb["baseline, clamp, thrust cap 11.6 N"]["position_ise"])
     data["baseline_cap_z_ratio"] = (bb["baseline, constrained, thrust cap 11.6 N"]["ise"]["z"]
                                     / bb["baseline, clamp, thrust cap 11.6 N"]["ise"]["z"])
+    data["lead_ise"] = {k: by[n]["position_ise"] for k, n in (
+        ("without", "constrained, limit 0.3"), ("lead", "constrained, limit 0.3, lead 0.25 s"),
+        ("lead_long", "constrained, limit 0.3, lead 0.25 s, 1.5 s horizon"))}
     data["constrained_all_ok"] = all(v["status"] == "ok" for v in data["variants"] if v["mode"] == "constrained")
 
     import matplotlib

@@ -7,7 +7,10 @@ Circles of every radius in RADII at every rate in RATES, entered from rest at th
 (scenarios/envelope_circle.yaml), for each tilt limit in LIMITS, each tilt handling (clamp, constrained),
 each anti-windup (controller.outer.anti_windup: allocator, as before; limits, the default) and both paper
 structures (the proposed MPCxy + underactuated H-infinity, the baseline MPCxyz + fully
-actuated H-infinity): one `quadtrack run --no-log` per cell, two at a time. Each cell is "ok" (ended ok and
+actuated H-infinity), with the paper's feedforward and horizon; then the proposed structure's constrained
+loop with a 3 s horizon; then, with the anti-windup, every structure and tilt handling with the
+feedforward lead (controller.outer.feedforward_lead_s = LEAD), and both structures' constrained loop with
+the lead and a 1.5 s horizon: one `quadtrack run --no-log` per cell, two at a time. Each cell is "ok" (ended ok and
 settled: metrics.json's `settled`, the position error within 0.1 m over the last quarter of the run), "ok,
 not settled" (ended ok, but the error over the last quarter exceeds 0.1 m) or "diverged". Steady flight on
 a circle needs the tilt atan(r w^2 / g); a cell is feasible when that is below the limit, and the figure
@@ -34,9 +37,13 @@ MODES = ["clamp", "constrained"]
 # controller.outer.anti_windup: "allocator" is the outer loop before its own limits stopped its integrators
 # (what every cell did before); "limits" is the default now.
 ANTI_WINDUP = ["allocator", "limits"]
-# One more row: the proposed structure's constrained loop with a 3 s horizon (N2 = 30, Nu = 10) instead of
-# the paper's 0.6 s (N2 = 6, Nu = 3): the catch-up manoeuvre from a saturated chase fits in it.
-LONG_HORIZON = ["controller.outer.horizon_N2=30", "controller.outer.control_horizon_Nu=10"]
+# Horizons: the paper's 0.6 s (N2 = 6, Nu = 3), and longer ones in which the catch-up manoeuvre from a
+# saturated chase fits.
+HORIZONS = {"0.6 s": [], "1.5 s": ["controller.outer.horizon_N2=15", "controller.outer.control_horizon_Nu=5"],
+            "3 s": ["controller.outer.horizon_N2=30", "controller.outer.control_horizon_Nu=10"]}
+# controller.outer.feedforward_lead_s: 0 is the paper's feedforward at t; 0.25 s = 2/ω_prefilter + Δt/2
+# anticipates the prefilter's delay and the hold's (docs/CONSTRAINED_MPC.md, "The tracking lag").
+LEAD = 0.25
 STRUCTURES = [("proposed", "underactuated_hinf"), ("baseline", "fully_actuated_hinf_mpcxyz")]
 MARGIN = 0.9  # the issue's test band: steady tilt at most 90 % of the limit
 
@@ -46,14 +53,14 @@ def steady_tilt(r, w):
 
 
 def fly(qt, out_dir, cell):
-    name = "{structure}_{mode}_{anti_windup}_{horizon}_L{limit}_r{radius}_w{rate}".format(**cell)
+    name = "{structure}_{mode}_{anti_windup}_{horizon}_lead{lead}_L{limit}_r{radius}_w{rate}".format(**cell)
+    name = name.replace(" ", "")
     run_dir = os.path.join(out_dir, name)
     sets = [f"controller.type={cell['controller']}", f"controller.outer.tilt_handling={cell['mode']}",
             f"controller.outer.max_tilt_rad={cell['limit']}", f"controller.outer.anti_windup={cell['anti_windup']}",
             f"reference.radius_m={cell['radius']}",
             f"reference.angular_rate_radps={cell['rate']}", f"initial_state.position_m=[{cell['radius']}, 0, 1]"]
-    if cell["horizon"] == "3 s":
-        sets += LONG_HORIZON
+    sets += HORIZONS[cell["horizon"]] + [f"controller.outer.feedforward_lead_s={cell['lead']}"]
     cmd = [qt, "run", SCENARIO, "--no-log", "--no-figures", "--out", run_dir]
     for s in sets:
         cmd += ["--set", s]
@@ -72,31 +79,35 @@ def main(argv):
     qt, out_dir, out_json, figure = argv[1:]
     safeio.refuse_unless_owned(figure, "flight_envelope.py", "choose another FIGURE.png, or move it away yourself")
     cells = []
-    configs = [(st, ctl, m, a, "0.6 s") for st, ctl in STRUCTURES for m in MODES for a in ANTI_WINDUP]
-    configs.append(("proposed", "underactuated_hinf", "constrained", "limits", "3 s"))
-    for structure, controller, mode, anti, horizon in configs:
+    # Before (the paper's feedforward, both anti-windups), then with the lead, then the longer horizons.
+    configs = [(st, ctl, m, a, "0.6 s", 0.0) for st, ctl in STRUCTURES for m in MODES for a in ANTI_WINDUP]
+    configs.append(("proposed", "underactuated_hinf", "constrained", "limits", "3 s", 0.0))
+    configs += [(st, ctl, m, "limits", "0.6 s", LEAD) for st, ctl in STRUCTURES for m in MODES]
+    configs += [(st, ctl, "constrained", "limits", "1.5 s", LEAD) for st, ctl in STRUCTURES]
+    for structure, controller, mode, anti, horizon, lead in configs:
         for limit, radius, rate in [(l, r, w) for l in LIMITS for r in RADII for w in RATES]:
             tilt = steady_tilt(radius, rate)
             cells.append({"structure": structure, "controller": controller, "mode": mode, "anti_windup": anti,
-                          "horizon": horizon, "limit": limit, "radius": radius, "rate": rate,
+                          "horizon": horizon, "lead": lead, "limit": limit, "radius": radius, "rate": rate,
                           "steady_tilt_rad": tilt, "feasible": tilt < limit, "margin_ok": tilt <= MARGIN * limit})
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
         results = list(pool.map(lambda c: fly(qt, out_dir, c), cells))
     summary = []
-    for structure, _, mode, anti, horizon in configs:
+    for structure, _, mode, anti, horizon, lead in configs:
         mine = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["anti_windup"] == anti
-                and c["horizon"] == horizon]
+                and c["horizon"] == horizon and c["lead"] == lead]
         feasible = [c for c in mine if c["feasible"]]
         band = [c for c in mine if c["margin_ok"]]
         summary.append({
-            "structure": structure, "mode": mode, "anti_windup": anti, "horizon": horizon, "feasible": len(feasible),
+            "structure": structure, "mode": mode, "anti_windup": anti, "horizon": horizon, "lead": lead,
+            "feasible": len(feasible),
             "feasible_fly": sum(c["verdict"] == "ok" for c in feasible),
             "band": len(band), "band_fly": sum(c["verdict"] == "ok" for c in band),
             "feasible_diverged": sum(c["verdict"] == "diverged" for c in feasible),
             "feasible_not_settled": sum(c["verdict"] == "ok, not settled" for c in feasible),
             "infeasible_ok": sum(c["verdict"] == "ok" for c in mine if not c["feasible"]),
         })
-    data = {"scenario": SCENARIO, "radii_m": RADII, "rates_radps": RATES, "limits_rad": LIMITS,
+    data = {"scenario": SCENARIO, "radii_m": RADII, "rates_radps": RATES, "limits_rad": LIMITS, "lead_s": LEAD,
             "margin": MARGIN, "settle_tolerance_m": 0.1, "cells": results, "summary": summary,
             "command": f"python3 tools/flight_envelope.py build/bin/quadtrack DIR OUT.json FIGURE.png"}
 
@@ -107,10 +118,11 @@ def main(argv):
 
     colors = {"ok": "tab:green", "ok, not settled": "tab:orange", "diverged": "tab:red"}
     markers = {"ok": "o", "ok, not settled": "s", "diverged": "x"}
-    rows = [(st, m, "0.6 s") for st, _ in STRUCTURES for m in MODES] + [("proposed", "constrained", "3 s")]
+    rows = [("proposed", m, "0.6 s", lead) for lead in (0.0, LEAD) for m in MODES]
+    rows += [(st, "constrained", "1.5 s", LEAD) for st, _ in STRUCTURES]
     fig, axes = plt.subplots(len(rows), len(LIMITS), figsize=(3.6 * len(LIMITS), 2.8 * len(rows)), sharex=True, sharey=True)
     w_line = [0.4 + 1.6 * k / 200 for k in range(201)]
-    for i, (structure, mode, horizon) in enumerate(rows):
+    for i, (structure, mode, horizon, lead) in enumerate(rows):
         for j, limit in enumerate(LIMITS):
             ax = axes[i][j]
             # The feasibility boundary: r w^2 = g tan(limit); below it the circle can be flown in steady state.
@@ -119,12 +131,13 @@ def main(argv):
                     label=f"steady tilt = {MARGIN:.0%} of the limit")
             for verdict in colors:
                 pts = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["limit"] == limit
-                       and c["anti_windup"] == "limits" and c["horizon"] == horizon and c["verdict"] == verdict]
+                       and c["anti_windup"] == "limits" and c["horizon"] == horizon and c["lead"] == lead
+                       and c["verdict"] == verdict]
                 ax.scatter([c["rate"] for c in pts], [c["radius"] for c in pts], c=colors[verdict],
                            marker=markers[verdict], s=36, label=verdict)
             ax.set_ylim(0.3, 2.2)
             ax.set_xlim(0.45, 1.95)
-            ax.set_title(f"{structure}, {mode}, {horizon} horizon, limit {limit} rad", fontsize=8)
+            ax.set_title(f"{structure}, {mode}, {horizon}, lead {lead:g} s, limit {limit} rad", fontsize=8)
             if i == len(rows) - 1:
                 ax.set_xlabel("angular rate ω [rad/s]")
             if j == 0:

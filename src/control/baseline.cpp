@@ -93,7 +93,7 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
       s.position_m.z() - r.position_m.z(), s.velocity_mps.z() - r.velocity_mps.z(), integral_.z();
   const double gain = params_.dt_s / nominal_.mass_kg;
   const double tilt_cos = std::cos(s.euler_rad.x()) * std::cos(s.euler_rad.y());
-  const VirtualReference vr = virtual_reference(r, nominal_);
+  const VirtualReference vr = led_virtual_reference(r, nominal_, params_.feedforward_lead_s);
   const bool constrained = params_.tilt_handling == TiltHandling::constrained;
   for (int j = 0; j < params_.horizon_N2; ++j) {
     const double thrust = j == 0 ? vr.thrust_n : previewed_thrust(r, preview, j, params_.dt_s, nominal_);
@@ -104,11 +104,13 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
     if (constrained && j < params_.control_horizon_Nu) thrust_d_[static_cast<std::size_t>(j)] = thrust;
   }
   Output out;
+  const MoveConstraints::Memory before = constraints_.memory();  // the seed below is undone on a rejection
   Eigen::Vector3d u;
   if (!constrained) {
     u = mpc_.solve(error_);
   } else {  // as XyMpc::update, with the z channel's thrust bounds on every move
     mpc_.form(error_);
+    constraints_.seed(thrust_direction_xy(s.euler_rad));
     QpResult qr;
     u = constraints_.solve(mpc_, r, preview, vr, qr, &thrust_d_, thrust_min_n_, thrust_max_n_);
     out.xy.qp_status = qr.status;
@@ -123,6 +125,7 @@ XyzMpc::Output XyzMpc::update(const VehicleState& s, const Setpoint& r, const Se
   out.thrust_n = vr.thrust_n + u[2];
   if (!std::isfinite(out.xy.attitude.roll_rad) || !std::isfinite(out.xy.attitude.pitch_rad) || !std::isfinite(out.thrust_n)) {
     out.xy.valid = false;  // ∫x̃, ∫ỹ, ∫z̃ and the last command as they were
+    constraints_.restore(before);
     return out;
   }
   if (constrained) {

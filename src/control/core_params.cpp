@@ -45,6 +45,12 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
        << QT_CORE_MAX_TILT_FACES << " faces (firmware/core/include/qt_core/config.h, QT_CORE_MAX_TILT_FACES)";
     throw std::invalid_argument(os.str());
   }
+  if (outer.feedforward_lead_s != 0.0) {
+    std::ostringstream os;
+    os << "controller.outer.feedforward_lead_s = " << outer.feedforward_lead_s
+       << ": the firmware core takes the feedforward at t (eq. 35); lead the setpoints it is given instead";
+    throw std::invalid_argument(os.str());
+  }
   CoreParams p;
   p.inner_period_us = whole_microseconds(1.0 / inner.rate_hz, "controller.inner.rate_hz", inner.rate_hz);
   p.outer_period_us = whole_microseconds(outer.dt_s, "controller.outer.dt_s", outer.dt_s);

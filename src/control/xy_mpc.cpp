@@ -36,6 +36,8 @@ void OuterParams::validate() const {
   } else if (attitude_inversion == AttitudeInversion::small_angle && tilt_handling == TiltHandling::constrained) {
     os << "attitude_inversion = small_angle: expected exact with tilt_handling = constrained (the constraints "
           "bound the exact inversion's tilt)";
+  } else if (!std::isfinite(feedforward_lead_s) || feedforward_lead_s < 0 || feedforward_lead_s > 10) {
+    os << "feedforward_lead_s = " << feedforward_lead_s << ": expected a time in [0, 10] s (0: none, the paper)";
   } else if (!std::isfinite(prefilter_bandwidth_radps) || prefilter_bandwidth_radps <= 0) {
     os << "prefilter_bandwidth_radps = " << prefilter_bandwidth_radps << ": expected a finite number > 0";
   } else {
@@ -66,6 +68,22 @@ AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw, do
   out.clamped |= std::abs(b) > 1.0;
   out.pitch_rad = std::asin(std::clamp(b, -1.0, 1.0));
   return out;
+}
+
+VirtualReference led_virtual_reference(const Setpoint& r, const VehicleParams& nominal, double lead_s) {
+  VirtualReference v = virtual_reference(r, nominal);
+  if (lead_s > 0) {  // the direction of the acceleration lead_s ahead, at this instant's thrust
+    const VirtualReference ahead = virtual_reference(r.extrapolated(lead_s), nominal);
+    v.u_x = ahead.u_x;
+    v.u_y = ahead.u_y;
+  }
+  return v;
+}
+
+Eigen::Vector2d thrust_direction_xy(const Eigen::Vector3d& e) {
+  const double cf = std::cos(e.x()), sf = std::sin(e.x()), st = std::sin(e.y()), cp = std::cos(e.z()),
+               sp = std::sin(e.z());
+  return {cf * st * cp + sf * sp, cf * st * sp - sf * cp};
 }
 
 Eigen::MatrixXd xy_error_model_A(double dt) {
@@ -117,7 +135,7 @@ MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
 
 MoveConstraints::MoveConstraints(const OuterParams& p, const VehicleParams& nominal, int inputs)
     : nominal_(nominal), nu_(p.control_horizon_Nu), faces_(p.tilt_faces), inputs_(inputs), dt_s_(p.dt_s),
-      limit_(std::sin(p.max_tilt_rad)), rate_step_(p.max_accel_rate_mps3 * p.dt_s / nominal.gravity_mps2) {
+      limit_(std::sin(p.max_tilt_rad)), lead_s_(p.feedforward_lead_s), rate_step_(p.max_accel_rate_mps3 * p.dt_s / nominal.gravity_mps2) {
   if (inputs != 2 && inputs != 3) throw std::invalid_argument("MoveConstraints: inputs must be 2 or 3");
   normals_.resize(faces_, 2);
   for (int i = 0; i < faces_; ++i) {
@@ -151,7 +169,7 @@ void MoveConstraints::update(const Setpoint& r, const SetpointPreview* preview, 
   std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d = u_d_;
   u_d[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
   for (int j = 1; j < nu_; ++j) {
-    const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, dt_s_), nominal_);
+    const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, dt_s_).extrapolated(lead_s_), nominal_);
     u_d[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
   }
   int row = 0;
@@ -192,8 +210,11 @@ void MoveConstraints::update(const Setpoint& r, const SetpointPreview* preview, 
 }
 
 void MoveConstraints::commanded(const Eigen::Vector2d& u_c) {
-  const double norm = u_c.norm();
-  previous_u_c_ = norm > limit_ ? Eigen::Vector2d(u_c * (limit_ / norm)) : u_c;  // what was commanded
+  // Kept inside the polygon: a command beyond it (the clamp's on a fallback, or the seed of a vehicle
+  // tilted past the limit) is scaled onto its boundary, so that the next step's QP is feasible (u^c_j
+  // equal to it for every j meets every row). A QP solution lies inside already and is kept as it is.
+  const double reach = (normals_ * u_c).maxCoeff();
+  previous_u_c_ = reach > face_distance_ ? Eigen::Vector2d(u_c * (face_distance_ / reach)) : u_c;
   has_previous_ = true;
 }
 
@@ -219,7 +240,7 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
   error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
       s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y();
   const double gain = params_.dt_s / nominal_.mass_kg;
-  const VirtualReference vr = virtual_reference(r, nominal_);
+  const VirtualReference vr = led_virtual_reference(r, nominal_, params_.feedforward_lead_s);
   for (int j = 0; j < params_.horizon_N2; ++j) {
     const double thrust = j == 0 ? vr.thrust_n : previewed_thrust(r, preview, j, params_.dt_s, nominal_);
     B_(1, 0) = gain * thrust;
@@ -227,10 +248,12 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
     mpc_.set_input_matrix(j, B_);
   }
   OuterOutput out;
+  const MoveConstraints::Memory before = constraints_.memory();  // the seed below is undone on a rejection
   if (params_.tilt_handling == TiltHandling::clamp) {
     out.u_tilde = mpc_.solve(error_);
   } else {
     mpc_.form(error_);
+    constraints_.seed(thrust_direction_xy(s.euler_rad));
     QpResult qr;
     out.u_tilde = constraints_.solve(mpc_, r, preview, vr, qr);  // on a fallback: clamped below, and flagged
     out.qp_status = qr.status;
@@ -241,6 +264,7 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
                                           params_.attitude_inversion);
   if (!std::isfinite(out.attitude.roll_rad) || !std::isfinite(out.attitude.pitch_rad)) {
     out.valid = false;  // ∫x̃, ∫ỹ and the last command as they were
+    constraints_.restore(before);
     return out;
   }
   if (params_.tilt_handling == TiltHandling::constrained) {

@@ -50,6 +50,10 @@ struct OuterParams {
   /// `constrained`: limit on the change of the commanded horizontal acceleration between MPC steps,
   /// as |Δu^c| ≤ max_accel_rate·Δt/g per axis (u^c is the thrust direction, a ≈ g·u near hover); 0: none.
   double max_accel_rate_mps3 = 0.0;
+  /// The feedforward u_d is taken from the setpoint this long ahead (its Taylor series to snap), which
+  /// anticipates the prefilter's low-frequency delay 2/ω and the hold's Δt/2 (0.25 s with the paper's
+  /// values); 0: the paper's eq. 35 at t. docs/CONSTRAINED_MPC.md, "The tracking lag".
+  double feedforward_lead_s = 0.0;
   double prefilter_bandwidth_radps = 10.0;   ///< attitude-setpoint prefilter ω (reconstruction)
   /// false: no prefilter; the attitude loop gets the MPC's staircase φ_d, θ_d with zero rate and
   /// acceleration (a hypothesis switch, docs/SENSITIVITY.md; the shipped scenarios filter).
@@ -75,6 +79,15 @@ struct AttitudeSetpoint {
 /// after scaling (u_x, u_y) so that the tilt does not exceed `max_tilt_rad`.
 AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw_rad, double max_tilt_rad,
                                           AttitudeInversion inversion = AttitudeInversion::exact);
+
+/// Eq. 34 forward: the horizontal components (u_x, u_y) of the thrust direction of a vehicle at
+/// euler = (φ, θ, ψ): u_x = cφ sθ cψ + sφ sψ, u_y = cφ sθ sψ − sφ cψ (attitude_from_directions inverts it).
+/// The virtual vehicle of eq. 35 at r, with the thrust directions (u_xd, u_yd) of the setpoint lead_s
+/// later (Setpoint::extrapolated): the feedforward that anticipates the attitude prefilter's and the
+/// hold's delay (controller.outer.feedforward_lead_s; docs/CONSTRAINED_MPC.md). lead_s = 0: eq. 35.
+VirtualReference led_virtual_reference(const Setpoint& r, const VehicleParams& nominal, double lead_s);
+
+Eigen::Vector2d thrust_direction_xy(const Eigen::Vector3d& euler_rad);
 
 /// Ā of eq. 39 (6×6) and B̄ for a thrust U1 [N] and mass m [kg] (6×2).
 Eigen::MatrixXd xy_error_model_A(double dt_s);
@@ -123,8 +136,10 @@ class MoveConstraints {
       warm_active_ = qp_.active();  // capacity reserved: no allocation
       tilt_bound_ = thrust_bound_ = false;
       const int thrust_rows = nu_ * faces_ + 4 * nu_;  // move 0's two thrust rows start here
+      const int rate_rows = nu_ * faces_;  // move 0's four rate rows start here
       for (int i : warm_active_) {
-        tilt_bound_ |= i < faces_;  // a face of move 0's tilt polygon
+        // A face of move 0's tilt polygon, or one of its rate rows: either holds the first move back.
+        tilt_bound_ |= i < faces_ || (rate_step_ > 0 && i >= rate_rows && i < rate_rows + 4);
         thrust_bound_ |= inputs_ == 3 && (i == thrust_rows || i == thrust_rows + 1);
       }
       return qp_.z().template head<M>();
@@ -133,12 +148,21 @@ class MoveConstraints {
     tilt_bound_ = thrust_bound_ = true;  // the fallback clamps
     return mpc.minimise();
   }
-  /// Whether the last solve's first move sits on the tilt polygon (or fell back to the clamp), and on a
-  /// thrust bound: the outer loop's own limits bind, so its integral states integrate conditionally.
+  /// Whether the last solve's first move sits on the tilt polygon or on a rate row (or fell back to the
+  /// clamp), and on a thrust bound: the outer loop's own limits bind, so its integral states integrate
+  /// conditionally.
   bool tilt_bound() const { return tilt_bound_; }
   bool thrust_bound() const { return thrust_bound_; }
-  /// The command sent after this step (scaled into the tilt disk, as the clamp does on a fallback).
+  /// The command sent after this step, which the next step's rate rows start from; one beyond the polygon
+  /// (a fallback's clamp) is kept scaled onto it, which keeps the next QP feasible (the rate limit then
+  /// starts up to 1 − cos(π/faces) of the limit inside the command actually sent).
   void commanded(const Eigen::Vector2d& u_c);
+  /// Before the first step after a reset: the vehicle's present thrust direction (thrust_direction_xy)
+  /// stands for the last command, so that the rate limit holds from the first move on, as a slew-rate
+  /// limiter starts from the present value. A no-op once there is a last command.
+  void seed(const Eigen::Vector2d& u_now) {
+    if (!has_previous_) commanded(u_now);
+  }
   void reset() {
     has_previous_ = false;
     warm_active_.clear();
@@ -163,6 +187,7 @@ class MoveConstraints {
   int nu_ = 0, faces_ = 0, inputs_ = 2;
   double dt_s_ = 0.0;
   double limit_ = 0.0;          ///< sin(max_tilt)
+  double lead_s_ = 0.0;         ///< feedforward_lead_s
   double face_distance_ = 0.0;  ///< the polygon's inradius, sin(max_tilt)·(1 − 1e-12)·cos(π/faces)
   double rate_step_ = 0.0;      ///< max_accel_rate·Δt/g; 0: none
   Eigen::MatrixXd normals_;     ///< faces × 2, unit outward normals of the tilt polygon

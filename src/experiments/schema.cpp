@@ -323,13 +323,15 @@ std::vector<Field> declarations() {
       {"controller.outer.tilt_faces", "", "16", integer_in(3, 64), "constrained: faces of the polygon inscribed in the tilt disk", kHinf, "", "12"},
       {"controller.outer.max_accel_rate_mps3", "m/s^3", "0", number_in(0, 1e6),
        "constrained: limit on the change of the commanded horizontal acceleration per axis (0: none)", kHinf, "", "50"},
+      {"controller.outer.feedforward_lead_s", "s", "0", number_in(0, 10),
+       "the feedforward u_d from the setpoint this long ahead: 2/prefilter_bandwidth + dt/2 (0.25 s) anticipates the prefilter and the hold (0: the paper; docs/CONSTRAINED_MPC.md)", kHinf, "", "0.25"},
       {"controller.outer.prefilter_bandwidth_radps", "rad/s", "10", number_gt(0, 1e6), "second-order prefilter of φ_d, θ_d (reconstruction)", kHinf, "", "12"},
       {"controller.outer.prefilter", "", "true", boolean_range(),
        "false: no prefilter, the attitude loop gets the MPC's staircase φ_d, θ_d with zero rate and acceleration (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "false"},
       {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
        "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle"},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
-       "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, thrust) limit binds "
+       "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
        "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "
        "docs/CONSTRAINED_MPC.md, \"Long saturation\"", kHinf, "", "allocator"},
       {"controller.outer.Q_z_diag", "", "[5, 5, 10]", list_of(3, number_gt(0, 1e12)), "the z block's weights on [z̃ w̃0 ∫z̃]", kBaseline, "", "[4, 5, 10]"},

@@ -1038,6 +1038,7 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.anti_windup_on_limits = out.choice("anti_windup", "limits") == "limits";
     o.tilt_faces = out.integer("tilt_faces", o.tilt_faces);
     o.max_accel_rate_mps3 = out.number("max_accel_rate_mps3", o.max_accel_rate_mps3);
+    o.feedforward_lead_s = out.number("feedforward_lead_s", o.feedforward_lead_s);
     validated_at(c, out, [&] { o.validate(); });  // N2 >= Nu and the rest: OuterParams::validate
     try {
       whole_ratio(o.dt_s, 1.0 / s.inner.rate_hz, "dt");

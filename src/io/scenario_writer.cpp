@@ -289,6 +289,7 @@ std::string scenario_to_yaml(const Scenario& s) {
     << (s.outer.tilt_handling == TiltHandling::constrained ? "constrained" : "clamp");
   e << YAML::Key << "tilt_faces" << YAML::Value << s.outer.tilt_faces;
   e << YAML::Key << "max_accel_rate_mps3" << YAML::Value << s.outer.max_accel_rate_mps3;
+  e << YAML::Key << "feedforward_lead_s" << YAML::Value << s.outer.feedforward_lead_s;
   e << YAML::Key << "prefilter" << YAML::Value << s.outer.prefilter;
   e << YAML::Key << "attitude_inversion" << YAML::Value
     << (s.outer.attitude_inversion == AttitudeInversion::small_angle ? "small_angle" : "exact");

@@ -136,7 +136,8 @@ class Cascade {
       err << e.position_m.x() - r.position_m.x(), e.velocity_mps.x() - r.velocity_mps.x(),
           e.position_m.y() - r.position_m.y(), e.velocity_mps.y() - r.velocity_mps.y();
       const OuterResult<S> o =
-          outer_.update(err, thrust, u_d, cos_yaw, sin_yaw, authority_.enabled && (outer_saturated_ || tilt_clamped_));
+          outer_.update(err, thrust, u_d, cos_yaw, sin_yaw, authority_.enabled && (outer_saturated_ || tilt_clamped_),
+                        outer_.needs_present_direction() ? thrust_direction_xy<S>(e.euler_rad) : Vec2<S>::Zero());
       if (!o.valid) return rejected();  // nothing committed: the MPC runs again at the next update
       target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
       if (!prefilter_on_) prefilter_.reset(target_);

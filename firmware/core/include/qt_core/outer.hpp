@@ -12,7 +12,9 @@
 //
 // The double controller (src/control/xy_mpc.cpp) forms the same matrices from Ā and B̄ directly; the two
 // agree to rounding (test CoreCascade.DoubleIsTheHostCascade).
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -66,6 +68,13 @@ struct AttitudeSetpoint {
   S roll_rad = S(0), pitch_rad = S(0);
   bool clamped = false;  ///< the requested tilt exceeded the limit (or asin's domain)
 };
+
+/// Eq. 34 forward: the horizontal components (u_x, u_y) of the thrust direction at (φ, θ, ψ).
+template <class S>
+Vec2<S> thrust_direction_xy(const Eigen::Matrix<S, 3, 1>& e) {
+  const S cf = std::cos(e.x()), sf = std::sin(e.x()), st = std::sin(e.y()), cp = std::cos(e.z()), sp = std::sin(e.z());
+  return Vec2<S>(cf * st * cp + sf * sp, cf * st * sp - sf * cp);
+}
 
 /// Eq. 34 inverted for (φ_d, θ_d) at the measured yaw (its cosine and sine), after scaling (u_x, u_y) into
 /// the tilt disk ‖u‖ ≤ sin(max_tilt); `small_angle`: its linearisation about hover.
@@ -162,9 +171,11 @@ class XyMpc {
 
   /// error: [x − x_d, ẋ − ẋ_d, y − y_d, ẏ − ẏ_d]; thrust[j] = U1d(t + jΔt); u_d[j] = (u_xd, u_yd) of the
   /// virtual vehicle at t + jΔt (the constrained QP reads j < NU, the clamp only j = 0); yaw's cosine and
-  /// sine; `saturated`: the attitude it asked for was not delivered.
+  /// sine; `saturated`: the attitude it asked for was not delivered; `u_now`: the vehicle's present thrust
+  /// direction (u_x, u_y), which stands for the last command at the first step after a reset, so that the
+  /// rate limit holds from the first move on.
   OuterResult<S> update(const Eigen::Matrix<S, 4, 1>& error, const S (&thrust)[N2], const Vec2<S> (&u_d)[NU],
-                        S cos_yaw, S sin_yaw, bool saturated) {
+                        S cos_yaw, S sin_yaw, bool saturated, const Vec2<S>& u_now = Vec2<S>::Zero()) {
     Vec6<S> x;
     x << error[0], error[1], integral_[0], error[2], error[3], integral_[1];
     H_.setZero();
@@ -187,14 +198,18 @@ class XyMpc {
     OuterResult<S> out;
     bool tilt_bound = false;
     if (g_.constrained) {
-      constraints(u_d);
+      // After a reset the present direction stands for the last command; committed only with this step.
+      const Vec2<S> last = has_previous_ ? previous_ : into_polygon(u_now);
+      constraints(u_d, last);
       out.qp_status = qp_.solve(hessian, gradient, A_, b_, rows_, warm_, n_warm_);
       out.qp_iterations = qp_.iterations();
       if (out.qp_status == QpStatus::optimal) {
         n_warm_ = qp_.active_count();
         for (int k = 0; k < n_warm_; ++k) {
           warm_[k] = qp_.active()[k];
-          tilt_bound |= warm_[k] < g_.faces;  // a face of move 0's polygon
+          // A face of move 0's polygon, or one of its four rate rows: either holds the first move back.
+          tilt_bound |= warm_[k] < g_.faces || (g_.rate_step > S(0) && warm_[k] >= NU * g_.faces &&
+                                                warm_[k] < NU * g_.faces + 4);
         }
         out.u_tilde = qp_.z().template head<2>();
       } else {
@@ -214,8 +229,7 @@ class XyMpc {
       return out;
     }
     if (g_.constrained) {
-      const S norm = std::sqrt(out.u_c.squaredNorm());
-      previous_ = norm > g_.sin_max_tilt ? Vec2<S>(out.u_c * (g_.sin_max_tilt / norm)) : out.u_c;  // what was commanded
+      previous_ = into_polygon(out.u_c);  // what was commanded, kept inside the polygon: the next QP is feasible
       has_previous_ = true;
       if (out.qp_status != QpStatus::optimal) out.attitude.clamped = true;
     }
@@ -229,6 +243,9 @@ class XyMpc {
     }
     return out;
   }
+
+  /// Whether the next update reads `u_now`: the constrained loop's first step after a reset.
+  bool needs_present_direction() const { return g_.constrained && !has_previous_; }
 
   void reset() {
     integral_.setZero();
@@ -246,8 +263,15 @@ class XyMpc {
   void restore(const State& s) { integral_ = s.integral, previous_ = s.previous, has_previous_ = s.has_previous; }
 
  private:
-  /// This step's right-hand sides (and move 0's rate rows, once there is a last command).
-  void constraints(const Vec2<S> (&u_d)[NU]) {
+  /// u scaled onto the tilt polygon if it lies beyond it (MoveConstraints::commanded on the host).
+  Vec2<S> into_polygon(const Vec2<S>& u) const {
+    S reach = -std::numeric_limits<S>::infinity();
+    for (int i = 0; i < g_.faces; ++i) reach = std::max(reach, g_.normals[i].dot(u));
+    return reach > face_distance_ ? Vec2<S>(u * (face_distance_ / reach)) : u;
+  }
+
+  /// This step's right-hand sides, with `last` the last command (or the present direction after a reset).
+  void constraints(const Vec2<S> (&u_d)[NU], const Vec2<S>& last) {
     int row = 0;
     for (int j = 0; j < NU; ++j)
       for (int i = 0; i < g_.faces; ++i, ++row) b_[row] = face_distance_ - g_.normals[i].dot(u_d[j]);
@@ -255,14 +279,8 @@ class XyMpc {
     for (int j = 0; j < NU; ++j)
       for (int c = 0; c < 2; ++c)
         for (int sign = 1; sign >= -1; sign -= 2, ++row) {
-          if (j == 0) {
-            A_(row, c) = has_previous_ ? S(sign) : S(0);
-            if (!has_previous_) {
-              b_[row] = S(1);
-              continue;
-            }
-          }
-          const S before = j > 0 ? u_d[j - 1][c] : previous_[c];
+          if (j == 0) A_(row, c) = S(sign);
+          const S before = j > 0 ? u_d[j - 1][c] : last[c];
           b_[row] = g_.rate_step - S(sign) * (u_d[j][c] - before);
         }
   }
