@@ -30,6 +30,12 @@ build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.
 worst=(--set controller.outer.tilt_handling=constrained --set controller.outer.max_tilt_rad=0.02
        --set controller.outer.max_accel_rate_mps3=2)
 build/bin/quadtrack pil scenarios/aggressive_circle.yaml "${worst[@]}" --out "$stage/aggressive_circle_worst_qp" "${images[@]}"
+# Two rate-limited flights whose float/double agreement the page discusses (only their ISE is read).
+build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained \
+  --set controller.outer.max_accel_rate_mps3=5 --out "$stage/aggressive_circle_rate5" "${images[@]}"
+build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained \
+  --set controller.outer.max_accel_rate_mps3=10.5 --set controller.outer.tilt_faces=8 \
+  --out "$stage/aggressive_circle_faces8" "${images[@]}"
 "$py" - "$stage" <<'PY'
 import json, os, sys
 sys.path.insert(0, "tools")
@@ -47,6 +53,14 @@ data = {"flights": flights, "targets": flights[0]["targets"], "clock_hz": 168e6,
         # with the 5 wait states RM0090 gives at 168 MHz); sources on the page.
         "cpi": [1.0, 2.0, 6.0]}
 worst = json.load(open(os.path.join(stage, "aggressive_circle_worst_qp", "pil.json")))
+def spread(name):
+    j = json.load(open(os.path.join(stage, name, "pil.json")))
+    runs = [j["ise_firmware"], j["ise_host"], j["ise_host_f32"]]
+    ise = [r["position"] for r in runs]
+    return {"statuses": sorted({r["status"] for r in runs}), "position_ise": ise,
+            "spread": (max(ise) - min(ise)) / min(ise)}
+data["rate5"] = spread("aggressive_circle_rate5")
+data["faces8"] = spread("aggressive_circle_faces8")
 data["worst_qp"] = {"status": worst["status"], "instructions": worst["instructions"]["mpc_constrained"],
                     "sets": "--set controller.outer.max_tilt_rad=0.02 --set controller.outer.max_accel_rate_mps3=2"}
 safeio.write_atomic(os.path.join(stage, "embedded.json"), json.dumps(data, indent=2) + "\n")

@@ -297,8 +297,31 @@ TEST(CoreExport, RefusesWhatTheCoreCannotFlyNamingTheKey) {
   s.inner.rate_hz = 400;  // 2500 us: whole
   EXPECT_EQ(refusal(s), "");
   s = scenario("paper_helix");
-  s.outer.feedforward_lead_s = 0.25;  // the core takes eq. 35 at t; its caller leads the setpoints instead
+  s.outer.feedforward_lead_s = 0.25;  // the core takes eq. 35 at t (the blob has no field for the lead)
   EXPECT_NE(refusal(s).find("controller.outer.feedforward_lead_s = 0.25"), std::string::npos) << refusal(s);
+  // Rate limits just below and at the float32 QP's resolution (Δu = 1e-4 at 0.01 m/s³); 0 is none.
+  s = scenario("paper_helix");
+  s.outer.tilt_handling = TiltHandling::constrained;
+  s.outer.max_accel_rate_mps3 = 0.0099;
+  EXPECT_NE(refusal(s).find("controller.outer.max_accel_rate_mps3 = 0.0099"), std::string::npos) << refusal(s);
+  s.outer.max_accel_rate_mps3 = 0.01;
+  EXPECT_EQ(refusal(s), "");
+  s.outer.max_accel_rate_mps3 = 0.0;
+  EXPECT_EQ(refusal(s), "");
+}
+
+// The float32 core's tilt polygon sits inside the disk by more than its QP's tolerance at any limit: at
+// 0.01 rad (where a relative inset of 6e-5 is 6e-7, below the tolerance's 1e-5) the constrained hover
+// steps are never clamped afterwards, as in double (the hover itself cannot hold its disturbance steps at
+// that limit and diverges either way). Before the absolute floor, 10 % of its steps were clamped.
+TEST(CoreF32, TheConstrainedLoopIsNeverClampedAtATinyTiltLimit) {
+  for (const char* controller : {"underactuated_hinf", "underactuated_hinf_f32"}) {
+    const Scenario sc = load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/hover_steps.yaml",
+                                      {"controller.type=" + std::string(controller), "controller.outer.tilt_handling=constrained",
+                                       "controller.outer.max_tilt_rad=0.01"});
+    const RunOutput r = run_scenario(sc, Record::none);
+    EXPECT_EQ(r.sim.tilt_clamped_steps, 0) << controller;
+  }
 }
 
 TEST(CoreCApi, RefusesMisuseWithACode) {

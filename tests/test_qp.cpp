@@ -13,6 +13,7 @@
 #include "experiments/runner.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
+#include "control/baseline.hpp"
 #include "control/xy_mpc.hpp"
 #include "math/dense_qp.hpp"
 
@@ -353,9 +354,11 @@ TEST(ConstrainedMpc, TheRateLimitHoldsFromTheFirstMoveAndStopsTheIntegrals) {
 // row and the QP is never infeasible, however tight the rate limit. Random runs just inside and outside the
 // limits: vehicles tilted to twice the 0.3 rad limit, rate limits from 0.05 m/s³ (Δu = 5e-4 a step, far
 // below the polygon's 1 − cos(π/faces) margin) to 50, 3 to 16 faces, errors to 3 m and references to
-// 3 m/s² (which alone need up to 0.3 rad). Before, a seed or a clamp on the disk could leave the polygon
-// out of the rate box's reach, and the step fell back to the clamp.
-TEST(ConstrainedMpc, TheQpIsFeasibleAtEveryStepHoweverTightTheRateLimit) {
+// 3 m/s² (which alone need up to 0.3 rad); the xy MPC and the baseline's xyz MPC (whose thrust rows
+// bound Ũ1 alone, which is free per move). Before, a seed or a clamp on the disk could leave the polygon
+// out of the rate box's reach, and the step fell back to the clamp. In double; the float32 core's QP
+// resolves rate steps down to its tolerance only, and refuses rate limits below 0.01 m/s³ (CoreExport).
+TEST(ConstrainedMpc, TheQpIsFeasibleAtEveryStepHoweverTightTheRateLimitInDouble) {
   std::mt19937_64 gen(3131);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int steps = 0;
@@ -367,6 +370,7 @@ TEST(ConstrainedMpc, TheQpIsFeasibleAtEveryStepHoweverTightTheRateLimit) {
       sc.outer.max_accel_rate_mps3 = rate;
       for (int run = 0; run < 20; ++run) {
         XyMpc mpc(sc.vehicle, sc.outer);
+        XyzMpc baseline(sc.vehicle, sc.outer, resolved_z_block(sc));
         VehicleState s;
         s.euler_rad = Vector3d(0.6 * u(gen), 0.6 * u(gen), 3.0 * u(gen));
         for (int k = 0; k < 25; ++k, ++steps) {
@@ -378,6 +382,9 @@ TEST(ConstrainedMpc, TheQpIsFeasibleAtEveryStepHoweverTightTheRateLimit) {
           const OuterOutput o = mpc.update(s, r, nullptr, false);
           ASSERT_TRUE(o.valid);
           ASSERT_EQ(o.qp_status, QpStatus::optimal) << faces << " faces, rate " << rate << ", run " << run << ", step " << k;
+          const XyzMpc::Output b = baseline.update(s, r, nullptr);
+          ASSERT_TRUE(b.xy.valid);
+          ASSERT_EQ(b.xy.qp_status, QpStatus::optimal) << "baseline, " << faces << " faces, rate " << rate << ", step " << k;
           s.euler_rad.head<2>() = Eigen::Vector2d(o.attitude.roll_rad, o.attitude.pitch_rad);
         }
       }

@@ -8,7 +8,8 @@ clamp (the unconstrained MPC, its optimum scaled into the tilt disk afterwards),
 QP with the tilt polygon on every move), constrained with a rate limit (max_accel_rate_mps3 = 20),
 both modes on the nominal plant, both at tighter limits, and the constrained loop with the feedforward
 lead (feedforward_lead_s = 0.25) at the paper's horizon and at 1.5 s; scenarios/rotor_helix.yaml
-constrained with a rate limit of 2 and 3 m/s³ (without a log); then the baseline's 9-state MPC both ways, with the actuator's 20 N and
+constrained with a rate limit of 2 and 3 m/s³, and scenarios/hover_steps.yaml with one of 5 m/s³ from a
+moving or a tilted start at two horizons (without a log); then the baseline's 9-state MPC both ways, with the actuator's 20 N and
 with an 11.6 N thrust cap. From each run's metrics.json: status, ISE per state, the fraction of
 steps clamped; from its trajectory.csv: the largest tilt acos(cos φ_ref cos θ_ref) of the attitude
 reference. The figure shows the xy paths and the reference tilt over time of clamp and constrained.
@@ -97,18 +98,23 @@ def main(argv):
             "command": " ".join(["quadtrack"] + cmd[1:3] + [a for s in sets for a in ("--set", s)]
                                 + ["--set", f"controller.outer.tilt_handling={mode}"]),
         })
-    # A tight rate limit on the paper's 0.6 s horizon: scenarios/rotor_helix.yaml, constrained, at 2 and 3 m/s³.
+    # Tight rate limits, constrained: scenarios/rotor_helix.yaml at 2 and 3 m/s³, and scenarios/hover_steps.yaml
+    # at 5 m/s³ started at 1.5 m/s or tilted 0.3 rad, at the paper's 0.6 s horizon and at 1.5 s.
     data["rate_limit_runs"] = []
-    for rate in (2, 3):
-        run_dir = os.path.join(out_dir, f"rotor_helix_rate{rate}")
-        sets = ["controller.outer.tilt_handling=constrained", "controller.outer.max_tilt_rad=0.6",
-                f"controller.outer.max_accel_rate_mps3={rate}"]
-        cmd = [qt, "run", "scenarios/rotor_helix.yaml", "--out", run_dir, "--no-figures", "--no-log"]
+    long_horizon = ["controller.outer.horizon_N2=15", "controller.outer.control_horizon_Nu=5"]
+    rate_runs = [("rotor_helix", [f"controller.outer.max_tilt_rad=0.6", f"controller.outer.max_accel_rate_mps3={r}"])
+                 for r in (2, 3)]
+    for start in ("initial_state.velocity_mps=[1.5, 0, 0]", "initial_state.euler_rad=[0.3, 0, 0]"):
+        rate_runs += [("hover_steps", ["controller.outer.max_accel_rate_mps3=5", start] + h) for h in ([], long_horizon)]
+    for k, (scen, extra) in enumerate(rate_runs):
+        run_dir = os.path.join(out_dir, f"rate_limit{k}")
+        sets = ["controller.outer.tilt_handling=constrained"] + extra
+        cmd = [qt, "run", f"scenarios/{scen}.yaml", "--out", run_dir, "--no-figures", "--no-log"]
         for a in sets:
             cmd += ["--set", a]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         m = json.load(open(os.path.join(run_dir, "metrics.json")))
-        data["rate_limit_runs"].append({"rate_mps3": rate, "status": m["status"], "status_time_s": m["status_time_s"],
+        data["rate_limit_runs"].append({"status": m["status"], "status_time_s": m["status_time_s"],
                                         "settled": m["settled"]["settled"],
                                         "command": " ".join(["quadtrack"] + cmd[1:3] + [a for x in sets for a in ("--set", x)])})
     by = {v["name"]: v for v in data["variants"]}

@@ -45,6 +45,14 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
        << QT_CORE_MAX_TILT_FACES << " faces (firmware/core/include/qt_core/config.h, QT_CORE_MAX_TILT_FACES)";
     throw std::invalid_argument(os.str());
   }
+  if (outer.tilt_handling == TiltHandling::constrained && outer.max_accel_rate_mps3 > 0 && outer.max_accel_rate_mps3 < 0.01) {
+    // Δu = rate·Δt/g: 1e-4 at 0.01 m/s³ and Δt = 0.1 s, ten times the float32 QP's feasibility tolerance
+    // (qt_core/qp.hpp); below that the rate rows are finer than the QP can hold, and it falls back.
+    std::ostringstream os;
+    os << "controller.outer.max_accel_rate_mps3 = " << outer.max_accel_rate_mps3
+       << ": the firmware core's float32 QP resolves rate limits of 0.01 m/s^3 and more (or 0: none)";
+    throw std::invalid_argument(os.str());
+  }
   if (outer.feedforward_lead_s != 0.0) {
     std::ostringstream os;
     os << "controller.outer.feedforward_lead_s = " << outer.feedforward_lead_s

@@ -36,8 +36,10 @@ void OuterParams::validate() const {
   } else if (attitude_inversion == AttitudeInversion::small_angle && tilt_handling == TiltHandling::constrained) {
     os << "attitude_inversion = small_angle: expected exact with tilt_handling = constrained (the constraints "
           "bound the exact inversion's tilt)";
-  } else if (!std::isfinite(feedforward_lead_s) || feedforward_lead_s < 0 || feedforward_lead_s > 10) {
-    os << "feedforward_lead_s = " << feedforward_lead_s << ": expected a time in [0, 10] s (0: none, the paper)";
+  } else if (!std::isfinite(feedforward_lead_s) || feedforward_lead_s < 0 || feedforward_lead_s > 1) {
+    // The lead is a Taylor series of the setpoint: meant for the attitude path's delay (0.25 s with the
+    // paper's prefilter), not for seconds, over which the series leaves any curved reference.
+    os << "feedforward_lead_s = " << feedforward_lead_s << ": expected a time in [0, 1] s (0: none, the paper)";
   } else if (!std::isfinite(prefilter_bandwidth_radps) || prefilter_bandwidth_radps <= 0) {
     os << "prefilter_bandwidth_radps = " << prefilter_bandwidth_radps << ": expected a finite number > 0";
   } else {

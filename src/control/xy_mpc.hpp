@@ -52,7 +52,8 @@ struct OuterParams {
   double max_accel_rate_mps3 = 0.0;
   /// The feedforward u_d is taken from the setpoint this long ahead (its Taylor series to snap), which
   /// anticipates the prefilter's low-frequency delay 2/ω and the hold's Δt/2 (0.25 s with the paper's
-  /// values); 0: the paper's eq. 35 at t. docs/CONSTRAINED_MPC.md, "The tracking lag".
+  /// values; Δt/2 without the prefilter); 0: the paper's eq. 35 at t; at most 1 s. docs/CONSTRAINED_MPC.md,
+  /// "The tracking lag".
   double feedforward_lead_s = 0.0;
   double prefilter_bandwidth_radps = 10.0;   ///< attitude-setpoint prefilter ω (reconstruction)
   /// false: no prefilter; the attitude loop gets the MPC's staircase φ_d, θ_d with zero rate and
