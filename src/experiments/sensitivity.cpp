@@ -308,8 +308,9 @@ json sensitivity_study(const SensitivityFiles& f, const ScenarioSource& load, co
                       {"of", agree["of"]}});
   }
   out["ranges"] = ranges;
-  out["failed_configurations"] = tally_verdicts(configs, [](const json&) { return true; })["diverged"];
-  out["finished_configurations"] = tally_verdicts(configs, [](const json&) { return true; })["of"];
+  const json all = tally_verdicts(configs, [](const json&) { return true; });  // which diverged, how many finished
+  out["failed_configurations"] = all["diverged"];
+  out["finished_configurations"] = all["of"];
   auto tally = [&](const std::function<bool(const json&)>& holds_in) { return tally_verdicts(configs, holds_in); };
   json claims = json::array();
   for (std::size_t c = 0; c < kClaimKeys.size(); ++c) {
