@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # docs/CONSTRAINED_MPC.md: scenarios/aggressive_circle.yaml flown with the tilt limit clamped after the
 # unconstrained MPC and inside the MPC's QP (controller.outer.tilt_handling), with two runs of a tight
-# rate limit, 19 runs in a few seconds; and the flight-envelope map (tools/flight_envelope.py), 900 runs without a log, about half a minute.
+# rate limit, 19 runs in a few seconds; and the flight-envelope map (tools/flight_envelope.py), 900 runs
+# without a log, about half a minute.
 # Run by scripts/reproduce.sh. results/constrained_mpc is replaced only under the ownership rule (README.md,
 # "Guarantees"): the runs are built in a private staging folder beside it (tools/safeio.py stage), which a
 # failure or an interrupt removes, and published with their manifest (tools/safeio.py publish); a folder

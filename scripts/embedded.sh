@@ -27,16 +27,16 @@ build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.
   --out "$stage/aggressive_circle_constrained" "${images[@]}"
 # The QP's worst case found: every move on its polygon and its rate rows (a flight that cannot track and
 # diverges; only its instruction counts are read).
-worst=(--set controller.outer.tilt_handling=constrained --set controller.outer.max_tilt_rad=0.02
-       --set controller.outer.max_accel_rate_mps3=2)
-build/bin/quadtrack pil scenarios/aggressive_circle.yaml "${worst[@]}" --out "$stage/aggressive_circle_worst_qp" "${images[@]}"
+worst=(--set controller.outer.max_tilt_rad=0.02 --set controller.outer.max_accel_rate_mps3=2)
+build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained "${worst[@]}" \
+  --out "$stage/aggressive_circle_worst_qp" "${images[@]}"
 # Two rate-limited flights whose float/double agreement the page discusses (only their ISE is read).
 build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained \
   --set controller.outer.max_accel_rate_mps3=5 --out "$stage/aggressive_circle_rate5" "${images[@]}"
 build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained \
   --set controller.outer.max_accel_rate_mps3=10.5 --set controller.outer.tilt_faces=8 \
   --out "$stage/aggressive_circle_faces8" "${images[@]}"
-"$py" - "$stage" <<'PY'
+"$py" - "$stage" "${worst[*]}" <<'PY'
 import json, os, sys
 sys.path.insert(0, "tools")
 import safeio
@@ -62,7 +62,7 @@ def spread(name):
 data["rate5"] = spread("aggressive_circle_rate5")
 data["faces8"] = spread("aggressive_circle_faces8")
 data["worst_qp"] = {"status": worst["status"], "instructions": worst["instructions"]["mpc_constrained"],
-                    "sets": "--set controller.outer.max_tilt_rad=0.02 --set controller.outer.max_accel_rate_mps3=2"}
+                    "sets": sys.argv[2]}
 safeio.write_atomic(os.path.join(stage, "embedded.json"), json.dumps(data, indent=2) + "\n")
 PY
 "$py" tools/safeio.py publish "$stage" "$out" "scripts/embedded.sh"

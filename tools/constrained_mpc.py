@@ -31,6 +31,8 @@ import figstyle  # noqa: E402
 SCENARIO = "scenarios/aggressive_circle.yaml"
 # Exactly the controllers' model, as "nominal" means on every page: scales 1 and no cross inertia.
 NOMINAL = ["plant.mass_scale=1", "plant.inertia_scale=1", "plant.cross_inertia_kgm2={xy: 0, xz: 0, yz: 0}"]
+# The longer horizon the page offers against long saturation: 1.5 s (N2 = 15, Nu = 5) instead of the paper's 0.6 s.
+LONG_HORIZON = ["controller.outer.horizon_N2=15", "controller.outer.control_horizon_Nu=5"]
 # (name, tilt_handling, extra --set, plant label, tilt limit [rad]); the first two are the page's headline.
 VARIANTS = [
     ("clamp", "clamp", [], "+40 %", 0.45),
@@ -47,8 +49,7 @@ VARIANTS = [
     # The feedforward lead (docs/CONSTRAINED_MPC.md, "The tracking lag"), at the paper's horizon and at 1.5 s.
     ("constrained, limit 0.3, lead 0.25 s", "constrained", ["controller.outer.feedforward_lead_s=0.25"], "+40 %", 0.3),
     ("constrained, limit 0.3, lead 0.25 s, 1.5 s horizon", "constrained",
-     ["controller.outer.feedforward_lead_s=0.25", "controller.outer.horizon_N2=15", "controller.outer.control_horizon_Nu=5"],
-     "+40 %", 0.3),
+     ["controller.outer.feedforward_lead_s=0.25"] + LONG_HORIZON, "+40 %", 0.3),
 ]
 # The baseline's 9-state MPC (fully_actuated_hinf_mpcxyz): the tilt polygon on [ũx ũy] and the thrust
 # bounds on Ũ1, which default to the actuator's range; the cap rows lower the wrench actuator's
@@ -101,11 +102,10 @@ def main(argv):
     # Tight rate limits, constrained: scenarios/rotor_helix.yaml at 2 and 3 m/s³, and scenarios/hover_steps.yaml
     # at 5 m/s³ started at 1.5 m/s or tilted 0.3 rad, at the paper's 0.6 s horizon and at 1.5 s.
     data["rate_limit_runs"] = []
-    long_horizon = ["controller.outer.horizon_N2=15", "controller.outer.control_horizon_Nu=5"]
-    rate_runs = [("rotor_helix", [f"controller.outer.max_tilt_rad=0.6", f"controller.outer.max_accel_rate_mps3={r}"])
+    rate_runs = [("rotor_helix", ["controller.outer.max_tilt_rad=0.6", f"controller.outer.max_accel_rate_mps3={r}"])
                  for r in (2, 3)]
     for start in ("initial_state.velocity_mps=[1.5, 0, 0]", "initial_state.euler_rad=[0.3, 0, 0]"):
-        rate_runs += [("hover_steps", ["controller.outer.max_accel_rate_mps3=5", start] + h) for h in ([], long_horizon)]
+        rate_runs += [("hover_steps", ["controller.outer.max_accel_rate_mps3=5", start] + h) for h in ([], LONG_HORIZON)]
     for k, (scen, extra) in enumerate(rate_runs):
         run_dir = os.path.join(out_dir, f"rate_limit{k}")
         sets = ["controller.outer.tilt_handling=constrained"] + extra

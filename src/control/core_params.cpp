@@ -56,7 +56,7 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
   if (outer.feedforward_lead_s != 0.0) {
     std::ostringstream os;
     os << "controller.outer.feedforward_lead_s = " << outer.feedforward_lead_s
-       << ": the firmware core takes the feedforward at t (eq. 35); lead the setpoints it is given instead";
+       << ": the firmware core takes the feedforward at t (eq. 35); its parameter blob has no field for a lead";
     throw std::invalid_argument(os.str());
   }
   CoreParams p;

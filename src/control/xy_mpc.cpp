@@ -137,7 +137,7 @@ MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
 
 MoveConstraints::MoveConstraints(const OuterParams& p, const VehicleParams& nominal, int inputs)
     : nominal_(nominal), nu_(p.control_horizon_Nu), faces_(p.tilt_faces), inputs_(inputs), dt_s_(p.dt_s),
-      limit_(std::sin(p.max_tilt_rad)), lead_s_(p.feedforward_lead_s), rate_step_(p.max_accel_rate_mps3 * p.dt_s / nominal.gravity_mps2) {
+      lead_s_(p.feedforward_lead_s), rate_step_(p.max_accel_rate_mps3 * p.dt_s / nominal.gravity_mps2) {
   if (inputs != 2 && inputs != 3) throw std::invalid_argument("MoveConstraints: inputs must be 2 or 3");
   normals_.resize(faces_, 2);
   for (int i = 0; i < faces_; ++i) {
@@ -147,7 +147,7 @@ MoveConstraints::MoveConstraints(const OuterParams& p, const VehicleParams& nomi
   }
   // The polygon's corners lie on a circle a hair (1e-12 relative) inside the tilt disk, so that rounding in
   // a solution at a corner never reads as a tilt beyond the limit (and never trips the clamp).
-  face_distance_ = limit_ * (1.0 - 1e-12) * std::cos(std::numbers::pi / faces_);
+  face_distance_ = std::sin(p.max_tilt_rad) * (1.0 - 1e-12) * std::cos(std::numbers::pi / faces_);
   const int rows = nu_ * faces_ + 4 * nu_ + (inputs == 3 ? 2 * nu_ : 0);
   A_.setZero(rows, inputs * nu_);
   b_.setConstant(rows, 1.0);  // rows that never apply (no rate limit) stay 0 ≤ 1

@@ -81,13 +81,13 @@ struct AttitudeSetpoint {
 AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw_rad, double max_tilt_rad,
                                           AttitudeInversion inversion = AttitudeInversion::exact);
 
-/// Eq. 34 forward: the horizontal components (u_x, u_y) of the thrust direction of a vehicle at
-/// euler = (φ, θ, ψ): u_x = cφ sθ cψ + sφ sψ, u_y = cφ sθ sψ − sφ cψ (attitude_from_directions inverts it).
 /// The virtual vehicle of eq. 35 at r, with the thrust directions (u_xd, u_yd) of the setpoint lead_s
 /// later (Setpoint::extrapolated): the feedforward that anticipates the attitude prefilter's and the
 /// hold's delay (controller.outer.feedforward_lead_s; docs/CONSTRAINED_MPC.md). lead_s = 0: eq. 35.
 VirtualReference led_virtual_reference(const Setpoint& r, const VehicleParams& nominal, double lead_s);
 
+/// Eq. 34 forward: the horizontal components (u_x, u_y) of the thrust direction of a vehicle at
+/// euler = (φ, θ, ψ): u_x = cφ sθ cψ + sφ sψ, u_y = cφ sθ sψ − sφ cψ (attitude_from_directions inverts it).
 Eigen::Vector2d thrust_direction_xy(const Eigen::Vector3d& euler_rad);
 
 /// Ā of eq. 39 (6×6) and B̄ for a thrust U1 [N] and mass m [kg] (6×2).
@@ -187,7 +187,6 @@ class MoveConstraints {
   VehicleParams nominal_;
   int nu_ = 0, faces_ = 0, inputs_ = 2;
   double dt_s_ = 0.0;
-  double limit_ = 0.0;          ///< sin(max_tilt)
   double lead_s_ = 0.0;         ///< feedforward_lead_s
   double face_distance_ = 0.0;  ///< the polygon's inradius, sin(max_tilt)·(1 − 1e-12)·cos(π/faces)
   double rate_step_ = 0.0;      ///< max_accel_rate·Δt/g; 0: none

@@ -135,12 +135,13 @@ struct OuterResult {
   bool valid = true;
 };
 
-/// The polygon's inradius as the core uses it: in float32 a further 6e-5 (relative) inside the host's, and
-/// at least 2.5e-5 (absolute; never more than half the inradius), so that a move the QP accepts within its tolerance (1e-5·(1 + |b| + |z|),
-/// under 2.5e-5 for the tilts and moves of a flight) still lies inside the tilt disk and is not clamped
-/// again. The absolute floor matters below a limit of about 0.44 rad with 16 faces (inradius·6e-5 < 2.5e-5): at 0.01 rad the
-/// relative inset alone left corner moves beyond the disk. It costs the constrained flight 6e-5 of its
-/// tilt limit at 0.45 rad: aggressive_circle's position ISE moves by 7e-5.
+/// The polygon's inradius as the core uses it: in float32 a further 6e-5 (relative) inside the host's,
+/// and at least 2.5e-5 (absolute; never more than half the inradius), so that a move the QP accepts within
+/// its tolerance (1e-5·(1 + |b| + |z|), under 2.5e-5 for the tilts and moves of a flight) still lies
+/// inside the tilt disk and is not clamped again. The absolute floor matters below a limit of about
+/// 0.44 rad with 16 faces (inradius·6e-5 < 2.5e-5): at 0.01 rad the relative inset alone left corner
+/// moves beyond the disk. It costs the constrained flight 6e-5 of its tilt limit at 0.45 rad:
+/// aggressive_circle's position ISE moves by 7e-5.
 template <class S> constexpr S polygon_inset() { return S(0); }
 template <> constexpr float polygon_inset<float>() { return 6e-5f; }
 template <class S> constexpr S polygon_inset_floor() { return S(0); }
@@ -157,8 +158,8 @@ class XyMpc {
 
   XyMpc() = default;
   explicit XyMpc(const OuterGains<S, N2>& g) : g_(g) {
-    face_distance_ = g_.face_distance - std::min(std::max(g_.face_distance * polygon_inset<S>(), polygon_inset_floor<S>()),
-                                                 S(0.5) * g_.face_distance);
+    const S inset = std::max(g_.face_distance * polygon_inset<S>(), polygon_inset_floor<S>());
+    face_distance_ = g_.face_distance - std::min(inset, S(0.5) * g_.face_distance);
     rows_ = NU * g_.faces + 4 * NU;
     A_.setZero();
     b_.setOnes();  // rows that never apply (no rate limit) stay 0 ≤ 1
