@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/outputs.hpp"
+#include "io/seal.hpp"
 #include "cli_support.hpp"
 #include "io/process.hpp"
 
@@ -90,13 +91,15 @@ TEST(Ownership, AFileAddedToOrEditedInAResultMakesItTheUsers) {
   EXPECT_EQ(m["files"].size(), 2u) << m.dump();
   EXPECT_EQ(m["files"]["metrics.json"], quadtrack::fnv1a64_hex(read(out / "metrics.json")));
 
-  // A page quadtrack made of the result afterwards (view's DIR/view.html, animate's flight.gif) carries
-  // the mark: the result stays quadtrack's, and so does a folder of results beside view's report.html.
-  write(out / "view.html", std::string("<!DOCTYPE html><html><head><meta name=generator content=\"") +
-                               quadtrack::kProvenance + " view\"></head></html>\n");
+  // A page quadtrack made of the result afterwards (view's DIR/view.html, animate's flight.gif) is
+  // sealed: the result stays quadtrack's, and so does a folder of results beside view's report.html.
+  write(out / "view.html", *quadtrack::seal_bytes(std::string("<!DOCTYPE html><html><head><meta name=generator content=\"") +
+                                                  quadtrack::kProvenance + " view " + quadtrack::kSealPlaceholder +
+                                                  "\"></head></html>\n"));
   ASSERT_EQ(q({"run", hover, "--no-log", "--out", out.string()}).code, 0) << "its own page does not make it foreign";
   ASSERT_EQ(q({"run", hover, "--no-log", "--out", (root / "results" / "a").string()}).code, 0);
-  write(root / "results" / "report.html", std::string("<!-- ") + quadtrack::kProvenance + " view -->\n");
+  write(root / "results" / "report.html",
+        *quadtrack::seal_bytes(std::string("<!-- ") + quadtrack::kProvenance + " view " + quadtrack::kSealPlaceholder + " -->\n"));
   EXPECT_EQ(q({"run", hover, "--no-log", "--out", (root / "results").string()}).code, 0);
 
   write(out / "notes.md", "my analysis");
@@ -184,7 +187,7 @@ TEST(Ownership, DocsPagesAndDesignWriteReplaceOnlyFilesThatCarryQuadtracksMark) 
   write(root / "mine.yaml", "name: mine\n");
   Result r = q({"design", helix, "--write", (root / "mine.yaml").string()});
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("not written by quadtrack"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not a file quadtrack wrote"), std::string::npos) << r.output;
   EXPECT_EQ(read(root / "mine.yaml"), "name: mine\n");
   ASSERT_EQ(q({"design", helix, "--write", (root / "designed.yaml").string()}).code, 0);
   EXPECT_EQ(read(root / "designed.yaml").rfind(std::string("# ") + quadtrack::kProvenance, 0), 0u);

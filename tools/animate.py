@@ -10,9 +10,9 @@ length and rotor layout from scenario.yaml), the reference path and the flown tr
 state at t = T0 + k·S/N, so the video runs at S × real time (S = 1 by default). MP4 needs ffmpeg
 (Debian: ffmpeg); GIF uses Pillow (a matplotlib dependency). A progress bar goes to stderr while encoding.
 
-The file is written atomically (tools/safeio.py) and carries quadtrack's provenance mark (the MP4's
-comment metadata, a GIF comment): an existing output, DIR/flight.* or --out, is replaced only if it
-carries the mark, so a previous animation is replaced and anything else is left alone. At most
+The file is written atomically (tools/safeio.py) and sealed: its mark (the MP4's comment metadata, a GIF
+comment) carries a hash of its own bytes, so an existing output, DIR/flight.* or --out, is replaced only
+while it is a previous animation, unedited, and anything else is left alone. At most
 20,000 frames are drawn (MAX_FRAMES); a longer window is refused (raise --speed, lower --fps or shorten
 --start/--end). Put DIR after `--` when it starts with a dash: `animate.py --fps 5 -- --odd-name`.
 
@@ -49,7 +49,7 @@ MAX_FRAMES = 20000  # a 40 s run at 25 fps is 1001; more is a mistake in --fps/-
 
 
 class MarkedPillowWriter(animation.PillowWriter):
-    """matplotlib's GIF writer, with quadtrack's provenance mark as the GIF's comment (Pillow >= 9.0).
+    """matplotlib's GIF writer, with quadtrack's mark and seal as the GIF's comment (Pillow >= 9.0).
     matplotlib calls finish() also when the encoding fails or is interrupted (its `saving` context's
     `finally`); then there is nothing to save, and the exception on its way out must stay the one seen."""
 
@@ -58,16 +58,16 @@ class MarkedPillowWriter(animation.PillowWriter):
             self._frames = []
             return
         self._frames[0].save(self.outfile, save_all=True, append_images=self._frames[1:],
-                             duration=int(1000 / self.fps), loop=0, comment=safeio.PROVENANCE)
+                             duration=int(1000 / self.fps), loop=0, comment=f"{safeio.PROVENANCE} animate {safeio.SEAL_PLACEHOLDER}")
 
 
 class MarkedFFMpegWriter(animation.FFMpegWriter):
-    """matplotlib's MP4 writer with quadtrack's provenance mark (ffmpeg's `-metadata comment=`). When the
+    """matplotlib's MP4 writer with quadtrack's mark and seal (ffmpeg's `-metadata comment=`). When the
     encoding fails or is interrupted, finish() stops ffmpeg instead of waiting for it and checking its
     exit status, so that the exception on its way out stays the one seen (130 for Ctrl-C, not 1)."""
 
     def __init__(self, fps):
-        super().__init__(fps=fps, metadata={"comment": safeio.PROVENANCE})
+        super().__init__(fps=fps, metadata={"comment": f"{safeio.PROVENANCE} animate {safeio.SEAL_PLACEHOLDER}"})
 
     def finish(self):
         proc = getattr(self, "_proc", None)
@@ -141,7 +141,7 @@ def main(argv):
             print("animate.py: no ffmpeg (Debian: apt-get install ffmpeg), so writing a GIF", file=sys.stderr)
     else:
         rf.out_folder(out)
-    refusal = safeio.refusal(out, TOOL)  # a previous animation (it carries the mark) is replaced; nothing else
+    refusal = safeio.refusal(out, TOOL)  # a previous animation (sealed, unedited) is replaced; nothing else
     if refusal:
         print(f"animate.py: {'--out ' if a.out else ''}{refusal}", file=sys.stderr)
         return 2
@@ -234,7 +234,7 @@ def main(argv):
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
     writer = MarkedFFMpegWriter(fps=a.fps) if ext == ".mp4" else MarkedPillowWriter(fps=a.fps)
     safeio.refuse_unless_owned(out, TOOL)  # again, just before: the frames took a while to set up
-    safeio.save_atomic(out, lambda tmp: anim.save(tmp, writer=writer, dpi=dpi, progress_callback=progress))
+    safeio.save_marked(out, lambda tmp: anim.save(tmp, writer=writer, dpi=dpi, progress_callback=progress), TOOL)
     print(file=sys.stderr)
     safeio.say(f"wrote {out}: {frames} frames at {a.fps} fps, {a.speed:g}× real time")
     return 0

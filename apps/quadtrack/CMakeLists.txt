@@ -1,4 +1,4 @@
-add_executable(quadtrack main.cpp reproduce.cpp hinf_commands.cpp compare.cpp sweep.cpp sensitivity.cpp campaign.cpp firmware.cpp)
+add_executable(quadtrack main.cpp reproduce.cpp hinf_commands.cpp compare.cpp sweep.cpp sensitivity.cpp campaign.cpp firmware.cpp files.cpp)
 target_link_libraries(quadtrack PRIVATE qt_io qt_l2gain CLI11::CLI11)
 if(QUADTRACK_PCH)
   target_precompile_headers(quadtrack PRIVATE ${QUADTRACK_PCH_HEADERS})  # its own: an executable is -fPIE, the libraries -fPIC

@@ -126,6 +126,13 @@ int cmd_campaign_slurm(const CampaignOptions& options);
 /// `quadtrack view` and `quadtrack animate`: run tools/view.py or tools/animate.py with these arguments;
 /// the tool's exit code (0, 2 for bad input, else 1).
 int cmd_python_page(const std::string& tool, const std::vector<std::string>& args);
+
+/// `quadtrack files ACTION PATH...` (apps/quadtrack/files.cpp): the ownership rule for the tools.
+struct FilesOptions {
+  std::string action, as;
+  std::vector<std::string> paths;
+};
+int cmd_files(FilesOptions o);
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat = false,
               const std::string& mat_version = "5", bool figures = false);
 

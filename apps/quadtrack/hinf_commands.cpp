@@ -17,6 +17,7 @@
 #include "experiments/controllers.hpp"
 #include "experiments/gains.hpp"
 #include "io/outputs.hpp"
+#include "io/seal.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
@@ -57,11 +58,12 @@ int cmd_design(const DesignOptions& o) {
   DesignReport r = e.design(s, w);
   if (!o.write.empty()) {
     r.designed.name = s.name + "_designed";
-    const std::string yaml = std::string("# ") + kProvenance + " design " + o.scenario +
+    // Sealed (io/seal.hpp): a later design --write replaces this file only while its bytes are these.
+    const std::string yaml = std::string("# ") + kProvenance + " design " + o.scenario + " " + kSealPlaceholder +
                              ": the scenario resolved, with controller.inner.channel_weights designed for its vehicle; "
-                             "a later design --write to this file overwrites edits (remove this line to keep them).\n" +
+                             "a later design --write replaces this file only while it is unedited.\n" +
                              scenario_to_yaml(r.designed);
-    write_file_atomic(o.write, yaml);
+    write_file_atomic(o.write, *seal_bytes(yaml));
     load_scenario(o.write, {});  // what was written loads back (the Theorem is checked again there)
     r.json["written"] = o.write;
   }

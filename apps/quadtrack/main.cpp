@@ -214,6 +214,12 @@ void install_interrupt_handlers() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The tools this binary runs (tools/safeio.py) ask it, and no other build, what they may replace.
+  {
+    std::error_code ec;
+    const std::filesystem::path self = std::filesystem::canonical("/proc/self/exe", ec);
+    if (!ec) ::setenv("QUADTRACK_BIN", self.c_str(), 1);
+  }
   CLI::App app{"quadtrack: robust quadrotor path tracking (Raffo, Ortega, Rubio: MPCxy + underactuated "
                "nonlinear H-infinity), simulated, measured and compared."};
   app.require_subcommand(1);
@@ -457,6 +463,17 @@ int main(int argc, char** argv) {
                                            "(after it) with sbatch, and print their job ids; a re-run submits nothing that is "
                                            "still queued or running");
 
+  qt::FilesOptions files_opts;
+  auto* files_cmd = app.add_subcommand(
+      "files", "The ownership rule, for tools/safeio.py and the scripts: `check PATH...` (exit 2 unless each may be "
+               "written: absent, or a file quadtrack sealed), `check-dir TARGET`, `commit TEMP TARGET` (seal TEMP's mark, "
+               "check, rename), `publish STAGING TARGET COMMAND` (list a staging folder in a manifest and swap it in), "
+               "`sealed PATH...` (exit 1 at the first that is not sealed).");
+  // One list, ACTION first: after "--" every word is positional, so a path that starts with '-' stays a path.
+  files_cmd->add_option("words", files_opts.paths, "ACTION (check, check-dir, commit, publish, sealed), then its paths")
+      ->required();
+  files_cmd->add_option("--as", files_opts.as, "The tool or option to name in a refusal (default: quadtrack)");
+
   std::string export_file, export_out;
   std::vector<std::string> export_sets;
   auto* export_cmd = app.add_subcommand(
@@ -525,6 +542,7 @@ int main(int argc, char** argv) {
     }
     if (*merge) return qt::cmd_merge(merge_dirs, merge_out, merge_mat, merge_mat_version, merge_figures);
     if (*slurm) return qt::cmd_campaign_slurm(camp);
+    if (*files_cmd) return qt::cmd_files(files_opts);
     if (*presets) {
       nlohmann::json all = nlohmann::json::array();
       for (const qt::VehiclePreset& p : qt::vehicle_presets()) {

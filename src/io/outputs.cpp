@@ -1,4 +1,5 @@
 #include "io/outputs.hpp"
+#include "io/seal.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -14,6 +15,8 @@
 #include <cstring>
 #include <ctime>
 #include <random>
+#include <iostream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -316,9 +319,9 @@ Unlisted unlisted_entries(const fs::path& dir, const nlohmann::json& m) {
     } else if (st.type() == fs::file_type::regular) {
       const auto f = files.find(key);
       // Unlisted, but a page or video quadtrack made of the result afterwards (view.html, flight.mp4):
-      // it carries the mark, so it is quadtrack's too.
+      // its seal matches its bytes, so it is quadtrack's too. A file that only quotes the mark is not.
       if (f == files.end() || !f->is_string()) {
-        if (!carries_provenance(it->path())) u.added.push_back(key);
+        if (!sealed(it->path())) u.added.push_back(key);
       } else if (hash_file(it->path()) != f->get<std::string>()) {
         u.changed.push_back(key);
       }
@@ -664,7 +667,7 @@ std::string content_refusal(const fs::path& target) {
       case Staging::none: break;
     }
     if (!e.is_symlink() && e.is_directory() && owned_result(e.path())) continue;  // a result inside
-    if (!e.is_symlink() && e.is_regular_file() && carries_provenance(e.path())) continue;  // e.g. view's report.html
+    if (!e.is_symlink() && e.is_regular_file() && sealed(e.path())) continue;  // e.g. view's report.html
     foreign.push_back(name);
   }
   if (ec) return "cannot read the directory " + quoted(target) + ": " + ec.message() + advice;
@@ -734,6 +737,34 @@ AtomicDirectory::AtomicDirectory(fs::path target, const std::string& command, co
                {"created_utc", utc_now()}};
 }
 
+AtomicDirectory AtomicDirectory::adopt(fs::path staging, fs::path target, const std::string& command) {
+  if (target.empty()) throw OutputError("the output directory is an empty path");
+  AtomicDirectory d;
+  d.shown_ = target;
+  d.target_ = physical_target(target);
+  if (d.target_ == d.target_.root_path()) throw OutputError(quoted(target) + " is the root directory");
+  // The script's `stage` checked the target before its work began.
+  if (const std::string why = refusal_to_replace(target); !why.empty()) throw OutputError(why + " (it changed while the command ran)");
+  if (!staging.empty() && staging.filename().empty()) staging = staging.parent_path();
+  std::error_code ec;
+  struct stat st {};
+  const fs::path parent = d.target_.parent_path();
+  const std::string prefix = "." + d.target_.filename().string().substr(0, 100) + ".partial-script-";
+  if (::lstat(staging.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != ::geteuid() ||
+      !fs::equivalent(fs::absolute(staging).parent_path(), parent, ec) || staging.filename().string().rfind(prefix, 0) != 0)
+    throw std::invalid_argument(quoted(staging) + " is not a staging folder made beside " + quoted(target) +
+                                " (.NAME.partial-script-*, by this user); nothing was published");
+  d.staging_ = fs::absolute(staging).lexically_normal();
+  d.manifest_ = {{"quadtrack", {{"version", quadtrack_version()}, {"build_commit", quadtrack_build_commit()}}},
+                 {"command", command},
+                 {"created_utc", utc_now()}};
+  // Private while the script built it; published with the mode of any folder the user makes.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::chmod(d.staging_.c_str(), 0777 & ~mask);
+  return d;
+}
+
 AtomicDirectory::~AtomicDirectory() {
   if (!committed_) {
     std::error_code ec;
@@ -792,11 +823,76 @@ fs::path AtomicDirectory::commit_partial() {
   throw OutputError("no free name beside " + quoted(target_) + " for the interrupted work; it was discarded");
 }
 
+namespace {
+
+/// The whole results inside `dir` that its manifest does not list (relative paths): a manifest's listed
+/// folders are searched, an unlisted folder that is a result is one; without a manifest, its top level.
+void find_kept(const fs::path& root, const fs::path& dir, const std::set<std::string>& listed, bool has_manifest,
+               std::vector<fs::path>& out) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (e.is_symlink() || !e.is_directory()) continue;
+    const fs::path rel = e.path().lexically_relative(root);
+    if (has_manifest && listed.count(rel.generic_string())) find_kept(root, e.path(), listed, has_manifest, out);
+    else if (fs::is_regular_file(e.path() / kManifestName) && owned_result(e.path())) out.push_back(rel);
+  }
+}
+
+}  // namespace
+
+std::vector<fs::path> kept_results(const fs::path& dir) {
+  std::vector<fs::path> out;
+  const nlohmann::json m = read_manifest(dir);
+  std::set<std::string> listed;
+  if (!m.is_null() && m.contains("dirs") && m["dirs"].is_array())
+    for (const nlohmann::json& d : m["dirs"])
+      if (d.is_string()) listed.insert(d.get<std::string>());
+  find_kept(dir, dir, listed, !m.is_null(), out);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 void AtomicDirectory::swap_into(const fs::path& target) {
   // The target may have changed while we worked: check again right before the swap.
   if (const std::string why = refusal_to_replace(target); !why.empty()) throw OutputError(why + " (it changed while the command ran)");
   std::error_code ec;
   const bool exists = fs::symlink_status(target, ec).type() != fs::file_type::not_found;
+  // Results inside the old one that it does not list are not its to lose: each moves (one rename) into
+  // the new result before the swap, and back if the swap fails.
+  std::vector<std::pair<fs::path, fs::path>> moved;  // (from, to)
+  auto move_back = [&] {
+    for (auto it = moved.rbegin(); it != moved.rend(); ++it) fs::rename(it->second, it->first, ec);
+  };
+  if (exists) {
+    for (const fs::path& rel : kept_results(target)) {
+      fs::path to = staging_ / rel;
+      if (!fs::is_directory(to.parent_path(), ec) || fs::symlink_status(to, ec).type() != fs::file_type::not_found) {
+        to = staging_ / ("kept-" + rel.filename().string());
+        for (int i = 2; fs::symlink_status(to, ec).type() != fs::file_type::not_found; ++i)
+          to = staging_ / ("kept-" + rel.filename().string() + "-" + std::to_string(i));
+      }
+      fs::rename(target / rel, to, ec);
+      if (ec) {
+        move_back();
+        throw std::runtime_error("cannot keep " + quoted(target / rel) + " (a result the replaced one does not list): " +
+                                 ec.message() + "; nothing was replaced");
+      }
+      moved.emplace_back(target / rel, to);
+      if (to.lexically_relative(staging_) != rel)
+        std::cerr << "note: kept " << quoted(shown_ / rel) << ", a result of its own, as "
+                  << quoted(shown_ / to.lexically_relative(staging_)) << " (the new result has that name)\n";
+    }
+  }
+  try {
+    swap_unchecked(target, exists);
+  } catch (...) {
+    move_back();
+    throw;
+  }
+}
+
+void AtomicDirectory::swap_unchecked(const fs::path& target, bool exists) {
+  std::error_code ec;
   if (exists) {
     if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
       committed_ = true;
@@ -826,57 +922,6 @@ void AtomicDirectory::swap_into(const fs::path& target) {
   fsync_path(target.parent_path(), true);
 }
 
-bool carries_provenance(const fs::path& file) {
-  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
-  if (fd < 0) return false;
-  struct stat st {};
-  std::string ext = file.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".gif" || ext == ".mp4" || ext == ".m4v" || ext == ".mov") {
-    // A video's mark is its comment, which ffmpeg may put at the end of the file: search all of it.
-    bool found = false;
-    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
-      const std::string mark = kProvenance;
-      std::string window;
-      std::vector<char> buf(1 << 16);
-      for (ssize_t n; !found && (n = ::read(fd, buf.data(), buf.size())) > 0;) {
-        window.append(buf.data(), static_cast<std::size_t>(n));
-        found = window.find(mark) != std::string::npos;
-        if (window.size() > mark.size()) window.erase(0, window.size() - mark.size());
-      }
-    }
-    ::close(fd);
-    return found;
-  }
-  std::string head(4096, '\0');
-  ssize_t n = -1;
-  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) n = ::read(fd, head.data(), head.size());
-  ::close(fd);
-  if (n <= 0) return false;
-  head.resize(static_cast<std::size_t>(n));
-  static const std::string png_sig("\x89PNG\r\n\x1a\n", 8);
-  if (head.compare(0, 8, png_sig) == 0) {
-    // A tEXt chunk "Software\0quadtrack..." among the chunks before the image data (matplotlib writes its
-    // metadata there, right after IHDR).
-    std::size_t at = 8;
-    while (at + 8 <= head.size()) {
-      const std::uint32_t len = (std::uint32_t(static_cast<unsigned char>(head[at])) << 24) |
-                                (std::uint32_t(static_cast<unsigned char>(head[at + 1])) << 16) |
-                                (std::uint32_t(static_cast<unsigned char>(head[at + 2])) << 8) |
-                                std::uint32_t(static_cast<unsigned char>(head[at + 3]));
-      const std::string type = head.substr(at + 4, 4);
-      if (type == "IDAT" || type == "IEND") return false;
-      if (type == "tEXt" && at + 8 + len <= head.size()) {
-        const std::string text = head.substr(at + 8, len);
-        if (text.compare(0, 18, std::string("Software\0quadtrack", 18)) == 0) return true;
-      }
-      at += 12 + static_cast<std::size_t>(len);
-    }
-    return false;
-  }
-  return head.find(kProvenance) != std::string::npos || head.find("<meta name=generator content=\"quadtrack view\">") != std::string::npos;
-}
-
 std::string refusal_to_replace_file(const fs::path& file, const std::string& option, const std::vector<fs::path>& inputs) {
   const std::string shown = option + " " + file.string();
   if (file.empty()) return option + ": an empty path";
@@ -890,9 +935,9 @@ std::string refusal_to_replace_file(const fs::path& file, const std::string& opt
   if (st.type() == fs::file_type::symlink) return shown + ": is a symbolic link; quadtrack writes only a file of its own there";
   if (st.type() == fs::file_type::directory) return shown + ": is a directory; give the file to write";
   if (st.type() != fs::file_type::regular) return shown + ": is not a regular file";
-  if (!carries_provenance(file))
-    return shown + ": exists and was not written by quadtrack (it carries no \"" + kProvenance +
-           "\" mark); nothing was written. Choose another path, or move it away yourself";
+  if (!sealed(file))
+    return shown + ": exists and is not a file quadtrack wrote (" + unsealed_reason(file) +
+           "); nothing was written. Choose another path, or move it away yourself";
   return "";
 }
 

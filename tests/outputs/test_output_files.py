@@ -264,7 +264,7 @@ def test_view_refuses_a_directory_that_is_not_a_result_and_a_file_it_did_not_wri
     mine = tmp_path / "notes.html"
     mine.write_text("<p>my notes</p>")
     r = quadtrack("view", runs[0], "--out", str(mine), check=False)
-    assert r.returncode == 2 and "not written by quadtrack view" in r.stderr
+    assert r.returncode == 2 and "not a file quadtrack wrote" in r.stderr
     assert mine.read_text() == "<p>my notes</p>"
 
 

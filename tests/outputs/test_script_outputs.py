@@ -1,6 +1,7 @@
 """The shell scripts that write results (scripts/constrained_mpc.sh, rotor_flight.sh, robustness.sh) under
-quadtrack's one ownership rule, through tools/safeio.py: list_tree is the C++ listing (checked against what
-the binary writes), a folder publish_dir made is one the binary may replace and, once a user adds to it,
+quadtrack's one ownership rule, which tools/safeio.py reaches through `quadtrack files`: the listing the
+binary writes for a published folder is every file with its FNV-1a 64 (checked here by an independent
+implementation), a folder publish_dir made is one the binary may replace and, once a user adds to it,
 refuses, as dir_refusal does; publish_dir and `safeio.py copy` never replace or follow what is not
 quadtrack's; and the scripts' stage / trap / publish pattern, run by a stand-in with the same lines,
 leaves the target untouched and no staging behind when a step fails, is interrupted or is refused.
@@ -95,12 +96,42 @@ def refused(r, *names):
 
 
 def marked_png(extra=b""):
-    """A valid 1×1 PNG with quadtrack's mark (a tEXt "Software" chunk), as safeio.savefig writes it."""
+    """A valid 1×1 PNG with quadtrack's mark and the seal's placeholder in its "Software" text, as
+    safeio.savefig writes it before the binary seals it."""
     def chunk(kind, data):
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
     ihdr = struct.pack(">IIBBBBB", 1, 1, 8, 2, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"tEXt", b"Software\0quadtrack" + extra)
+    text = f"Software\0quadtrack ({safeio.PROVENANCE} {safeio.SEAL_PLACEHOLDER})".encode() + extra
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"tEXt", text)
             + chunk(b"IDAT", zlib.compress(b"\0\xff\x00\x00")) + chunk(b"IEND", b""))
+
+
+def sealed_png(path, extra=b""):
+    """marked_png sealed by the binary at `path` (as a figure quadtrack drew)."""
+    safeio.write_marked(str(path), marked_png(extra))
+    return path
+
+
+def fnv1a64(data):
+    """FNV-1a 64 as 16 hex digits, written from its definition (the oracle of the binary's listing)."""
+    h = 0xcbf29ce484222325
+    for b in data:
+        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return f"{h:016x}"
+
+
+def tree(d):
+    """Every regular file below d with its hash, every folder (the manifest at the top left out)."""
+    files, dirs = {}, []
+    for root, dnames, fnames in os.walk(d):
+        for n in dnames:
+            dirs.append(os.path.relpath(os.path.join(root, n), d))
+        for n in fnames:
+            rel = os.path.relpath(os.path.join(root, n), d)
+            if rel != "quadtrack.json":
+                with open(os.path.join(root, n), "rb") as f:
+                    files[rel] = fnv1a64(f.read())
+    return {"files": files, "dirs": sorted(dirs)}
 
 
 def publish_example(target, with_run=True):
@@ -119,51 +150,19 @@ def publish_example(target, with_run=True):
     return str(target)
 
 
-# --- (a) the listing is the C++ listing ----------------------------------------------------------------
+# --- (a) the listing the binary writes -------------------------------------------------------------------
 
-@needs_bin
-def test_list_tree_is_the_listing_the_binary_writes_for_a_run(tmp_path):
-    out = tmp_path / "run"
-    run_into(out)
-    m = manifest(out)
-    assert safeio.list_tree(out) == listing(m)
-    assert all(re.fullmatch(r"[0-9a-f]{16}", h) for h in m["files"].values())
-    assert safeio.owned_result(out) and safeio.dir_refusal(str(out)) is None
-    # With the log, too (a larger file, hashed in several blocks).
-    out2 = tmp_path / "run_log"
-    r = quadtrack("run", HOVER, "--set", "duration_s=3", "--out", str(out2))
-    assert r.returncode == 0, r.stderr
-    assert safeio.list_tree(out2) == listing(manifest(out2))
+def test_fnv_oracle_matches_the_published_test_vectors():
+    assert fnv1a64(b"") == "cbf29ce484222325" and fnv1a64(b"hello") == "a430d84680aabd0b"
 
 
 @needs_bin
-def test_list_tree_is_the_listing_the_binary_writes_for_a_sweep_with_nested_folders(tmp_path):
-    out = tmp_path / "sweep"
-    r = quadtrack("sweep", CIRCLE_UNCERTAINTY, "--samples", "3", "--set", "duration_s=1", "--out", str(out))
-    assert r.returncode == 0, r.stdout + r.stderr
-    m = manifest(out)
-    assert m["dirs"], m  # worst_run/ (and figures/ where matplotlib is installed)
-    assert safeio.list_tree(out) == listing(m)
-    assert safeio.list_tree(out / "worst_run") == listing(manifest(out / "worst_run"))
-    assert safeio.owned_result(out) and safeio.owned_result(out / "worst_run")
-
-
-def test_list_tree_leaves_out_links_special_files_the_manifest_and_the_staging_marker(tmp_path):
-    d = tmp_path / "d"
-    (d / "a" / "b").mkdir(parents=True)
-    (d / "a" / "b" / "f.bin").write_bytes(b"")
-    (d / "x.txt").write_bytes(b"hello")
-    (d / "quadtrack.json").write_text("{}")
-    (d / ".quadtrack-staging").write_text("{}")
-    (d / "a" / "quadtrack.json").write_text("{}")  # a nested result's manifest is listed
-    os.symlink("x.txt", d / "link")
-    os.mkfifo(d / "fifo")
-    t = safeio.list_tree(d)
-    assert t == {"files": {"a/b/f.bin": "cbf29ce484222325", "a/quadtrack.json": safeio.file_hash(d / "a" / "quadtrack.json"),
-                           "x.txt": "a430d84680aabd0b"},
-                 "dirs": ["a", "a/b"]}
-    # FNV-1a 64 of "hello" and of nothing, the published test vectors.
-    assert safeio.file_hash(d / "x.txt") == "a430d84680aabd0b"
+def test_a_published_folder_lists_every_file_with_its_hash_and_nothing_else(tmp_path):
+    target = publish_example(tmp_path / "out")
+    m = manifest(target)
+    assert listing(m) == tree(target)
+    # A nested run keeps the manifest the binary wrote for it, re-listed with its own files.
+    assert listing(manifest(os.path.join(target, "run0"))) == tree(os.path.join(target, "run0"))
 
 
 # --- (b) what publish_dir makes, the binary replaces; once a user adds to it, both refuse -----------------
@@ -172,12 +171,13 @@ def test_list_tree_leaves_out_links_special_files_the_manifest_and_the_staging_m
 def test_a_published_folder_is_a_result_the_binary_may_replace(tmp_path):
     target = publish_example(tmp_path / "out")
     m = manifest(target)
-    assert m["complete"] is True and m["quadtrack"] == {"version": "scripts"} and m["command"] == "test publish"
+    version = quadtrack("--version").stdout.split()[-1]
+    assert m["complete"] is True and m["quadtrack"]["version"] == version and m["command"] == "test publish"
     assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", m["created_utc"])
     assert "run0/quadtrack.json" in m["files"] and "data.json" in m["files"]
     assert m["dirs"] == ["empty", "run0", "sub", "sub/deeper"]
-    assert safeio.list_tree(target) == listing(m)
-    assert safeio.owned_result(target) and safeio.dir_refusal(target) is None
+    assert listing(m) == tree(target)
+    assert safeio.dir_refusal(target) is None
     # The run inside keeps the manifest the binary wrote: a result of its own.
     assert manifest(os.path.join(target, "run0"))["command"] == "run"
     assert sorted(os.listdir(tmp_path)) == ["out"]  # no staging, no old copy
@@ -223,7 +223,6 @@ def test_a_user_change_in_a_published_folder_makes_both_refuse_it(tmp_path, how)
     target = publish_example(tmp_path / "out")
     TAMPERINGS[how](target)
     before = snapshot(target)
-    assert not safeio.owned_result(target)
     why = safeio.dir_refusal(target)
     assert why and why.startswith(f"'{target}'") and why.endswith(ADVICE), why
     refused(quadtrack("run", HOVER, "--no-log", "--set", "duration_s=1", "--out", target))
@@ -240,24 +239,25 @@ def test_a_listed_file_that_was_deleted_makes_the_result_no_less_quadtracks_in_b
     # As rotor_cases.py does with each run's trajectory.csv: nothing of a user's is there to lose.
     target = publish_example(tmp_path / "out")
     os.remove(os.path.join(target, "run0", "metrics.json"))
-    assert safeio.owned_result(target) and safeio.dir_refusal(target) is None
+    assert safeio.dir_refusal(target) is None
     run_into(target)
 
 
 @needs_bin
-def test_a_marked_page_added_to_a_result_keeps_it_quadtracks_in_both(tmp_path):
+def test_a_sealed_page_added_to_a_result_keeps_it_quadtracks_and_a_quoted_mark_does_not(tmp_path):
     # `quadtrack view DIR` writes DIR/view.html and `view ... --out results/report.html` a page beside the
-    # results: both carry the mark, so neither side takes the folder for a user's. An unmarked page does.
+    # results: both are sealed, so the folder stays quadtrack's. A page that quotes the mark is a user's.
     out = tmp_path / "results" / "run"
     run_into(out)
-    (out / "view.html").write_text(f'<!DOCTYPE html><meta name=generator content="{safeio.PROVENANCE} view">\n')
-    (tmp_path / "results" / "report.html").write_text(f"<!-- {safeio.PROVENANCE} view -->\n")
-    assert safeio.owned_result(out) and safeio.dir_refusal(tmp_path / "results") is None
+    seal = safeio.SEAL_PLACEHOLDER
+    safeio.write_marked(str(out / "view.html"), f'<!DOCTYPE html><meta name=generator content="{safeio.PROVENANCE} view {seal}">\n')
+    safeio.write_marked(str(tmp_path / "results" / "report.html"), f"<!-- {safeio.PROVENANCE} view {seal} -->\n")
+    assert safeio.dir_refusal(str(out)) is None and safeio.dir_refusal(tmp_path / "results") is None
     run_into(out)
     run_into(tmp_path / "results")
     run_into(out)
-    (out / "mine.html").write_text("<p>my notes</p>\n")
-    assert not safeio.owned_result(out)
+    (out / "mine.html").write_text(f"<p>my notes on the page {safeio.PROVENANCE} view made</p>\n")
+    assert safeio.dir_refusal(str(out))
     refused(quadtrack("run", HOVER, "--no-log", "--out", str(out)), "mine.html")
 
 
@@ -359,23 +359,25 @@ def test_publish_dir_replaces_its_own_result_and_leaves_nothing_beside_it(tmp_pa
     for t in ("empty", "results"):
         stage = staged(str(tmp_path / t))
         safeio.publish_dir(stage, str(tmp_path / t) + "/", "test")
-        assert sorted(os.listdir(tmp_path / t)) == ["out.json", "quadtrack.json"]
+    assert sorted(os.listdir(tmp_path / "empty")) == ["out.json", "quadtrack.json"]
+    # The result inside the folder of results is not the new one's: it is kept, moved into it.
+    assert sorted(os.listdir(tmp_path / "results")) == ["inner", "out.json", "quadtrack.json"]
     assert sorted(os.listdir(tmp_path)) == ["empty", "out", "results"]
 
 
 # --- (d) safeio.py copy ---------------------------------------------------------------------------------
 
 def test_copy_writes_the_bytes_and_replaces_only_a_marked_file(tmp_path):
-    src = tmp_path / "src.png"
-    src.write_bytes(marked_png(b" 1"))
+    src = sealed_png(tmp_path / "src.png", b" 1")
     dst_dir = tmp_path / "figs"
     dst_dir.mkdir()
     dst = dst_dir / "fig.png"
     assert safeio_cli("copy", src, dst).returncode == 0
     assert dst.read_bytes() == src.read_bytes() and not dst.is_symlink()
     assert stat.S_IMODE(os.stat(dst).st_mode) == 0o666 & ~safeio._umask()
-    src.write_bytes(marked_png(b" 2"))
-    assert safeio_cli("copy", src, dst).returncode == 0  # a marked file is replaced
+    os.remove(src)
+    sealed_png(src, b" 2")
+    assert safeio_cli("copy", src, dst).returncode == 0  # a sealed file is replaced
     assert dst.read_bytes() == src.read_bytes()
     assert sorted(os.listdir(dst_dir)) == ["fig.png"]
 
@@ -383,8 +385,7 @@ def test_copy_writes_the_bytes_and_replaces_only_a_marked_file(tmp_path):
 @pytest.mark.parametrize("what", ["an unmarked file", "a symbolic link to a user's file", "a dangling link",
                                   "a directory", "a missing folder", "a trailing slash"])
 def test_copy_refuses_what_is_not_quadtracks_and_touches_nothing(tmp_path, what):
-    src = tmp_path / "src.png"
-    src.write_bytes(marked_png())
+    src = sealed_png(tmp_path / "src.png")
     victim = tmp_path / "victim.png"
     victim.write_bytes(b"\x89PNG\r\n\x1a\nthe user's own picture")
     d = tmp_path / "figs"
@@ -409,22 +410,21 @@ def test_copy_refuses_what_is_not_quadtracks_and_touches_nothing(tmp_path, what)
 
 def test_copy_refuses_an_unmarked_source_whose_copy_could_never_be_replaced(tmp_path):
     src = tmp_path / "src.png"
-    src.write_bytes(b"\x89PNG\r\n\x1a\nno mark")
+    src.write_bytes(marked_png())  # the mark's words and an unsealed placeholder: not a file quadtrack sealed
     before = snapshot(tmp_path)
-    refused(safeio_cli("copy", src, tmp_path / "fig.png"), "provenance mark")
+    refused(safeio_cli("copy", src, tmp_path / "fig.png"), "not a file quadtrack sealed")
     refused(safeio_cli("copy", tmp_path / "missing.png", tmp_path / "fig.png"), "missing.png")
     assert snapshot(tmp_path) == before
 
 
 def test_copy_never_follows_a_link_planted_at_a_temporary_name(tmp_path):
-    src = tmp_path / "src.png"
-    src.write_bytes(marked_png(b" new"))
+    src = sealed_png(tmp_path / "src.png", b" new")
     victim = tmp_path / "victim"
     victim.write_bytes(b"the user's file")
     d = tmp_path / "figs"
     d.mkdir()
     dst = d / "fig.png"
-    dst.write_bytes(marked_png(b" old"))
+    sealed_png(dst, b" old")
     planted = [".fig.png.tmp", ".fig.png.tmp-", "fig.png.tmp", ".fig.png.partial", "fig.png~", ".fig.png.swp",
                "fig.png.new", ".fig.png.tmp-XXXXXXXX", ".#fig.png"]
     for name in planted:
@@ -439,7 +439,7 @@ def test_copy_never_follows_a_link_planted_at_a_temporary_name(tmp_path):
 
 def test_check_passes_nothing_and_marked_files_and_refuses_the_rest(tmp_path):
     marked = tmp_path / "page.md"
-    marked.write_text(f"<!-- {safeio.PROVENANCE} -->\n# page\n")
+    safeio.write_marked(str(marked), f"<!-- {safeio.PROVENANCE} {safeio.SEAL_PLACEHOLDER} -->\n# page\n")
     mine = tmp_path / "mine.md"
     mine.write_text("# my page\n")
     assert safeio_cli("check", marked, tmp_path / "absent.md").returncode == 0
@@ -514,7 +514,7 @@ def test_the_pattern_publishes_a_result_both_sides_own_and_replaces_its_own(tmp_
         r = run(out, "ok")
         assert r.returncode == 0 and "published" in r.stdout, r.stderr
         m = manifest(out)
-        assert m["command"] == "stand-in ok" and safeio.list_tree(out) == listing(m)
+        assert m["command"] == "stand-in ok" and listing(m) == tree(out)
         assert safeio.dir_refusal(str(out)) is None
         clean_work_marks(tmp_path)
         assert sorted(os.listdir(tmp_path)) == ["out"]

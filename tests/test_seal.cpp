@@ -1,0 +1,163 @@
+// Ownership decided by content (src/io/seal.hpp, src/io/outputs.hpp): a file is quadtrack's only when its
+// bytes are what quadtrack wrote, and a whole result inside another that the parent does not list is kept.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "io/outputs.hpp"
+#include "io/seal.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace quadtrack::cli_test;
+using quadtrack::kProvenance;
+using quadtrack::kSealPlaceholder;
+
+fs::path scratch(const std::string& name) { return scratch_dir("quadtrack_seal_", name); }
+
+std::string be32(std::uint32_t v) {
+  return {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8), static_cast<char>(v)};
+}
+
+/// A minimal PNG-shaped byte string: the signature, a tEXt chunk holding `text` (CRC zero), an IEND.
+std::string png_with_text(const std::string& text) {
+  std::string b("\x89PNG\r\n\x1a\n", 8);
+  b += be32(static_cast<std::uint32_t>(text.size())) + "tEXt" + text + be32(0);
+  b += be32(0) + "IEND" + be32(0xAE426082u);
+  return b;
+}
+
+// GIVEN a text with the placeholder in its mark WHEN sealed THEN it is sealed, and any one byte changed
+// anywhere (before, in or after the mark) breaks the seal; a text that only quotes the mark never is.
+TEST(Seal, ASealHoldsExactlyTheBytesQuadtrackWrote) {
+  const std::string page = std::string("<!-- ") + kProvenance + " page " + kSealPlaceholder + " -->\n# Results\nISE 1.25\n";
+  const std::optional<std::string> s = quadtrack::seal_bytes(page);
+  ASSERT_TRUE(s);
+  EXPECT_TRUE(quadtrack::sealed_bytes(*s));
+  EXPECT_EQ(s->size(), page.size()) << "sealing fills in the digits and changes nothing else";
+  EXPECT_EQ(s->find(kSealPlaceholder), std::string::npos);
+  for (std::size_t i = 0; i < s->size(); ++i) {
+    std::string edited = *s;
+    edited[i] = static_cast<char>(edited[i] ^ 0x01);
+    EXPECT_FALSE(quadtrack::sealed_bytes(edited)) << "byte " << i << " changed, still sealed";
+  }
+  EXPECT_FALSE(quadtrack::sealed_bytes(*s + "my note\n")) << "an appended line";
+  EXPECT_FALSE(quadtrack::sealed_bytes(page)) << "an unsealed placeholder";
+  EXPECT_FALSE(quadtrack::sealed_bytes(std::string("notes: this was ") + kProvenance + " design, I think\n"));
+  EXPECT_FALSE(quadtrack::seal_bytes("no mark at all\n"));
+}
+
+// GIVEN a PNG whose tEXt chunk holds the placeholder WHEN sealed THEN the chunk's CRC-32 is the one PNG
+// readers check (so the figure stays a valid PNG), and the seal still holds over the new CRC.
+TEST(Seal, APngsSealKeepsItsChunkCrcValid) {
+  const std::string text = std::string("Software") + '\0' + "quadtrack (" + kProvenance + " " + kSealPlaceholder + ")";
+  const std::optional<std::string> s = quadtrack::seal_bytes(png_with_text(text));
+  ASSERT_TRUE(s);
+  EXPECT_TRUE(quadtrack::sealed_bytes(*s));
+  // CRC-32 (ISO 3309, as PNG) of "tEXt" + data, recomputed here bit by bit, independently of the table.
+  const std::string covered = s->substr(8 + 4, 4 + text.size());
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (unsigned char ch : covered) {
+    c ^= ch;
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+  }
+  EXPECT_EQ(s->substr(8 + 8 + text.size(), 4), be32(c ^ 0xFFFFFFFFu));
+  std::string edited = *s;
+  edited[edited.size() - 5] ^= 0x01;  // a byte of the image's own chunks
+  EXPECT_FALSE(quadtrack::sealed_bytes(edited));
+}
+
+// The case: a user's notes.txt inside a result that quotes the mark made the result quadtrack's,
+// and a re-run deleted it. Now only a seal that matches counts.
+TEST(Seal, AUsersFileQuotingTheMarkKeepsTheResultTheirs) {
+  const fs::path root = scratch("quote");
+  const fs::path out = root / "out";
+  const std::string hover = kScenarios + "hover_steps.yaml";
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", out.string()}).code, 0);
+  const std::string notes = std::string("My notes on this run. The page says: ") + kProvenance + " view.\n";
+  write(out / "notes.txt", notes);
+  const Result r = q({"run", hover, "--no-log", "--out", out.string()});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("notes.txt"), std::string::npos) << r.output;
+  EXPECT_EQ(read(out / "notes.txt"), notes);
+  // The same file with a seal token copied from one of ours is still the user's: the seal is of other bytes.
+  write(out / "notes.txt", notes + "qt-seal:0123456789abcdef\n");
+  EXPECT_EQ(q({"run", hover, "--no-log", "--out", out.string()}).code, 2);
+  fs::remove_all(root);
+}
+
+// design --write over a hand-written scenario whose comment mentions the command's mark is refused;
+// over the file it wrote, replaced; once that file is edited, refused again.
+TEST(Seal, DesignWriteReplacesOnlyItsOwnUneditedFile) {
+  const fs::path root = scratch("design");
+  const std::string helix = kScenarios + "paper_helix.yaml";
+  const std::string mine = std::string("# ") + kProvenance + " design once, then tuned by hand\nname: mine\n";
+  write(root / "mine.yaml", mine);
+  Result r = q({"design", helix, "--write", (root / "mine.yaml").string()});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("carries no seal"), std::string::npos) << r.output;
+  EXPECT_EQ(read(root / "mine.yaml"), mine);
+  const fs::path designed = root / "designed.yaml";
+  ASSERT_EQ(q({"design", helix, "--write", designed.string()}).code, 0);
+  EXPECT_TRUE(quadtrack::sealed(designed));
+  ASSERT_EQ(q({"design", helix, "--write", designed.string()}).code, 0) << "its own unedited file is replaced";
+  write(designed, read(designed) + "# my change\n");
+  r = q({"design", helix, "--write", designed.string()});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("edited since"), std::string::npos) << r.output;
+  fs::remove_all(root);
+}
+
+// A whole result a user copied inside another (cp -r old_run run/baseline) is not the parent's: the
+// re-run keeps it, byte for byte; the new parent does not list it, so the next re-run keeps it again.
+TEST(Seal, AResultCopiedInsideAnotherIsKeptWhenTheParentIsReplaced) {
+  const fs::path root = scratch("nested");
+  const std::string hover = kScenarios + "hover_steps.yaml";
+  const fs::path run = root / "run", old = root / "old_run";
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", old.string()}).code, 0);
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", run.string()}).code, 0);
+  fs::copy(old, run / "baseline", fs::copy_options::recursive);
+  const std::string metrics = read(run / "baseline" / "metrics.json");
+  for (int i = 0; i < 2; ++i) {
+    const Result r = q({"run", hover, "--no-log", "--set", "duration_s=2", "--out", run.string()});
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(read(run / "baseline" / "metrics.json"), metrics) << "re-run " << i;
+    const nlohmann::json m = nlohmann::json::parse(read(run / "quadtrack.json"));
+    EXPECT_FALSE(m["dirs"].dump().find("baseline") != std::string::npos) << m.dump();
+    EXPECT_TRUE(quadtrack::tampering(run / "baseline").empty());
+  }
+  EXPECT_EQ(leftovers(root), 0);
+  // The same under a folder without a manifest that holds only results (results/a, results/b).
+  const fs::path results = root / "results";
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", (results / "a").string()}).code, 0);
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", results.string()}).code, 0);
+  EXPECT_TRUE(fs::exists(results / "a" / "metrics.json")) << "replacing the folder kept the result inside it";
+  fs::remove_all(root);
+}
+
+// A name the new result also writes: the kept result goes beside it as kept-NAME, and the command says so.
+TEST(Seal, AKeptResultWhoseNameTheNewResultTakesIsKeptBesideIt) {
+  const fs::path root = scratch("collide");
+  const std::string hover = kScenarios + "hover_steps.yaml";
+  const fs::path cmp = root / "cmp";
+  std::vector<std::string> compare = {"compare", hover, "--no-tune", "--no-vertices", "--controllers",
+                                      "underactuated_hinf,cascade_pid", "--set", "duration_s=1", "--out", cmp.string()};
+  compare.push_back("--no-figures");
+  ASSERT_EQ(q(compare).code, 0);
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", (root / "mine").string()}).code, 0);
+  fs::copy(root / "mine", cmp / "figures", fs::copy_options::recursive);  // where compare's figures go
+  compare.pop_back();  // now with its figures
+  const Result r = q(compare);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(read(cmp / "kept-figures" / "metrics.json"), read(root / "mine" / "metrics.json"));
+  EXPECT_NE(r.output.find("kept-figures"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(cmp / "figures")) << "the new result's own figures";
+  fs::remove_all(root);
+}
+
+}  // namespace
