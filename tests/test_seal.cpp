@@ -1,6 +1,7 @@
 // Ownership decided by content (src/io/seal.hpp, src/io/outputs.hpp): a file is quadtrack's only when its
 // bytes are what quadtrack wrote, and a whole result inside another that the parent does not list is kept.
 #include <gtest/gtest.h>
+#include <sys/mount.h>
 
 #include <filesystem>
 #include <string>
@@ -157,6 +158,48 @@ TEST(Seal, AKeptResultWhoseNameTheNewResultTakesIsKeptBesideIt) {
   EXPECT_EQ(read(cmp / "kept-figures" / "metrics.json"), read(root / "mine" / "metrics.json"));
   EXPECT_NE(r.output.find("kept-figures"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(cmp / "figures")) << "the new result's own figures";
+  fs::remove_all(root);
+}
+
+
+// An empty mount point as --out flew the whole run, then failed the swap ("Device or resource busy") and
+// lost it: refused before any work now, with the way out (a folder inside it).
+TEST(Paths, AMountPointAsOutIsRefusedBeforeTheRun) {
+  const fs::path root = scratch("mount");
+  const fs::path mnt = root / "mnt";
+  fs::create_directories(mnt);
+  if (::mount("none", mnt.c_str(), "tmpfs", 0, "size=4m") != 0) {
+    fs::remove_all(root);
+    GTEST_SKIP() << "cannot mount a tmpfs here (not root, or no CAP_SYS_ADMIN)";
+  }
+  const Result r = q({"run", kScenarios + "hover_steps.yaml", "--no-log", "--out", mnt.string()});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("is a mount point"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find((mnt / "run").string()), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("wall time"), std::string::npos) << "refused before flying: " << r.output;
+  EXPECT_EQ(q({"run", kScenarios + "hover_steps.yaml", "--no-log", "--out", (mnt / "run").string()}).code, 0);
+  ::umount(mnt.c_str());
+  fs::remove_all(root);
+}
+
+// Names that are not UTF-8 (a Latin-1 'é'): a run, a sweep shard, its merge and a view of it all work; the
+// JSON records show the byte as U+FFFD. Before, run said "cannot write in", merge crashed, view crashed.
+TEST(Paths, NamesThatAreNotUtf8AreWrittenMergedAndViewed) {
+  const fs::path root = scratch("latin1");
+  const fs::path run = root / "caf\xe9", shard = root / "sh\xe9rd", merged = root / "m\xe9rged";
+  Result r = q({"run", kScenarios + "hover_steps.yaml", "--no-log", "--set", "duration_s=1", "--out", run.string()});
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(quadtrack::tampering(run).empty());
+  r = q({"sweep", kScenarios + "circle_uncertainty.yaml", "--samples", "2", "--set", "duration_s=1", "--shard", "1/1",
+         "--no-figures", "--out", shard.string()});
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = q({"merge", shard.string(), "--out", merged.string()});
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json m = nlohmann::json::parse(read(merged / "quadtrack.json"));
+  EXPECT_NE(m.dump().find("sh\xef\xbf\xbdrd"), std::string::npos) << "the name, its byte replaced: " << m.dump();
+  r = q({"view", run.string(), "--out", (root / "v\xe9.html").string()});
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find("rror"), std::string::npos) << r.output;
   fs::remove_all(root);
 }
 

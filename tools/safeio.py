@@ -100,7 +100,7 @@ def _remove(tmpdir):
 def write_atomic(path, data):
     """Writes `data` (str, as UTF-8, or bytes) to `path` atomically; see the module's description."""
     if isinstance(data, str):
-        data = data.encode("utf-8")
+        data = data.encode("utf-8", "replace")  # a name that is not UTF-8 (a surrogate) shows as ?, never a crash
 
     def write(tmp):
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
@@ -147,7 +147,7 @@ def save_marked(path, save_fn, tool="quadtrack"):
 def write_marked(path, data, tool="quadtrack"):
     """write_atomic for a marked file (see save_marked); `data` must hold SEAL_PLACEHOLDER in its mark."""
     if isinstance(data, str):
-        data = data.encode("utf-8")
+        data = data.encode("utf-8", "replace")  # a name that is not UTF-8 (a surrogate) shows as ?, never a crash
 
     def write(tmp):
         with open(tmp, "xb") as f:

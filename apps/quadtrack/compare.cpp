@@ -123,7 +123,7 @@ int cmd_compare(const CompareOptions& o) {
   data["figures_results"] = figures;
   data["figures_docs"] = figures.empty() ? "" : "figures/compare";
   const fs::path json_file = out.staging() / "compare.json";
-  write_file_atomic(json_file, data.dump(2) + "\n");
+  write_file_atomic(json_file, data.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   write_file_atomic(out.staging() / "compare.csv", compare_csv(rows));
   std::string why;
   const bool page = render_page(o.tools_dir, "compare.md.j2", json_file.string(), (out.staging() / "compare.md").string(), &why);

@@ -36,7 +36,7 @@ int cmd_gains(const std::string& file, const std::vector<std::string>& sets, boo
     return 0;
   }
   const GainsReport r = e.gains(s);
-  std::cout << (json ? r.json.dump(2) + "\n" : r.text);
+  std::cout << (json ? r.json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n" : r.text);
   return 0;
 }
 
@@ -67,7 +67,7 @@ int cmd_design(const DesignOptions& o) {
     load_scenario(o.write, {});  // what was written loads back (the Theorem is checked again there)
     r.json["written"] = o.write;
   }
-  std::cout << (o.json ? r.json.dump(2) + "\n" : r.text + (o.write.empty() ? "" : "wrote " + o.write + "\n"));
+  std::cout << (o.json ? r.json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n" : r.text + (o.write.empty() ? "" : "wrote " + o.write + "\n"));
   return 0;
 }
 
@@ -129,7 +129,7 @@ int cmd_l2gain(const L2Options& o) {
   }
   data["figure"] = figure ? "figures/l2gain.png" : "";
   const fs::path json_file = out.staging() / "l2gain.json";
-  write_file_atomic(json_file, data.dump(2) + "\n");
+  write_file_atomic(json_file, data.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   std::string why;
   const bool page = render_page(o.tools_dir, "l2gain.md.j2", json_file.string(), (out.staging() / "l2gain.md").string(), &why);
   if (!page) std::cerr << "warning: l2gain.md not written: " << why << " The numbers are in l2gain.json.\n";

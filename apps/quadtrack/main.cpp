@@ -155,7 +155,7 @@ int cmd_run(const std::string& file, const std::string& out, const std::vector<s
     nlohmann::json t = timer->report();
     t["controller"] = s.controller;
     t["scenario"] = s.name;
-    qt::write_file_atomic(target.staging() / "timing.json", t.dump(2) + "\n");
+    qt::write_file_atomic(target.staging() / "timing.json", t.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
     if (!timing.no_figures && !qt::run_python_tool(qt::data_path("tools") + "/plot_timing.py", {target.staging().string()}))
       std::cerr << "warning: timing figure not drawn (needs python3-matplotlib)\n";
     for (const auto& lp : t["loops"])
@@ -584,10 +584,10 @@ int main(int argc, char** argv) {
         all.push_back(j);
       }
       if (presets_json) {
-        std::cout << all.dump(2) << "\n";
+        std::cout << all.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
       } else {
         for (const nlohmann::json& j : all)
-          std::cout << j["name"].get<std::string>() << ": " << j["vehicle"].dump() << " " << j["actuator"].dump() << "\n  source: "
+          std::cout << j["name"].get<std::string>() << ": " << j["vehicle"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << " " << j["actuator"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n  source: "
                     << j["source"].get<std::string>() << "\n";
       }
       return 0;
@@ -606,7 +606,7 @@ int main(int argc, char** argv) {
     }
     if (*controllers) {
       if (controllers_json) {
-        std::cout << qt::controllers_json().dump(2) << "\n";
+        std::cout << qt::controllers_json().dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
       } else if (controllers_markdown) {
         std::cout << qt::controllers_markdown();
       } else {

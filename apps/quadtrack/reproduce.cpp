@@ -235,7 +235,7 @@ int cmd_reproduce(const ReproduceOptions& o) {
   }
   report["figures"] = {{"helix", helix_fig}, {"circle", circle_fig}, {"note", note}};
   const fs::path data = out.staging() / "report.json";
-  write_file_atomic(data, report.dump(2) + "\n");
+  write_file_atomic(data, report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   std::string why;
   const bool pages = render_page(o.tools_dir, "RESULTS.md.j2", data.string(), (out.staging() / "RESULTS.md").string(), &why) &&
                      render_page(o.tools_dir, "table2.md.j2", data.string(), (out.staging() / "table2.md").string(), &why);
@@ -273,7 +273,7 @@ int cmd_tune_baseline(const TuneOptions& o) {
     nlohmann::json pts = nlohmann::json::array();
     for (const TuningPoint& p : t.evaluated) pts.push_back({{"R_z", p.R_z}, {"ise_z", p.ise_z}, {"status", to_string(p.status)}});
     j["evaluated"] = pts;
-    std::cout << j.dump(2) << "\n";
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return 0;
   }
   std::cout << "target: proposed controller's z ISE on the nominal plant = " << t.target_ise_z << "\n"

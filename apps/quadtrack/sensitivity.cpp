@@ -30,7 +30,7 @@ int cmd_sensitivity(const SensitivityOptions& o) {
   const ScenarioIdentity identity = [](const Scenario& s) { return fnv1a64_hex(scenario_to_yaml(s)); };
   const nlohmann::json data = sensitivity_study(files, load, o.sets, o.threads, identity);
   const fs::path json_file = out.staging() / "sensitivity.json";
-  write_file_atomic(json_file, data.dump(2) + "\n");
+  write_file_atomic(json_file, data.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   std::string figure;
   if (!o.no_figures) {
     fs::create_directories(out.staging() / "figures");

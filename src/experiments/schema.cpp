@@ -547,7 +547,7 @@ std::string schema_json_text() {
   }
   nlohmann::json rules = nlohmann::json::array();
   for (const CrossFieldRule& r : cross_field_rules()) rules.push_back({{"keys", r.keys}, {"rule", r.rule}});
-  return nlohmann::json{{"fields", all}, {"rules", rules}}.dump(2) + "\n";
+  return nlohmann::json{{"fields", all}, {"rules", rules}}.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace quadtrack

@@ -183,7 +183,7 @@ std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>&, bo
     const StateSummary& x = s.ise[i];
     j["ise"][kStateNames[i]] = {{"mean", x.mean}, {"median", x.median}, {"p95", x.p95}, {"worst", x.worst}, {"cvar95", x.cvar95}};
   }
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace quadtrack

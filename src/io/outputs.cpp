@@ -629,6 +629,36 @@ std::string fit_name(const std::string& name, std::size_t suffix_bytes) {
 
 namespace {
 
+/// Whether the directory `dir` is a mount point: another file system (or a bind mount) is mounted there, so
+/// it cannot be renamed, and a result cannot be swapped in over it (rename fails with EBUSY or EXDEV).
+bool is_mount_point(const fs::path& dir) {
+  struct stat here {}, up {};
+  if (::stat(dir.c_str(), &here) != 0 || ::stat((dir / "..").c_str(), &up) != 0) return false;
+  if (here.st_dev != up.st_dev || here.st_ino == up.st_ino) return true;
+  // A bind mount from the same file system keeps st_dev: the kernel's mount table names it.
+  std::error_code ec;
+  const fs::path real = fs::canonical(dir, ec);
+  if (ec) return false;
+  std::ifstream info("/proc/self/mountinfo");
+  for (std::string line; std::getline(info, line);) {
+    std::istringstream fields(line);
+    std::string id, parent, devno, root, mount;
+    if (!(fields >> id >> parent >> devno >> root >> mount)) continue;
+    // The table escapes a space, a tab, a newline and a backslash as \ooo (octal).
+    std::string unescaped;
+    for (std::size_t i = 0; i < mount.size(); ++i) {
+      if (mount[i] == '\\' && i + 3 < mount.size() + 0 && std::isdigit(static_cast<unsigned char>(mount[i + 1]))) {
+        unescaped += static_cast<char>(std::stoi(mount.substr(i + 1, 3), nullptr, 8));
+        i += 3;
+      } else {
+        unescaped += mount[i];
+      }
+    }
+    if (unescaped == real.string()) return true;
+  }
+  return false;
+}
+
 /// What at `target` is not quadtrack's to replace ("" if nothing: absent, empty, ours).
 std::string content_refusal(const fs::path& target) {
   std::error_code ec;
@@ -643,6 +673,10 @@ std::string content_refusal(const fs::path& target) {
     return quoted(target) + " is a symbolic link, not a quadtrack result directory" + advice;
   if (st.type() != fs::file_type::directory)
     return quoted(target) + " is a file, not a quadtrack result directory" + advice;
+  if (is_mount_point(t))
+    return quoted(target) + " is a mount point (a file system is mounted there): a result is swapped in by a rename, "
+           "which cannot replace a mount point; nothing was written. Give a folder inside it, e.g. --out " +
+           (target / "run").string();
   if (const nlohmann::json m = read_manifest(t); !m.is_null()) {
     if (!m.contains("files") || !m["files"].is_object())
       return quadtrack_quoted_old(target) + advice;
@@ -724,7 +758,7 @@ AtomicDirectory::AtomicDirectory(fs::path target, const std::string& command, co
     const nlohmann::json marker = {{"host", me.host}, {"boot_id", me.boot_id}, {"pid_ns", me.pid_ns},
                                    {"pid", static_cast<long>(::getpid())}, {"start_ticks", process_start(::getpid())},
                                    {"target", target_.filename().string()}, {"created_utc", utc_now()}};
-    write_plain(staging_ / kStagingMarker, marker.dump() + "\n");
+    write_plain(staging_ / kStagingMarker, marker.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   } catch (const WriteError& e) {
     fs::remove_all(staging_, ec);  // a command that fails while starting leaves nothing behind
     throw WriteError("cannot write in " + quoted(parent) + ": " + e.what());  // a full disk: exit 1
@@ -787,12 +821,12 @@ void AtomicDirectory::commit() {
     nlohmann::json m = nlohmann::json::parse(read_file(d / kManifestName, 1 << 20));
     add_listing(d, m);
     fs::remove(d / kManifestName);
-    write_plain(d / kManifestName, m.dump(2) + "\n");
+    write_plain(d / kManifestName, m.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   }
   add_listing(staging_, manifest_);
   std::error_code ec;
   fs::remove(staging_ / kManifestName, ec);  // `run` wrote the run's own manifest already: this one replaces it
-  write_plain(staging_ / kManifestName, manifest_.dump(2) + "\n");
+  write_plain(staging_ / kManifestName, manifest_.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   fs::remove(staging_ / kStagingMarker);
   fsync_tree(staging_);
   swap_into(target_);
@@ -1072,9 +1106,9 @@ void write_run_files(const fs::path& dir, const RunOutput& run, bool with_log) {
     f.close();
     if (!f) throw WriteError("cannot write " + (dir / "trajectory.csv").string());
   }
-  write_plain(dir / "metrics.json", metrics_json(run).dump(2) + "\n");
+  write_plain(dir / "metrics.json", metrics_json(run).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   write_plain(dir / "scenario.yaml", scenario_to_yaml(run.scenario));
-  write_plain(dir / kManifestName, run_manifest(run, "run").dump(2) + "\n");
+  write_plain(dir / kManifestName, run_manifest(run, "run").dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
 }
 
 }  // namespace quadtrack
