@@ -11,11 +11,21 @@ namespace quadtrack {
 struct ProcessOptions {
   bool quiet = false;            ///< send the child's stdout and stderr to /dev/null
   std::string* output = nullptr;  ///< if set, capture the child's stdout and stderr here instead
+  /// If set (with `output`), the child's stderr is captured here and `output` holds its stdout alone.
+  std::string* error = nullptr;
+  /// > 0: the child runs in a process group of its own and is bounded: after this many seconds, or as
+  /// soon as the process is asked to stop (sim/interrupt.hpp), the whole group gets SIGTERM, then SIGKILL
+  /// a moment later. A timeout returns kTimedOut; a stop request throws Interrupted once the group is gone.
+  double timeout_s = 0;
 };
 
+/// run_process's result for a child stopped by ProcessOptions::timeout_s (no exit code means that).
+inline constexpr int kTimedOut = -1;
+
 /// Runs argv[0] (looked up on PATH when it has no '/') with argv, waits for it and returns its exit
-/// code; 127 when it could not be started, 128 + N when it was killed by signal N. Never throws for a
-/// failing child; throws std::invalid_argument for an empty argv.
+/// code; 127 when it could not be started, 128 + N when it was killed by signal N, kTimedOut (see
+/// ProcessOptions::timeout_s). Never throws for a failing child; throws std::invalid_argument for an
+/// empty argv and Interrupted when the process was asked to stop.
 int run_process(const std::vector<std::string>& argv, const ProcessOptions& options = {});
 
 /// The first interpreter that imports matplotlib: $QUADTRACK_PYTHON, Debian's /usr/bin/python3, then
