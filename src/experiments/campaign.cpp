@@ -21,11 +21,17 @@ std::string to_string(Sampling s) {
   return "?";
 }
 
+std::size_t sample_count(const UncertaintySet& u) {
+  if (u.sampling != Sampling::vertices) return static_cast<std::size_t>(std::max(u.samples, 0));
+  if (u.names.size() > 20) throw std::invalid_argument("uncertainty: vertices of more than 20 parameters (2^P runs)");
+  return std::size_t{1} << u.names.size();
+}
+
 std::vector<UncertaintySample> draw_samples(const UncertaintySet& u) {
   const std::size_t P = u.names.size();
   std::vector<UncertaintySample> out;
   if (u.sampling == Sampling::vertices) {
-    if (P > 20) throw std::invalid_argument("uncertainty: vertices of more than 20 parameters (2^P runs)");
+    sample_count(u);  // refuses more than 20 parameters
     for (std::size_t k = 0; k < (std::size_t{1} << P); ++k) {
       UncertaintySample s{static_cast<int>(k), {}};
       for (std::size_t p = 0; p < P; ++p) s.factors.push_back((k >> p) & 1 ? u.ranges[p].second : u.ranges[p].first);

@@ -26,6 +26,10 @@ struct UncertaintySample {
 /// Every sample of the plan, in index order.
 std::vector<UncertaintySample> draw_samples(const UncertaintySet& u);
 
+/// How many samples draw_samples(u) gives (2^P for vertices, else u.samples), without drawing them;
+/// throws as draw_samples does for vertices of more than 20 parameters.
+std::size_t sample_count(const UncertaintySet& u);
+
 /// The scenario with one sample's factors applied to its plant.
 Scenario apply_sample(const Scenario& s, const UncertaintySet& u, const UncertaintySample& sample);
 
