@@ -6,7 +6,15 @@
 // quadtrack.json (what the campaign is, checked on a re-run) and logs/. With --submit both scripts are
 // handed to `sbatch --parsable` as argv arrays (no shell), the merge with --dependency=afterok on the
 // array. Re-running into the same directory submits only the shards whose output is missing or
-// incomplete (preempted, timed out, interrupted), then the merge again.
+// incomplete (preempted, interrupted), then the merge again.
+//
+// Nothing about the cluster is guessed. Every scheduler call is bounded (QUADTRACK_SLURM_TIMEOUT_S, and
+// a stop request ends it at once); a shard is "not in the queue" only when squeue answered for it (its
+// list without the job, or "Invalid job id" for that job alone). A failed, timed-out or absent squeue,
+// or an sbatch that printed no job id, leaves the shard `unknown`: nothing is submitted for it and no
+// merge while any shard is unknown. A shard that hit its time limit is not resubmitted with the same
+// --time. The preamble is content-addressed (preamble-HASH.sh) and named in the scripts, which sbatch
+// copies at submission, so a changed --preamble reaches only what is submitted with it.
 //
 // The scripts are bash, and every path in them is single-quoted (an apostrophe becomes '\''), so a
 // space, an apostrophe or `$(...)` in --out is only a path; no path appears in an #SBATCH line or a
@@ -27,6 +35,7 @@
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_writer.hpp"
+#include "sim/interrupt.hpp"
 
 namespace quadtrack {
 
@@ -85,12 +94,12 @@ std::string array_spec(const std::vector<int>& ks, int n) {
 }
 
 /// The directives and the start of the body both scripts share: the job's name, the site's options, and
-/// `setup` (lines run before the output is redirected), the site's preamble (DIR/preamble.sh, if any), and
+/// `setup` (lines run before the output is redirected), the site's preamble (DIR/`site`, if any), and
 /// the output into `log` (a shell word relative to $campaign) with a first line naming the job. Slurm's own
 /// output (a time limit, an out-of-memory kill) goes to logs/slurm-%A_%a.out, set on sbatch's command line
 /// (a path never appears in an #SBATCH line).
 std::string preamble(const std::string& name, const CampaignOptions& o, const fs::path& dir, const std::string& setup,
-                     const std::string& log, const std::string& what) {
+                     const std::string& log, const std::string& what, const std::string& site) {
   std::ostringstream h;
   h << "#SBATCH --job-name=" << name << "\n";
   if (!o.partition.empty()) h << "#SBATCH --partition=" << o.partition << "\n";
@@ -99,12 +108,14 @@ std::string preamble(const std::string& name, const CampaignOptions& o, const fs
     << "campaign=" << sh(dir.string()) << "\n"
     << setup
     << "exec >>\"$campaign/logs/" << log << "\" 2>&1\n"
-    << "echo \"" << what << " on $(hostname) at $(date -u +%FT%TZ), job ${SLURM_JOB_ID:-?}\"\n"
-    << "if [ -f \"$campaign/preamble.sh\" ]; then source \"$campaign/preamble.sh\"; fi  # the site's lines (--preamble)\n";
+    << "echo \"" << what << " on $(hostname) at $(date -u +%FT%TZ), job ${SLURM_JOB_ID:-?}\"\n";
+  // By name: sbatch keeps the script as submitted, so a task queued before a --preamble change keeps its own.
+  if (!site.empty()) h << "source \"$campaign/" << site << "\"  # the site's lines (--preamble)\n";
   return h.str();
 }
 
-std::string shard_script(const std::string& name, const CampaignOptions& o, const fs::path& dir, const fs::path& bin) {
+std::string shard_script(const std::string& name, const CampaignOptions& o, const fs::path& dir, const fs::path& bin,
+                         const std::string& site) {
   std::ostringstream s;
   s << "#!/bin/bash\n"
     << "# One shard of a quadtrack sweep per array task; written by `quadtrack campaign slurm`.\n"
@@ -112,20 +123,21 @@ std::string shard_script(const std::string& name, const CampaignOptions& o, cons
     << "#SBATCH --array=1-" << o.shards << "\n"
     << "#SBATCH --ntasks=1\n"
     << "#SBATCH --cpus-per-task=" << o.cpus_per_task << "\n"
-    << preamble(name, o, dir, "k=\"$SLURM_ARRAY_TASK_ID\"\n", "shard_$k.log", "shard $k/" + std::to_string(o.shards))
+    << preamble(name, o, dir, "k=\"$SLURM_ARRAY_TASK_ID\"\n", "shard_$k.log", "shard $k/" + std::to_string(o.shards), site)
     << "exec " << sh(bin.string()) << " sweep \"$campaign/scenario.yaml\" --shard \"$k/" << o.shards
     << "\" --threads \"${SLURM_CPUS_PER_TASK:-1}\" --out \"$campaign/shard_$k\" --no-figures\n";
   return s.str();
 }
 
-std::string merge_script(const std::string& name, const CampaignOptions& o, const fs::path& dir, const fs::path& bin) {
+std::string merge_script(const std::string& name, const CampaignOptions& o, const fs::path& dir, const fs::path& bin,
+                         const std::string& site) {
   std::ostringstream s;
   s << "#!/bin/bash\n"
     << "# Merges the shards of the campaign into merged/ and draws its figures; written by\n"
     << "# `quadtrack campaign slurm`, which submits it after the array (--dependency=afterok, --kill-on-invalid-dep).\n"
     << "#SBATCH --ntasks=1\n"
     << "#SBATCH --cpus-per-task=1\n"
-    << preamble(name + "-merge", o, dir, "", "merge.log", "merge")
+    << preamble(name + "-merge", o, dir, "", "merge.log", "merge", site)
     << "shards=()\n"
     << "for k in $(seq 1 " << o.shards << "); do shards+=(\"$campaign/shard_$k\"); done\n"
     << "exec " << sh(bin.string()) << " merge \"${shards[@]}\" --out \"$campaign/merged\" --figures\n";
@@ -139,6 +151,13 @@ class SchedulerError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+/// The scheduler could not be asked (a client not on PATH, the controller unreachable, a call past its
+/// timeout): the environment failed, exit 1.
+class SchedulerUnavailable : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 std::string joined(const std::vector<std::string>& argv) {
   std::string cmd;
   for (const std::string& a : argv) {
@@ -148,68 +167,194 @@ std::string joined(const std::vector<std::string>& argv) {
   return cmd;
 }
 
-/// Runs a Slurm client; its output, or SchedulerError with Slurm's message when it fails.
-std::string slurm(const std::vector<std::string>& argv) {
-  std::string out;
-  const int rc = run_process(argv, {.output = &out});
-  if (rc == 127) throw SchedulerError("campaign: " + argv[0] + " was not found on PATH (is this a Slurm login node?)");
-  if (rc != 0) {
-    while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-    throw SchedulerError("campaign: `" + joined(argv) + "` failed (exit " + std::to_string(rc) + "): " + out);
+std::string trimmed(std::string s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
+  s.erase(0, std::min(s.size(), s.find_first_not_of(" \t\n")));
+  return s;
+}
+
+/// The bound on one scheduler call: QUADTRACK_SLURM_TIMEOUT_S seconds, else 30 (a controller under load
+/// answers within seconds; one that has not in 30 is not going to answer a login-node command).
+double slurm_timeout_s() {
+  const char* env = std::getenv("QUADTRACK_SLURM_TIMEOUT_S");
+  if (!env || !*env) return 30;
+  char* end = nullptr;
+  const double t = std::strtod(env, &end);
+  if (end == env || *end != '\0' || !(t > 0 && t <= 3600))
+    throw std::invalid_argument(std::string("QUADTRACK_SLURM_TIMEOUT_S=") + env + ": expected seconds in (0, 3600]");
+  return t;
+}
+
+/// One scheduler call's answer: its exit code, stdout and stderr apart, and whether it answered at all.
+struct Reply {
+  std::vector<std::string> argv;
+  int rc = 0;
+  std::string out, err;
+  bool absent() const { return rc == 127; }
+  bool timed_out() const { return rc == kTimedOut; }
+  /// What it said, for a message: stderr (else stdout), or why there is nothing.
+  std::string said() const {
+    if (absent()) return argv[0] + " was not found on PATH (is this a Slurm login node?)";
+    if (timed_out()) return argv[0] + " gave no answer within " + std::to_string(static_cast<int>(slurm_timeout_s())) +
+                            " s (QUADTRACK_SLURM_TIMEOUT_S)";
+    const std::string e = trimmed(err);
+    return e.empty() ? trimmed(out) : e;
   }
-  return out;
+  /// The controller could not be asked: the answer says nothing about any job.
+  bool unreachable() const {
+    if (absent() || timed_out()) return true;
+    if (rc == 0) return false;
+    static const std::regex down("Unable to contact|Socket timed out|Connection refused|Connection timed out|"
+                                 "Zero Bytes were transmitted|Communication connection failure|Unable to establish",
+                                 std::regex::icase);
+    return std::regex_search(err + out, down);
+  }
+};
+
+/// Runs a Slurm client, bounded (a stop request ends it and throws Interrupted).
+Reply ask(const std::vector<std::string>& argv) {
+  Reply r;
+  r.argv = argv;
+  r.rc = run_process(argv, {.output = &r.out, .error = &r.err, .timeout_s = slurm_timeout_s()});
+  return r;
 }
 
-/// The job id `sbatch --parsable` printed ("ID" or "ID;CLUSTER").
-std::string submit(const std::vector<std::string>& argv) {
-  const std::string out = slurm(argv);
-  std::smatch m;
-  static const std::regex id("^\\s*([0-9]+)(;[^\\s]*)?\\s*$");
-  if (!std::regex_match(out, m, id)) throw SchedulerError("campaign: `" + joined(argv) + "` printed no job id: " + out);
-  return m[1].str();
+/// Runs a Slurm client; its stdout, SchedulerUnavailable when the scheduler could not be asked, or
+/// SchedulerError with Slurm's message when it refused.
+std::string slurm(const std::vector<std::string>& argv) {
+  const Reply r = ask(argv);
+  if (r.rc == 0) return r.out;
+  const std::string what = "campaign: `" + joined(argv) + "` failed" +
+                           (r.absent() || r.timed_out() ? "" : " (exit " + std::to_string(r.rc) + ")") + ": " + r.said();
+  if (r.unreachable()) throw SchedulerUnavailable(what);
+  throw SchedulerError(what);
 }
 
-/// What Slurm says of a job or array task: its state, or "" when it has left the queue.
+/// What squeue says of a job or array task.
 struct QueueState {
   std::string state, reason;
 };
 
-/// The queued and running tasks of the given jobs, by "ID" or "ID_TASK" (squeue -r lists each task).
-std::map<std::string, QueueState> queue_of(const std::vector<std::string>& ids) {
-  std::map<std::string, QueueState> q;
-  if (ids.empty()) return q;
-  std::string list;
-  for (const std::string& i : ids) list += (list.empty() ? "" : ",") + i;
-  std::string out;
-  // A job that has left the queue makes squeue fail with "Invalid job id": then ask per job.
-  const int rc = run_process({"squeue", "-h", "-r", "-j", list, "-o", "%i|%T|%r"}, {.output = &out});
-  if (rc != 0 && ids.size() > 1) {
-    for (const std::string& i : ids)
-      for (auto& [k, v] : queue_of({i})) q[k] = v;
-    return q;
-  }
-  if (rc != 0) return q;
-  std::istringstream in(out);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto a = line.find('|'), b = line.rfind('|');
-    if (a == std::string::npos || a == b) continue;
-    q[line.substr(0, a)] = {line.substr(a + 1, b - a - 1), line.substr(b + 1)};
-  }
-  return q;
-}
+/// Where a job or task stands, as the scheduler answered: in the queue (state PENDING, RUNNING, ...), not
+/// in it (squeue answered without it), or unknown (squeue failed, timed out, is absent: `why`).
+struct TaskState {
+  enum Where { queued, not_in_queue, unknown } where = unknown;
+  QueueState q;
+  std::string why;
+};
 
-/// sacct's final state of a job or task ("FAILED", "TIMEOUT", "OUT_OF_MEMORY", ...), "" without accounting.
-std::string accounting_state(const std::string& id) {
-  std::string out;
-  if (run_process({"sacct", "-n", "-X", "-P", "-j", id, "-o", "JobID,State"}, {.output = &out}) != 0) return "";
-  std::istringstream in(out);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto bar = line.find('|');
-    if (bar != std::string::npos && line.substr(0, bar) == id) return line.substr(bar + 1);
+/// The queue as one squeue call (one per job only when a job has left it) answered for this campaign's jobs.
+class Queue {
+ public:
+  explicit Queue(const std::vector<std::string>& ids) { ask_for(ids); }
+
+  TaskState job(const std::string& id) const {
+    if (auto u = unknown_.find(id); u != unknown_.end()) return {TaskState::unknown, {}, u->second};
+    if (auto it = listed_.find(id); it != listed_.end()) return {TaskState::queued, it->second, ""};
+    return {TaskState::not_in_queue, {}, ""};
   }
-  return "";
+
+  TaskState task(const std::string& array, int k) const {
+    if (auto u = unknown_.find(array); u != unknown_.end()) return {TaskState::unknown, {}, u->second};
+    if (auto it = listed_.find(array + "_" + std::to_string(k)); it != listed_.end()) return {TaskState::queued, it->second, ""};
+    // A pending array not yet split is listed as ID_[1-4,7%2]: look inside the brackets.
+    for (const auto& [key, st] : listed_) {
+      if (key.rfind(array + "_[", 0) != 0) continue;
+      std::string spec = key.substr(array.size() + 2);
+      if (!spec.empty() && spec.back() == ']') spec.pop_back();
+      if (const auto pct = spec.find('%'); pct != std::string::npos) spec.resize(pct);
+      std::istringstream parts(spec);
+      for (std::string part; std::getline(parts, part, ',');) {
+        const auto dash = part.find('-');
+        const int lo = std::atoi(part.c_str()), hi = dash == std::string::npos ? lo : std::atoi(part.c_str() + dash + 1);
+        if (k >= lo && k <= hi) return {TaskState::queued, st, ""};
+      }
+    }
+    return {TaskState::not_in_queue, {}, ""};
+  }
+
+  bool any_unknown() const { return !unknown_.empty(); }
+
+ private:
+  void ask_for(const std::vector<std::string>& ids) {
+    if (ids.empty()) return;
+    std::string list;
+    for (const std::string& i : ids) list += (list.empty() ? "" : ",") + i;
+    const Reply r = ask({"squeue", "-h", "-r", "-j", list, "-o", "%i|%T|%r"});
+    if (r.rc == 0) {
+      std::istringstream in(r.out);
+      for (std::string line; std::getline(in, line);) {
+        const auto a = line.find('|'), b = line.rfind('|');
+        if (a == std::string::npos || a == b) continue;
+        listed_[trimmed(line.substr(0, a))] = {line.substr(a + 1, b - a - 1), trimmed(line.substr(b + 1))};
+      }
+      return;
+    }
+    // "Invalid job id specified" is squeue's answer for a job that has left the queue (and, for a list,
+    // for the whole list): a real answer, asked again per job to learn which. Any other failure is none.
+    if (!r.unreachable() && (r.err + r.out).find("Invalid job id") != std::string::npos) {
+      if (ids.size() == 1) return;  // not in the queue
+      for (const std::string& i : ids) {
+        if (i != ids.front() && !unknown_.empty()) {  // the controller stopped answering: ask no more
+          unknown_[i] = unknown_.begin()->second;
+          continue;
+        }
+        ask_for({i});
+      }
+      return;
+    }
+    const std::string said = r.said();
+    const std::string why = said.rfind("squeue", 0) == 0 ? said : "squeue: " + said;
+    for (const std::string& i : ids) unknown_[i] = why;
+  }
+
+  std::map<std::string, QueueState> listed_;   ///< by "ID", "ID_TASK" or "ID_[SPEC]"
+  std::map<std::string, std::string> unknown_;  ///< job id -> why squeue could not say
+};
+
+/// What Slurm still knows of an ended task: scontrol's record (while the controller keeps it, a few
+/// minutes) and sacct's state (where the cluster keeps accounting). Empty fields where neither knows.
+struct Ended {
+  std::string state, reason, node;
+};
+
+/// The ended tasks of one array, from one `scontrol -o show job` and one `sacct` call (advisory: a failure
+/// leaves them empty, and `quiet` is set so that no later array waits on a scheduler that did not answer).
+std::map<int, Ended> ended_tasks(const std::string& array, bool& quiet) {
+  std::map<int, Ended> out;
+  if (quiet) return out;
+  const Reply sc = ask({"scontrol", "-o", "show", "job", array});
+  if (sc.unreachable()) quiet = true;
+  if (sc.rc == 0) {
+    static const std::regex task("(?:^|\\s)ArrayTaskId=([0-9]+)(?:\\s|$)"), state("(?:^|\\s)JobState=(\\S+)"),
+        reason("(?:^|\\s)Reason=(\\S+)"), node("(?:^|\\s)NodeList=(\\S+)");
+    std::istringstream in(sc.out);
+    for (std::string line; std::getline(in, line);) {
+      std::smatch m;
+      if (!std::regex_search(line, m, task)) continue;
+      Ended& e = out[std::stoi(m[1].str())];
+      if (std::regex_search(line, m, state)) e.state = m[1].str();
+      if (std::regex_search(line, m, reason) && m[1].str() != "None") e.reason = m[1].str();
+      if (std::regex_search(line, m, node) && m[1].str() != "(null)") e.node = m[1].str();
+    }
+  }
+  if (quiet) return out;
+  const Reply sa = ask({"sacct", "-n", "-X", "-P", "-j", array, "-o", "JobID,State"});
+  if (sa.unreachable()) quiet = true;
+  if (sa.rc == 0) {
+    std::istringstream in(sa.out);
+    for (std::string line; std::getline(in, line);) {
+      const auto bar = line.find('|');
+      if (bar == std::string::npos || line.rfind(array + "_", 0) != 0) continue;
+      const std::string k = line.substr(array.size() + 1, bar - array.size() - 1);
+      if (k.empty() || k.find_first_not_of("0123456789") != std::string::npos || k.size() > 6) continue;
+      Ended& e = out[std::stoi(k)];
+      std::string st = trimmed(line.substr(bar + 1));
+      if (const auto sp = st.find(' '); sp != std::string::npos) st.resize(sp);  // "CANCELLED by 0"
+      if (e.state.empty()) e.state = st;
+    }
+  }
+  return out;
 }
 
 /// The last line of Slurm's own log of a task that says why it ended (slurmstepd's "error:" or
@@ -244,9 +389,31 @@ void refuse_percent(const fs::path& dir) {
                                 "(%j, %A); choose a path without one");
 }
 
-}  // namespace
+/// DIR/merged is the complete merge of this campaign: merge's own committed output of all N shards of
+/// this scenario, every file as merge wrote it.
+bool merged_complete(const fs::path& merged, int n, const std::string& scenario_hash) {
+  std::error_code ec;
+  if (!fs::is_regular_file(merged / "runs.csv", ec) || !fs::is_regular_file(merged / "summary.json", ec)) return false;
+  const nlohmann::json m = read_manifest(merged);
+  if (m.is_null() || m.value("command", "") != "merge" || !m.contains("sweep") || !m["sweep"].is_object()) return false;
+  const nlohmann::json& id = m["sweep"];
+  if (id.value("scenario_hash", "") != scenario_hash || !id.contains("merged_from") || !id["merged_from"].is_array() ||
+      id["merged_from"].size() != static_cast<std::size_t>(n))
+    return false;
+  std::set<std::string> from;
+  for (const nlohmann::json& d : id["merged_from"])
+    if (d.is_string()) from.insert(fs::path(d.get<std::string>()).filename().string());
+  for (int k = 1; k <= n; ++k)
+    if (!from.count("shard_" + std::to_string(k))) return false;
+  return tampering(merged).empty();
+}
 
-int cmd_campaign_slurm(const CampaignOptions& o) {
+/// "shard 2", "shards 2,5".
+std::string shards_word(const std::vector<int>& ks, int n) {
+  return (ks.size() == 1 ? "shard " : "shards ") + array_spec(ks, n);
+}
+
+int campaign_slurm(const CampaignOptions& o) {
   static const std::regex partition("^[A-Za-z0-9._,-]{1,64}$");
   static const std::regex site_value("^[A-Za-z0-9._,:=+*/@&|()\\[\\]-]{1,128}$");
   if (o.shards < 1 || o.shards > 100000)
@@ -255,9 +422,16 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
     throw std::invalid_argument("--partition " + o.partition + ": expected a Slurm partition name (letters, digits, . _ , -)");
   if (!o.time.empty() && !slurm_minutes(o.time))
     throw std::invalid_argument("--time " + o.time + ": expected a Slurm time (MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS)");
+  // Slurm reads a zero time as no limit at all: such a job waits forever under a partition's MaxTime.
+  if (!o.time.empty() && *slurm_minutes(o.time) == 0)
+    throw std::invalid_argument("--time " + o.time + ": a zero time limit is read by Slurm as none (the job would pend "
+                                "forever under the partition's MaxTime); give the time a shard needs, e.g. 30 or 1:00:00");
   if (o.cpus_per_task < 1 || o.cpus_per_task > 256)
     throw std::invalid_argument("--cpus-per-task " + std::to_string(o.cpus_per_task) + ": expected a whole number in [1, 256]");
   if (o.out_dir.empty()) throw std::invalid_argument("--out: the campaign directory is required");
+  if (o.no_preamble && !o.preamble.empty())
+    throw std::invalid_argument("--preamble " + o.preamble + " and --no-preamble: give one of them");
+  slurm_timeout_s();  // a malformed QUADTRACK_SLURM_TIMEOUT_S is refused before anything is asked
   const std::vector<std::pair<std::string, std::string>> given_site = {
       {"account", o.account}, {"qos", o.qos}, {"mem", o.mem}, {"constraint", o.constraint}, {"gres", o.gres}};
   for (const auto& [key, value] : given_site)
@@ -265,7 +439,7 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
       throw std::invalid_argument("--" + key + " " + value + ": expected one word of letters, digits and . _ , : = + * / @ & | ( ) [ ] -");
 
   const Scenario s = load_sweep_scenario(o.scenario, o.sets, o.samples, o.sampling, o.seed);
-  const long samples = static_cast<long>(draw_samples(s.uncertainty).size());
+  const long samples = static_cast<long>(sample_count(s.uncertainty));  // counted, not drawn (10^7 of them is 870 MB)
   if (o.shards > samples)
     throw std::invalid_argument("--shards " + std::to_string(o.shards) + ": more shards than the campaign's " +
                                 std::to_string(samples) + " samples (a shard would run nothing); use at most " +
@@ -290,9 +464,9 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
 
   const nlohmann::json existing = read_manifest(dir);
   const bool resume = !existing.is_null() && existing.value("command", "") == "campaign";
+  const nlohmann::json was = resume ? existing.value("campaign", nlohmann::json::object()) : nlohmann::json::object();
   // The site's settings: as given now, else as the campaign kept them.
-  nlohmann::json site = resume ? existing.value("campaign", nlohmann::json::object()).value("site", nlohmann::json::object())
-                               : nlohmann::json::object();
+  nlohmann::json site = was.is_object() ? was.value("site", nlohmann::json::object()) : nlohmann::json::object();
   if (!site.is_object()) site = nlohmann::json::object();
   for (const auto& [key, value] : given_site)
     if (!value.empty()) site[key] = value;
@@ -300,9 +474,32 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
   for (const auto& [key, value] : site.items())
     if (value.is_string() && std::regex_match(value.get<std::string>(), site_value))
       site_args.push_back("--" + key + "=" + value.get<std::string>());
+
+  // The preamble this submission's scripts source: the one given now, none (--no-preamble), else the
+  // campaign's (a campaign of an older quadtrack kept it as preamble.sh, sourced by whatever was queued
+  // then: it is left in place and its text carried over).
+  static const std::regex preamble_name("^preamble-[0-9a-f]{16}\\.sh$");
+  std::string kept_preamble = was.is_object() ? was.value("preamble", std::string()) : std::string();
+  if (!std::regex_match(kept_preamble, preamble_name)) kept_preamble.clear();
+  const bool legacy_preamble = resume && (!was.is_object() || !was.contains("preamble")) && fs::is_regular_file(dir / "preamble.sh");
+  std::string preamble_file;  // relative to DIR; empty: none
+  if (!o.preamble.empty()) {
+    preamble_file = "preamble-" + fnv1a64_hex(preamble_text) + ".sh";
+  } else if (!o.no_preamble && !kept_preamble.empty()) {
+    preamble_file = kept_preamble;
+    try {
+      preamble_text = read_file(dir / kept_preamble, 1 << 20);
+    } catch (const std::exception&) {
+      throw OutputError("campaign: " + (dir / kept_preamble).string() + ", the campaign's preamble, is gone; give it again " +
+                        "with --preamble, or --no-preamble to submit without one");
+    }
+  } else if (!o.no_preamble && legacy_preamble) {
+    preamble_text = read_file(dir / "preamble.sh", 1 << 20);
+    preamble_file = "preamble-" + fnv1a64_hex(preamble_text) + ".sh";
+  }
   const nlohmann::json identity = {{"scenario", s.name},  {"scenario_hash", hash}, {"shards", o.shards},
                                    {"partition", o.partition}, {"time", o.time}, {"cpus_per_task", o.cpus_per_task},
-                                   {"job_name", name}, {"site", site}};
+                                   {"job_name", name}, {"site", site}, {"preamble", preamble_file}};
 
   // Preflight, before anything is written: the partition, the time against its limit and the site's
   // options as sbatch itself judges them (--test-only), the array against MaxArraySize.
@@ -347,27 +544,29 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
   }
 
   auto write_own = [&](const fs::path& into) {
-    write_file_atomic(into / "campaign.sbatch", shard_script(name, o, dir, bin));
-    write_file_atomic(into / "merge.sbatch", merge_script(name, o, dir, bin));
-    if (!preamble_text.empty()) write_file_atomic(into / "preamble.sh", preamble_text);
+    write_file_atomic(into / "campaign.sbatch", shard_script(name, o, dir, bin, preamble_file));
+    write_file_atomic(into / "merge.sbatch", merge_script(name, o, dir, bin, preamble_file));
+    // Content-addressed: never rewritten with other lines, so a task queued with it runs what it was given.
+    if (!preamble_file.empty() && hash_of_file(into / preamble_file) != fnv1a64_hex(preamble_text))
+      write_file_atomic(into / preamble_file, preamble_text);
     fs::create_directories(into / "logs");
   };
   nlohmann::json manifest;
   if (resume) {
-    const nlohmann::json& was = existing.value("campaign", nlohmann::json::object());
     for (const char* field : {"scenario_hash", "shards"})
       if (was.value(field, nlohmann::json()) != identity[field])
         throw OutputError("campaign: " + o.out_dir + " holds a campaign with another " + field + " (" +
                           was.value(field, nlohmann::json()).dump() + ", now " + identity[field].dump() +
                           (std::string(field) == "scenario_hash" ? "; --set, --samples, --sampling and --seed change it" : "") +
                           "); choose a new --out for a new campaign");
-    // The scripts and the preamble are rewritten below: one edited by hand would lose its edit. Site lines
-    // belong in --preamble; a preamble edited in place is refused unless --preamble gives the new one.
+    // The scripts are rewritten below: one edited by hand would lose its edit. Site lines belong in
+    // --preamble; the campaign's preamble edited in place is refused unless --preamble gives the new one.
     const nlohmann::json listed = existing.value("files", nlohmann::json::object());
-    for (const char* f : {"campaign.sbatch", "merge.sbatch", "preamble.sh"}) {
-      if (std::string(f) == "preamble.sh" && !o.preamble.empty()) continue;
+    std::vector<std::string> checked{"campaign.sbatch", "merge.sbatch"};
+    if (o.preamble.empty() && !o.no_preamble) checked.push_back(legacy_preamble ? "preamble.sh" : kept_preamble);
+    for (const std::string& f : checked) {
       const fs::path p = dir / f;
-      if (!fs::exists(p) || !listed.is_object() || !listed.contains(f)) continue;
+      if (f.empty() || !fs::exists(p) || !listed.is_object() || !listed.contains(f)) continue;
       if (hash_of_file(p) != listed[f])
         throw OutputError("campaign: " + p.string() + " was edited since quadtrack wrote it, and a re-run would rewrite it; " +
                           "put site lines in a file given with --preamble (kept for every re-run), restore it, or choose " +
@@ -403,89 +602,160 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
     nlohmann::json files = nlohmann::json::object();
     for (const char* f : {"scenario.yaml", "campaign.sbatch", "merge.sbatch", "preamble.sh"})
       if (fs::is_regular_file(dir / f)) files[f] = fnv1a64_hex(read_file(dir / f));
+    for (const auto& e : fs::directory_iterator(dir))
+      if (std::regex_match(e.path().filename().string(), preamble_name) && e.is_regular_file())
+        files[e.path().filename().string()] = fnv1a64_hex(read_file(e.path()));
     manifest["files"] = files;
     manifest["dirs"] = nlohmann::json::array({"logs"});
     write_file_atomic(dir / "quadtrack.json", manifest.dump(2) + "\n");
   };
-  save_manifest();
+  if (!manifest.contains("jobs") || !manifest["jobs"].is_array()) manifest["jobs"] = nlohmann::json::array();
 
-  // Each shard: done, queued or running under a job this campaign submitted, or to (re)submit, and why.
+  std::cout << "campaign " << s.name << ": " << o.shards << " shards in " << o.out_dir << " ("
+            << (resume ? "existing" : "new") << "), job name " << name << "\n";
+  // A submission whose job id sbatch did not print may be in the queue: kept as such until the user has
+  // looked (squeue --me) and says so with --forget-unknown.
+  if (o.forget_unknown) {
+    nlohmann::json kept = nlohmann::json::array();
+    for (const nlohmann::json& j : manifest["jobs"]) {
+      if (j.is_object() && j.value("id", "").empty()) {
+        std::cout << "  forgot the " << j.value("kind", "job") << " submitted at " << j.value("submitted_utc", "?")
+                  << " whose job id is unknown (--forget-unknown)\n";
+        continue;
+      }
+      kept.push_back(j);
+    }
+    manifest["jobs"] = kept;
+  }
+  save_manifest();
+  const std::string old_preamble = resume ? (legacy_preamble ? std::string("preamble.sh") : kept_preamble) : std::string();
+  std::cout << "  preamble: " << (preamble_file.empty() ? std::string("none") : preamble_file)
+            << (preamble_file != old_preamble && resume
+                    ? " (changed: the scripts now source " + (preamble_file.empty() ? std::string("none") : "it") +
+                          ", so only jobs submitted from now on see the change; tasks already queued keep " +
+                          (old_preamble.empty() ? std::string("none") : old_preamble) + ")"
+                    : "")
+            << "\n";
+
+  // Each shard: done, queued or running under a job this campaign submitted, ended (and why), unknown,
+  // or to (re)submit.
   const nlohmann::json jobs = manifest["jobs"];
   std::vector<std::string> ids;
   for (const nlohmann::json& j : jobs)
     if (j.is_object() && j.value("id", "").size()) ids.push_back(j.value("id", ""));
-  const std::map<std::string, QueueState> queue = o.submit ? queue_of(ids) : std::map<std::string, QueueState>{};
-  auto task_in_queue = [&](const std::string& array, int k) -> const QueueState* {
-    if (auto it = queue.find(array + "_" + std::to_string(k)); it != queue.end()) return &it->second;
-    // A pending array not yet split is listed as ID_[1-4,7]: look inside the brackets.
-    for (const auto& [key, st] : queue) {
-      if (key.rfind(array + "_[", 0) != 0) continue;
-      std::string spec = key.substr(array.size() + 2);
-      if (!spec.empty() && spec.back() == ']') spec.pop_back();
-      const auto pct = spec.find('%');
-      if (pct != std::string::npos) spec.resize(pct);
-      std::istringstream parts(spec);
-      std::string part;
-      while (std::getline(parts, part, ',')) {
-        const auto dash = part.find('-');
-        const int lo = std::atoi(part.c_str()), hi = dash == std::string::npos ? lo : std::atoi(part.c_str() + dash + 1);
-        if (k >= lo && k <= hi) return &st;
-      }
-    }
-    return nullptr;
-  };
-  std::vector<int> todo;
+  const Queue queue(ids);
+  std::map<std::string, std::map<int, Ended>> ended;  // per array, asked once
+  bool scheduler_quiet = false;
+  const std::string previous_time = was.is_object() ? was.value("time", std::string()) : std::string();
+  std::vector<int> todo, unknown, timed_out;
   std::vector<std::string> waiting_on;  // queued or running tasks the merge must wait for
-  std::cout << "campaign " << s.name << ": " << o.shards << " shards in " << o.out_dir << " ("
-            << (resume ? "existing" : "new") << "), job name " << name << "\n";
+  std::string unknown_why;
+  int done = 0;
   for (int k = 1; k <= o.shards; ++k) {
     const fs::path shard = dir / ("shard_" + std::to_string(k));
     std::string status, why;
     // The latest array this campaign submitted with shard k in it.
-    std::string array;
+    const nlohmann::json* array_job = nullptr;
     for (const nlohmann::json& j : jobs)
-      if (j.value("kind", "") == "array" && j.contains("shards") && j["shards"].is_array())
+      if (j.is_object() && j.value("kind", "") == "array" && j.contains("shards") && j["shards"].is_array())
         for (const nlohmann::json& x : j["shards"])
-          if (x == k) array = j.value("id", "");
-    const QueueState* q = array.empty() ? nullptr : task_in_queue(array, k);
+          if (x == k) array_job = &j;
+    const std::string array = array_job ? array_job->value("id", "") : "";
+    const std::string task = array + "_" + std::to_string(k);
+    const TaskState t = array.empty() ? TaskState{TaskState::not_in_queue, {}, ""} : queue.task(array, k);
     if (shard_complete(shard, k, o.shards, hash)) {
       status = "done";
-    } else if (q) {
-      status = q->state == "PENDING" ? "queued" : "running";
-      why = "job " + array + "_" + std::to_string(k) + " " + q->state + (q->reason.empty() || q->reason == "None" ? "" : " (" + q->reason + ")");
-      waiting_on.push_back(array + "_" + std::to_string(k));
+      ++done;
+    } else if (array_job && array.empty()) {
+      status = "unknown";
+      why = "submitted at " + array_job->value("submitted_utc", "?") + ", but sbatch printed no job id: it may be queued; "
+            "look with `squeue --me`, then re-run with --forget-unknown once it is not there";
+      unknown.push_back(k);
+    } else if (t.where == TaskState::unknown) {
+      status = "unknown";
+      why = "job " + task + ": " + t.why;
+      unknown.push_back(k);
+      if (unknown_why.empty()) unknown_why = t.why;
+    } else if (t.where == TaskState::queued) {
+      status = t.q.state == "PENDING" ? "queued" : "running";
+      why = "job " + task + " " + t.q.state + (t.q.reason.empty() || t.q.reason == "None" ? "" : " (" + t.q.reason + ")");
+      waiting_on.push_back(task);
     } else {
       status = array.empty() ? "to submit" : "to resubmit";
-      std::error_code ec;
       const std::string tampered = read_manifest(shard).is_null() ? "" : tampering(shard);
-      if (!tampered.empty()) {
+      bool hold = false;
+      if (!array.empty()) {
+        if (!ended.count(array)) ended[array] = ended_tasks(array, scheduler_quiet);
+        const Ended e = ended[array].count(k) ? ended[array][k] : Ended{};
+        // Slurm's own output (a time limit, an out-of-memory kill), else the shard's (quadtrack's error).
+        std::string log = slurm_log_reason(dir / "logs" / ("slurm-" + task + ".out"));
+        if (log.empty()) log = slurm_log_reason(dir / "logs" / ("shard_" + std::to_string(k) + ".log"));
+        why = "job " + task + " ended" + (e.state.empty() ? "" : " " + e.state) + (e.reason.empty() ? "" : " (" + e.reason + ")") +
+              (e.node.empty() ? "" : " on node " + e.node) + (log.empty() ? "" : ": " + log) +
+              (fs::exists(shard) ? "; its output is incomplete" : "; without its output");
+        // Killed by its time limit: the same --time would only kill it again, from zero.
+        if (e.state == "TIMEOUT" || log.find("DUE TO TIME LIMIT") != std::string::npos) {
+          const std::string its = array_job->contains("time") ? array_job->value("time", "") : previous_time;
+          if (its == o.time) {
+            hold = true;
+            status = "timed out";
+            why += "; its time limit (" + (its.empty() ? std::string("the partition's default, no --time") : "--time " + its) +
+                   ") is too short: re-run with a longer --time to resubmit it";
+            timed_out.push_back(k);
+          } else {
+            why += "; resubmitted with --time " + (o.time.empty() ? std::string("(the partition's default)") : o.time) +
+                   " instead of " + (its.empty() ? std::string("the partition's default") : its);
+          }
+        }
+      } else {
+        why = fs::exists(shard) ? "its output is incomplete" : "not run yet";
+      }
+      if (!tampered.empty() && !hold) {
         // Changed after the sweep wrote it: merge would refuse it and, being no longer quadtrack's, the
         // resubmitted sweep too. It is moved aside (kept, never deleted) and run again.
-        why = tampered;
+        std::error_code ec;
         fs::path aside;
         for (int i = 1; i < 1000 && (aside.empty() || fs::symlink_status(aside, ec).type() != fs::file_type::not_found); ++i)
           aside = dir / ("shard_" + std::to_string(k) + ".refused-" + std::to_string(i));
         fs::rename(shard, aside);
-        why += "; moved to " + aside.filename().string();
-      } else if (!array.empty()) {
-        const std::string task = array + "_" + std::to_string(k);
-        const std::string state = o.submit ? accounting_state(task) : "";
-        // Slurm's own output (a time limit, an out-of-memory kill), else the shard's (quadtrack's error).
-        std::string log = slurm_log_reason(dir / "logs" / ("slurm-" + task + ".out"));
-        if (log.empty()) log = slurm_log_reason(dir / "logs" / ("shard_" + std::to_string(k) + ".log"));
-        why = "job " + task + " ended" + (state.empty() ? "" : " " + state) + (log.empty() ? "" : ": " + log) +
-              (fs::exists(shard) ? " (its output is incomplete)" : " without its output");
-      } else {
-        why = fs::exists(shard) ? "its output is incomplete" : "not run yet";
+        why = tampered + "; moved to " + aside.filename().string() + (array.empty() ? "" : "; " + why);
       }
-      todo.push_back(k);
+      if (!hold) todo.push_back(k);
     }
     if (o.shards <= 64 || status != "done")
       std::cout << "  shard " << k << ": " << status << (why.empty() ? "" : " (" + why + ")") << "\n";
   }
+  // The merge: done, queued, unknown, or to submit.
+  std::string merge_queued, merge_unknown;
+  for (const nlohmann::json& j : jobs) {
+    if (!j.is_object() || j.value("kind", "") != "merge") continue;
+    const std::string id = j.value("id", "");
+    if (id.empty()) {
+      merge_unknown = "a merge submitted at " + j.value("submitted_utc", "?") + " has no known job id (see --forget-unknown)";
+      continue;
+    }
+    const TaskState t = queue.job(id);
+    if (t.where == TaskState::queued) merge_queued = id;
+    else if (t.where == TaskState::unknown) merge_unknown = "job " + id + ": " + t.why;
+  }
   std::cout << "  shards to run: " << (todo.empty() ? std::string("none") : array_spec(todo, o.shards)) << "\n";
+  if (done == o.shards && merged_complete(dir / "merged", o.shards, hash)) {
+    std::cout << "  merged: " << sh((dir / "merged").string()) << " is the complete merge of the " << o.shards
+              << " shards; nothing to submit\n";
+    return 0;
+  }
+  if (!unknown.empty())
+    std::cout << "  unknown: " << shards_word(unknown, o.shards) << " (" << (unknown_why.empty() ? "no job id recorded" : unknown_why)
+              << "): nothing is submitted for them, and no merge, until the scheduler says where they are\n";
+  if (!timed_out.empty())
+    std::cout << "  timed out: " << shards_word(timed_out, o.shards) << " hit the time limit (--time "
+              << (o.time.empty() ? std::string("not given") : o.time) << "); not resubmitted with the same --time, and no "
+              << "merge until they are\n";
+  if (!merge_unknown.empty()) std::cout << "  merge: unknown (" << merge_unknown << "); no merge is submitted\n";
+  const bool blocked = !unknown.empty() || !timed_out.empty() || !merge_unknown.empty();
   if (!o.submit && todo.empty()) {
-    std::cout << "  every shard is done; to merge them by hand: sbatch " << sh((dir / "merge.sbatch").string()) << "\n";
+    if (done == o.shards) std::cout << "  every shard is done; to merge them by hand: sbatch " << sh((dir / "merge.sbatch").string()) << "\n";
+    else std::cout << "  nothing to submit by hand now\n";
     return 0;
   }
 
@@ -501,34 +771,75 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
     a.push_back((dir / "campaign.sbatch").string());
     m.push_back("--dependency=afterok:ARRAY_ID");
     m.push_back((dir / "merge.sbatch").string());
-    std::cout << "  submit with --submit, or by hand:\n    " << joined(a) << "\n    " << joined(m) << "\n";
+    std::cout << "  submit with --submit, or by hand"
+              << (blocked ? " (" + shards_word(todo, o.shards) + " only: the unknown and timed-out shards are left out, see above)" : "")
+              << ":\n    " << joined(a) << "\n";
+    if (!blocked) std::cout << "    " << joined(m) << "\n";
     return 0;
   }
-  // A merge still queued or running, with nothing new to wait for, is left to finish.
-  std::string merge_queued;
-  for (const nlohmann::json& j : jobs)
-    if (j.value("kind", "") == "merge" && queue.count(j.value("id", ""))) merge_queued = j.value("id", "");
+  // A submission sbatch accepted (exit 0) or did not answer in time may exist without a printed id: it is
+  // recorded as such, never submitted again blindly.
+  int status = 0;
+  auto submit = [&](std::vector<std::string> argv, nlohmann::json entry) -> std::string {
+    Reply r;
+    try {
+      r = ask(argv);
+    } catch (const Interrupted&) {  // stopped while sbatch ran: it may have submitted
+      entry["id"] = "";
+      entry["note"] = "interrupted while sbatch ran";
+      entry["submitted_utc"] = utc_timestamp();
+      manifest["jobs"].push_back(entry);
+      save_manifest();
+      throw;
+    }
+    std::smatch m;
+    static const std::regex id("^\\s*([0-9]+)(;[^\\s]*)?\\s*$");  // --parsable: "ID" or "ID;CLUSTER", on stdout
+    if (r.rc == 0 && std::regex_match(r.out, m, id)) {
+      entry["id"] = m[1].str();
+    } else if (r.rc == 0 || r.timed_out()) {
+      entry["id"] = "";
+      entry["note"] = r.timed_out() ? "sbatch gave no answer in time" : "sbatch exited 0 but printed no job id: " + r.said();
+    } else if (r.unreachable()) {
+      throw SchedulerUnavailable("campaign: `" + joined(argv) + "` failed: " + r.said());
+    } else {
+      throw SchedulerError("campaign: `" + joined(argv) + "` failed (exit " + std::to_string(r.rc) + "): " + r.said());
+    }
+    entry["submitted_utc"] = utc_timestamp();
+    manifest["jobs"].push_back(entry);
+    save_manifest();
+    if (entry["id"] == "") {
+      std::cout << "  submitted " << entry.value("kind", "job") << ", but its job id is unknown (" << entry.value("note", "")
+                << "); it is recorded as such: look with `squeue --me`; the next run submits nothing for it until "
+                << "--forget-unknown says it is not there\n";
+      status = 1;
+    }
+    return entry["id"];
+  };
   std::string array_id;
+  bool array_unknown = false;
   if (!todo.empty()) {
     array_argv.push_back("--array=" + array_spec(todo, o.shards));
     array_argv.push_back((dir / "campaign.sbatch").string());
-    array_id = submit(array_argv);
-    manifest["jobs"].push_back({{"kind", "array"}, {"id", array_id}, {"shards", todo}, {"submitted_utc", utc_timestamp()}});
-    save_manifest();
-    std::cout << "  submitted shards " << array_spec(todo, o.shards) << " as job array " << array_id << "\n";
-    waiting_on.push_back(array_id);
+    array_id = submit(array_argv, {{"kind", "array"}, {"shards", todo}, {"time", o.time}, {"preamble", preamble_file}});
+    if (!array_id.empty()) {
+      std::cout << "  submitted " << shards_word(todo, o.shards) << " as job array " << array_id << "\n";
+      waiting_on.push_back(array_id);
+    }
+    array_unknown = array_id.empty();
   }
   std::string merge_id;
-  if (!array_id.empty() || merge_queued.empty()) {
+  if (blocked || array_unknown) {
+    std::cout << "  no merge submitted: it must wait for every shard, and "
+              << (array_unknown ? "this run's array has no known job id" : "some shards are unknown or timed out (above)") << "\n";
+  } else if (!array_id.empty() || merge_queued.empty()) {
     if (!merge_queued.empty()) slurm({"scancel", merge_queued});  // it waited on what is now resubmitted
     std::string dep;
     for (const std::string& w : waiting_on) dep += ":" + w;
     if (!dep.empty()) merge_argv.push_back("--dependency=afterok" + dep);
     merge_argv.push_back((dir / "merge.sbatch").string());
-    merge_id = submit(merge_argv);
-    manifest["jobs"].push_back({{"kind", "merge"}, {"id", merge_id}, {"after", waiting_on}, {"submitted_utc", utc_timestamp()}});
-    save_manifest();
-    std::cout << "  submitted the merge as job " << merge_id << (dep.empty() ? "" : " (after the shards succeed)") << "\n";
+    merge_id = submit(merge_argv, {{"kind", "merge"}, {"after", waiting_on}});
+    if (!merge_id.empty())
+      std::cout << "  submitted the merge as job " << merge_id << (dep.empty() ? "" : " (after the shards succeed)") << "\n";
   } else {
     std::cout << "  the merge is already queued as job " << merge_queued << "; nothing submitted\n";
   }
@@ -537,11 +848,36 @@ int cmd_campaign_slurm(const CampaignOptions& o) {
   std::string watch;
   for (const std::string& job : arrays) watch += job + ",";
   watch += merge_id.empty() ? merge_queued : merge_id;
-  std::cout << "  watch:   squeue -j " << watch << "\n"
-            << "  history: sacct -j " << watch << " (where the cluster keeps accounting)\n"
-            << "  logs:    " << sh((dir / "logs").string()) << "; results: " << sh((dir / "merged").string()) << "\n"
+  if (!watch.empty() && watch.back() == ',') watch.pop_back();
+  if (!watch.empty())
+    std::cout << "  watch:   squeue -j " << watch << "\n"
+              << "  history: sacct -j " << watch << " (where the cluster keeps accounting)\n";
+  std::cout << "  logs:    " << sh((dir / "logs").string()) << "; results: " << sh((dir / "merged").string()) << "\n"
             << "  run this command again at any time: it reports each shard and submits only what is neither done nor queued\n";
+  if (!unknown.empty() || !merge_unknown.empty()) {
+    std::cerr << "error: campaign: the scheduler's state of " << (unknown.empty() ? std::string("the merge") : shards_word(unknown, o.shards))
+              << " is unknown (" << (unknown_why.empty() ? merge_unknown.empty() ? "no job id recorded" : merge_unknown : unknown_why)
+              << "); nothing was submitted for " << (unknown.size() > 1 ? "them" : "it") << ": run again once squeue answers\n";
+    return 1;
+  }
+  if (status != 0) return status;
+  if (!timed_out.empty()) {
+    std::cerr << "error: --time " << (o.time.empty() ? std::string("(not given)") : o.time) << ": " << shards_word(timed_out, o.shards)
+              << " ran out of time under it; re-run with a longer --time to resubmit them\n";
+    return 2;
+  }
   return 0;
+}
+
+}  // namespace
+
+int cmd_campaign_slurm(const CampaignOptions& o) {
+  try {
+    return campaign_slurm(o);
+  } catch (const SchedulerUnavailable& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
 }
 
 }  // namespace quadtrack

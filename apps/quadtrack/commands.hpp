@@ -118,6 +118,8 @@ struct CampaignOptions {
   int cpus_per_task = 1;
   std::string preamble;  ///< a file of lines (module load, exports) every job runs first; copied into DIR
   std::string account, qos, mem, constraint, gres;  ///< passed to sbatch as they are (checked for their form)
+  bool no_preamble = false;     ///< submit without the campaign's preamble (files already written are kept)
+  bool forget_unknown = false;  ///< drop the recorded submissions whose job id sbatch did not print
   bool submit = false;
 };
 

@@ -443,11 +443,16 @@ int main(int argc, char** argv) {
   slurm->add_option("--sampling", camp.sampling, "vertices, lhs or monte_carlo");
   slurm->add_option("--seed", camp.seed, "Seed of the sample draw")->check(kWholeNumber)->check(within(qt::field("uncertainty.seed").range));
   slurm->add_option("--partition", camp.partition, "Slurm partition (default: the cluster's)");
-  slurm->add_option("--time", camp.time, "Time limit per shard, in Slurm's format (e.g. 30, 1:00:00, 1-00)");
+  slurm->add_option("--time", camp.time, "Time limit per shard, in Slurm's format (e.g. 30, 1:00:00, 1-00); not 0 (no limit)");
   slurm->add_option("--cpus-per-task", camp.cpus_per_task, "CPUs per shard; each shard runs that many threads")
       ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
   slurm->add_option("--preamble", camp.preamble, "A file of shell lines (module load, exports) every job runs first; "
-                                                 "copied into DIR and reused by every re-run");
+                                                 "copied into DIR as preamble-HASH.sh and reused by every re-run; a new one "
+                                                 "reaches only what is submitted with it (queued tasks keep theirs)");
+  slurm->add_flag("--no-preamble", camp.no_preamble, "Submit without the campaign's preamble from now on (queued tasks keep theirs)");
+  slurm->add_flag("--forget-unknown", camp.forget_unknown,
+                  "Drop the recorded submissions whose job id sbatch did not print (shown as unknown), once `squeue --me` "
+                  "shows they are not queued; the shards are then submitted again");
   slurm->add_option("--account", camp.account, "Passed to sbatch (kept for re-runs)");
   slurm->add_option("--qos", camp.qos, "Passed to sbatch (kept for re-runs)");
   slurm->add_option("--mem", camp.mem, "Memory per shard, in sbatch's form (e.g. 2G); kept for re-runs");
@@ -455,7 +460,11 @@ int main(int argc, char** argv) {
   slurm->add_option("--gres", camp.gres, "Generic resources, passed to sbatch (kept for re-runs)");
   slurm->add_flag("--submit", camp.submit, "Check the request with `sbatch --test-only`, then submit the array and the merge "
                                            "(after it) with sbatch, and print their job ids; a re-run submits nothing that is "
-                                           "still queued or running");
+                                           "still queued or running. With or without it, squeue is asked where each "
+                                           "submitted shard is; a shard it cannot answer for (unreachable controller, "
+                                           "no answer within QUADTRACK_SLURM_TIMEOUT_S seconds, default 30, for every "
+                                           "Slurm call) is unknown: nothing is submitted for it, and --submit exits 1. "
+                                           "A shard killed by its time limit is resubmitted only with another --time");
 
   std::string export_file, export_out;
   std::vector<std::string> export_sets;

@@ -12,8 +12,11 @@ run at the same time on both nodes, writing their staging folders side by side. 
 the command (nothing is submitted twice) and cancels the last task (the merge, submitted with
 --kill-on-invalid-dep, is cancelled with it); the next re-run resubmits that shard alone, reporting why, and
 the merged runs.csv and summary.json are byte-identical to the unsharded sweep's. Then it deletes one shard's
-output and checks that only that shard runs again, and that a re-run with another scenario is refused. The
-daemons are stopped at the end by their pids.
+output and checks that only that shard runs again, and that a re-run with another scenario is refused. A
+third node, node3 (partition `blind`), has the work folder hidden under an empty tmpfs in its own mount
+namespace, as a node that cannot see the shared file system: a shard sent there fails without a log of its
+own, and the re-run reports what Slurm still knows of it (its state and node, from scontrol). The daemons
+are stopped at the end by their pids.
 
 Exit 77 (CTest: skipped) with the reason when the daemons cannot start here (not root, packages
 missing), unless QUADTRACK_REQUIRE_SLURM=1 (scripts/test.sh sets it when run as root, as in CI): then
@@ -60,8 +63,9 @@ def wait_for(what, predicate, timeout):
 
 
 class Cluster:
-    def __init__(self, root):
+    def __init__(self, root, hidden):
         self.root = root
+        self.hidden = hidden  # the folder node3 cannot see
         self.pidfiles = []
         self.namespaced = []  # node2's slurmd, in its own PID namespace: stopped by its unshare's pid
         self.controller_started = False
@@ -84,7 +88,7 @@ class Cluster:
         if r.returncode != 0:
             skip_or_fail(f"munged did not start: {r.stderr.strip()}")
         wait_for("munged's socket", lambda: os.path.exists(self.socket), 20)
-        for d in ("state", "spool/node1", "spool/node2", "log"):
+        for d in ("state", "spool/node1", "spool/node2", "spool/node3", "log"):
             os.makedirs(os.path.join(self.root, d))
         conf = f"""ClusterName=quadtrack-test
 SlurmctldHost=localhost(127.0.0.1)
@@ -114,7 +118,9 @@ AccountingStorageType=accounting_storage/none
 JobCompType=jobcomp/none
 NodeName=node1 NodeHostname=localhost NodeAddr=127.0.0.1 Port={free_port()} CPUs=1 State=UNKNOWN
 NodeName=node2 NodeHostname=localhost NodeAddr=127.0.0.1 Port={free_port()} CPUs=1 State=UNKNOWN
+NodeName=node3 NodeHostname=localhost NodeAddr=127.0.0.1 Port={free_port()} CPUs=1 State=UNKNOWN
 PartitionName=debug Nodes=node1,node2 Default=YES MaxTime=INFINITE State=UP
+PartitionName=blind Nodes=node3 MaxTime=INFINITE State=UP
 PartitionName=short Nodes=node1,node2 MaxTime=5 State=UP
 MaxArraySize=6
 """
@@ -133,15 +139,22 @@ MaxArraySize=6
         self.namespaced.append(subprocess.Popen(
             ["unshare", "--pid", "--fork", "--mount-proc", "--kill-child", "slurmd", "-D", "-f", self.env["SLURM_CONF"],
              "-N", "node2"], env=self.env, stdout=log, stderr=subprocess.STDOUT))
+        # node3: the same, and in its own mount namespace the work folder is an empty tmpfs (a node where the
+        # shared file system is not mounted).
+        log3 = open(os.path.join(self.root, "log", "slurmd-node3.out"), "w")
+        self.namespaced.append(subprocess.Popen(
+            ["unshare", "--pid", "--fork", "--mount-proc", "--kill-child", "sh", "-c",
+             'mount -t tmpfs blind "$0" && exec slurmd -D -f "$1" -N node3', self.hidden, self.env["SLURM_CONF"]],
+            env=self.env, stdout=log3, stderr=subprocess.STDOUT))
 
         def idle():
             r = subprocess.run(["sinfo", "-h", "-N", "-o", "%N %T"], env=self.env, capture_output=True, text=True)
             # (one line per node and partition)
-            return r.returncode == 0 and set(r.stdout.strip().split("\n")) == {"node1 idle", "node2 idle"}
+            return r.returncode == 0 and set(r.stdout.strip().split("\n")) == {"node1 idle", "node2 idle", "node3 idle"}
         try:
-            wait_for("both nodes to come up idle", idle, 60)
+            wait_for("the three nodes to come up idle", idle, 60)
         except AssertionError as e:
-            skip_or_fail(f"{e}; slurmd logs: {self.tail('slurmd-node1')} {self.tail('slurmd-node2')}")
+            skip_or_fail(f"{e}; slurmd logs: {self.tail('slurmd-node1')} {self.tail('slurmd-node2')} {self.tail('slurmd-node3')}")
 
     def tail(self, name):
         try:
@@ -179,11 +192,11 @@ MaxArraySize=6
             else:
                 os.kill(pid, signal.SIGKILL)
 
-    def wait_jobs(self, ids):
+    def wait_jobs(self, ids, timeout=TIMEOUT_S):
         def gone():
             r = subprocess.run(["squeue", "-h", "-j", ",".join(ids)], env=self.env, capture_output=True, text=True)
             return r.returncode == 0 and r.stdout.strip() == "" or "Invalid job id" in r.stderr
-        wait_for(f"jobs {ids} to finish", gone, TIMEOUT_S)
+        wait_for(f"jobs {ids} to finish", gone, timeout)
 
 
 def read(path):
@@ -202,12 +215,12 @@ def main():
         skip_or_fail(f"not installed: {' '.join(missing)} (scripts/test.sh installs slurmctld slurmd slurm-client munge)")
     root = tempfile.mkdtemp(prefix="quadtrack-slurm-")
     os.chmod(root, 0o755)  # (mkdtemp makes it 0700; munged wants every directory above its socket searchable)
-    cluster = Cluster(os.path.join(root, "cluster"))
+    work = os.path.join(root, "work dir")
+    os.makedirs(work)
+    cluster = Cluster(os.path.join(root, "cluster"), work)
     os.makedirs(cluster.root)
     try:
         cluster.start()
-        work = os.path.join(root, "work dir")
-        os.makedirs(work)
         camp = os.path.join(work, "it's $(echo campaign)")  # a path the shell must never parse
         # The site's preamble every job runs first: here it starts node2's shards a second after node1's, so
         # that each shard on node2 begins while one on node1 is writing its staging folder beside it (before
@@ -265,7 +278,8 @@ def main():
         assert os.path.isfile(os.path.join(merged, "summary.json")), (
             f"no merged summary; merge log: {open(os.path.join(camp, 'logs', 'merge.log')).read()}")
         assert len(leftovers := [n for n in os.listdir(camp) if ".partial-" in n]) == 0, leftovers
-        assert open(os.path.join(camp, "preamble.sh")).read() == open(preamble).read(), "the preamble is kept in the campaign"
+        kept = [n for n in os.listdir(camp) if re.fullmatch(r"preamble-[0-9a-f]{16}\.sh", n)]
+        assert len(kept) == 1 and open(os.path.join(camp, kept[0])).read() == open(preamble).read(), kept
         slurm_logs = sorted(n for n in os.listdir(os.path.join(camp, "logs")) if n.startswith("slurm-"))
         assert len(slurm_logs) >= 5, slurm_logs  # Slurm's own output, per task (%A_%a) and for the merges
         for f in ("campaign.sbatch", "merge.sbatch"):
@@ -321,6 +335,21 @@ def main():
         r = subprocess.run(other, env=cluster.env, capture_output=True, text=True, cwd=work)
         assert r.returncode != 0 and "scenario_hash" in r.stderr, r.stdout + r.stderr
         print("[slurm] a different campaign into the same directory is refused")
+
+        # A node that cannot see the campaign folder: its task fails before any log of ours exists, and the
+        # re-run names the state and the node from what the controller still keeps of the job.
+        t0 = time.monotonic()
+        blind = os.path.join(work, "blind campaign")
+        blind_cmd = [qt, "campaign", "slurm", SCENARIO, "--samples", "2", "--set", "duration_s=2", "--shards", "1",
+                     "--partition", "blind", "--out", blind]
+        out = run(blind_cmd + ["--submit"])
+        ids = re.findall(r"as job (?:array )?(\d+)", out)
+        assert len(ids) == 2, out
+        cluster.wait_jobs(ids, timeout=60)  # (a task that cannot open its output fails at once)
+        out = run(blind_cmd)
+        assert re.search(rf"shard 1: to resubmit \(job {ids[0]}_1 ended [A-Z_]+.* on node node3", out), out
+        line = next(x for x in out.splitlines() if "shard 1:" in x).strip()
+        print(f"[slurm] a node that cannot see the campaign folder, reported in {time.monotonic() - t0:.1f} s: {line}")
     finally:
         cluster.stop()
         shutil.rmtree(root, ignore_errors=True)
