@@ -692,7 +692,7 @@ int campaign_slurm(const CampaignOptions& o) {
         if (log.empty()) log = slurm_log_reason(dir / "logs" / ("shard_" + std::to_string(k) + ".log"));
         why = "job " + task + " ended" + (e.state.empty() ? "" : " " + e.state) + (e.reason.empty() ? "" : " (" + e.reason + ")") +
               (e.node.empty() ? "" : " on node " + e.node) + (log.empty() ? "" : ": " + log) +
-              (fs::exists(shard) ? "; its output is incomplete" : "; without its output");
+              (fs::exists(shard) ? " (its output is incomplete)" : " without its output");
         // Killed by its time limit: the same --time would only kill it again, from zero.
         if (e.state == "TIMEOUT" || log.find("DUE TO TIME LIMIT") != std::string::npos) {
           const std::string its = array_job->contains("time") ? array_job->value("time", "") : previous_time;
@@ -822,7 +822,7 @@ int campaign_slurm(const CampaignOptions& o) {
     array_argv.push_back((dir / "campaign.sbatch").string());
     array_id = submit(array_argv, {{"kind", "array"}, {"shards", todo}, {"time", o.time}, {"preamble", preamble_file}});
     if (!array_id.empty()) {
-      std::cout << "  submitted " << shards_word(todo, o.shards) << " as job array " << array_id << "\n";
+      std::cout << "  submitted shards " << array_spec(todo, o.shards) << " as job array " << array_id << "\n";
       waiting_on.push_back(array_id);
     }
     array_unknown = array_id.empty();
