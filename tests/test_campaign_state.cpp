@@ -176,6 +176,14 @@ TEST(CampaignState, ReportWithoutSubmitAsksSqueue) {
   EXPECT_EQ(absent.code, 0) << absent.output;
   EXPECT_TRUE(has(absent.output, "shard 1: unknown (job 101_1: squeue was not found on PATH")) << absent.output;
   EXPECT_FALSE(has(absent.output, "to resubmit") || has(absent.output, "--array=")) << absent.output;
+  // Shard 2 never submitted, shard 1 unknown: the line to run by hand covers shard 2 alone, and says why.
+  nlohmann::json m = f.manifest();
+  m["jobs"][0]["shards"] = {1};
+  write(f.dir() / "quadtrack.json", m.dump(2));
+  const Result mixed = f.run({});
+  EXPECT_EQ(mixed.code, 0) << mixed.output;
+  EXPECT_TRUE(has(mixed.output, "shard 1: unknown") && has(mixed.output, "shard 2: to submit")) << mixed.output;
+  EXPECT_TRUE(has(mixed.output, "'--array=2'") && has(mixed.output, "shard 2 only: the unknown")) << mixed.output;
 }
 
 // A hung squeue: SIGTERM ends the command within a second (as an interrupt, 128 + 15), its child's group
