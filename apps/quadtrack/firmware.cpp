@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <regex>
 #include <sstream>
 
@@ -80,20 +81,47 @@ std::pair<long, long> image_sizes(const std::string& elf) {
   return {flash, ram};
 }
 
-/// The soft-double helpers (__aeabi_d*, the float/int ↔ double conversions) an image links.
-std::vector<std::string> soft_double_symbols(const std::string& elf) {
+std::string symbol_table(const std::string& elf) {
   std::string out;
   ProcessOptions po;
   po.output = &out;
   if (run_process({"arm-none-eabi-nm", elf}, po) != 0) throw PilError("pil: arm-none-eabi-nm " + elf + " failed: " + out);
+  return out;
+}
+
+/// The soft-double helpers (__aeabi_d*, the float/int ↔ double conversions) an image links.
+std::vector<std::string> soft_double_symbols(const std::string& elf) {
   static const std::regex soft(R"(^(__aeabi_d\w*|__aeabi_(f|i|l|ui|ul)2d)$)");
   std::vector<std::string> found;
-  std::istringstream in(out);
+  std::istringstream in(symbol_table(elf));
   for (std::string line; std::getline(in, line);) {
     const std::string sym = line.substr(line.find_last_of(' ') + 1);
     if (std::regex_match(sym, soft)) found.push_back(sym);
   }
   return found;
+}
+
+/// The stack an image was linked with: _estack − _sstack (firmware/ld/*.ld), from its symbol table.
+std::uint32_t linked_stack_bytes(const std::string& elf) {
+  std::optional<unsigned long> start, end;
+  std::istringstream in(symbol_table(elf));
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream l(line);
+    std::string address, type, name;
+    if (!(l >> address >> type >> name) || (name != "_sstack" && name != "_estack")) continue;
+    (name == "_sstack" ? start : end) = std::stoul(address, nullptr, 16);
+  }
+  if (!start || !end || *end <= *start || *end - *start > 0xFFFFFFFFul)
+    throw PilError("pil: " + elf + " has no stack between _sstack and _estack (not a quadtrack PIL image)");
+  return static_cast<std::uint32_t>(*end - *start);
+}
+
+/// An instruction-count summary for the closing lines: its median and p99, or "none" for no update.
+std::string counts_text(const nlohmann::json& c) {
+  if (c.is_null()) return "none";
+  std::ostringstream os;
+  os << "p50 " << c["p50"] << " p99 " << c["p99"];
+  return os.str();
 }
 
 double position_ise(const RunOutput& r) { return r.metrics.ise[0] + r.metrics.ise[1] + r.metrics.ise[2]; }
@@ -145,6 +173,8 @@ int cmd_pil(const PilCommandOptions& o) {
   po.timeout_s = o.timeout_s;
   PilSession session(po);
   const int init = session.init(blob);
+  // A calibration the emulator cannot give would make every count wrong: refused before the flight.
+  if (const std::string why = pil_report_problem(session.report(), {0, flash, ram}); !why.empty()) throw PilError("pil: " + why);
   if (init != QT_CORE_OK) throw PilError(std::string("pil: qt_core_init on the target: ") + qt_core_error_string(init));
   const auto authority = rotor_authority(s.plant.actuator);
   PilController controller(session, 1.0 / s.inner.rate_hz, s.outer.dt_s, s.vehicle.mass_kg * s.vehicle.gravity_mps2,
@@ -154,6 +184,12 @@ int cmd_pil(const PilCommandOptions& o) {
   const RunOutput pil = run_scenario(s, Record::none, &*csv, nullptr, &controller);
   csv->close();
   const auto stack = session.finish();
+  // Nothing the image reported is written before all of it is known to be possible.
+  PilImageFacts facts;
+  facts.linked_stack_bytes = linked_stack_bytes(o.firmware);
+  facts.flash_bytes = flash;
+  facts.ram_bytes = ram;
+  if (const std::string why = pil_report_problem(session.report(), facts); !why.empty()) throw PilError("pil: " + why);
   write_run_files(target.staging(), pil, false);
 
   const double per_tick = session.instructions_per_tick();
@@ -201,12 +237,13 @@ int cmd_pil(const PilCommandOptions& o) {
   target.manifest() = run_manifest(pil, "pil");
   target.commit();
 
-  const auto& in = j["instructions"]["inner"];
-  const auto& mpc = mpc_counts;
-  std::cout << s.name << " on QEMU mps2-an386: " << j["outcome"].get<std::string>() << "\n  position ISE: firmware " << ise_fw
+  // A flight that ended early (diverged at its first update: no inner-only update) has counts of none.
+  std::cout << s.name << " on QEMU mps2-an386: " << j["outcome"].get<std::string>();
+  if (!pil.sim.status.reason.empty()) std::cout << " (" << pil.sim.status.reason << " at t = " << pil.sim.status.time_s << " s)";
+  std::cout << "\n  position ISE: firmware " << ise_fw
             << ", host double " << ise_host << " (difference " << 100.0 * diff << " %), host float32 " << position_ise(host_f32)
-            << "\n  instructions per update: inner p50 " << in["p50"] << " p99 " << in["p99"] << "; with the MPC p50 "
-            << mpc["p50"] << " p99 " << mpc["p99"] << "\n  flash " << flash << " B, RAM " << ram << " B, stack " << stack[0]
+            << "\n  instructions per update: inner " << counts_text(j["instructions"]["inner"]) << "; with the MPC "
+            << counts_text(mpc_counts) << "\n  flash " << flash << " B, RAM " << ram << " B, stack " << stack[0]
             << " of " << stack[1] << " B, soft-double symbols " << soft.size() << "\n  wrote " << o.out
             << "/{pil.json,trajectory.csv,metrics.json,scenario.yaml}\n";
   return 0;

@@ -1,5 +1,6 @@
 #include "io/pil.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -8,12 +9,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include <qt_core/cascade.hpp>
@@ -34,6 +38,141 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// A word the image sent, and its reading as a signed word when that is what a negative count looks like.
+std::string word_text(std::uint32_t v) {
+  std::string t = std::to_string(v);
+  if (v >= 0x80000000u) t += " (" + std::to_string(static_cast<std::int32_t>(v)) + " as a signed word)";
+  return t;
+}
+
+/// A small file's text, read without following a symbolic link, only when it is a regular file of this
+/// user's; nullopt otherwise (absent, another owner's, too big, unreadable).
+std::optional<std::string> read_own_small_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) return std::nullopt;
+  struct stat st {};
+  std::string text;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_uid == ::geteuid() && st.st_size <= 4096) {
+    char buf[4097];
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n >= 0 && n <= 4096) text.assign(buf, static_cast<std::size_t>(n));
+    else st.st_mode = 0;
+  } else {
+    st.st_mode = 0;
+  }
+  ::close(fd);
+  if (!S_ISREG(st.st_mode)) return std::nullopt;
+  return text;
+}
+
+std::string trimmed(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+/// Field 22 of /proc/PID/stat (the start time, in clock ticks since boot), and whether the process is
+/// a zombie (dead, not yet waited for). The command name (field 2) may hold spaces and parentheses: the
+/// fields are counted from its last ')'.
+enum class Liveness { running, gone, unknown };
+Liveness process_liveness(long pid, const std::string& start) {
+  const std::string path = "/proc/" + std::to_string(pid) + "/stat";
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return errno == ENOENT || errno == ESRCH ? Liveness::gone : Liveness::unknown;
+  char buf[1024];
+  const ssize_t n = ::read(fd, buf, sizeof buf - 1);
+  ::close(fd);
+  if (n <= 0) return n == 0 || errno == ESRCH ? Liveness::gone : Liveness::unknown;  // exited while read
+  const std::string stat(buf, static_cast<std::size_t>(n));
+  const std::size_t paren = stat.rfind(')');
+  if (paren == std::string::npos) return Liveness::unknown;
+  std::istringstream fields(stat.substr(paren + 1));
+  std::vector<std::string> f;
+  for (std::string w; fields >> w;) f.push_back(w);
+  if (f.size() < 20) return Liveness::unknown;
+  if (f[0] == "Z" || f[0] == "X") return Liveness::gone;  // f[0] is field 3, the state
+  return f[19] == start ? Liveness::running : Liveness::gone;  // another start time: the pid was reused
+}
+
+std::string own_start_time() {
+  const auto text = read_own_small_file("/proc/self/stat");
+  // /proc/self/stat is root's when this process is not dumpable; fall back to reading it by pid.
+  std::string stat = text ? *text : std::string();
+  if (stat.empty()) {
+    std::ifstream in("/proc/" + std::to_string(::getpid()) + "/stat");
+    std::getline(in, stat);
+  }
+  const std::size_t paren = stat.rfind(')');
+  if (paren == std::string::npos) return "";
+  std::istringstream fields(stat.substr(paren + 1));
+  std::vector<std::string> f;
+  for (std::string w; fields >> w;) f.push_back(w);
+  return f.size() >= 20 ? f[19] : "";
+}
+
+std::string boot_id() {
+  std::ifstream in("/proc/sys/kernel/random/boot_id");
+  std::string id;
+  std::getline(in, id);
+  return trimmed(id);
+}
+
+std::string pid_namespace() {
+  char buf[128];
+  const ssize_t n = ::readlink("/proc/self/ns/pid", buf, sizeof buf - 1);
+  return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string();
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  return ::gethostname(buf, sizeof buf - 1) == 0 ? std::string(buf) : std::string();
+}
+
+constexpr const char* kOwnerHeader = "quadtrack-pil-owner 1";
+
+/// The owner record's fields (host, boot, pidns, pid, start), or nullopt when it is not one.
+std::optional<std::map<std::string, std::string>> parse_owner_record(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || line != kOwnerHeader) return std::nullopt;
+  std::map<std::string, std::string> kv;
+  while (std::getline(in, line)) {
+    const std::size_t sp = line.find(' ');
+    if (sp == std::string::npos) return std::nullopt;
+    kv[line.substr(0, sp)] = line.substr(sp + 1);
+  }
+  for (const char* key : {"host", "boot", "pidns", "pid", "start"})
+    if (!kv.count(key) || kv[key].empty()) return std::nullopt;
+  return kv;
+}
+
+/// mkdtemp's name for a session: the prefix and six letters or digits.
+bool is_session_name(const std::string& name) {
+  static const std::string prefix = "quadtrack-pil-";
+  if (name.size() != prefix.size() + 6 || name.compare(0, prefix.size(), prefix) != 0) return false;
+  return std::all_of(name.begin() + static_cast<std::ptrdiff_t>(prefix.size()), name.end(),
+                     [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9'); });
+}
+
+/// Whether the session directory `dir` (already known to be this user's directory) belongs to a process
+/// that is gone for certain.
+bool session_is_stale(const std::filesystem::path& dir) {
+  const auto text = read_own_small_file((dir / "owner").string());
+  if (!text) return false;  // no record (a session between mkdtemp and its record, or not ours): kept
+  const auto rec = parse_owner_record(*text);
+  if (!rec) return false;
+  const std::string host = host_name(), boot = boot_id();
+  if (host.empty() || rec->at("host") != host) return false;  // another machine sharing this TMPDIR
+  if (boot.empty()) return false;
+  if (rec->at("boot") != boot) return true;  // this machine, an earlier boot: every process of it is gone
+  if (rec->at("pidns") != pid_namespace()) return false;  // its pid means another process table
+  const std::string& pid_text = rec->at("pid");
+  if (pid_text.size() > 10 || !std::all_of(pid_text.begin(), pid_text.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return false;
+  const long pid = std::stol(pid_text);
+  if (pid <= 0) return false;
+  return process_liveness(pid, rec->at("start")) == Liveness::gone;
+}
+
 std::string tail_of(const std::filesystem::path& file) {
   std::ifstream in(file);
   std::stringstream ss;
@@ -47,12 +186,129 @@ std::string tail_of(const std::filesystem::path& file) {
 
 }  // namespace
 
+std::string pil_owner_record() {
+  return std::string(kOwnerHeader) + "\nhost " + host_name() + "\nboot " + boot_id() + "\npidns " + pid_namespace() +
+         "\npid " + std::to_string(::getpid()) + "\nstart " + own_start_time() + "\n";
+}
+
+std::vector<std::filesystem::path> reap_stale_pil_dirs(const std::filesystem::path& tmpdir) {
+  std::vector<std::filesystem::path> reaped;
+  DIR* d = ::opendir(tmpdir.c_str());
+  if (!d) return reaped;
+  std::vector<std::string> names;
+  while (const dirent* e = ::readdir(d))
+    if (is_session_name(e->d_name)) names.emplace_back(e->d_name);
+  ::closedir(d);
+  for (const std::string& name : names) {
+    const std::filesystem::path dir = tmpdir / name;
+    struct stat st {};
+    if (::lstat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != ::geteuid()) continue;
+    if (!session_is_stale(dir)) continue;
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);  // another session reaping it at the same time is no failure
+    if (!ec) reaped.push_back(dir);
+  }
+  return reaped;
+}
+
+int PilReport::on_init(const std::vector<std::uint8_t>& r) {
+  if (r.size() != 12) throw PilError("pil: init: a reply of " + std::to_string(r.size()) + " bytes, expected 12");
+  std::uint32_t w[3];
+  std::memcpy(w, r.data(), 12);
+  calibration_instructions = w[1];
+  calibration_ticks = w[2];
+  return static_cast<std::int32_t>(w[0]);
+}
+
+int PilReport::on_update(const std::vector<std::uint8_t>& r, qt_command& out, std::uint32_t& ticks) {
+  if (r.size() != 8 + sizeof out)
+    throw PilError("pil: update: a reply of " + std::to_string(r.size()) + " bytes, expected " + std::to_string(8 + sizeof out));
+  std::int32_t code;
+  std::memcpy(&code, r.data(), 4);
+  std::memcpy(&out, r.data() + 4, sizeof out);
+  std::memcpy(&ticks, r.data() + 4 + sizeof out, 4);
+  ++updates;
+  if (updates == 1 || ticks > max_update_ticks) max_update_ticks = ticks, max_update_at = updates;
+  bool finite = std::isfinite(out.thrust_n);
+  for (float v : out.torque_body_nm) finite = finite && std::isfinite(v);
+  for (float v : out.generalized) finite = finite && std::isfinite(v);
+  for (float v : out.euler_ref_rad) finite = finite && std::isfinite(v);
+  for (float v : out.euler_ref_unfiltered_rad) finite = finite && std::isfinite(v);
+  if (!finite && nonfinite_command_at == 0) nonfinite_command_at = updates;
+  constexpr std::uint32_t known = (static_cast<std::uint32_t>(QT_CMD_YAW_LIMITED) << 1) - 1;  // every qt_command_flags bit
+  if ((out.flags & ~known) != 0 && unknown_flags_at == 0) unknown_flags_at = updates, unknown_flags = out.flags;
+  return code;
+}
+
+void PilReport::on_finish(const std::vector<std::uint8_t>& r) {
+  if (r.size() != 8) throw PilError("pil: finish: a reply of " + std::to_string(r.size()) + " bytes, expected 8");
+  std::memcpy(&stack_used_bytes, r.data(), 4);
+  std::memcpy(&stack_size_bytes, r.data() + 4, 4);
+  finished = true;
+}
+
+double PilReport::instructions_per_tick() const {
+  return calibration_ticks > 0 ? static_cast<double>(calibration_instructions) / calibration_ticks : 0.0;
+}
+
+std::string pil_report_problem(const PilReport& r, const PilImageFacts& facts) {
+  const std::string corrupt = ": the report is corrupt";
+  const std::string systick = ", beyond what the 24-bit SysTick counts (" + std::to_string(kSysTickMaxTicks) + ")";
+  if (r.calibration_ticks == 0) return "the image reported calibration_ticks 0: its SysTick did not count";
+  if (r.calibration_ticks > kSysTickMaxTicks)
+    return "the image reported calibration_ticks " + word_text(r.calibration_ticks) + systick + corrupt;
+  // The calibration loop is 400,000 instructions and a few reads around it, measured to one tick in
+  // about 10,000: 1 % holds that and nothing else.
+  const double per_tick = r.instructions_per_tick();
+  if (!(std::abs(per_tick - kInstructionsPerTick) <= 0.01 * kInstructionsPerTick)) {
+    std::ostringstream os;
+    os << "the image reported calibration_instructions " << r.calibration_instructions << " over calibration_ticks "
+       << r.calibration_ticks << ", " << per_tick << " instructions a SysTick tick, not within 1 % of the "
+       << kInstructionsPerTick << " of mps2-an386 under -icount shift=0" << corrupt;
+    return os.str();
+  }
+  if (r.updates > 0 && r.max_update_ticks > kSysTickMaxTicks)
+    return "the image reported update_ticks " + word_text(r.max_update_ticks) + " at update " + std::to_string(r.max_update_at) +
+           systick + corrupt;
+  if (r.nonfinite_command_at > 0)
+    return "the image reported a non-finite command at update " + std::to_string(r.nonfinite_command_at) +
+           ", which the core never returns (it holds its last good command)" + corrupt;
+  if (r.unknown_flags_at > 0) {
+    char flags[16];
+    std::snprintf(flags, sizeof flags, "0x%08x", r.unknown_flags);
+    return "the image reported command flags " + std::string(flags) + " at update " + std::to_string(r.unknown_flags_at) +
+           ", bits qt_core.h does not define" + corrupt;
+  }
+  if (r.finished) {
+    const std::uint32_t linked = facts.linked_stack_bytes;
+    if (r.stack_size_bytes != linked)
+      return "the image reported stack_size_bytes " + word_text(r.stack_size_bytes) + ", but it was linked with a " +
+             std::to_string(linked) + "-byte stack" + corrupt;
+    if (r.stack_used_bytes > linked)
+      return "the image reported stack_used_bytes " + word_text(r.stack_used_bytes) + ", more than its " + std::to_string(linked) +
+             "-byte stack" + corrupt;
+    // The paint is read a word at a time, and main's own frame is on the stack when it is read.
+    if (r.stack_used_bytes == 0 || r.stack_used_bytes % 4 != 0)
+      return "the image reported stack_used_bytes " + std::to_string(r.stack_used_bytes) +
+             ", not a whole number of 4-byte words above zero" + corrupt;
+  }
+  if (facts.flash_bytes <= 0 || facts.flash_bytes > kPartFlashBytes)
+    return "the core image's flash_bytes " + std::to_string(facts.flash_bytes) + " is outside (0, " +
+           std::to_string(kPartFlashBytes) + "], the STM32F405's flash: the sizes are corrupt";
+  if (facts.ram_bytes < 0 || facts.ram_bytes > kPartSramBytes)
+    return "the core image's ram_bytes " + std::to_string(facts.ram_bytes) + " is outside [0, " +
+           std::to_string(kPartSramBytes) + "], the STM32F405's SRAM: the sizes are corrupt";
+  return "";
+}
+
 PilSession::PilSession(const PilOptions& options) : options_(options) {
   if (!std::filesystem::is_regular_file(options_.image))
     throw PilError("pil: firmware image " + options_.image.string() + " not found (build it: scripts/pil.sh does)");
   const char* tmp = std::getenv("TMPDIR");
   // Absolute: QEMU runs in the private directory, where a relative TMPDIR or program path means another place.
-  std::string pattern = std::filesystem::absolute(std::string(tmp && *tmp ? tmp : "/tmp")).string() + "/quadtrack-pil-XXXXXX";
+  const std::filesystem::path tmpdir = std::filesystem::absolute(std::string(tmp && *tmp ? tmp : "/tmp"));
+  reap_stale_pil_dirs(tmpdir);  // what sessions killed with SIGKILL left
+  std::string pattern = (tmpdir / "quadtrack-pil-XXXXXX").string();
   if (!::mkdtemp(pattern.data()))
     throw PilError("pil: cannot create a private directory " + pattern + ": " + std::string(std::strerror(errno)));
   dir_ = pattern;  // mode 0700: its names are ours alone
@@ -66,6 +322,17 @@ PilSession::PilSession(const PilOptions& options) : options_(options) {
 }
 
 void PilSession::start() {
+  {
+    // Written whole, then renamed: a record is complete or absent, and an absent one keeps the directory.
+    const std::string record = pil_owner_record();
+    const std::filesystem::path part = dir_ / "owner.part";
+    const int fd = ::open(part.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0) fail(std::string("cannot write the session's owner record: ") + std::strerror(errno));
+    const ssize_t w = ::write(fd, record.data(), record.size());
+    ::close(fd);
+    if (w != static_cast<ssize_t>(record.size()) || ::rename(part.c_str(), (dir_ / "owner").c_str()) != 0)
+      fail(std::string("cannot write the session's owner record: ") + std::strerror(errno));
+  }
   for (const char* name : {"qt_pil_in", "qt_pil_out"})
     if (::mkfifo((dir_ / name).c_str(), 0600) != 0) fail(std::string("mkfifo ") + name + ": " + std::strerror(errno));
 
@@ -193,12 +460,11 @@ std::vector<std::uint8_t> PilSession::exchange(std::uint32_t type, const void* p
 
 int PilSession::init(const std::vector<std::uint8_t>& blob) {
   const std::vector<std::uint8_t> r = exchange(1, blob.data(), static_cast<std::uint32_t>(blob.size()));
-  if (r.size() != 12) fail("init: a reply of " + std::to_string(r.size()) + " bytes");
-  std::uint32_t w[3];
-  std::memcpy(w, r.data(), 12);
-  if (w[2] == 0) fail("init: SysTick did not count");
-  per_tick_ = static_cast<double>(w[1]) / w[2];
-  return static_cast<int>(w[0]);
+  try {
+    return report_.on_init(r);
+  } catch (const PilError& e) {
+    fail(e.what() + 5);  // without its "pil: "
+  }
 }
 
 int PilSession::reset(const qt_estimate& e) {
@@ -217,21 +483,22 @@ int PilSession::update(const qt_estimate& e, const qt_setpoint& s, std::int64_t 
   std::memcpy(msg + sizeof e + sizeof s, &t_us, 8);
   std::memcpy(msg + sizeof e + sizeof s + 8, &allocation, 4);
   const std::vector<std::uint8_t> r = exchange(3, msg, sizeof msg);
-  if (r.size() != 8 + sizeof out) fail("update: a reply of " + std::to_string(r.size()) + " bytes");
-  std::int32_t code;
-  std::memcpy(&code, r.data(), 4);
-  std::memcpy(&out, r.data() + 4, sizeof out);
-  std::memcpy(&ticks, r.data() + 4 + sizeof out, 4);
-  return code;
+  try {
+    return report_.on_update(r, out, ticks);
+  } catch (const PilError& e) {
+    fail(e.what() + 5);
+  }
 }
 
 std::array<std::uint32_t, 2> PilSession::finish() {
   const std::vector<std::uint8_t> r = exchange(4, nullptr, 0);
-  if (r.size() != 8) fail("finish: a reply of " + std::to_string(r.size()) + " bytes");
-  std::array<std::uint32_t, 2> out{};
-  std::memcpy(out.data(), r.data(), 8);
+  try {
+    report_.on_finish(r);
+  } catch (const PilError& e) {
+    fail(e.what() + 5);
+  }
   close();
-  return out;
+  return {report_.stack_used_bytes, report_.stack_size_bytes};
 }
 
 void InstructionCounts::add(std::uint32_t ticks) {

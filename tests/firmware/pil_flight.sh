@@ -149,4 +149,44 @@ sleep 2.5  # past the wrapper's sleep: had it survived, it would be QEMU by now
 [ "$(emulators)" = "$running" ] || { echo "pil_flight: Ctrl-C while QEMU starts left QEMU running" >&2; exit 1; }
 [ ! -e "$scratch/slow" ] || { echo "pil_flight: Ctrl-C while QEMU starts left a result" >&2; exit 1; }
 echo "pil_flight: Ctrl-C while QEMU starts: exit 130, nothing left behind"
+
+# kill -9 mid-flight leaves the session's private folder (no handler runs); the next flight reaps it, and
+# only it: a folder of the same pattern whose owner is alive (this script) stays.
+live="${TMPDIR:-/tmp}/quadtrack-pil-Live$((RANDOM % 90 + 10))"
+mkdir -m 700 "$live"
+printf 'quadtrack-pil-owner 1\nhost %s\nboot %s\npidns %s\npid %s\nstart %s\n' "$(hostname)" \
+  "$(cat /proc/sys/kernel/random/boot_id)" "$(readlink /proc/self/ns/pid)" "$$" \
+  "$(sed 's/.*) //' /proc/$$/stat | cut -d' ' -f20)" > "$live/owner"
+before=$(sessions)
+"$bin" pil "$src/scenarios/paper_helix.yaml" --set duration_s=400 --out "$scratch/killed" "${images[@]}" > /dev/null 2>&1 &
+pid=$!
+sleep 1
+kill -KILL "$pid"
+wait "$pid" 2> /dev/null || true
+[ "$(sessions)" -eq $((before + 1)) ] || { echo "pil_flight: kill -9 left $(sessions) session folders, expected $((before + 1))" >&2; exit 1; }
+"$bin" pil "$src/scenarios/paper_helix.yaml" --set duration_s=1 --out "$scratch/after_kill" "${images[@]}" > /dev/null
+[ "$(sessions)" -eq "$before" ] || { echo "pil_flight: the next flight did not reap the killed one's folder" >&2; exit 1; }
+[ -f "$live/owner" ] || { echo "pil_flight: the next flight removed a live session's folder" >&2; exit 1; }
+rm -rf "$live"
+echo "pil_flight: kill -9 mid-flight: its folder reaped by the next flight, a live one kept"
+
+# A flight that diverges at its first update (the helix starts 0.7 m from the vehicle, beyond a 0.1 m
+# limit): it completed, so exit 0 as `run` does, its status on the summary line and in pil.json, and no
+# update without the MPC to count.
+set +e
+msg=$("$bin" pil "$src/scenarios/paper_helix.yaml" --set duration_s=1 --set simulation.max_position_error_m=0.1 \
+  --out "$scratch/diverged" "${images[@]}" 2>&1)
+code=$?
+set -e
+if [ "$code" -ne 0 ] || ! grep -qF "diverged (position error exceeded 0.1 m at t = 0 s)" <<< "$msg" || grep -q "internal error" <<< "$msg"; then
+  echo "pil_flight: a flight diverged at its first update: exit $code; $msg" >&2
+  exit 1
+fi
+"$py" - "$scratch/diverged/pil.json" <<'PY2'
+import json, sys
+j = json.load(open(sys.argv[1]))
+if j["status"] != "diverged" or j["instructions"]["inner"] is not None or j["instructions"]["mpc"]["updates"] != 1:
+    sys.exit(f"pil_flight: the diverged flight's pil.json: {json.dumps(j)[:1500]}")
+PY2
+echo "pil_flight: a flight diverged at its first update: exit 0, its status said, pil.json consistent"
 rm -rf "$scratch"
