@@ -178,7 +178,7 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
       {{s1, sampling}, "sampling"},
       {{s1, scenario}, "scenario_hash"},
       {{s1, of3}, "shard of 3"},
-      {{s1}, "shard 2/2 is missing"},
+      {{s1}, "shard 1/2: only 1 shard directory was given"},
       {{s1, s1}, "is also"},
       {{merged.string(), s1}, "quadtrack.json of a sweep"},
   };

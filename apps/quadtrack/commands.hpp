@@ -126,8 +126,10 @@ int cmd_campaign_slurm(const CampaignOptions& options);
 /// `quadtrack view` and `quadtrack animate`: run tools/view.py or tools/animate.py with these arguments;
 /// the tool's exit code (0, 2 for bad input, else 1).
 int cmd_python_page(const std::string& tool, const std::vector<std::string>& args);
+/// `quadtrack merge`: shards made by another build than this one are refused unless `allow_other_build`;
+/// the merged manifest lists every build that made a shard (sweep.builds).
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat = false,
-              const std::string& mat_version = "5", bool figures = false);
+              const std::string& mat_version = "5", bool figures = false, bool allow_other_build = false);
 
 int cmd_reproduce(const ReproduceOptions& options);
 

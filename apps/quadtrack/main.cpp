@@ -427,6 +427,10 @@ int main(int argc, char** argv) {
   merge->add_flag("--figures", merge_figures, "Also draw the sweep's distribution figures (python3-matplotlib)");
   merge->add_option("--mat-version", merge_mat_version, "MAT-file version: 5 or 7.3")->capture_default_str()
       ->check(CLI::IsMember({"5", "7.3"}));
+  bool merge_other_build = false;
+  merge->add_flag("--allow-other-build", merge_other_build,
+                  "Also merge shards made by another quadtrack build (version or commit) than this one; the merged "
+                  "quadtrack.json lists every build (sweep.builds)");
 
   qt::CampaignOptions camp;
   auto* campaign = app.add_subcommand("campaign", "Run a sweep's shards on a cluster's scheduler.");
@@ -523,7 +527,7 @@ int main(int argc, char** argv) {
       args.insert(args.end(), {"--", anim_dir});  // after "--" a path is a path, even one named like an option
       return qt::cmd_python_page("animate.py", args);
     }
-    if (*merge) return qt::cmd_merge(merge_dirs, merge_out, merge_mat, merge_mat_version, merge_figures);
+    if (*merge) return qt::cmd_merge(merge_dirs, merge_out, merge_mat, merge_mat_version, merge_figures, merge_other_build);
     if (*slurm) return qt::cmd_campaign_slurm(camp);
     if (*presets) {
       nlohmann::json all = nlohmann::json::array();

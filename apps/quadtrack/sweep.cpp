@@ -1,6 +1,7 @@
 // `quadtrack sweep` and `quadtrack merge`: uncertainty campaigns, sharded across machines if wanted.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -232,7 +233,7 @@ ShardIdentity read_shard_identity(const nlohmann::json& m, const std::function<v
 }  // namespace
 
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat, const std::string& mat_version,
-              bool figures) {
+              bool figures, bool allow_other_build) {
   std::vector<fs::path> inputs(dirs.begin(), dirs.end());
   AtomicDirectory out(out_dir, "merge", inputs);  // refuses a directory that is not ours before reading anything
   std::vector<std::string> names;
@@ -241,6 +242,8 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
   std::string first_dir;
   std::vector<std::string> seen;  // seen[K-1]: the directory of shard K
   std::vector<UncertaintySample> drawn;  // the campaign's samples, redrawn from the first shard's claim
+  const nlohmann::json this_build = {{"version", quadtrack_version()}, {"build_commit", quadtrack_build_commit()}};
+  nlohmann::json builds = nlohmann::json::array();  // every build that made a shard, each once
   for (const std::string& d : dirs) {
     auto refuse = [&](const std::string& why) { throw std::invalid_argument("merge: " + d + ": " + why); };
     for (const char* f : {"runs.csv", "summary.json"})
@@ -255,13 +258,24 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
     if (id.value("interrupted", false))
       refuse("shard " + std::to_string(shard.k) + "/" + std::to_string(shard.n) + " was interrupted; run it again before merging");
     const long k = shard.k, n = shard.n;
+    // A campaign compares its runs across shards; two builds may fly the same sample differently.
+    const nlohmann::json& build = id["version"];
+    if (build != this_build && !allow_other_build)
+      refuse("it was made by quadtrack " + build.dump() + ", this merge is " + this_build.dump() +
+             ": runs of another build are merged only with --allow-other-build");
+    if (std::find(builds.begin(), builds.end(), build) == builds.end()) builds.push_back(build);
     if (first.is_null()) {
+      // Before anything is sized by it: a campaign of N shards needs N directories (a forged N of 10^9 is
+      // refused here, not allocated for; the other shards must claim the same N).
+      if (static_cast<unsigned long>(n) > dirs.size())
+        refuse("shard " + std::to_string(k) + "/" + std::to_string(n) + ": only " + std::to_string(dirs.size()) +
+               (dirs.size() == 1 ? " shard directory was given" : " shard directories were given"));
       first = id;
       first_dir = d;
       seen.assign(static_cast<std::size_t>(n), "");
     } else {
       for (const char* field : {"version", "seed", "sampling", "samples", "parameters", "ranges", "scenario_hash"})
-        if (id[field] != first[field])
+        if (id[field] != first[field] && !(allow_other_build && std::string(field) == "version"))
           refuse("its " + std::string(field) + " (" + id[field].dump() + ") differs from " + first_dir + "'s (" +
                  first[field].dump() + "): the shards are not slices of one campaign");
       if (n != first["shard"][1].get<long>())
@@ -293,11 +307,18 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
                " draws for it: the row was not flown by this campaign");
     // Each verdict is the one the shard's own scenario gives for its error (metrics.settle_tolerance_m).
     double tolerance = 0.0;
+    ScoredWindow window;
     try {
-      tolerance = load_scenario((fs::path(d) / "sweep.yaml").string()).settle_tolerance_m;
+      const Scenario sc = load_scenario((fs::path(d) / "sweep.yaml").string());
+      tolerance = sc.settle_tolerance_m;
+      window = scored_window(sc.sim_dt_s, sc.duration_s, sc.metrics_window_start_s, sc.metrics_window_end_s);
     } catch (const std::exception& e) {
       refuse(std::string("sweep.yaml: ") + e.what());
     }
+    // Each row's metrics are ones a run can give (metrics.cpp's definitions), whatever its hashes say.
+    for (const SweepRow& r : rows)
+      if (const std::string why = impossible_row(r, window); !why.empty())
+        refuse("runs.csv: sample " + std::to_string(r.index) + ": " + why + ": the row is not what the sweep wrote");
     for (const SweepRow& r : rows)
       if (r.settle_observed && r.settled != (r.status == ExitCode::ok && r.settle_max_error_m <= tolerance))
         refuse("runs.csv: sample " + std::to_string(r.index) + " says settled " + (r.settled ? "1" : "0") +
@@ -330,6 +351,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
     std::cerr << "warning: merge figures not drawn (needs python3-matplotlib)\n";
   nlohmann::json merged = first;
   merged.erase("version");
+  merged["builds"] = builds;  // the manifest's own "quadtrack" is this merge's build
   merged["shard"] = {1, 1};
   merged["merged_from"] = dirs;
   out.manifest()["sweep"] = merged;

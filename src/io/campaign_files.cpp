@@ -124,11 +124,13 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
                                   std::to_string(f.size()));
     SweepRow r;
     std::size_t k = 0;
+    std::string sample;  // "sample N: " once the index is read
     try {
       const double index = strict_double(f[k]);
       if (index < 0 || index != std::floor(index) || index > 2147483647.0)
         throw std::invalid_argument("'" + f[k] + "' is not a sample index (a whole number >= 0)");
       r.index = static_cast<int>(index);
+      sample = "sample " + f[k] + ": ";
       ++k;
       for (std::size_t p = 0; p < names.size(); ++p, ++k) r.factors.push_back(strict_double(f[k]));
       const std::string& status = f[k++];
@@ -156,16 +158,85 @@ std::vector<SweepRow> parse_runs_csv(const std::string& text, std::vector<std::s
       ++k;
       for (auto* arr : {&r.ise, &r.iae, &r.rmse})
         for (int i = 0; i < 6; ++i, ++k) {
-          if (r.status == ExitCode::invalid_config && f[k].empty()) continue;
+          if (r.status == ExitCode::invalid_config) {
+            if (!f[k].empty()) throw std::invalid_argument("'" + f[k] + "' for a sample that was not flown (expected empty)");
+            continue;
+          }
           (*arr)[i] = strict_double(f[k]);
         }
       r.reason = f[k];
     } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(where + header[std::min(k, header.size() - 1)] + ": " + e.what());
+      throw std::invalid_argument(where + sample + header[std::min(k, header.size() - 1)] + ": " + e.what());
     }
     rows.push_back(r);
   }
   return rows;
+}
+
+ScoredWindow scored_window(double dt_s, double duration_s, double window_start_s, double window_end_s) {
+  // The same products as the simulator's t = k·dt and the accumulator's 1e-12 s slack at each end.
+  const long steps = std::lround(duration_s / dt_s);
+  const double t1 = window_end_s > 0 ? window_end_s : 1e300;
+  long first = std::max(0L, static_cast<long>(std::ceil((window_start_s - 1e-12) / dt_s)) - 1);
+  while (first <= steps && first * dt_s < window_start_s - 1e-12) ++first;
+  long last = std::min(steps, static_cast<long>(std::min(t1 / dt_s, static_cast<double>(steps))) + 1);
+  while (last >= 0 && last * dt_s > t1 + 1e-12) --last;
+  ScoredWindow w;
+  w.full_s = first <= last ? last * dt_s - first * dt_s : 0.0;
+  return w;
+}
+
+std::string impossible_row(const SweepRow& r, const ScoredWindow& w) {
+  if (r.status == ExitCode::invalid_config) return "";  // not flown: its metrics are empty (the parser's check)
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  const std::array<std::pair<const char*, const std::array<double, 6>*>, 3> cols{
+      {{"ise", &r.ise}, {"iae", &r.iae}, {"rmse", &r.rmse}}};
+  for (const auto& [m, a] : cols)
+    for (int i = 0; i < 6; ++i)
+      if ((*a)[i] < 0)
+        return std::string(m) + "_" + kStateNames[i] + " is " + num((*a)[i]) + ": an integral of a square or an absolute value, or a root mean square, is never negative";
+  if (r.status == ExitCode::ok && !r.reason.empty())
+    return "status_reason is '" + r.reason.substr(0, 80) + "' for a run that ended ok (the sweep writes none)";
+  if (r.status != ExitCode::ok && r.reason.empty()) return "status_reason is empty for a run that ended " + to_string(r.status);
+  // runs.csv holds 17 significant digits (a round trip), and sqrt(ISE/T) and T = ISE/RMSE/RMSE each add a
+  // few ulp (1e-16): 1e-12 is far above that and far below any edit that changes a result.
+  constexpr double rel = 1e-12;
+  int ref = -1;  // the column whose T the others must share
+  double T = -1.0;
+  for (int i = 0; i < 6; ++i) {
+    const double ise = r.ise[i], rmse = r.rmse[i];
+    const std::string c = kStateNames[i];
+    if ((ise == 0) != (rmse == 0))
+      return "rmse_" + c + " is " + num(rmse) + " beside ise_" + c + " " + num(ise) + ": RMSE = sqrt(ISE / T) is zero exactly when ISE is";
+    if (ise < 1e-290) continue;  // zero, or too small for a ratio of full precision
+    const double Ti = ise / rmse / rmse;
+    if (ref < 0) {
+      ref = i, T = Ti;
+    } else if (std::abs(Ti - T) > rel * T) {
+      return "rmse_" + c + " " + num(rmse) + " and ise_" + c + " " + num(ise) + " give a scored window of " + num(Ti) + " s, rmse_" +
+             kStateNames[ref] + " and ise_" + kStateNames[ref] + " one of " + num(T) + " s: RMSE = sqrt(ISE / T), one T for every column";
+    }
+  }
+  if (ref >= 0) {
+    const std::string c = kStateNames[ref];
+    if (r.status == ExitCode::ok && std::abs(T - w.full_s) > rel * w.full_s)
+      return "rmse_" + c + " " + num(r.rmse[ref]) + " with ise_" + c + " " + num(r.ise[ref]) + " gives a scored window of " + num(T) +
+             " s, but a run that ended ok was scored over sweep.yaml's " + num(w.full_s) + " s: RMSE = sqrt(ISE / T)";
+    if (r.status != ExitCode::ok && T > w.full_s * (1 + rel))
+      return "rmse_" + c + " " + num(r.rmse[ref]) + " with ise_" + c + " " + num(r.ise[ref]) + " gives a scored window of " + num(T) +
+             " s, longer than sweep.yaml's " + num(w.full_s) + " s: RMSE = sqrt(ISE / T)";
+  }
+  const double Tb = ref >= 0 ? T : w.full_s;
+  for (int i = 0; i < 6; ++i)
+    // A column whose squares underflowed (errors below 1e-154 throughout) has ISE 0 beside a tiny IAE.
+    if (r.iae[i] > Tb * r.rmse[i] * (1 + rel) + Tb * 1e-150)
+      return std::string("iae_") + kStateNames[i] + " is " + num(r.iae[i]) + ", more than T·RMSE = " + num(Tb * r.rmse[i]) +
+             " (T = " + num(Tb) + " s): IAE² <= T·ISE for any error";
+  return "";
 }
 
 std::string summary_json(const SweepSummary& s, const std::vector<SweepRow>&, bool interrupted) {
