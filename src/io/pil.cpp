@@ -38,6 +38,12 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// A PilError's message without its leading "pil: ", for fail(), which adds it with QEMU's last words.
+std::string without_prefix(const PilError& e) {
+  const std::string m = e.what();
+  return m.rfind("pil: ", 0) == 0 ? m.substr(5) : m;
+}
+
 /// A word the image sent, and its reading as a signed word when that is what a negative count looks like.
 std::string word_text(std::uint32_t v) {
   std::string t = std::to_string(v);
@@ -445,6 +451,16 @@ std::vector<std::uint8_t> PilSession::exchange(std::uint32_t type, const void* p
       throw_if_interrupted();
       continue;
     }
+    if (w < 0 && errno == EPIPE) {
+      // The image's end is gone: QEMU died (or the image exited) between two exchanges; say which.
+      int status = 0;
+      pid_t ended = 0;
+      for (int i = 0; i < 100 && pid_ > 0 && (ended = ::waitpid(pid_, &status, WNOHANG)) == 0; ++i) ::usleep(2000);
+      if (ended != pid_) fail("the image closed its channel mid-exchange");
+      pid_ = -1;
+      fail(WIFEXITED(status) ? "the image exited with code " + std::to_string(WEXITSTATUS(status)) + " mid-exchange"
+                             : std::string("QEMU was killed mid-exchange"));
+    }
     if (w <= 0) fail(std::string("write: ") + std::strerror(errno));
     off += static_cast<std::size_t>(w);
   }
@@ -463,7 +479,7 @@ int PilSession::init(const std::vector<std::uint8_t>& blob) {
   try {
     return report_.on_init(r);
   } catch (const PilError& e) {
-    fail(e.what() + 5);  // without its "pil: "
+    fail(without_prefix(e));
   }
 }
 
@@ -486,7 +502,7 @@ int PilSession::update(const qt_estimate& e, const qt_setpoint& s, std::int64_t 
   try {
     return report_.on_update(r, out, ticks);
   } catch (const PilError& e) {
-    fail(e.what() + 5);
+    fail(without_prefix(e));
   }
 }
 
@@ -495,7 +511,7 @@ std::array<std::uint32_t, 2> PilSession::finish() {
   try {
     report_.on_finish(r);
   } catch (const PilError& e) {
-    fail(e.what() + 5);
+    fail(without_prefix(e));
   }
   close();
   return {report_.stack_used_bytes, report_.stack_size_bytes};
