@@ -71,6 +71,9 @@ std::string job_name(const std::string& scenario) {
 /// Shard K's output is complete: a committed sweep directory of shard K/N that was not interrupted,
 /// of this campaign's scenario (its hash), with its runs.csv and summary.json, and every file as the sweep
 /// wrote it (a tampered shard, which merge would refuse, is run again).
+/// This binary's build, as every manifest records it.
+nlohmann::json this_build() { return {{"version", quadtrack_version()}, {"build_commit", quadtrack_build_commit()}}; }
+
 bool shard_complete(const fs::path& dir, int k, int n, const std::string& scenario_hash) {
   std::error_code ec;
   if (!fs::is_regular_file(dir / "runs.csv", ec) || !fs::is_regular_file(dir / "summary.json", ec)) return false;
@@ -79,7 +82,16 @@ bool shard_complete(const fs::path& dir, int k, int n, const std::string& scenar
   const nlohmann::json& id = m["sweep"];
   return id.value("shard", nlohmann::json::array()) == nlohmann::json::array({k, n}) &&
          id.contains("interrupted") && id["interrupted"] == false && id.value("scenario_hash", "") == scenario_hash &&
-         tampering(dir).empty();
+         m.value("quadtrack", nlohmann::json()) == this_build() && tampering(dir).empty();
+}
+
+/// The build that wrote the shard at `dir`, in words, when it is not this one (merge refuses it), else "".
+std::string other_build(const fs::path& dir) {
+  const nlohmann::json m = read_manifest(dir);
+  if (m.is_null() || m.value("quadtrack", nlohmann::json()) == this_build()) return "";
+  const nlohmann::json b = m["quadtrack"];
+  return "made by another build (version " + b.value("version", std::string("?")) + ", commit " +
+         b.value("build_commit", std::string("?")) + "), which merge refuses: this build runs it again";
 }
 
 /// "1-4" for all, else "2,5,7".
@@ -710,6 +722,7 @@ int campaign_slurm(const CampaignOptions& o) {
       } else {
         why = fs::exists(shard) ? "its output is incomplete" : "not run yet";
       }
+      if (const std::string other = other_build(shard); !other.empty() && tampered.empty()) why += "; " + other;
       if (!tampered.empty() && !hold) {
         // Changed after the sweep wrote it: merge would refuse it and, being no longer quadtrack's, the
         // resubmitted sweep too. It is moved aside (kept, never deleted) and run again.

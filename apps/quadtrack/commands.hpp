@@ -135,8 +135,11 @@ struct FilesOptions {
   std::vector<std::string> paths;
 };
 int cmd_files(FilesOptions o);
+
+/// `quadtrack merge`: shards made by another build than this one are refused unless `allow_other_build`;
+/// the merged manifest lists every build that made a shard (sweep.builds).
 int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool mat = false,
-              const std::string& mat_version = "5", bool figures = false);
+              const std::string& mat_version = "5", bool figures = false, bool allow_other_build = false);
 
 int cmd_reproduce(const ReproduceOptions& options);
 
