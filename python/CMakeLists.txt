@@ -51,8 +51,8 @@ if(QUADTRACK_BUILD_TESTS)
   # pytest, run by ctest (so scripts/test.sh and .ci/run cover it), against the built CLI for the
   # comparisons with its files.
   add_test(NAME Python.pytest
-           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider -p pytest_tmp ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   set_tests_properties(Python.pytest PROPERTIES TIMEOUT 600 COST 5000
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/tests;QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()

@@ -39,10 +39,10 @@ else()
   set(_outputs_python /usr/bin/python3)
 endif()
 add_test(NAME Outputs.pytest
-         COMMAND ${_outputs_python} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/outputs)
+         COMMAND ${_outputs_python} -m pytest -q -p no:cacheprovider -p pytest_tmp ${CMAKE_CURRENT_SOURCE_DIR}/outputs)
 # COST: start it first, so that its ~50 s (mostly Chromium parsing plotly.js) overlaps the short tests.
 set_tests_properties(Outputs.pytest PROPERTIES TIMEOUT 900 COST 10000
-  ENVIRONMENT "QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};QUADTRACK_BIN=$<TARGET_FILE:quadtrack>;QUADTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
 # `quadtrack campaign slurm --submit` against a real single-node Slurm started by the test (root, Debian's
 # slurmctld, slurmd, munge). It reports itself skipped (77) where the daemons cannot start, unless

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "scratch.hpp"
 #include "io/process.hpp"
 
 namespace quadtrack::cli_test {
@@ -30,7 +31,7 @@ inline Result q(std::vector<std::string> args) {
 
 /// An empty folder under the temporary directory, named `prefix` + `name` (made anew each time).
 inline fs::path scratch_dir(const std::string& prefix, const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / (prefix + name);
+  const fs::path p = quadtrack::test_tmp() / (prefix + name);
   fs::remove_all(p);
   fs::create_directories(p);
   return p;

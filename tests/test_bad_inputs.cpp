@@ -14,6 +14,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "scratch.hpp"
 #include "io/process.hpp"
 
 namespace fs = std::filesystem;
@@ -54,7 +55,7 @@ TEST(BadInputs, EveryCaseOfTheCorpusIsRefusedWithItsCodeAndMessage) {
   std::sort(files.begin(), files.end());
   // The issue asks for at least 150 cases; fewer means the corpus was lost, not that all is well.
   ASSERT_GE(files.size(), 150u);
-  const fs::path out = fs::temp_directory_path() / "quadtrack_bad_inputs_out";
+  const fs::path out = quadtrack::test_tmp() / "quadtrack_bad_inputs_out";
   int refused = 0, naming = 0, agree = 0, validated = 0;
   for (const fs::path& f : files) {
     const Case c = read_case(f);

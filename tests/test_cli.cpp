@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scratch.hpp"
 #include "io/process.hpp"
 
 #include "experiments/report_data.hpp"
@@ -42,7 +43,7 @@ Result run(const std::string& args) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("quadtrack_cli_" + name);
+  const fs::path p = quadtrack::test_tmp() / ("quadtrack_cli_" + name);
   fs::remove_all(p);
   return p;
 }
@@ -190,7 +191,7 @@ TEST(Cli, ReproduceWritesBothHelixRunsFiguresAndResults) {
 TEST(Cli, PageRendererRefusesDataThatLacksAKeyAndWritesNothing) {
   // StrictUndefined: a key the template needs but the data lacks is an error naming it, never an empty
   // cell; OUT is not created (written only after a complete render).
-  const fs::path dir = fs::temp_directory_path() / "quadtrack_render_test";
+  const fs::path dir = quadtrack::test_tmp() / "quadtrack_render_test";
   fs::remove_all(dir);
   fs::create_directories(dir);
   { std::ofstream(dir / "data.json") << R"({"tunings": [], "scenarios": [], "controllers": []})"; }

@@ -24,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scratch.hpp"
 #include "io/outputs.hpp"
 #include "cli_support.hpp"
 #include "io/process.hpp"
@@ -449,7 +450,7 @@ TEST(Faults, SpecialFilesAndHugeInputsAreRefusedPromptly) {
 
 TEST(Faults, AFullDiskFailsTheRunAndKeepsThePreviousResult) {
   // A mount left by an earlier, interrupted run of this test would make the clean-up fail.
-  ::umount2((fs::temp_directory_path() / "quadtrack_faults_tmpfs").c_str(), MNT_DETACH);
+  ::umount2((quadtrack::test_tmp() / "quadtrack_faults_tmpfs").c_str(), MNT_DETACH);
   const fs::path mnt = scratch("tmpfs");
   // A 512 KiB file system: room for a --no-log result (~5 kB), not for a 40 s log (~1.4 MB).
   if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=512k") != 0) {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "scratch.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
@@ -54,7 +55,7 @@ TEST(Outputs, MetricsAreTheSameWhateverTheRunKeeps) {
 TEST(Outputs, TheStreamedLogIsByteIdenticalToTheLogOfTheStoredRecord) {
   Scenario s = short_helix();
   s.duration_s = 6.0005;  // 6000.5 steps: the last row (t = 6.001 s) is off the 10-step log stride
-  const fs::path file = fs::temp_directory_path() / "quadtrack_streamed.csv";
+  const fs::path file = quadtrack::test_tmp() / "quadtrack_streamed.csv";
   CsvLogSink sink(file, log_every(s));
   const RunOutput streamed = run_scenario(s, Record::none, &sink);
   sink.close();
@@ -82,7 +83,7 @@ TEST(Outputs, AKeptRecordOverItsBudgetIsRefusedBeforeTheRun) {
 }
 
 TEST(Outputs, AtomicDirectoryRefusesWhatIsNotOurs) {
-  const fs::path root = fs::temp_directory_path() / "quadtrack_refusal";
+  const fs::path root = quadtrack::test_tmp() / "quadtrack_refusal";
   fs::remove_all(root);
   fs::create_directories(root / "mine");
   EXPECT_EQ(refusal_to_replace(root / "absent"), "");

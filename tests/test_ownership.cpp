@@ -22,6 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scratch.hpp"
 #include "io/outputs.hpp"
 #include "io/seal.hpp"
 #include "cli_support.hpp"
@@ -417,7 +418,7 @@ TEST(Ownership, AFullStdoutIsExitOneWithAMessage) {
     std::vector<char*> c;
     for (std::string& a : argv) c.push_back(a.data());
     c.push_back(nullptr);
-    const fs::path err = fs::temp_directory_path() / "quadtrack_owner_stderr.txt";
+    const fs::path err = quadtrack::test_tmp() / "quadtrack_owner_stderr.txt";
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/full", O_WRONLY, 0);

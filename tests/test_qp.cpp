@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scratch.hpp"
 #include "experiments/runner.hpp"
 #include "io/process.hpp"
 #include "io/scenario_loader.hpp"
@@ -212,7 +213,7 @@ TEST(DenseQp, AgreesWithCvxoptOnTenThousandRandomProblems) {
     c["b"] = std::vector<double>(q.b.data(), q.b.data() + q.b.size());
     j["cases"].push_back(c);
   }
-  const auto dir = std::filesystem::temp_directory_path() / ("quadtrack_qp_" + std::to_string(::getpid()));
+  const auto dir = quadtrack::test_tmp() / ("quadtrack_qp_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "cases.json") << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::strict);
   ASSERT_EQ(run_process({py, QUADTRACK_SOURCE_DIR "/tools/qp_oracle.py", (dir / "cases.json").string(),

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "scratch.hpp"
 #include "io/outputs.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
@@ -119,7 +120,7 @@ TEST(ScenarioIo, ResolvedScenarioRoundTrips) {
 }
 
 TEST(ScenarioIo, AtomicDirectoryLeavesNothingWhenNotCommittedAndReplacesWhenCommitted) {
-  const std::filesystem::path root = std::filesystem::temp_directory_path() / "quadtrack_atomic_test";
+  const std::filesystem::path root = quadtrack::test_tmp() / "quadtrack_atomic_test";
   std::filesystem::remove_all(root);
   const std::filesystem::path target = root / "out";
   {

@@ -171,7 +171,7 @@ TEST(Sweep, RunsCsvRefusesAnImpossibleSettledCell) {
       parse_runs_csv(bad, names, "runs.csv");
       ADD_FAILURE() << "accepted settled '" << cell << "'";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("runs.csv:2: settled"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("runs.csv:2: sample 0: settled"), std::string::npos) << e.what();
     }
   }
   auto refused = [&](const std::string& text, const std::string& words) {
@@ -185,12 +185,12 @@ TEST(Sweep, RunsCsvRefusesAnImpossibleSettledCell) {
   // A negative error size; a verdict on a sample that was not flown; a column renamed.
   std::string negative = good;
   negative.replace(negative.find(",diverged,0,") + 12, negative.find(',', negative.find(",diverged,0,") + 12) - (negative.find(",diverged,0,") + 12), "-1");
-  refused(negative, "runs.csv:2: settle_max_error_m");
+  refused(negative, "runs.csv:2: sample 0: settle_max_error_m");
   SweepRow unflown = r;
   unflown.status = ExitCode::invalid_config;
   std::string planted = runs_csv(u, {unflown});
   planted.replace(planted.find(",invalid_config,,") + 16, 0, "0");
-  refused(planted, "runs.csv:2: settled");
+  refused(planted, "runs.csv:2: sample 0: settled");
   std::string renamed = good;
   renamed.replace(renamed.find("settle_max_error_m"), 18, "bogus");
   refused(renamed, "column 'bogus' where the writer puts 'settle_max_error_m'");
