@@ -314,11 +314,33 @@ def _time(t: Any, what: str) -> float:
     return float(t)
 
 
+def _numbers(value: Any, n: int, what: str) -> list[float]:
+    """Exactly ``n`` real numbers, as the CLI takes them: a flat list or tuple of ints and floats (numpy
+    scalars included) or a 1-D numeric array of length ``n`` (a single number where ``n`` is 1). Strings
+    ("0", "1e3"), bools and other shapes (a (2, 6) array for 12 numbers) are refused with a ValueError
+    that names ``what``; finiteness is checked where the numbers are used."""
+    def refuse(why: str):
+        raise ValueError(f"{what}: {why}: expected {n} number{'s' if n > 1 else ''}")
+    if isinstance(value, (str, bytes)):
+        refuse(f"got the string {value!r}")
+    if isinstance(value, (list, tuple)):
+        for i, x in enumerate(value):
+            if isinstance(x, (bool, np.bool_, str, bytes)):
+                refuse(f"entry {i} is {x!r}, not a number")
+    try:
+        a = np.asarray(value)
+    except ValueError:  # a ragged nesting
+        refuse("got a nested sequence of uneven lengths")
+    if a.dtype.kind not in "iuf":
+        refuse(f"got {a.dtype} values ({a.dtype.kind!r}), not numbers" if a.dtype != object
+               else "got values that are not numbers")
+    if not (a.shape == (n,) or (n == 1 and a.shape == ())):
+        refuse(f"got shape {a.shape}")
+    return a.astype(np.float64).reshape(-1).tolist()
+
+
 def _vec(d: Mapping[str, Any], key: str, n: int = 3) -> list[float]:
-    v = np.asarray(d[key], dtype=np.float64).reshape(-1)
-    if v.shape != (n,):
-        raise ValueError(f"state: {key} must have {n} entries, got {v.size}")
-    return v.tolist()
+    return _numbers(d[key], n, f"state: {key}")
 
 
 def _state12(state: Any) -> list[float]:
@@ -332,10 +354,7 @@ def _state12(state: Any) -> list[float]:
                                                _vec(state, "quaternion_wxyz", 4), _vec(state, "body_rate_radps"))
         raise ValueError("state: give position_m, velocity_mps and either euler_rad + euler_rate_radps or "
                          "quaternion_wxyz + body_rate_radps")
-    v = np.asarray(state, dtype=np.float64).reshape(-1)
-    if v.shape != (12,):
-        raise ValueError(f"state: expected a dict or 12 numbers ({', '.join(STATE_COLUMNS)}), got {v.size}")
-    return v.tolist()
+    return _numbers(state, 12, f"state (a dict, or 12 numbers: {', '.join(STATE_COLUMNS)})")
 
 
 _SETPOINT_KEYS = (("position_m", 3), ("velocity_mps", 3), ("acceleration_mps2", 3), ("jerk_mps3", 3),
@@ -350,10 +369,7 @@ def _setpoint18(setpoint: Mapping[str, Any]) -> list[float]:
                 raise ValueError("setpoint: position_m is required")
             out += [0.0] * n
         else:
-            v = np.asarray(setpoint[key], dtype=np.float64).reshape(-1)
-            if v.size != n:
-                raise ValueError(f"setpoint: {key} must have {n} entr{'y' if n == 1 else 'ies'}, got {v.size}")
-            out += v.tolist()
+            out += _numbers(setpoint[key], n, f"setpoint: {key}")
     return out
 
 
@@ -558,10 +574,8 @@ class Env(_EnvBase):
     def step(self, action):
         """Applies ``action`` for one period; returns ``(obs, reward, terminated, truncated, info)``."""
         self._check_open()
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (4,):
-            raise ValueError(f"action: expected 4 numbers ({', '.join(self.action_layout)}), got {a.size}")
-        terminated, truncated, reason = self._core.step(a.tolist())
+        a = _numbers(action, 4, f"action ({', '.join(self.action_layout)})")
+        terminated, truncated, reason = self._core.step(a)
         self._reason = reason
         obs = np.array(self._core.observation())
         info = self._info()

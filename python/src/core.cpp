@@ -6,7 +6,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
 #include <cmath>
+#include <csignal>
+#include <future>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -24,6 +27,7 @@
 #include "experiments/schema.hpp"
 #include "io/scenario_writer.hpp"
 #include "model/wind.hpp"
+#include "sim/interrupt.hpp"
 #include "sim/sampler.hpp"
 
 namespace py = pybind11;
@@ -155,14 +159,44 @@ void require_reference(const qt::Scenario& s, const char* what) {
                           " flies the scenario's path; only make_controller takes a scenario without one)");
 }
 
+/// Runs `work` (which touches no Python object) on a thread of its own while this thread, with the GIL,
+/// looks for a signal every kSignalPollS: a Ctrl-C raises KeyboardInterrupt here within that, after the
+/// work has stopped (the simulator polls the stop flag every 256 steps, a sweep's workers between and
+/// inside runs), and nothing of it is returned. The CLI's rule, for the module's long calls.
+constexpr double kSignalPollS = 0.05;
+
+template <class Work>
+auto interruptible(Work work) -> decltype(work()) {
+  std::future<decltype(work())> done = std::async(std::launch::async, std::move(work));
+  for (;;) {
+    bool ready = false;
+    {
+      const py::gil_scoped_release release;
+      ready = done.wait_for(std::chrono::duration<double>(kSignalPollS)) == std::future_status::ready;
+    }
+    if (ready) break;
+    if (PyErr_CheckSignals() != 0) {  // the handler raised (KeyboardInterrupt, or the user's own)
+      qt::interrupt_signal().store(SIGINT);
+      {
+        const py::gil_scoped_release release;
+        done.wait();
+      }
+      qt::interrupt_signal().store(0);  // the module stops only when asked: the next call runs
+      throw py::error_already_set();
+    }
+  }
+  try {
+    return done.get();
+  } catch (const qt::Interrupted&) {
+    throw py::error_already_set();  // unreachable: only this function sets the flag in the module
+  }
+}
+
 /// One run, as the CLI's `run` makes it: (metrics.json text, the logged rows as an n × 45 array).
 py::tuple run(const PyScenario& sc, bool log) {
   require_reference(sc.s, "run");
-  qt::RunOutput out;
-  {
-    const py::gil_scoped_release release;
-    out = qt::run_scenario(sc.s, log ? qt::Record::log_rate : qt::Record::none);
-  }
+  const qt::Scenario s = sc.s;
+  qt::RunOutput out = interruptible([s, log] { return qt::run_scenario(s, log ? qt::Record::log_rate : qt::Record::none); });
   const std::size_t n = out.sim.record.size();
   py::array_t<double> rows({n, static_cast<std::size_t>(qt::kTrajectoryColumns)});
   auto r = rows.mutable_unchecked<2>();
@@ -191,17 +225,14 @@ py::tuple sweep(const PyScenario& sc, int samples, const std::string& sampling, 
   }
   if (seed >= 0) u.seed = static_cast<unsigned long>(seed);
   if (threads < 1 || threads > 256) throw qt::ConfigError("threads: got " + std::to_string(threads) + ", expected 1..256");
-  std::string runs, summary;
-  {
-    const py::gil_scoped_release release;
+  const auto [runs, summary] = interruptible([s, u, threads] {
     const std::vector<qt::UncertaintySample> drawn = qt::draw_samples(u);
     if (const auto why = qt::no_sample_flies(s, u, drawn)) throw qt::ConfigError(s.source_file + ": uncertainty: " + *why);
     const std::atomic<bool> stop{false};
     std::atomic<int> progress{0};
     const std::vector<qt::SweepRow> rows = qt::run_sweep(s, u, drawn, threads, 0, 1, stop, progress);
-    runs = qt::runs_csv(u, rows);
-    summary = qt::summary_json(qt::summarise(rows), rows, false);
-  }
+    return std::make_pair(qt::runs_csv(u, rows), qt::summary_json(qt::summarise(rows), rows, false));
+  });
   return py::make_tuple(runs, summary);
 }
 
@@ -253,6 +284,20 @@ class PyController {
     if (last_t_ == -std::numeric_limits<double>::infinity()) throw py::value_error("update: call reset(state, t) first");
     const bool on_period = std::abs(step - period) <= kPeriodTolerance * period;
     const bool at_reset = !updated_ && std::abs(step) <= kPeriodTolerance * period;
+    // The schedule as a whole, too: update n after the first is due at first + n·period. Steps each within
+    // 1 % but all 0.9 % long would drift a whole period away in 111 updates.
+    if (updated_ && on_period) {
+      const double due = first_t_ + static_cast<double>(count_) * period;
+      if (std::abs(t - due) > kPeriodTolerance * period) {
+        char msg[400];
+        std::snprintf(msg, sizeof msg,
+                      "update: t = %.9g s is %.9g s from the controller's schedule (update %ld after the first, at "
+                      "%.9g s, is due at %.9g s; the period is %.9g s, the tolerance 1 %% of it): each step was "
+                      "within 1 %%, but they add up; call at the controller's rate, or reset to start a new schedule",
+                      t, t - due, count_, first_t_, due, period);
+        throw py::value_error(msg);
+      }
+    }
     if (!on_period && !at_reset) {
       char msg[400];
       std::snprintf(msg, sizeof msg,
@@ -274,6 +319,8 @@ class PyController {
       for (std::size_t i = 0; i < setpoint->size(); ++i)
         if (!std::isfinite((*setpoint)[i]))
           throw py::value_error("update: setpoint entry " + std::to_string(i) + " is not finite: expected a finite setpoint");
+    if (!updated_) first_t_ = t, count_ = 0;
+    ++count_;
     last_t_ = t;
     updated_ = true;
     const qt::VehicleState est = to_state(state);
@@ -317,6 +364,8 @@ class PyController {
  private:
   double last_t_ = -std::numeric_limits<double>::infinity();  ///< the last update's (or reset's) time
   bool updated_ = false;    ///< an update came since the last reset
+  double first_t_ = 0.0;    ///< the first update's time since the last reset [s]
+  long count_ = 0;          ///< updates since the last reset
   bool allocated_ = false;  ///< an update since the last reset was allocated (last_act_ holds it)
   qt::Scenario s_;
   std::shared_ptr<const qt::Reference> reference_;

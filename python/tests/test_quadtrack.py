@@ -579,3 +579,82 @@ def test_env_close_ends_the_environment():
         env.step([1.0, 0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="closed"):
         env.reset()
+
+
+def test_the_schedule_is_held_as_a_whole_not_step_by_step():
+    # Each step 0.9 % long is within the per-step 1 %, but the third update is then 1.8 % of a period
+    # from its due time: refused, naming the drift and the schedule.
+    c = quadtrack.make_controller(HELIX)
+    P = c.period_s
+    st = _level(0.5)
+    c.reset(st, 0.0)
+    c.update(st, 0.0)
+    c.update(st, 1.009 * P)
+    with pytest.raises(ValueError, match=r"from the controller's schedule.*update 2 after the first") as e:
+        c.update(st, 2 * 1.009 * P)
+    assert "add up" in str(e.value)
+    # On schedule, 2,000 updates of a clock that adds P each time (its rounding stays far below 1 %).
+    c.reset(st, 0.0)
+    t = 0.0
+    for _ in range(2000):
+        c.update(st, t)
+        t += P
+    # A reset starts a new schedule.
+    c.reset(st, t + 0.3 * P)
+    c.update(st, t + 0.3 * P)
+    c.update(st, t + 1.3 * P)
+
+
+def test_state_vectors_and_actions_are_numbers_of_the_right_shape():
+    c = quadtrack.make_controller(HELIX)
+    good = _level(0.5)
+    flat = np.array([0, 0, 0.5, 0, 0, 0, 0, 0, 0, 0, 0, 0], dtype=np.float64)
+    for bad, words in ((["0"] * 12, "entry 0 is '0'"), ([True] + [0.0] * 11, "entry 0 is True"),
+                       (flat.reshape(2, 6), r"shape \(2, 6\)"), (np.array(["1e3"] * 12), "not numbers"),
+                       ("0" * 12, "string"), (np.zeros(12, dtype=bool), "not numbers"), (flat[:11], r"shape \(11,\)")):
+        with pytest.raises(ValueError, match=words):
+            c.reset(bad, 0.0)
+    c.reset(flat.astype(np.float32), 0.0)  # numeric arrays of any float or integer type are numbers
+    c.reset(list(flat.astype(np.int64)), 0.0)
+    c.reset(good, 0.0)
+    with pytest.raises(ValueError, match="setpoint: position_m"):
+        c.update(good, 0.0, {"position_m": ["0", "0", "1"]})
+    env = quadtrack.Env(HELIX)
+    env.reset()
+    with pytest.raises(ValueError, match=r"action.*shape \(2, 2\)"):
+        env.step(np.ones((2, 2)))
+    with pytest.raises(ValueError, match="entry 1 is False"):
+        env.step([1.0, False, 0.0, 0.0])
+
+
+INTERRUPT = r"""
+import os, signal, sys, threading, time
+import quadtrack
+which, path = sys.argv[1], sys.argv[2]
+threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+start = time.monotonic()
+try:
+    if which == "run":
+        quadtrack.run(quadtrack.load_scenario(path, {"duration_s": 1e5}), log=False)
+    else:
+        quadtrack.sweep(quadtrack.load_scenario(path, {"duration_s": 1e4}), samples=64, threads=2)
+    print("finished", time.monotonic() - start)
+except KeyboardInterrupt:
+    print("interrupted", time.monotonic() - start)
+    # The module runs again after an interrupt (its stop flag was cleared).
+    r = quadtrack.run(quadtrack.load_scenario(path, {"duration_s": 1}), log=False)
+    print("then", r.status)
+"""
+
+
+@pytest.mark.parametrize("which,path", [("run", HOVER), ("sweep", SWEEP)])
+def test_ctrl_c_stops_a_long_run_or_sweep_within_a_second(which, path):
+    r = subprocess.run([sys.executable, "-c", INTERRUPT, which, str(path)], capture_output=True, text=True, timeout=120,
+                       env={**os.environ})
+    assert r.returncode == 0, r.stderr
+    words = r.stdout.split()
+    assert words[0] == "interrupted", r.stdout
+    # The signal comes at 1.0 s; the run stops at its next poll (256 steps, well under a millisecond) and
+    # the module looks every 50 ms. 1 s of margin for a loaded 2-core machine.
+    assert float(words[1]) < 2.0, r.stdout
+    assert "then ok" in r.stdout, r.stdout
