@@ -42,7 +42,6 @@ controller:
     terminal: dare
     max_tilt_rad: 0.45
     tilt_handling: clamp
-    tilt_faces: 16
     prefilter_bandwidth_radps: 10
 
 disturbances:

@@ -126,8 +126,10 @@ TEST(Registry, TheBuiltInsDocumentExactlyTheParametersTheLoaderAcceptsAndTheWrit
     EXPECT_EQ(documented, accepted) << name << ": the registry's table and the loader disagree";
     // Every documented key is in the resolved scenario the writer produces (the general and the
     // per-channel H∞ weights only when they are given: tests/test_design.cpp round-trips channel_weights).
-    const YAML::Node resolved =
-        YAML::Load(scenario_to_yaml(load_scenario(kScenarios + "hover_steps.yaml", {"controller.type=" + name})));
+    // The constrained loop's keys are written in the mode that reads them: loaded in that mode here.
+    std::vector<std::string> sets{"controller.type=" + name};
+    if (sections.count("controller.outer")) sets.push_back("controller.outer.tilt_handling=constrained");
+    const YAML::Node resolved = YAML::Load(scenario_to_yaml(load_scenario(kScenarios + "hover_steps.yaml", sets)));
     for (const std::string& key : documented) {
       if (key == "controller.inner.weights" || key == "controller.inner.channel_weights") continue;
       YAML::Node n = YAML::Clone(resolved);

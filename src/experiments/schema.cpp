@@ -477,6 +477,10 @@ const std::vector<CrossFieldRule>& cross_field_rules() {
       {{"plant.actuator.rotor_speed_min_radps", "plant.actuator.rotor_speed_max_radps"}, "rotor_speed_min_radps < rotor_speed_max_radps"},
       {{"plant.actuator.thrust_coefficient_n_s2"}, "with k_F the rotor thrusts and the drag-to-thrust ratio are derived, so rotor_thrust_*_n and drag_to_thrust_m may not be given beside it; without it moment_coefficient_nm_s2 and rotor_speed_*_radps may not be given"},
       {{"plant.actuator.mode"}, "wrench keys in wrench mode, rotor keys in rotors mode, never the other mode's"},
+      {{"controller.outer.tilt_handling", "controller.outer.tilt_faces", "controller.outer.max_accel_rate_mps3"},
+       "tilt_faces and max_accel_rate_mps3 only with tilt_handling: constrained (clamp reads neither); a file's own may stay when --set switches the mode to clamp"},
+      {{"controller.outer.prefilter", "controller.outer.prefilter_bandwidth_radps"},
+       "prefilter_bandwidth_radps only with prefilter: true; a file's own may stay when --set switches the prefilter off"},
       {{"plant.actuator.layout", "plant.actuator.rotors"}, "one of the two: the layout is a shorthand for a rotor table"},
       {{"plant.actuator.rotors"}, "thrust, roll, pitch and yaw torque independent (the allocation matrix invertible) and "
                                   "every rotor's share of the zero-torque thrust > 0 (the centre of mass inside the rotors)"},

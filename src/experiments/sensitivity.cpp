@@ -23,8 +23,19 @@ std::string vec3(const Vector3d& v) {
   return os.str();
 }
 
+/// `a` then `b`, less the overrides the result makes ineffective: the loader refuses a key that has no
+/// effect (the prefilter's bandwidth with the prefilter off), and a combination of hypotheses (H2 + H7,
+/// a choice of bandwidth under H8) would otherwise give one. The combination is then the scenario without
+/// it: the same flight, and the same scenario identity, so the tally counts it once.
 std::vector<std::string> joined(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
+  bool prefilter_off = false;
+  for (const std::string& s : a)
+    if (s.rfind("controller.outer.prefilter=", 0) == 0) prefilter_off = s == "controller.outer.prefilter=false";
+  if (prefilter_off)
+    a.erase(std::remove_if(a.begin(), a.end(),
+                           [](const std::string& s) { return s.rfind("controller.outer.prefilter_bandwidth_radps=", 0) == 0; }),
+            a.end());
   return a;
 }
 

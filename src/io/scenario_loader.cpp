@@ -1039,6 +1039,21 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     o.tilt_faces = out.integer("tilt_faces", o.tilt_faces);
     o.max_accel_rate_mps3 = out.number("max_accel_rate_mps3", o.max_accel_rate_mps3);
     o.feedforward_lead_s = out.number("feedforward_lead_s", o.feedforward_lead_s);
+    // A key the loop never reads is refused, not accepted without a word: the user meant something else.
+    // Except a file's key whose mode a --set switched off (`--set controller.outer.prefilter=false` on a
+    // file that gives the prefilter's bandwidth): the file is written for the other mode, the key waits.
+    auto no_effect = [&](const char* key, const char* mode, const std::string& because) {
+      const std::string k = std::string("controller.outer.") + key, m = std::string("controller.outer.") + mode;
+      if (out.has(key) && (c.overridden.count(k) || !c.overridden.count(m)))
+        fail(c, out.node(key), out.key(key), show(out.node(key)), "nothing here: " + because);
+    };
+    if (o.tilt_handling == TiltHandling::clamp)
+      for (const char* k : {"tilt_faces", "max_accel_rate_mps3"})
+        no_effect(k, "tilt_handling", "it has no effect with tilt_handling: clamp (only the constrained loop reads it); "
+                                      "remove it, or set controller.outer.tilt_handling: constrained");
+    if (!o.prefilter)
+      no_effect("prefilter_bandwidth_radps", "prefilter", "it has no effect with prefilter: false; remove it, or set "
+                                                          "controller.outer.prefilter: true");
     validated_at(c, out, [&] { o.validate(); });  // N2 >= Nu and the rest: OuterParams::validate
     try {
       whole_ratio(o.dt_s, 1.0 / s.inner.rate_hz, "dt");

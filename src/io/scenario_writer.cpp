@@ -284,11 +284,14 @@ std::string scenario_to_yaml(const Scenario& s) {
   }
   e << YAML::Key << "terminal" << YAML::Value << name(s.outer.terminal);
   e << YAML::Key << "max_tilt_rad" << YAML::Value << s.outer.max_tilt_rad;
-  e << YAML::Key << "prefilter_bandwidth_radps" << YAML::Value << s.outer.prefilter_bandwidth_radps;
+  // Keys the loop does not read in this mode are left out (the loader refuses them there).
+  if (s.outer.prefilter) e << YAML::Key << "prefilter_bandwidth_radps" << YAML::Value << s.outer.prefilter_bandwidth_radps;
   e << YAML::Key << "tilt_handling" << YAML::Value
     << (s.outer.tilt_handling == TiltHandling::constrained ? "constrained" : "clamp");
-  e << YAML::Key << "tilt_faces" << YAML::Value << s.outer.tilt_faces;
-  e << YAML::Key << "max_accel_rate_mps3" << YAML::Value << s.outer.max_accel_rate_mps3;
+  if (s.outer.tilt_handling == TiltHandling::constrained) {
+    e << YAML::Key << "tilt_faces" << YAML::Value << s.outer.tilt_faces;
+    e << YAML::Key << "max_accel_rate_mps3" << YAML::Value << s.outer.max_accel_rate_mps3;
+  }
   e << YAML::Key << "feedforward_lead_s" << YAML::Value << s.outer.feedforward_lead_s;
   e << YAML::Key << "prefilter" << YAML::Value << s.outer.prefilter;
   e << YAML::Key << "attitude_inversion" << YAML::Value
