@@ -1,7 +1,13 @@
 // Ownership decided by content (src/io/seal.hpp, src/io/outputs.hpp): a file is quadtrack's only when its
 // bytes are what quadtrack wrote, and a whole result inside another that the parent does not list is kept.
 #include <gtest/gtest.h>
+#include <spawn.h>
 #include <sys/mount.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <csignal>
+#include <thread>
 
 #include <filesystem>
 #include <string>
@@ -11,6 +17,8 @@
 #include "cli_support.hpp"
 #include "io/outputs.hpp"
 #include "io/seal.hpp"
+
+extern char** environ;
 
 namespace {
 
@@ -200,6 +208,39 @@ TEST(Paths, NamesThatAreNotUtf8AreWrittenMergedAndViewed) {
   r = q({"view", run.string(), "--out", (root / "v\xe9.html").string()});
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.output.find("rror"), std::string::npos) << r.output;
+  fs::remove_all(root);
+}
+
+
+// A command killed after moving a kept result into its staging and before the swap leaves it in a staging
+// leftover. The next command beside it keeps that result (kept-NAME beside the leftover), removing the rest.
+TEST(Seal, AKeptResultInAKilledCommandsStagingIsKeptByTheNextCommand) {
+  const fs::path root = scratch("killed_keep");
+  const std::string hover = kScenarios + "hover_steps.yaml";
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", (root / "mine").string()}).code, 0);
+  // A run killed mid-flight leaves its staging (with its marker naming a process that is gone).
+  pid_t pid = 0;
+  const std::string bin = QUADTRACK_BIN, scen = hover, out = (root / "run").string();
+  const char* argv[] = {bin.c_str(), "run", scen.c_str(), "--no-log", "--set", "duration_s=100000", "--out", out.c_str(), nullptr};
+  ASSERT_EQ(::posix_spawn(&pid, bin.c_str(), nullptr, nullptr, const_cast<char* const*>(argv), environ), 0);
+  fs::path leftover;
+  for (int i = 0; i < 200 && leftover.empty(); ++i) {  // up to 10 s for the staging to appear
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (const auto& e : fs::directory_iterator(root))
+      if (e.path().filename().string().rfind(".run.partial-", 0) == 0) leftover = e.path();
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_FALSE(leftover.empty());
+  // As at the moment of its swap: its manifest written, the user's result moved in beside its files.
+  write(leftover / "quadtrack.json", R"({"quadtrack": {"version": "test"}, "command": "run", "files": {}, "dirs": []})");
+  fs::copy(root / "mine", leftover / "baseline", fs::copy_options::recursive);
+  const Result r = q({"run", hover, "--no-log", "--set", "duration_s=1", "--out", (root / "next").string()});
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(leftover)) << "the leftover is removed";
+  EXPECT_EQ(read(root / "kept-baseline" / "metrics.json"), read(root / "mine" / "metrics.json")) << r.output;
+  EXPECT_NE(r.output.find("kept-baseline"), std::string::npos) << r.output;
   fs::remove_all(root);
 }
 

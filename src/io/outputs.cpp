@@ -224,8 +224,22 @@ void remove_dead_leftovers(const fs::path& parent) {
   for (const auto& e : fs::directory_iterator(parent, ec)) {
     const Staging st = staging_state(e);
     if (st != Staging::ours_dead && st != Staging::other_stale) continue;
+    // A command killed between moving a kept result (one its target held but did not list) into its
+    // staging and the swap: that result is the user's, not the leftover's. It goes beside, never away.
+    bool all_moved = true;
+    // Only a staging that was being committed (its manifest written) can hold one.
+    const bool committing = !read_manifest(e.path()).is_null();
+    for (const fs::path& rel : committing ? kept_results(e.path()) : std::vector<fs::path>{}) {
+      std::error_code mv;
+      fs::path to = parent / ("kept-" + rel.filename().string());
+      for (int i = 2; fs::symlink_status(to, mv).type() != fs::file_type::not_found; ++i)
+        to = parent / ("kept-" + rel.filename().string() + "-" + std::to_string(i));
+      fs::rename(e.path() / rel, to, mv);
+      all_moved = all_moved && !mv;  // one that cannot move keeps the whole leftover
+      if (!mv) std::cerr << "note: kept " << quoted(to) << ", a result an interrupted command had moved into its staging\n";
+    }
     std::error_code rm;
-    fs::remove_all(e.path(), rm);
+    if (all_moved) fs::remove_all(e.path(), rm);
   }
 }
 
