@@ -96,6 +96,19 @@ const CLI::Validator kRealNumber(
     },
     "NUMBER");
 
+/// --threads: more than the CPUs is allowed (results do not depend on it), but not more thread stacks than
+/// the address-space limit leaves room for (experiments/runner.hpp thread_limit), refused before any work.
+const CLI::Validator kThreadBudget(
+    [](const std::string& v) {
+      const std::optional<long> n = qt::parse_whole_number(v);
+      if (!n) return std::string();  // kWholeNumber says what is wrong
+      return qt::thread_count_problem(*n).value_or(std::string());
+    },
+    "");
+const char* const kThreadsHelp =
+    "Runs in parallel (results do not depend on it; more than the CPUs is allowed). Under an address-space "
+    "limit (ulimit -v) a count whose thread stacks would not fit is refused before any run";
+
 /// A validator from a range of the scenario schema's kind (experiments/schema.hpp), with the loader's
 /// wording: "got '-1', expected a finite number > 0 [m]". Runs after kWholeNumber or kRealNumber.
 CLI::Validator within(const qt::Range& r, const std::string& unit = "") {
@@ -262,8 +275,8 @@ int main(int argc, char** argv) {
   reproduce->add_option("--docs", rep.docs_dir, "Also write DIR/RESULTS.md and DIR/figures/ (e.g. docs)");
   reproduce->add_option("--scenarios", rep.scenario_dir, "Where the paper scenarios are")->capture_default_str();
   reproduce->add_flag("--no-figures", rep.no_figures, "Skip the matplotlib figures");
-  reproduce->add_option("--threads", rep.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
+  reproduce->add_option("--threads", rep.threads, kThreadsHelp)
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)))->check(kThreadBudget);
 
   qt::TuneOptions tune;
   auto* tune_cmd = app.add_subcommand(
@@ -276,8 +289,8 @@ int main(int argc, char** argv) {
   tune_cmd->add_option("--tolerance", tune.tolerance, "Relative ISE match")->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
   tune_cmd->add_option("--r-min", tune.r_min, "Smallest R_z searched")->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
   tune_cmd->add_option("--r-max", tune.r_max, "Largest R_z searched")->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
-  tune_cmd->add_option("--threads", tune.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
+  tune_cmd->add_option("--threads", tune.threads, kThreadsHelp)
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)))->check(kThreadBudget);
   tune_cmd->add_flag("--json", tune.json, "Print the result as JSON");
 
   bool gains_json = false;
@@ -333,8 +346,8 @@ int main(int argc, char** argv) {
   compare->add_flag("--no-tune", cmp.no_tune, "Use the scenarios' own bandwidths");
   compare->add_flag("--no-vertices", cmp.no_vertices, "Fly only the scenarios as written, not the vertices of their uncertainty sets");
   compare->add_flag("--no-figures", cmp.no_figures, "Skip the matplotlib figures");
-  compare->add_option("--threads", cmp.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
+  compare->add_option("--threads", cmp.threads, kThreadsHelp)
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)))->check(kThreadBudget);
 
   qt::SweepOptions sw;
   auto* sweep = app.add_subcommand(
@@ -346,7 +359,7 @@ int main(int argc, char** argv) {
   sweep->add_option("--samples", sw.samples, "Number of samples (lhs, monte_carlo)")->check(kWholeNumber)->check(within(qt::field("uncertainty.samples").range));
   sweep->add_option("--sampling", sw.sampling, "vertices, lhs or monte_carlo");
   sweep->add_option("--seed", sw.seed, "Seed of the sample draw")->check(kWholeNumber)->check(within(qt::field("uncertainty.seed").range));
-  sweep->add_option("--threads", sw.threads, "Worker threads")->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
+  sweep->add_option("--threads", sw.threads, kThreadsHelp)->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)))->check(kThreadBudget);
   sweep->add_option("--shard", sw.shard, "Run the K-th of N disjoint slices (K/N), for job arrays")->capture_default_str();
   sweep->add_option("--out", sw.out_dir, "Output directory")->capture_default_str();
   sweep->add_flag("--no-figures", sw.no_figures, "Skip the figures");
@@ -400,8 +413,8 @@ int main(int argc, char** argv) {
   sensitivity->add_option("--out", sen.out_dir, "Output directory")->capture_default_str();
   sensitivity->add_option("--docs", sen.docs_dir, "Also write DIR/SENSITIVITY.md and DIR/figures/sensitivity_tornado.png");
   sensitivity->add_flag("--no-figures", sen.no_figures, "Skip the tornado figure");
-  sensitivity->add_option("--threads", sen.threads, "Runs in parallel (results do not depend on it)")
-      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)));
+  sensitivity->add_option("--threads", sen.threads, kThreadsHelp)
+      ->capture_default_str()->check(kWholeNumber)->check(within(qt::integer_in(1, 256)))->check(kThreadBudget);
 
   bool controllers_json = false, controllers_markdown = false;
   auto* controllers = app.add_subcommand("controllers", "List the registered controllers with their parameters (key, unit, "
@@ -654,6 +667,13 @@ int main(int argc, char** argv) {
   } catch (const qt::Interrupted& e) {
     std::cerr << "quadtrack: " << e.what() << "; nothing was committed (a previous result at the output stays as it was)\n";
     return e.exit_code();
+  } catch (const qt::ResourceExhausted& e) {
+    std::cerr << "error: " << e.what() << "\n";  // the machine's failure (a thread, memory), not the request's
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory: the command needed more than the machine or its address-space limit "
+                 "(ulimit -v) gives; the result it was writing was not committed\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";
     return 1;

@@ -7,11 +7,13 @@
 #include <csignal>
 #include <exception>
 #include <functional>
+#include <system_error>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <thread>
 
+#include "experiments/runner.hpp"
 #include "io/mat_file.hpp"
 #include "commands.hpp"
 #include "io/outputs.hpp"
@@ -87,14 +89,19 @@ int cmd_sweep(const SweepOptions& o) {
   std::vector<SweepRow> rows;
   std::exception_ptr error;
   std::atomic<bool> finished{false};
-  std::thread work([&] {
-    try {
-      rows = run_sweep(s, u, samples, o.threads, shard, shards, stop, progress);
-    } catch (...) {
-      error = std::current_exception();
-    }
-    finished.store(true);
-  });
+  std::thread work;
+  try {
+    work = std::thread([&] {
+      try {
+        rows = run_sweep(s, u, samples, o.threads, shard, shards, stop, progress);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      finished.store(true);
+    });
+  } catch (const std::system_error& e) {
+    throw ResourceExhausted("cannot start the sweep's worker thread: " + e.code().message() + "; use fewer --threads");
+  }
   const bool tty = ::isatty(STDERR_FILENO) && !std::getenv("CI");
   while (!finished.load() && progress.load() < mine) {
     if (interrupt_signal().load() != 0) stop.store(true);

@@ -4,6 +4,9 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
 
 #include "control/controller.hpp"
 #include "experiments/scenario.hpp"
@@ -41,6 +44,29 @@ class ResourceError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+/// The machine could not give what a command needed (a thread, memory): not the user's request but the
+/// environment's failure (exit 1). The message says what failed and what to lower.
+class ResourceExhausted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The memory a run keeping `record` holds for it: rows × sizeof(Sample). [bytes]
+double record_bytes(const Scenario& s, Record record);
+
+/// How many threads this process can still start, bounded by its address-space limit (RLIMIT_AS,
+/// `ulimit -v`): each thread reserves its stack (pthread's default, which follows RLIMIT_STACK), and half
+/// of what is left is kept for the runs' own memory. Empty when the address space is unlimited.
+/// `why` (if given) says how the bound follows from the limit.
+std::optional<long> thread_limit(std::string* why = nullptr);
+
+/// Why `threads` is above thread_limit() ("256 threads do not fit: …; use --threads 61 or fewer, …"),
+/// naming `option` as what to lower; empty when it fits. A count above
+/// std::thread::hardware_concurrency() is allowed: results do not depend on it.
+std::optional<std::string> thread_count_problem(long threads, const std::string& option = "--threads");
+/// Throws ResourceError ("--threads: " + thread_count_problem) when `threads` does not fit.
+void check_thread_count(long threads, const std::string& option = "--threads");
+
 /// The stride between trajectory.csv rows, in integration steps.
 long log_every(const Scenario& s);
 
@@ -55,7 +81,9 @@ RunOutput run_scenario(const Scenario& s, Record record = Record::full_rate, Ste
 
 /// Calls body(i) for i = 0 … n − 1 on up to `threads` threads (the caller's among them), each index
 /// once. Stops handing out indices when `stop` (if given) becomes true or a body throws; the first
-/// exception is rethrown here, after every worker has joined.
+/// exception is rethrown here, after every worker has joined. Throws ResourceError (before starting any)
+/// if the threads it would start are above thread_limit(), and ResourceExhausted if the system still
+/// refuses one (then the started ones are stopped and joined first: never std::terminate).
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& body,
                   const std::atomic<bool>* stop = nullptr);
 
