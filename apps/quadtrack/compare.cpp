@@ -1,5 +1,7 @@
 // `quadtrack compare`: every controller on every scenario, on equal terms.
 #include <algorithm>
+#include <cstdio>
+#include <new>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -9,6 +11,7 @@
 #include "commands.hpp"
 #include "experiments/controllers.hpp"
 #include "experiments/report_data.hpp"
+#include "experiments/runner.hpp"
 #include "io/compare_report.hpp"
 #include "io/outputs.hpp"
 #include "io/process.hpp"
@@ -83,7 +86,30 @@ int cmd_compare(const CompareOptions& o) {
       }
     }
   }
-  const std::vector<RunOutput> runs = run_scenarios(batch, o.threads, Record::log_rate);
+  // Each run's files are written as soon as it ends and its record is then let go, so that compare holds
+  // at most --threads records at once, however many runs it makes. Running out of memory is the machine's
+  // failure, not a run's outcome: the first one ends the command (no further run starts).
+  auto run_dir = [&](const ComparisonRow& l) {
+    return out.staging() / "runs" / (l.scenario + (l.variant == kAsWritten ? "" : "__" + l.variant) + "__" + l.controller);
+  };
+  std::vector<RunOutput> runs(batch.size());
+  parallel_for(batch.size(), o.threads, [&](std::size_t i) {
+    try {
+      RunOutput r = run_scenario(batch[i], Record::log_rate);
+      const fs::path d = run_dir(rows[i]);
+      fs::create_directories(d);
+      write_run_files(d, r);
+      std::vector<Sample>().swap(r.sim.record);  // its memory, not only its size
+      runs[i] = std::move(r);
+    } catch (const std::bad_alloc&) {
+      char msg[400];
+      std::snprintf(msg, sizeof msg,
+                    "compare: out of memory while running %s (its record needs ~%.0f MiB: lower "
+                    "simulation.log_rate_hz or duration_s, or fly fewer runs at once with a lower --threads)",
+                    run_dir(rows[i]).filename().string().c_str(), record_bytes(batch[i], Record::log_rate) / 1048576.0);
+      throw ResourceExhausted(msg);
+    }
+  });
   std::map<std::string, std::pair<int, int>> vertex_ok;  // "scenario / controller" → (settled, all)
   for (std::size_t i = 0; i < runs.size(); ++i) {
     ComparisonRow& row = rows[i];
@@ -99,13 +125,6 @@ int cmd_compare(const CompareOptions& o) {
   }
   for (const auto& [key, n] : vertex_ok) std::cout << "  " << key << " vertices: " << n.first << "/" << n.second << " settled\n";
 
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    const ComparisonRow& l = rows[i];
-    const fs::path d = out.staging() / "runs" /
-                       (l.scenario + (l.variant == kAsWritten ? "" : "__" + l.variant) + "__" + l.controller);
-    fs::create_directories(d);
-    write_run_files(d, runs[i]);
-  }
   std::string figures;
   if (!o.no_figures) {
     bool ok = true;
