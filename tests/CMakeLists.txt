@@ -23,7 +23,7 @@ gtest_discover_tests(quadtrack_alloc_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI contract, run against the built binary.
 add_executable(quadtrack_cli_tests test_cli.cpp test_bad_inputs.cpp test_faults.cpp test_ownership.cpp test_seal.cpp
-  test_campaign_state.cpp test_pil_report.cpp test_merge_forgery.cpp)
+  test_campaign_state.cpp test_pil_report.cpp test_merge_forgery.cpp test_cost.cpp)
 target_link_libraries(quadtrack_cli_tests PRIVATE qt_io GTest::gtest GTest::gtest_main)
 target_compile_definitions(quadtrack_cli_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            QUADTRACK_BIN="$<TARGET_FILE:quadtrack>")

@@ -314,3 +314,49 @@ def test_animate_refuses_a_run_without_its_trajectory(tmp_path):
     quadtrack("run", os.path.join(SCEN, "hover_steps.yaml"), "--no-log", "--out", d)
     r = quadtrack("animate", d, "--out", str(tmp_path / "x.gif"), check=False)
     assert r.returncode == 2 and "trajectory.csv" in r.stderr
+
+
+def page_traces(text):
+    """Every trace of every plotly figure of a page (the JSON arrays handed to Plotly.newPlot)."""
+    traces, decoder = [], json.JSONDecoder()
+    for call in re.finditer(r'Plotly\.newPlot\(\s*"[^"]*",\s*', text):  # a figure's call (plotly.js has others)
+        traces += decoder.raw_decode(text, call.end())[0]
+    return traces
+
+
+def test_view_of_a_long_run_decimates_every_trace_and_keeps_a_spike(tmp_path):
+    # 3,000 s at the default 100 Hz log: 300,001 rows. Undecimated, view took 36 s and 1.7 GB and wrote a
+    # 126 MB page.
+    run = str(tmp_path / "long")
+    quadtrack("run", os.path.join(SCEN, "hover_steps.yaml"), "--set", "duration_s=3000", "--out", run)
+    csv_file = os.path.join(run, "trajectory.csv")
+    header, rows = read_csv(csv_file)
+    assert len(rows) == 300001
+    # A one-row spike in x, where no stride-based thinning would land on it by chance (view reads files
+    # as they are: it checks their form, not the run's manifest).
+    spike_row, spike = 123457, 7.654321
+    rows[spike_row][header.index("x")] = repr(spike)
+    with open(csv_file, "w", newline="") as f:
+        csv.writer(f).writerows([header] + rows)
+    page = str(tmp_path / "long.html")
+    import time
+    start = time.monotonic()
+    quadtrack("view", run, "--out", page)
+    # Printed, not asserted: on a 2-core machine shared with other builds the time varies several-fold; the
+    # bounds below are on the page itself, which is deterministic.
+    print(f"view of a 3000 s run: {time.monotonic() - start:.1f} s, {os.path.getsize(page) / 1e6:.1f} MB")
+    # plotly.js is 3.5 MB of it; the traces at most 5000 points each (view.MAX_POINTS).
+    assert os.path.getsize(page) < 15e6
+    with open(page, encoding="utf-8") as f:
+        text = f.read()
+    assert "decimated to at most 5000 of 300001 samples per trace" in text
+    traces = page_traces(text)
+    assert len(traces) > 20  # the 3-D path, its reference and every time series
+    for tr in traces:
+        assert len(tr["x"]) <= 5000, (tr.get("name"), len(tr["x"]))
+    # The spike is drawn at its height in the x time series and in the 3-D path.
+    assert any(tr.get("type") == "scatter" and max(tr["y"]) == spike for tr in traces)
+    assert any(tr.get("type") == "scatter3d" and max(tr["x"]) == spike for tr in traces)
+    # ... and the run's end is still the last point drawn.
+    t_last = float(rows[-1][header.index("t")])
+    assert all(tr["x"][-1] == t_last for tr in traces if tr.get("type") == "scatter")

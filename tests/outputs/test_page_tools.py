@@ -940,3 +940,22 @@ def test_view_index_names_two_runs_of_one_scenario_apart(tmp_path):
     links = re.findall(r"<a href=\"[^\"]+\">([^<]+)</a>", index.read_text())
     assert len(links) == 2 and len(set(links)) == 2, links
     assert all(link.startswith("same (") for link in links), links
+
+
+@needs_plotly
+def test_view_decimation_keeps_each_buckets_extremes_and_the_ends():
+    import numpy as np
+    import view
+    short = np.arange(10.0)
+    assert list(view.decimate_indices([short], max_points=10)) == list(range(10))  # what fits is kept whole
+    n = 100003
+    y = np.sin(np.arange(n) * 1e-3)
+    y[54321], y[77777] = 50.0, -50.0  # one-sample spikes either way
+    for cols, limit in (([y], 5000), ([y, -y, np.cos(np.arange(n))], 5000), ([y], 7)):
+        idx = view.decimate_indices(cols, max_points=limit)
+        assert len(idx) <= limit
+        assert idx[0] == 0 and idx[-1] == n - 1
+        assert list(idx) == sorted(set(idx))  # in row order, each row once
+        assert 54321 in idx and 77777 in idx
+        for c in cols:
+            assert c[idx].max() == c.max() and c[idx].min() == c.min()
