@@ -373,7 +373,9 @@ int main(int argc, char** argv) {
   auto* view = app.add_subcommand(
       "view", "Write a self-contained interactive HTML page (plotly, works offline) of a run, compare or sweep directory: "
               "a 3-D path, linked time series with disturbance steps and saturation marked, and the metrics; with several "
-              "directories, DIR/view.html for each and an index page at --out.");
+              "directories, DIR/view.html for each and an index page at --out. A long run is decimated: each trace keeps at "
+              "most 5000 points (tools/view.py MAX_POINTS), every bucket's min and max, so a spike stays drawn; the page "
+              "says so (the page of a 3,000 s run at 100 Hz is 10 MB, not 126 MB).");
   view->add_option("dirs", view_dirs, "Result directories (of run, compare or sweep)")->required();
   view->add_option("--out", view_out, "The page (one directory: default DIR/view.html) or the index (several: default "
                                       "report.html)");
