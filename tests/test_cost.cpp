@@ -57,7 +57,7 @@ TEST(Cost, ThreadCountAboveWhatTheAddressSpaceHoldsIsRefusedBeforeAnyRun) {
   const std::vector<std::vector<std::string>> commands = {
       sweep_args(dir / "sweep", "256"),
       {"reproduce", "--scenarios", kScenarios, "--threads", "256", "--no-figures", "--out", (dir / "reproduce").string()},
-      {"tune-baseline", kScenarios + "paper_helix.yaml", kScenarios + "paper_helix.yaml", "--threads", "256"},
+      {"tune-baseline", kScenarios + "paper_circle.yaml", kScenarios + "paper_circle_baseline.yaml", "--threads", "256"},
       {"compare", kScenarios + "hover_steps.yaml", "--no-tune", "--no-vertices", "--no-figures", "--threads", "256",
        "--out", (dir / "compare").string()},
   };
