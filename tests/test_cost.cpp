@@ -169,4 +169,26 @@ TEST(Cost, CompareStopsAtItsFirstOutOfMemory) {
   EXPECT_EQ(leftovers(dir), 0);
 }
 
+TEST(Cost, CompareHoldsARecordPerThreadNotPerRun) {
+  // Two runs of 300 s logged at 1 kHz: ~110 MiB of record each. Under 200 MiB of address space one fits
+  // and two do not. Before, compare kept every run's record until all had flown and failed on the second
+  // (exit 1, "internal error: std::bad_alloc"); it now writes each run's files as it ends and lets its
+  // record go, so one thread holds one record at a time.
+  const fs::path dir = scratch_dir("quadtrack_cost_", "compare_two");
+  std::vector<std::string> args{"bash", "-c", "ulimit -v 204800; exec \"$0\" \"$@\"", QUADTRACK_BIN,
+                                "compare", kScenarios + "hover_steps.yaml", "--controllers", "underactuated_hinf,cascade_pid",
+                                "--no-tune", "--no-vertices", "--no-figures", "--threads", "1", "--set", "duration_s=300",
+                                "--set", "simulation.log_rate_hz=1000", "--out", (dir / "out").string()};
+  Result r;
+  r.code = quadtrack::run_process(args, {.output = &r.output});
+  EXPECT_EQ(r.code, 0) << r.output;
+  for (const char* run : {"hover_steps__underactuated_hinf", "hover_steps__cascade_pid"}) {
+    const fs::path csv = dir / "out" / "runs" / run / "trajectory.csv";
+    ASSERT_TRUE(fs::exists(csv)) << csv;
+    EXPECT_GT(fs::file_size(csv), 50u << 20) << csv;  // the whole log was written, 300,001 rows
+  }
+  EXPECT_EQ(leftovers(dir), 0);
+  fs::remove_all(dir);  // ~200 MB
+}
+
 }  // namespace
