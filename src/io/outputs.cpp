@@ -19,6 +19,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 
 #include "io/scenario_writer.hpp"
 #include "sim/interrupt.hpp"
@@ -531,7 +532,12 @@ CsvLogSink::CsvLogSink(const fs::path& file, long every)
   file_.open(file, std::ios::binary);
   if (!file_) throw WriteError("cannot write " + file.string());
   file_ << trajectory_csv_header() << '\n';
-  writer_ = std::thread([this] { write_rows(); });
+  try {
+    writer_ = std::thread([this] { write_rows(); });
+  } catch (const std::system_error& e) {  // no thread to spare (ulimit -u, -v): the machine's failure, exit 1
+    throw ResourceExhausted("cannot start the log writer's thread for " + file.string() + ": " + e.code().message() +
+                            "; use fewer --threads, or --no-log");
+  }
 }
 
 void CsvLogSink::stop_writer() {
