@@ -160,6 +160,27 @@ TEST(CampaignState, UnreachableControllerLeavesShardsUnknownAndSubmitsNothing) {
   EXPECT_FALSE(has(look.output, "--array=")) << look.output;
 }
 
+// squeue that exits 0 but answers in no form it was asked for (a garbage line, two fields, an error on
+// stderr with no lines) gave no answer: unknown, and nothing submitted. A state squeue still lists after
+// the job ended (FAILED, TIMEOUT) is "ended", never "running".
+TEST(CampaignState, AnAnswerSqueueDidNotGiveIsUnknownAndAnEndedStateIsNotRunning) {
+  FakeSlurm f("garbage");
+  submit_once(f);
+  for (const char* body : {"echo 'garbage line'", "echo '101_1|RUNNING'", "echo 'squeue: error: Socket timed out' >&2"}) {
+    f.set("squeue", body);
+    const Result r = f.run({"--submit"});
+    EXPECT_EQ(r.code, 1) << body << "\n" << r.output;
+    EXPECT_TRUE(has(r.output, "shard 1: unknown")) << body << "\n" << r.output;
+    EXPECT_EQ(f.calls("sbatch --parsable"), 2) << body << ": nothing submitted again";
+  }
+  f.set("squeue", "printf '101_1|FAILED|NonZeroExitCode\\n101_2|RUNNING|None\\n'");
+  const Result r = f.run({});
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(has(r.output, "shard 1: running")) << r.output;
+  EXPECT_TRUE(has(r.output, "shard 1: to resubmit")) << r.output;
+  EXPECT_TRUE(has(r.output, "shard 2: running")) << r.output;
+}
+
 // Without --submit, squeue is asked too: queued and running shards are shown so, with no sbatch line
 // that would submit them twice; with squeue absent they are unknown, not "to resubmit".
 TEST(CampaignState, ReportWithoutSubmitAsksSqueue) {

@@ -181,7 +181,7 @@ TEST(Faults, MergeRefusesShardsOfDifferentCampaignsAndIncompleteSets) {
       {{s1, of3}, "shard of 3"},
       {{s1}, "shard 1/2: only 1 shard directory was given"},
       {{s1, s1}, "is also"},
-      {{merged.string(), s1}, "quadtrack.json of a sweep"},
+      {{merged.string(), s1}, "quadtrack.json is not a sweep's"},
   };
   for (const Bad& b : bad) {
     std::vector<std::string> args{"merge"};

@@ -240,3 +240,35 @@ TEST(MergeForgery, AForgedShardCountIsRefusedBeforeAnythingIsAllocated) {
   EXPECT_NE(r.output.find("shard 1/1000000000: only 3 shard directories were given"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(d.string()), std::string::npos) << r.output;
 }
+
+namespace {
+
+// A shard's manifest whose own fields no committed sweep writes: "complete" other than true (missing,
+// false, the text "false", null), or a build that is not two strings, which --allow-other-build would
+// otherwise copy into the merged `builds` as it is.
+TEST(MergeForgery, AManifestThatNoCommittedSweepWritesIsRefused) {
+  const std::vector<std::pair<std::string, std::function<void(nlohmann::json&)>>> cases = {
+      {"complete", [](nlohmann::json& m) { m.erase("complete"); }},
+      {"complete", [](nlohmann::json& m) { m["complete"] = false; }},
+      {"complete", [](nlohmann::json& m) { m["complete"] = "false"; }},
+      {"complete", [](nlohmann::json& m) { m["complete"] = nullptr; }},
+      {"build_commit", [](nlohmann::json& m) { m["quadtrack"]["build_commit"] = 12; }},
+      {"build_commit", [](nlohmann::json& m) { m["quadtrack"].erase("build_commit"); }},
+      {"build_commit", [](nlohmann::json& m) { m["quadtrack"]["version"] = nullptr; }},
+  };
+  int i = 0;
+  for (const auto& [word, edit] : cases) {
+    const fs::path d = shards().root / ("manifest_" + std::to_string(i++));
+    fs::remove_all(d);
+    fs::copy(shards().s2, d, fs::copy_options::recursive);
+    nlohmann::json m = nlohmann::json::parse(read(d / "quadtrack.json"));
+    edit(m);
+    write(d / "quadtrack.json", m.dump(2));
+    const Result r = merge({shards().s1, d}, "out_manifest", {"--allow-other-build"});
+    EXPECT_EQ(r.code, 2) << m.dump() << "\n" << r.output;
+    EXPECT_NE(r.output.find(word), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(shards().root / "out_manifest"));
+  }
+}
+
+}  // namespace

@@ -244,4 +244,67 @@ TEST(Seal, AKeptResultInAKilledCommandsStagingIsKeptByTheNextCommand) {
   fs::remove_all(root);
 }
 
+
+// A sealed page or figure copied into a result under a name of the user's (keep.md, a figure from
+// another result) is the user's copy: only the names quadtrack gives its pages (view.html, report.html,
+// flight.*) are quadtrack's unlisted. Before, such a copy was deleted with the result.
+TEST(Seal, ASealedFileCopiedInUnderAnotherNameIsTheUsers) {
+  const fs::path root = scratch("copied");
+  const std::string hover = kScenarios + "hover_steps.yaml";
+  const fs::path out = root / "out", plain = root / "plain";
+  ASSERT_EQ(q({"run", hover, "--no-log", "--out", out.string()}).code, 0);
+  const std::string page = *quadtrack::seal_bytes(std::string("<!-- ") + kProvenance + " view " + kSealPlaceholder + " -->\n");
+  write(out / "keep.html", page);
+  Result r = q({"run", hover, "--no-log", "--out", out.string()});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("keep.html"), std::string::npos) << r.output;
+  EXPECT_EQ(read(out / "keep.html"), page);
+  fs::create_directories(plain);
+  write(plain / "kept.html", page);  // a folder of the user's with only a sealed copy in it
+  r = q({"run", hover, "--no-log", "--out", plain.string()});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_EQ(read(plain / "kept.html"), page);
+  write(plain / "kept.html", "");
+  fs::remove(plain / "kept.html");
+  write(plain / "view.html", page);  // the name view gives its page: quadtrack's, replaced
+  EXPECT_EQ(q({"run", hover, "--no-log", "--out", plain.string()}).code, 0);
+  fs::remove_all(root);
+}
+
+// The input's path is a comment in the designed file: one line, and a seal token in it (a folder named
+// qt-seal:...) is not taken for the file's own.
+TEST(Seal, DesignWriteSealsItsFileWhateverTheInputsPath) {
+  const fs::path root = scratch("design_path");
+  for (const std::string dir : {"qt-seal:0123456789abcdef", "qt-seal:0000000000000000", "line\nbreak"}) {
+    fs::create_directories(root / dir);
+    fs::copy_file(kScenarios + "hover_steps.yaml", root / dir / "s.yaml", fs::copy_options::overwrite_existing);
+    const Result r = q({"design", (root / dir / "s.yaml").string(), "--write", (root / "d.yaml").string()});
+    ASSERT_EQ(r.code, 0) << dir << "\n" << r.output;
+    EXPECT_TRUE(quadtrack::sealed(root / "d.yaml")) << dir;
+    const std::string head = read(root / "d.yaml").substr(0, read(root / "d.yaml").find('\n'));
+    EXPECT_NE(head.find("s.yaml"), std::string::npos) << head;
+  }
+  fs::remove_all(root);
+}
+
+// `files publish` adopts only a folder mkdtemp made (mode 0700): one a person made with that name is theirs.
+TEST(Seal, PublishTakesOnlyAPrivateStagingFolder) {
+  const fs::path root = scratch("publish");
+  const fs::path look = root / ".t.partial-script-zz";
+  fs::create_directories(look);
+  fs::permissions(look, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                            fs::perms::others_exec);
+  write(look / "a.txt", "mine");
+  Result r = q({"files", "--", "publish", look.string(), (root / "t").string(), "x"});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_FALSE(fs::exists(root / "t"));
+  fs::permissions(look, fs::perms::owner_all);
+  r = q({"files", "--", "publish", look.string(), (root / "t").string(), "line\nbreak"});
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("one line"), std::string::npos) << r.output;
+  r = q({"files", "--", "publish", look.string(), (root / "t").string(), "test"});
+  EXPECT_EQ(r.code, 0) << r.output;
+  fs::remove_all(root);
+}
+
 }  // namespace

@@ -34,6 +34,7 @@ import math
 import os
 import re
 import sys
+import urllib.parse
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import claims  # noqa: E402
@@ -590,7 +591,9 @@ def main(argv):
     for d, kind, (name, text) in unique_names(pages):
         target = os.path.join(d, "view.html")
         write(target, text)
-        links.append(f"<li>{esc(kind)}: <a href=\"{esc(os.path.relpath(os.path.abspath(target), index_dir))}\">{esc(name)}</a>"
+        # A relative URL: '#', '?', '%' and bytes that are not UTF-8 percent-encoded, or the link breaks.
+        href = urllib.parse.quote(os.fsencode(os.path.relpath(os.path.abspath(target), index_dir)), safe="/")
+        links.append(f"<li>{esc(kind)}: <a href=\"{esc(href)}\">{esc(name)}</a>"
                      f" (<code>{esc(d)}</code>)</li>")
     body = ("<h1>quadtrack results</h1><p>Each page is self-contained: it opens from a file, with no network.</p><ul>"
             + "".join(links) + "</ul>")

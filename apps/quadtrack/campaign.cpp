@@ -260,15 +260,25 @@ class Queue {
  public:
   explicit Queue(const std::vector<std::string>& ids) { ask_for(ids); }
 
+  /// squeue lists a job for a while after it ended (MinJobAge): such a state is "ended", not "running".
+  static bool ended(const std::string& state) {
+    static const std::set<std::string> done{"COMPLETED", "FAILED", "TIMEOUT", "CANCELLED", "OUT_OF_MEMORY", "PREEMPTED",
+                                            "NODE_FAIL", "BOOT_FAIL", "DEADLINE", "SPECIAL_EXIT", "REVOKED"};
+    return done.count(state.substr(0, state.find(' '))) > 0;
+  }
+  static TaskState listed(const QueueState& st) {
+    return ended(st.state) ? TaskState{TaskState::not_in_queue, {}, ""} : TaskState{TaskState::queued, st, ""};
+  }
+
   TaskState job(const std::string& id) const {
     if (auto u = unknown_.find(id); u != unknown_.end()) return {TaskState::unknown, {}, u->second};
-    if (auto it = listed_.find(id); it != listed_.end()) return {TaskState::queued, it->second, ""};
+    if (auto it = listed_.find(id); it != listed_.end()) return listed(it->second);
     return {TaskState::not_in_queue, {}, ""};
   }
 
   TaskState task(const std::string& array, int k) const {
     if (auto u = unknown_.find(array); u != unknown_.end()) return {TaskState::unknown, {}, u->second};
-    if (auto it = listed_.find(array + "_" + std::to_string(k)); it != listed_.end()) return {TaskState::queued, it->second, ""};
+    if (auto it = listed_.find(array + "_" + std::to_string(k)); it != listed_.end()) return listed(it->second);
     // A pending array not yet split is listed as ID_[1-4,7%2]: look inside the brackets.
     for (const auto& [key, st] : listed_) {
       if (key.rfind(array + "_[", 0) != 0) continue;
@@ -279,7 +289,7 @@ class Queue {
       for (std::string part; std::getline(parts, part, ',');) {
         const auto dash = part.find('-');
         const int lo = std::atoi(part.c_str()), hi = dash == std::string::npos ? lo : std::atoi(part.c_str() + dash + 1);
-        if (k >= lo && k <= hi) return {TaskState::queued, st, ""};
+        if (k >= lo && k <= hi) return listed(st);
       }
     }
     return {TaskState::not_in_queue, {}, ""};
@@ -294,12 +304,28 @@ class Queue {
     for (const std::string& i : ids) list += (list.empty() ? "" : ",") + i;
     const Reply r = ask({"squeue", "-h", "-r", "-j", list, "-o", "%i|%T|%r"});
     if (r.rc == 0) {
+      // An answer is only what squeue prints in the asked form, ID|STATE|REASON per line. A line that is
+      // not, or an error on stderr beside no lines, is no answer: the shards stay unknown, never "ended".
       std::istringstream in(r.out);
+      std::map<std::string, QueueState> got;
+      std::string bad;
       for (std::string line; std::getline(in, line);) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        if (trimmed(line).empty()) continue;
         const auto a = line.find('|'), b = line.rfind('|');
-        if (a == std::string::npos || a == b) continue;
-        listed_[trimmed(line.substr(0, a))] = {line.substr(a + 1, b - a - 1), trimmed(line.substr(b + 1))};
+        if (a == std::string::npos || a == b || trimmed(line.substr(0, a)).empty() || trimmed(line.substr(a + 1, b - a - 1)).empty()) {
+          bad = line;
+          break;
+        }
+        got[trimmed(line.substr(0, a))] = {trimmed(line.substr(a + 1, b - a - 1)), trimmed(line.substr(b + 1))};
       }
+      if (bad.empty() && got.empty() && trimmed(r.err).find("error") != std::string::npos) bad = trimmed(r.err);
+      if (!bad.empty()) {
+        const std::string why = "squeue answered with a line that is not ID|STATE|REASON: " + bad.substr(0, 120);
+        for (const std::string& i : ids) unknown_[i] = why;
+        return;
+      }
+      listed_.insert(got.begin(), got.end());
       return;
     }
     // "Invalid job id specified" is squeue's answer for a job that has left the queue (and, for a list,

@@ -27,6 +27,8 @@ int cmd_files(FilesOptions o) {
     o.paths.erase(o.paths.begin());
   }
   if (o.paths.empty()) throw std::invalid_argument("files " + o.action + ": give the paths it takes");
+  for (const std::string& p : o.paths)
+    if (p.empty()) throw std::invalid_argument("files " + o.action + ": an empty path names nothing");
   const std::string as = o.as.empty() ? "quadtrack" : o.as;
   if (o.action == "check") {
     for (const std::string& p : o.paths)

@@ -59,12 +59,18 @@ int cmd_design(const DesignOptions& o) {
   if (!o.write.empty()) {
     r.designed.name = s.name + "_designed";
     // Sealed (io/seal.hpp): a later design --write replaces this file only while its bytes are these.
-    const std::string yaml = std::string("# ") + kProvenance + " design " + o.scenario + " " + kSealPlaceholder +
+    // The input's path, as a comment: one line, and never a seal token of its own (it would come first).
+    std::string from;
+    for (char ch : o.scenario) from += static_cast<unsigned char>(ch) < 0x20 ? '?' : ch;
+    for (std::size_t at; (at = from.find(kSealTag)) != std::string::npos;) from[at + 2] = '_';
+    const std::string yaml = std::string("# ") + kProvenance + " design " + from + " " + kSealPlaceholder +
                              ": the scenario resolved, with controller.inner.channel_weights designed for its vehicle; "
                              "a later design --write replaces this file only while it is unedited.\n" +
                              scenario_to_yaml(r.designed);
-    write_file_atomic(o.write, *seal_bytes(yaml));
-    load_scenario(o.write, {});  // what was written loads back (the Theorem is checked again there)
+    const std::optional<std::string> sealed_yaml = seal_bytes(yaml);
+    if (!sealed_yaml) throw std::logic_error("design --write: the mark lost its seal placeholder");
+    load_scenario_text(*sealed_yaml, o.write);  // it loads back (the Theorem checked again) before it replaces anything
+    write_file_atomic(o.write, *sealed_yaml);
     r.json["written"] = o.write;
   }
   std::cout << (o.json ? r.json.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n" : r.text + (o.write.empty() ? "" : "wrote " + o.write + "\n"));

@@ -256,8 +256,18 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out_dir, 
     for (const char* f : {"runs.csv", "summary.json"})
       if (!fs::exists(fs::path(d) / f)) refuse(std::string("has no ") + f + " (not a sweep output)");
     const nlohmann::json m = read_manifest(d);
-    if (m.is_null() || m.value("command", "") != "sweep" || !m.contains("sweep") || !m["sweep"].is_object())
-      refuse("has no quadtrack.json of a sweep: it cannot be checked to belong to this campaign");
+    if (m.is_null()) refuse("has no quadtrack.json (a sweep's manifest): it cannot be checked to belong to this campaign");
+    if (m.value("command", "") != "sweep" || !m.contains("sweep") || !m["sweep"].is_object())
+      refuse("its quadtrack.json is not a sweep's (command " + m.value("command", nlohmann::json()).dump() +
+             "): it cannot be checked to belong to this campaign");
+    // A committed sweep says it is complete; its build is two strings (what `builds` records).
+    if (!m.contains("complete") || m["complete"] != true)
+      refuse("its quadtrack.json says complete " + m.value("complete", nlohmann::json()).dump() +
+             ", not true: an interrupted or unfinished shard; run it again before merging");
+    if (!m["quadtrack"].is_object() || !m["quadtrack"].value("version", nlohmann::json()).is_string() ||
+        !m["quadtrack"].value("build_commit", nlohmann::json()).is_string())
+      refuse("its quadtrack.json's quadtrack.version and quadtrack.build_commit are not both text: "
+             "the build that made it cannot be told");
     // Every file is what the sweep wrote: an edited runs.csv (or anything added) is refused by name.
     if (const std::string why = tampering(d); !why.empty()) refuse(why);
     const ShardIdentity shard = read_shard_identity(m, refuse);

@@ -311,7 +311,10 @@ def _time(t: Any, what: str) -> float:
     import numbers
     if isinstance(t, bool) or not isinstance(t, numbers.Real):
         raise ValueError(f"{what}: t = {t!r}: expected a finite time in seconds (a number)")
-    return float(t)
+    try:
+        return float(t)
+    except OverflowError:
+        raise ValueError(f"{what}: t = {str(t)[:20]}...: expected a finite time in seconds") from None
 
 
 def _numbers(value: Any, n: int, what: str) -> list[float]:
@@ -340,12 +343,24 @@ def _numbers(value: Any, n: int, what: str) -> list[float]:
 
 
 def _vec(d: Mapping[str, Any], key: str, n: int = 3) -> list[float]:
+    if key not in d:
+        raise ValueError(f"state: {key} is missing (a state dict has {', '.join(sorted(d))})")
     return _numbers(d[key], n, f"state: {key}")
+
+
+_EULER_KEYS = {"position_m", "velocity_mps", "euler_rad", "euler_rate_radps"}
+_QUATERNION_KEYS = {"position_m", "velocity_mps", "quaternion_wxyz", "body_rate_radps"}
 
 
 def _state12(state: Any) -> list[float]:
     """A state dict (Euler or quaternion form), or 12 numbers in STATE_COLUMNS order."""
     if isinstance(state, Mapping):
+        for form in (_EULER_KEYS, _QUATERNION_KEYS):
+            if set(state) == form:
+                break
+        else:
+            raise ValueError(f"state: got the keys {sorted(state)}; expected either {sorted(_EULER_KEYS)} or "
+                             f"{sorted(_QUATERNION_KEYS)}")
         if "euler_rad" in state:
             return (_vec(state, "position_m") + _vec(state, "euler_rad") + _vec(state, "velocity_mps")
                     + _vec(state, "euler_rate_radps"))
@@ -362,6 +377,10 @@ _SETPOINT_KEYS = (("position_m", 3), ("velocity_mps", 3), ("acceleration_mps2", 
 
 
 def _setpoint18(setpoint: Mapping[str, Any]) -> list[float]:
+    unknown = set(setpoint) - {key for key, _ in _SETPOINT_KEYS}
+    if unknown:  # a misspelt key would be a zero feed-forward without a word
+        raise ValueError(f"setpoint: unknown key{'s' if len(unknown) > 1 else ''} {sorted(unknown)}; expected "
+                         f"{', '.join(key for key, _ in _SETPOINT_KEYS)}")
     out: list[float] = []
     for key, n in _SETPOINT_KEYS:
         if key not in setpoint:

@@ -165,9 +165,41 @@ void require_reference(const qt::Scenario& s, const char* what) {
 /// inside runs), and nothing of it is returned. The CLI's rule, for the module's long calls.
 constexpr double kSignalPollS = 0.05;
 
+/// A stop that reached the work (Ctrl-C in the main thread while this one ran) as Python's KeyboardInterrupt.
+[[noreturn]] void rethrow_as_python(std::exception_ptr e) {
+  try {
+    std::rethrow_exception(e);
+  } catch (const qt::Interrupted&) {
+    PyErr_SetNone(PyExc_KeyboardInterrupt);
+    throw py::error_already_set();
+  }
+}
+
+bool on_main_thread() {
+  const py::module_ threading = py::module_::import("threading");
+  return threading.attr("get_ident")().equal(threading.attr("main_thread")().attr("ident"));
+}
+
 template <class Work>
 auto interruptible(Work work) -> decltype(work()) {
-  std::future<decltype(work())> done = std::async(std::launch::async, std::move(work));
+  using Result = decltype(work());
+  if (!on_main_thread()) {
+    // Python runs signal handlers in the main thread only: here the work runs on this thread. The GIL is
+    // taken back by a plain call, not a destructor: at interpreter exit Python ends such a thread there,
+    // and an unwind out of a destructor would abort the process.
+    std::optional<Result> r;
+    std::exception_ptr e;
+    PyThreadState* saved = PyEval_SaveThread();
+    try {
+      r.emplace(work());
+    } catch (...) {
+      e = std::current_exception();
+    }
+    PyEval_RestoreThread(saved);
+    if (e) rethrow_as_python(e);
+    return std::move(*r);
+  }
+  std::future<Result> done = std::async(std::launch::async, std::move(work));
   for (;;) {
     bool ready = false;
     {
@@ -187,8 +219,8 @@ auto interruptible(Work work) -> decltype(work()) {
   }
   try {
     return done.get();
-  } catch (const qt::Interrupted&) {
-    throw py::error_already_set();  // unreachable: only this function sets the flag in the module
+  } catch (...) {
+    rethrow_as_python(std::current_exception());
   }
 }
 
@@ -231,6 +263,8 @@ py::tuple sweep(const PyScenario& sc, int samples, const std::string& sampling, 
     const std::atomic<bool> stop{false};
     std::atomic<int> progress{0};
     const std::vector<qt::SweepRow> rows = qt::run_sweep(s, u, drawn, threads, 0, 1, stop, progress);
+    // Stopped by a Ctrl-C that reached it from another thread's call: an interrupt, never a short campaign.
+    if (rows.size() != drawn.size()) throw qt::Interrupted(SIGINT);
     return std::make_pair(qt::runs_csv(u, rows), qt::summary_json(qt::summarise(rows), rows, false));
   });
   return py::make_tuple(runs, summary);

@@ -658,3 +658,46 @@ def test_ctrl_c_stops_a_long_run_or_sweep_within_a_second(which, path):
     # the module looks every 50 ms. 1 s of margin for a loaded 2-core machine.
     assert float(words[1]) < 2.0, r.stdout
     assert "then ok" in r.stdout, r.stdout
+
+
+def test_a_setpoint_or_state_dict_with_keys_it_does_not_read_is_refused():
+    c = quadtrack.make_controller(HELIX)
+    st = _level(0.5)
+    c.reset(st, 0.0)
+    with pytest.raises(ValueError, match=r"setpoint: unknown key \['velocity'\]"):
+        c.update(st, 0.0, {"position_m": [0, 0, 1], "velocity": [1, 0, 0]})  # velocity_mps misspelt
+    with pytest.raises(ValueError, match="state: got the keys"):
+        c.update({**st, "quaternion_wxyz": [1, 0, 0, 0]}, 0.0)  # both forms: which one would be flown?
+    with pytest.raises(ValueError, match="state: got the keys"):
+        c.update({k: v for k, v in st.items() if k != "velocity_mps"}, 0.0)
+
+
+OTHER_THREAD = r"""
+import os, signal, sys, threading
+import quadtrack
+hover, sweep = sys.argv[1], sys.argv[2]
+seen = []
+def worker():
+    try:
+        quadtrack.sweep(quadtrack.load_scenario(sweep, {"duration_s": 1e4}), samples=16, threads=1)
+        seen.append("finished")
+    except KeyboardInterrupt:
+        seen.append("interrupted")
+t = threading.Thread(target=worker)
+t.start()
+threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+try:
+    quadtrack.run(quadtrack.load_scenario(hover, {"duration_s": 1e5}), log=False)
+except KeyboardInterrupt:
+    pass
+t.join()
+print(seen[0])
+"""
+
+
+def test_a_ctrl_c_reaches_a_long_call_in_another_thread_as_keyboard_interrupt():
+    # The stop reaches every call in flight: the other thread's sweep raises too, never a short campaign.
+    r = subprocess.run([sys.executable, "-c", OTHER_THREAD, str(HOVER), str(SWEEP)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["interrupted"], r.stdout + r.stderr

@@ -300,6 +300,15 @@ std::string short_list(std::vector<std::string> names) {
   return list;
 }
 
+/// The pages and videos quadtrack makes of a result after it was written, under the names it gives them
+/// (view's DIR/view.html and the index reproduce.sh writes beside the results, animate's DIR/flight.*).
+/// Only these, sealed, are quadtrack's without being listed: a sealed page copied in under another name is
+/// the user's copy, and the result is theirs.
+bool derived_page(const fs::path& p) {
+  const std::string n = p.filename().string();
+  return n == "view.html" || n == "report.html" || n == "flight.mp4" || n == "flight.gif";
+}
+
 /// What in a result directory its manifest does not account for: entries it does not list, and files
 /// whose hash differs. Empty when the directory holds only what quadtrack wrote there.
 struct Unlisted {
@@ -336,7 +345,7 @@ Unlisted unlisted_entries(const fs::path& dir, const nlohmann::json& m) {
       // Unlisted, but a page or video quadtrack made of the result afterwards (view.html, flight.mp4):
       // its seal matches its bytes, so it is quadtrack's too. A file that only quotes the mark is not.
       if (f == files.end() || !f->is_string()) {
-        if (!sealed(it->path())) u.added.push_back(key);
+        if (!derived_page(it->path()) || !sealed(it->path())) u.added.push_back(key);
       } else if (hash_file(it->path()) != f->get<std::string>()) {
         u.changed.push_back(key);
       }
@@ -687,7 +696,21 @@ std::string content_refusal(const fs::path& target) {
   if (!t.empty() && t.filename().empty()) t = t.parent_path();
   const fs::file_status st = fs::symlink_status(t, ec);
   if (ec && st.type() != fs::file_type::not_found) return "cannot inspect " + quoted(target) + ": " + ec.message();
-  if (st.type() == fs::file_type::not_found) return "";
+  if (st.type() == fs::file_type::not_found) {
+    // Nothing there: the folder it would go in must be one (or not exist yet, to be created).
+    std::error_code pe;
+    for (fs::path up = fs::absolute(t, pe).parent_path(); !up.empty(); up = up.parent_path()) {
+      const fs::file_status ps = fs::status(up, pe);
+      if (ps.type() == fs::file_type::not_found) {
+        if (up == up.parent_path()) break;
+        continue;
+      }
+      if (ps.type() != fs::file_type::directory)
+        return quoted(target) + " cannot be created: " + quoted(up) + " is not a folder; nothing was written";
+      break;
+    }
+    return "";
+  }
   const std::string advice = "; nothing was written. Choose another --out, or move it away yourself";
   if (st.type() == fs::file_type::symlink)
     return quoted(target) + " is a symbolic link, not a quadtrack result directory" + advice;
@@ -721,7 +744,7 @@ std::string content_refusal(const fs::path& target) {
       case Staging::none: break;
     }
     if (!e.is_symlink() && e.is_directory() && owned_result(e.path())) continue;  // a result inside
-    if (!e.is_symlink() && e.is_regular_file() && sealed(e.path())) continue;  // e.g. view's report.html
+    if (!e.is_symlink() && e.is_regular_file() && derived_page(e.path()) && sealed(e.path())) continue;  // view's report.html
     foreign.push_back(name);
   }
   if (ec) return "cannot read the directory " + quoted(target) + ": " + ec.message() + advice;
@@ -804,10 +827,15 @@ AtomicDirectory AtomicDirectory::adopt(fs::path staging, fs::path target, const 
   struct stat st {};
   const fs::path parent = d.target_.parent_path();
   const std::string prefix = "." + d.target_.filename().string().substr(0, 100) + ".partial-script-";
-  if (::lstat(staging.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != ::geteuid() ||
+  // mkdtemp's folder: 0700 until this publishes it. A folder a person made with that name (0755) is theirs.
+  if (::lstat(staging.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != ::geteuid() || (st.st_mode & 0777) != 0700 ||
       !fs::equivalent(fs::absolute(staging).parent_path(), parent, ec) || staging.filename().string().rfind(prefix, 0) != 0)
     throw std::invalid_argument(quoted(staging) + " is not a staging folder made beside " + quoted(target) +
                                 " (.NAME.partial-script-*, by this user); nothing was published");
+  if (command.empty() || command.size() > 200 ||
+      std::any_of(command.begin(), command.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20; }))
+    throw std::invalid_argument("the command to record in the manifest must be 1 to 200 characters on one line, got " +
+                                std::to_string(command.size()) + " characters");
   d.staging_ = fs::absolute(staging).lexically_normal();
   d.manifest_ = {{"quadtrack", {{"version", quadtrack_version()}, {"build_commit", quadtrack_build_commit()}}},
                  {"command", command},
