@@ -13,6 +13,7 @@ if [ "$(id -u)" -eq 0 ]; then export QUADTRACK_REQUIRE_ARM="${QUADTRACK_REQUIRE_
 # The tests run with a temporary directory of their own, which must be empty when they end: a test that
 # leaves a file there fails the suite (each removes its own: tests/scratch.hpp, tests/pytest_tmp.py).
 test_tmp=$(mktemp -d "${TMPDIR:-/tmp}/quadtrack-ci-tmp.XXXXXX")
+chmod 755 "$test_tmp"  # as /tmp is to its users: munged (the Slurm test) wants every folder above its socket searchable
 export TMPDIR="$test_tmp"
 ctest --test-dir build --output-on-failure -j"$(nproc)"
 # A build type of its own (no flags of its own): an empty one became Release, whose -O3 overrode the -O1
