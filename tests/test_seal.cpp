@@ -81,6 +81,28 @@ TEST(Seal, APngsSealKeepsItsChunkCrcValid) {
   EXPECT_FALSE(quadtrack::sealed_bytes(edited));
 }
 
+// A file above 16 MiB (a long video) is checked in blocks, in constant memory: the streamed check agrees
+// with the in-memory one, finds a token split across two blocks, and an edited byte breaks the seal.
+TEST(Seal, ALargeFileIsCheckedInBlocksAsItIsWhole) {
+  const fs::path root = scratch("large");
+  for (const std::size_t at : {std::size_t{20} << 20, (std::size_t{1} << 20) - 10}) {  // at the end; across a block
+    std::string bytes(std::size_t{20} << 20, 'v');
+    const std::string mark = std::string(kProvenance) + " animate " + kSealPlaceholder;
+    bytes.replace(std::min(at, bytes.size() - mark.size()), mark.size(), mark);
+    write(root / "flight.mp4", bytes);
+    ASSERT_TRUE(quadtrack::seal_file(root / "flight.mp4"));
+    const std::string sealed_text = read(root / "flight.mp4");
+    EXPECT_TRUE(quadtrack::sealed_bytes(sealed_text));
+    EXPECT_TRUE(quadtrack::sealed(root / "flight.mp4")) << "streamed and whole agree, token at " << at;
+    std::string edited = sealed_text;
+    edited[7] ^= 0x01;
+    write(root / "flight.mp4", edited);
+    EXPECT_FALSE(quadtrack::sealed(root / "flight.mp4"));
+    EXPECT_NE(quadtrack::unsealed_reason(root / "flight.mp4").find("edited since"), std::string::npos);
+  }
+  fs::remove_all(root);
+}
+
 // The case: a user's notes.txt inside a result that quotes the mark made the result quadtrack's,
 // and a re-run deleted it. Now only a seal that matches counts.
 TEST(Seal, AUsersFileQuotingTheMarkKeepsTheResultTheirs) {

@@ -7,8 +7,10 @@
 #include <array>
 #include <cerrno>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <vector>
 
 #include "io/outputs.hpp"
 
@@ -97,6 +99,76 @@ std::optional<std::string> read_regular(const fs::path& file) {
   return out;
 }
 
+/// Files up to this size are read whole; a larger one (a video) is read twice in blocks, in constant
+/// memory: once for its seal token, once for its hash. [B]
+constexpr std::size_t kWholeBytes = std::size_t{16} << 20;
+
+/// What a streamed read of a large regular file found: whether it is one, the offset of the seal's
+/// digits (npos: none), whether they match, and whether it mentions the mark at all.
+struct Streamed {
+  bool regular = false, large = false, matches = false, mark = false;
+  std::size_t digits = std::string::npos;
+};
+
+Streamed stream_seal(const fs::path& file) {
+  Streamed r;
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+  if (fd < 0) return r;
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return r;
+  }
+  r.regular = true;
+  r.large = static_cast<std::uint64_t>(st.st_size) > kWholeBytes;
+  if (!r.large) {
+    ::close(fd);
+    return r;
+  }
+  const std::string tag = kSealTag;
+  const std::size_t keep = tag.size() + kDigits;  // a token split across two blocks is still found
+  std::vector<char> buf(1 << 20);
+  std::string window;
+  std::size_t base = 0;  // file offset of window[0]
+  for (ssize_t n; r.digits == std::string::npos && (n = ::read(fd, buf.data(), buf.size())) > 0;) {
+    window.append(buf.data(), static_cast<std::size_t>(n));
+    r.mark = r.mark || window.find(kProvenance) != std::string::npos;
+    for (std::size_t at = window.find(tag); at != std::string::npos; at = window.find(tag, at + 1)) {
+      if (at + keep > window.size()) break;  // its digits are in the next block
+      bool hex = true;
+      for (std::size_t i = 0; i < kDigits; ++i) hex = hex && is_hex(window[at + tag.size() + i]);
+      if (hex) {
+        r.digits = base + at + tag.size();
+        break;
+      }
+    }
+    if (r.digits == std::string::npos && window.size() > keep) {
+      base += window.size() - keep;
+      window.erase(0, window.size() - keep);
+    }
+  }
+  if (r.digits != std::string::npos) {
+    // The hash of the file with the digits read as '0', and the digits as written.
+    std::uint64_t h = 14695981039346656037ull;
+    std::string written;
+    std::size_t off = 0;
+    ::lseek(fd, 0, SEEK_SET);
+    for (ssize_t n; (n = ::read(fd, buf.data(), buf.size())) > 0; off += static_cast<std::size_t>(n))
+      for (ssize_t i = 0; i < n; ++i) {
+        const std::size_t at = off + static_cast<std::size_t>(i);
+        const bool digit = at >= r.digits && at < r.digits + kDigits;
+        if (digit) written += buf[static_cast<std::size_t>(i)];
+        h ^= static_cast<unsigned char>(digit ? '0' : buf[static_cast<std::size_t>(i)]);
+        h *= 1099511628211ull;
+      }
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+    r.matches = written == hex;
+  }
+  ::close(fd);
+  return r;
+}
+
 }  // namespace
 
 std::optional<std::string> seal_bytes(std::string b) {
@@ -127,6 +199,8 @@ bool has_mark(const std::string& b) {
 }
 
 bool sealed(const fs::path& file) {
+  // A large file is a video or not ours (a PNG figure is far below kWholeBytes, so its CRC rule is not needed).
+  if (const Streamed s = stream_seal(file); !s.regular || s.large) return s.regular && s.matches;
   const std::optional<std::string> b = read_regular(file);
   return b && sealed_bytes(*b);
 }
@@ -155,6 +229,11 @@ bool seal_file(const fs::path& file) {
 }
 
 std::string unsealed_reason(const fs::path& file) {
+  if (const Streamed s = stream_seal(file); s.regular && s.large) {
+    if (s.digits != std::string::npos) return "its quadtrack seal does not match its bytes: it was edited since quadtrack wrote it";
+    return s.mark ? std::string("it mentions \"") + kProvenance + "\" but carries no seal of its content"
+                  : std::string("it carries no quadtrack seal (\"") + kSealTag + "...\")";
+  }
   const std::optional<std::string> b = read_regular(file);
   if (!b) return "it cannot be read as a regular file";
   if (digits_at(*b) != std::string::npos)

@@ -160,7 +160,9 @@ printf 'quadtrack-pil-owner 1\nhost %s\nboot %s\npidns %s\npid %s\nstart %s\n' "
 before=$(sessions)
 "$bin" pil "$src/scenarios/paper_helix.yaml" --set duration_s=400 --out "$scratch/killed" "${images[@]}" > /dev/null 2>&1 &
 pid=$!
-sleep 1
+# Killed once its session folder exists (a loaded CI machine took more than a second to get there), up to 30 s.
+for _ in $(seq 1 300); do [ "$(sessions)" -gt "$before" ] && break; sleep 0.1; done
+sleep 0.3
 kill -KILL "$pid"
 wait "$pid" 2> /dev/null || true
 [ "$(sessions)" -eq $((before + 1)) ] || { echo "pil_flight: kill -9 left $(sessions) session folders, expected $((before + 1))" >&2; exit 1; }
