@@ -77,26 +77,16 @@ std::string masked_hash(std::string b, std::size_t digits) {
   return fnv1a64_hex(b);
 }
 
-/// The file's bytes (never through a link), or nullopt if it is not a regular file or is too large.
+/// The file's bytes (never through a link: a link at the path is not ours), or nullopt if it is not a
+/// regular file or cannot be read (read_file's size cap, kMaxSealedBytes, applies).
 std::optional<std::string> read_regular(const fs::path& file) {
-  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
-  if (fd < 0) return std::nullopt;
   struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || static_cast<std::uint64_t>(st.st_size) > kMaxSealedBytes) {
-    ::close(fd);
+  if (::lstat(file.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return std::nullopt;
+  try {
+    return read_file(file, kMaxSealedBytes);
+  } catch (const std::exception&) {
     return std::nullopt;
   }
-  std::string out(static_cast<std::size_t>(st.st_size), '\0');
-  std::size_t got = 0;
-  while (got < out.size()) {
-    const ssize_t n = ::read(fd, out.data() + got, out.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    got += static_cast<std::size_t>(n);
-  }
-  ::close(fd);
-  out.resize(got);
-  return out;
 }
 
 /// Files up to this size are read whole; a larger one (a video) is read twice in blocks, in constant
