@@ -131,10 +131,10 @@ int cmd_python_page(const std::string& tool, const std::vector<std::string>& arg
 
 /// `quadtrack files ACTION PATH...` (apps/quadtrack/files.cpp): the ownership rule for the tools.
 struct FilesOptions {
-  std::string action, as;
-  std::vector<std::string> paths;
+  std::string as;                  ///< the tool or option a refusal names
+  std::vector<std::string> words;  ///< ACTION, then its paths
 };
-int cmd_files(FilesOptions o);
+int cmd_files(const FilesOptions& o);
 
 /// `quadtrack merge`: shards made by another build than this one are refused unless `allow_other_build`;
 /// the merged manifest lists every build that made a shard (sweep.builds).

@@ -21,15 +21,19 @@ namespace quadtrack {
 
 namespace fs = std::filesystem;
 
-int cmd_files(FilesOptions o) {
-  if (o.action.empty() && !o.paths.empty()) {
-    o.action = o.paths.front();
-    o.paths.erase(o.paths.begin());
+int cmd_files(const FilesOptions& options) {
+  struct {
+    std::string action;
+    std::vector<std::string> paths;
+  } o;
+  if (!options.words.empty()) {
+    o.action = options.words.front();
+    o.paths.assign(options.words.begin() + 1, options.words.end());
   }
   if (o.paths.empty()) throw std::invalid_argument("files " + o.action + ": give the paths it takes");
   for (const std::string& p : o.paths)
     if (p.empty()) throw std::invalid_argument("files " + o.action + ": an empty path names nothing");
-  const std::string as = o.as.empty() ? "quadtrack" : o.as;
+  const std::string as = options.as.empty() ? "quadtrack" : options.as;
   if (o.action == "check") {
     for (const std::string& p : o.paths)
       if (const std::string why = refusal_to_replace_file(p, as); !why.empty()) throw OutputError(why);

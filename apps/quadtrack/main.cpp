@@ -498,7 +498,7 @@ int main(int argc, char** argv) {
                "check, rename), `publish STAGING TARGET COMMAND` (list a staging folder in a manifest and swap it in), "
                "`sealed PATH...` (exit 1 at the first that is not sealed).");
   // One list, ACTION first: after "--" every word is positional, so a path that starts with '-' stays a path.
-  files_cmd->add_option("words", files_opts.paths, "ACTION (check, check-dir, commit, publish, sealed), then its paths")
+  files_cmd->add_option("words", files_opts.words, "ACTION (check, check-dir, commit, publish, sealed), then its paths")
       ->required();
   files_cmd->add_option("--as", files_opts.as, "The tool or option to name in a refusal (default: quadtrack)");
 
