@@ -8,6 +8,8 @@
 #include "io/outputs.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
+#include "experiments/env.hpp"
+#include "model/plant.hpp"
 
 namespace quadtrack {
 namespace {
@@ -172,6 +174,54 @@ TEST(Presets, APresetFillsTheVehicleAndRotorsAndAnyFieldOverridesIt) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("crazyflie2"), std::string::npos) << e.what();  // lists the presets
   }
+}
+
+TEST(ScenarioIo, InitialBodyRatesAreThePlantsInitialBodyRatesAtATiltedAttitude) {
+  // GIVEN body rates [p, q, r] at a non-level attitude (the Euler-rate matrix far from the identity) WHEN
+  // loaded THEN the plant (EnvCore's, built as a run's) starts with exactly those body rates: the loader's
+  // W(η)⁻¹ and the plant's W(η) are inverses to rounding, 1e-14 of 2 rad/s.
+  const std::string base = "name: b\nduration_s: 1\nreference: {type: hover}\n";
+  const Vector3d given(0.5, -1.0, 2.0);
+  const Scenario s = load_scenario_text(
+      base + "initial_state: {euler_rad: [0.4, -0.6, 1.2], body_rate_radps: [0.5, -1.0, 2.0]}\n", "b.yaml");
+  const EnvCore env(s, false);
+  EXPECT_LT((env.plant_state().segment<3>(10) - given).norm(), 1e-14);
+  // The Euler rates differ from the body rates there (so the conversion did something).
+  EXPECT_GT((s.initial_state.euler_rate_radps - given).norm(), 0.5);
+  // scenario.yaml holds the Euler rates, which reload to the same body rates.
+  const Scenario again = load_scenario_text(scenario_to_yaml(s), "scenario.yaml");
+  EXPECT_EQ(again.initial_state.euler_rate_radps, s.initial_state.euler_rate_radps);
+  // Level, W(0) is the identity: the Euler rates are the body rates.
+  const Scenario level = load_scenario_text(base + "initial_state: {body_rate_radps: [0.5, -1.0, 2.0]}\n", "b.yaml");
+  EXPECT_LT((level.initial_state.euler_rate_radps - given).norm(), 1e-15);
+}
+
+TEST(ScenarioIo, BodyAndEulerRatesTogetherAreRefusedNamingTheFileAndBothKeys) {
+  const std::string base = "name: b\nduration_s: 1\nreference: {type: hover}\n";
+  std::string e;
+  try {
+    load_scenario_text(base + "initial_state: {euler_rate_radps: [0, 0, 0], body_rate_radps: [0.1, 0, 0]}\n", "b.yaml");
+  } catch (const ConfigError& x) {
+    e = x.what();
+  }
+  EXPECT_NE(e.find("b.yaml:4:"), std::string::npos) << e;
+  EXPECT_NE(e.find("initial_state.body_rate_radps"), std::string::npos) << e;
+  EXPECT_NE(e.find("initial_state.euler_rate_radps"), std::string::npos) << e;
+  EXPECT_NE(e.find("not both"), std::string::npos) << e;
+  // Both by --set: refused as well.
+  EXPECT_THROW(load_scenario_text(base, "b.yaml", {"initial_state.euler_rate_radps=[0, 0, 0]",
+                                                   "initial_state.body_rate_radps=[0.1, 0, 0]"}),
+               ConfigError);
+  // One --set over a file's other (a resolved scenario.yaml always holds the Euler rates): the --set wins.
+  const std::string file = base + "initial_state: {euler_rad: [0.3, 0.2, 0], euler_rate_radps: [1, 1, 1]}\n";
+  const Scenario b = load_scenario_text(file, "b.yaml", {"initial_state.body_rate_radps=[0.1, 0, 0]"});
+  EXPECT_LT((QuadrotorPlant::from_state(b.initial_state, Vector4d::Zero()).segment<3>(10) - Vector3d(0.1, 0, 0)).norm(), 1e-15);
+  const std::string body_file = base + "initial_state: {body_rate_radps: [1, 1, 1]}\n";
+  EXPECT_EQ(load_scenario_text(body_file, "b.yaml", {"initial_state.euler_rate_radps=[0.1, 0, 0]"}).initial_state.euler_rate_radps,
+            Vector3d(0.1, 0, 0));
+  // The range is the Euler rates': |rate| at most 1e3 rad/s.
+  EXPECT_THROW(load_scenario_text(base + "initial_state: {body_rate_radps: [1001, 0, 0]}\n", "b.yaml"), ConfigError);
+  EXPECT_NO_THROW(load_scenario_text(base + "initial_state: {body_rate_radps: [1000, 0, 0]}\n", "b.yaml"));
 }
 
 }  // namespace

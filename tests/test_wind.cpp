@@ -4,9 +4,12 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <random>
 
 #include "experiments/runner.hpp"
 #include "io/scenario_loader.hpp"
+#include "io/scenario_writer.hpp"
+#include "math/rotations.hpp"
 #include "model/plant.hpp"
 #include "model/wind.hpp"
 
@@ -181,6 +184,154 @@ TEST(Dryden, TheStreamedSeriesIsTheFullSeriesBitForBit) {
     }
   }
   EXPECT_LE(sizeof(WindSeries), 256u) << "no per-sample storage in the object";
+}
+
+// ---- wind.steady_mps: a steady wind under the gusts, acting on the drag through the airspeed ξ̇ − wind.
+
+std::string load_error(const std::string& text, const std::vector<std::string>& sets = {}) {
+  try {
+    load_scenario_text(text, "w.yaml", sets);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const std::string kWindy = "name: w\nduration_s: 1\nvehicle: {preset: hummingbird, aero: {enabled: true}}\nreference: {type: hover}\n";
+
+TEST(SteadyWind, IsTheGustSeriesPlusTheConstantBitForBit) {
+  // GIVEN two Dryden gusts, one of them switched on late, and a steady wind WHEN sampled as RK4 asks
+  // THEN each sample is the gust series' own plus the constant: the same additions in the same order, so
+  // exact; and without gusts the series is the constant at every time (a gust model returning it).
+  std::vector<Disturbance> ds(2);
+  ds[0].type = ds[1].type = DisturbanceType::dryden;
+  ds[1].seed = 5, ds[1].t_s = 0.3;
+  const Eigen::Vector3d steady(2.0, -1.0, 0.25);
+  const double dt = 0.001, duration = 1.0;
+  WindSeries gusts(ds, dt, duration), total(ds, dt, duration, steady), alone({}, dt, duration, steady);
+  for (long k = 0; k * dt <= duration; ++k)
+    for (double tau : {k * dt, k * dt + dt / 2, k * dt + dt}) {
+      const Eigen::Vector3d g = gusts.at(tau);
+      ASSERT_EQ(total.at(tau), Eigen::Vector3d(steady + g)) << "t = " << tau;
+      ASSERT_EQ(total.gust_at(tau), g) << "t = " << tau;
+      ASSERT_EQ(alone.at(tau), steady) << "t = " << tau;
+    }
+  EXPECT_TRUE(alone.empty());  // no gust sources: the steady part needs no filter
+}
+
+TEST(SteadyWind, TheDragSeesOnlyTheAirspeedSoAWindIsTheVehicleMovingAgainstIt) {
+  // RotorPy's drag acts on the body airspeed Rᵀ(v − w). GIVEN random states, winds and rotor speeds on the
+  // hummingbird with every aerodynamic term and a linear drag WHEN the wind w is replaced by the
+  // vehicle's velocity shifted by −w THEN every acceleration (linear and angular) is the same: the
+  // model depends on v − w only. The only difference is rounding of v − w (1e-15 m/s of 5 m/s) times
+  // drag coefficients, far below 1e-9 of the 10 m/s² accelerations.
+  Scenario s = load_scenario_text(kWindy, "w.yaml", {"plant.linear_drag_nspm=[0.1, 0.2, 0.3]"});
+  const QuadrotorPlant plant(s.plant_params());
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> u(-5, 5), a(-1.2, 1.2);
+  for (int trial = 0; trial < 100; ++trial) {
+    PlantVector x = PlantVector::Zero();
+    const Eigen::Quaterniond q = quaternion_from_euler(Vector3d(a(gen), a(gen), 2 * a(gen)));
+    x.segment<4>(6) << q.w(), q.x(), q.y(), q.z();
+    x.segment<3>(3) = Vector3d(u(gen), u(gen), u(gen));
+    x.segment<3>(10) = Vector3d(u(gen), u(gen), u(gen));
+    x.segment<4>(13).setConstant(450.0 + 20 * u(gen));
+    const Vector3d wind(u(gen), u(gen), u(gen));
+    ActuatorCommand cmd;
+    cmd.rotor_thrust_cmd_n.setConstant(1.2);
+    PlantVector shifted = x;
+    shifted.segment<3>(3) -= wind;
+    const PlantVector with_wind = plant.derivative(x, cmd, Vector6d::Zero(), wind);
+    const PlantVector still_air = plant.derivative(shifted, cmd, Vector6d::Zero(), Vector3d::Zero());
+    EXPECT_LT((with_wind.segment<3>(3) - still_air.segment<3>(3)).norm(), 1e-9) << trial;
+    EXPECT_LT((with_wind.segment<3>(10) - still_air.segment<3>(10)).norm(), 1e-9) << trial;
+    // ... and the wind does change them (else the equality above would say nothing).
+    EXPECT_GT((with_wind.segment<3>(3) - plant.derivative(x, cmd, Vector6d::Zero(), Vector3d::Zero()).segment<3>(3)).norm(), 1e-3);
+  }
+}
+
+/// The closed loop's last state as the plant's vector (position, velocity, attitude, body rates, rotors).
+PlantVector last_plant_state(const QuadrotorPlant& plant, const Sample& last) {
+  PlantVector x = QuadrotorPlant::from_state(last.state, Vector4d::Zero());
+  plant.set_rotor_thrust(x, last.rotor_thrust_n);
+  return x;
+}
+
+TEST(SteadyWind, AHoveringVehicleLeansIntoItAsFarAsTheModelsDragAsks) {
+  // GIVEN the hummingbird with RotorPy's aerodynamics holding a hover under a steady 2 m/s wind along +x
+  // (geometric SE(3) control with integral action) WHEN it has settled THEN it is at rest and its thrust
+  // balances weight plus the drag the plant computes for air moving at w past a vehicle at rest: the
+  // body z axis lies along m g e3 − R F_aero. At rest the residual acceleration is below 1e-4 m/s², so
+  // the thrust direction may differ from the balance by at most m·1e-4/|T| ≈ 1e-5 rad; 1e-4 rad allows
+  // for the motor lag's last ripple. The lean is into the wind (thrust tilted towards −x) and well
+  // above that tolerance (the rotor drag 4 k_d ω |w| ≈ 0.45 N against 4.9 N of weight: ≈ 5°).
+  const std::string hover =
+      "name: w\nduration_s: 15\nvehicle: {preset: hummingbird, aero: {enabled: true}}\n"
+      "initial_state: {position_m: [0, 0, 1]}\nreference: {type: hover, position_m: [0, 0, 1]}\n"
+      "controller: {type: geometric_se3}\n";
+  const Scenario windy = load_scenario_text(hover + "wind: {steady_mps: [2, 0, 0]}\n", "w.yaml");
+  const RunOutput r = run_scenario(windy, Record::none);
+  ASSERT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+  const QuadrotorPlant plant(windy.plant_params());
+  const PlantVector x = last_plant_state(plant, r.sim.last);
+  ASSERT_LT(x.segment<3>(3).norm(), 1e-4) << "not at rest";
+  ActuatorCommand held;  // the motor states act (a lag > 0): the command does not enter the forces
+  const PlantVector dx = plant.derivative(x, held, Vector6d::Zero(), windy.steady_wind_mps);
+  EXPECT_LT(dx.segment<3>(3).norm(), 1e-4);
+  Vector3d force, moment;
+  plant.aero_wrench(x, held, windy.steady_wind_mps, force, moment);
+  const Matrix3d R = QuadrotorPlant::attitude(x).toRotationMatrix();
+  const PlantParams p = windy.plant_params();
+  const Vector3d needed = p.mass_kg * p.gravity_mps2 * Vector3d::UnitZ() - R * force;
+  const Vector3d body_z = R.col(2);
+  const double miss = std::acos(std::clamp(body_z.dot(needed.normalized()), -1.0, 1.0));
+  EXPECT_LT(miss, 1e-4);
+  const double lean = std::acos(body_z.z());
+  RecordProperty("miss_rad", std::to_string(miss));
+  RecordProperty("lean_rad", std::to_string(lean));
+  RecordProperty("residual_accel_mps2", std::to_string(dx.segment<3>(3).norm()));
+  EXPECT_GT(lean, 0.05);
+  EXPECT_LT(body_z.x(), -0.04);  // into the wind
+  EXPECT_NEAR(body_z.y(), 0.0, 1e-4);
+  // Just outside: the same hover in still air does not lean (nothing to balance but weight).
+  const RunOutput calm = run_scenario(load_scenario_text(hover, "w.yaml"), Record::none);
+  ASSERT_EQ(calm.sim.status.code, ExitCode::ok);
+  EXPECT_LT(std::acos(std::clamp(QuadrotorPlant::attitude(last_plant_state(plant, calm.sim.last)).toRotationMatrix()(2, 2), -1.0, 1.0)), 1e-6);
+}
+
+TEST(SteadyWind, WithNoDragToActOnItIsRefusedNamingTheKeyAndWhy) {
+  // Aerodynamics off and no linear drag: the wind would change nothing, so it is an error naming it.
+  const std::string base = "name: w\nduration_s: 1\nreference: {type: hover}\n";
+  const std::string e = load_error(base + "wind: {steady_mps: [1, 0, 0]}\n");
+  EXPECT_NE(e.find("w.yaml:4"), std::string::npos) << e;
+  EXPECT_NE(e.find("wind.steady_mps: got [1, 0, 0]"), std::string::npos) << e;
+  EXPECT_NE(e.find("acts only through drag"), std::string::npos) << e;
+  EXPECT_NE(e.find("vehicle.aero.enabled is false"), std::string::npos) << e;
+  // Aerodynamics on with every coefficient zero is no drag either.
+  EXPECT_NE(load_error(base + "vehicle: {aero: {enabled: true}}\nwind: {steady_mps: [1, 0, 0]}\n").find("every coefficient 0"),
+            std::string::npos);
+  // Just inside each edge: a zero wind (the default, harmless), a linear drag, aerodynamics with a coefficient.
+  EXPECT_EQ(load_error(base + "wind: {steady_mps: [0, 0, 0]}\n"), "");
+  EXPECT_EQ(load_error(base + "plant: {linear_drag_nspm: [0, 0, 0.01]}\nwind: {steady_mps: [1, 0, 0]}\n"), "");
+  EXPECT_EQ(load_error(kWindy + "wind: {steady_mps: [1, 0, 0]}\n"), "");
+  // The range: |w| at most 1e4 m/s per axis, NaN never.
+  EXPECT_NE(load_error(kWindy + "wind: {steady_mps: [1e5, 0, 0]}\n").find("wind.steady_mps"), std::string::npos);
+  EXPECT_NE(load_error(kWindy + "wind: {steady_mps: [.nan, 0, 0]}\n").find("wind.steady_mps"), std::string::npos);
+}
+
+TEST(SteadyWind, RoundTripsThroughScenarioYamlAndSet) {
+  const Scenario set = load_scenario_text(kWindy, "w.yaml", {"wind.steady_mps=[1.5, -0.5, 0.25]"});
+  EXPECT_EQ(set.steady_wind_mps, Vector3d(1.5, -0.5, 0.25));
+  EXPECT_EQ(set.sim_config().steady_wind_mps, set.steady_wind_mps);
+  const std::string yaml = scenario_to_yaml(set);
+  const Scenario again = load_scenario_text(yaml, "scenario.yaml");
+  EXPECT_EQ(again.steady_wind_mps, set.steady_wind_mps);
+  EXPECT_EQ(scenario_to_yaml(again), yaml);
+  // At its default, scenario.yaml has no wind section (what scenarios wrote before the key existed).
+  EXPECT_EQ(scenario_to_yaml(load_scenario_text(kWindy, "w.yaml")).find("wind:"), std::string::npos);
+  // A --set turning the aerodynamics off under a file's wind is refused as the file would be.
+  EXPECT_NE(load_error(kWindy + "wind: {steady_mps: [1, 0, 0]}\n", {"vehicle.aero.enabled=false"}).find("wind.steady_mps"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -66,6 +66,10 @@ struct Scenario {
   CascadePidParams cascade;  ///< controller.cascade_pid
   GeometricSe3Params se3;    ///< controller.geometric_se3
   std::vector<Disturbance> disturbances;
+  /// wind.steady_mps: a steady wind [m/s], inertial frame, under any Dryden gusts (the total wind is the
+  /// sum); it acts only through drag (vehicle.aero, plant.linear_drag_nspm), so the loader refuses it
+  /// where there is none.
+  Vector3d steady_wind_mps = Vector3d::Zero();
   SensorModel sensors;
   double sim_dt_s = 0.001;
   double log_rate_hz = 100.0;
@@ -98,7 +102,11 @@ struct Scenario {
     p.max_principal_ratio = rigid_body_inertia ? 1.0 : 1.01 * std::max(1.0, ratio);
     return p;
   }
-  SimConfig sim_config() const { return SimConfig{sim_dt_s, duration_s, max_position_error_m, sensors}; }
+  SimConfig sim_config() const {
+    SimConfig c{sim_dt_s, duration_s, max_position_error_m, sensors};
+    c.steady_wind_mps = steady_wind_mps;
+    return c;
+  }
 };
 
 /// The baseline's z block with unset thrust bounds filled in from the actuator's collective range

@@ -442,6 +442,10 @@ std::vector<Field> declarations() {
        member(&S::initial_state, &VehicleState::velocity_mps)},
       {"initial_state.euler_rate_radps", "rad/s", "[0, 0, 0]", list_of(3, number_in(-kMaxRateRadps, kMaxRateRadps)), "initial Euler rates", {}, "", "[0.1, 0, 0]",
        member(&S::initial_state, &VehicleState::euler_rate_radps)},
+      {"initial_state.body_rate_radps", "rad/s", "— (from euler_rate_radps)", list_of(3, number_in(-kMaxRateRadps, kMaxRateRadps)),
+       "initial body rates [p, q, r] (RotorPy's w), instead of euler_rate_radps: converted to Euler rates through the ZYX "
+       "kinematics at the initial attitude (scenario.yaml then holds euler_rate_radps)", {}, "", "",
+       Binding{}},
 
       {"reference", "", "— (required)", section("{type, ...}"), "the path to track", {}, "", "",
        nested().written_if([](const S& s) { return s.reference_given; })},
@@ -613,6 +617,14 @@ std::vector<Field> declarations() {
       {"disturbances[].altitude_m", "m", "3", number_gt(0, 304.8), "dryden: altitude h (low-altitude forms: at most 304.8 m = 1000 ft)", {}, "", ""},
       {"disturbances[].wind_speed_20ft_mps", "m/s", "5", number_in(0, 100), "dryden: wind speed at 6 m (20 ft), W20", {}, "", ""},
       {"disturbances[].seed", "", "1", seed, "dryden: the turbulence's seed", {}, "", ""},
+
+      {"wind", "", "none", section("{steady_mps}"), "a steady wind under the Dryden gusts", {}, "", "",
+       nested().written_if([](const S& s) { return !s.steady_wind_mps.isZero(0); })},
+      {"wind.steady_mps", "m/s", "[0, 0, 0]", list_of(3, number_in(-kMaxSpeedMps, kMaxSpeedMps)),
+       "steady wind velocity, inertial frame; the total wind is this plus the dryden disturbances' gusts, and the "
+       "drag acts on the airspeed ξ̇ − wind (RotorPy's wind); needs drag to act on (vehicle.aero.enabled with a "
+       "coefficient, or plant.linear_drag_nspm)", {}, "", "[2, -1, 0.5]",
+       member(&S::steady_wind_mps)},
 
       {"sensors", "", "", section("{position_noise_m, ...}"), "what the controllers see: the state, delayed, plus seeded Gaussian noise", {}, "", "",
        nested()},
@@ -812,6 +824,9 @@ const std::vector<CrossFieldRule>& cross_field_rules() {
       {{"simulation.log_rate_hz", "duration_s"}, "its period a whole number of simulation steps and at most duration_s (a row after the first)"},
       {{"sensors.delay_s"}, "a whole number of simulation steps, at most 1e6"},
       {{"initial_state.euler_rad"}, "roll and pitch inside (−π/2, π/2)"},
+      {{"initial_state.body_rate_radps", "initial_state.euler_rate_radps"}, "one of the two"},
+      {{"wind.steady_mps", "vehicle.aero.enabled", "plant.linear_drag_nspm"},
+       "a steady wind that is not zero needs drag to act on: vehicle.aero.enabled with a coefficient that is not zero, or plant.linear_drag_nspm"},
       {{"reference.points[].t_s"}, "strictly increasing"},
       {{"reference"}, "its position and first four derivatives finite over the whole run (checked by sampling it), never scored as zeros"},
       {{"disturbances[].duration_s", "disturbances[].type"}, "> 0 for ramp, pulse and one_minus_cosine; none for a step; >= 0 for dryden; dryden has no force_n or moment_nm"},

@@ -73,7 +73,8 @@ std::vector<double> dryden_component(const DrydenScales& s, double V, int c, dou
   return out;
 }
 
-WindSeries::WindSeries(const std::vector<Disturbance>& ds, double dt, double duration) : dt_(dt) {
+WindSeries::WindSeries(const std::vector<Disturbance>& ds, double dt, double duration, const Eigen::Vector3d& steady)
+    : steady_(steady), dt_(dt) {
   for (const Disturbance& d : ds)
     if (d.type == DisturbanceType::dryden) dryden_.push_back(d);
   if (dryden_.empty()) return;
@@ -112,7 +113,7 @@ Eigen::Vector3d WindSeries::generate() {
   return w;
 }
 
-Eigen::Vector3d WindSeries::at(double t) {
+Eigen::Vector3d WindSeries::gust_at(double t) {
   if (sources_.empty() || t < 0) return Eigen::Vector3d::Zero();
   const double s = t / dt_;
   const std::size_t k = std::min(static_cast<std::size_t>(s), n_ - 1);

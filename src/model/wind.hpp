@@ -47,18 +47,24 @@ class DrydenFilter {
   double x1_ = 0, x2_ = 0;
 };
 
-/// A wind-velocity series generated as the run goes: the sum of a scenario's dryden disturbances, each
-/// active from its t_s for its duration_s (0: to the end), sampled every `dt_s` over [0, duration_s].
-/// It keeps two samples and the filters, whatever the duration; the samples are the same, bit for bit, as
-/// a series drawn in full before the run.
+/// A wind-velocity series generated as the run goes: a steady wind (the scenario's wind.steady_mps,
+/// inertial frame) plus the sum of its dryden disturbances, each active from its t_s for its duration_s
+/// (0: to the end), sampled every `dt_s` over [0, duration_s]. It keeps two samples and the filters,
+/// whatever the duration; the gust samples are the same, bit for bit, as a series drawn in full before
+/// the run. The plant's drag acts on the airspeed ξ̇ − wind, as RotorPy's wind does on its drag.
 class WindSeries {
  public:
   WindSeries() = default;
-  WindSeries(const std::vector<Disturbance>& disturbances, double dt_s, double duration_s);
+  WindSeries(const std::vector<Disturbance>& disturbances, double dt_s, double duration_s,
+             const Eigen::Vector3d& steady_mps = Eigen::Vector3d::Zero());
+  /// No gusts (the steady part aside).
   bool empty() const { return sources_.empty(); }
-  /// Linear interpolation between samples; zero before 0 and when empty, the last sample after the end.
-  /// Times are asked in order as a run goes; an earlier time than the last one replays from the start.
-  Eigen::Vector3d at(double t_s);
+  /// steady + gusts, the gusts linearly interpolated between samples: zero before 0 and without dryden
+  /// disturbances, the last sample after the end. Times are asked in order as a run goes; an earlier
+  /// time than the last one replays from the start. [m/s]
+  Eigen::Vector3d at(double t_s) { return steady_ + gust_at(t_s); }
+  /// The gusts alone. [m/s]
+  Eigen::Vector3d gust_at(double t_s);
 
  private:
   struct Source {
@@ -69,6 +75,7 @@ class WindSeries {
   Eigen::Vector3d generate();  ///< the sample of index next_, then next_ + 1
   std::vector<Disturbance> dryden_;
   std::vector<Source> sources_;
+  Eigen::Vector3d steady_ = Eigen::Vector3d::Zero();
   double dt_ = 1.0;
   std::size_t n_ = 0;      ///< samples in the series
   std::size_t next_ = 0;   ///< index of the next sample generate() makes

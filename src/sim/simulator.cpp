@@ -100,7 +100,7 @@ SimResult simulate(const QuadrotorPlant& plant, Controller& controller, const Re
   }
   if (config.record_every > 0) result.record.reserve(static_cast<std::size_t>(steps / config.record_every) + 2);
   // Everything the loop needs is allocated here: the wind series, the sensors' delay line and noise.
-  WindSeries wind(disturbances, config.dt_s, config.duration_s);  // generated as the run goes
+  WindSeries wind(disturbances, config.dt_s, config.duration_s, config.steady_wind_mps);  // generated as the run goes
   PlantVector x = QuadrotorPlant::from_state(initial, Vector4d::Zero());
   // What the sensors report before their first delayed sample: the plant's own view of its initial state
   // (through the quaternion, so equal to the t = 0 row to the last bit).

@@ -69,6 +69,9 @@ struct SimConfig {
   /// design whose arithmetic overflows) ends there instead of hovering on its held command with the
   /// reference logged as zeros, and a run is never `ok` unless its controller served all but that many.
   double max_rejected_share = 0.01;
+  /// A steady wind [m/s], inertial frame, added to the Dryden gusts (WindSeries): the total wind the
+  /// plant's drag sees through the airspeed ξ̇ − wind (scenario key wind.steady_mps).
+  Vector3d steady_wind_mps = Vector3d::Zero();
 };
 
 /// SimConfig::max_rejected_share as one rule for every loop that calls a controller (simulate, and the
