@@ -161,8 +161,9 @@ class Scenario:
 
     @property
     def has_reference(self) -> bool:
-        """False for a scenario loaded with ``require_reference=False`` and no ``reference``: only
-        :func:`make_controller` takes it (every update then brings its setpoint)."""
+        """False for a scenario loaded with ``require_reference=False`` and no ``reference``:
+        :func:`make_controller` takes it (every update then brings its setpoint), and :class:`Env` and
+        :class:`VectorEnv` fly its plant open loop; runs and sweeps refuse it."""
         return self._core.reference_given
 
     def __repr__(self) -> str:
@@ -177,8 +178,8 @@ def load_scenario(path_or_yaml_text: str | os.PathLike | Mapping[str, Any] | Sce
     ``key: value``), a dict with the schema, or a Scenario. ``overrides`` maps dotted keys to values,
     like ``--set``: ``{"plant.mass_scale": 1.4, "controller.type": "baseline"}``.
     With ``require_reference=False`` the scenario may leave out ``reference``: a controller for your own
-    loop whose every update brings its setpoint (:func:`make_controller`); runs, sweeps and
-    :class:`Env` refuse such a scenario.
+    loop whose every update brings its setpoint (:func:`make_controller`), or a plant flown open loop
+    (:class:`Env`, :class:`VectorEnv`); runs and sweeps refuse such a scenario.
     Raises :class:`ConfigError` naming the file, line, key and value of the first problem.
     """
     optional = not require_reference
@@ -353,25 +354,61 @@ def _vec(d: Mapping[str, Any], key: str, n: int = 3) -> list[float]:
 
 _EULER_KEYS = {"position_m", "velocity_mps", "euler_rad", "euler_rate_radps"}
 _QUATERNION_KEYS = {"position_m", "velocity_mps", "quaternion_wxyz", "body_rate_radps"}
+#: The quaternion's two accepted names: the order is in the name (RotorPy's ``q`` is scalar last, xyzw).
+_QUATERNION_NAMES = ("quaternion_xyzw", "quaternion_wxyz")
+#: Names that say "quaternion" without its order: refused, never guessed.
+_UNORDERED_QUATERNION_NAMES = {"q", "quat", "quaternion", "attitude", "orientation", "rotation"}
+
+
+def _length(value: Any) -> Optional[int]:
+    """How many entries a list, tuple or 1-D array has (None for anything else)."""
+    if isinstance(value, (list, tuple)):
+        return len(value)
+    if isinstance(value, np.ndarray) and value.ndim == 1:
+        return int(value.shape[0])
+    return None
+
+
+def _refuse_unordered_quaternion(key: str, why: str):
+    raise ValueError(f"state: {key}: {why}; a quaternion's order is not guessed: give it as quaternion_xyzw "
+                     "(scalar last, RotorPy's state['q']) or quaternion_wxyz (scalar first), with body_rate_radps")
 
 
 def _state12(state: Any) -> list[float]:
     """A state dict (Euler or quaternion form), or 12 numbers in STATE_COLUMNS order."""
     if isinstance(state, Mapping):
-        for form in (_EULER_KEYS, _QUATERNION_KEYS):
-            if set(state) == form:
-                break
-        else:
+        # A 4-vector under a name that does not give its order (q, quaternion, ... or a 4-long euler_rad)
+        # is refused naming the key: read in the wrong order it would be a wrong attitude without a word.
+        for key in state:
+            if key in _QUATERNION_NAMES:
+                continue
+            if key in _UNORDERED_QUATERNION_NAMES or "quat" in str(key).lower():
+                _refuse_unordered_quaternion(key, "a quaternion under a name that does not say its order")
+            if key == "euler_rad" and _length(state[key]) == 4:
+                _refuse_unordered_quaternion(key, "4 numbers, not the 3 Euler angles [phi, theta, psi]")
+        given = [name for name in _QUATERNION_NAMES if name in state]
+        if len(given) == 2:
+            raise ValueError("state: quaternion_xyzw and quaternion_wxyz both given: expected one of them")
+        keys = set(state)
+        if given == ["quaternion_xyzw"]:
+            keys = (keys - {"quaternion_xyzw"}) | {"quaternion_wxyz"}
+        if keys != _EULER_KEYS and keys != _QUATERNION_KEYS:
             raise ValueError(f"state: got the keys {sorted(state)}; expected either {sorted(_EULER_KEYS)} or "
-                             f"{sorted(_QUATERNION_KEYS)}")
+                             f"{sorted(_QUATERNION_KEYS - {'quaternion_wxyz'})} with one of quaternion_xyzw "
+                             "(RotorPy's order) or quaternion_wxyz")
         if "euler_rad" in state:
             return (_vec(state, "position_m") + _vec(state, "euler_rad") + _vec(state, "velocity_mps")
                     + _vec(state, "euler_rate_radps"))
-        if "quaternion_wxyz" in state:
-            return _core.state_from_quaternion(_vec(state, "position_m"), _vec(state, "velocity_mps"),
-                                               _vec(state, "quaternion_wxyz", 4), _vec(state, "body_rate_radps"))
-        raise ValueError("state: give position_m, velocity_mps and either euler_rad + euler_rate_radps or "
-                         "quaternion_wxyz + body_rate_radps")
+        if given == ["quaternion_xyzw"]:
+            x, y, z, w = _vec(state, "quaternion_xyzw", 4)
+            q_wxyz = [w, x, y, z]
+        else:
+            q_wxyz = _vec(state, "quaternion_wxyz", 4)
+        if not all(math.isfinite(c) for c in q_wxyz) or not any(q_wxyz):
+            raise ValueError(f"state: {given[0]} = {_vec(state, given[0], 4)}: "
+                             "expected a finite quaternion that is not zero")
+        return _core.state_from_quaternion(_vec(state, "position_m"), _vec(state, "velocity_mps"), q_wxyz,
+                                           _vec(state, "body_rate_radps"))
     return _numbers(state, 12, f"state (a dict, or 12 numbers: {', '.join(STATE_COLUMNS)})")
 
 
@@ -441,8 +478,10 @@ class Controller:
         """One control update at time ``t`` [s].
 
         ``state``: a dict with ``position_m``, ``velocity_mps`` and ``euler_rad`` + ``euler_rate_radps``
-        (or ``quaternion_wxyz`` + ``body_rate_radps``), 3-arrays in SI units (inertial position and
-        velocity, ZYX Euler angles, body rates). ``setpoint``: None to track the scenario's reference, or
+        (or a quaternion + ``body_rate_radps``), 3-arrays in SI units (inertial position and velocity,
+        ZYX Euler angles, body rates). The quaternion (body to inertial) is named by its order:
+        ``quaternion_xyzw`` (scalar last, RotorPy's ``state["q"]``) or ``quaternion_wxyz`` (scalar first);
+        any other 4-vector (``q``, ``quaternion``, a 4-long ``euler_rad``) raises ValueError naming it. ``setpoint``: None to track the scenario's reference, or
         a dict with ``position_m`` [m] and optionally ``velocity_mps``, ``acceleration_mps2``,
         ``jerk_mps3``, ``snap_mps4``, ``yaw_rad``, ``yaw_rate_radps``, ``yaw_acceleration_radps2``
         (missing ones are 0; a predicting controller extrapolates them over its horizon).
@@ -488,7 +527,10 @@ def make_controller(scenario: Scenario | str | os.PathLike | Mapping[str, Any], 
 
 
 def _position_reward(obs: np.ndarray, info: dict) -> float:
-    """-|xi - xi_d|^2 * period: summed over an episode, minus the position ISE (rectangle rule)."""
+    """-|xi - xi_d|^2 * period: summed over an episode, minus the position ISE (rectangle rule). NaN
+    (unavailable, never a made-up reference) for a scenario without a reference."""
+    if info["position_ref"] is None:
+        return math.nan
     e = obs[0:3] - info["position_ref"]
     return -float(e @ e) * info["period_s"]
 
@@ -508,28 +550,43 @@ class Env(_EnvBase):
     :attr:`period_s`), integrating the plant with its disturbances, wind and actuator exactly as
     quadtrack's runs do, so stepping with :meth:`controller_action` reproduces :func:`run`.
 
-    ``action``: wrench mode ``[U1, tau_Bx, tau_By, tau_Bz]`` [N, N m] (passed through the scenario's
-    actuator limits); rotors mode the four rotor thrust commands [N] in the rotor table's order (each
-    clipped to its rotor's range), or with ``action="rotor_speeds"`` (the speed model) the four rotor
-    speeds [rad/s], each >= 0, its spin direction the table's. :meth:`state` gives the plant's state.
+    ``action``: wrench mode ``[U1, tau_Bx, tau_By, tau_Bz]`` [N, N m] (a request to the paper's
+    clamping actuator: U1 and each tau_eta clamped to the scenario's limits, as in a run); rotors mode the
+    four rotor thrust commands [N] in the rotor table's order, or with ``action="rotor_speeds"`` (the speed
+    model) the four rotor speeds [rad/s], its spin direction the table's. A rotor action outside its
+    rotor's range (:meth:`action_range`: thrust ``rotor_thrust_min_n .. rotor_thrust_max_n``, or the speed
+    model's ``k_F w^2``; speeds ``rotor_speed_min_radps .. rotor_speed_max_radps``) raises ``ValueError``
+    naming the entry, the value and the range, and nothing is stepped; with ``clip_actions=True`` it is
+    clipped to the range instead, a negative speed to the lowest (RotorPy clips its rotor speed commands
+    so), and ``info["saturated"]`` says so. :meth:`state` gives the plant's state.
     ``obs``: the true state, ``info["obs_layout"]`` names its entries (the 12 of :data:`STATE_COLUMNS`,
     then the acting rotor thrusts in rotors mode). ``reward(obs, info)`` defaults to the negative
     squared position error times the period. ``terminated`` means the run diverged, or that the
     controller of :meth:`controller_action` rejected more of its updates than a run allows (1 % of the
     planned ones, and at least one: what ends :func:`run` ``controller_failed``; the reason is in
     ``info["reason"]``), ``truncated`` that the scenario's duration was reached.
+
+    **Open loop.** A scenario without ``reference`` (``load_scenario(..., require_reference=False)``, or a
+    dict or file that has none) gives an Env all the same: the plant under your actions, ending only on a
+    blown-up state or at the duration (there is no reference to be far from). What needs a reference is
+    unavailable, never made up: ``info["position_ref"]`` and ``info["yaw_ref"]`` are None, the default
+    reward is NaN (pass ``reward=`` for your own), and :meth:`controller_action` raises ValueError.
     """
 
     metadata = {"render_modes": []}
 
     def __init__(self, scenario: Scenario | str | os.PathLike | Mapping[str, Any],
-                 reward: Optional[Callable[[np.ndarray, dict], float]] = None, action: str = "rotor_thrusts"):
-        self.scenario = _scenario(scenario)
+                 reward: Optional[Callable[[np.ndarray, dict], float]] = None, action: str = "rotor_thrusts",
+                 clip_actions: bool = False):
+        self.scenario = _scenario(scenario, require_reference=False)
         if action not in ("rotor_thrusts", "rotor_speeds"):
             raise ValueError(f"Env: action={action!r}: expected 'rotor_thrusts' (the default; in wrench mode "
                              "[U1, tau_B]) or 'rotor_speeds'")
+        if not isinstance(clip_actions, (bool, np.bool_)):
+            raise ValueError(f"Env: clip_actions={clip_actions!r}: expected True or False")
         self.action = action
-        self._core = _core.EnvCore(self.scenario._core, action == "rotor_speeds")
+        self.clip_actions = bool(clip_actions)
+        self._core = _core.EnvCore(self.scenario._core, action == "rotor_speeds", self.clip_actions)
         self.reward_fn = reward or _position_reward
         self.obs_layout = list(STATE_COLUMNS) + (["rotor_1", "rotor_2", "rotor_3", "rotor_4"] if self._core.rotors else [])
         self.action_layout = (["rotor_1_speed_radps", "rotor_2_speed_radps", "rotor_3_speed_radps",
@@ -553,9 +610,10 @@ class Env(_EnvBase):
         return self._core.time_s
 
     def _info(self) -> dict:
-        ref = self._core.reference_now()
-        return {"t": self._core.time_s, "period_s": self._core.period_s, "position_ref": np.array(ref[:3]),
-                "yaw_ref": ref[3], "disturbance": np.array(self._core.disturbance_now()),
+        ref = self._core.reference_now() if self._core.has_reference else None
+        return {"t": self._core.time_s, "period_s": self._core.period_s,
+                "position_ref": None if ref is None else np.array(ref[:3]), "yaw_ref": None if ref is None else ref[3],
+                "disturbance": np.array(self._core.disturbance_now()),
                 "saturated": self._core.saturated, "reason": self._reason, "obs_layout": self.obs_layout,
                 "action_layout": self.action_layout}
 
@@ -593,10 +651,24 @@ class Env(_EnvBase):
         if getattr(self, "_closed", False):
             raise ValueError("Env: this environment is closed")
 
+    @property
+    def has_reference(self) -> bool:
+        """Whether the scenario has a reference (False: the plant flies open loop, see the class docs)."""
+        return self._core.has_reference
+
+    def action_range(self) -> np.ndarray:
+        """The accepted interval of each action entry, shape (4, 2): ``[lo, hi]`` per rotor (rotors mode,
+        [N] or [rad/s] as :attr:`action` says); ``[-inf, inf]`` in wrench mode (clamped, not refused)."""
+        return np.array([self._core.action_range(i) for i in range(4)])
+
     def step(self, action):
         """Applies ``action`` for one period; returns ``(obs, reward, terminated, truncated, info)``."""
         self._check_open()
         a = _numbers(action, 4, f"action ({', '.join(self.action_layout)})")
+        problem = None if self._core.ended else self._core.action_problem(a)  # an ended episode says so first
+        if problem is not None:
+            entry, why = problem
+            raise ValueError(f"action[{entry}] ({self.action_layout[entry]}) {why}; nothing was stepped")
         terminated, truncated, reason = self._core.step(a)
         self._reason = reason
         obs = np.array(self._core.observation())
@@ -651,16 +723,21 @@ class VectorEnv(_VectorEnvBase):
     releases the GIL); two threads stepping one env interleave whole steps.
 
     **Bad input.** ``actions`` must be a ``(num_envs, 4)`` array (or nested list) of real numbers; a wrong
-    shape or dtype, a non-finite entry (or a negative rotor speed) raises ``ValueError`` naming the copy
-    and the entry, and nothing is stepped. A ``num_envs`` whose copies would not fit in the memory the
+    shape or dtype, a non-finite entry, or a rotor action outside its rotor's range (as :class:`Env`;
+    ``clip_actions=True`` clips it instead, per copy) raises ``ValueError`` naming the copy, the entry, the
+    value and the range, and nothing is stepped.
+
+    **Open loop.** A scenario without ``reference`` flies every copy open loop, as :class:`Env`: the
+    rewards and ``infos["position_ref"]`` are NaN (unavailable), :meth:`controller_action` raises. A ``num_envs`` whose copies would not fit in the memory the
     process can still take is refused (:class:`ConfigError`, a ValueError) before anything is built.
     """
 
     metadata = {"autoreset_mode": _AUTORESET, "render_modes": []}
 
     def __init__(self, scenario: Scenario | str | os.PathLike | Mapping[str, Any], num_envs: int,
-                 action: str = "rotor_thrusts", num_threads: int = 1, redraw: str = "never", copy: bool = False):
-        self.scenario = _scenario(scenario)
+                 action: str = "rotor_thrusts", num_threads: int = 1, redraw: str = "never", copy: bool = False,
+                 clip_actions: bool = False):
+        self.scenario = _scenario(scenario, require_reference=False)
         if action not in ("rotor_thrusts", "rotor_speeds"):
             raise ValueError(f"VectorEnv: action={action!r}: expected 'rotor_thrusts' (the default; in wrench mode "
                              "[U1, tau_B]) or 'rotor_speeds'")
@@ -674,10 +751,13 @@ class VectorEnv(_VectorEnvBase):
             raise ValueError(f"VectorEnv: num_threads={num_threads}: expected 1..256")
         if not 1 <= num_envs <= 2**31 - 1:
             raise ValueError(f"VectorEnv: num_envs={num_envs}: expected an integer in [1, {2**31 - 1}]")
+        if not isinstance(clip_actions, (bool, np.bool_)):
+            raise ValueError(f"VectorEnv: clip_actions={clip_actions!r}: expected True or False")
         self.action = action
         self.copy = bool(copy)
+        self.clip_actions = bool(clip_actions)
         self._core = _core.VectorEnvCore(self.scenario._core, int(num_envs), action == "rotor_speeds",
-                                         redraw == "reset", int(num_threads))
+                                         redraw == "reset", int(num_threads), self.clip_actions)
         self.num_envs = int(num_envs)
         self.num_threads = int(num_threads)
         self.redraw = redraw
@@ -724,6 +804,11 @@ class VectorEnv(_VectorEnvBase):
         """The heap one copy takes (its plant, controller, sensors; measured by building one) [bytes]: what
         the memory check before construction multiplies by ``num_envs`` (with the result arrays)."""
         return _core.VectorEnvCore.copy_bytes(self.scenario._core, self.action == "rotor_speeds")
+
+    @property
+    def has_reference(self) -> bool:
+        """Whether the scenario has a reference (False: every copy flies open loop)."""
+        return self._core.has_reference
 
     def episodes(self) -> np.ndarray:
         """Each copy's episode count since construction or the last seeded reset (0 first)."""

@@ -134,11 +134,11 @@ PyScenario load_text(const std::string& text, const std::string& label, const st
   return {qt::load_scenario_text(text, label, overrides, false, reference_optional)};
 }
 
-/// A run, a sweep or an Env flies the scenario's reference: one loaded without it is refused.
+/// A run or a sweep flies the scenario's reference: one loaded without it is refused.
 void require_reference(const qt::Scenario& s, const char* what) {
   if (!s.reference_given)
     throw qt::ConfigError(s.source_file + ": reference: nothing: expected a reference with a type (" + what +
-                          " flies the scenario's path; only make_controller takes a scenario without one)");
+                          " flies the scenario's path; only make_controller, Env and VectorEnv take a scenario without one)");
 }
 
 /// Runs `work` (which touches no Python object) on a thread of its own while this thread, with the GIL,
@@ -419,10 +419,9 @@ class PyController {
 };
 
 /// The scenario's closed loop cut open at the actuator (experiments/env.hpp), for `quadtrack.Env`.
-/// The scenario an Env or VectorEnv flies, refused (ConfigError) without a reference, or asked for rotor
-/// speeds without the speed model.
-const qt::Scenario& env_scenario(const PyScenario& sc, bool speeds, const char* what) {
-  require_reference(sc.s, what);
+/// The scenario an Env or VectorEnv flies (with a reference, or without: open loop), refused (ConfigError)
+/// when asked for rotor speeds without the speed model.
+const qt::Scenario& env_scenario(const PyScenario& sc, bool speeds) {
   if (speeds && !sc.s.plant.actuator.speed_model())
     throw qt::ConfigError(sc.s.source_file + ": action='rotor_speeds' needs the speed model (plant.actuator.mode: rotors "
                           "with thrust_coefficient_n_s2, or a preset that has it); this plant takes rotor thrusts");
@@ -443,7 +442,7 @@ py::tuple env_state(const qt::EnvCore& e) {
 
 class EnvCore {
  public:
-  EnvCore(const PyScenario& sc, bool speeds) : e_(env_scenario(sc, speeds, "Env"), speeds) {}
+  EnvCore(const PyScenario& sc, bool speeds, bool clip) : e_(env_scenario(sc, speeds), speeds, clip) {}
 
   void reset(std::optional<unsigned long> seed) { e_.reset(seed); }
   /// The true state (12 numbers in trajectory.csv order, then the 4 acting rotor thrusts in rotors mode).
@@ -467,6 +466,17 @@ class EnvCore {
   bool saturated() const { return e_.saturated(); }
   std::array<double, 4> reference_now() const { return e_.reference_now(); }
   std::array<double, 6> disturbance_now() const { return e_.disturbance_now(); }
+  bool has_reference() const { return e_.has_reference(); }
+  bool ended() const { return e_.ended(); }
+  /// (entry, why) for the first entry of `action` step() would refuse, or None.
+  std::optional<py::tuple> action_problem(const std::array<double, 4>& action) const {
+    if (const auto p = e_.action_problem(action)) return py::make_tuple(p->entry, p->what);
+    return std::nullopt;
+  }
+  py::tuple action_range(int i) const {
+    const auto [lo, hi] = e_.action_range(i);
+    return py::make_tuple(lo, hi);
+  }
 
  private:
   qt::EnvCore e_;
@@ -476,8 +486,8 @@ class EnvCore {
 /// made once here and written in place by every call, without the GIL; Python holds views of them.
 class VectorEnvCore {
  public:
-  VectorEnvCore(const PyScenario& sc, long num_envs, bool speeds, bool redraw, int threads)
-      : batch_(env_scenario(sc, speeds, "VectorEnv"), qt::EnvBatchOptions{num_envs, speeds, redraw, threads}) {
+  VectorEnvCore(const PyScenario& sc, long num_envs, bool speeds, bool redraw, int threads, bool clip)
+      : batch_(env_scenario(sc, speeds), qt::EnvBatchOptions{num_envs, speeds, redraw, threads, clip}) {
     const auto n = static_cast<py::ssize_t>(batch_.size());
     const auto k = static_cast<py::ssize_t>(batch_.observation_size());
     obs_ = py::array_t<double>({n, k});
@@ -541,6 +551,7 @@ class VectorEnvCore {
   int threads() const { return batch_.threads(); }
   double period_s() const { return batch_.period_s(); }
   bool rotors() const { return batch_.copy(0).rotors(); }
+  bool has_reference() const { return batch_.copy(0).has_reference(); }
   std::vector<std::string> parameter_names() const { return batch_.parameter_names(); }
 
   py::array_t<double> obs_, reward_, time_, position_ref_, controller_actions_, factors_;
@@ -640,7 +651,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("name", &PyController::name);
 
   py::class_<EnvCore>(m, "EnvCore")
-      .def(py::init<const PyScenario&, bool>())
+      .def(py::init<const PyScenario&, bool, bool>())
       .def("reset", &EnvCore::reset, py::arg("seed") = py::none())
       .def("state", &EnvCore::state)
       .def("rotor_table", &EnvCore::rotor_table)
@@ -653,10 +664,14 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("period_s", &EnvCore::period_s)
       .def_property_readonly("duration_s", &EnvCore::duration_s)
       .def_property_readonly("rotors", &EnvCore::rotors)
-      .def_property_readonly("saturated", &EnvCore::saturated);
+      .def_property_readonly("saturated", &EnvCore::saturated)
+      .def_property_readonly("has_reference", &EnvCore::has_reference)
+      .def_property_readonly("ended", &EnvCore::ended)
+      .def("action_range", &EnvCore::action_range)
+      .def("action_problem", &EnvCore::action_problem);
 
   py::class_<VectorEnvCore>(m, "VectorEnvCore")
-      .def(py::init<const PyScenario&, long, bool, bool, int>())
+      .def(py::init<const PyScenario&, long, bool, bool, int, bool>())
       .def("reset", &VectorEnvCore::reset, py::arg("seed") = py::none())
       .def("step", &VectorEnvCore::step)
       .def("controller_actions", &VectorEnvCore::controller_actions)
@@ -673,11 +688,12 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("actions", &VectorEnvCore::controller_actions_)
       .def_readonly("factors", &VectorEnvCore::factors_)
       .def_property_readonly("num_envs", &VectorEnvCore::size)
+      .def_property_readonly("has_reference", &VectorEnvCore::has_reference)
       .def_property_readonly("threads", &VectorEnvCore::threads)
       .def_property_readonly("period_s", &VectorEnvCore::period_s)
       .def_property_readonly("rotors", &VectorEnvCore::rotors)
       .def_property_readonly("parameter_names", &VectorEnvCore::parameter_names)
       .def_static("copy_bytes", [](const PyScenario& sc, bool speeds) {
-        return qt::EnvBatch::copy_bytes(env_scenario(sc, speeds, "VectorEnv"), speeds);
+        return qt::EnvBatch::copy_bytes(env_scenario(sc, speeds), speeds);
       });
 }

@@ -117,6 +117,44 @@ def test_quaternion_state_gives_the_euler_state():
         assert ua[col] == pytest.approx(ub[col], rel=1e-9, abs=1e-9), col
 
 
+def test_a_quaternion_is_taken_in_the_order_its_name_gives_and_an_unnamed_one_is_refused():
+    # RotorPy's state["q"] is scalar last: a level vehicle yawed 0.3 rad is [0, 0, sin 0.15, cos 0.15].
+    # GIVEN it as quaternion_xyzw, or reordered as quaternion_wxyz THEN both are yaw 0.3, roll and pitch 0
+    # (1e-15: the half-angle's sine and cosine and one atan2, to rounding).
+    h = 0.15
+    xyzw = [0.0, 0.0, math.sin(h), math.cos(h)]
+    base = {"position_m": [0, 0, 1], "velocity_mps": [0, 0, 0], "body_rate_radps": [0.1, -0.2, 0.3]}
+    for name, q in (("quaternion_xyzw", xyzw), ("quaternion_wxyz", [xyzw[3], *xyzw[:3]])):
+        st = quadtrack._state12({**base, name: q})
+        phi, theta, psi = st[3:6]
+        assert psi == pytest.approx(0.3, abs=1e-15), name
+        assert abs(phi) < 1e-15 and abs(theta) < 1e-15, name
+        # Level, the Euler rates are the body rates (W = I): 1e-15.
+        assert st[9:12] == pytest.approx([0.1, -0.2, 0.3], abs=1e-15), name
+    # Just outside: RotorPy's xyzw read as wxyz is another attitude altogether (half a turn about an axis
+    # near z_B tilted by 0.15 rad: roll or pitch far from 0), which is why an unnamed order is refused.
+    wrong = quadtrack._state12({**base, "quaternion_wxyz": xyzw})
+    assert max(abs(wrong[3]), abs(wrong[4])) > 0.1
+    c = quadtrack.make_controller(HELIX)
+    for key, value in (("q", xyzw), ("quaternion", xyzw), ("quat_xyzw", xyzw), ("euler_rad", xyzw)):
+        st = {**base, key: value}
+        with pytest.raises(ValueError, match=rf"state: {key}: .*quaternion_xyzw .*quaternion_wxyz"):
+            c.reset(st)
+    with pytest.raises(ValueError, match="quaternion_xyzw and quaternion_wxyz both given"):
+        c.reset({**base, "quaternion_xyzw": xyzw, "quaternion_wxyz": [xyzw[3], *xyzw[:3]]})
+    with pytest.raises(ValueError, match=r"state: quaternion_xyzw = \[0.0, 0.0, 0.0, 0.0\]: expected a finite"):
+        c.reset({**base, "quaternion_xyzw": [0, 0, 0, 0]})
+    # The Euler form is unchanged: the same state, the same command, as the xyzw form (1e-9: two conversions).
+    euler = {"position_m": [0, 0, 1], "velocity_mps": [0, 0, 0], "euler_rad": [0, 0, 0.3],
+             "euler_rate_radps": [0.1, -0.2, 0.3]}
+    a, b = quadtrack.make_controller(HELIX), quadtrack.make_controller(HELIX)
+    a.reset(euler)
+    b.reset({**base, "quaternion_xyzw": xyzw})
+    ua, ub = a.update(euler, 0.0), b.update({**base, "quaternion_xyzw": xyzw}, 0.0)
+    for col in quadtrack.COMMAND_COLUMNS:
+        assert ua[col] == pytest.approx(ub[col], rel=1e-9, abs=1e-9), col
+
+
 def test_own_setpoint_is_used():
     s = quadtrack.load_scenario(HELIX)
     c = quadtrack.make_controller(s)
@@ -452,9 +490,9 @@ def test_make_controller_takes_a_scenario_without_a_reference_when_setpoints_com
         quadtrack.load_scenario(text)
     bare = quadtrack.load_scenario(text, require_reference=False)
     assert not bare.has_reference and "reference" not in bare.to_yaml()
-    for fly in (quadtrack.run, quadtrack.Env):
-        with pytest.raises(quadtrack.ConfigError, match="reference: nothing"):
-            fly(bare)
+    # A run flies the scenario's path: refused, naming the missing key (an Env flies it open loop: below).
+    with pytest.raises(quadtrack.ConfigError, match="reference: nothing"):
+        quadtrack.run(bare)
     assert not bare.with_overrides({"plant.mass_scale": 1.1}).has_reference
 
 
@@ -488,7 +526,8 @@ def test_last_allocation_and_env_state_are_in_the_rotor_tables_order_and_spin():
     thrusts = quadtrack.Env(s)  # the default action stays rotor thrusts
     thrusts.reset()
     assert np.allclose(kf * w ** 2, thrusts.controller_action(), rtol=1e-12)
-    with pytest.raises(ValueError, match="speed >= 0"):
+    with pytest.raises(ValueError, match=r"action\[0\] \(rotor_1_speed_radps\) is -1 rad/s, outside rotor 1's speed "
+                                         r"range \[0, 1500\] rad/s \(a speed is >= 0"):
         env.step([-1.0, 400, 400, 400])
     with pytest.raises(quadtrack.ConfigError, match="speed model"):
         quadtrack.Env({**s, "vehicle": {"preset": "paper_rotors"}}, action="rotor_speeds")
@@ -963,7 +1002,8 @@ def test_vector_env_rotor_speeds_refuse_a_negative_speed_by_copy_and_entry():
     a = vec.controller_action().copy()
     assert (a > 0).all()
     a[1, 0] = -1.0
-    with pytest.raises(ValueError, match=r"copy 1, entry 0 \(rotor_1_speed_radps\) is -1 rad/s: expected a speed >= 0"):
+    with pytest.raises(ValueError, match=r"copy 1, entry 0 \(rotor_1_speed_radps\) is -1 rad/s, outside rotor 1's speed "
+                                         r"range \[0, 1500\] rad/s"):
         vec.step(a)
     a[1, 0] = 0.0  # the edge: a stopped rotor is a speed
     vec.step(a)
@@ -1003,3 +1043,123 @@ except quadtrack.ConfigError as e:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "RLIMIT_AS" in out.stdout and "use num_envs" in out.stdout, out.stdout
+
+
+# --- open loop and the actuator's range ----------------------------------------------------------------
+
+HB_OPEN = {"name": "hb_open", "duration_s": 0.5, "vehicle": {"preset": "hummingbird"},
+           "initial_state": {"position_m": [100.0, 0.0, 0.0]}}
+HB_KF = 5.57e-6  # the hummingbird preset's k_F [N/(rad/s)^2] (RotorPy's hummingbird_params.py)
+
+
+def test_an_env_without_a_reference_flies_its_plant_open_loop_and_makes_up_no_reference():
+    # GIVEN the hummingbird with no reference, 100 m from the origin WHEN stepped at hover speed for the
+    # whole duration THEN every step works and the episode ends truncated at the duration, not terminated:
+    # there is no reference to be 10 m (simulation.max_position_error_m) away from.
+    env = quadtrack.Env(HB_OPEN, action="rotor_speeds")
+    assert not env.has_reference and not env.scenario.has_reference
+    obs, info = env.reset()
+    assert info["position_ref"] is None and info["yaw_ref"] is None
+    hover = math.sqrt(0.5 * 9.81 / (4 * HB_KF))  # m g = 4 k_F w^2 (469 rad/s)
+    steps, ended = 0, None
+    while ended is None:
+        obs, reward, terminated, truncated, info = env.step([hover] * 4)
+        steps += 1
+        assert math.isnan(reward)  # the default reward needs a reference: unavailable, not 0
+        if terminated or truncated:
+            ended = (terminated, truncated, info["reason"])
+    assert ended == (False, True, "")
+    assert steps * env.period_s == pytest.approx(0.5, rel=1e-12)
+    # Held at hover speed from rest (the motors spun up at t = 0), it stays put: 1e-3 m over 0.5 s is
+    # what the speed's rounding from sqrt and the 5 ms motor lag leave.
+    assert abs(obs[0] - 100.0) < 1e-9 and abs(obs[2]) < 1e-3
+    env.reset()
+    with pytest.raises(ValueError, match="no reference"):
+        env.controller_action()
+    # A reward of one's own works as with a reference.
+    own = quadtrack.Env(HB_OPEN, action="rotor_speeds", reward=lambda o, i: -abs(o[2]))
+    own.reset()
+    assert own.step([hover] * 4)[1] <= 0.0
+    # Just outside: the same vehicle with a reference at the origin ends on the first step, 100 m from it.
+    anchored = quadtrack.Env({**HB_OPEN, "reference": {"type": "hover", "position_m": [0, 0, 0]}}, action="rotor_speeds")
+    anchored.reset()
+    _, reward, terminated, _, info = anchored.step([hover] * 4)
+    assert terminated and "position error exceeded 10 m" in info["reason"] and reward < -1.0
+
+
+def test_a_vector_env_without_a_reference_flies_every_copy_open_loop():
+    vec = quadtrack.VectorEnv(HB_OPEN, num_envs=3, action="rotor_speeds", num_threads=2)
+    assert not vec.has_reference
+    obs, infos = vec.reset()
+    assert np.isnan(infos["position_ref"]).all()
+    hover = math.sqrt(0.5 * 9.81 / (4 * HB_KF))
+    obs, rewards, terminated, truncated, infos = vec.step(np.full((3, 4), hover))
+    assert np.isnan(rewards).all() and not terminated.any() and not truncated.any()
+    assert np.isnan(infos["position_ref"]).all()
+    assert np.allclose(obs[:, 0], 100.0, rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="no reference"):
+        vec.controller_action()
+
+
+def test_an_action_outside_the_rotors_range_is_refused_unless_clipping_is_asked_for():
+    s = {**HB_OPEN, "initial_state": {"position_m": [0, 0, 1]}}
+    thrusts = quadtrack.Env(s)
+    # 12.53 N, the thrust of the top speed (to rounding: the edge itself is the Env's own number)
+    f_max = thrusts.action_range()[1, 1]
+    assert np.allclose(thrusts.action_range(), [[0.0, HB_KF * 1500.0 ** 2]] * 4, rtol=1e-15, atol=0)
+    thrusts.reset()
+    # A rotor speed sent as a thrust (470 "N"): refused naming the entry, the value and the range.
+    with pytest.raises(ValueError, match=r"action\[2\] \(rotor_3\) is 470 N, outside rotor 3's thrust range "
+                                         r"\[0, 12.5325\] N; pass clip_actions=True"):
+        thrusts.step([1.2, 1.2, 470.0, 1.2])
+    assert thrusts.time_s == 0.0  # nothing was stepped
+    # Each edge is inside; just beyond it is not.
+    thrusts.step([0.0, f_max, 1.2, 1.2])
+    for bad in (-1e-9, f_max * (1 + 1e-12)):
+        with pytest.raises(ValueError, match=r"action\[1\]"):
+            thrusts.step([1.2, bad, 1.2, 1.2])
+    speeds = quadtrack.Env(s, action="rotor_speeds")
+    assert np.allclose(speeds.action_range(), [[0.0, 1500.0]] * 4, rtol=1e-15, atol=0)
+    speeds.reset()
+    with pytest.raises(ValueError, match=r"action\[3\] \(rotor_4_speed_radps\) is 1500.5 rad/s, outside rotor 4's speed "
+                                         r"range \[0, 1500\] rad/s"):
+        speeds.step([470, 470, 470, 1500.5])
+    speeds.step([470, 470, 470, 1500.0])
+    # With clip_actions=True an action outside is clipped to the range (a negative speed to 0, RotorPy's
+    # np.clip of its rotor speed commands): the same flight, bit for bit, as sending the clipped values,
+    # flagged saturated (the in-range twin is not).
+    clipped = quadtrack.Env(s, action="rotor_speeds", clip_actions=True)
+    twin = quadtrack.Env(s, action="rotor_speeds")
+    clipped.reset(), twin.reset()
+    for _ in range(5):
+        oc, *_, ic = clipped.step([-50.0, 2000.0, 470.0, 470.0])
+        ot, *_, it = twin.step([0.0, 1500.0, 470.0, 470.0])
+        assert np.array_equal(oc, ot)
+        assert ic["saturated"] and not it["saturated"]
+    clipped_thrust = quadtrack.Env(s, clip_actions=True)
+    clipped_thrust.reset()
+    clipped_thrust.step([470.0, 1.2, 1.2, 1.2])
+    # rotor 1 at the top of its range (1e-15: the motor state is a speed, sqrt(f / k_F), squared back)
+    assert clipped_thrust.state()["rotor_thrust_n"][0] == pytest.approx(f_max, rel=1e-15)
+    with pytest.raises(ValueError, match="clip_actions"):
+        quadtrack.Env(s, clip_actions="yes")
+
+
+def test_a_vector_env_refuses_or_clips_each_copys_action_as_the_env_does():
+    s = {**HB_OPEN, "initial_state": {"position_m": [0, 0, 1]}}
+    vec = quadtrack.VectorEnv(s, num_envs=2, action="rotor_speeds")
+    vec.reset()
+    a = np.full((2, 4), 470.0)
+    a[1, 2] = 1600.0
+    with pytest.raises(ValueError, match=r"actions\[1, 2\]: copy 1, entry 2 \(rotor_3_speed_radps\) is 1600 rad/s, "
+                                         r"outside rotor 3's speed range \[0, 1500\] rad/s.*nothing was stepped"):
+        vec.step(a)
+    clip = quadtrack.VectorEnv(s, num_envs=2, action="rotor_speeds", clip_actions=True, copy=True)
+    clip.reset()
+    a = np.array([[470.0, 470.0, 1600.0, -3.0], [470.0, 470.0, 1500.0, 0.0]])  # copy 1: copy 0's, clipped
+    for _ in range(5):
+        obs, _, _, _, infos = clip.step(a)
+        assert np.array_equal(obs[0], obs[1])
+        assert list(infos["saturated"]) == [True, False]
+    with pytest.raises(ValueError, match="clip_actions"):
+        quadtrack.VectorEnv(s, num_envs=2, clip_actions=1)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -12,14 +13,21 @@
 
 namespace quadtrack {
 
-EnvCore::EnvCore(const Scenario& s, bool speeds)
-    : s_(s), config_(s_.sim_config()), plant_(s_.plant_params()), reference_(make_reference(s_.reference)),
-      controller_(make_controller(s_)), wind_(s_.disturbances, config_.dt_s, config_.duration_s),
+EnvCore::EnvCore(const Scenario& s, bool speeds, bool clip_actions)
+    : s_(s), config_(s_.sim_config()), plant_(s_.plant_params()),
+      reference_(s_.reference_given ? make_reference(s_.reference) : nullptr),
+      controller_(make_controller(s_)), wind_(s_.disturbances, config_.dt_s, config_.duration_s, config_.steady_wind_mps),
       control_every_(whole_ratio(controller_->period_s(), config_.dt_s, "controller period")),
       steps_(std::lround(config_.duration_s / config_.dt_s)),
-      rotors_(s_.plant.actuator.mode == ActuatorMode::rotors), speeds_(speeds) {
+      rotors_(s_.plant.actuator.mode == ActuatorMode::rotors), speeds_(speeds), clip_(clip_actions) {
   if (speeds_ && !s_.plant.actuator.speed_model())
     throw std::invalid_argument(s_.source_file + ": rotor speed actions need the speed model; this plant takes rotor thrusts");
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 4; ++i) {
+    const Rotor& r = plant_.actuator().rotors()[i];
+    action_lo_[i] = !rotors_ ? -inf : speeds_ ? s_.plant.actuator.rotor_speed_min_radps : r.thrust_min_n;
+    action_hi_[i] = !rotors_ ? inf : speeds_ ? s_.plant.actuator.rotor_speed_max_radps : r.thrust_max_n;
+  }
   reset(std::nullopt);
 }
 
@@ -55,6 +63,9 @@ void EnvCore::observation(double* out) const {
 
 const std::array<double, 4>& EnvCore::controller_action() {
   if (ended_) throw std::invalid_argument("the episode has ended; call reset()");
+  if (!reference_)
+    throw std::invalid_argument(s_.source_file + ": controller_action: the scenario has no reference, so its controller "
+                                "has no setpoint to track; give the scenario a reference, or drive the plant with your own actions");
   if (action_step_ != k_) {
     const double t = time_s();
     const Setpoint sp = setpoint_at(*reference_, t);
@@ -66,8 +77,11 @@ const std::array<double, 4>& EnvCore::controller_action() {
     law_failure_ = out.law_failure;
     if (budget_->count(out.input_rejected) && controller_failed_.empty()) controller_failed_ = budget_->reason();
     if (speeds_) {
+      // The allocated thrust is within the rotor's range; its speed may round a hair outside the speed
+      // range, which step() would refuse: clamped back (a change of an ulp).
       for (int i = 0; i < 4; ++i)
-        action_[i] = std::sqrt(act.rotor_thrust_cmd_n[i] / plant_.actuator().rotors()[i].thrust_coefficient);
+        action_[i] = std::clamp(std::sqrt(act.rotor_thrust_cmd_n[i] / plant_.actuator().rotors()[i].thrust_coefficient),
+                                action_lo_[i], action_hi_[i]);
     } else if (rotors_) {
       for (int i = 0; i < 4; ++i) action_[i] = act.rotor_thrust_cmd_n[i];
     } else {
@@ -85,9 +99,14 @@ std::optional<ActionProblem> EnvCore::action_problem(const std::array<double, 4>
       os << "is " << action[i] << ", not a finite number";
       return ActionProblem{i, os.str()};
     }
-    if (speeds_ && action[i] < 0) {
+    if (!clip_ && (action[i] < action_lo_[i] || action[i] > action_hi_[i])) {
       std::ostringstream os;
-      os << "is " << action[i] << " rad/s: expected a speed >= 0 (the spin direction is the rotor table's)";
+      os.precision(9);
+      const char* unit = speeds_ ? " rad/s" : " N";
+      os << "is " << action[i] << unit << ", outside rotor " << i + 1 << "'s " << (speeds_ ? "speed" : "thrust")
+         << " range [" << action_lo_[i] << ", " << action_hi_[i] << "]" << unit
+         << (speeds_ && action[i] < 0 ? " (a speed is >= 0: the spin direction is the rotor table's)" : "")
+         << "; pass clip_actions=True to clip it to the range (as RotorPy clips its rotor speeds)";
       return ActionProblem{i, os.str()};
     }
   }
@@ -102,18 +121,16 @@ ActuatorCommand EnvCore::command_of(const std::array<double, 4>& action) const {
                                              w_inverse_);
   }
   // Rotor commands in the rotor table's order: thrusts [N], or with `speeds` rotor speeds [rad/s] (the speed
-  // model: f = k_F,i ω²), each clipped to its rotor's range (flagged saturated).
+  // model: f = k_F,i ω²), within the rotor's range (step() refused any outside it) or, with clip_actions,
+  // clipped to it (flagged saturated). The thrust is clamped to its range as well: a speed at the edge of
+  // its range can square to a thrust an ulp outside the thrust range (not flagged).
   ActuatorCommand c;
   for (int i = 0; i < 4; ++i) {
     const Rotor& r = plant_.actuator().rotors()[i];
-    if (!std::isfinite(action[i]))
-      throw std::invalid_argument("action: rotor " + std::to_string(i + 1) + (speeds_ ? " speed" : " thrust") + " is not finite");
-    if (speeds_ && action[i] < 0)
-      throw std::invalid_argument("action: rotor " + std::to_string(i + 1) + " speed " + std::to_string(action[i]) +
-                                  " rad/s: expected a speed >= 0 (the spin direction is the rotor table's)");
-    const double f = speeds_ ? r.thrust_coefficient * action[i] * action[i] : action[i];
+    const double a = std::clamp(action[i], action_lo_[i], action_hi_[i]);
+    c.saturated = c.saturated || a != action[i];
+    const double f = speeds_ ? r.thrust_coefficient * a * a : a;
     c.rotor_thrust_cmd_n[i] = std::clamp(f, r.thrust_min_n, r.thrust_max_n);
-    c.saturated = c.saturated || c.rotor_thrust_cmd_n[i] != f;
   }
   const Vector4d w = plant_.actuator().wrench_from_rotors(c.rotor_thrust_cmd_n);
   c.thrust_n = w[0];
@@ -125,6 +142,11 @@ EnvStepResult EnvCore::step(const std::array<double, 4>& action) {
   if (ended_) throw std::invalid_argument("the episode has ended; call reset()");
   if (law_failure_ && action_step_ == k_) return end(true, law_failure_);
   if (!controller_failed_.empty() && action_step_ == k_) return end(true, controller_failed_);
+  if (const auto problem = action_problem(action)) {
+    std::ostringstream os;
+    os << "action[" << problem->entry << "] " << problem->what;
+    throw std::invalid_argument(os.str());
+  }
   const ActuatorCommand act = command_of(action);
   if (k_ == 0 && rotors_) plant_.set_rotor_thrust(x_, act.rotor_thrust_cmd_n);  // motors spun up at t = 0
   saturated_ = act.saturated;
@@ -139,8 +161,8 @@ EnvStepResult EnvCore::step(const std::array<double, 4>& action) {
     if (!x_.allFinite() || x_.cwiseAbs().maxCoeff() > kBlowUpMagnitude)
       return end(true, "non-finite state (a component beyond 1e150)");
     observe_and_measure();
-    const double error = (state_.position_m - reference_->sample(time_s()).position[0]).norm();
-    if (error > config_.max_position_error_m) {
+    // Without a reference there is no distance to keep: only the blow-up check above ends an episode early.
+    if (reference_ && (state_.position_m - reference_->sample(time_s()).position[0]).norm() > config_.max_position_error_m) {
       std::ostringstream os;
       os << "position error exceeded " << config_.max_position_error_m << " m";
       return end(true, os.str());
@@ -151,12 +173,17 @@ EnvStepResult EnvCore::step(const std::array<double, 4>& action) {
 }
 
 double EnvCore::position_reward() const {
+  if (!reference_) return std::numeric_limits<double>::quiet_NaN();
   const std::array<double, 4> ref = reference_now();
   const double ex = state_.position_m[0] - ref[0], ey = state_.position_m[1] - ref[1], ez = state_.position_m[2] - ref[2];
   return -(ex * ex + ey * ey + ez * ez) * period_s();
 }
 
 std::array<double, 4> EnvCore::reference_now() const {
+  if (!reference_) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    return {nan, nan, nan, nan};
+  }
   const ReferenceSample r = reference_->sample(time_s());
   return {r.position[0][0], r.position[0][1], r.position[0][2], r.yaw[0]};
 }

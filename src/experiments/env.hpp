@@ -30,10 +30,14 @@ struct ActionProblem {
 
 class EnvCore {
  public:
-  /// `s`: validated, with a reference. `speeds`: actions are rotor speeds [rad/s] (needs the speed model;
-  /// std::invalid_argument otherwise), else rotor thrusts [N] (rotors mode) or [U1, τ_B] [N, N·m]
-  /// (wrench mode). Starts reset, with the scenario's sensor seed.
-  EnvCore(const Scenario& s, bool speeds);
+  /// `s`: validated; with or without a reference (Scenario::reference_given). Without one the plant flies
+  /// open loop: no setpoint, so no controller_action(), no distance-from-reference stop, and what needs a
+  /// reference (reference_now(), position_reward()) is NaN, unavailable. `speeds`: actions are rotor speeds
+  /// [rad/s] (needs the speed model; std::invalid_argument otherwise), else rotor thrusts [N] (rotors
+  /// mode) or [U1, τ_B] [N, N·m] (wrench mode). In rotors mode an action outside its rotor's range
+  /// (action_range()) is refused, or with `clip_actions` clipped to it (flagged saturated; RotorPy clips
+  /// its rotor speed commands so). Starts reset, with the scenario's sensor seed.
+  EnvCore(const Scenario& s, bool speeds, bool clip_actions = false);
 
   /// A new episode from the scenario's initial state; `sensor_seed` (if given) reseeds the sensor noise,
   /// and is kept for the episodes after.
@@ -50,14 +54,23 @@ class EnvCore {
   /// controller); asked again, the same. std::invalid_argument once the episode has ended.
   const std::array<double, 4>& controller_action();
 
-  /// The first entry of `action` that step() would refuse (not finite; a negative rotor speed), or nothing.
+  /// The first entry of `action` that step() would refuse (not finite; in rotors mode outside its rotor's
+  /// range unless clipping), or nothing. Makes no allocation unless it finds one.
   std::optional<ActionProblem> action_problem(const std::array<double, 4>& action) const;
+
+  /// Entry i's accepted interval in rotors mode: rotor i's thrust range [N], or its speed range [rad/s]
+  /// (plant.actuator.rotor_speed_min_radps .. rotor_speed_max_radps). Wrench mode: (−∞, ∞), the action a
+  /// request to the paper's clamping actuator (U1 and each τ_η clamped, as in a run).
+  std::pair<double, double> action_range(int i) const { return {action_lo_[i], action_hi_[i]}; }
+  bool clip_actions() const { return clip_; }
+  bool has_reference() const { return reference_ != nullptr; }
 
   /// Applies `action` for one controller period. std::invalid_argument (nothing stepped) for an action
   /// action_problem() refuses, or once the episode has ended.
   EnvStepResult step(const std::array<double, 4>& action);
 
   /// -‖ξ − ξ_d(t)‖² · period: summed over an episode, minus the position ISE (rectangle rule). [m²·s]
+  /// NaN (unavailable) without a reference.
   double position_reward() const;
 
   /// The plant's full state vector (position, velocity, quaternion, body rate, motor states).
@@ -74,7 +87,7 @@ class EnvCore {
   bool ended() const { return ended_; }
   /// Why the episode ended ("" while it runs, and when it reached its duration).
   const std::string& reason() const { return reason_; }
-  /// The reference position and yaw at the current time [m, rad].
+  /// The reference position and yaw at the current time [m, rad]; NaN (unavailable) without a reference.
   std::array<double, 4> reference_now() const;
   /// The disturbance [F inertial; M body] acting now [N, N·m].
   std::array<double, 6> disturbance_now() const;
@@ -94,6 +107,8 @@ class EnvCore {
   long steps_;
   bool rotors_;
   bool speeds_;
+  bool clip_;
+  std::array<double, 4> action_lo_{}, action_hi_{};
   std::optional<SensorStage> sensors_;
   PlantVector x_;
   VehicleState state_, meas_;

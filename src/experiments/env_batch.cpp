@@ -238,7 +238,7 @@ EnvBatch::EnvBatch(const Scenario& s, const EnvBatchOptions& options)
         const Scenario si = copy_scenario(i, 0);
         si.plant_params().validate();
         if (mine.count > 0) continue;  // refused anyway: only count the rest
-        copies_[static_cast<std::size_t>(i)].emplace(si, options_.speeds);
+        copies_[static_cast<std::size_t>(i)].emplace(si, options_.speeds, options_.clip_actions);
         if (!u_.empty()) {
           const std::vector<double>& f = drawn(i, 0).factors;
           std::copy(f.begin(), f.end(), factors_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(i) * f.size()));
@@ -293,7 +293,7 @@ const UncertaintySample& EnvBatch::drawn(long i, long episode) const {
 
 void EnvBatch::rebuild(long i, long episode) {
   const auto at = static_cast<std::size_t>(i);
-  copies_[at].emplace(*pending_[at], options_.speeds);
+  copies_[at].emplace(*pending_[at], options_.speeds, options_.clip_actions);
   pending_[at].reset();
   const std::vector<double>& f = drawn(i, episode).factors;
   std::copy(f.begin(), f.end(), factors_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(i) * f.size()));

@@ -70,11 +70,11 @@ struct BatchActionProblem {
 /// Where a batch writes its results: caller-owned arrays of num_envs rows (row-major), written in place.
 struct BatchOutputs {
   double* observation = nullptr;   ///< num_envs × observation_size()
-  double* reward = nullptr;        ///< num_envs: EnvCore::position_reward() [m²·s], 0 on a reset
+  double* reward = nullptr;        ///< num_envs: EnvCore::position_reward() [m²·s] (NaN without a reference), 0 on a reset
   bool* terminated = nullptr;      ///< num_envs
   bool* truncated = nullptr;       ///< num_envs
   double* time_s = nullptr;        ///< num_envs: each copy's time in its episode [s]
-  double* position_ref = nullptr;  ///< num_envs × 3: the reference position now [m]
+  double* position_ref = nullptr;  ///< num_envs × 3: the reference position now [m] (NaN without a reference)
   bool* saturated = nullptr;       ///< num_envs: the last step's actuator saturated
 };
 
@@ -83,11 +83,12 @@ struct EnvBatchOptions {
   bool speeds = false;             ///< actions are rotor speeds [rad/s] (EnvCore's `speeds`)
   bool redraw_on_reset = false;    ///< each new episode of a copy draws its plant again (needs uncertainty)
   int threads = 1;
+  bool clip_actions = false;       ///< rotors mode: clip an action outside its rotor's range (EnvCore's), not refuse it
 };
 
 class EnvBatch {
  public:
-  /// `s`: validated, with a reference. Throws ResourceError before building anything when the copies and
+  /// `s`: validated, with a reference or without (each copy then flies open loop: EnvCore). Throws ResourceError before building anything when the copies and
   /// their result arrays would not fit in the memory this process can still take (MemAvailable, and the
   /// address-space limit RLIMIT_AS), std::invalid_argument when a copy's drawn plant fails validation.
   EnvBatch(const Scenario& s, const EnvBatchOptions& options);
