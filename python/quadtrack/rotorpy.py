@@ -37,13 +37,16 @@ Rate. The controller runs at its scenario's rate only (its integrators and slowe
 by that period). The caller's rate is ``rate_hz`` when given (checked at construction), else read from
 the first two calls' times, and every later step is checked too; a rate other than the controller's
 (beyond 1 % of its period) raises ``ValueError`` naming the scenario key to set, e.g. ``set
-controller.inner.rate_hz: 100`` (with any key that must change with it, such as cascade_pid's
-``attitude_rate_hz``, checked by loading the scenario with them).
+controller.inner.rate_hz: 100`` (with every key that must change with it: cascade_pid's
+``attitude_rate_hz`` and ``position_rate_hz``, the MPC step ``controller.outer.dt_s``, and quadtrack's own
+plant step ``simulation.dt_s``, which must divide the new period, the log period and the sensors' delay),
+checked by loading the scenario with them, so that following the advice is one step, not a second refusal.
 """
 from __future__ import annotations
 
 import functools
 import math
+from fractions import Fraction
 import numbers
 from typing import Any, Mapping, Optional
 
@@ -213,7 +216,8 @@ class RotorPyController:
         rate = 1.0 / caller_period_s
         shown = f"{rate:.9g}"
         entry = next((c for c in controllers() if c["name"] == self.scenario.controller), None)
-        keys = [p["key"] for p in (entry or {}).get("parameters", []) if p["key"].endswith("rate_hz")]
+        parameters = [p["key"] for p in (entry or {}).get("parameters", [])]
+        keys = [k for k in parameters if k.endswith("rate_hz")]
         values = self.scenario.to_dict()
 
         def value(key):
@@ -227,20 +231,42 @@ class RotorPyController:
             return ("set the scenario controller's update rate to " + shown + " Hz (controller.type: "
                     + self.scenario.controller + ")")
         overrides = {main[0]: float(shown)}
+        # A value written to 12 digits, as the advice prints it (a loop rate of 700/3 Hz divides 700 Hz to
+        # 1e-12, well inside the loader's 1e-9).
+        def twelve(x: float) -> float:
+            return float(f"{x:.12g}")
+
         # A slower loop that must divide the rate (cascade_pid's attitude and position loops): the fastest
         # rate at most its present one that divides the new rate.
         for k in keys:
             if k != main[0] and k.endswith("_rate_hz") and value(k) is not None:
                 ratio = rate / float(value(k))
                 if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
-                    overrides[k] = float(f"{rate / math.ceil(ratio):.9g}")
-        # quadtrack's own plant step (its runs and Env; not RotorPy's) must divide the new period too: the
-        # longest step at most the present one that does.
+                    overrides[k] = twelve(rate / math.ceil(ratio))
+        # A slower loop set by its period that must be a whole number of the new periods (the MPC step
+        # controller.outer.dt_s of the H-infinity cascades): the nearest whole number of them, at least one.
+        for k in parameters:
+            if k.endswith(".dt_s") and value(k) is not None:
+                ratio = float(value(k)) / caller_period_s
+                if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+                    overrides[k] = twelve(max(1, round(ratio)) * caller_period_s)
+        # quadtrack's own plant step (its runs and Env; not RotorPy's) must divide the new period, the log
+        # period (simulation.log_rate_hz) and the sensors' delay: the longest step at most the present one
+        # that divides all three, from their least common multiple as frequencies (exact fractions).
         dt = value("simulation.dt_s")
         if dt is not None:
-            ratio = caller_period_s / float(dt)
-            if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
-                overrides["simulation.dt_s"] = float(f"{caller_period_s / math.ceil(ratio):.12g}")
+            frequencies = [Fraction(shown)]
+            if value("simulation.log_rate_hz") is not None:
+                frequencies.append(Fraction(f"{float(value('simulation.log_rate_hz')):.12g}"))
+            if value("sensors.delay_s"):
+                frequencies.append(1 / Fraction(f"{float(value('sensors.delay_s')):.12g}"))
+            common = frequencies[0]
+            for f in frequencies[1:]:  # lcm(a/b, c/d) = lcm(a, c) / gcd(b, d)
+                common = Fraction(math.lcm(common.numerator, f.numerator), math.gcd(common.denominator, f.denominator))
+            base = 1 / common
+            steps = base / Fraction(f"{float(dt):.12g}")
+            if steps.denominator != 1:
+                overrides["simulation.dt_s"] = twelve(float(base / math.ceil(steps)))
         text = ", ".join(f"{k}: {v:.12g}" for k, v in overrides.items())
         try:
             self.scenario.with_overrides(overrides)

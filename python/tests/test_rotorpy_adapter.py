@@ -326,17 +326,29 @@ def advised(message):
     return {k: float(v) for k, v in (item.split(": ") for item in text.split(", "))}
 
 
+# Rates whose advice must change more than the rate: a slower loop (cascade_pid's attitude loop at 250 Hz
+# does not divide 100, 400 or 700 Hz; 700/3 Hz is no short decimal), the plant step against the 100 Hz log
+# (70, 150 and 333 Hz are no whole number of 1 ms steps, nor is 1/100 s of their steps), the MPC's 0.1 s
+# step (no whole number of 1/125 or 1/333 s periods).
 @pytest.mark.parametrize("controller,rate_hz", [("cascade_pid", 100), ("cascade_pid", 400), ("geometric_se3", 250),
-                                                ("underactuated_hinf", 200)])
+                                                ("underactuated_hinf", 200), ("cascade_pid", 70), ("cascade_pid", 700),
+                                                ("geometric_se3", 150), ("underactuated_hinf", 125),
+                                                ("underactuated_hinf", 333)])
 def test_the_advice_loads_and_the_controller_then_runs_at_the_callers_rate(controller, rate_hz):
+    # Following the advice is one step: the scenario with what it says loads (never a second refusal).
     with pytest.raises(ValueError) as refused:
         quadtrack.RotorPyController(scenario(controller=controller), rate_hz=rate_hz)
+    assert "refused" not in str(refused.value)
     keys = advised(str(refused.value))
     # 400 Hz: cascade_pid's attitude loop (250 Hz) must divide the rate, the advice gives the fastest that
     # does (200 Hz), and quadtrack's plant step (1 ms) one that divides 2.5 ms
     if (controller, rate_hz) == ("cascade_pid", 400):
         assert keys == {"controller.cascade_pid.rate_hz": 400, "controller.cascade_pid.attitude_rate_hz": 200,
                         "simulation.dt_s": pytest.approx(0.0025 / 3, rel=1e-11)}
+    if (controller, rate_hz) == ("underactuated_hinf", 125):  # the MPC step: 12 periods of 8 ms, nearest 0.1 s
+        assert keys == {"controller.inner.rate_hz": 125, "controller.outer.dt_s": pytest.approx(0.096, rel=1e-12)}
+    if (controller, rate_hz) == ("cascade_pid", 70):  # 1/1400 s divides both 1/70 s and the log's 1/100 s
+        assert keys["simulation.dt_s"] == pytest.approx(1 / 1400, rel=1e-11)
     adapter = quadtrack.RotorPyController(scenario(controller=controller, **keys), rate_hz=rate_hz)
     assert adapter.period_s == pytest.approx(1.0 / rate_hz, rel=1e-12)
 
@@ -346,8 +358,9 @@ def test_the_edges_of_the_rate_tolerance_and_bad_rates():
     quadtrack.RotorPyController(scenario(), rate_hz=1000 * 1.009)
     with pytest.raises(ValueError, match="geometric_se3.rate_hz: 1011"):
         quadtrack.RotorPyController(scenario(), rate_hz=1000 * 1.011)
-    # a rate the paper's MPC period (0.1 s) is no whole number of: the advice says what else is refused
-    with pytest.raises(ValueError, match=r"inner.rate_hz: 125 \(the scenario with that alone is refused: .*outer.dt_s"):
+    # a rate the paper's MPC period (0.1 s) is no whole number of: the advice moves the MPC step to the
+    # nearest whole number of periods (and says so by its key)
+    with pytest.raises(ValueError, match=r"inner.rate_hz: 125, controller.outer.dt_s: 0.096 in the scenario"):
         quadtrack.RotorPyController(scenario(controller="underactuated_hinf"), rate_hz=125)
     for bad in (0, -5, float("nan"), True, "100"):
         with pytest.raises(ValueError, match="rate_hz"):
