@@ -13,6 +13,7 @@
 #include "experiments/timing.hpp"
 #include "experiments/runner.hpp"
 #include "experiments/controllers.hpp"
+#include "experiments/env_batch.hpp"
 #include "io/scenario_loader.hpp"
 
 namespace {
@@ -121,6 +122,46 @@ TEST(Allocations, TheConstrainedBaselineMpcDoesNotAllocate) {
   const long long_run = allocations_of_simulate(s, 6.0);
   EXPECT_EQ(long_run, short_run);  // nothing per step, with the tilt and thrust bounds binding
   EXPECT_LE(short_run, 2);
+}
+
+// An Env's step (the plant over one period, the action's range check, a clip) and a VectorEnv's step
+// allocate nothing, with a reference or without one (open loop).
+TEST(Allocations, AnEnvAndAVectorEnvStepDoNotAllocateWithOrWithoutAReferenceOrClipping) {
+  const std::string base = "name: a\nduration_s: 1\nvehicle: {preset: hummingbird}\n";
+  const Scenario tracked = load_scenario_text(base + "reference: {type: hover, position_m: [0, 0, 1]}\n", "a.yaml");
+  const Scenario open = load_scenario_text(base, "a.yaml", {}, false, true);
+  ASSERT_FALSE(open.reference_given);
+  for (const Scenario* s : {&tracked, &open})
+    for (bool clip : {false, true}) {
+      EnvCore env(*s, true, clip);
+      env.reset(std::nullopt);
+      const std::array<double, 4> a{470.0, 470.0, 470.0, clip ? 2000.0 : 1500.0};  // clipped to 1500 with clip
+      env.step(a);
+      const long before = g_allocations.load();
+      for (int k = 0; k < 200; ++k) env.step(a);
+      EXPECT_EQ(g_allocations.load() - before, 0) << "reference " << s->reference_given << ", clip " << clip;
+      EXPECT_FALSE(env.ended());
+    }
+  for (const Scenario* s : {&tracked, &open}) {
+    EnvBatchOptions o;
+    o.num_envs = 3;
+    o.speeds = true;
+    o.clip_actions = true;
+    EnvBatch batch(*s, o);
+    const int k = batch.observation_size();
+    std::vector<double> obs(static_cast<std::size_t>(3 * k)), reward(3), time(3), ref(9), actions(12, 470.0);
+    bool terminated[3], truncated[3], saturated[3];
+    const BatchOutputs out{obs.data(), reward.data(), terminated, truncated, time.data(), ref.data(), saturated};
+    actions[3] = -5.0;  // clipped to 0
+    batch.reset(std::nullopt, out);
+    batch.step(actions.data(), out);
+    const long before = g_allocations.load();
+    for (int step = 0; step < 200; ++step) {
+      ASSERT_FALSE(batch.action_problem(actions.data()));
+      batch.step(actions.data(), out);
+    }
+    EXPECT_EQ(g_allocations.load() - before, 0) << "reference " << s->reference_given;
+  }
 }
 
 }  // namespace

@@ -30,7 +30,8 @@ bool valid_scenario_name(const std::string& name);
 /// A controller's section (controller.inner, controller.cascade_pid, ...) is read only for a controller
 /// that reads it and refused otherwise, unless `every_controller` (compare, which flies them all).
 /// With `reference_optional` a scenario may leave out `reference` (Scenario::reference_given is then
-/// false): a controller for another simulator's loop, whose every update brings its own setpoint.
+/// false): a controller for another simulator's loop, whose every update brings its own setpoint, or a
+/// plant an Env flies open loop.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {},
                        bool every_controller = false, bool reference_optional = false);
 
