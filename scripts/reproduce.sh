@@ -4,7 +4,7 @@
 # (results/l2gain/, docs/HINF.md), compares every controller (results/compare/, docs/COMPARISON.md) and
 # runs the robustness campaigns (results/robustness/, docs/ROBUSTNESS.md) and the rotor-level cases
 # (results/rotor_flight/, docs/ROTOR_FLIGHT.md), flies the constrained outer loop (results/constrained_mpc/,
-# docs/CONSTRAINED_MPC.md), and measures how the verdicts depend on the paper's open settings
+# docs/CONSTRAINED_MPC.md) and the paper's controller under fast yaw (results/yaw_tracking/, docs/YAW_TRACKING.md), and measures how the verdicts depend on the paper's open settings
 # (results/sensitivity/, docs/SENSITIVITY.md). Writes results/report.html, an index of interactive pages
 # (`quadtrack view`). Ends with a one-line verdict per claim.
 set -euo pipefail
@@ -17,6 +17,7 @@ build/bin/quadtrack compare scenarios/paper_helix.yaml scenarios/paper_circle.ya
 bash scripts/robustness.sh
 bash scripts/rotor_flight.sh
 bash scripts/constrained_mpc.sh
+bash scripts/yaw_tracking.sh
 build/bin/quadtrack sensitivity scenarios/paper_circle.yaml scenarios/paper_circle_baseline.yaml \
   --out results/sensitivity --docs docs
 # One self-contained interactive page per result (offline: plotly.js is embedded), and an index.

@@ -17,7 +17,8 @@ add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control
                        control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
                        control/baseline.cpp control/thrust_attitude.cpp control/cascade_pid.cpp
                        control/geometric_se3.cpp control/virtual_vehicle.cpp control/controller.cpp
-                       control/core_params.cpp control/cascade_f32.cpp)
+                       control/core_params.cpp control/cascade_f32.cpp
+                       control/yaw_tracking.cpp)
 target_link_libraries(qt_control PUBLIC qt_model qt_core_c)  # setpoints in, body commands out: no trajectory
 
 add_library(qt_sim sim/simulator.cpp sim/sampler.cpp)

@@ -63,6 +63,42 @@ TEST(Reference, EveryTypeHasConsistentAnalyticDerivatives) {
   }
 }
 
+TEST(Reference, YawSwingOnEveryTypeHasTheAnalyticDerivatives) {
+  // GIVEN every type with RotorPy's yaw swing (±0.4π at 2.5 rad/s) on a constant yaw
+  for (ReferenceParams p : every_type()) {
+    p.yaw_rad = 0.3;
+    p.yaw_swing_rad = 0.4 * std::numbers::pi;
+    p.yaw_swing_rate_radps = 2.5;
+    const auto ref = make_reference(p);
+    const auto plain = make_reference([&] { ReferenceParams q = p; q.yaw_swing_rad = 0; return q; }());
+    for (double t : {0.37, 1.9, 4.2, 6.6, 8.1}) {
+      const double h = 1e-5;
+      const ReferenceSample a = ref->sample(t - h), b = ref->sample(t + h), r = ref->sample(t), base = plain->sample(t);
+      // THEN ψ_d = yaw_rad + A sin(ω t) exactly (the position untouched),
+      EXPECT_NEAR(r.yaw[0], 0.3 + 0.4 * std::numbers::pi * std::sin(2.5 * t), 1e-14) << to_string(p.type);
+      EXPECT_EQ(r.position[0], base.position[0]) << to_string(p.type);
+      // AND each derivative is the central difference of the one below: the truncation error is
+      // h²/6·|ψ^(d+3)| ≤ 1e-10/6 · A ω^(d+3) ≤ 6e-9 for d ≤ 3 (A ω^6 ≈ 307), rounding 1e-16·|ψ^(d)|/h ≤ 1e-9,
+      // so 1e-8 relative to the largest of them fails any wrong sign or factor (each is ≥ A ω ≈ 3 at a peak).
+      for (int d = 0; d < 4; ++d) {
+        const double fd = (b.yaw[d] - a.yaw[d]) / (2 * h);
+        const double tol = 1e-8 * (1.0 + std::abs(r.yaw[d + 1]) + std::abs(r.yaw[d]));
+        EXPECT_NEAR(fd, r.yaw[d + 1], tol) << to_string(p.type) << " t=" << t << " d=" << d;
+      }
+    }
+  }
+}
+
+TEST(Reference, NoYawSwingLeavesTheYawConstant) {
+  // A rate alone (amplitude 0) swings nothing: the paper's constant yaw, exactly.
+  ReferenceParams p = every_type()[1];
+  p.yaw_rad = std::numbers::pi / 3;
+  p.yaw_swing_rate_radps = 2.5;
+  const ReferenceSample r = make_reference(p)->sample(3.3);
+  EXPECT_EQ(r.yaw[0], std::numbers::pi / 3);
+  for (int d = 1; d < 5; ++d) EXPECT_EQ(r.yaw[d], 0.0);
+}
+
 TEST(Reference, PaperHelixAndCircleFormulas) {
   ReferenceParams h = every_type()[0];
   h.center_m.setZero();

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "control/yaw_tracking.hpp"
+
 namespace quadtrack {
 
 int whole_ratio(double outer, double inner, const char* what) {
@@ -31,7 +33,8 @@ UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal,
       inner_(nominal, inner), outer_(nominal, outer),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), prefilter_on_(outer.prefilter),
       authority_(authority),
-      inertia_(nominal.inertia_kgm2.asDiagonal()) {
+      inertia_(nominal.inertia_kgm2.asDiagonal()), attitude_update_(outer.attitude_update),
+      max_tilt_rad_(outer.max_tilt_rad), direction_filter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
   if (authority_) {
     Vector4d limit = Vector4d::Constant(std::numeric_limits<double>::infinity());
     limit[3] = rotor_yaw_error_limit(inner_.design(), nominal_, *authority_);
@@ -50,6 +53,8 @@ void UnderactuatedHinfCascade::reset(const VehicleState& s, double) {
   outer_.reset();
   attitude_target_ = s.euler_rad.head<2>();
   prefilter_.reset(attitude_target_);
+  direction_target_ = thrust_direction_xy(s.euler_rad);  // attitude_update: inner
+  direction_filter_.reset(direction_target_);
   tilt_clamped_ = false;
   hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
   saturated_.fill(false);
@@ -72,7 +77,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   // What an MPC step commits, kept so that a rejection by the inner law below undoes it (a rejected update
   // leaves the controller as it was; the MPC runs again at the next one).
   const XyMpc::State outer_before = outer_.state();
-  const Eigen::Vector2d target_before = attitude_target_;
+  const Eigen::Vector2d target_before = attitude_target_, direction_before = direction_target_;
   const bool clamped_before = tilt_clamped_, saturated_before = outer_saturated_;
   const PeriodicSchedule schedule_before = mpc_schedule_;
   if (mpc_schedule_.due(t)) {
@@ -81,6 +86,11 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
     if (!o.valid) return hold_.rejected();  // nothing committed: the MPC runs again at the next update
     attitude_target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
     if (!prefilter_on_) prefilter_.reset(attitude_target_);  // pass-through: the staircase, zero rate and acceleration
+    if (attitude_update_ == AttitudeUpdate::inner) {  // ---- attitude_update: inner: u, scaled into the tilt disk
+      const double limit = std::sin(max_tilt_rad_), horizontal = o.u_c.norm();
+      direction_target_ = horizontal > limit ? Eigen::Vector2d(o.u_c * (limit / horizontal)) : o.u_c;
+      if (!prefilter_on_) direction_filter_.reset(direction_target_);
+    }
     tilt_clamped_ = o.attitude.clamped;
     outer_saturated_ = false;
     mpc_schedule_.served(t);
@@ -92,15 +102,27 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   ar.q << r.position_m.z(), prefilter_.value(), r.yaw_rad;
   ar.q_dot << r.velocity_mps.z(), prefilter_.rate(), r.yaw_rate_radps;
   ar.q_ddot << r.acceleration_mps2.z(), prefilter_.acceleration(attitude_target_), r.yaw_acceleration_radps2;
+  if (attitude_update_ == AttitudeUpdate::inner) {  // ---- attitude_update: inner: eq. 34 with the present yaw
+    const AttitudeTrajectory at = attitude_trajectory_from_directions(
+        direction_filter_.value(), direction_filter_.rate(), direction_filter_.acceleration(direction_target_),
+        s.euler_rad.z(), s.euler_rate_radps.z(), r.yaw_acceleration_radps2, max_tilt_rad_);
+    ar.q.segment<2>(1) = at.angle;
+    ar.q_dot.segment<2>(1) = at.rate;
+    ar.q_ddot.segment<2>(1) = at.acceleration;
+  }
   const InnerOutput in = inner_.update(s, ar, inner_period_s_, saturated_);
   if (!in.gamma_a.allFinite()) {  // ∫q̃_a and the prefilter as they were; the MPC's step undone
     outer_.restore(outer_before);
-    attitude_target_ = target_before;
-    if (!prefilter_on_) prefilter_.reset(attitude_target_);
+    attitude_target_ = target_before, direction_target_ = direction_before;
+    if (!prefilter_on_) {
+      prefilter_.reset(attitude_target_);
+      direction_filter_.reset(direction_target_);
+    }
     tilt_clamped_ = clamped_before, outer_saturated_ = saturated_before, mpc_schedule_ = schedule_before;
     return hold_.rejected();
   }
   prefilter_.step(attitude_target_);
+  if (attitude_update_ == AttitudeUpdate::inner) direction_filter_.step(direction_target_);
 
   if (authority_) {
     const LimitedRequest l = limit_to_rotor_authority(in.gamma_a, in.trig, inertia_, *authority_);
@@ -114,6 +136,10 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   out.position_ref = r.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.euler_ref_unfiltered << attitude_target_, r.yaw_rad;
+  if (attitude_update_ == AttitudeUpdate::inner) {  // the unfiltered u inverted with the present yaw
+    const AttitudeSetpoint a = attitude_from_directions(direction_target_.x(), direction_target_.y(), s.euler_rad.z(), max_tilt_rad_);
+    out.euler_ref_unfiltered.head<2>() << a.roll_rad, a.pitch_rad;
+  }
   out.has_unfiltered_ref = true;
   out.tilt_clamped = tilt_clamped_;
   out.law_failure = euler_law_failure(s.euler_rad);

@@ -66,6 +66,12 @@ class UnderactuatedHinfCascade final : public Controller {
   Matrix3d inertia_;                 ///< the nominal J, for the authority limit
   std::array<bool, 4> saturated_{};  ///< [z φ θ ψ] limited at the last step (own limit or the allocator's)
   bool outer_saturated_ = false;     ///< tilt clamped or roll/pitch limited since the last MPC step
+  // ---- controller.outer.attitude_update: inner (control/yaw_tracking.hpp). The MPC's thrust directions u
+  // (inside the tilt disk) are prefiltered instead of φ_d, θ_d, and eq. 34 is inverted at every inner step.
+  AttitudeUpdate attitude_update_ = AttitudeUpdate::mpc;
+  double max_tilt_rad_ = 0.6;
+  SecondOrderPrefilter direction_filter_;
+  Eigen::Vector2d direction_target_ = Eigen::Vector2d::Zero();
 };
 
 /// Inner steps per outer step; throws std::invalid_argument unless outer_dt is a whole multiple of

@@ -53,6 +53,10 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
        << ": the firmware core's float32 QP resolves rate limits of 0.01 m/s^3 and more (or 0: none)";
     throw std::invalid_argument(os.str());
   }
+  if (outer.attitude_update != AttitudeUpdate::mpc) {  // not implemented by firmware/core
+    throw std::invalid_argument("controller.outer.attitude_update = inner: the firmware core inverts eq. 34 once per MPC "
+                                "step (mpc); fly inner with underactuated_hinf on the host");
+  }
   CoreParams p;
   p.inner_period_us = whole_microseconds(1.0 / inner.rate_hz, "controller.inner.rate_hz", inner.rate_hz);
   p.outer_period_us = whole_microseconds(outer.dt_s, "controller.outer.dt_s", outer.dt_s);

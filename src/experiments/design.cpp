@@ -56,6 +56,15 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   r.designed = s;
   r.designed.inner.channels = d.design;
   r.designed.inner.general = channel_general_weights(d.design);
+  // ---- The outer loop's recommended settings for a vehicle that is not the paper's (Table 1's mass and
+  // inertia): eq. 34 inverted at every inner step with the present yaw (controller.outer.attitude_update:
+  // inner), which keeps the thrust direction the MPC asked for while the vehicle yaws (docs/CONTROLLERS.md,
+  // "Fast yaw"). The paper's vehicle keeps the paper's cascade, so its pages stay the paper's.
+  const VehicleParams table1;
+  const bool paper_vehicle = s.vehicle.mass_kg == table1.mass_kg && s.vehicle.inertia_kgm2 == table1.inertia_kgm2;
+  const bool recommend_inner = !paper_vehicle && s.controller == "underactuated_hinf" &&
+                               s.outer.attitude_inversion == AttitudeInversion::exact;
+  if (recommend_inner) r.designed.outer.attitude_update = AttitudeUpdate::inner;
 
   nlohmann::json& j = r.json;
   j["scenario"] = s.name;
@@ -108,6 +117,10 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   }
   os << "  gamma " << d.design.gamma << " (gamma / max omega_u as in the input weights; gamma cancels from the gains)\n"
      << "The Theorem's conditions hold (synthesize_hinf).\n";
+  const char* update = r.designed.outer.attitude_update == AttitudeUpdate::inner ? "inner" : "mpc";
+  j["outer"] = {{"attitude_update", update}};
+  if (recommend_inner)
+    os << "Outer loop (--write): controller.outer.attitude_update: inner (the vehicle is not the paper's; docs/CONTROLLERS.md, \"Fast yaw\")\n";
   r.text = os.str();
   return r;
 }

@@ -449,6 +449,12 @@ std::vector<Field> declarations() {
        word<ReferenceType>({{ReferenceType::helix, "helix"}, {ReferenceType::circle3d, "circle3d"}, {ReferenceType::lemniscate, "lemniscate"}, {ReferenceType::hover, "hover"}, {ReferenceType::waypoints, "waypoints"}}, &S::reference, &ReferenceParams::type)},
       {"reference.yaw_rad", "rad", "0", number_in(-1e3, 1e3), "constant yaw, every type", {}, "", "0.5",
        member(&S::reference, &ReferenceParams::yaw_rad).after("points")},
+      {"reference.yaw_swing_rad", "rad", "0", number_in(-1e3, 1e3),
+       "every type: yaw swing amplitude A, ψ_d = yaw_rad + A sin(ω_ψ t) with its analytic rate and acceleration (0: none, the paper's)", {}, "", "1.2566",
+       member(&S::reference, &ReferenceParams::yaw_swing_rad).written_if([](const S& s) { return s.reference.yaw_swing_rad != 0.0; }).after("yaw_rad")},
+      {"reference.yaw_swing_rate_radps", "rad/s", "0", number_in(-kMaxRateRadps, kMaxRateRadps),
+       "every type: the yaw swing's angular rate ω_ψ", {}, "", "2.5",
+       member(&S::reference, &ReferenceParams::yaw_swing_rate_radps).written_if([](const S& s) { return s.reference.yaw_swing_rate_radps != 0.0; }).after("yaw_swing_rad")},
       {"reference.center_m", "m", "[0, 0]", list_of(2, number_in(-kMaxPositionM, kMaxPositionM)),
        "helix, circle3d: centre [cx, cy]", {}, "", "[0.5, 0]",
        member(&S::reference, &ReferenceParams::center_m).only_if(reference_is({ReferenceType::helix, ReferenceType::circle3d}))},
@@ -551,6 +557,11 @@ std::vector<Field> declarations() {
       {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
        "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle",
        word<AttitudeInversion>({{AttitudeInversion::exact, "exact"}, {AttitudeInversion::small_angle, "small_angle"}}, &S::outer, &OuterParams::attitude_inversion)},
+      {"controller.outer.attitude_update", "", "mpc", choice_of({"mpc", "inner"}),
+       "when eq. 34 is inverted: mpc, once per MPC step with the yaw measured then, φ_d, θ_d held and prefiltered (the paper's); "
+       "inner, at every inner step with the present yaw, from the prefiltered thrust directions (fast yaw; docs/CONTROLLERS.md, \"Fast yaw\"; not in the firmware core)",
+       {"underactuated_hinf", "underactuated_hinf_f32"}, "", "inner",
+       word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}}, &S::outer, &OuterParams::attitude_update).written_if([](const S& s) { return s.outer.attitude_update != AttitudeUpdate::mpc; })},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
        "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
        "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "

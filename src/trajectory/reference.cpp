@@ -4,6 +4,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "trajectory/waypoints.hpp"
 
@@ -114,6 +115,32 @@ class Hover final : public Reference {
   ReferenceParams p_;
 };
 
+// Any reference with ψ_d(t) += A sin(ω_ψ t) and its derivatives d^k/dt^k = A ω_ψ^k sin(ω_ψ t + kπ/2).
+class YawSwing final : public Reference {
+ public:
+  YawSwing(std::shared_ptr<const Reference> base, double amplitude_rad, double rate_radps)
+      : base_(std::move(base)), a_(amplitude_rad), w_(rate_radps) {}
+  ReferenceSample sample(double t) const override {
+    ReferenceSample r = base_->sample(t);
+    const double c = std::cos(w_ * t), s = std::sin(w_ * t);
+    double wk = a_;
+    for (int k = 0; k < 5; ++k) {
+      r.yaw[k] += wk * rotate_quarter(c, s, k)[1];  // the sine's k-th derivative
+      wk *= w_;
+    }
+    return r;
+  }
+
+ private:
+  std::shared_ptr<const Reference> base_;
+  double a_, w_;
+};
+
+std::shared_ptr<const Reference> with_yaw_swing(std::shared_ptr<const Reference> base, const ReferenceParams& p) {
+  if (p.yaw_swing_rad == 0.0) return base;  // the paper's references: the type's own object, untouched
+  return std::make_shared<YawSwing>(std::move(base), p.yaw_swing_rad, p.yaw_swing_rate_radps);
+}
+
 [[noreturn]] void bad(const std::string& key, double v, const char* expected) {
   std::ostringstream os;
   os << "reference." << key << " = " << v << ": expected " << expected;
@@ -136,6 +163,8 @@ double reference_period_s(const ReferenceParams& p) {
 
 void ReferenceParams::validate() const {
   if (!std::isfinite(yaw_rad)) bad("yaw_rad", yaw_rad, "a finite angle");
+  if (!std::isfinite(yaw_swing_rad)) bad("yaw_swing_rad", yaw_swing_rad, "a finite angle");
+  if (!std::isfinite(yaw_swing_rate_radps)) bad("yaw_swing_rate_radps", yaw_swing_rate_radps, "a finite rate");
   switch (type) {
     case ReferenceType::helix:
     case ReferenceType::circle3d:
@@ -182,13 +211,13 @@ std::shared_ptr<const Reference> make_reference(const ReferenceParams& p) {
       p.built_points = p.points;
       p.built_yaw_rad = p.yaw_rad;
     }
-    return p.built_spline;
+    return with_yaw_swing(p.built_spline, p);
   }
   switch (p.type) {
-    case ReferenceType::helix: return std::make_unique<Helix>(p);
-    case ReferenceType::circle3d: return std::make_unique<Circle3d>(p);
-    case ReferenceType::lemniscate: return std::make_unique<Lemniscate>(p);
-    case ReferenceType::hover: return std::make_unique<Hover>(p);
+    case ReferenceType::helix: return with_yaw_swing(std::make_unique<Helix>(p), p);
+    case ReferenceType::circle3d: return with_yaw_swing(std::make_unique<Circle3d>(p), p);
+    case ReferenceType::lemniscate: return with_yaw_swing(std::make_unique<Lemniscate>(p), p);
+    case ReferenceType::hover: return with_yaw_swing(std::make_unique<Hover>(p), p);
     case ReferenceType::waypoints: break;  // above
   }
   throw std::invalid_argument("unknown reference type");

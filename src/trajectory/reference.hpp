@@ -28,6 +28,10 @@ class Reference;
 struct ReferenceParams {
   ReferenceType type = ReferenceType::hover;
   double yaw_rad = 0.0;  ///< constant yaw, all types
+  /// A yaw swing on top of every type's yaw: ψ_d(t) = yaw_rad + A sin(ω_ψ t) (plus the spline's own yaw for
+  /// waypoints), with its analytic derivatives A ω_ψ^k sin(ω_ψ t + kπ/2). A = 0 (the default): no swing.
+  double yaw_swing_rad = 0.0;         ///< A [rad]
+  double yaw_swing_rate_radps = 0.0;  ///< ω_ψ [rad/s]
   // helix: x = cx + r cos(ωt + φ0), y = cy + r sin(ωt + φ0), z = z0 + c t
   // circle3d: x = cx + r cos(ωt), y = cy + r sin(ωt), z = z0 − a cos(ωt)
   Eigen::Vector2d center_m = Eigen::Vector2d::Zero();

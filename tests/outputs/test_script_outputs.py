@@ -28,7 +28,7 @@ BIN = os.environ.get("QUADTRACK_BIN") or os.path.join(SRC, "build", "bin", "quad
 HOVER = os.path.join(SRC, "scenarios", "hover_steps.yaml")
 CIRCLE_UNCERTAINTY = os.path.join(SRC, "scenarios", "circle_uncertainty.yaml")
 PY = "/usr/bin/python3"
-SCRIPTS = ["constrained_mpc.sh", "rotor_flight.sh", "robustness.sh"]
+SCRIPTS = ["constrained_mpc.sh", "rotor_flight.sh", "robustness.sh", "yaw_tracking.sh"]
 ADVICE = "nothing was written. Choose another --out, or move it away yourself"
 
 sys.path.insert(0, TOOLS)

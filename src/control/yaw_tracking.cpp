@@ -1,0 +1,44 @@
+#include "control/yaw_tracking.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace quadtrack {
+
+AttitudeTrajectory attitude_trajectory_from_directions(const Eigen::Vector2d& u_in, const Eigen::Vector2d& u_dot_in,
+                                                       const Eigen::Vector2d& u_ddot_in, double psi, double psi_dot,
+                                                       double psi_ddot, double max_tilt) {
+  AttitudeTrajectory out;
+  Eigen::Vector2d u = u_in, u_dot = u_dot_in, u_ddot = u_ddot_in;
+  const double limit = std::sin(max_tilt), horizontal = u.norm();
+  if (horizontal > limit) {
+    const double k = limit / horizontal;
+    u *= k, u_dot *= k, u_ddot *= k;
+    out.clamped = true;
+  }
+  const double c = std::cos(psi), s = std::sin(psi);
+  Eigen::Matrix2d rot_minus;  // Rz(−ψ)
+  rot_minus << c, s, -s, c;
+  const auto S = [](const Eigen::Vector2d& v) { return Eigen::Vector2d(-v.y(), v.x()); };
+  const Eigen::Vector2d w = rot_minus * u;
+  const Eigen::Vector2d w_dot = rot_minus * (u_dot - psi_dot * S(u));
+  const Eigen::Vector2d w_ddot = rot_minus * (u_ddot - psi_ddot * S(u) - 2.0 * psi_dot * S(u_dot) - psi_dot * psi_dot * u);
+  // ‖w‖ = ‖u‖ ≤ sin(max_tilt) < 1: both asin arguments are inside (−1, 1) up to rounding, and cφ, cθ > 0.
+  const double phi = std::asin(std::clamp(-w.y(), -1.0, 1.0));
+  const double cf = std::cos(phi), sf = std::sin(phi);
+  const double theta = std::asin(std::clamp(w.x() / cf, -1.0, 1.0));
+  const double ct = std::cos(theta), st = std::sin(theta);
+  const double phi_dot = -w_dot.y() / cf;
+  const double phi_ddot = (-w_ddot.y() + phi_dot * phi_dot * sf) / cf;
+  const double theta_dot = (w_dot.x() + sf * st * phi_dot) / (cf * ct);
+  const double theta_ddot =
+      (w_ddot.x() + cf * st * (phi_dot * phi_dot + theta_dot * theta_dot) + 2.0 * sf * ct * phi_dot * theta_dot +
+       sf * st * phi_ddot) /
+      (cf * ct);
+  out.angle << phi, theta;
+  out.rate << phi_dot, theta_dot;
+  out.acceleration << phi_ddot, theta_ddot;
+  return out;
+}
+
+}  // namespace quadtrack

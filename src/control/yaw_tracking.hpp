@@ -1,0 +1,36 @@
+#pragma once
+// Eq. 34 inverted along a trajectory (controller.outer.attitude_update: inner; docs/CONTROLLERS.md,
+// "Fast yaw"). The paper's cascade inverts eq. 34 once per MPC step, with the yaw measured then, and the
+// reconstruction prefilters the resulting φ_d, θ_d. Both are body-frame angles: while the vehicle yaws at
+// ψ̇, holding them for Δt and delaying them by the prefilter's 2/ω turns the thrust direction they stand
+// for by ψ̇·(Δt/2 + 2/ω) away from the MPC's (0.94 rad at ψ̇ = 3.14 rad/s with the paper's Δt = 0.1 s and
+// ω = 10 rad/s). `inner` instead prefilters the MPC's inertial thrust directions u = (u_x, u_y) and inverts
+// eq. 34 at every inner step with the present yaw:
+//   w = Rz(−ψ)·u = (cφ sθ, −sφ),   φ_d = asin(−w_y),   θ_d = asin(w_x / cφ_d),
+// with the angles' rates and accelerations from the chain rule (S = [[0, −1], [1, 0]]):
+//   ẇ = Rz(−ψ)(u̇ − ψ̇ S u),   ẅ = Rz(−ψ)(ü − ψ̈ S u − 2ψ̇ S u̇ − ψ̇² u),
+//   φ̇ = −ẇ_y / cφ,   φ̈ = (−ẅ_y + φ̇² sφ) / cφ,
+//   θ̇ = (ẇ_x + sφ sθ φ̇) / (cφ cθ),
+//   θ̈ = (ẅ_x + cφ sθ (φ̇² + θ̇²) + 2 sφ cθ φ̇ θ̇ + sφ sθ φ̈) / (cφ cθ).
+#include <Eigen/Dense>
+
+namespace quadtrack {
+
+/// [φ_d θ_d] with their first two time derivatives [rad, rad/s, rad/s²].
+struct AttitudeTrajectory {
+  Eigen::Vector2d angle = Eigen::Vector2d::Zero();
+  Eigen::Vector2d rate = Eigen::Vector2d::Zero();
+  Eigen::Vector2d acceleration = Eigen::Vector2d::Zero();
+  bool clamped = false;  ///< u was scaled into the tilt disk ‖u‖ ≤ sin(max_tilt) (its derivatives with it)
+};
+
+/// Eq. 34 inverted for the thrust directions u(t) [−] with u̇ [1/s], ü [1/s²] and the yaw ψ [rad], ψ̇ [rad/s],
+/// ψ̈ [rad/s²], as in the header. A u beyond the tilt disk is scaled onto it (radially: its derivatives are
+/// scaled by the same factor, the tangential motion kept). Finite for every finite input with
+/// max_tilt_rad in (0, π/2).
+AttitudeTrajectory attitude_trajectory_from_directions(const Eigen::Vector2d& u, const Eigen::Vector2d& u_dot,
+                                                       const Eigen::Vector2d& u_ddot, double yaw_rad,
+                                                       double yaw_rate_radps, double yaw_acceleration_radps2,
+                                                       double max_tilt_rad);
+
+}  // namespace quadtrack

@@ -1,0 +1,144 @@
+// Fast yaw (controller.outer.attitude_update: inner; control/yaw_tracking.hpp): eq. 34 inverted along a
+// trajectory, against the per-instant inversion and its finite differences; and the closed loop.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "control/core_params.hpp"
+#include "control/xy_mpc.hpp"
+#include "control/yaw_tracking.hpp"
+#include "experiments/design.hpp"
+#include "experiments/runner.hpp"
+#include "io/scenario_loader.hpp"
+
+namespace quadtrack {
+namespace {
+
+// A smooth thrust-direction path inside the tilt disk and a swinging yaw, with analytic derivatives.
+struct Path {
+  static Eigen::Vector2d u(double t) { return {0.3 * std::cos(1.3 * t) + 0.05, 0.25 * std::sin(0.9 * t)}; }
+  static Eigen::Vector2d u_dot(double t) { return {-0.39 * std::sin(1.3 * t), 0.225 * std::cos(0.9 * t)}; }
+  static Eigen::Vector2d u_ddot(double t) { return {-0.507 * std::cos(1.3 * t), -0.2025 * std::sin(0.9 * t)}; }
+  static double psi(double t) { return 1.2566 * std::sin(2.5 * t) + 0.4; }
+  static double psi_dot(double t) { return 1.2566 * 2.5 * std::cos(2.5 * t); }
+  static double psi_ddot(double t) { return -1.2566 * 6.25 * std::sin(2.5 * t); }
+  static AttitudeTrajectory at(double t) {
+    return attitude_trajectory_from_directions(u(t), u_dot(t), u_ddot(t), psi(t), psi_dot(t), psi_ddot(t), 0.6);
+  }
+};
+
+TEST(YawTracking, AnglesAreEq34AndRatesAndAccelerationsItsTimeDerivatives) {
+  for (double t : {0.1, 0.8, 1.7, 2.9, 4.4}) {
+    const AttitudeTrajectory a = Path::at(t);
+    // GIVEN a path inside the disk (‖u‖ ≤ 0.36 < sin 0.6): THEN the angles are attitude_from_directions' to rounding,
+    const AttitudeSetpoint e = attitude_from_directions(Path::u(t).x(), Path::u(t).y(), Path::psi(t), 0.6);
+    EXPECT_FALSE(a.clamped);
+    EXPECT_NEAR(a.angle.x(), e.roll_rad, 1e-14);
+    EXPECT_NEAR(a.angle.y(), e.pitch_rad, 1e-14);
+    // AND the rates and accelerations are central differences of the angles and rates: truncation h²/6 times
+    // a third derivative of a few rad/s³ at most (the yaw swing's 3.14 rad/s turns a 0.36 tilt), ≈ 1e-11 with
+    // h = 1e-5, rounding 1e-16/h ≈ 1e-11; 1e-7 fails any wrong term (each is O(0.1) or more here).
+    const double h = 1e-5;
+    const AttitudeTrajectory before = Path::at(t - h), after = Path::at(t + h);
+    EXPECT_LT(((after.angle - before.angle) / (2 * h) - a.rate).norm(), 1e-7) << "t=" << t;
+    EXPECT_LT(((after.rate - before.rate) / (2 * h) - a.acceleration).norm(), 1e-7) << "t=" << t;
+  }
+}
+
+TEST(YawTracking, AtRestTheRatesComeFromTheYawAloneAndADirectionBeyondTheDiskIsScaledOntoIt) {
+  // GIVEN a fixed inertial direction and a vehicle yawing at 2 rad/s: THEN the roll and pitch setpoints
+  // turn with it (zero u̇) such that the inertial direction stays put: u = Rz(ψ)(cφ sθ, −sφ).
+  const Eigen::Vector2d u(0.2, 0.0);
+  const AttitudeTrajectory a = attitude_trajectory_from_directions(u, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
+                                                                   std::numbers::pi / 2, 2.0, 0.0, 0.6);
+  // At ψ = π/2 the x direction is the body's −y: roll φ = asin(0.2), pitch 0; the pitch turns at
+  // ψ̇·0.2/(cφ cθ) as the direction moves onto the body's x axis.
+  EXPECT_NEAR(a.angle.x(), std::asin(0.2), 1e-15);
+  EXPECT_NEAR(a.angle.y(), 0.0, 1e-15);
+  EXPECT_NEAR(a.rate.x(), 0.0, 1e-15);
+  EXPECT_NEAR(a.rate.y(), -2.0 * 0.2 / std::cos(std::asin(0.2)), 1e-14);
+  // A direction twice the disk's radius is scaled onto it, and flagged.
+  const AttitudeTrajectory c = attitude_trajectory_from_directions(Eigen::Vector2d(2 * std::sin(0.6), 0), Eigen::Vector2d::Zero(),
+                                                                   Eigen::Vector2d::Zero(), 0.0, 0.0, 0.0, 0.6);
+  EXPECT_TRUE(c.clamped);
+  EXPECT_NEAR(c.angle.y(), 0.6, 1e-14);
+}
+
+TEST(YawTracking, TheFirmwareCoreRefusesTheInnerUpdateByName) {
+  // The core inverts eq. 34 once per MPC step: `quadtrack export` (through core_params) must refuse inner.
+  OuterParams outer;
+  outer.attitude_update = AttitudeUpdate::inner;
+  try {
+    core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt);
+    FAIL() << "core_params accepted attitude_update = inner";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.outer.attitude_update = inner"), std::string::npos) << e.what();
+  }
+  outer.attitude_update = AttitudeUpdate::mpc;
+  EXPECT_NO_THROW(core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt));
+}
+
+const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
+
+double position_rmse(const RunOutput& r) {
+  return std::sqrt(r.metrics.rmse[0] * r.metrics.rmse[0] + r.metrics.rmse[1] * r.metrics.rmse[1] +
+                   r.metrics.rmse[2] * r.metrics.rmse[2]);
+}
+
+TEST(YawTracking, TheDefaultFliesThePaperHelixAsThePaperPageShowsIt) {
+  // GIVEN the paper's helix as its file says (attitude_update not written: the default, mpc)
+  const RunOutput r = run_scenario(load_scenario(kScenarios + "paper_helix.yaml"));
+  ASSERT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+  // THEN each ISE is docs/RESULTS.md's ω3 = 9 column to its printed 4 digits: the default is the law the
+  // paper's pages were made with (a change of the law by more than rounding in the 4th digit fails).
+  std::ifstream page(QUADTRACK_SOURCE_DIR "/docs/RESULTS.md");
+  ASSERT_TRUE(page) << "docs/RESULTS.md";
+  const char* const states[6] = {"x", "y", "z", "phi", "theta", "psi"};
+  int found = 0;
+  for (std::string line; std::getline(page, line) && found < 6;) {
+    for (int i = 0; i < 6; ++i) {
+      const std::string unit = i < 3 ? "m²·s" : "rad²·s";
+      const std::string head = "| ISE [" + unit + "] | " + states[i] + " | ";
+      if (line.rfind(head, 0) != 0) continue;
+      const std::string printed = line.substr(head.size(), line.find(" |", head.size()) - head.size());
+      char mine[32];
+      std::snprintf(mine, sizeof mine, "%.4g", r.metrics.ise[static_cast<std::size_t>(i)]);
+      EXPECT_EQ(printed, mine) << states[i];
+      ++found;
+    }
+  }
+  EXPECT_EQ(found, 6) << "the helix's ISE rows were not found in docs/RESULTS.md";
+}
+
+TEST(YawTracking, TheInnerUpdateRemovesWhatTheYawSwingCostsThePaperCascade) {
+  // GIVEN RotorPy's yaw-swinging circle (±72° at 2.5 rad/s) on the hummingbird, as `design --write` leaves
+  // it (designed weights, attitude_update: inner for a vehicle that is not the paper's), 5 s scored after 2 s
+  Scenario s = load_scenario(kScenarios + "rotorpy_yaw_circle.yaml", {"duration_s=5", "metrics.window_s=[2, 5]"});
+  const Scenario designed = design_weights_report(s, WeightDesignOptions{}).designed;
+  ASSERT_EQ(designed.outer.attitude_update, AttitudeUpdate::inner);
+  const auto fly = [&](AttitudeUpdate update, bool swing) {
+    Scenario v = designed;
+    v.outer.attitude_update = update;
+    if (!swing) v.reference.yaw_swing_rad = 0.0;
+    const RunOutput r = run_scenario(v, Record::none);
+    EXPECT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+    return position_rmse(r);
+  };
+  const double paper = fly(AttitudeUpdate::mpc, true), inner = fly(AttitudeUpdate::inner, true);
+  const double inner_still = fly(AttitudeUpdate::inner, false);
+  // THEN the inner update at least halves the paper cascade's error (measured: 110 mm against 335 mm, a
+  // ratio of 0.33; 0.5 fails if the fix is lost, since the paper's update with the swing is 3.1 times
+  // its own error without it)
+  EXPECT_LT(inner, 0.5 * paper) << "inner " << inner << " m, mpc " << paper << " m";
+  // AND with it the swing costs at most 15 % over the same run with the yaw held (measured 3.6 %: 110 mm
+  // against 106 mm; the paper's update: +214 %)
+  EXPECT_LT(inner, 1.15 * inner_still) << "inner " << inner << " m, without the swing " << inner_still << " m";
+}
+
+}  // namespace
+}  // namespace quadtrack

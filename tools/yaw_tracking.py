@@ -1,0 +1,159 @@
+#!/usr/bin/env python3
+"""Fast yaw: the paper's controller beside geometric_se3 on RotorPy's kind of trajectories (docs/YAW_TRACKING.md).
+
+Usage: yaw_tracking.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png
+
+Each trajectory (scenarios/rotorpy_yaw_circle.yaml, scenarios/rotorpy_minsnap.yaml, and the latter with the
+circle's yaw swing set on top) is first given `quadtrack design --write`'s scenario (RESULTS_DIR/<name>_designed.yaml:
+the inner loop's weights for the hummingbird, and the outer loop's recommended settings for a vehicle that is
+not the paper's). Then, with aerodynamics off and on (--set vehicle.aero.enabled=...), one `quadtrack run` each of:
+the designed scenario as written; the same with the paper's attitude update (--set
+controller.outer.attitude_update=mpc); the same with the feedforward lead of docs/CONSTRAINED_MPC.md
+(2/prefilter_bandwidth + dt/2 = 0.25 s); geometric_se3 and cascade_pid on the scenario file (their own defaults).
+The score is the position RMSE over the scenarios' metrics window (t >= 2 s), from each run's metrics.json.
+The mechanism table flies the designed yaw circle (aerodynamics off) with one switch at a time
+(MECHANISM). The figure shows the circle's xy paths and the position error over time.
+The page is tools/templates/YAW_TRACKING.md.j2 (tools/render_page.py).
+"""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import claims  # noqa: E402
+import safeio  # noqa: E402
+from pagedata import write_json_atomic  # noqa: E402
+import figstyle  # noqa: E402
+
+SWING = ["reference.yaw_swing_rad=1.2566370614359172", "reference.yaw_swing_rate_radps=2.5"]
+# (key, label, scenario file, extra --set on every run of it)
+TRAJECTORIES = [
+    ("yaw_circle", "circle, yaw ±72° at 2.5 rad/s", "scenarios/rotorpy_yaw_circle.yaml", []),
+    ("minsnap", "minimum-snap-like waypoints, yaw 0", "scenarios/rotorpy_minsnap.yaml", []),
+    ("minsnap_swing", "the same waypoints, yaw ±72° at 2.5 rad/s", "scenarios/rotorpy_minsnap.yaml", SWING),
+]
+# (key, label, on the designed scenario?, extra --set)
+CONTROLLERS = [
+    ("paper", "underactuated_hinf, as `design --write` leaves it", True, []),
+    ("paper_mpc", "underactuated_hinf, designed, attitude_update: mpc (the paper's)", True,
+     ["controller.outer.attitude_update=mpc"]),
+    ("paper_lead", "underactuated_hinf, designed, feedforward_lead_s: 0.25", True,
+     ["controller.outer.feedforward_lead_s=0.25"]),
+    ("se3", "geometric_se3", False, ["controller.type=geometric_se3"]),
+    ("pid", "cascade_pid", False, ["controller.type=cascade_pid"]),
+]
+# The hypotheses of docs/YAW_TRACKING.md, "Why": the designed yaw circle, aerodynamics off, one switch each.
+MECHANISM = [
+    ("H0", "the paper's cascade: eq. 34 at the MPC step, φ_d, θ_d held and prefiltered", ["controller.outer.attitude_update=mpc"]),
+    ("H0, no swing", "the same, yaw held at 0 (no yaw motion)", ["controller.outer.attitude_update=mpc", "reference.yaw_swing_rad=0"]),
+    ("H1", "no prefilter: the MPC's staircase φ_d, θ_d (held, zero rate)", ["controller.outer.attitude_update=mpc", "controller.outer.prefilter=false"]),
+    ("H2", "eq. 34 at every inner step with the present yaw, u held (no prefilter)", ["controller.outer.attitude_update=inner", "controller.outer.prefilter=false"]),
+    ("H3", "eq. 34 at every inner step, u prefiltered (attitude_update: inner)", ["controller.outer.attitude_update=inner"]),
+    ("H3, no swing", "the same, yaw held at 0", ["controller.outer.attitude_update=inner", "reference.yaw_swing_rad=0"]),
+    ("H4", "H0 with the MPC at 50 Hz (Δt = 0.02 s, N2 = 30, Nu = 15: the same 0.6 s horizon)",
+     ["controller.outer.attitude_update=mpc", "controller.outer.dt_s=0.02", "controller.outer.horizon_N2=30", "controller.outer.control_horizon_Nu=15"]),
+    ("H5", "H0 with the feedforward lead 0.25 s", ["controller.outer.attitude_update=mpc", "controller.outer.feedforward_lead_s=0.25"]),
+    ("H6", "H3 with the feedforward lead 0.25 s", ["controller.outer.attitude_update=inner", "controller.outer.feedforward_lead_s=0.25"]),
+]
+
+
+def read_columns(path, names):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {n: [float(r[n]) for r in rows] for n in names}
+
+
+def run(qt, scenario, run_dir, sets, log=False):
+    cmd = [qt, "run", scenario, "--out", run_dir, "--no-figures"] + ([] if log else ["--no-log"])
+    for s in sets:
+        cmd += ["--set", s]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    m = json.load(open(os.path.join(run_dir, "metrics.json")))
+    return {"status": m["status"], "outcome": claims.run_outcome(m),
+            "rmse_position_mm": 1000 * math.sqrt(sum(m["rmse"][c] ** 2 for c in ("x", "y", "z"))),
+            "rmse_attitude_rad": {c: m["rmse"][c] for c in ("phi", "theta", "psi")},
+            "window_s": [m["t_start_s"], m["t_end_s"]] if "t_start_s" in m else None,
+            "command": " ".join(["quadtrack", "run", os.path.relpath(scenario) if not scenario.startswith("scenarios/") else scenario]
+                                + [a for s in sets for a in ("--set", s)])}
+
+
+def main(argv):
+    if len(argv) != 5:
+        sys.exit(__doc__.strip().splitlines()[2])
+    qt, out_dir, out_json, figure = argv[1:5]
+    safeio.refuse_unless_owned(figure, "yaw_tracking.py", "choose another FIGURE.png, or move it away yourself")
+    data = {"trajectories": [], "mechanism": [], "designed_settings": {}}
+    designed = {}
+    for key, label, scenario, extra in TRAJECTORIES:
+        path = os.path.join(out_dir, f"{key}_designed.yaml")
+        if scenario not in designed:
+            subprocess.run([qt, "design", scenario, "--write", path], check=True, stdout=subprocess.DEVNULL)
+            designed[scenario] = path
+        path = designed[scenario]
+        rows = []
+        for aero in (False, True):
+            row = {"aero": aero, "runs": {}}
+            for ckey, clabel, on_designed, csets in CONTROLLERS:
+                sets = extra + csets + [f"vehicle.aero.enabled={'true' if aero else 'false'}"]
+                r = run(qt, path if on_designed else scenario, os.path.join(out_dir, f"{key}_{'aero' if aero else 'noaero'}_{ckey}"), sets)
+                if on_designed:  # the command a reader repeats: design, then run the designed file
+                    r["command"] = f"quadtrack design {scenario} --write designed.yaml && " + r["command"].replace(
+                        os.path.relpath(path), "designed.yaml")
+                row["runs"][ckey] = r
+            row["paper_vs_se3"] = claims.within(row["runs"]["paper"]["rmse_position_mm"], row["runs"]["se3"]["rmse_position_mm"])
+            row["paper_met"] = row["runs"]["paper"]["rmse_position_mm"] <= row["runs"]["se3"]["rmse_position_mm"]
+            rows.append(row)
+        data["trajectories"].append({"key": key, "label": label, "scenario": scenario, "extra": extra, "rows": rows})
+    data["controllers"] = [{"key": k, "label": lab} for k, lab, _, _ in CONTROLLERS]
+    data["verdict"] = claims.all_met(r["paper_met"] for t in data["trajectories"] for r in t["rows"])
+    with open(designed["scenarios/rotorpy_yaw_circle.yaml"], encoding="utf-8") as f:
+        text = f.read()
+    data["designed_settings"]["attitude_update_inner"] = "attitude_update: inner" in text
+
+    circle = designed["scenarios/rotorpy_yaw_circle.yaml"]
+    for name, what, sets in MECHANISM:
+        r = run(qt, circle, os.path.join(out_dir, "mechanism_" + name.replace(" ", "_").replace(",", "")), sets)
+        r["command"] = r["command"].replace(os.path.relpath(circle), "designed.yaml")
+        data["mechanism"].append({"name": name, "what": what, **r})
+
+    by = {m["name"]: m["rmse_position_mm"] for m in data["mechanism"]}
+    # What the yaw swing costs each update: its RMSE over the same run without the swing.
+    data["swing_cost"] = {"mpc": by["H0"] / by["H0, no swing"], "inner": by["H3"] / by["H3, no swing"]}
+    data["no_swing_vs_se3"] = by["H0, no swing"] / data["trajectories"][0]["rows"][0]["runs"]["se3"]["rmse_position_mm"]
+
+    # The figure: the designed circle, aerodynamics off, with the paper's attitude update, with inner, and geometric_se3.
+    traces = []
+    for k, (label, scen, sets) in enumerate((
+            ("underactuated_hinf, attitude_update: mpc (the paper's)", circle, ["controller.outer.attitude_update=mpc"]),
+            ("underactuated_hinf, attitude_update: inner", circle, ["controller.outer.attitude_update=inner"]),
+            ("geometric_se3", "scenarios/rotorpy_yaw_circle.yaml", ["controller.type=geometric_se3"]))):
+        d = os.path.join(out_dir, f"figure{k}")
+        run(qt, scen, d, sets, log=True)
+        traces.append((label, read_columns(os.path.join(d, "trajectory.csv"), ["t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "psi", "psi_ref"])))
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    tr = traces[0][1]
+    ax1.plot(tr["x_ref"], tr["y_ref"], "k--", lw=1, label="reference")
+    for k, (label, tr) in enumerate(traces):
+        err = [1000 * math.sqrt((x - xr) ** 2 + (y - yr) ** 2 + (z - zr) ** 2)
+               for x, y, z, xr, yr, zr in zip(tr["x"], tr["y"], tr["z"], tr["x_ref"], tr["y_ref"], tr["z_ref"])]
+        ax1.plot(tr["x"], tr["y"], color=figstyle.COLORS[k], lw=1.1, label=label)
+        ax2.plot(tr["t"], err, color=figstyle.COLORS[k], lw=1.1, label=label)
+    ax2.axvline(2.0, color="k", ls=":", lw=1)
+    ax1.set_xlabel("x [m]"), ax1.set_ylabel("y [m]"), ax1.set_aspect("equal")
+    ax2.set_xlabel("t [s]"), ax2.set_ylabel("position error [mm]"), ax2.set_yscale("log")
+    figstyle.legend_above(fig, [ax1, ax2], title="rotorpy_yaw_circle (hummingbird, aerodynamics off, designed weights)", ncol=2)
+    safeio.savefig(fig, figure)
+    write_json_atomic(out_json, data)
+
+
+if __name__ == "__main__":
+    sys.exit(safeio.run_main(main, "yaw_tracking.py"))
