@@ -141,7 +141,7 @@ def generated_pages():
 def test_every_generated_page_is_checked():
     names = {n for n, _ in generated_pages()}
     for page in ("RESULTS.md", "COMPARISON.md", "SENSITIVITY.md", "ROBUSTNESS.md", "ROTOR_FLIGHT.md",
-                 "CONSTRAINED_MPC.md", "EMBEDDED.md"):
+                 "CONSTRAINED_MPC.md", "EMBEDDED.md", "YAW_TRACKING.md"):
         assert page in names, page
 
 
