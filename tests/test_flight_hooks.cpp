@@ -39,6 +39,7 @@ Vehicle vehicle(const std::string& preset, const std::string& extra = "") {
                            "}\ninitial_state: {position_m: [0, 0, 1]}\nreference: {type: hover, position_m: [0, 0, 1]}\n" + extra;
   Vehicle v;
   v.s = design_weights_report(load_scenario_text(text, "hook.yaml"), {}).designed;
+  v.s.outer.attitude_update = AttitudeUpdate::mpc;  // the firmware core flies the paper's update only
   v.blob = core_blob(firmware_core_params(v.s));
   return v;
 }

@@ -561,7 +561,8 @@ std::vector<Field> declarations() {
        "when eq. 34 is inverted: mpc, once per MPC step with the yaw measured then, φ_d, θ_d held and prefiltered (the paper's); "
        "inner, at every inner step with the present yaw, from the prefiltered thrust directions (fast yaw; docs/CONTROLLERS.md, \"Fast yaw\"; not in the firmware core)",
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "inner",
-       word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}}, &S::outer, &OuterParams::attitude_update).written_if([](const S& s) { return s.outer.attitude_update != AttitudeUpdate::mpc; })},
+       word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}}, &S::outer, &OuterParams::attitude_update)
+           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
        "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
        "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "
