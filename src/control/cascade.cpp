@@ -53,7 +53,9 @@ void UnderactuatedHinfCascade::reset(const VehicleState& s, double) {
   outer_.reset();
   attitude_target_ = s.euler_rad.head<2>();
   prefilter_.reset(attitude_target_);
-  direction_target_ = thrust_direction_xy(s.euler_rad);  // attitude_update: inner
+  // attitude_update: inner prefilters u from the present tilt; inner_feedforward only the correction ũ, from 0.
+  direction_target_ = attitude_update_ == AttitudeUpdate::inner_feedforward ? Eigen::Vector2d::Zero()
+                                                                             : thrust_direction_xy(s.euler_rad);
   direction_filter_.reset(direction_target_);
   tilt_clamped_ = false;
   hold_.reset(nominal_.mass_kg * nominal_.gravity_mps2);
@@ -90,6 +92,9 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
       const double limit = std::sin(max_tilt_rad_), horizontal = o.u_c.norm();
       direction_target_ = horizontal > limit ? Eigen::Vector2d(o.u_c * (limit / horizontal)) : o.u_c;
       if (!prefilter_on_) direction_filter_.reset(direction_target_);
+    } else if (attitude_update_ == AttitudeUpdate::inner_feedforward) {  // ---- only the correction ũ
+      direction_target_ = o.u_tilde;  // the sum with u_d(t) is scaled into the tilt disk at each inner step
+      if (!prefilter_on_) direction_filter_.reset(direction_target_);
     }
     tilt_clamped_ = o.attitude.clamped;
     outer_saturated_ = false;
@@ -102,10 +107,16 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   ar.q << r.position_m.z(), prefilter_.value(), r.yaw_rad;
   ar.q_dot << r.velocity_mps.z(), prefilter_.rate(), r.yaw_rate_radps;
   ar.q_ddot << r.acceleration_mps2.z(), prefilter_.acceleration(attitude_target_), r.yaw_acceleration_radps2;
-  if (attitude_update_ == AttitudeUpdate::inner) {  // ---- attitude_update: inner: eq. 34 with the present yaw
+  Eigen::Vector2d feedforward = Eigen::Vector2d::Zero();  // u_d(t) of inner_feedforward, else 0
+  if (attitude_update_ != AttitudeUpdate::mpc) {  // ---- attitude_update: inner(_feedforward): eq. 34 with the present yaw
+    DirectionTrajectory u{direction_filter_.value(), direction_filter_.rate(), direction_filter_.acceleration(direction_target_)};
+    if (attitude_update_ == AttitudeUpdate::inner_feedforward) {
+      const DirectionTrajectory d = reference_directions(r, nominal_.gravity_mps2);
+      feedforward = d.u;
+      u.u += d.u, u.u_dot += d.u_dot, u.u_ddot += d.u_ddot;
+    }
     const AttitudeTrajectory at = attitude_trajectory_from_directions(
-        direction_filter_.value(), direction_filter_.rate(), direction_filter_.acceleration(direction_target_),
-        s.euler_rad.z(), s.euler_rate_radps.z(), r.yaw_acceleration_radps2, max_tilt_rad_);
+        u.u, u.u_dot, u.u_ddot, s.euler_rad.z(), s.euler_rate_radps.z(), r.yaw_acceleration_radps2, max_tilt_rad_);
     ar.q.segment<2>(1) = at.angle;
     ar.q_dot.segment<2>(1) = at.rate;
     ar.q_ddot.segment<2>(1) = at.acceleration;
@@ -122,7 +133,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
     return hold_.rejected();
   }
   prefilter_.step(attitude_target_);
-  if (attitude_update_ == AttitudeUpdate::inner) direction_filter_.step(direction_target_);
+  if (attitude_update_ != AttitudeUpdate::mpc) direction_filter_.step(direction_target_);
 
   if (authority_) {
     const LimitedRequest l = limit_to_rotor_authority(in.gamma_a, in.trig, inertia_, *authority_);
@@ -136,8 +147,9 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   out.position_ref = r.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.euler_ref_unfiltered << attitude_target_, r.yaw_rad;
-  if (attitude_update_ == AttitudeUpdate::inner) {  // the unfiltered u inverted with the present yaw
-    const AttitudeSetpoint a = attitude_from_directions(direction_target_.x(), direction_target_.y(), s.euler_rad.z(), max_tilt_rad_);
+  if (attitude_update_ != AttitudeUpdate::mpc) {  // the unfiltered u inverted with the present yaw
+    const Eigen::Vector2d u = direction_target_ + feedforward;
+    const AttitudeSetpoint a = attitude_from_directions(u.x(), u.y(), s.euler_rad.z(), max_tilt_rad_);
     out.euler_ref_unfiltered.head<2>() << a.roll_rad, a.pitch_rad;
   }
   out.has_unfiltered_ref = true;

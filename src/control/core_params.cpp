@@ -54,8 +54,10 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
     throw std::invalid_argument(os.str());
   }
   if (outer.attitude_update != AttitudeUpdate::mpc) {  // not implemented by firmware/core
-    throw std::invalid_argument("controller.outer.attitude_update = inner: the firmware core inverts eq. 34 once per MPC "
-                                "step: set controller.outer.attitude_update: mpc to export (inner flies with underactuated_hinf on the host)");
+    throw std::invalid_argument(std::string("controller.outer.attitude_update = ") +
+                                (outer.attitude_update == AttitudeUpdate::inner ? "inner" : "inner_feedforward") +
+                                ": the firmware core inverts eq. 34 once per MPC step: set controller.outer.attitude_update: mpc "
+                                "to export (it flies with underactuated_hinf on the host)");
   }
   CoreParams p;
   p.inner_period_us = whole_microseconds(1.0 / inner.rate_hz, "controller.inner.rate_hz", inner.rate_hz);

@@ -36,8 +36,9 @@ void OuterParams::validate() const {
   } else if (attitude_inversion == AttitudeInversion::small_angle && tilt_handling == TiltHandling::constrained) {
     os << "attitude_inversion = small_angle: expected exact with tilt_handling = constrained (the constraints "
           "bound the exact inversion's tilt)";
-  } else if (attitude_update == AttitudeUpdate::inner && attitude_inversion == AttitudeInversion::small_angle) {
-    os << "attitude_update = inner: expected attitude_inversion = exact (the inner-rate inversion is the exact one)";
+  } else if (attitude_update != AttitudeUpdate::mpc && attitude_inversion == AttitudeInversion::small_angle) {
+    os << "attitude_update = " << (attitude_update == AttitudeUpdate::inner ? "inner" : "inner_feedforward")
+       << ": expected attitude_inversion = exact (the inner-rate inversion is the exact one)";
   } else if (!std::isfinite(feedforward_lead_s) || feedforward_lead_s < 0 || feedforward_lead_s > 1) {
     // The lead is a Taylor series of the setpoint: meant for the attitude path's delay (0.25 s with the
     // paper's prefilter), not for seconds, over which the series leaves any curved reference.

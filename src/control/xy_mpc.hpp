@@ -37,8 +37,11 @@ enum class AttitudeInversion { exact, small_angle };
 
 /// When eq. 34 is inverted (controller.outer.attitude_update; control/yaw_tracking.hpp): `mpc` once per MPC
 /// step with the yaw measured then, the angles held and prefiltered (the paper's cascade, reconstructed);
-/// `inner` at every inner step with the present measured yaw, from the prefiltered thrust directions.
-enum class AttitudeUpdate { mpc, inner };
+/// `inner` at every inner step with the present measured yaw, from the prefiltered thrust directions;
+/// `inner_feedforward` as `inner`, with only the MPC's correction ũ prefiltered and the feedforward u_d of
+/// eq. 35 taken from the present setpoint at every inner step (its rate and acceleration from the
+/// setpoint's jerk and snap: reference_directions in control/yaw_tracking.hpp).
+enum class AttitudeUpdate { mpc, inner, inner_feedforward };
 
 struct OuterParams {
   double dt_s = 0.1;  ///< MPC sampling time Δt [s] (reconstruction: not given by the paper)
@@ -65,7 +68,7 @@ struct OuterParams {
   /// acceleration (a hypothesis switch, docs/SENSITIVITY.md; the shipped scenarios filter).
   bool prefilter = true;
   AttitudeInversion attitude_inversion = AttitudeInversion::exact;
-  AttitudeUpdate attitude_update = AttitudeUpdate::mpc;  ///< `inner` needs the exact inversion
+  AttitudeUpdate attitude_update = AttitudeUpdate::mpc;  ///< `inner`, `inner_feedforward` need the exact inversion
   /// controller.outer.anti_windup: `limits` (true): ∫x̃, ∫ỹ (and the baseline's ∫z̃) integrate
   /// conditionally while the outer loop's own tilt or thrust limit binds, as well as when the allocator
   /// reports its request undelivered; `allocator` (false): only the latter (what quadtrack did before,

@@ -2,8 +2,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace quadtrack {
+
+DirectionTrajectory reference_directions(const Setpoint& r, double g) {
+  const Eigen::Vector2d a = r.acceleration_mps2.head<2>(), j = r.jerk_mps3.head<2>(), sn = r.snap_mps4.head<2>();
+  const double d = g + r.acceleration_mps2.z(), jz = r.jerk_mps3.z(), sz = r.snap_mps4.z();
+  DirectionTrajectory out;
+  if (!(d > 0.0)) {
+    out.u.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return out;
+  }
+  out.u = a / d;
+  out.u_dot = j / d - a * (jz / (d * d));
+  out.u_ddot = sn / d - (2.0 * jz * j + sz * a) / (d * d) + a * (2.0 * jz * jz / (d * d * d));
+  return out;
+}
 
 AttitudeTrajectory attitude_trajectory_from_directions(const Eigen::Vector2d& u_in, const Eigen::Vector2d& u_dot_in,
                                                        const Eigen::Vector2d& u_ddot_in, double psi, double psi_dot,

@@ -14,6 +14,8 @@
 //   θ̈ = (ẅ_x + cφ sθ (φ̇² + θ̇²) + 2 sφ cθ φ̇ θ̇ + sφ sθ φ̈) / (cφ cθ).
 #include <Eigen/Dense>
 
+#include "control/setpoint.hpp"
+
 namespace quadtrack {
 
 /// [φ_d θ_d] with their first two time derivatives [rad, rad/s, rad/s²].
@@ -23,6 +25,15 @@ struct AttitudeTrajectory {
   Eigen::Vector2d acceleration = Eigen::Vector2d::Zero();
   bool clamped = false;  ///< u was scaled into the tilt disk ‖u‖ ≤ sin(max_tilt) (its derivatives with it)
 };
+
+/// The feedforward thrust directions of eq. 35, u_d = m·ä_xy / U1d = ä_xy / (g + ä_z), at a setpoint, with
+/// their first two time derivatives from its jerk j and snap σ (D = g + ä_z):
+///   u̇_d = j_xy/D − ä_xy j_z/D²,   ü_d = σ_xy/D − (2 j_xy j_z + ä_xy σ_z)/D² + 2 ä_xy j_z²/D³.
+/// (controller.outer.attitude_update: inner_feedforward.) D ≤ 0 (free fall or below) gives non-finite values.
+struct DirectionTrajectory {
+  Eigen::Vector2d u = Eigen::Vector2d::Zero(), u_dot = Eigen::Vector2d::Zero(), u_ddot = Eigen::Vector2d::Zero();
+};
+DirectionTrajectory reference_directions(const Setpoint& r, double gravity_mps2);
 
 /// Eq. 34 inverted for the thrust directions u(t) [−] with u̇ [1/s], ü [1/s²] and the yaw ψ [rad], ψ̇ [rad/s],
 /// ψ̈ [rad/s²], as in the header. A u beyond the tilt disk is scaled onto it (radially: its derivatives are

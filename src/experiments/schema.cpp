@@ -561,11 +561,13 @@ std::vector<Field> declarations() {
       {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
        "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle",
        word<AttitudeInversion>({{AttitudeInversion::exact, "exact"}, {AttitudeInversion::small_angle, "small_angle"}}, &S::outer, &OuterParams::attitude_inversion)},
-      {"controller.outer.attitude_update", "", "mpc", choice_of({"mpc", "inner"}),
+      {"controller.outer.attitude_update", "", "mpc", choice_of({"mpc", "inner", "inner_feedforward"}),
        "when eq. 34 is inverted: mpc, once per MPC step with the yaw measured then, φ_d, θ_d held and prefiltered (the paper's); "
-       "inner, at every inner step with the present yaw, from the prefiltered thrust directions (fast yaw; docs/CONTROLLERS.md, \"Fast yaw\"; not in the firmware core)",
+       "inner, at every inner step with the present yaw, from the prefiltered thrust directions (fast yaw); "
+       "inner_feedforward, as inner with only the MPC's correction prefiltered and eq. 35's feedforward taken from the setpoint at every inner step "
+       "(docs/CONTROLLERS.md, \"Fast yaw\"; neither is in the firmware core)",
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "inner",
-       word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}}, &S::outer, &OuterParams::attitude_update)
+       word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}, {AttitudeUpdate::inner_feedforward, "inner_feedforward"}}, &S::outer, &OuterParams::attitude_update)
            .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
        "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
