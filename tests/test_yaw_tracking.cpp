@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "control/core_params.hpp"
+#include "control/virtual_vehicle.hpp"
 #include "control/xy_mpc.hpp"
 #include "control/yaw_tracking.hpp"
 #include "experiments/design.hpp"
@@ -138,6 +139,62 @@ TEST(YawTracking, TheInnerUpdateRemovesWhatTheYawSwingCostsThePaperCascade) {
   // AND with it the swing costs at most 15 % over the same run with the yaw held (measured 3.6 %: 110 mm
   // against 106 mm; the paper's update: +214 %)
   EXPECT_LT(inner, 1.15 * inner_still) << "inner " << inner << " m, without the swing " << inner_still << " m";
+}
+
+
+TEST(YawTracking, ReferenceDirectionsAreEq35AndTheirTimeDerivatives) {
+  // GIVEN a setpoint path with every derivative analytic to snap (a tilted, climbing circle whose
+  // vertical acceleration moves: D = g + z̈ varies, so the quotient rule's j_z and σ_z terms matter)
+  const auto at = [](double t) {
+    Setpoint r;
+    const double w = 1.7, a = 0.8, wz = 2.3, az = 0.6;
+    for (int k = 0; k < 5; ++k) {  // d^k/dt^k of (a cos wt, a sin wt, az sin wz t)
+      const double c = std::pow(w, k), cz = std::pow(wz, k);
+      const Eigen::Vector3d v(a * c * std::cos(w * t + k * std::numbers::pi / 2), a * c * std::sin(w * t + k * std::numbers::pi / 2),
+                              az * cz * std::sin(wz * t + k * std::numbers::pi / 2));
+      (k == 0 ? r.position_m : k == 1 ? r.velocity_mps : k == 2 ? r.acceleration_mps2 : k == 3 ? r.jerk_mps3 : r.snap_mps4) = v;
+    }
+    return r;
+  };
+  const VehicleParams nominal;
+  for (double t : {0.0, 0.4, 1.1, 2.6}) {
+    const DirectionTrajectory d = reference_directions(at(t), nominal.gravity_mps2);
+    // THEN u is eq. 35's u_d as the MPC forms it, to rounding,
+    const VirtualReference v = virtual_reference(at(t), nominal);
+    EXPECT_NEAR(d.u.x(), v.u_x, 1e-15);
+    EXPECT_NEAR(d.u.y(), v.u_y, 1e-15);
+    // AND u̇, ü are central differences of u and u̇ along the path: truncation h²/6 · (a third derivative
+    // of order w³ ≈ 5) ≈ 1e-10 with h = 1e-5, rounding 1e-16/h ≈ 1e-11; 1e-7 fails a dropped or wrong
+    // term (each is O(0.01) or more here: j_z/D² · ä_xy ≈ 1.4 · 2.3 / 96 ≈ 0.03).
+    const double h = 1e-5;
+    const DirectionTrajectory before = reference_directions(at(t - h), nominal.gravity_mps2),
+                              after = reference_directions(at(t + h), nominal.gravity_mps2);
+    EXPECT_LT(((after.u - before.u) / (2 * h) - d.u_dot).norm(), 1e-7) << "t=" << t;
+    EXPECT_LT(((after.u_dot - before.u_dot) / (2 * h) - d.u_ddot).norm(), 1e-7) << "t=" << t;
+  }
+  // AND a setpoint in free fall (g + z̈ = 0) gives no direction: NaN, which the cascade's update rejects
+  Setpoint fall;
+  fall.acceleration_mps2.z() = -nominal.gravity_mps2;
+  EXPECT_TRUE(std::isnan(reference_directions(fall, nominal.gravity_mps2).u.x()));
+}
+
+TEST(YawTracking, TheFeedforwardAtTheInnerRateRemovesTheCircleLagWithoutAerodynamics) {
+  // GIVEN the designed yaw-swinging circle as above, aerodynamics off (the scenario's default), 5 s scored after 2 s
+  Scenario s = load_scenario(kScenarios + "rotorpy_yaw_circle.yaml", {"duration_s=5", "metrics.window_s=[2, 5]"});
+  const Scenario designed = design_weights_report(s, WeightDesignOptions{}).designed;
+  const auto fly = [&](AttitudeUpdate update) {
+    Scenario v = designed;
+    v.outer.attitude_update = update;
+    const RunOutput r = run_scenario(v, Record::none);
+    EXPECT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+    return position_rmse(r);
+  };
+  const double inner = fly(AttitudeUpdate::inner), feedforward = fly(AttitudeUpdate::inner_feedforward);
+  // THEN evaluating eq. 35's feedforward at every inner step (only the MPC's correction prefiltered) cuts
+  // the error at least by half: the lag of the prefiltered feedforward (2/ω + Δt/2 ≈ 0.25 s on a 0.2 Hz
+  // circle) is what `inner` keeps (full 10 s run: 118 mm against 22 mm, docs/YAW_TRACKING.md). 0.5 fails
+  // if the feedforward goes back through the prefilter (then the two runs are the same).
+  EXPECT_LT(feedforward, 0.5 * inner) << "inner_feedforward " << feedforward << " m, inner " << inner << " m";
 }
 
 }  // namespace

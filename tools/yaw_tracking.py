@@ -9,7 +9,7 @@ the inner loop's weights for the hummingbird, and the outer loop's recommended s
 not the paper's). Then, with aerodynamics off and on (--set vehicle.aero.enabled=...), one `quadtrack run` each of:
 the designed scenario as written; the same with the paper's attitude update (--set
 controller.outer.attitude_update=mpc); the same with the feedforward lead of docs/CONSTRAINED_MPC.md
-(2/prefilter_bandwidth + dt/2 = 0.25 s); geometric_se3 and cascade_pid on the scenario file (their own defaults).
+(2/prefilter_bandwidth + dt/2 = 0.25 s); the same with attitude_update: inner_feedforward; geometric_se3 and cascade_pid on the scenario file (their own defaults).
 The score is the position RMSE over the scenarios' metrics window (t >= 2 s), from each run's metrics.json.
 The mechanism table flies the designed yaw circle (aerodynamics off) with one switch at a time
 (MECHANISM). The figure shows the circle's xy paths and the position error over time.
@@ -42,6 +42,8 @@ CONTROLLERS = [
      ["controller.outer.attitude_update=mpc"]),
     ("paper_lead", "underactuated_hinf, designed, feedforward_lead_s: 0.25", True,
      ["controller.outer.feedforward_lead_s=0.25"]),
+    ("paper_ff", "underactuated_hinf, designed, attitude_update: inner_feedforward", True,
+     ["controller.outer.attitude_update=inner_feedforward"]),
     ("se3", "geometric_se3", False, ["controller.type=geometric_se3"]),
     ("pid", "cascade_pid", False, ["controller.type=cascade_pid"]),
 ]
@@ -57,6 +59,8 @@ MECHANISM = [
      ["controller.outer.attitude_update=mpc", "controller.outer.dt_s=0.02", "controller.outer.horizon_N2=30", "controller.outer.control_horizon_Nu=15"]),
     ("H5", "H0 with the feedforward lead 0.25 s", ["controller.outer.attitude_update=mpc", "controller.outer.feedforward_lead_s=0.25"]),
     ("H6", "H3 with the feedforward lead 0.25 s", ["controller.outer.attitude_update=inner", "controller.outer.feedforward_lead_s=0.25"]),
+    ("H7", "eq. 34 at every inner step, eq. 35's feedforward from the present setpoint, only the MPC's correction prefiltered (attitude_update: inner_feedforward)",
+     ["controller.outer.attitude_update=inner_feedforward"]),
 ]
 
 
@@ -122,13 +126,17 @@ def main(argv):
     by = {m["name"]: m["rmse_position_mm"] for m in data["mechanism"]}
     # What the yaw swing costs each update: its RMSE over the same run without the swing.
     data["swing_cost"] = {"mpc": by["H0"] / by["H0, no swing"], "inner": by["H3"] / by["H3, no swing"]}
+    data["ff_vs_inner"] = by["H7"] / by["H3"]
+    circle_aero = data["trajectories"][0]["rows"][1]["runs"]  # the circle, aerodynamics on
+    data["ff_circle_aero"] = {"ff": circle_aero["paper_ff"]["rmse_position_mm"], "inner": circle_aero["paper"]["rmse_position_mm"]}
     data["no_swing_vs_se3"] = by["H0, no swing"] / data["trajectories"][0]["rows"][0]["runs"]["se3"]["rmse_position_mm"]
 
-    # The figure: the designed circle, aerodynamics off, with the paper's attitude update, with inner, and geometric_se3.
+    # The figure: the designed circle, aerodynamics off, with the paper's attitude update, inner, inner_feedforward, and geometric_se3.
     traces = []
     for k, (label, scen, sets) in enumerate((
             ("underactuated_hinf, attitude_update: mpc (the paper's)", circle, ["controller.outer.attitude_update=mpc"]),
             ("underactuated_hinf, attitude_update: inner", circle, ["controller.outer.attitude_update=inner"]),
+            ("underactuated_hinf, attitude_update: inner_feedforward", circle, ["controller.outer.attitude_update=inner_feedforward"]),
             ("geometric_se3", "scenarios/rotorpy_yaw_circle.yaml", ["controller.type=geometric_se3"]))):
         d = os.path.join(out_dir, f"figure{k}")
         run(qt, scen, d, sets, log=True)
