@@ -39,7 +39,7 @@ add_library(qt_experiments experiments/scenario.cpp experiments/schema.cpp exper
 find_package(Threads REQUIRED)
 target_link_libraries(qt_experiments PUBLIC qt_metrics nlohmann_json::nlohmann_json Threads::Threads)
 
-add_library(qt_io io/scenario_loader.cpp io/yaml_reader.cpp io/scenario_writer.cpp io/outputs.cpp io/seal.cpp io/process.cpp
+add_library(qt_io io/scenario_loader.cpp io/scenario_checks.cpp io/yaml_reader.cpp io/scenario_writer.cpp io/outputs.cpp io/seal.cpp io/process.cpp
                   io/compare_report.cpp io/campaign_files.cpp io/mat_file.cpp io/pil.cpp)
 # MATLAB .mat output through Debian's libmatio (libmatio-dev); without it `--mat` says how to get it.
 find_package(PkgConfig QUIET)

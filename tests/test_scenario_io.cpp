@@ -9,6 +9,8 @@
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
 #include "experiments/env.hpp"
+#include "math/number_text.hpp"
+#include "math/rotations.hpp"
 #include "model/plant.hpp"
 
 namespace quadtrack {
@@ -188,8 +190,11 @@ TEST(ScenarioIo, InitialBodyRatesAreThePlantsInitialBodyRatesAtATiltedAttitude) 
   EXPECT_LT((env.plant_state().segment<3>(10) - given).norm(), 1e-14);
   // The Euler rates differ from the body rates there (so the conversion did something).
   EXPECT_GT((s.initial_state.euler_rate_radps - given).norm(), 0.5);
-  // scenario.yaml holds the Euler rates, which reload to the same body rates.
-  const Scenario again = load_scenario_text(scenario_to_yaml(s), "scenario.yaml");
+  // scenario.yaml holds the body rates as given (not the Euler rates), which reload to the same Euler rates.
+  const std::string written = scenario_to_yaml(s);
+  EXPECT_NE(written.find("body_rate_radps: [0.5, -1, 2]"), std::string::npos) << written;
+  EXPECT_EQ(written.find("euler_rate_radps"), std::string::npos) << written;
+  const Scenario again = load_scenario_text(written, "scenario.yaml");
   EXPECT_EQ(again.initial_state.euler_rate_radps, s.initial_state.euler_rate_radps);
   // Level, W(0) is the identity: the Euler rates are the body rates.
   const Scenario level = load_scenario_text(base + "initial_state: {body_rate_radps: [0.5, -1.0, 2.0]}\n", "b.yaml");
@@ -212,7 +217,7 @@ TEST(ScenarioIo, BodyAndEulerRatesTogetherAreRefusedNamingTheFileAndBothKeys) {
   EXPECT_THROW(load_scenario_text(base, "b.yaml", {"initial_state.euler_rate_radps=[0, 0, 0]",
                                                    "initial_state.body_rate_radps=[0.1, 0, 0]"}),
                ConfigError);
-  // One --set over a file's other (a resolved scenario.yaml always holds the Euler rates): the --set wins.
+  // One --set over a file's other: the --set wins.
   const std::string file = base + "initial_state: {euler_rad: [0.3, 0.2, 0], euler_rate_radps: [1, 1, 1]}\n";
   const Scenario b = load_scenario_text(file, "b.yaml", {"initial_state.body_rate_radps=[0.1, 0, 0]"});
   EXPECT_LT((QuadrotorPlant::from_state(b.initial_state, Vector4d::Zero()).segment<3>(10) - Vector3d(0.1, 0, 0)).norm(), 1e-15);
@@ -222,6 +227,83 @@ TEST(ScenarioIo, BodyAndEulerRatesTogetherAreRefusedNamingTheFileAndBothKeys) {
   // The range is the Euler rates': |rate| at most 1e3 rad/s.
   EXPECT_THROW(load_scenario_text(base + "initial_state: {body_rate_radps: [1001, 0, 0]}\n", "b.yaml"), ConfigError);
   EXPECT_NO_THROW(load_scenario_text(base + "initial_state: {body_rate_radps: [1000, 0, 0]}\n", "b.yaml"));
+  // The same --set twice over a file with the Euler rates only: the second --set replaces the first, not
+  // the file's key, so there is still one rate.
+  EXPECT_NO_THROW(load_scenario_text(file, "b.yaml", {"initial_state.body_rate_radps=[0.1, 0, 0]",
+                                                      "initial_state.body_rate_radps=[0.2, 0, 0]"}));
+}
+
+TEST(ScenarioIo, AFileWithBothRatesIsRefusedWhicheverOfThemASetReplaces) {
+  // GIVEN a file that itself gives both rate keys WHEN either is --set THEN still refused: the conflict is
+  // the file's, named at the file's other key with its line (a --set only replaces one of the two).
+  const std::string file = "name: b\nduration_s: 1\nreference: {type: hover}\n"
+                           "initial_state: {euler_rate_radps: [0, 0, 0], body_rate_radps: [0.1, 0, 0]}\n";
+  for (const std::string set : {"initial_state.body_rate_radps=[0.2, 0, 0]", "initial_state.euler_rate_radps=[0.2, 0, 0]"}) {
+    std::string e;
+    try {
+      load_scenario_text(file, "b.yaml", {set});
+    } catch (const ConfigError& x) {
+      e = x.what();
+    }
+    EXPECT_NE(e.find("b.yaml:4:"), std::string::npos) << set << ": " << e;
+    EXPECT_NE(e.find("the file gives both"), std::string::npos) << set << ": " << e;
+  }
+}
+
+TEST(ScenarioIo, BodyRatesNearThePitchSingularityReloadOrAreRefusedAtLoad) {
+  // W(η)⁻¹ grows as 1/cos θ: at θ = 1.5697 (1.1e-3 rad inside the loader's limit), a yaw body rate r gives
+  // φ̇ = ψ̇ = r / cos θ ≈ 912 r. r = 1 rad/s: Euler rates 912 rad/s, inside ±1000.
+  const std::string base = "name: b\nduration_s: 0.05\nreference: {type: hover}\n";
+  const Scenario s = load_scenario_text(base + "initial_state: {euler_rad: [0, 1.5697, 0], body_rate_radps: [0, 0, 1]}\n", "b.yaml");
+  EXPECT_GT(s.initial_state.euler_rate_radps.cwiseAbs().maxCoeff(), 900);  // the conversion's gain is there
+  // GIVEN its scenario.yaml WHEN reloaded THEN the same run: the same Euler rates bit for bit, the same plant
+  // start, the same metrics.
+  const Scenario again = load_scenario_text(scenario_to_yaml(s), "scenario.yaml");
+  EXPECT_EQ(again.initial_state.euler_rate_radps, s.initial_state.euler_rate_radps);
+  EXPECT_EQ(EnvCore(again, false).plant_state(), EnvCore(s, false).plant_state());
+  const auto metrics = [](const Scenario& x) {
+    nlohmann::json j = metrics_json(run_scenario(x, Record::none));
+    j.erase("wall_time_s");  // the clock's, not the run's
+    return j.dump();
+  };
+  EXPECT_EQ(metrics(again), metrics(s));
+  // r = 1.1 rad/s: 1003 rad/s, past ±1000 (scenario.yaml could hold no such euler_rate_radps): refused at
+  // load with the file's line, the key, the value given and the Euler rates it would need.
+  std::string e;
+  try {
+    load_scenario_text(base + "initial_state: {euler_rad: [0, 1.5697, 0], body_rate_radps: [0, 0, 1.1]}\n", "b.yaml");
+  } catch (const ConfigError& x) {
+    e = x.what();
+  }
+  EXPECT_NE(e.find("b.yaml:4:"), std::string::npos) << e;
+  EXPECT_NE(e.find("initial_state.body_rate_radps: got [0, 0, 1.1]"), std::string::npos) << e;
+  EXPECT_NE(e.find("1003."), std::string::npos) << e;
+}
+
+TEST(ScenarioIo, AComputedValueJustPastItsLimitIsShownApartFromIt) {
+  // GIVEN a yaw body rate whose Euler yaw rate at θ = 0.5 is 1e-12 rad/s past ±1000 rad/s WHEN refused THEN
+  // the message shows that rate exactly (it reads back as the same double), not as "1000": 9 digits
+  // would print the limit itself, and the user could not see what is wrong.
+  const double r = 1000.0 * std::cos(0.5) * (1 + 1e-15);
+  const double psi_dot = (body_rate_to_euler_rate(Vector3d(0, 0.5, 0)) * Vector3d(0, 0, r)).z();
+  ASSERT_GT(psi_dot, 1000.0);
+  ASSERT_LT(psi_dot, 1000.000001);
+  std::string e;
+  try {
+    load_scenario_text("name: b\nduration_s: 1\nreference: {type: hover}\ninitial_state: {euler_rad: [0, 0.5, 0], body_rate_radps: [0, 0, " +
+                           exact_number(r) + "]}\n",
+                       "b.yaml");
+  } catch (const ConfigError& x) {
+    e = x.what();
+  }
+  EXPECT_NE(e.find(", " + exact_number(psi_dot) + "] rad/s"), std::string::npos) << e;
+  EXPECT_EQ(e.find(", 1000] rad/s"), std::string::npos) << e;
+  EXPECT_EQ(std::strtod(exact_number(psi_dot).c_str(), nullptr), psi_dot);
+  // The formatter itself: short where short is exact, whole where it is not.
+  EXPECT_EQ(exact_number(0.3), "0.3");
+  EXPECT_EQ(exact_number(0.1 + 0.2), "0.30000000000000004");
+  EXPECT_EQ(exact_number(1e-3), "0.001");
+  EXPECT_EQ(exact_number(0.30000001), "0.30000001");
 }
 
 }  // namespace

@@ -312,11 +312,44 @@ TEST(SteadyWind, WithNoDragToActOnItIsRefusedNamingTheKeyAndWhy) {
             std::string::npos);
   // Just inside each edge: a zero wind (the default, harmless), a linear drag, aerodynamics with a coefficient.
   EXPECT_EQ(load_error(base + "wind: {steady_mps: [0, 0, 0]}\n"), "");
-  EXPECT_EQ(load_error(base + "plant: {linear_drag_nspm: [0, 0, 0.01]}\nwind: {steady_mps: [1, 0, 0]}\n"), "");
+  EXPECT_EQ(load_error(base + "plant: {linear_drag_nspm: [0.01, 0, 0]}\nwind: {steady_mps: [1, 0, 0]}\n"), "");
   EXPECT_EQ(load_error(kWindy + "wind: {steady_mps: [1, 0, 0]}\n"), "");
   // The range: |w| at most 1e4 m/s per axis, NaN never.
   EXPECT_NE(load_error(kWindy + "wind: {steady_mps: [1e5, 0, 0]}\n").find("wind.steady_mps"), std::string::npos);
   EXPECT_NE(load_error(kWindy + "wind: {steady_mps: [.nan, 0, 0]}\n").find("wind.steady_mps"), std::string::npos);
+}
+
+TEST(SteadyWind, ALinearDragOnlyAlongAxesTheWindDoesNotBlowAlongIsRefusedAndTheBodyFramesAeroIsNot) {
+  // The rule is exact: plant.linear_drag_nspm acts along the inertial axes, D ⊙ (wind − ξ̇), so a wind
+  // along x with drag along z only changes no derivative at any state (checked below bit for bit) and is
+  // refused; a wind with a component along the drag's axis is taken. vehicle.aero acts in the body frame
+  // on Rᵀ(ξ̇ − wind): a drag coefficient along body z alone is reached by a wind along x at a tilt, so it
+  // is taken (and the derivative differs there).
+  const std::string base = "name: w\nduration_s: 1\nreference: {type: hover}\n";
+  const std::string z_drag = base + "plant: {linear_drag_nspm: [0, 0, 0.01]}\n";
+  const std::string e = load_error(z_drag + "wind: {steady_mps: [1, 0, 0]}\n");
+  EXPECT_NE(e.find("w.yaml:5"), std::string::npos) << e;
+  EXPECT_NE(e.find("wind.steady_mps: got [1, 0, 0]"), std::string::npos) << e;
+  EXPECT_NE(e.find("plant.linear_drag_nspm [0, 0, 0.01]"), std::string::npos) << e;
+  EXPECT_NE(load_error(z_drag, {"wind.steady_mps=[1, -2, 0]"}).find("none of which the wind blows along"), std::string::npos);
+  // Just inside: the smallest component along z.
+  EXPECT_EQ(load_error(z_drag + "wind: {steady_mps: [1, 0, 1e-300]}\n"), "");
+  // Why: at a tilted, moving state the x wind leaves the z-only linear drag's derivative unchanged ...
+  PlantVector x = PlantVector::Zero();
+  x.segment<3>(3) = Vector3d(0.7, -0.4, 0.3);
+  const Eigen::Quaterniond tilt(Eigen::AngleAxisd(0.5, Vector3d(1, 2, 0).normalized()));
+  x[6] = tilt.w(), x[7] = tilt.x(), x[8] = tilt.y(), x[9] = tilt.z();
+  const ActuatorCommand u;
+  const QuadrotorPlant linear(load_scenario_text(z_drag, "w.yaml").plant_params());
+  EXPECT_EQ(linear.derivative(x, u, Vector6d::Zero(), Vector3d(1, 0, 0)), linear.derivative(x, u, Vector6d::Zero(), Vector3d::Zero()));
+  // ... while body-frame aerodynamics with c_D along body z only are reached by it: taken, and it acts.
+  const std::string aero_z = base + "vehicle: {aero: {enabled: true, parasitic_drag_n_s2_per_m2: [0, 0, 0.01]}}\n";
+  EXPECT_EQ(load_error(aero_z + "wind: {steady_mps: [1, 0, 0]}\n"), "");
+  const QuadrotorPlant aero(load_scenario_text(aero_z, "w.yaml").plant_params());
+  EXPECT_GT((aero.derivative(x, u, Vector6d::Zero(), Vector3d(1, 0, 0)) - aero.derivative(x, u, Vector6d::Zero(), Vector3d::Zero()))
+                .segment<3>(3)
+                .norm(),
+            1e-4);
 }
 
 TEST(SteadyWind, RoundTripsThroughScenarioYamlAndSet) {

@@ -56,6 +56,11 @@ struct Scenario {
   /// positive definite (false: the paper's Table 1 default, which is not a rigid body's; docs/RESULTS.md).
   bool rigid_body_inertia = false;
   VehicleState initial_state;
+  /// initial_state.body_rate_radps [rad/s], when the file gives the body rates [p, q, r] instead of the
+  /// Euler rates: kept in the form given, so scenario.yaml writes it back and a reload at another
+  /// attitude converts it there. The loader sets initial_state.euler_rate_radps from it (η̇ = W(η)⁻¹ ω).
+  bool initial_body_rate_given = false;
+  Vector3d initial_body_rate_radps = Vector3d::Zero();
   ReferenceParams reference;
   std::string controller = "underactuated_hinf";  ///< controller.type: a name in the registry (experiments/controllers.hpp)
   /// Parameters of registered controllers outside the built-in sections: "controller.<name>.<key>" → value.

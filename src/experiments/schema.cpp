@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/scenario.hpp"
+#include "math/number_text.hpp"
 #include "model/presets.hpp"
 
 namespace quadtrack {
@@ -22,11 +23,8 @@ namespace {
 
 constexpr double kBig = std::numeric_limits<double>::max();
 
-std::string g(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.12g", v);
-  return buf;
-}
+/// A limit in a table or a message: 12 digits, more where it takes them to be the limit exactly.
+std::string g(double v) { return exact_number(v, 12); }
 
 }  // namespace
 
@@ -441,11 +439,15 @@ std::vector<Field> declarations() {
       {"initial_state.velocity_mps", "m/s", "[0, 0, 0]", list_of(3, number_in(-kMaxSpeedMps, kMaxSpeedMps)), "initial velocity", {}, "", "[0.1, 0, 0]",
        member(&S::initial_state, &VehicleState::velocity_mps)},
       {"initial_state.euler_rate_radps", "rad/s", "[0, 0, 0]", list_of(3, number_in(-kMaxRateRadps, kMaxRateRadps)), "initial Euler rates", {}, "", "[0.1, 0, 0]",
-       member(&S::initial_state, &VehicleState::euler_rate_radps)},
+       member(&S::initial_state, &VehicleState::euler_rate_radps).written_if([](const S& s) { return !s.initial_body_rate_given; })},
       {"initial_state.body_rate_radps", "rad/s", "— (from euler_rate_radps)", list_of(3, number_in(-kMaxRateRadps, kMaxRateRadps)),
        "initial body rates [p, q, r] (RotorPy's w), instead of euler_rate_radps: converted to Euler rates through the ZYX "
-       "kinematics at the initial attitude (scenario.yaml then holds euler_rate_radps)", {}, "", "",
-       Binding{}},
+       "kinematics at the initial attitude, which must bring them inside ±1000 rad/s (scenario.yaml keeps body_rate_radps)", {}, "", "",
+       accessors([](const S& s) -> Binding::Value { return to_value(s.initial_body_rate_radps); },
+                 [](S& s, const Binding::Value& v) {
+                   from_value(s.initial_body_rate_radps, v);
+                   s.initial_body_rate_given = true;
+                 }).written_if([](const S& s) { return s.initial_body_rate_given; })},
 
       {"reference", "", "— (required)", section("{type, ...}"), "the path to track", {}, "", "",
        nested().written_if([](const S& s) { return s.reference_given; })},
@@ -824,9 +826,13 @@ const std::vector<CrossFieldRule>& cross_field_rules() {
       {{"simulation.log_rate_hz", "duration_s"}, "its period a whole number of simulation steps and at most duration_s (a row after the first)"},
       {{"sensors.delay_s"}, "a whole number of simulation steps, at most 1e6"},
       {{"initial_state.euler_rad"}, "roll and pitch inside (−π/2, π/2)"},
-      {{"initial_state.body_rate_radps", "initial_state.euler_rate_radps"}, "one of the two"},
+      {{"initial_state.body_rate_radps", "initial_state.euler_rate_radps"},
+       "one of the two (a --set of one replaces the other given by the file; a file that gives both is refused); "
+       "the body rates' Euler rates at the initial attitude finite and inside ±1000 rad/s"},
       {{"wind.steady_mps", "vehicle.aero.enabled", "plant.linear_drag_nspm"},
-       "a steady wind that is not zero needs drag to act on: vehicle.aero.enabled with a coefficient that is not zero, or plant.linear_drag_nspm"},
+       "a steady wind that is not zero needs drag it reaches: plant.linear_drag_nspm (inertial axes) not 0 along an axis the "
+       "wind has a component along, or vehicle.aero.enabled with a coefficient that is not 0 (body frame: any wind reaches "
+       "it at some attitude)"},
       {{"reference.points[].t_s"}, "strictly increasing"},
       {{"reference"}, "its position and first four derivatives finite over the whole run (checked by sampling it), never scored as zeros"},
       {{"disturbances[].duration_s", "disturbances[].type"}, "> 0 for ramp, pulse and one_minus_cosine; none for a step; >= 0 for dryden; dryden has no force_n or moment_nm"},

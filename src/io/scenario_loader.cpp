@@ -25,6 +25,7 @@
 #include "experiments/controllers.hpp"
 #include "experiments/schema.hpp"
 #include "io/outputs.hpp"
+#include "io/scenario_checks.hpp"
 #include "io/yaml_reader.hpp"
 #include "math/rotations.hpp"
 
@@ -576,33 +577,10 @@ Scenario read_scenario(const YAML::Node& root, Context& c) {
     const Vector3d& e = s.initial_state.euler_rad;
     if (std::abs(e.x()) > std::numbers::pi / 2 - 1e-3 || std::abs(e.y()) > std::numbers::pi / 2 - 1e-3)
       fail(c, i.node("euler_rad"), i.key("euler_rad"), show(i.node("euler_rad")),
-           "roll and pitch within pi/2 - 0.001 = 1.5697963 rad of level (the Euler angles' singularity)");
+           "roll and pitch within pi/2 - 0.001 = " + num(std::numbers::pi / 2 - 1e-3) + " rad of level (the Euler angles' singularity)");
   };
-  h.after["initial_state.body_rate_radps"] = [&](MapReader& i) {
-    // Body rates [p, q, r] (RotorPy's w) are an alternative to the Euler rates: converted through the ZYX
-    // kinematics at the initial attitude, η̇ = W(η)⁻¹ ω, so the plant starts with exactly these body rates.
-    // Both in one place are refused; a --set of one over a file that gives the other replaces it.
-    if (!i.has("body_rate_radps")) return;
-    const std::string body = i.key("body_rate_radps"), euler = i.key("euler_rate_radps");
-    if (i.has("euler_rate_radps") && c.overridden.count(body) == c.overridden.count(euler))
-      fail(c, i.node("body_rate_radps"), body, show(i.node("body_rate_radps")),
-           "either " + body + " or " + euler + ", not both (one initial rotation rate)");
-    if (i.has("euler_rate_radps") && c.overridden.count(euler)) return;  // the --set Euler rates win
-    const std::vector<double> w = std::get<std::vector<double>>(i.value("body_rate_radps", field(body)));
-    s.initial_state.euler_rate_radps = body_rate_to_euler_rate(s.initial_state.euler_rad) * Vector3d(w[0], w[1], w[2]);
-  };
-  h.after["wind.steady_mps"] = [&](MapReader& wind) {
-    // A steady wind acts only through drag: with none (aerodynamics off or all zero, no linear drag) it
-    // would change nothing, so it is refused rather than accepted without a word.
-    const AeroParams& a = s.vehicle.aero;
-    const bool drag = !s.plant.linear_drag_nspm.isZero(0) || (a.enabled && (!a.parasitic_drag.isZero(0) || a.rotor_terms()));
-    if (wind.has("steady_mps") && !s.steady_wind_mps.isZero(0) && !drag)
-      fail(c, wind.node("steady_mps"), wind.key("steady_mps"), show(wind.node("steady_mps")),
-           "no wind here: it acts only through drag on the airspeed, and this plant has none (vehicle.aero.enabled is " +
-               std::string(a.enabled ? "true with every coefficient 0" : "false") +
-               ", plant.linear_drag_nspm is [0, 0, 0]); enable vehicle.aero (a preset carries its coefficients) or set "
-               "plant.linear_drag_nspm, or remove the wind");
-  };
+  h.after["initial_state.body_rate_radps"] = [&](MapReader& i) { check_initial_rates(c, i, s); };
+  h.after["wind.steady_mps"] = [&](MapReader& wind) { check_steady_wind(c, wind, s); };
   h.instead["reference"] = [&](MapReader&) { read_reference(c, top, s, root); };
   h.instead["controller"] = [&](MapReader&) { read_controller(c, top, s, h); };
   h.instead["disturbances"] = [&](MapReader&) { read_disturbances(c, top, s); };

@@ -237,6 +237,7 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c,
     if (cur.IsDefined() && !cur.IsNull() && !cur.IsMap())
       throw ConfigError(shown + ": '" + printable(p) + "' is below a value that is not a mapping");
     const bool present = cur.IsMap() && cur[p].IsDefined();
+    if (last && present && !c.overridden.count(key)) c.replaced.insert(key);  // the file's, not an earlier --set's
     if (present && shared(cur[p])) {
       const YAML::Node copy = last ? value : YAML::Clone(cur[p]);
       cur.remove(p);

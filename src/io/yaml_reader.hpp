@@ -18,18 +18,18 @@
 #include "experiments/controllers.hpp"
 #include "experiments/schema.hpp"
 #include "io/scenario_loader.hpp"
+#include "math/number_text.hpp"
 
 namespace quadtrack::yaml_reading {
 
-/// Numbers in messages: integers as they are, reals with %g-style shortest forms (1e+300, 3e-07).
+/// Numbers in messages: integers as they are, reals in %g form (1e+300, 3e-07) with 9 digits or as many
+/// more as it takes to read back exactly (math/number_text.hpp).
 template <class T>
 std::string num(T v) {
   if constexpr (std::is_integral_v<T>) {
     return std::to_string(v);
   } else {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
-    return buf;
+    return exact_number(static_cast<double>(v));
   }
 }
 
@@ -44,6 +44,7 @@ std::string dotted(const std::string& key);
 struct Context {
   std::string file;
   std::map<std::string, std::string> overridden;  ///< dotted key set from the command line → "--set KEY=VALUE"
+  std::set<std::string> replaced;  ///< the keys of `overridden` the file gave too (a --set replaced the file's value)
   /// The chosen controller (controller.type), the one the file names before --set, and whether every
   /// controller's section is read (compare flies them all).
   std::string controller = "underactuated_hinf", file_controller = "underactuated_hinf";

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "math/number_text.hpp"
 #include "math/rotations.hpp"
 
 namespace quadtrack {
@@ -24,7 +25,7 @@ Eigen::Matrix4d allocation_of(const RotorTable& t) {
 
 [[noreturn]] void bad(const char* key, double v, const char* expected) {
   std::ostringstream os;
-  os << "plant.actuator." << key << " = " << v << ": expected " << expected;
+  os << "plant.actuator." << key << " = " << exact_number(v) << ": expected " << expected;
   throw std::invalid_argument(os.str());
 }
 }  // namespace
@@ -73,11 +74,10 @@ void ActuatorParams::validate_table() const {
       bad_row(i, "direction", std::to_string(r.direction), "+1 (drag torque along +z_B: spins clockwise seen from above) or -1");
     for (const auto& [key, v] : {std::pair{"thrust_coefficient_n_s2", r.thrust_coefficient},
                                  std::pair{"moment_coefficient_nm_s2", r.moment_coefficient}}) {
-      std::ostringstream value;
-      value << v;
-      if (!std::isfinite(v) || v < 0) bad_row(i, key, value.str(), "a finite number > 0");
+      const std::string value = exact_number(v);
+      if (!std::isfinite(v) || v < 0) bad_row(i, key, value, "a finite number > 0");
       if (v > 0 && thrust_coefficient <= 0)
-        bad_row(i, key, value.str(), "no value without plant.actuator.thrust_coefficient_n_s2 (the speed model's k_F)");
+        bad_row(i, key, value, "no value without plant.actuator.thrust_coefficient_n_s2 (the speed model's k_F)");
     }
   }
   // Thrust, roll, pitch and yaw must be independent, or the mixer has no inverse to work with.

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "math/number_text.hpp"
 #include "trajectory/waypoints.hpp"
 
 namespace quadtrack {
@@ -116,7 +117,7 @@ class Hover final : public Reference {
 
 [[noreturn]] void bad(const std::string& key, double v, const char* expected) {
   std::ostringstream os;
-  os << "reference." << key << " = " << v << ": expected " << expected;
+  os << "reference." << key << " = " << exact_number(v) << ": expected " << expected;
   throw std::invalid_argument(os.str());
 }
 

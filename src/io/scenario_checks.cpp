@@ -1,0 +1,70 @@
+#include "io/scenario_checks.hpp"
+
+#include <cmath>
+
+#include "math/rotations.hpp"
+
+namespace quadtrack {
+
+using namespace yaml_reading;
+
+void check_initial_rates(const Context& c, MapReader& i, Scenario& s) {
+  // Body rates [p, q, r] (RotorPy's w) are an alternative to the Euler rates: converted through the ZYX
+  // kinematics at the initial attitude, η̇ = W(η)⁻¹ ω, so the plant starts with exactly these body rates.
+  // The scenario keeps them as given (scenario.yaml writes body_rate_radps back), so a reload at another
+  // attitude converts them there. Both in the file (whichever a --set replaces), or both by --set, are
+  // refused; a --set of one over a file that gives only the other replaces it.
+  if (!i.has("body_rate_radps")) return;
+  const std::string body = i.key("body_rate_radps"), euler = i.key("euler_rate_radps");
+  if (i.has("euler_rate_radps")) {
+    const bool body_set = c.overridden.count(body) > 0, euler_set = c.overridden.count(euler) > 0;
+    const bool body_in_file = !body_set || c.replaced.count(body) > 0, euler_in_file = !euler_set || c.replaced.count(euler) > 0;
+    if ((body_in_file && euler_in_file) || (body_set && euler_set)) {
+      // Named at the file's key when the file holds both: the conflict is the file's own.
+      const bool at_euler = body_set && !euler_set;
+      const std::string& k = at_euler ? euler : body;
+      const YAML::Node n = i.node(at_euler ? "euler_rate_radps" : "body_rate_radps");
+      fail(c, n, k, show(n),
+           "either " + body + " or " + euler + ", not both (one initial rotation rate)" +
+               (body_in_file && euler_in_file && (body_set || euler_set) ? "; the file gives both, whatever --set replaces" : ""));
+    }
+    if (euler_set) {  // the --set Euler rates win over the file's body rates
+      s.initial_body_rate_given = false;
+      return;
+    }
+  }
+  const Vector3d eta_dot = body_rate_to_euler_rate(s.initial_state.euler_rad) * s.initial_body_rate_radps;
+  // Near pitch ±π/2, W(η)⁻¹ grows as 1/cos θ: a modest body rate can need Euler rates no key may hold.
+  if (!eta_dot.allFinite() || eta_dot.cwiseAbs().maxCoeff() > kMaxRateRadps)
+    fail(c, i.node("body_rate_radps"), body, show(i.node("body_rate_radps")),
+         "body rates whose Euler rates at " + i.key("euler_rad") + " are finite and inside ±" + num(kMaxRateRadps) + " (" + euler +
+             "'s range); here they are [" + num(eta_dot.x()) + ", " + num(eta_dot.y()) + ", " + num(eta_dot.z()) + "] rad/s");
+  s.initial_state.euler_rate_radps = eta_dot;
+}
+
+void check_steady_wind(const Context& c, MapReader& wind, const Scenario& s) {
+  // A steady wind acts only through drag on the airspeed: refused where no drag it reaches, as it would
+  // change nothing. plant.linear_drag_nspm acts along the inertial axes, D ⊙ (wind − ξ̇), so the wind
+  // reaches it exactly when it has a component along an axis whose coefficient is not zero. vehicle.aero
+  // acts in the body frame on Rᵀ(ξ̇ − wind), and its parasitic drag on the whole airspeed's norm: at some
+  // attitude and velocity any wind reaches any coefficient there, so one that is not zero is enough.
+  const AeroParams& a = s.vehicle.aero;
+  const Vector3d& w = s.steady_wind_mps;
+  const Vector3d& d = s.plant.linear_drag_nspm;
+  const bool aero = a.enabled && (!a.parasitic_drag.isZero(0) || a.rotor_terms());
+  const bool linear = ((w.array() != 0) && (d.array() != 0)).any();
+  if (!wind.has("steady_mps") || w.isZero(0) || aero || linear) return;
+  const std::string aero_state = "vehicle.aero.enabled is " + std::string(a.enabled ? "true with every coefficient 0" : "false");
+  std::string drag = "[";
+  for (int k = 0; k < 3; ++k) drag += num(d[k]) + (k < 2 ? ", " : "]");
+  fail(c, wind.node("steady_mps"), wind.key("steady_mps"), show(wind.node("steady_mps")),
+       d.isZero(0)
+           ? "no wind here: it acts only through drag on the airspeed, and this plant has none (" + aero_state +
+                 ", plant.linear_drag_nspm is [0, 0, 0]); enable vehicle.aero (a preset carries its coefficients) or set "
+                 "plant.linear_drag_nspm, or remove the wind"
+           : "no wind here: it acts only through drag on the airspeed, and plant.linear_drag_nspm " + drag +
+                 " acts along the inertial axes whose coefficient is not 0, none of which the wind blows along (" +
+                 aero_state + "); give the drag a coefficient along the wind, enable vehicle.aero, or remove the wind");
+}
+
+}  // namespace quadtrack

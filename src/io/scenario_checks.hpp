@@ -1,0 +1,19 @@
+#pragma once
+// Checks of the scenario loader (io/scenario_loader.cpp) that join keys of one section once it is read,
+// each failing as a ConfigError with the file, line, key and value (yaml_reading::fail).
+#include "experiments/scenario.hpp"
+#include "io/yaml_reader.hpp"
+
+namespace quadtrack {
+
+/// initial_state.body_rate_radps beside euler_rate_radps: one of the two (a --set of one replaces the
+/// other given by the file; a file that gives both is refused), and the body rates converted to the Euler
+/// rates the plant starts from, η̇ = W(η)⁻¹ ω, which must be finite and inside ±kMaxRateRadps.
+/// `i`: the reader of initial_state, after its keys.
+void check_initial_rates(const yaml_reading::Context& c, yaml_reading::MapReader& i, Scenario& s);
+
+/// wind.steady_mps that is not zero needs drag it reaches (the rule in the function's comment).
+/// `wind`: the reader of the wind section, after its keys.
+void check_steady_wind(const yaml_reading::Context& c, yaml_reading::MapReader& wind, const Scenario& s);
+
+}  // namespace quadtrack
