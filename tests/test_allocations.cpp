@@ -149,9 +149,9 @@ TEST(Allocations, AnEnvAndAVectorEnvStepDoNotAllocateWithOrWithoutAReferenceOrCl
     o.clip_actions = true;
     EnvBatch batch(*s, o);
     const int k = batch.observation_size();
-    std::vector<double> obs(static_cast<std::size_t>(3 * k)), reward(3), time(3), ref(9), actions(12, 470.0);
+    std::vector<double> obs(static_cast<std::size_t>(3 * k)), reward(3), time(3), ref(9), yaw(3), actions(12, 470.0);
     bool terminated[3], truncated[3], saturated[3];
-    const BatchOutputs out{obs.data(), reward.data(), terminated, truncated, time.data(), ref.data(), saturated};
+    const BatchOutputs out{obs.data(), reward.data(), terminated, truncated, time.data(), ref.data(), yaw.data(), saturated};
     actions[3] = -5.0;  // clipped to 0
     batch.reset(std::nullopt, out);
     batch.step(actions.data(), out);

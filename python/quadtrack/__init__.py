@@ -52,6 +52,9 @@ COMMAND_COLUMNS: tuple[str, ...] = tuple(c for c in TRAJECTORY_COLUMNS if c.ends
 #: The 12 state columns, in order: position [m], Euler angles [rad], velocity [m/s], Euler rates [rad/s].
 STATE_COLUMNS: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz",
                                   "phi_dot", "theta_dot", "psi_dot")
+#: A quaternion attitude (a state dict's, the RotorPy adapter's ``q``) off unit norm by more than this is
+#: refused, naming its key and norm; within it, it is normalised.
+QUATERNION_NORM_TOLERANCE: float = _core.quaternion_norm_tolerance
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -399,16 +402,16 @@ def _state12(state: Any) -> list[float]:
         if "euler_rad" in state:
             return (_vec(state, "position_m") + _vec(state, "euler_rad") + _vec(state, "velocity_mps")
                     + _vec(state, "euler_rate_radps"))
-        if given == ["quaternion_xyzw"]:
+        key = given[0] if given else "quaternion_wxyz"
+        if key == "quaternion_xyzw":
             x, y, z, w = _vec(state, "quaternion_xyzw", 4)
             q_wxyz = [w, x, y, z]
         else:
             q_wxyz = _vec(state, "quaternion_wxyz", 4)
-        if not all(math.isfinite(c) for c in q_wxyz) or not any(q_wxyz):
-            raise ValueError(f"state: {given[0]} = {_vec(state, given[0], 4)}: "
-                             "expected a finite quaternion that is not zero")
+        # Refused off unit norm by more than QUATERNION_NORM_TOLERANCE (naming the key given and the norm),
+        # normalised within it: the module's one rule, in _core.
         return _core.state_from_quaternion(_vec(state, "position_m"), _vec(state, "velocity_mps"), q_wxyz,
-                                           _vec(state, "body_rate_radps"))
+                                           _vec(state, "body_rate_radps"), key)
     return _numbers(state, 12, f"state (a dict, or 12 numbers: {', '.join(STATE_COLUMNS)})")
 
 
@@ -711,10 +714,11 @@ class VectorEnv(_VectorEnvBase):
     ends (``terminated``: it diverged, or the controller of :meth:`controller_action` rejected past its
     budget, as :class:`Env`; ``truncated``: the scenario's duration), that step returns its final
     observation; the copy's next step ignores its action, resets it and returns its first observation
-    with reward 0 and both flags False. :meth:`reasons` gives each copy's last end reason.
+    with reward 0 (NaN without a reference, as every reward then: nothing is made up) and both flags
+    False. :meth:`reasons` gives each copy's last end reason.
 
     **Results in place.** ``obs``, ``rewards``, the flags and the arrays of ``infos`` (``t``,
-    ``position_ref``, ``saturated``) are made once and overwritten by the next call (as Gymnasium's vector
+    ``position_ref``, ``yaw_ref``, ``saturated``) are made once and overwritten by the next call (as Gymnasium's vector
     envs with ``copy=False``): keep a copy (``obs.copy()``) of what you store, or make the env with
     ``copy=True`` to get fresh arrays from every call. The reward is minus the squared position error
     times the period (:class:`Env`'s default), computed in C++.
@@ -728,7 +732,8 @@ class VectorEnv(_VectorEnvBase):
     value and the range, and nothing is stepped.
 
     **Open loop.** A scenario without ``reference`` flies every copy open loop, as :class:`Env`: the
-    rewards and ``infos["position_ref"]`` are NaN (unavailable), :meth:`controller_action` raises. A ``num_envs`` whose copies would not fit in the memory the
+    rewards (an autoreset step's too) and ``infos["position_ref"]`` and ``infos["yaw_ref"]`` are NaN
+    (unavailable; :class:`Env` gives None for the infos), :meth:`controller_action` raises. A ``num_envs`` whose copies would not fit in the memory the
     process can still take is refused (:class:`ConfigError`, a ValueError) before anything is built.
     """
 
@@ -767,7 +772,7 @@ class VectorEnv(_VectorEnvBase):
                               else ["rotor_1", "rotor_2", "rotor_3", "rotor_4"] if self._core.rotors
                               else ["U1", "tau_body_x", "tau_body_y", "tau_body_z"])
         self._actions = np.zeros((self.num_envs, 4))  # where actions of another dtype or layout are converted
-        self._infos = {"t": self._core.time_s, "position_ref": self._core.position_ref,
+        self._infos = {"t": self._core.time_s, "position_ref": self._core.position_ref, "yaw_ref": self._core.yaw_ref,
                        "saturated": self._core.saturated, "period_s": self._core.period_s,
                        "obs_layout": self.obs_layout, "action_layout": self.action_layout}
         self._closed = False

@@ -29,6 +29,7 @@
 #include "io/scenario_loader.hpp"
 #include "experiments/schema.hpp"
 #include "io/scenario_writer.hpp"
+#include "math/number_text.hpp"
 #include "model/presets.hpp"
 #include "model/wind.hpp"
 #include "sim/interrupt.hpp"
@@ -274,14 +275,35 @@ py::tuple sweep(const PyScenario& sc, int samples, const std::string& sampling, 
   return py::make_tuple(runs, summary);
 }
 
+/// A quaternion attitude off unit norm by more than this is refused, naming its key and norm (a scaled,
+/// zero or NaN quaternion is not an attitude); within it, it is normalised. RotorPy integrates its q and
+/// renormalises it, so its drift is far inside. The one rule for every quaternion the module takes (a
+/// state dict's and the RotorPy adapter's q: python/quadtrack/rotorpy.py reads it from here).
+constexpr double kQuaternionNormTolerance = 1e-3;
+
 /// The state a controller sees from a quaternion attitude: Euler angles and their rates as the plant
-/// reports them (QuadrotorPlant::observe).
+/// reports them (QuadrotorPlant::observe). `key`: the name the caller gave the quaternion,
+/// quaternion_wxyz or quaternion_xyzw, which messages name and show its entries in (q_wxyz is scalar first).
 State12 state_from_quaternion(const std::array<double, 3>& p, const std::array<double, 3>& v,
-                              const std::array<double, 4>& q_wxyz, const std::array<double, 3>& body_rate) {
+                              const std::array<double, 4>& q_wxyz, const std::array<double, 3>& body_rate,
+                              const std::string& key) {
+  if (key != "quaternion_wxyz" && key != "quaternion_xyzw")
+    throw py::value_error("state_from_quaternion: key '" + key + "': expected quaternion_wxyz or quaternion_xyzw");
   qt::PlantVector x = qt::PlantVector::Zero();
   for (int i = 0; i < 3; ++i) x[i] = p[i], x[3 + i] = v[i], x[10 + i] = body_rate[i];
-  for (int i = 0; i < 4; ++i) x[6 + i] = q_wxyz[i];
-  if (!x.allFinite() || x.segment<4>(6).norm() == 0.0) throw py::value_error("state: quaternion_wxyz must be finite and non-zero");
+  for (const auto& [name, value] : {std::pair{"position_m", p}, std::pair{"velocity_mps", v}, std::pair{"body_rate_radps", body_rate}})
+    for (const double c : value)
+      if (!std::isfinite(c)) throw py::value_error(std::string("state: ") + name + ": expected finite numbers");
+  const bool xyzw = key == "quaternion_xyzw";
+  std::string shown;
+  for (int i = 0; i < 4; ++i) shown += (i ? ", " : "") + qt::exact_number(q_wxyz[xyzw ? (i + 1) % 4 : i]);
+  Eigen::Vector4d q(q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3]);
+  const double norm = q.norm();
+  if (!(std::abs(norm - 1.0) <= kQuaternionNormTolerance))  // NaN fails this too
+    throw py::value_error("state: " + key + " = [" + shown + "] has norm " + qt::exact_number(norm) + ", not 1 (within " +
+                          qt::exact_number(kQuaternionNormTolerance) + "): expected a unit quaternion" +
+                          (xyzw ? " [x, y, z, w]" : " [w, x, y, z]"));
+  x.segment<4>(6) = q / norm;
   return from_state(qt::QuadrotorPlant::observe(x));
 }
 
@@ -423,7 +445,7 @@ class PyController {
 /// when asked for rotor speeds without the speed model.
 const qt::Scenario& env_scenario(const PyScenario& sc, bool speeds) {
   if (speeds && !sc.s.plant.actuator.speed_model())
-    throw qt::ConfigError(sc.s.source_file + ": action='rotor_speeds' needs the speed model (plant.actuator.mode: rotors "
+    throw qt::ConfigError("action='rotor_speeds' needs the speed model (plant.actuator.mode: rotors "
                           "with thrust_coefficient_n_s2, or a preset that has it); this plant takes rotor thrusts");
   return sc.s;
 }
@@ -496,12 +518,13 @@ class VectorEnvCore {
     truncated_ = py::array_t<bool>(n);
     time_ = py::array_t<double>(n);
     position_ref_ = py::array_t<double>({n, py::ssize_t{3}});
+    yaw_ref_ = py::array_t<double>(n);
     saturated_ = py::array_t<bool>(n);
     controller_actions_ = py::array_t<double>({n, py::ssize_t{4}});
     const auto p = static_cast<py::ssize_t>(batch_.parameter_names().size());
     factors_ = py::array_t<double>({n, p});
     out_ = {obs_.mutable_data(), reward_.mutable_data(), terminated_.mutable_data(), truncated_.mutable_data(),
-            time_.mutable_data(), position_ref_.mutable_data(), saturated_.mutable_data()};
+            time_.mutable_data(), position_ref_.mutable_data(), yaw_ref_.mutable_data(), saturated_.mutable_data()};
     const py::gil_scoped_release release;
     batch_.reset(std::nullopt, out_);
     copy_factors();
@@ -554,7 +577,7 @@ class VectorEnvCore {
   bool has_reference() const { return batch_.copy(0).has_reference(); }
   std::vector<std::string> parameter_names() const { return batch_.parameter_names(); }
 
-  py::array_t<double> obs_, reward_, time_, position_ref_, controller_actions_, factors_;
+  py::array_t<double> obs_, reward_, time_, position_ref_, yaw_ref_, controller_actions_, factors_;
   py::array_t<bool> terminated_, truncated_, saturated_;
 
  private:
@@ -638,6 +661,7 @@ PYBIND11_MODULE(_core, m) {
     if (!admitted) throw qt::ConfigError(option + ": got '" + shown + "', expected " + f.range.expected(f.unit));
   });
   m.def("state_from_quaternion", &state_from_quaternion);
+  m.attr("quaternion_norm_tolerance") = kQuaternionNormTolerance;
 
   py::class_<PyController>(m, "Controller")
       .def(py::init<const PyScenario&, bool>())
@@ -684,6 +708,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("truncated", &VectorEnvCore::truncated_)
       .def_readonly("time_s", &VectorEnvCore::time_)
       .def_readonly("position_ref", &VectorEnvCore::position_ref_)
+      .def_readonly("yaw_ref", &VectorEnvCore::yaw_ref_)
       .def_readonly("saturated", &VectorEnvCore::saturated_)
       .def_readonly("actions", &VectorEnvCore::controller_actions_)
       .def_readonly("factors", &VectorEnvCore::factors_)

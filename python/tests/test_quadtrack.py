@@ -5,6 +5,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -142,7 +143,7 @@ def test_a_quaternion_is_taken_in_the_order_its_name_gives_and_an_unnamed_one_is
             c.reset(st)
     with pytest.raises(ValueError, match="quaternion_xyzw and quaternion_wxyz both given"):
         c.reset({**base, "quaternion_xyzw": xyzw, "quaternion_wxyz": [xyzw[3], *xyzw[:3]]})
-    with pytest.raises(ValueError, match=r"state: quaternion_xyzw = \[0.0, 0.0, 0.0, 0.0\]: expected a finite"):
+    with pytest.raises(ValueError, match=r"state: quaternion_xyzw = \[0, 0, 0, 0\] has norm 0, not 1 \(within 0.001\)"):
         c.reset({**base, "quaternion_xyzw": [0, 0, 0, 0]})
     # The Euler form is unchanged: the same state, the same command, as the xyzw form (1e-9: two conversions).
     euler = {"position_m": [0, 0, 1], "velocity_mps": [0, 0, 0], "euler_rad": [0, 0, 0.3],
@@ -153,6 +154,73 @@ def test_a_quaternion_is_taken_in_the_order_its_name_gives_and_an_unnamed_one_is
     ua, ub = a.update(euler, 0.0), b.update({**base, "quaternion_xyzw": xyzw}, 0.0)
     for col in quadtrack.COMMAND_COLUMNS:
         assert ua[col] == pytest.approx(ub[col], rel=1e-9, abs=1e-9), col
+
+
+def test_a_quaternion_off_unit_norm_is_refused_naming_its_key_and_norm_and_normalised_within():
+    # One rule for a state dict and the RotorPy adapter's q: |‖q‖ − 1| > 1e-3 is refused (naming the key
+    # the caller gave, its entries in that order, and the norm), within it q is normalised: the state is
+    # the unit quaternion's (1e-15: one division). Both sides of the edge, for both keys and both signs.
+    h = 0.15
+    xyzw = [0.0, 0.0, math.sin(h), math.cos(h)]
+    base = {"position_m": [0, 0, 1], "velocity_mps": [0, 0, 0], "body_rate_radps": [0.1, -0.2, 0.3]}
+    unit = quadtrack._state12({**base, "quaternion_xyzw": xyzw})
+    adapter = quadtrack.RotorPyController(HELIX)
+    flat = {"x": [0, 0, 1], "x_dot": [0, 0, 0], "x_ddot": [0, 0, 0], "x_dddot": [0, 0, 0], "x_ddddot": [0, 0, 0],
+            "yaw": 0.0, "yaw_dot": 0.0, "yaw_ddot": 0.0}
+    assert quadtrack.QUATERNION_NORM_TOLERANCE == 1e-3
+    for scale in (1.0011, 0.9989, 1.0009, 0.9991):
+        inside = abs(scale - 1) < 1e-3
+        for key, q in (("quaternion_xyzw", [scale * c for c in xyzw]),
+                       ("quaternion_wxyz", [scale * c for c in (xyzw[3], *xyzw[:3])])):
+            if inside:
+                np.testing.assert_allclose(quadtrack._state12({**base, key: q}), unit, rtol=0, atol=1e-15)
+            else:
+                with pytest.raises(ValueError) as refused:
+                    quadtrack._state12({**base, key: q})
+                m = str(refused.value)
+                first = "0" if key == "quaternion_xyzw" else repr(q[0])  # its entries in the key's order
+                assert m.startswith(f"state: {key} = [{first}, "), m
+                norm = float(re.search(r"has norm (\S+), not 1 \(within 0.001\)", m).group(1))
+                assert norm == pytest.approx(scale, rel=1e-12), m
+                other = "quaternion_wxyz" if key == "quaternion_xyzw" else "quaternion_xyzw"
+                assert other not in m, m  # the key given, never the other name
+        # The adapter's q (xyzw) by the same rule: refused and taken alike.
+        q = [scale * c for c in xyzw]
+        rotorpy_state = {"x": [0, 0, 1], "v": [0, 0, 0], "q": q, "w": [0, 0, 0]}
+        adapter.reset()
+        if inside:
+            adapter.update(0.0, rotorpy_state, flat)
+        else:
+            with pytest.raises(ValueError, match=r"state: q = .* not 1 \(within 0.001\)"):
+                adapter.update(0.0, rotorpy_state, flat)
+    # The key given is named for a non-finite entry too.
+    with pytest.raises(ValueError, match=r"^state: quaternion_xyzw = \[0, 0, nan, 1\] has norm nan"):
+        quadtrack._state12({**base, "quaternion_xyzw": [0, 0, float("nan"), 1]})
+
+
+def test_with_overrides_keeps_body_rates_and_converts_them_at_the_new_attitude():
+    # GIVEN body rates at a tilt WHEN with_overrides sets another key, or the attitude, THEN the plant starts
+    # with those body rates (1e-14: W and its inverse to rounding), not with the Euler rates of the old
+    # attitude (which at the new one are other body rates: > 0.1 rad/s off).
+    s = quadtrack.Scenario({"name": "b", "duration_s": 1, "reference": {"type": "hover"},
+                            "initial_state": {"euler_rad": [0.4, -0.6, 1.2], "body_rate_radps": [0.5, -1.0, 2.0]}})
+    assert s.to_dict()["initial_state"]["body_rate_radps"] == [0.5, -1.0, 2.0]
+    assert "euler_rate_radps" not in s.to_dict()["initial_state"]
+    for overrides in ({"plant.mass_scale": 1.1}, {"initial_state.euler_rad": [-0.3, 0.5, 0.0]}):
+        env = quadtrack.Env(s.with_overrides(overrides))
+        env.reset()
+        np.testing.assert_allclose(env.state()["body_rate_radps"], [0.5, -1.0, 2.0], rtol=0, atol=1e-14)
+    # Just outside: the old attitude's Euler rates flown at the new attitude are other body rates.
+    euler = quadtrack.Scenario({"name": "b", "duration_s": 1, "reference": {"type": "hover"},
+                                "initial_state": {"euler_rad": [-0.3, 0.5, 0.0],
+                                                  "euler_rate_radps": quadtrack.Env(s).reset()[0][9:12].tolist()}})
+    env = quadtrack.Env(euler)
+    env.reset()
+    assert np.abs(env.state()["body_rate_radps"] - [0.5, -1.0, 2.0]).max() > 0.1
+    # A --set of the Euler rates over them replaces them.
+    env = quadtrack.Env(s.with_overrides({"initial_state.euler_rate_radps": [0.0, 0.0, 0.0]}))
+    env.reset()
+    np.testing.assert_array_equal(env.state()["body_rate_radps"], [0.0, 0.0, 0.0])
 
 
 def test_own_setpoint_is_used():
@@ -1101,6 +1169,69 @@ def test_a_vector_env_without_a_reference_flies_every_copy_open_loop():
         vec.controller_action()
 
 
+def test_an_autoreset_step_gives_the_reward_and_infos_env_gives():
+    # GIVEN episodes two periods long WHEN a copy ends and its next step autoresets THEN that step's reward is
+    # 0 with a reference (nothing was flown) and NaN without one, as every reward of an open-loop Env is;
+    # infos carry yaw_ref as Env's info does (NaN where Env gives None).
+    hover = math.sqrt(0.5 * 9.81 / (4 * HB_KF))
+    for scenario in (HB_OPEN, {**HB_OPEN, "initial_state": {"position_m": [0, 0, 0]},
+                               "reference": {"type": "hover", "position_m": [0, 0, 0], "yaw_rad": 0.25}}):
+        env = quadtrack.Env(scenario, action="rotor_speeds")
+        scenario = {**scenario, "duration_s": 2 * env.period_s, "simulation": {"log_rate_hz": 1 / env.period_s}}
+        env = quadtrack.Env(scenario, action="rotor_speeds")
+        vec = quadtrack.VectorEnv(scenario, num_envs=2, action="rotor_speeds", copy=True)
+        _, info = env.reset()
+        _, infos = vec.reset()
+        rewards_env, rewards_vec, yaw_vec = [], [], []
+        for _ in range(2):
+            _, r, _, truncated, info = env.step([hover] * 4)
+            _, rv, _, tv, infos = vec.step(np.full((2, 4), hover))
+            rewards_env.append(r)
+            rewards_vec.append(rv[0])
+            yaw_vec.append(infos["yaw_ref"][0])
+            if info["yaw_ref"] is None:
+                assert math.isnan(infos["yaw_ref"][0])
+            else:
+                assert infos["yaw_ref"][0] == info["yaw_ref"] == 0.25
+        assert truncated and tv.all()
+        # the same plant and sums (1e-12: Python's and C++'s sum of three squares may round apart; NaN == NaN)
+        np.testing.assert_allclose(rewards_vec, rewards_env, rtol=1e-12, atol=0, equal_nan=True)
+        _, reset_reward, terminated, truncated, infos = vec.step(np.full((2, 4), hover))  # the autoreset
+        assert not terminated.any() and not truncated.any() and infos["t"][0] == 0.0
+        if env.has_reference:
+            assert (reset_reward == 0.0).all() and infos["yaw_ref"][0] == 0.25
+        else:
+            assert np.isnan(reset_reward).all() and np.isnan(infos["yaw_ref"]).all()
+
+
+def test_env_and_vector_env_messages_name_the_argument_not_the_dict():
+    # A scenario given as a dict is "<dict>" to the loader: a message about an argument names the argument.
+    cases = [(lambda: quadtrack.VectorEnv({"name": "v", "reference": {"type": "hover"}}, num_envs=2, redraw="reset"),
+              "redraw='reset'"),
+             (lambda: quadtrack.Env({"name": "v"}, action="rotor_speeds"), "action='rotor_speeds'"),
+             (lambda: quadtrack.VectorEnv({"name": "v"}, num_envs=2, action="rotor_speeds"), "action='rotor_speeds'"),
+             (lambda: quadtrack.VectorEnv(HB_OPEN, num_envs=2).controller_action(), "controller_action")]
+    for make, lead in cases:
+        with pytest.raises(ValueError) as refused:
+            make()
+        m = str(refused.value)
+        assert m.startswith(lead) and "<dict>" not in m, m
+
+
+def test_a_rotor_action_just_outside_its_range_is_shown_apart_from_the_limit():
+    # The next double past the top thrust: the message shows both exactly (shortest round trip), so they
+    # differ on the page as they do in the check; 9 digits would print the same number twice.
+    env = quadtrack.Env({**HB_OPEN, "initial_state": {"position_m": [0, 0, 1]}})
+    env.reset()
+    top = env.action_range()[0, 1]
+    over = float(np.nextafter(top, math.inf))
+    with pytest.raises(ValueError) as refused:
+        env.step([over, 1.0, 1.0, 1.0])
+    m = str(refused.value)
+    assert f"is {over!r} N, outside rotor 1's thrust range [0, {top!r}] N" in m, m
+    assert repr(over) != repr(top)
+
+
 def test_an_action_outside_the_rotors_range_is_refused_unless_clipping_is_asked_for():
     s = {**HB_OPEN, "initial_state": {"position_m": [0, 0, 1]}}
     thrusts = quadtrack.Env(s)
@@ -1109,8 +1240,10 @@ def test_an_action_outside_the_rotors_range_is_refused_unless_clipping_is_asked_
     assert np.allclose(thrusts.action_range(), [[0.0, HB_KF * 1500.0 ** 2]] * 4, rtol=1e-15, atol=0)
     thrusts.reset()
     # A rotor speed sent as a thrust (470 "N"): refused naming the entry, the value and the range.
+    # The limit is printed exactly: k_F 1500^2 is 12.532499999999999 in doubles, so an action of 12.5325
+    # is outside it, and a message saying "12.5325" would hide why.
     with pytest.raises(ValueError, match=r"action\[2\] \(rotor_3\) is 470 N, outside rotor 3's thrust range "
-                                         r"\[0, 12.5325\] N; pass clip_actions=True"):
+                                         r"\[0, 12.532499999999999\] N; pass clip_actions=True"):
         thrusts.step([1.2, 1.2, 470.0, 1.2])
     assert thrusts.time_s == 0.0  # nothing was stepped
     # Each edge is inside; just beyond it is not.

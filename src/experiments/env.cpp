@@ -8,6 +8,7 @@
 
 #include "control/cascade.hpp"
 #include "experiments/runner.hpp"
+#include "math/number_text.hpp"
 #include "math/rotations.hpp"
 #include "sim/sampler.hpp"
 
@@ -21,7 +22,8 @@ EnvCore::EnvCore(const Scenario& s, bool speeds, bool clip_actions)
       steps_(std::lround(config_.duration_s / config_.dt_s)),
       rotors_(s_.plant.actuator.mode == ActuatorMode::rotors), speeds_(speeds), clip_(clip_actions) {
   if (speeds_ && !s_.plant.actuator.speed_model())
-    throw std::invalid_argument(s_.source_file + ": rotor speed actions need the speed model; this plant takes rotor thrusts");
+    throw std::invalid_argument("speeds: rotor speed actions need the speed model (plant.actuator.thrust_coefficient_n_s2); "
+                                "this plant takes rotor thrusts");
   const double inf = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 4; ++i) {
     const Rotor& r = plant_.actuator().rotors()[i];
@@ -64,7 +66,7 @@ void EnvCore::observation(double* out) const {
 const std::array<double, 4>& EnvCore::controller_action() {
   if (ended_) throw std::invalid_argument("the episode has ended; call reset()");
   if (!reference_)
-    throw std::invalid_argument(s_.source_file + ": controller_action: the scenario has no reference, so its controller "
+    throw std::invalid_argument("controller_action: the scenario has no reference, so its controller "
                                 "has no setpoint to track; give the scenario a reference, or drive the plant with your own actions");
   if (action_step_ != k_) {
     const double t = time_s();
@@ -100,11 +102,11 @@ std::optional<ActionProblem> EnvCore::action_problem(const std::array<double, 4>
       return ActionProblem{i, os.str()};
     }
     if (!clip_ && (action[i] < action_lo_[i] || action[i] > action_hi_[i])) {
+      // Each number exactly (math/number_text.hpp): an action an ulp past the limit must not print as it.
       std::ostringstream os;
-      os.precision(9);
       const char* unit = speeds_ ? " rad/s" : " N";
-      os << "is " << action[i] << unit << ", outside rotor " << i + 1 << "'s " << (speeds_ ? "speed" : "thrust")
-         << " range [" << action_lo_[i] << ", " << action_hi_[i] << "]" << unit
+      os << "is " << exact_number(action[i]) << unit << ", outside rotor " << i + 1 << "'s " << (speeds_ ? "speed" : "thrust")
+         << " range [" << exact_number(action_lo_[i]) << ", " << exact_number(action_hi_[i]) << "]" << unit
          << (speeds_ && action[i] < 0 ? " (a speed is >= 0: the spin direction is the rotor table's)" : "")
          << "; pass clip_actions=True to clip it to the range (as RotorPy clips its rotor speeds)";
       return ActionProblem{i, os.str()};

@@ -9,6 +9,7 @@
 #include <climits>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -164,7 +165,7 @@ std::optional<std::pair<double, std::string>> available_memory() {
 /// Bytes per copy besides EnvCore's own heap: its slot in the batch's vectors, its factors, its share of
 /// two live draws, and the Python side's result arrays (observation, reward, flags, infos, two action rows).
 double bookkeeping_bytes(int obs_size, std::size_t parameters) {
-  const double arrays = 8.0 * obs_size + 8 + 1 + 1 + 8 + 24 + 1 + 2 * 32;
+  const double arrays = 8.0 * obs_size + 8 + 1 + 1 + 8 + 24 + 8 + 1 + 2 * 32;
   const double batch = sizeof(std::optional<EnvCore>) + sizeof(std::unique_ptr<Scenario>) + 1 + 1 + 1 + sizeof(long) +
                        sizeof(std::optional<unsigned long>) + 8.0 * parameters +
                        2 * (sizeof(UncertaintySample) + 8.0 * parameters);
@@ -177,10 +178,11 @@ const Scenario& checked(const Scenario& s, const EnvBatchOptions& o) {
     throw std::invalid_argument("num_envs: got " + std::to_string(o.num_envs) + ", expected an integer in [1, " +
                                 std::to_string(INT_MAX) + "]");
   if (o.redraw_on_reset && s.uncertainty.empty())
-    throw std::invalid_argument(s.source_file + ": redraw on reset needs an uncertainty section (the plan the plants are drawn from)");
+    throw std::invalid_argument("redraw='reset': needs the scenario's uncertainty section (the plan the plants are drawn "
+                                "from), and this scenario has none");
   if (o.redraw_on_reset && s.uncertainty.sampling == Sampling::vertices)
-    throw std::invalid_argument(s.source_file + ": uncertainty.sampling: vertices is one fixed set of plants: a redraw "
-                                "would draw the same; use lhs or monte_carlo to redraw on reset");
+    throw std::invalid_argument("redraw='reset' with uncertainty.sampling: vertices: the vertices are one fixed set of plants, "
+                                "a redraw would draw the same; use lhs or monte_carlo to redraw on reset");
   const double per_copy = EnvBatch::copy_bytes(s, o.speeds) +
                           bookkeeping_bytes(s.plant.actuator.mode == ActuatorMode::rotors ? 16 : 12, s.uncertainty.names.size());
   const double need = per_copy * static_cast<double>(o.num_envs);
@@ -256,7 +258,7 @@ EnvBatch::EnvBatch(const Scenario& s, const EnvBatchOptions& options)
   if (all.count > 0) {
     std::string which = "copy " + std::to_string(all.first);
     if (all.count > 1) which += " (and " + std::to_string(all.count - 1) + " more of the " + std::to_string(n) + ")";
-    throw std::invalid_argument(s_.source_file + ": " + which + ": " +
+    throw std::invalid_argument(which + ": " +
                                 (u_.empty() ? all.why
                                             : "its drawn plant (uncertainty sample " + std::to_string(all.first) + "): " + all.why +
                                                   "; narrow uncertainty.parameters (a sweep counts such samples invalid_config "
@@ -317,8 +319,17 @@ void EnvBatch::write_info(long i, const BatchOutputs& out) const {
   out.time_s[i] = e.time_s();
   const std::array<double, 4> ref = e.reference_now();
   for (int k = 0; k < 3; ++k) out.position_ref[3 * i + k] = ref[static_cast<std::size_t>(k)];
+  out.yaw_ref[i] = ref[3];
   out.saturated[i] = e.saturated();
 }
+
+namespace {
+
+/// The reward of a step that only started a new episode (nothing was flown): 0, or NaN without a
+/// reference, as every reward of such a scenario is (EnvCore::position_reward): never a number made up.
+double reset_reward(const EnvCore& e) { return e.has_reference() ? 0.0 : std::numeric_limits<double>::quiet_NaN(); }
+
+}  // namespace
 
 void EnvBatch::reset(std::optional<unsigned long> seed, const BatchOutputs& out) {
   const long n = size();
@@ -343,7 +354,7 @@ void EnvBatch::reset(std::optional<unsigned long> seed, const BatchOutputs& out)
       reset_due_[at] = 0;
       fresh_[at] = 1;
       copies_[at]->observation(out.observation + i * k);
-      out.reward[i] = 0.0;
+      out.reward[i] = reset_reward(*copies_[at]);
       out.terminated[i] = out.truncated[i] = false;
       write_info(i, out);
     }
@@ -379,7 +390,7 @@ void EnvBatch::step(const double* actions, const BatchOutputs& out) {
         copies_[at]->reset(sensor_seed_[at]);
         reset_due_[at] = 0;
         fresh_[at] = 1;
-        out.reward[i] = 0.0;
+        out.reward[i] = reset_reward(*copies_[at]);
         out.terminated[i] = out.truncated[i] = false;
       } else {
         EnvCore& e = *copies_[at];

@@ -7,7 +7,8 @@
 // scaled by sample i of the sweep's own draw (draw_samples with `samples` = the number of copies).
 //
 // Episodes end per copy and restart on the copy's next step (Gymnasium's next-step autoreset): that step
-// ignores the copy's action and gives its first observation, reward 0, neither flag set.
+// ignores the copy's action and gives its first observation, reward 0 (NaN without a reference, as every
+// reward then), neither flag set.
 #include <atomic>
 #include <condition_variable>
 #include <exception>
@@ -70,11 +71,12 @@ struct BatchActionProblem {
 /// Where a batch writes its results: caller-owned arrays of num_envs rows (row-major), written in place.
 struct BatchOutputs {
   double* observation = nullptr;   ///< num_envs × observation_size()
-  double* reward = nullptr;        ///< num_envs: EnvCore::position_reward() [m²·s] (NaN without a reference), 0 on a reset
+  double* reward = nullptr;        ///< num_envs: EnvCore::position_reward() [m²·s] (NaN without a reference); on a reset 0 (NaN without a reference)
   bool* terminated = nullptr;      ///< num_envs
   bool* truncated = nullptr;       ///< num_envs
   double* time_s = nullptr;        ///< num_envs: each copy's time in its episode [s]
   double* position_ref = nullptr;  ///< num_envs × 3: the reference position now [m] (NaN without a reference)
+  double* yaw_ref = nullptr;       ///< num_envs: the reference yaw now [rad] (NaN without a reference)
   bool* saturated = nullptr;       ///< num_envs: the last step's actuator saturated
 };
 
@@ -112,7 +114,8 @@ class EnvBatch {
 
   /// Every copy starts a new episode. With `seed`, copy i's sensor noise is reseeded seed + i (and kept
   /// for its later episodes) and the episode count restarts at 0 (with redraw_on_reset the plants are
-  /// then the construction's draw again). Writes observations (rewards 0, flags false) and the infos.
+  /// then the construction's draw again). Writes observations (rewards 0, NaN without a reference; flags
+  /// false) and the infos.
   void reset(std::optional<unsigned long> seed, const BatchOutputs& out);
 
   /// The first entry of `actions` (num_envs × 4) that a step would refuse, skipping the copies whose
