@@ -67,9 +67,9 @@ _PERIOD_TOLERANCE = 0.01
 # The caller rates a controller can be advised about (a period of 1 µs to 1000 s); outside, the rate is
 # refused as it is.
 _MIN_RATE_HZ, _MAX_RATE_HZ = 1e-3, 1e6
-# RotorPy integrates q and renormalises it; 1e-3 takes its drift and refuses a q that is not unit at all
-# (a scaled q, or a zero one).
-_QUATERNION_NORM_TOLERANCE = 1e-3
+# RotorPy integrates q and renormalises it: the module's one rule for a quaternion (refused off unit norm
+# by more than this, normalised within) takes its drift and refuses a q that is not unit at all.
+_QUATERNION_NORM_TOLERANCE = _core.quaternion_norm_tolerance
 # Matching a quad_params rotor to a table rotor by azimuth: within 1 deg (a RotorPy file and a quadtrack
 # table of the same vehicle agree to rounding; a 90 deg layout difference is far outside).
 _AZIMUTH_TOLERANCE_RAD = math.radians(1.0)
@@ -214,7 +214,7 @@ class RotorPyController:
         from . import ConfigError, controllers
 
         rate = 1.0 / caller_period_s
-        shown = f"{rate:.9g}"
+        shown = f"{rate:.12g}"  # as every value of the advice: 12 digits (322.58064516 Hz whole)
         entry = next((c for c in controllers() if c["name"] == self.scenario.controller), None)
         parameters = [p["key"] for p in (entry or {}).get("parameters", [])]
         keys = [k for k in parameters if k.endswith("rate_hz")]
@@ -250,29 +250,74 @@ class RotorPyController:
                 ratio = float(value(k)) / caller_period_s
                 if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
                     overrides[k] = twelve(max(1, round(ratio)) * caller_period_s)
-        # quadtrack's own plant step (its runs and Env; not RotorPy's) must divide the new period, the log
-        # period (simulation.log_rate_hz) and the sensors' delay: the longest step at most the present one
-        # that divides all three, from their least common multiple as frequencies (exact fractions).
+        # quadtrack's own plant step (its runs and Env; not RotorPy's) must divide the new period, and the log
+        # period, the sensors' delay and the duration must be whole numbers of it, each as the loader checks
+        # it (to 1e-9 of the ratio; here to 1e-10, so that the 12 digits printed keep it inside). The longest
+        # step at most the present one that does is advised; where none does within 64 times more steps (a
+        # rate such as 1234.5678 Hz, whose period no short step and the 10 ms log period share), the step
+        # that divides the period is kept and the log period, the delay and the duration are moved to the
+        # nearest whole number of steps, each said by its key.
         dt = value("simulation.dt_s")
         if dt is not None:
-            frequencies = [Fraction(shown)]
-            if value("simulation.log_rate_hz") is not None:
-                frequencies.append(Fraction(f"{float(value('simulation.log_rate_hz')):.12g}"))
-            if value("sensors.delay_s"):
-                frequencies.append(1 / Fraction(f"{float(value('sensors.delay_s')):.12g}"))
-            common = frequencies[0]
-            for f in frequencies[1:]:  # lcm(a/b, c/d) = lcm(a, c) / gcd(b, d)
-                common = Fraction(math.lcm(common.numerator, f.numerator), math.gcd(common.denominator, f.denominator))
-            base = 1 / common
-            steps = base / Fraction(f"{float(dt):.12g}")
-            if steps.denominator != 1:
-                overrides["simulation.dt_s"] = twelve(float(base / math.ceil(steps)))
+            overrides.update(self._plant_step_advice(float(shown), float(dt), value))
         text = ", ".join(f"{k}: {v:.12g}" for k, v in overrides.items())
         try:
             self.scenario.with_overrides(overrides)
         except ConfigError as e:
-            return f"set {text} (the scenario with that alone is refused: {e})"
+            if dt is None:
+                return f"set {text} (the scenario with that alone is refused: {e})"
+            return (f"no setting of quadtrack's own keys this adapter knows makes {shown} Hz load (the scenario with "
+                    f"{text} is refused: {e}); rates whose period is a whole number of simulation.dt_s = "
+                    f"{float(dt):.12g} s that divides the log period, e.g. "
+                    f"{self._nearby_rates(caller_period_s, float(dt), value)}, need no other key: set the rate")
         return f"set {text}"
+
+    @staticmethod
+    def _plant_step_advice(rate_hz: float, dt: float, value) -> dict:
+        """The simulation keys to set for the controller period 1/rate_hz (empty when none must change)."""
+        period = 1.0 / rate_hz
+        log = 1.0 / float(value("simulation.log_rate_hz"))
+        delay = float(value("sensors.delay_s") or 0.0)
+        duration = float(value("duration_s"))
+
+        def whole(x: float) -> bool:
+            return round(x) >= 1 and abs(x - round(x)) <= 1e-10 * max(1.0, x)
+
+        def fits(step: float) -> bool:
+            return (whole(period / step) and whole(log / step) and (delay == 0 or whole(delay / step))
+                    and whole(duration / step) and duration / step <= 1e8 and delay / step <= 1e6)
+
+        if fits(dt):
+            return {}
+        # The longest step at most the present one (to 1e-6 of it: 1/33.3333333 s in 30 steps of 1 ms).
+        first = max(1, math.ceil(period / dt - 1e-6))
+        for k in range(first, first + min(64 * first, 4096)):
+            if fits(period / k):
+                return {"simulation.dt_s": float(f"{period / k:.12g}")}
+        step = period / first
+        out = {} if whole(step / dt) and round(step / dt) == 1 else {"simulation.dt_s": float(f"{step:.12g}")}
+        if not whole(log / step):
+            out["simulation.log_rate_hz"] = float(f"{1.0 / (max(1, round(log / step)) * step):.12g}")
+        if delay and not whole(delay / step):
+            out["sensors.delay_s"] = float(f"{max(1, round(delay / step)) * step:.12g}")
+        if not whole(duration / step):
+            out["duration_s"] = float(f"{max(1, round(duration / step)) * step:.12g}")
+        return out
+
+    def _nearby_rates(self, caller_period_s: float, dt: float, value) -> str:
+        """The rates next to the caller's whose period is a whole number of the plant step `dt` and divides
+        the log period (so that they need no simulation key), as text."""
+        log = 1.0 / float(value("simulation.log_rate_hz"))
+        n = caller_period_s / dt
+        rates = []
+        for m in sorted({max(1, math.floor(n)), max(1, math.ceil(n))}):
+            # the nearest whole number of steps up and down whose multiple is the log period
+            for k in range(m, 0, -1) if m <= n else range(m, m + 1000):
+                ratio = log / (k * dt)
+                if abs(ratio - round(ratio)) <= 1e-10 * max(1.0, ratio) and round(ratio) >= 1:
+                    rates.append(1.0 / (k * dt))
+                    break
+        return " or ".join(f"{r:.12g} Hz" for r in sorted(set(rates))) or f"{1.0 / log:.12g} Hz (the log rate)"
 
     def _check_period(self, caller_period_s: float, what: str) -> None:
         if not 1.0 / _MAX_RATE_HZ <= caller_period_s <= 1.0 / _MIN_RATE_HZ:  # no rate to advise: say what it is
@@ -309,8 +354,8 @@ class RotorPyController:
         q = _numbers(state["q"], 4, "RotorPyController.update: state: q ([x, y, z, w])")
         norm = math.sqrt(sum(float(c) * float(c) for c in q))
         if not abs(norm - 1.0) <= _QUATERNION_NORM_TOLERANCE:  # NaN fails this too
-            raise ValueError(f"RotorPyController.update: state: q = {list(map(float, q))} has norm {norm:.9g}, not 1 "
-                             f"(within {_QUATERNION_NORM_TOLERANCE:g}): a unit quaternion [x, y, z, w] is expected")
+            raise ValueError(f"RotorPyController.update: state: q = {list(map(float, q))} has norm {norm!r}, not 1 "
+                             f"(within {_QUATERNION_NORM_TOLERANCE!r}): a unit quaternion [x, y, z, w] is expected")
         estimate = {"position_m": state["x"], "velocity_mps": state["v"],
                     "quaternion_wxyz": [q[3], q[0], q[1], q[2]],  # RotorPy's scalar-last to quadtrack's scalar-first
                     "body_rate_radps": state["w"]}

@@ -353,6 +353,29 @@ def test_the_advice_loads_and_the_controller_then_runs_at_the_callers_rate(contr
     assert adapter.period_s == pytest.approx(1.0 / rate_hz, rel=1e-12)
 
 
+@pytest.mark.parametrize("controller", ["geometric_se3", "underactuated_hinf", "cascade_pid"])
+@pytest.mark.parametrize("rate_hz", [33.3333333, 322.58064516, 1234.5678])
+def test_a_rate_no_short_step_and_the_log_share_is_advised_keys_that_load(controller, rate_hz):
+    # Periods that no short decimal step and the 10 ms log period divide to the loader's 1e-9 (the exact
+    # common step of 1/1234.5678 s and 0.01 s is about 1.6e-9 s): the advice never names a step the loader
+    # refuses (it advised ~3e-11 s). It either moves the log period and the duration to whole numbers of
+    # the step that divides the period, and following it loads and runs at the caller's rate, or it says
+    # plainly that no setting exists and names rates that need none.
+    with pytest.raises(ValueError) as refused:
+        quadtrack.RotorPyController(scenario(controller=controller), rate_hz=rate_hz)
+    message = str(refused.value)
+    if message.count("no setting of quadtrack's own keys"):
+        assert re.search(r"e\.g\. [0-9.e+-]+ Hz", message), message
+        return
+    keys = advised(message)
+    assert keys.get("simulation.dt_s", 1e-3) >= 1e-6, message  # never the 3e-11 s step
+    adapter = quadtrack.RotorPyController(scenario(controller=controller, **keys), rate_hz=rate_hz)
+    assert adapter.period_s == pytest.approx(1.0 / rate_hz, rel=1e-11)
+    # The plant step divides the period: a whole number of steps per controller update (to the loader's 1e-9).
+    dt = adapter.scenario.to_dict()["simulation"]["dt_s"]
+    assert adapter.period_s / dt == pytest.approx(round(adapter.period_s / dt), rel=1e-9)
+
+
 def test_the_edges_of_the_rate_tolerance_and_bad_rates():
     # 1 % of the period either way is the Controller's own tolerance: 0.9 % passes, 1.1 % is refused
     quadtrack.RotorPyController(scenario(), rate_hz=1000 * 1.009)
