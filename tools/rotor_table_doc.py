@@ -48,8 +48,27 @@ def spin(direction):
     return {1: "+1 (clockwise seen from above)", -1: "−1 (counter-clockwise)"}[direction]
 
 
+def numbers(rotors):
+    """Rotor numbers as prose: "1 and 3", "1, 2 and 4"."""
+    words = [str(r) for r in rotors]
+    return " and ".join(words) if len(words) < 3 else ", ".join(words[:-1]) + " and " + words[-1]
+
+
+def torque_sentence(presets):
+    """Which rotors' drag torque on the body is −c·f_i and which +c·f_i (direction_i·c·f_i about z_B), per
+    preset, from its table's directions."""
+    parts = []
+    for p in presets:
+        directions = [r["direction"] for r in p["actuator"]["rotors"]]
+        minus = [i + 1 for i, d in enumerate(directions) if d < 0]
+        plus = [i + 1 for i, d in enumerate(directions) if d > 0]
+        parts.append(f"`{p['name']}` −c·f_i for rotors {numbers(minus)} and +c·f_i for rotors {numbers(plus)}")
+    return ("Each rotor's reaction torque about body z, direction_i·c·f_i (c = `drag_to_thrust_m`, or k_M/k_F with "
+            "the speed model), is: " + "; ".join(parts) + ".\n")
+
+
 def render(presets, rotorpy):
-    """The Markdown table: one row per rotor of each preset."""
+    """The Markdown table (one row per rotor of each preset) and the reaction torque's signs by rotor."""
     lines = ["| preset | rotor | hub x, y [m] | azimuth from +x | direction (spin) | RotorPy's rotor at this hub |",
              "|---|---|---|---|---|---|"]
     for p in presets:
@@ -69,7 +88,7 @@ def render(presets, rotorpy):
                 theirs = "none" if m is None else f"{m[0]}, rotor_directions {m[1]:+d}"
             lines.append(f"| {name if i == 0 else ''} | {i + 1} | {x:.4g}, {y:.4g} | {azimuth:.4g}° | "
                          f"{spin(r['direction'])} | {theirs} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n\n" + torque_sentence(presets)
 
 
 def main(argv):
