@@ -328,7 +328,7 @@ void read_plant(const Context& c, MapReader& top, Scenario& s, const Loading& l)
   if (l.arm_written) {
     if (std::abs(s.vehicle.arm_length_m - hub) > 1e-6 * hub)
       fail(c, l.arm_node, "vehicle.arm_length_m", show(l.arm_node),
-           "the rotor table's hub distance " + num(hub) + " m (the rotors come from " +
+           "the rotor table's hub distance " + rounded_number(hub, 9) + " m, to 1e-6 of it (the rotors come from " +
                (a.has("rotors") ? std::string("plant.actuator.rotors") : "the preset's table") +
                ", which places them; set plant.actuator.layout: x|plus to place them at an arm length)");
     return;

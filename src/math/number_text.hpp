@@ -19,4 +19,12 @@ inline std::string exact_number(double v, int digits = 9) {
   return buf;
 }
 
+/// `v` to `digits` significant digits, for a value checked to a tolerance (a limit met to 1e-6 shown to
+/// 9 digits is exact enough; 0.16999999999842588 would be noise).
+inline std::string rounded_number(double v, int digits) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
 }  // namespace quadtrack
