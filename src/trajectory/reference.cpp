@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "math/number_text.hpp"
 #include "trajectory/waypoints.hpp"
 
 namespace quadtrack {
@@ -143,7 +144,7 @@ std::shared_ptr<const Reference> with_yaw_swing(std::shared_ptr<const Reference>
 
 [[noreturn]] void bad(const std::string& key, double v, const char* expected) {
   std::ostringstream os;
-  os << "reference." << key << " = " << v << ": expected " << expected;
+  os << "reference." << key << " = " << exact_number(v) << ": expected " << expected;
   throw std::invalid_argument(os.str());
 }
 
