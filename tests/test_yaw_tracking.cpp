@@ -8,6 +8,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "control/core_params.hpp"
 #include "control/virtual_vehicle.hpp"
@@ -73,12 +74,14 @@ TEST(YawTracking, AtRestTheRatesComeFromTheYawAloneAndADirectionBeyondTheDiskIsS
 TEST(YawTracking, TheFirmwareCoreRefusesTheInnerUpdateByName) {
   // The core inverts eq. 34 once per MPC step: `quadtrack export` (through core_params) must refuse inner.
   OuterParams outer;
-  outer.attitude_update = AttitudeUpdate::inner;
-  try {
-    core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt);
-    FAIL() << "core_params accepted attitude_update = inner";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("controller.outer.attitude_update = inner"), std::string::npos) << e.what();
+  for (const auto& [update, name] : {std::pair{AttitudeUpdate::inner, "inner:"}, std::pair{AttitudeUpdate::inner_feedforward, "inner_feedforward:"}}) {
+    outer.attitude_update = update;
+    try {
+      core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt);
+      FAIL() << "core_params accepted attitude_update = " << name;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("controller.outer.attitude_update = ") + name), std::string::npos) << e.what();
+    }
   }
   outer.attitude_update = AttitudeUpdate::mpc;
   EXPECT_NO_THROW(core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt));
