@@ -200,6 +200,8 @@ METHOD = {
                           "Every bandwidth probed settles", "(every nominal ratio within", "move the ratios most",
                           "(every ratio within", "Every pair of them", "a step every Δt", "in every row, H0"],
     "compare_body.j2": ["(never bold)", "every controller shares", "won by none"],
+    # The setting's definition (control/yaw_tracking.hpp, cascade.cpp: evaluated in each update).
+    "YAW_TRACKING.md.j2": ["from the present setpoint at every inner step"],
 }
 
 
