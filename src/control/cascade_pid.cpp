@@ -114,6 +114,17 @@ void CascadePid::reset(const VehicleState& s, double) {
   last_allocation_ = AllocationFeedback{};
 }
 
+Matrix3d CascadePid::yaw_limited_target(const Matrix3d& R) const {
+  const TiltYawSplit split = split_tilt_yaw(R, R_d_);
+  const double alpha = yaw_braking_acceleration(*yaw_authority_, force_.dot(R.col(2)), J_(2, 2), yaw_braking_fraction_);
+  const double r_max = yaw_braking_rate_limit(split.yaw_rad, alpha);
+  // The law's yaw rate at a pure yaw error ψ is 2 K_att sin(|ψ|/2); beyond r_max the error is cut to where it is r_max.
+  const double k2 = 2.0 * g_.attitude;
+  if (k2 * std::sin(0.5 * std::abs(split.yaw_rad)) <= r_max) return R_d_;
+  const double limited = 2.0 * std::asin(std::min(1.0, r_max / k2));
+  return split.R_tilt * rotation_about_z(std::copysign(limited, split.yaw_rad));
+}
+
 ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const SetpointPreview*, double t) {
   if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
   const double dt = 1.0 / p_.rate_hz;
@@ -152,7 +163,7 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
   if (attitude_schedule_.due(t)) {
     const TimedLoop timed(loop_timer_, 1);
     attitude_schedule_.served(t);
-    const Eigen::Quaterniond q(R), qd(R_d_);
+    const Eigen::Quaterniond q(R), qd(yaw_authority_ ? yaw_limited_target(R) : R_d_);
     const Eigen::Quaterniond qe = q.conjugate() * qd;
     const double sgn = qe.w() >= 0 ? 1.0 : -1.0;
     rate_sp_ = 2.0 * g_.attitude * sgn * qe.vec() + R.transpose() * Vector3d(0, 0, r.yaw_rate_radps);

@@ -8,7 +8,8 @@
 //       tilt-limited)
 //   thrust vector: F = m (a_sp + g e3), tilt-limited; R_d from F and ψ_d; U1 = F · (R e3) (every step)
 //   attitude P (attitude_rate_hz): quaternion error q_e = q⁻¹ q_d, ω_sp = 2 K_att sgn(q_e,w) q_e,vec
-//       + the yaw-rate feed-forward
+//       + the yaw-rate feed-forward; on rotors q_d's yaw about the thrust axis is first limited to what
+//       the yaw authority can brake, 2 K_att sin(|ψ_e'|/2) ≤ √(2 α |ψ_e|) (control/yaw_braking.hpp)
 //   body-rate PID (rate_hz): τ_B = J (K_p e_ω + K_i ∫e_ω − K_d ω̂̇) + ω × J ω, the D term on the low-passed
 //       finite difference of the measured rate (on the measurement, as PX4 does, so setpoint steps do not
 //       kick it), and τ_η = Wᵀ τ_B for the plant interface.
@@ -21,9 +22,11 @@
 // with the vehicle because the rate loop is normalised by the inertia J and the velocity loop by the mass.
 #include <cmath>
 #include <complex>
+#include <optional>
 #include <vector>
 
 #include "control/controller.hpp"
+#include "control/yaw_braking.hpp"
 
 namespace quadtrack {
 
@@ -109,10 +112,20 @@ class CascadePid final : public Controller {
   void allocation_result(const AllocationFeedback& fb) override {
     if (anti_windup_) last_allocation_ = fb;
   }
+  /// The rotors' authority (the registry sets it in rotors mode): the attitude loop's yaw error is then
+  /// limited so that its yaw rate stays within √(2 α |ψ_e|), α = `fraction` of the yaw acceleration at
+  /// the commanded thrust (control/yaw_braking.hpp). Without it (the paper's wrench mode) no limit.
+  void set_yaw_authority(const RotorAuthority& authority, double fraction = kYawBrakingFraction) {
+    yaw_authority_ = authority;
+    yaw_braking_fraction_ = fraction;
+  }
 
   const CascadePidGains& gains() const { return g_; }
 
  private:
+  /// R_d with its yaw about the thrust axis limited by the yaw authority (control/yaw_braking.hpp).
+  Matrix3d yaw_limited_target(const Matrix3d& R) const;
+
   VehicleParams nominal_;
   CascadePidParams p_;
   int pos_every_, att_every_;  ///< rate-loop periods per position / attitude period (their nominal steps)
@@ -132,6 +145,8 @@ class CascadePid final : public Controller {
   CommandHold hold_;
   bool anti_windup_ = false;
   AllocationFeedback last_allocation_;
+  std::optional<RotorAuthority> yaw_authority_;
+  double yaw_braking_fraction_ = kYawBrakingFraction;
 };
 
 }  // namespace quadtrack

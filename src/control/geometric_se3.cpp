@@ -80,15 +80,25 @@ ControlOutput GeometricSe3::update(const VehicleState& s, const Setpoint& r, con
   const Vector3d Wm = vee(Rm.transpose() * (Rd - Rd_at(-2 * eps)) / (2 * eps));
   const Vector3d Wd_dot = (Wp - Wm) / (2 * eps);
 
-  const Vector3d e_R = so3_error(R, Rd);
-  const Matrix3d RtRd = R.transpose() * Rd;
+  const double thrust_n = std::max(0.0, F.dot(R.col(2)));
+  Matrix3d Rd_law = Rd;  // R_d as the attitude law sees it
+  if (yaw_authority_ && kR_ > 0) {  // its yaw within what the rotors can brake (control/yaw_braking.hpp)
+    const TiltYawSplit split = split_tilt_yaw(R, Rd);
+    const double alpha = yaw_braking_acceleration(*yaw_authority_, thrust_n, J_(2, 2), yaw_braking_fraction_);
+    const double r_max = yaw_braking_rate_limit(split.yaw_rad, alpha);
+    // The P part's yaw rate at a pure yaw error ψ is (k_R/k_Ω) sin|ψ|; beyond r_max the error is cut to where it is r_max.
+    if ((kR_ / kW_) * std::sin(std::abs(split.yaw_rad)) > r_max)
+      Rd_law = split.R_tilt * rotation_about_z(std::copysign(std::asin(std::min(1.0, (kW_ / kR_) * r_max)), split.yaw_rad));
+  }
+  const Vector3d e_R = so3_error(R, Rd_law);
+  const Matrix3d RtRd = R.transpose() * Rd;  // the feed-forward Ω_d, Ω̇_d belong to R_d itself
   const Vector3d e_W = omega - RtRd * Wd;
   const Vector3d tau_b = J_ * (-kR_ * e_R - kW_ * e_W) + omega.cross(J_ * omega) -
                          J_ * (skew(omega) * RtRd * Wd - RtRd * Wd_dot);
 
   ControlOutput out;
   out.outer_updated = true;  // one loop: the position law runs at every update
-  out.command.thrust_n = std::max(0.0, F.dot(R.col(2)));
+  out.command.thrust_n = thrust_n;
   out.command.torque_nm = tau_b;
   out.generalized << out.command.thrust_n, body.W.transpose() * tau_b;  // τ_η = Wᵀ τ_B with the estimate's W
   out.position_ref = r.position_m;

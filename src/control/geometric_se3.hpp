@@ -14,9 +14,15 @@
 // Gains from bandwidths: attitude k_R = ω_a², k_Ω = 2 ω_a; position k_x = m ω_p², k_v = 2 m ω_p,
 // k_i = m ω_p³ / 4 (the closed loop's integral pole at about ω_p/4), each bandwidth first limited by the
 // motor lag and the loop rate (geometric_se3_gains).
+// On rotors e_R is taken against R_d with its yaw about the thrust axis limited to what the yaw
+// authority can brake (control/yaw_braking.hpp): the P part asks for the rate (k_R/k_Ω) e_R, at a pure
+// yaw error ψ of size (k_R/k_Ω) sin|ψ|, and beyond √(2 α |ψ_e|) the yaw error is cut to where it equals it.
 #include <cmath>
 
+#include <optional>
+
 #include "control/controller.hpp"
+#include "control/yaw_braking.hpp"
 
 namespace quadtrack {
 
@@ -76,7 +82,13 @@ class GeometricSe3 final : public Controller {
   void allocation_result(const AllocationFeedback& fb) override {
     if (anti_windup_) last_allocation_ = fb;
   }
-
+  /// The rotors' authority (the registry sets it in rotors mode): R_d's yaw is then limited as above with
+  /// α = `fraction` of the yaw acceleration at the commanded thrust. Without it (the paper's wrench mode)
+  /// the law is the published one.
+  void set_yaw_authority(const RotorAuthority& authority, double fraction = kYawBrakingFraction) {
+    yaw_authority_ = authority;
+    yaw_braking_fraction_ = fraction;
+  }
 
  private:
   VehicleParams nominal_;
@@ -87,6 +99,8 @@ class GeometricSe3 final : public Controller {
   CommandHold hold_;
   bool anti_windup_ = false;
   AllocationFeedback last_allocation_;
+  std::optional<RotorAuthority> yaw_authority_;
+  double yaw_braking_fraction_ = kYawBrakingFraction;
 };
 
 }  // namespace quadtrack
