@@ -180,6 +180,8 @@ ControlOutput CascadePid::update(const VehicleState& s, const Setpoint& r, const
                          omega.cross(J_ * omega);
 
   out.command.thrust_n = std::max(0.0, force_.dot(R.col(2)));
+  // Roll/pitch before thrust (the plant's mixer serves the collective first): U1 is cut to where τ_xy fits.
+  if (yaw_authority_) out.command.thrust_n = std::min(out.command.thrust_n, yaw_authority_->collective_for_torque_n(tau_b.head<2>()));
   out.command.torque_nm = tau_b;
   out.generalized << out.command.thrust_n, body.W.transpose() * tau_b;  // τ_η = Wᵀ τ_B with the estimate's W
   out.position_ref = r.position_m;

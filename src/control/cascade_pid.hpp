@@ -10,6 +10,12 @@
 //   attitude P (attitude_rate_hz): quaternion error q_e = q⁻¹ q_d, ω_sp = 2 K_att sgn(q_e,w) q_e,vec
 //       + the yaw-rate feed-forward; on rotors q_d's yaw about the thrust axis is first limited to what
 //       the yaw authority can brake, 2 K_att sin(|ψ_e'|/2) ≤ √(2 α |ψ_e|) (control/yaw_braking.hpp)
+//   on rotors, roll/pitch before thrust: U1 ≤ the largest collective at which the rate loop's τ_B,xy is
+//       mixed whole (RotorAuthority::collective_for_torque_n). The plant's mixer serves the collective
+//       first; on a vehicle with little thrust margin (quad450 at +40 % mass: 69 % of its rotors' thrust
+//       to hover) a falling start asks for nearly all of it and the roll/pitch torque is scaled to almost
+//       nothing, the tilt grows and the vehicle falls (the rotor matrix's lemniscate from roll 0.3 and
+//       yaw ±3.1 rad). Where τ_xy fits, U1 is untouched.
 //   body-rate PID (rate_hz): τ_B = J (K_p e_ω + K_i ∫e_ω − K_d ω̂̇) + ω × J ω, the D term on the low-passed
 //       finite difference of the measured rate (on the measurement, as PX4 does, so setpoint steps do not
 //       kick it), and τ_η = Wᵀ τ_B for the plant interface.

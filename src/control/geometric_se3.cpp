@@ -98,7 +98,8 @@ ControlOutput GeometricSe3::update(const VehicleState& s, const Setpoint& r, con
 
   ControlOutput out;
   out.outer_updated = true;  // one loop: the position law runs at every update
-  out.command.thrust_n = thrust_n;
+  // Roll/pitch before thrust (the plant's mixer serves the collective first): U1 is cut to where τ_xy fits.
+  out.command.thrust_n = yaw_authority_ ? std::min(thrust_n, yaw_authority_->collective_for_torque_n(tau_b.head<2>())) : thrust_n;
   out.command.torque_nm = tau_b;
   out.generalized << out.command.thrust_n, body.W.transpose() * tau_b;  // τ_η = Wᵀ τ_B with the estimate's W
   out.position_ref = r.position_m;

@@ -17,6 +17,8 @@
 // On rotors e_R is taken against R_d with its yaw about the thrust axis limited to what the yaw
 // authority can brake (control/yaw_braking.hpp): the P part asks for the rate (k_R/k_Ω) e_R, at a pure
 // yaw error ψ of size (k_R/k_Ω) sin|ψ|, and beyond √(2 α |ψ_e|) the yaw error is cut to where it equals it.
+// Also on rotors, roll/pitch before thrust: U1 ≤ the largest collective at which τ_B,xy is mixed whole
+// (RotorAuthority::collective_for_torque_n; the reason is cascade_pid.hpp's).
 #include <cmath>
 
 #include <optional>

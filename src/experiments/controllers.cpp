@@ -83,7 +83,7 @@ std::vector<ControllerEntry> built_ins() {
   pid.make = [](const Scenario& s) {
     auto c = std::make_unique<CascadePid>(s.vehicle, s.cascade);
     c->set_allocation_anti_windup(s.plant.actuator.mode == ActuatorMode::rotors);
-    if (const auto a = rotor_authority(s.plant.actuator)) c->set_yaw_authority(*a);
+    if (const auto a = rotor_authority(s.plant.actuator, s.vehicle.arm_length_m)) c->set_yaw_authority(*a);
     return c;
   };
   pid.rate_hz = [](const Scenario& s) { return s.cascade.rate_hz; };
@@ -100,7 +100,7 @@ std::vector<ControllerEntry> built_ins() {
   se3.make = [](const Scenario& s) {
     auto c = std::make_unique<GeometricSe3>(s.vehicle, geometric_se3_params(s));
     c->set_allocation_anti_windup(s.plant.actuator.mode == ActuatorMode::rotors);
-    if (const auto a = rotor_authority(s.plant.actuator)) c->set_yaw_authority(*a);
+    if (const auto a = rotor_authority(s.plant.actuator, s.vehicle.arm_length_m)) c->set_yaw_authority(*a);
     return c;
   };
   se3.rate_hz = [](const Scenario& s) { return s.se3.rate_hz; };

@@ -171,6 +171,25 @@ std::optional<RotorAuthority> rotor_authority(const ActuatorParams& p) {
   return a;
 }
 
+double RotorAuthority::collective_for_torque_n(const Eigen::Vector2d& torque_xy_nm) const {
+  double u = thrust_max_n();
+  if (allocation_inverse.isZero()) return u;
+  for (int i = 0; i < 4; ++i) {
+    const double share = allocation_inverse(i, 0);  // rotor i's thrust per newton of collective
+    if (share > 0) u = std::min(u, (rotor_max_n[i] - allocation_inverse.block<1, 2>(i, 1).dot(torque_xy_nm)) / share);
+  }
+  return std::max(u, 0.5 * (thrust_min_n() + thrust_max_n()));
+}
+
+std::optional<RotorAuthority> rotor_authority(const ActuatorParams& p, double arm_length_m) {
+  auto a = rotor_authority(p);
+  if (!a) return a;
+  const RotorTable t = p.rotor_table(arm_length_m);
+  a->allocation_inverse = allocation_of(t).inverse();
+  for (int i = 0; i < 4; ++i) a->rotor_max_n[i] = t[i].thrust_max_n;
+  return a;
+}
+
 Actuator::Actuator(const ActuatorParams& params, double arm_length_m)
     : params_(params), rotors_(params.rotor_table(arm_length_m)), allocation_(allocation_of(rotors_)),
       allocation_inverse_(allocation_.inverse()) {

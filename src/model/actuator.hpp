@@ -117,11 +117,23 @@ struct RotorAuthority {
   /// The largest |τ_B,z| the mixer gives at collective thrust U1 with no roll/pitch torque:
   /// c·min(U1 − 4 f_min, 4 f_max − U1) (two diagonal rotors up, two down, each within its limits), ≥ 0.
   double yaw_torque_max_nm(double thrust_n) const;
+  /// The rotor table's A⁻¹ (f = A⁻¹ [U1; τ_B]) and the rotors' own limits, for the roll/pitch-before-thrust
+  /// limit below; a zero matrix (the default, and rotor_authority without an arm length) disables it.
+  Eigen::Matrix4d allocation_inverse = Eigen::Matrix4d::Zero();
+  Vector4d rotor_max_n = Vector4d::Zero();
+  /// The largest collective [N] at which the roll/pitch torque `torque_xy_nm` [N·m] (body x, y) is mixed
+  /// whole: min over rotors of (f_max,i − (A⁻¹)_i,xy τ_xy) / (A⁻¹)_i,0, never below the middle of the
+  /// collective range (where the roll/pitch authority is largest, so cutting further buys no torque) and at
+  /// most thrust_max_n(); thrust_max_n() when the table is not known.
+  double collective_for_torque_n(const Eigen::Vector2d& torque_xy_nm) const;
 };
 
 /// The rotors' authority in rotors mode; empty in wrench mode (the paper's actuator, whose controllers
 /// ask as the paper does).
 std::optional<RotorAuthority> rotor_authority(const ActuatorParams& params);
+/// The same with the rotor table at arm length `arm_length_m` [m] resolved into allocation_inverse and
+/// rotor_max_n (for RotorAuthority::collective_for_torque_n).
+std::optional<RotorAuthority> rotor_authority(const ActuatorParams& params, double arm_length_m);
 
 class Actuator {
  public:
