@@ -290,7 +290,16 @@ TEST(FieldControllers, FlyEveryPresetByDefaultThroughAForceStepAndOnACircle) {
           "initial_state.euler_rad=[0, 0, 0]", "duration_s=8", "disturbances=[{type: step, t_s: 1, force_n: [" + f.str() + ", 0, 0]}]"}},
         {"circle",
          {"reference={type: circle3d, center_m: [0, 0], radius_m: 0.5, angular_rate_radps: 0.5, z0_m: 1.0, z_amplitude_m: 0.0, yaw_rad: 0.0}",
-          "initial_state.position_m=[0.5, 0, 1]", "initial_state.euler_rad=[0, 0, 0]", "duration_s=8", "disturbances=[]"}}};
+          "initial_state.position_m=[0.5, 0, 1]", "initial_state.euler_rad=[0, 0, 0]", "duration_s=8", "disturbances=[]"}},
+        // The rotor matrix's lemniscate from a start on it, rolled 0.3 rad or yawed 3.1 rad: the nominal
+        // mass is 1/1.4 of the plant's, so the vehicle first falls and asks for more collective. Without
+        // roll/pitch before thrust quad450 (69 % of its thrust to hover) diverged here with both.
+        {"lemniscate, roll 0.3 rad",
+         {"reference={type: lemniscate, center_m: [0, 0, 1.5], amplitude_m: [1.0, 0.5], angular_rate_radps: 0.4, yaw_rad: 0}",
+          "initial_state.position_m=[0, 0, 1.5]", "initial_state.euler_rad=[0.3, 0, 0]", "duration_s=8", "disturbances=[]"}},
+        {"lemniscate, yaw 3.1 rad",
+         {"reference={type: lemniscate, center_m: [0, 0, 1.5], amplitude_m: [1.0, 0.5], angular_rate_radps: 0.4, yaw_rad: 0}",
+          "initial_state.position_m=[0, 0, 1.5]", "initial_state.euler_rad=[0, 0, 3.1]", "duration_s=8", "disturbances=[]"}}};
     for (const std::string c : {"cascade_pid", "geometric_se3"}) {
       for (const auto& [label, sets] : cases) {
         // Cross inertia as the preset matrix sizes it (2.5/2/1.5 % of I_xx): the scenario's own is the paper vehicle's.
