@@ -8,6 +8,9 @@
 #   qt_pil_an386.elf        the core processor-in-the-loop under QEMU (scripts/pil.sh, `quadtrack pil`);
 #   qt_hooks_f405.elf       the Crazyflie and PX4 hooks (firmware/hooks/) over the core: that they compile for the
 #                           Cortex-M4F and link nothing the core must not (tests/firmware/check_image.sh).
+# The PIL image flies the core alone or behind either hook (firmware/src/pil_main.cpp). The MPC's horizons are
+# this build's: -DQT_CORE_N2=15 -DQT_CORE_NU=5 builds the other supported pair (qt_core/config.h); scripts/pil.sh
+# keeps a build folder per pair (build/firmware for the default (6, 3), build/firmware-n15-u5).
 cmake_minimum_required(VERSION 3.20)
 project(qt_firmware C CXX)
 set(CMAKE_CXX_STANDARD 17)
@@ -19,6 +22,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 # Eigen is header-only: the host's copy, found outside the cross sysroot.
+set(QT_CORE_N2 6 CACHE STRING "The MPC's prediction horizon N2 this build is for (qt_core/config.h)")
+set(QT_CORE_NU 3 CACHE STRING "The MPC's control horizon Nu this build is for (qt_core/config.h)")
 find_path(EIGEN3_INCLUDE_DIR Eigen/Core PATHS /usr/include/eigen3 NO_CMAKE_FIND_ROOT_PATH REQUIRED)
 
 # The core behind its C interface (qt_core.h), linked for the STM32F405: the sizes and symbols the tests read.
@@ -31,7 +36,8 @@ add_executable(qt_inner_bench_an386.elf src/startup.c src/inner_bench.cpp)
 target_link_options(qt_inner_bench_an386.elf PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/ld/mps2_an386.ld)
 
 # Processor-in-the-loop: the core under QEMU's mps2-an386, fed by the host's plant (scripts/pil.sh).
-add_executable(qt_pil_an386.elf src/startup.c src/pil_main.cpp core/src/qt_core.cpp)
+add_executable(qt_pil_an386.elf src/startup.c src/pil_main.cpp core/src/qt_core.cpp hooks/common/qt_hook_frames.cpp
+               hooks/crazyflie/qt_crazyflie.cpp hooks/px4/qt_px4.cpp)
 target_link_options(qt_pil_an386.elf PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/ld/mps2_an386.ld)
 
 # The flight stacks' hooks over the core, linked for the STM32F405 like the core's image.
@@ -43,6 +49,6 @@ foreach(t qt_core_f405.elf qt_inner_bench_an386.elf qt_pil_an386.elf qt_hooks_f4
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core/include ${CMAKE_CURRENT_SOURCE_DIR}/hooks
                              ${EIGEN3_INCLUDE_DIR})
   # EIGEN_NO_MALLOC: any heap allocation inside Eigen is an assertion failure, never a silent malloc.
-  target_compile_definitions(${t} PRIVATE EIGEN_NO_MALLOC EIGEN_NO_DEBUG)
+  target_compile_definitions(${t} PRIVATE EIGEN_NO_MALLOC EIGEN_NO_DEBUG QT_CORE_N2=${QT_CORE_N2} QT_CORE_NU=${QT_CORE_NU})
   target_compile_options(${t} PRIVATE -Wall -Wextra -Wdouble-promotion -fstack-usage)
 endforeach()

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # docs/EMBEDDED.md: the firmware core flown processor-in-the-loop (scripts/pil.sh) on the paper's helix and
 # circle, on scenarios/rotor_helix.yaml (rotors with their authority limits) and on
-# scenarios/aggressive_circle.yaml with the constrained MPC (the QP), each for its whole duration, then the page from its template (tools/templates/EMBEDDED.md.j2) with the three pil.json files
-# in results/embedded/embedded.json. About a minute after the builds. Installs what it needs (pil.sh does).
+# scenarios/aggressive_circle.yaml with the constrained MPC (the QP), each for its whole duration; then
+# rotor_helix through the Crazyflie hook (both output modes) and the PX4 hook, and docs/CONSTRAINED_MPC.md's
+# loop with N2 = 15, Nu = 5 (its own firmware build); then the page from its template
+# (tools/templates/EMBEDDED.md.j2) with the pil.json files in results/embedded/embedded.json. A few minutes
+# after the builds. Installs what it needs (pil.sh does).
 # results/embedded is replaced only under the ownership rule (docs/guarantees.md), as
 # scripts/rotor_flight.sh replaces its folder.
 set -euo pipefail
@@ -36,7 +39,19 @@ build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.
 build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained \
   --set controller.outer.max_accel_rate_mps3=10.5 --set controller.outer.tilt_faces=8 \
   --out "$stage/aggressive_circle_faces8" "${images[@]}"
-"$py" - "$stage" "${worst[*]}" <<'PY'
+# Through the flight stacks' hooks (the core's own rotor_helix flight above is the `core` column).
+hooks_fw=(--firmware "$fw/qt_pil_an386.elf" --core-image "$fw/qt_hooks_f405.elf")
+build/bin/quadtrack pil scenarios/rotor_helix.yaml --hook crazyflie --cf-output force_torque --out "$stage/hook_cf_ft" "${hooks_fw[@]}"
+build/bin/quadtrack pil scenarios/rotor_helix.yaml --hook crazyflie --cf-output force --out "$stage/hook_cf_force" "${hooks_fw[@]}"
+# PX4's gyro at 2 kHz, above the core's 1 kHz, with jittered timestamps (the simulation at 0.5 ms, so that
+# each sample sees the plant); at the inner rate a jittered sample can land in its predecessor's period.
+build/bin/quadtrack pil scenarios/rotor_helix.yaml --hook px4 --px4-rates 2000,250,250 --px4-jitter-us 50 \
+  --set simulation.dt_s=0.0005 --out "$stage/hook_px4" "${hooks_fw[@]}"
+# docs/CONSTRAINED_MPC.md's loop: the lead, N2 = 15, Nu = 5, the constrained QP (pil.sh builds its image).
+long=(--set controller.outer.tilt_handling=constrained --set controller.outer.feedforward_lead_s=0.25
+      --set controller.outer.horizon_N2=15 --set controller.outer.control_horizon_Nu=5)
+bash scripts/pil.sh scenarios/aggressive_circle.yaml "${long[@]}" --out "$stage/long_horizon"
+"$py" - "$stage" "${worst[*]}" "${long[*]}" <<'PY'
 import json, os, sys
 sys.path.insert(0, "tools")
 import safeio
@@ -74,6 +89,25 @@ for name, shown in (("paper_helix", "paper_helix"), ("paper_circle", "paper_circ
     j = json.load(open(os.path.join(stage, name, "pil.json")))
     data["all_flights"].append({"name": shown, "outcome": j["outcome"], "instructions": j["instructions"],
                                 "tilt_clamped_fraction": j["tilt_clamped_fraction"]})
+def flight(name, shown):
+    j = json.load(open(os.path.join(stage, name, "pil.json")))
+    j["name"] = shown
+    return j
+core = flight("rotor_helix", "core (qt_core.h)")
+cf_ft, cf_f = flight("hook_cf_ft", "controlModeForceTorque"), flight("hook_cf_force", "controlModeForce")
+px4 = flight("hook_px4", "PX4 module")
+data["hook_tables"] = [{"title": "Crazyflie (`--hook crazyflie`)", "flights": [cf_ft, cf_f]},
+                       {"title": "PX4 (`--hook px4`)", "flights": [px4]},
+                       {"title": "The core's interface (`--hook core`)", "flights": [core]}]
+data["hook_flights"] = [cf_ft, cf_f, px4, core]
+st = px4["stack"]
+data["hooks_px4_rates"] = "%g Hz, attitude and local position at %g and %g Hz" % (st["gyro_hz"], st["attitude_hz"], st["local_position_hz"])
+# The targets the MPC's step spread over ticks delivers (its own branch): each stack call and the
+# Crazyflie's stack; the page judges these flights against them.
+data["hook_targets"] = {"every_update_max_instructions": 10000, "stack_bytes": 1536}
+lh = flight("long_horizon", "aggressive_circle (constrained, lead 0.25 s, N2 = 15, Nu = 5)")
+lh["sets"] = sys.argv[3]
+data["long_horizon"] = lh
 safeio.write_atomic(os.path.join(stage, "embedded.json"), json.dumps(data, indent=2) + "\n")
 PY
 "$py" tools/safeio.py publish "$stage" "$out" "scripts/embedded.sh"

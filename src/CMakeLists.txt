@@ -17,8 +17,13 @@ add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control
                        control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
                        control/baseline.cpp control/thrust_attitude.cpp control/cascade_pid.cpp
                        control/geometric_se3.cpp control/virtual_vehicle.cpp control/controller.cpp
-                       control/core_params.cpp control/cascade_f32.cpp)
+                       control/core_params.cpp control/cascade_f32.cpp control/core_horizons.cpp
+                       control/core_c_n6_u3.cpp control/core_c_n15_u5.cpp)
 target_link_libraries(qt_control PUBLIC qt_model qt_core_c)  # setpoints in, body commands out: no trajectory
+# The core's qt_core.cpp compiled for (N2, Nu) = (15, 5) under its own names (the file says how): it sets the
+# horizons before any header, so no precompiled header goes first; no heap inside Eigen, as qt_core_c.
+set_source_files_properties(control/core_c_n15_u5.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON
+                            COMPILE_DEFINITIONS EIGEN_NO_MALLOC)
 
 add_library(qt_sim sim/simulator.cpp sim/sampler.cpp)
 target_link_libraries(qt_sim PUBLIC qt_control qt_trajectory)
@@ -40,7 +45,7 @@ find_package(Threads REQUIRED)
 target_link_libraries(qt_experiments PUBLIC qt_metrics nlohmann_json::nlohmann_json Threads::Threads)
 
 add_library(qt_io io/scenario_loader.cpp io/yaml_reader.cpp io/scenario_writer.cpp io/outputs.cpp io/seal.cpp io/process.cpp
-                  io/compare_report.cpp io/campaign_files.cpp io/mat_file.cpp io/pil.cpp)
+                  io/compare_report.cpp io/campaign_files.cpp io/mat_file.cpp io/pil.cpp io/pil_stacks.cpp)
 # MATLAB .mat output through Debian's libmatio (libmatio-dev); without it `--mat` says how to get it.
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
@@ -77,6 +82,8 @@ add_custom_target(qt_build_identity
 target_sources(qt_io PRIVATE ${_identity_cpp})
 add_dependencies(qt_io qt_build_identity)
 target_link_libraries(qt_io PUBLIC qt_experiments yaml-cpp nlohmann_json::nlohmann_json)
+# The hooks' message structs (firmware/hooks/), which a PIL flight through a hook fills as the stack would.
+target_include_directories(qt_io PUBLIC ${PROJECT_SOURCE_DIR}/firmware/hooks)
 
 if(QUADTRACK_PCH)
   target_precompile_headers(qt_math PRIVATE ${QUADTRACK_PCH_HEADERS})

@@ -11,7 +11,7 @@ add_executable(quadtrack_tests
   test_hinf.cpp test_mpc.cpp test_closed_loop.cpp test_scenario_io.cpp test_baseline.cpp
   test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp test_wind.cpp test_outputs.cpp test_registry.cpp
   test_saturation.cpp test_design.cpp test_timing.cpp test_qp.cpp test_sensitivity.cpp test_inputs.cpp test_envelope.cpp test_rotorpy.cpp test_inner_core.cpp test_core_cascade.cpp
-  test_flight_hooks.cpp)
+  test_flight_hooks.cpp test_pil_stacks.cpp)
 target_link_libraries(quadtrack_tests PRIVATE qt_io qt_l2gain qt_core qt_hooks GTest::gtest)
 target_compile_definitions(quadtrack_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(quadtrack_tests DISCOVERY_TIMEOUT 60)
@@ -97,4 +97,11 @@ add_test(NAME Firmware.PilFlightMeetsTheTargetsAndFailsCleanly
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/firmware/pil_flight.sh $<TARGET_FILE:quadtrack> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/firmware ${CMAKE_BINARY_DIR}/pil_flight_scratch)
 set_tests_properties(Firmware.PilFlightMeetsTheTargetsAndFailsCleanly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+                     FIXTURES_REQUIRED firmware_images)
+# Short PIL flights through the core's interface and each flight stack's hook, called as the stack calls it
+# (tests/firmware/pil_hooks.sh, whose top names its limits).
+add_test(NAME Firmware.PilThroughEachHookMeetsTheTargets
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/firmware/pil_hooks.sh $<TARGET_FILE:quadtrack> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR}/firmware ${CMAKE_BINARY_DIR}/pil_hooks_scratch)
+set_tests_properties(Firmware.PilThroughEachHookMeetsTheTargets PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
                      FIXTURES_REQUIRED firmware_images)

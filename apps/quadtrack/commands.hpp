@@ -162,6 +162,8 @@ namespace quadtrack {
 
 /// `quadtrack export SCENARIO --out DIR`: qt_params.bin, qt_params.h and export.json.
 int cmd_export(const std::string& file, const std::vector<std::string>& sets, const std::string& out);
+/// `quadtrack export SCENARIO --print-horizons`: "N2 NU" of a supported pair, or the refusal.
+int cmd_export_horizons(const std::string& file, const std::vector<std::string>& sets);
 
 struct PilCommandOptions {
   std::string scenario;
@@ -171,6 +173,10 @@ struct PilCommandOptions {
   std::string core_image;  ///< the STM32F405 core image (sizes, symbols)
   std::string qemu = "qemu-system-arm";
   double timeout_s = 20.0;
+  std::string hook = "core";              ///< core, crazyflie or px4
+  std::string cf_output = "force_torque"; ///< the Crazyflie hook's output: force_torque or force
+  std::string px4_rates = "1000,250,250"; ///< PX4: gyro, attitude, local position [Hz]
+  int px4_jitter_us = 0;                  ///< PX4: the gyro timestamps' jitter bound [us]
 };
 
 /// `quadtrack pil`: the scenario flown with the core on QEMU; DIR/pil.json beside a run's files.

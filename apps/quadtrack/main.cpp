@@ -504,12 +504,17 @@ int main(int argc, char** argv) {
 
   std::string export_file, export_out;
   std::vector<std::string> export_sets;
+  bool export_horizons = false;
   auto* export_cmd = app.add_subcommand(
       "export", "Write the firmware core's parameter blob for a scenario of the paper's cascade: DIR/qt_params.bin (what "
                 "qt_core_init loads, versioned and CRC-32 checked), DIR/qt_params.h (the same as a C array) and "
                 "DIR/export.json (docs/EMBEDDED.md).");
   add_scenario_options(export_cmd, export_file, export_sets);
-  export_cmd->add_option("--out", export_out, "Output directory")->required();
+  auto* export_out_opt = export_cmd->add_option("--out", export_out, "Output directory (required unless --print-horizons)");
+  export_cmd->add_flag("--print-horizons", export_horizons,
+                       "Print the scenario's MPC horizons as 'N2 NU' (a pair the firmware core is built for, else the "
+                       "refusal) and write nothing: scripts/pil.sh picks the firmware build by them")
+      ->excludes(export_out_opt);
 
   qt::PilCommandOptions pil_opts;
   auto* pil_cmd = app.add_subcommand(
@@ -523,6 +528,25 @@ int main(int argc, char** argv) {
   pil_cmd->add_option("--core-image", pil_opts.core_image, "The core image for the STM32F405 (qt_core_f405.elf): sizes and symbols")
       ->required();
   pil_cmd->add_option("--qemu", pil_opts.qemu, "QEMU's Arm system emulator")->capture_default_str();
+  pil_cmd->add_option("--hook", pil_opts.hook,
+                      "What the image flies: core (qt_core.h, an exchange per control period), crazyflie (the Crazyflie's "
+                      "out-of-tree controller hook, a 1 kHz stabilizer tick from tick 1, in its units) or px4 (the PX4 "
+                      "module hook, one call per vehicle_angular_velocity sample, in NED/FRD); --core-image is then "
+                      "the hooks' image (qt_hooks_f405.elf) for the sizes")
+      ->capture_default_str()->check(CLI::IsMember({"core", "crazyflie", "px4"}));
+  pil_cmd->add_option("--cf-output", pil_opts.cf_output,
+                      "The Crazyflie hook's output mode: force_torque (controlModeForceTorque: thrust [N] and torques "
+                      "[N m]) or force (controlModeForce: per-motor normalised forces from the core's mixer; rotors mode)")
+      ->capture_default_str()->check(CLI::IsMember({"force_torque", "force"}));
+  pil_cmd->add_option("--px4-rates", pil_opts.px4_rates,
+                      "PX4: vehicle_angular_velocity, vehicle_attitude and vehicle_local_position rates [Hz], e.g. "
+                      "1000,250,250 (the gyro's a whole multiple of simulation.dt_s's period; the others whole divisors of it)")
+      ->capture_default_str();
+  pil_cmd->add_option("--px4-jitter-us", pil_opts.px4_jitter_us,
+                      "PX4: the largest deviation of a gyro sample's timestamp from its nominal time [us] (uniform, seeded). "
+                      "With the gyro at the inner rate an early sample lands in its predecessor's period and the hook "
+                      "skips that period: give the gyro a faster rate (--px4-rates 2000,250,250 --set simulation.dt_s=0.0005)")
+      ->capture_default_str()->check(CLI::Range(0, 100000));
   pil_cmd->add_option("--timeout", pil_opts.timeout_s, "Longest wait for one reply from the image, and for QEMU to start [s]")
       ->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0, 3600)));
 
@@ -543,7 +567,11 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(file, out, sets, no_log, timing);
     if (*validate) return cmd_validate(file, sets);
-    if (*export_cmd) return qt::cmd_export(export_file, export_sets, export_out);
+    if (*export_cmd) {
+      if (export_horizons) return qt::cmd_export_horizons(export_file, export_sets);
+      if (export_out.empty()) throw std::invalid_argument("export: --out DIR is required (or --print-horizons)");
+      return qt::cmd_export(export_file, export_sets, export_out);
+    }
     if (*pil_cmd) return qt::cmd_pil(pil_opts);
     if (*reproduce) return qt::cmd_reproduce(rep);
     if (*tune_cmd) return qt::cmd_tune_baseline(tune);

@@ -5,7 +5,9 @@ MEMORY {
   SRAM (rwx) : ORIGIN = 0x20000000, LENGTH = 4096K
 }
 ENTRY(Reset_Handler)
-_stack_size = 4K;
+/* 16 KiB, four times the STM32F405 image's 4 KiB budget: the painted high-water mark the PIL image reports is
+   then measured, not cut off, when a build (longer horizons) goes past the budget. */
+_stack_size = 16K;
 SECTIONS {
   .isr_vector : { KEEP(*(.isr_vector)) } > FLASH
   .text : { *(.text*) *(.rodata*) KEEP(*(.init)) KEEP(*(.fini)) . = ALIGN(4); } > FLASH

@@ -11,6 +11,19 @@
 //            3 update (qt_estimate, qt_setpoint, int64 t_us, allocation flags of the last command;
 //              reply: code, qt_command, SysTick ticks spent in qt_core_update)
 //            4 finish (reply: stack bytes used, found by painting; the stack's size)
+//            5 hook init (uint32 hook: 1 Crazyflie, 2 PX4; uint32 the Crazyflie's output mode, qt_cf_output;
+//              the blob; reply: qt_cf_init's or qt_px4_init's code, SysTick calibration as for type 1)
+//            6 Crazyflie stabilizer tick (qt_cf_setpoint_t, qt_cf_sensors_t, qt_cf_state_t, uint32 tick;
+//              reply: qt_cf_update's result, qt_cf_control_t, the hook's last qt_command, SysTick ticks)
+//            7 PX4 gyro sample (qt_px4_local_position, qt_px4_attitude, qt_px4_angular_velocity,
+//              qt_px4_trajectory_setpoint, uint32 allocator status: bit 3 set when a control_allocator_status
+//              arrived with this sample, bits 0-2 its thrust, roll/pitch and yaw flags; reply:
+//              qt_px4_update's result, the thrust and torque setpoints, the hook's last qt_command, SysTick
+//              ticks of the whole sample: the allocator status, when one came, and the update)
+//
+// Types 6 and 7 call the hook as the flight stack does (firmware/hooks/), on every tick or sample, whether
+// it runs the core or not; the hook's qt_command goes back for the host's log and flags only, the plant is
+// driven from the hook's outputs in the stack's units.
 //
 // The SysTick counter (the 25 MHz processor clock) is read around qt_core_update; under -icount shift=0
 // QEMU executes one instruction per virtual nanosecond, so a tick is 40 instructions, which the
@@ -19,6 +32,9 @@
 #include <string.h>
 
 #include <qt_core.h>
+
+#include "crazyflie/qt_crazyflie.h"
+#include "px4/qt_px4.h"
 
 #include "semihost.hpp"
 
@@ -38,7 +54,9 @@ inline uint32_t ticks() { return SYST_CVR; }
 __attribute__((noinline)) void spin(uint32_t n) { __asm__ volatile("1: subs %0, %0, #1\n bne 1b" : "+r"(n) : : "cc"); }
 
 qt_core_t core;
-uint8_t buffer[4096];  // the largest request: the blob
+qt_cf_hook_t cf_hook;
+qt_px4_hook_t px4_hook;
+uint8_t buffer[8192];  // the largest request: a blob and the hook init's 8 bytes
 int in_handle = -1, out_handle = -1;
 
 int open_file(const char* name, uint32_t mode) {
@@ -60,6 +78,15 @@ void read_all(void* to, uint32_t n) {
 void write_all(const void* from, uint32_t n) {
   const uint32_t block[3] = {static_cast<uint32_t>(out_handle), reinterpret_cast<uint32_t>(from), n};
   if (qt_fw::semihost(0x05, block) != 0) qt_fw::exit(4);  // SYS_WRITE: bytes not written
+}
+
+/// The SysTick ticks of a loop of kCalibrationInstructions instructions (two a turn: subs, bne).
+constexpr uint32_t kCalibrationInstructions = 400000;
+uint32_t calibrate() {
+  const uint32_t t0 = ticks();
+  spin(kCalibrationInstructions / 2);
+  const uint32_t t1 = ticks();
+  return (t0 - t1) & 0x00FFFFFFu;
 }
 
 void reply(uint32_t type, uint32_t sequence, const void* payload, uint32_t n) {
@@ -101,11 +128,7 @@ int main() {
     switch (head[1]) {
       case 1: {
         const int32_t code = qt_core_init(&core, buffer, head[3]);
-        const uint32_t n = 200000;
-        const uint32_t t0 = ticks();
-        spin(n);
-        const uint32_t t1 = ticks();
-        const uint32_t out[3] = {static_cast<uint32_t>(code), 2 * n, (t0 - t1) & 0x00FFFFFFu};
+        const uint32_t out[3] = {static_cast<uint32_t>(code), kCalibrationInstructions, calibrate()};
         reply(1, head[2], out, sizeof out);
         break;
       }
@@ -138,6 +161,76 @@ int main() {
         memcpy(out + 4, &c, sizeof c);
         memcpy(out + 4 + sizeof c, &spent, 4);
         reply(3, head[2], out, sizeof out);
+        break;
+      }
+      case 5: {
+        if (head[3] < 8) qt_fw::exit(6);
+        uint32_t hook, output;
+        memcpy(&hook, buffer, 4);
+        memcpy(&output, buffer + 4, 4);
+        int32_t code = QT_CORE_BAD_VALUE;
+        if (hook == 1) code = qt_cf_init(&cf_hook, buffer + 8, head[3] - 8, static_cast<int>(output));
+        if (hook == 2) code = qt_px4_init(&px4_hook, buffer + 8, head[3] - 8, nullptr);
+        const uint32_t out[3] = {static_cast<uint32_t>(code), kCalibrationInstructions, calibrate()};
+        reply(5, head[2], out, sizeof out);
+        break;
+      }
+      case 6: {
+        constexpr uint32_t in_bytes = sizeof(qt_cf_setpoint_t) + sizeof(qt_cf_sensors_t) + sizeof(qt_cf_state_t) + 4;
+        if (head[3] != in_bytes) qt_fw::exit(6);
+        qt_cf_setpoint_t sp;
+        qt_cf_sensors_t sensors;
+        qt_cf_state_t st;
+        uint32_t tick;
+        const uint8_t* p = buffer;
+        memcpy(&sp, p, sizeof sp), p += sizeof sp;
+        memcpy(&sensors, p, sizeof sensors), p += sizeof sensors;
+        memcpy(&st, p, sizeof st), p += sizeof st;
+        memcpy(&tick, p, 4);
+        static qt_cf_control_t control;  // the firmware's control_t lives across ticks: a skipped tick keeps it
+        const uint32_t t0 = ticks();
+        const int32_t code = qt_cf_update(&cf_hook, &control, &sp, &sensors, &st, tick);
+        const uint32_t t1 = ticks();
+        const uint32_t spent = (t0 - t1) & 0x00FFFFFFu;
+        uint8_t out[4 + sizeof(qt_cf_control_t) + sizeof(qt_command) + 4];
+        uint8_t* o = out;
+        memcpy(o, &code, 4), o += 4;
+        memcpy(o, &control, sizeof control), o += sizeof control;
+        memcpy(o, &cf_hook.command, sizeof(qt_command)), o += sizeof(qt_command);
+        memcpy(o, &spent, 4);
+        reply(6, head[2], out, sizeof out);
+        break;
+      }
+      case 7: {
+        constexpr uint32_t in_bytes = sizeof(qt_px4_local_position) + sizeof(qt_px4_attitude) +
+                                      sizeof(qt_px4_angular_velocity) + sizeof(qt_px4_trajectory_setpoint) + 4;
+        if (head[3] != in_bytes) qt_fw::exit(6);
+        qt_px4_local_position lpos;
+        qt_px4_attitude att;
+        qt_px4_angular_velocity rate;
+        qt_px4_trajectory_setpoint traj;
+        uint32_t status;
+        const uint8_t* p = buffer;
+        memcpy(&lpos, p, sizeof lpos), p += sizeof lpos;
+        memcpy(&att, p, sizeof att), p += sizeof att;
+        memcpy(&rate, p, sizeof rate), p += sizeof rate;
+        memcpy(&traj, p, sizeof traj), p += sizeof traj;
+        memcpy(&status, p, 4);
+        static qt_px4_thrust_setpoint thrust;  // the last published: a sample that is not due writes nothing
+        static qt_px4_torque_setpoint torque;
+        const uint32_t t0 = ticks();
+        if (status & 8u) qt_px4_allocator_status(&px4_hook, status & 1u, (status >> 1) & 1u, (status >> 2) & 1u);
+        const int32_t code = qt_px4_update(&px4_hook, &lpos, &att, &rate, &traj, &thrust, &torque);
+        const uint32_t t1 = ticks();
+        const uint32_t spent = (t0 - t1) & 0x00FFFFFFu;
+        uint8_t out[4 + sizeof thrust + sizeof torque + sizeof(qt_command) + 4];
+        uint8_t* o = out;
+        memcpy(o, &code, 4), o += 4;
+        memcpy(o, &thrust, sizeof thrust), o += sizeof thrust;
+        memcpy(o, &torque, sizeof torque), o += sizeof torque;
+        memcpy(o, &px4_hook.command, sizeof(qt_command)), o += sizeof(qt_command);
+        memcpy(o, &spent, 4);
+        reply(7, head[2], out, sizeof out);
         break;
       }
       case 4: {

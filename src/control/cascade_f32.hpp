@@ -5,21 +5,24 @@
 // the double controller `underactuated_hinf`. The host's part is only what a flight stack does around the
 // hook: double → float, the time in whole microseconds, and the MPC's preview of reference accelerations.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <qt_core.h>
 
 #include "control/controller.hpp"
+#include "control/core_horizons.hpp"
 
 namespace quadtrack {
 
 /// What a flight stack hands the core: the estimate in float32.
 qt_estimate core_estimate(const VehicleState& s);
-/// The setpoint in float32 with, when `with_preview`, the reference accelerations over the MPC's horizon:
-/// the preview's, else the setpoint extrapolated (as the double controller takes them); with a lead [s], the
-/// accelerations lead_s after each move's setpoint by its Taylor series (as the double controller's feedforward).
-qt_setpoint core_setpoint(const Setpoint& r, const SetpointPreview* preview, double outer_dt_s, bool with_preview,
-                          double lead_s = 0.0);
+/// The setpoint in float32 with, when `with_preview`, the reference accelerations over the MPC's horizon
+/// of n2 steps (a supported pair's: kCoreHorizons): the preview's, else the setpoint extrapolated (as the
+/// double controller takes them); with a lead [s], the accelerations lead_s after each of the nu moves'
+/// setpoints by its Taylor series (as the double controller's feedforward).
+CoreSetpoint core_setpoint(const Setpoint& r, const SetpointPreview* preview, double outer_dt_s, bool with_preview,
+                           double lead_s, int n2, int nu);
 /// The core's command as the simulator takes it (the law-failure reasons as the double controller words them).
 ControlOutput control_output(const qt_command& c, const Setpoint& r);
 /// The allocator's feedback as the core's allocation flags.
@@ -27,10 +30,11 @@ std::uint32_t allocation_flags(const AllocationFeedback& feedback);
 
 class UnderactuatedHinfF32 final : public Controller {
  public:
-  /// `blob`: from core_blob(); throws std::invalid_argument when qt_core_init refuses it.
+  /// `blob`: from core_blob() for horizons (n2, nu), one of kCoreHorizons (the default build's by default);
+  /// throws std::invalid_argument when the pair is not supported or qt_core_init refuses the blob.
   /// `hover_thrust_n`: what the hold gives before the first good update (m g of the nominal model).
   UnderactuatedHinfF32(const std::vector<std::uint8_t>& blob, double inner_period_s, double outer_dt_s,
-                       double hover_thrust_n, bool rotors);
+                       double hover_thrust_n, bool rotors, int n2 = QT_CORE_N2, int nu = QT_CORE_NU);
 
   void reset(const VehicleState& s, double t_s) override;
   PreviewRequest preview_wanted(double t_s) const override;
@@ -46,7 +50,10 @@ class UnderactuatedHinfF32 final : public Controller {
   static std::int64_t microseconds(double t_s);
 
  private:
-  qt_core_t core_{};
+  /// The core's C interface for the blob's horizons, and its instance (that build's qt_core_t).
+  const CoreCInterface& api_;
+  struct alignas(32) Block { unsigned char bytes[32]; };
+  std::unique_ptr<Block[]> core_;
   double inner_period_s_, outer_dt_s_, hover_thrust_n_;
   bool rotors_;
   CommandHold hold_;

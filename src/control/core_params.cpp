@@ -29,14 +29,15 @@ std::int64_t whole_microseconds(double seconds, const std::string& key, double s
 
 }  // namespace
 
-CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
-                       const std::optional<RotorAuthority>& authority, const Actuator* actuator) {
+template <int N2, int NU>
+CoreParamsFor<N2, NU> core_params_for(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
+                                      const std::optional<RotorAuthority>& authority, const Actuator* actuator) {
   outer.validate();
-  if (outer.horizon_N2 != QT_CORE_N2 || outer.control_horizon_Nu != QT_CORE_NU) {
+  check_core_horizons(outer.horizon_N2, outer.control_horizon_Nu);
+  if (outer.horizon_N2 != N2 || outer.control_horizon_Nu != NU) {
     std::ostringstream os;
     os << "controller.outer.horizon_N2 = " << outer.horizon_N2 << ", control_horizon_Nu = " << outer.control_horizon_Nu
-       << ": the firmware core is built for N2 = " << QT_CORE_N2 << ", Nu = " << QT_CORE_NU
-       << " (firmware/core/include/qt_core/config.h; rebuild it with -DQT_CORE_N2=... -DQT_CORE_NU=... to fly others)";
+       << ": these parameters are for N2 = " << N2 << ", Nu = " << NU << " (core_export picks the pair)";
     throw std::invalid_argument(os.str());
   }
   if (outer.tilt_faces > QT_CORE_MAX_TILT_FACES) {
@@ -53,7 +54,7 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
        << ": the firmware core's float32 QP resolves rate limits of 0.01 m/s^3 and more (or 0: none)";
     throw std::invalid_argument(os.str());
   }
-  CoreParams p;
+  CoreParamsFor<N2, NU> p;
   p.inner_period_us = whole_microseconds(1.0 / inner.rate_hz, "controller.inner.rate_hz", inner.rate_hz);
   p.outer_period_us = whole_microseconds(outer.dt_s, "controller.outer.dt_s", outer.dt_s);
   if (p.outer_period_us % p.inner_period_us != 0) {
@@ -79,7 +80,7 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
   Eigen::Matrix<double, 6, 2> E = Eigen::Matrix<double, 6, 2>::Zero();
   E(1, 0) = E(4, 1) = 1.0;
   Eigen::Matrix<double, 6, 6> power = Eigen::Matrix<double, 6, 6>::Identity();
-  for (int k = 0; k < QT_CORE_N2; ++k) {
+  for (int k = 0; k < N2; ++k) {
     p.outer.columns[k] = power * E;
     power = A * power;
     p.outer.phi[k] = power;
@@ -129,7 +130,7 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
   // Every value must survive float32: a finite double beyond its range would load as an infinity.
   // A NaN is named as one: it is a failed computation, not a large number.
   bool has_nan = false, too_large = false;
-  CoreParams copy = p;
+  CoreParamsFor<N2, NU> copy = p;
   qt_core::visit_values(copy, [&](double& v) {
     has_nan |= std::isnan(v);
     too_large |= !std::isnan(v) && !std::isfinite(static_cast<float>(v));
@@ -139,10 +140,37 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
   return p;
 }
 
-std::vector<std::uint8_t> core_blob(const CoreParams& p) {
-  std::vector<std::uint8_t> out(qt_core::blob_bytes<QT_CORE_N2, QT_CORE_NU>());
-  qt_core::write_blob(p, out.data());
-  return out;
+template CoreParamsFor<6, 3> core_params_for<6, 3>(const VehicleParams&, const InnerParams&, const OuterParams&,
+                                                    const std::optional<RotorAuthority>&, const Actuator*);
+template CoreParamsFor<15, 5> core_params_for<15, 5>(const VehicleParams&, const InnerParams&, const OuterParams&,
+                                                      const std::optional<RotorAuthority>&, const Actuator*);
+
+CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
+                       const std::optional<RotorAuthority>& authority, const Actuator* actuator) {
+  return core_params_for<QT_CORE_N2, QT_CORE_NU>(nominal, inner, outer, authority, actuator);
+}
+
+namespace {
+
+template <int N2, int NU>
+CoreExport export_of(const CoreParamsFor<N2, NU>& p) {
+  CoreExport e;
+  e.blob = core_blob(p);
+  e.horizon_N2 = N2, e.control_horizon_Nu = NU;
+  e.inner_period_us = p.inner_period_us, e.outer_period_us = p.outer_period_us;
+  e.rotor_authority = p.authority.enabled, e.prefilter = p.prefilter_on;
+  return e;
+}
+
+}  // namespace
+
+CoreExport core_export(const VehicleParams& nominal, const InnerParams& inner, const OuterParams& outer,
+                       const std::optional<RotorAuthority>& authority, const Actuator* actuator) {
+  outer.validate();
+  check_core_horizons(outer.horizon_N2, outer.control_horizon_Nu);
+  static_assert(kCoreHorizons.size() == 2, "core_export dispatches on each supported pair");
+  if (outer.horizon_N2 == 15) return export_of(core_params_for<15, 5>(nominal, inner, outer, authority, actuator));
+  return export_of(core_params_for<6, 3>(nominal, inner, outer, authority, actuator));
 }
 
 std::string core_blob_header(const std::vector<std::uint8_t>& blob, const std::string& symbol, const std::string& source) {

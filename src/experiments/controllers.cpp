@@ -48,14 +48,15 @@ std::vector<ControllerEntry> built_ins() {
   f32.name = "underactuated_hinf_f32";
   f32.description = "the paper's cascade in float32 on the firmware core (qt_core.h), loaded from its exported blob";
   f32.implements = paper.name;
-  f32.limits = "within what the core is built for: horizon_N2 = " + std::to_string(QT_CORE_N2) + ", control_horizon_Nu = " +
-               std::to_string(QT_CORE_NU) + ", tilt_faces <= " + std::to_string(QT_CORE_MAX_TILT_FACES) +
+  f32.limits = "within what the core is built for: (horizon_N2, control_horizon_Nu) one of " + core_horizons_text() +
+               ", tilt_faces <= " + std::to_string(QT_CORE_MAX_TILT_FACES) +
                ", periods in whole microseconds, max_accel_rate_mps3 0 or >= 0.01 (others are refused by name)";
   f32.make = [](const Scenario& s) {
     const auto authority = rotor_authority(s.plant.actuator);
-    const std::vector<std::uint8_t> blob = core_blob(firmware_core_params(s));
-    return std::make_unique<UnderactuatedHinfF32>(blob, 1.0 / s.inner.rate_hz, s.outer.dt_s,
-                                                  s.vehicle.mass_kg * s.vehicle.gravity_mps2, authority.has_value());
+    const CoreExport e = firmware_core_export(s);
+    return std::make_unique<UnderactuatedHinfF32>(e.blob, 1.0 / s.inner.rate_hz, s.outer.dt_s,
+                                                  s.vehicle.mass_kg * s.vehicle.gravity_mps2, authority.has_value(),
+                                                  e.horizon_N2, e.control_horizon_Nu);
   };
   f32.rate_hz = inner_rate;
   f32.unit_roundoff = 0x1p-24;
@@ -127,6 +128,12 @@ CoreParams firmware_core_params(const Scenario& s) {
   const PlantParams plant = s.plant_params();
   const Actuator actuator(plant.actuator, plant.arm_length_m);
   return core_params(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator), &actuator);
+}
+
+CoreExport firmware_core_export(const Scenario& s) {
+  const PlantParams plant = s.plant_params();
+  const Actuator actuator(plant.actuator, plant.arm_length_m);
+  return core_export(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator), &actuator);
 }
 
 namespace {

@@ -74,6 +74,8 @@ struct ControllerEntry {
 /// what `quadtrack export` writes and `underactuated_hinf_f32` loads. Throws std::invalid_argument as
 /// core_params does.
 CoreParams firmware_core_params(const Scenario& s);
+/// The blob and its facts for the scenario's horizons (any pair of kCoreHorizons), as `quadtrack export` writes it.
+CoreExport firmware_core_export(const Scenario& s);
 
 /// geometric_se3's parameters for a scenario: its `controller.geometric_se3` keys, with the bandwidth
 /// rule's motor lag (actuator_lag_s) the plant's motor time constant in rotors mode, 0 in wrench mode.

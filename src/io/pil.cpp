@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -243,6 +244,26 @@ int PilReport::on_update(const std::vector<std::uint8_t>& r, qt_command& out, st
   if (!finite && nonfinite_command_at == 0) nonfinite_command_at = updates;
   constexpr std::uint32_t known = (static_cast<std::uint32_t>(QT_CMD_YAW_LIMITED) << 1) - 1;  // every qt_command_flags bit
   if ((out.flags & ~known) != 0 && unknown_flags_at == 0) unknown_flags_at = updates, unknown_flags = out.flags;
+  return code;
+}
+
+int PilReport::on_hook_call(const std::vector<std::uint8_t>& r, void* stack_out, std::size_t stack_bytes,
+                            std::size_t floats_from, qt_command& out, std::uint32_t& ticks) {
+  const std::size_t expected = 4 + stack_bytes + sizeof out + 4;
+  if (r.size() != expected)
+    throw PilError("pil: hook call: a reply of " + std::to_string(r.size()) + " bytes, expected " + std::to_string(expected));
+  std::vector<std::uint8_t> as_update(8 + sizeof out);
+  std::memcpy(as_update.data(), r.data(), 4);
+  std::memcpy(as_update.data() + 4, r.data() + 4 + stack_bytes, sizeof out + 4);
+  const int code = on_update(as_update, out, ticks);
+  std::memcpy(stack_out, r.data() + 4, stack_bytes);
+  // The stack's outputs are floats from `floats_from` on (the Crazyflie's control_t starts with its mode): each
+  // must be finite.
+  for (std::size_t off = floats_from; off + sizeof(float) <= stack_bytes; off += sizeof(float)) {
+    float v;
+    std::memcpy(&v, r.data() + 4 + off, sizeof v);
+    if (!std::isfinite(v) && nonfinite_command_at == 0) nonfinite_command_at = updates;
+  }
   return code;
 }
 
@@ -491,19 +512,72 @@ int PilSession::reset(const qt_estimate& e) {
   return code;
 }
 
-int PilSession::update(const qt_estimate& e, const qt_setpoint& s, std::int64_t t_us, std::uint32_t allocation,
+int PilSession::update(const qt_estimate& e, const std::vector<float>& s, std::int64_t t_us, std::uint32_t allocation,
                        qt_command& out, std::uint32_t& ticks) {
-  std::uint8_t msg[sizeof e + sizeof s + 12];
-  std::memcpy(msg, &e, sizeof e);
-  std::memcpy(msg + sizeof e, &s, sizeof s);
-  std::memcpy(msg + sizeof e + sizeof s, &t_us, 8);
-  std::memcpy(msg + sizeof e + sizeof s + 8, &allocation, 4);
-  const std::vector<std::uint8_t> r = exchange(3, msg, sizeof msg);
+  const std::size_t sb = s.size() * sizeof(float);
+  std::vector<std::uint8_t> msg(sizeof e + sb + 12);
+  std::memcpy(msg.data(), &e, sizeof e);
+  std::memcpy(msg.data() + sizeof e, s.data(), sb);
+  std::memcpy(msg.data() + sizeof e + sb, &t_us, 8);
+  std::memcpy(msg.data() + sizeof e + sb + 8, &allocation, 4);
+  const std::vector<std::uint8_t> r = exchange(3, msg.data(), static_cast<std::uint32_t>(msg.size()));
   try {
     return report_.on_update(r, out, ticks);
   } catch (const PilError& e) {
     fail(without_prefix(e));
   }
+}
+
+int PilSession::hook_init(std::uint32_t hook, std::uint32_t output, const std::vector<std::uint8_t>& blob) {
+  std::vector<std::uint8_t> msg(8 + blob.size());
+  std::memcpy(msg.data(), &hook, 4);
+  std::memcpy(msg.data() + 4, &output, 4);
+  std::memcpy(msg.data() + 8, blob.data(), blob.size());
+  const std::vector<std::uint8_t> r = exchange(5, msg.data(), static_cast<std::uint32_t>(msg.size()));
+  try {
+    return report_.on_init(r);
+  } catch (const PilError& e) {
+    fail(without_prefix(e));
+  }
+}
+
+PilSession::HookReply PilSession::crazyflie_tick(const stacks::CrazyflieInputs& in, std::uint32_t tick, qt_cf_control_t& control) {
+  std::uint8_t msg[sizeof in.setpoint + sizeof in.sensors + sizeof in.state + 4];
+  std::uint8_t* p = msg;
+  std::memcpy(p, &in.setpoint, sizeof in.setpoint), p += sizeof in.setpoint;
+  std::memcpy(p, &in.sensors, sizeof in.sensors), p += sizeof in.sensors;
+  std::memcpy(p, &in.state, sizeof in.state), p += sizeof in.state;
+  std::memcpy(p, &tick, 4);
+  const std::vector<std::uint8_t> r = exchange(6, msg, sizeof msg);
+  HookReply h;
+  try {
+    h.result = report_.on_hook_call(r, &control, sizeof control, offsetof(qt_cf_control_t, thrust_n), h.command, h.ticks);
+  } catch (const PilError& e) {
+    fail(without_prefix(e));
+  }
+  return h;
+}
+
+PilSession::HookReply PilSession::px4_sample(const stacks::Px4Inputs& in, std::uint32_t status, qt_px4_thrust_setpoint& thrust,
+                                             qt_px4_torque_setpoint& torque) {
+  std::uint8_t msg[sizeof in.position + sizeof in.attitude + sizeof in.rate + sizeof in.setpoint + 4];
+  std::uint8_t* p = msg;
+  std::memcpy(p, &in.position, sizeof in.position), p += sizeof in.position;
+  std::memcpy(p, &in.attitude, sizeof in.attitude), p += sizeof in.attitude;
+  std::memcpy(p, &in.rate, sizeof in.rate), p += sizeof in.rate;
+  std::memcpy(p, &in.setpoint, sizeof in.setpoint), p += sizeof in.setpoint;
+  std::memcpy(p, &status, 4);
+  const std::vector<std::uint8_t> r = exchange(7, msg, sizeof msg);
+  HookReply h;
+  std::uint8_t out[sizeof thrust + sizeof torque];
+  try {
+    h.result = report_.on_hook_call(r, out, sizeof out, 0, h.command, h.ticks);
+  } catch (const PilError& e) {
+    fail(without_prefix(e));
+  }
+  std::memcpy(&thrust, out, sizeof thrust);
+  std::memcpy(&torque, out + sizeof thrust, sizeof torque);
+  return h;
 }
 
 std::array<std::uint32_t, 2> PilSession::finish() {
@@ -541,9 +615,10 @@ nlohmann::json InstructionCounts::summary(double per_tick) const {
 }
 
 PilController::PilController(PilSession& session, double inner_period_s, double outer_dt_s, double hover_thrust_n,
-                             bool rotors, double feedforward_lead_s)
+                             bool rotors, double feedforward_lead_s, int n2, int nu)
     : session_(session), inner_period_s_(inner_period_s), outer_dt_s_(outer_dt_s), hover_thrust_n_(hover_thrust_n),
-      outer_period_us_(std::llround(outer_dt_s * 1e6)), rotors_(rotors), lead_s_(feedforward_lead_s) {
+      outer_period_us_(std::llround(outer_dt_s * 1e6)), rotors_(rotors), lead_s_(feedforward_lead_s), n2_(n2), nu_(nu),
+      packed_(CoreSetpoint::packed_floats(n2, nu)) {
   hold_.reset(hover_thrust_n_);
 }
 
@@ -558,7 +633,7 @@ void PilController::reset(const VehicleState& s, double) {
 PreviewRequest PilController::preview_wanted(double t) const {
   if (!std::isfinite(t) || std::abs(t) > 9e12) return {};
   const std::int64_t us = UnderactuatedHinfF32::microseconds(t);
-  return qt_core::period_index(us, outer_period_us_) != last_period_ ? PreviewRequest{QT_CORE_N2, outer_dt_s_} : PreviewRequest{};
+  return qt_core::period_index(us, outer_period_us_) != last_period_ ? PreviewRequest{n2_, outer_dt_s_} : PreviewRequest{};
 }
 
 void PilController::allocation_result(const AllocationFeedback& fb) {
@@ -571,9 +646,11 @@ ControlOutput PilController::update(const VehicleState& s, const Setpoint& r, co
   const bool due = preview_wanted(t).count > 0;
   qt_command c{};
   std::uint32_t ticks = 0;
-  const int code = session_.update(core_estimate(s), core_setpoint(r, preview, outer_dt_s_, due, lead_s_), t_us, allocation_, c, ticks);
+  core_setpoint(r, preview, outer_dt_s_, due, lead_s_, n2_, nu_).pack(n2_, nu_, packed_.data());
+  const int code = session_.update(core_estimate(s), packed_, t_us, allocation_, c, ticks);
   allocation_ = 0;
   if (code != QT_CORE_OK) throw PilError(std::string("pil: qt_core_update on the target: ") + qt_core_error_string(code));
+  every_.add(ticks);
   if (c.flags & QT_CMD_OUTER_UPDATED) {
     last_period_ = qt_core::period_index(t_us, outer_period_us_);
     mpc_.add(ticks);
@@ -582,6 +659,93 @@ ControlOutput PilController::update(const VehicleState& s, const Setpoint& r, co
   }
   if (c.flags & QT_CMD_INPUT_REJECTED) return hold_.rejected();
   return hold_.pass(control_output(c, r));
+}
+
+const char* to_string(PilHook h) {
+  switch (h) {
+    case PilHook::core: return "core";
+    case PilHook::crazyflie: return "crazyflie";
+    case PilHook::px4: return "px4";
+  }
+  return "unknown";
+}
+
+HookPilController::HookPilController(PilSession& session, const std::vector<std::uint8_t>& blob, const PilStackOptions& options,
+                                     double hover_thrust_n)
+    : session_(session), blob_(blob), options_(options), authority_(stacks::rotor_authority(options.rotors)),
+      hover_thrust_n_(hover_thrust_n) {}
+
+double HookPilController::period_s() const {
+  // The Crazyflie's stabilizer ticks at 1 kHz whatever the controller's rate; PX4's module runs per gyro sample.
+  return options_.hook == PilHook::crazyflie ? QT_CF_TICK_US * 1e-6 : 1.0 / options_.px4_gyro_hz;
+}
+
+void HookPilController::reset(const VehicleState&, double) {
+  // The stack's controller init (controllerOutOfTreeInit, the module's start): the hook resets the core from
+  // the first estimate it is given.
+  const bool cf = options_.hook == PilHook::crazyflie;
+  const int code = session_.hook_init(cf ? 1u : 2u, static_cast<std::uint32_t>(options_.crazyflie_output), blob_);
+  if (code != QT_CORE_OK)
+    throw PilError(std::string("pil: ") + (cf ? "qt_cf_init" : "qt_px4_init") + " on the target: " + qt_core_error_string(code));
+  tick_ = 0;
+  sample_ = 0;
+  status_ = 0;
+  jitter_state_ = 0x9E3779B97F4A7C15ull;
+  cf_control_ = {};
+  thrust_ = {};
+  torque_ = {};
+  last_ = ControlOutput{};
+  last_.command.thrust_n = hover_thrust_n_;
+  last_.generalized[0] = hover_thrust_n_;
+}
+
+void HookPilController::allocation_result(const AllocationFeedback& fb) {
+  // PX4's control_allocator_status, with the next sample; the Crazyflie's power distribution reports nothing
+  // (in Force mode the hook's own mixer feeds the core).
+  if (options_.hook == PilHook::px4) status_ = 8u | allocation_flags(fb);
+}
+
+ControlOutput HookPilController::update(const VehicleState& s, const Setpoint& r, const SetpointPreview*, double t) {
+  PilSession::HookReply h;
+  BodyCommand command;
+  bool ran = false;
+  if (options_.hook == PilHook::crazyflie) {
+    h = session_.crazyflie_tick(stacks::crazyflie_inputs(s, r), ++tick_, cf_control_);
+    if (h.result < 0) throw PilError("pil: qt_cf_update on the target: " + std::string(qt_core_error_string(-h.result)));
+    ran = h.result == QT_CF_UPDATED;
+    command = options_.crazyflie_output == QT_CF_FORCE ? stacks::crazyflie_forces(cf_control_, options_.rotors)
+                                                       : stacks::crazyflie_force_torque(cf_control_);
+  } else {
+    // The gyro's timestamp: its nominal time from a boot 1 s earlier, off by a seeded uniform jitter.
+    jitter_state_ = jitter_state_ * 6364136223846793005ull + 1442695040888963407ull;
+    const int span = 2 * options_.px4_jitter_us + 1;
+    const long jitter = static_cast<long>((jitter_state_ >> 33) % static_cast<std::uint64_t>(span)) - options_.px4_jitter_us;
+    const std::uint64_t stamp = static_cast<std::uint64_t>(1000000 + std::llround(t * 1e6) + jitter);
+    const stacks::Px4Inputs now = stacks::px4_inputs(s, r, stamp);
+    const auto every = [&](double hz) { return static_cast<std::uint64_t>(std::llround(options_.px4_gyro_hz / hz)); };
+    if (sample_ % every(options_.px4_attitude_hz) == 0) px4_last_.attitude = now.attitude;
+    if (sample_ % every(options_.px4_position_hz) == 0) px4_last_.position = now.position;
+    px4_last_.rate = now.rate;
+    px4_last_.setpoint = now.setpoint;
+    ++sample_;
+    h = session_.px4_sample(px4_last_, status_, thrust_, torque_);
+    status_ = 0;
+    if (h.result < 0) throw PilError("pil: qt_px4_update on the target: " + std::string(qt_core_error_string(-h.result)));
+    ran = h.result == QT_PX4_PUBLISHED;
+    command = stacks::px4_wrench(thrust_, torque_, authority_);
+  }
+  every_.add(h.ticks);
+  if (ran) {
+    ((h.command.flags & QT_CMD_OUTER_UPDATED) ? mpc_ : inner_).add(h.ticks);
+    last_ = control_output(h.command, r);  // the core's references and flags, for the log
+    last_.input_rejected = (h.command.flags & QT_CMD_INPUT_REJECTED) != 0;
+  } else {
+    last_.outer_updated = false;
+    last_.input_rejected = false;
+  }
+  last_.position_ref = r.position_m;
+  last_.command = command;  // the plant flies what the stack's output says
+  return last_;
 }
 
 }  // namespace quadtrack

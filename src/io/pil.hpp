@@ -23,6 +23,7 @@
 #include <qt_core.h>
 
 #include "control/controller.hpp"
+#include "io/pil_stacks.hpp"
 
 namespace quadtrack {
 
@@ -61,6 +62,10 @@ struct PilReport {
   /// what the flight needs from it.
   int on_init(const std::vector<std::uint8_t>& payload);
   int on_update(const std::vector<std::uint8_t>& payload, qt_command& out, std::uint32_t& ticks);
+  /// A hook call's reply: its result, the stack's output (`stack_bytes` into `stack_out`, its floats from
+  /// byte `floats_from` on checked finite), the hook's last qt_command and the ticks.
+  int on_hook_call(const std::vector<std::uint8_t>& payload, void* stack_out, std::size_t stack_bytes, std::size_t floats_from,
+                   qt_command& out, std::uint32_t& ticks);
   void on_finish(const std::vector<std::uint8_t>& payload);
   /// Instructions per tick from the calibration (0 before init).
   double instructions_per_tick() const;
@@ -109,9 +114,25 @@ class PilSession {
   /// qt_core_init on the target; returns its code. Also reads the SysTick calibration.
   int init(const std::vector<std::uint8_t>& blob);
   int reset(const qt_estimate& e);
-  /// One update: the core's code, its command and the SysTick ticks qt_core_update took.
-  int update(const qt_estimate& e, const qt_setpoint& s, std::int64_t t_us, std::uint32_t allocation,
+  /// One update: the core's code, its command and the SysTick ticks qt_core_update took. `setpoint`: the
+  /// image's qt_setpoint (CoreSetpoint::pack for its horizons).
+  int update(const qt_estimate& e, const std::vector<float>& setpoint, std::int64_t t_us, std::uint32_t allocation,
              qt_command& out, std::uint32_t& ticks);
+
+  /// Loads the blob into a hook on the target (1: qt_cf_init with `output`, 2: qt_px4_init); returns its code.
+  int hook_init(std::uint32_t hook, std::uint32_t output, const std::vector<std::uint8_t>& blob);
+  /// What a hook call gave back: its result, the hook's last command (for the log and flags) and the ticks
+  /// the call took.
+  struct HookReply {
+    int result = 0;
+    qt_command command{};
+    std::uint32_t ticks = 0;
+  };
+  /// One Crazyflie stabilizer tick: qt_cf_update on the target.
+  HookReply crazyflie_tick(const stacks::CrazyflieInputs& in, std::uint32_t tick, qt_cf_control_t& control);
+  /// One PX4 gyro sample: qt_px4_update (after qt_px4_allocator_status when `status` has bit 3).
+  HookReply px4_sample(const stacks::Px4Inputs& in, std::uint32_t status, qt_px4_thrust_setpoint& thrust,
+                       qt_px4_torque_setpoint& torque);
   /// Ends the image; returns {stack bytes used (painted), stack size}. The session is closed after it.
   std::array<std::uint32_t, 2> finish();
 
@@ -152,9 +173,10 @@ class InstructionCounts {
 /// The paper's cascade on the target: a Controller whose update is an exchange with the image.
 class PilController final : public Controller {
  public:
-  /// `feedforward_lead_s`: the exported blob's lead, for the preview's entry 0 (core_setpoint).
+  /// `feedforward_lead_s`: the exported blob's lead, for the preview's entry 0 (core_setpoint); (n2, nu): the
+  /// image's horizons.
   PilController(PilSession& session, double inner_period_s, double outer_dt_s, double hover_thrust_n, bool rotors,
-                double feedforward_lead_s = 0.0);
+                double feedforward_lead_s, int n2, int nu);
 
   void reset(const VehicleState& s, double t_s) override;
   PreviewRequest preview_wanted(double t_s) const override;
@@ -165,7 +187,8 @@ class PilController final : public Controller {
   double period_s() const override { return inner_period_s_; }
   std::string name() const override { return "underactuated_hinf_f32"; }
 
-  /// Instructions per update: with the MPC, and the inner law's alone.
+  /// Instructions per update: all of them, with the MPC, and the inner law's alone.
+  const InstructionCounts& every_call() const { return every_; }
   const InstructionCounts& mpc_updates() const { return mpc_; }
   const InstructionCounts& inner_updates() const { return inner_; }
 
@@ -175,10 +198,73 @@ class PilController final : public Controller {
   std::int64_t outer_period_us_;
   bool rotors_;
   double lead_s_ = 0.0;
+  int n2_, nu_;
+  std::vector<float> packed_;  ///< the image's qt_setpoint, packed for its horizons
   std::int64_t last_period_ = INT64_MIN;
   std::uint32_t allocation_ = 0;
   CommandHold hold_;
-  InstructionCounts mpc_, inner_;
+  InstructionCounts every_, mpc_, inner_;
+};
+
+/// Which side of the image a flight drives: the core's C interface, or a flight stack's hook.
+enum class PilHook { core, crazyflie, px4 };
+/// "core", "crazyflie", "px4".
+const char* to_string(PilHook h);
+
+/// How the host plays the stack in a flight through a hook.
+struct PilStackOptions {
+  PilHook hook = PilHook::crazyflie;
+  /// Crazyflie: QT_CF_FORCE_TORQUE (controlModeForceTorque) or QT_CF_FORCE (controlModeForce).
+  int crazyflie_output = QT_CF_FORCE_TORQUE;
+  /// PX4: vehicle_angular_velocity's rate [Hz] (the controller's call rate), and the rates vehicle_attitude
+  /// and vehicle_local_position are refreshed at (each a whole divisor of the gyro's).
+  double px4_gyro_hz = 1000.0, px4_attitude_hz = 250.0, px4_position_hz = 250.0;
+  /// PX4: the largest deviation of a gyro sample's timestamp from its nominal time [µs] (uniform, seeded).
+  /// With the gyro at the core's inner rate a jittered sample can land in its predecessor's period, which
+  /// the hook then skips (it counts periods from the first sample); give the gyro a faster rate with jitter.
+  int px4_jitter_us = 0;
+  /// The exported vehicle's rotor table, for the stack's outputs (Force mode, PX4's normalisation).
+  stacks::RotorTable rotors;
+};
+
+/// The paper's cascade behind a flight stack's hook on the target, called as the stack calls it: the
+/// Crazyflie's stabilizer at 1 kHz from tick 1, or PX4's module once per gyro sample with the attitude and
+/// local position at their own rates. The plant is driven by the hook's outputs, converted back with the
+/// exported vehicle's rotor table; commands between the hook's updates are the stack's last.
+class HookPilController final : public Controller {
+ public:
+  HookPilController(PilSession& session, const std::vector<std::uint8_t>& blob, const PilStackOptions& options,
+                    double hover_thrust_n);
+
+  void reset(const VehicleState& s, double t_s) override;
+  using Controller::update;
+  ControlOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
+                       double t_s) override;
+  void allocation_result(const AllocationFeedback& feedback) override;
+  double period_s() const override;
+  std::string name() const override { return "underactuated_hinf_f32"; }
+
+  /// Instructions of every hook call, and of those that ran the core: with the MPC, and the inner law's alone.
+  const InstructionCounts& every_call() const { return every_; }
+  const InstructionCounts& mpc_updates() const { return mpc_; }
+  const InstructionCounts& inner_updates() const { return inner_; }
+
+ private:
+  PilSession& session_;
+  std::vector<std::uint8_t> blob_;
+  PilStackOptions options_;
+  Eigen::Vector4d authority_;
+  double hover_thrust_n_;
+  std::uint32_t tick_ = 0;   ///< the Crazyflie's stabilizer tick of the last call
+  std::uint64_t sample_ = 0; ///< PX4: gyro samples sent
+  std::uint32_t status_ = 0; ///< PX4: the allocator's flags for the next sample (bit 3: one arrived)
+  std::uint64_t jitter_state_ = 0;
+  stacks::Px4Inputs px4_last_{};  ///< the attitude and local position last published
+  qt_cf_control_t cf_control_{};
+  qt_px4_thrust_setpoint thrust_{};
+  qt_px4_torque_setpoint torque_{};
+  ControlOutput last_;
+  InstructionCounts every_, mpc_, inner_;
 };
 
 }  // namespace quadtrack

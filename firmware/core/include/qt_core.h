@@ -89,7 +89,7 @@ enum qt_allocation_flags {
 /* The bytes of a blob of this build: a 40-byte header and its float32 values (qt_core/blob.hpp). */
 #define QT_CORE_BLOB_BYTES (40 + 4 * (8 * 16 + 9 + 48 * QT_CORE_N2 + 44 + 4 + 5 + 3 + 1 + 2 * QT_CORE_MAX_TILT_FACES + 2 + 26))
 
-#define QT_CORE_STATE_BYTES 6144
+/* QT_CORE_STATE_BYTES: per horizon pair, in qt_core/config.h */
 /* Room for the parameters a blob decodes to (qt_core::Params): qt_core_init decodes into the instance,
    not onto the caller's stack, and constructs the controller from there only once the blob is accepted. */
 #define QT_CORE_PARAMS_BYTES (QT_CORE_BLOB_BYTES + 512)

@@ -1,6 +1,9 @@
 /* The compile-time sizes of the firmware core: the MPC's prediction horizon N2 and control
-   horizon Nu, as the paper's experiments use them (Section 6: N2 = 6, Nu = 3). A blob exported for other
-   horizons is refused at init (QT_CORE_WRONG_HORIZON); rebuild with other values to fly them. */
+   horizon Nu, by default as the paper's experiments use them (Section 6: N2 = 6, Nu = 3). A blob exported
+   for other horizons is refused at init (QT_CORE_WRONG_HORIZON). The supported pairs are (6, 3) and
+   (15, 5) (docs/CONSTRAINED_MPC.md's longer horizon): build with -DQT_CORE_N2=15 -DQT_CORE_NU=5 for the
+   other (scripts/pil.sh does, into build/firmware-n15-u5); the host's `quadtrack export` and its float32
+   controller take either (src/control/core_params.hpp, kCoreHorizons). */
 #ifndef QT_CORE_CONFIG_H
 #define QT_CORE_CONFIG_H
 #ifndef QT_CORE_N2
@@ -8,6 +11,15 @@
 #endif
 #ifndef QT_CORE_NU
 #define QT_CORE_NU 3
+#endif
+/* Room for the controller's state (qt_core::Cascade<float, N2, NU>; qt_core.cpp checks that it fits at
+   compile time), per supported pair: its size rounded up to 1 KiB or more. */
+#if QT_CORE_N2 == 6 && QT_CORE_NU == 3
+#define QT_CORE_STATE_BYTES 6144
+#elif QT_CORE_N2 == 15 && QT_CORE_NU == 5
+#define QT_CORE_STATE_BYTES 15360
+#else
+#error "qt_core: unsupported horizons QT_CORE_N2, QT_CORE_NU (supported: (6, 3), (15, 5))"
 #endif
 /* The most faces the constrained MPC's tilt polygon may have (controller.outer.tilt_faces); the default 16. */
 #ifndef QT_CORE_MAX_TILT_FACES
