@@ -96,12 +96,14 @@ set_tests_properties(Firmware.CrossBuildLinksNoSoftDoubleAndFits PROPERTIES SKIP
 add_test(NAME Firmware.PilFlightMeetsTheTargetsAndFailsCleanly
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/firmware/pil_flight.sh $<TARGET_FILE:quadtrack> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/firmware ${CMAKE_BINARY_DIR}/pil_flight_scratch)
+# Its checks count the PIL sessions' folders and the emulators running the PIL image on this machine, so no
+# other PIL flight of this test set runs beside it (RESOURCE_LOCK).
 set_tests_properties(Firmware.PilFlightMeetsTheTargetsAndFailsCleanly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
-                     FIXTURES_REQUIRED firmware_images)
+                     FIXTURES_REQUIRED firmware_images RESOURCE_LOCK pil_emulators)
 # Short PIL flights through the core's interface and each flight stack's hook, called as the stack calls it
 # (tests/firmware/pil_hooks.sh, whose top names its limits).
 add_test(NAME Firmware.PilThroughEachHookMeetsTheTargets
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/firmware/pil_hooks.sh $<TARGET_FILE:quadtrack> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/firmware ${CMAKE_BINARY_DIR}/pil_hooks_scratch)
 set_tests_properties(Firmware.PilThroughEachHookMeetsTheTargets PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
-                     FIXTURES_REQUIRED firmware_images)
+                     FIXTURES_REQUIRED firmware_images RESOURCE_LOCK pil_emulators)

@@ -35,7 +35,8 @@ if [ ! -f "$fw/qt_pil_an386.elf" ] || [ ! -f "$fw/qt_hooks_f405.elf" ] || ! comm
   echo "pil_hooks: no PIL image or QEMU: skipped"
   exit 77
 fi
-rm -rf "$scratch" && mkdir -p "$scratch"
+rm -rf "$scratch" && mkdir -p "$scratch/tmp"
+export TMPDIR="$scratch/tmp"  # the sessions' private folders, apart from other flights' on this machine
 fly() {  # fly NAME HOOK SIZES_IMAGE [pil options...]
   local name=$1 hook=$2 sizes=$3
   shift 3
