@@ -78,8 +78,13 @@ qt_core::Reference<double, QT_CORE_N2> reference_of(const Draw& d) {
 // products are of numbers of order 1–100 in double, 1e-16 each; 1e-9 leaves four decades for the Hessian's
 // conditioning, which the terminal weight raises to about 1e4).
 TEST(CoreCascade, DoubleIsTheHostCascade) {
-  for (const char* name : {"paper_helix", "hover_rotors", "constrained", "constrained_rate", "constrained_lead"}) {
+  // schedule: spread too (the core spreads each step over the inner updates, the double solves it at once).
+  for (std::string name : {"paper_helix", "hover_rotors", "constrained", "constrained_rate", "constrained_lead",
+                           "spread_paper_helix", "spread_hover_rotors", "spread_constrained_rate", "spread_constrained_lead"}) {
+    const bool spread = name.rfind("spread_", 0) == 0;
+    if (spread) name = name.substr(7);
     Scenario sc = scenario(std::string(name).rfind("constrained", 0) == 0 ? "paper_helix" : name);
+    if (spread) sc.outer.schedule = OuterSchedule::spread;
     // The feedforward lead: u_d(0) from the acceleration 0.25 s ahead by the setpoint's jerk and snap, which
     // the core is given in the preview's entry 0.
     const double lead = std::string(name) == "constrained_lead" ? 0.25 : 0.0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "control/cascade.hpp"
@@ -76,6 +77,8 @@ MpcProblem make_xyz_problem(const VehicleParams& nominal, const OuterParams& p, 
 XyzMpc::XyzMpc(const VehicleParams& nominal, const OuterParams& params, const ZWeights& z)
     : nominal_(nominal), params_(params), mpc_(make_xyz_problem(nominal, params, z)),
       B_(Eigen::Matrix<double, 9, 3>::Zero()) {
+  if (params_.schedule != OuterSchedule::immediate)
+    throw std::invalid_argument("controller.outer.schedule = spread: the fully_actuated_hinf_mpcxyz baseline solves its MPC at its instant only (immediate)");
   if (params_.tilt_handling != TiltHandling::constrained) return;
   const double inf = std::numeric_limits<double>::infinity();
   thrust_min_n_ = z.thrust_min_n.value_or(-inf);

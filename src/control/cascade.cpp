@@ -1,5 +1,7 @@
 #include "control/cascade.hpp"
 
+#include <qt_core/outer.hpp>
+
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -37,7 +39,17 @@ UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal,
     limit[3] = rotor_yaw_error_limit(inner_.design(), nominal_, *authority_);
     inner_.set_error_limit(limit);
   }
-  whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
+  const int ticks = whole_ratio(outer.dt_s, 1.0 / inner.rate_hz, "controller.outer.dt_s");
+  if (outer.schedule == OuterSchedule::spread) {
+    if (!qt_core::spread_ticks_ok(ticks, outer.horizon_N2)) {
+      std::ostringstream os;
+      os << "controller.outer.schedule = spread: the MPC's period holds " << ticks << " inner periods; spreading its step needs at least "
+         << 2 * qt_core::kSpreadMinQpIterations + 4 + qt_core::spread_setup_units(outer.horizon_N2)
+         << " (controller.outer.dt_s × controller.inner.rate_hz)";
+      throw std::invalid_argument(os.str());
+    }
+    outer_.set_spread_ticks(ticks);
+  }
 }
 
 PreviewRequest UnderactuatedHinfCascade::preview_wanted(double t) const {

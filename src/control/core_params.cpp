@@ -98,6 +98,14 @@ CoreParams core_params(const VehicleParams& nominal, const InnerParams& inner, c
   p.outer.anti_windup_on_limits = outer.anti_windup_on_limits;
   // tilt_handling: constrained — the polygon and the rate limit as MoveConstraints builds them (xy_mpc.cpp).
   p.outer.constrained = outer.tilt_handling == TiltHandling::constrained;
+  p.outer.spread = outer.schedule == OuterSchedule::spread;
+  if (p.outer.spread && !qt_core::spread_ticks_ok(static_cast<int>(p.outer_period_us / p.inner_period_us), QT_CORE_N2)) {
+    std::ostringstream os;
+    os << "controller.outer.schedule = spread: the MPC's period holds " << p.outer_period_us / p.inner_period_us
+       << " inner periods; the firmware core spreads its step over at least "
+       << 2 * qt_core::kSpreadMinQpIterations + 4 + qt_core::spread_setup_units(QT_CORE_N2);
+    throw std::invalid_argument(os.str());
+  }
   p.outer.faces = outer.tilt_faces;
   for (int i = 0; i < QT_CORE_MAX_TILT_FACES; ++i) {
     const double a = 2.0 * std::numbers::pi * i / outer.tilt_faces;

@@ -59,6 +59,8 @@ class TimeVaryingMpc {
 
   /// B(k+j), j = 0..N2−1. Must be set for every j before `solve`.
   void set_input_matrix(int j, const InputMatrix& B) { B_[j] = B; }
+  /// A, the one-step state matrix.
+  const StateMatrix& state_matrix() const { return A_pow_[1]; }
 
   /// Optimal move sequence for the current error x(k); returns the first move u(k|k).
   Input solve(const State& x0) {

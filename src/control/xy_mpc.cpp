@@ -1,5 +1,7 @@
 #include "control/xy_mpc.hpp"
 
+#include <qt_core/outer.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -174,6 +176,12 @@ void MoveConstraints::update(const Setpoint& r, const SetpointPreview* preview, 
     const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, dt_s_).extrapolated(lead_s_), nominal_);
     u_d[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
   }
+  right_hand_sides(thrust_d, thrust_min, thrust_max);
+}
+
+void MoveConstraints::right_hand_sides(const std::array<double, SetpointPreview::kCapacity>* thrust_d, double thrust_min,
+                                       double thrust_max) {
+  const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d = u_d_;
   int row = 0;
   // Each commanded u^c_j lies in the polygon n_iᵀ u^c ≤ face_distance (inside the disk ‖u^c‖ ≤ sin(max_tilt)).
   for (int j = 0; j < nu_; ++j)
@@ -238,7 +246,97 @@ double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int
   return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;
 }
 
+void XyMpc::set_spread_ticks(int ticks) {
+  constraints_.set_qp_iteration_limit(qt_core::spread_qp_iteration_limit(ticks, params_.horizon_N2));
+}
+
+OuterOutput XyMpc::update_spread(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated) {
+  error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
+      s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y();
+  const VirtualReference vr = led_virtual_reference(r, nominal_, params_.feedforward_lead_s);
+  const Eigen::Vector2d u_d_now(vr.u_x, vr.u_y);
+  const bool constrained = params_.tilt_handling == TiltHandling::constrained;
+  OuterOutput out;
+  bool tilt_bound = false;
+  if (plan_.ready) {
+    out.u_c = plan_.u_c;
+    out.qp_status = plan_.qp_status;
+    out.qp_iterations = plan_.qp_iterations;
+    tilt_bound = plan_.tilt_bound;
+  } else if (!has_applied_) {
+    out.u_c = thrust_direction_xy(s.euler_rad);  // the first instant after a reset: the present direction held
+  } else {
+    out.u_c = fallback_;
+    out.late = true;
+    tilt_bound = true;
+  }
+  out.u_tilde = out.u_c - u_d_now;
+  out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), s.euler_rad.z(), params_.max_tilt_rad,
+                                          params_.attitude_inversion);
+  if (!std::isfinite(out.attitude.roll_rad) || !std::isfinite(out.attitude.pitch_rad) || !error_.allFinite() ||
+      !std::isfinite(vr.thrust_n)) {
+    out.valid = false;  // nothing committed
+    return out;
+  }
+  if (constrained) {
+    constraints_.commanded(out.u_c);
+    if (plan_.ready && plan_.qp_status != QpStatus::optimal) out.attitude.clamped = true;
+  }
+  if (out.late) out.attitude.clamped = true;
+  const bool bound = params_.anti_windup_on_limits && (constrained ? tilt_bound : out.attitude.clamped);
+  const Eigen::Matrix<double, 6, 1> x_now = error_;
+  integral_.x() = integrate_conditionally(integral_.x(), x_now[0], params_.dt_s, saturated || bound);
+  integral_.y() = integrate_conditionally(integral_.y(), x_now[3], params_.dt_s, saturated || bound);
+  fallback_ = plan_.ready ? plan_.u_c_next : out.u_c;
+  has_applied_ = true;
+  plan_.ready = false;
+
+  // The error at k + 1 under the move as it flies (scaled into the tilt disk), by the MPC's own model.
+  const double gain = params_.dt_s / nominal_.mass_kg;
+  Eigen::Vector2d applied = out.u_c;
+  const double sin_max = std::sin(params_.max_tilt_rad), horizontal = applied.norm();
+  if (horizontal > sin_max) applied *= sin_max / horizontal;
+  B_.setZero();
+  B_(1, 0) = B_(4, 1) = gain * vr.thrust_n;
+  error_ = mpc_.state_matrix() * x_now + B_ * (applied - u_d_now);
+  error_[2] = integral_.x(), error_[5] = integral_.y();
+
+  const int n2 = params_.horizon_N2, nu = params_.control_horizon_Nu;
+  const double lead = params_.feedforward_lead_s;
+  for (int j = 0; j < n2; ++j) {
+    const double thrust = previewed_thrust(r, preview, std::min(j + 1, n2 - 1), params_.dt_s, nominal_);
+    B_(1, 0) = gain * thrust;
+    B_(4, 1) = gain * thrust;
+    mpc_.set_input_matrix(j, B_);
+  }
+  for (int j = 0; j < nu; ++j) {
+    const Setpoint at = previewed_setpoint(r, preview, std::min(j + 1, lead > 0 ? nu - 1 : n2 - 1), params_.dt_s);
+    const VirtualReference v = virtual_reference(lead > 0 ? at.extrapolated(lead) : at, nominal_);
+    next_u_d_[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
+  }
+  QpStatus status = QpStatus::optimal;
+  int iterations = 0;
+  const Eigen::VectorXd* moves = nullptr;
+  if (!constrained) {
+    mpc_.solve(error_);
+    moves = &mpc_.moves();
+  } else {
+    mpc_.form(error_);
+    QpResult qr;
+    moves = &constraints_.solve_moves(mpc_, next_u_d_, qr);
+    status = qr.status, iterations = qr.iterations;
+  }
+  plan_.u_c = moves->head<2>() + next_u_d_[0];
+  plan_.u_c_next = nu > 1 ? Eigen::Vector2d(moves->segment<2>(2) + next_u_d_[1]) : plan_.u_c;
+  plan_.qp_status = status;
+  plan_.qp_iterations = iterations;
+  plan_.tilt_bound = constrained && constraints_.tilt_bound();
+  plan_.ready = plan_.u_c.allFinite() && plan_.u_c_next.allFinite();
+  return out;
+}
+
 OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated) {
+  if (params_.schedule == OuterSchedule::spread) return update_spread(s, r, preview, saturated);
   error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
       s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y();
   const double gain = params_.dt_s / nominal_.mass_kg;

@@ -35,6 +35,14 @@ enum class TiltHandling { clamp, constrained };
 /// (docs/SENSITIVITY.md); the shipped scenarios use `exact`.
 enum class AttitudeInversion { exact, small_angle };
 
+/// When the MPC's step is solved (the firmware core's side: qt_core/outer.hpp, XyMpc::begin_spread): `immediate` solves the step for
+/// instant k at k from the error sampled then and applies it at once (the paper); `spread` samples the error
+/// at k, predicts the error at k + 1 with the MPC's own model under the move applied over [k, k + 1), solves
+/// the step for k + 1 from that prediction, and applies it at k + 1, so that the firmware core can spread the
+/// solve over the inner updates between (no update then carries the whole step). The double controller
+/// solves it at k at once: the result does not depend on how the work is sliced.
+enum class OuterSchedule { immediate, spread };
+
 struct OuterParams {
   double dt_s = 0.1;  ///< MPC sampling time Δt [s] (reconstruction: not given by the paper)
   int horizon_N2 = 6;
@@ -65,6 +73,7 @@ struct OuterParams {
   /// reports its request undelivered; `allocator` (false): only the latter (what quadtrack did before,
   /// and in the paper's wrench mode nothing at all).
   bool anti_windup_on_limits = true;
+  OuterSchedule schedule = OuterSchedule::immediate;  ///< controller.outer.schedule
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
 };
@@ -105,6 +114,9 @@ struct OuterOutput {
   /// false: the step's result is not finite (a setpoint the arithmetic cannot serve, e.g. free fall:
   /// U1d = 0); nothing of the MPC's state was committed, and the caller holds its last command.
   bool valid = true;
+  /// schedule: spread: no step had been solved for this instant (its result was not finite); the fallback
+  /// flew (XyMpc::update).
+  bool late = false;
 };
 
 /// `tilt_handling: constrained` for the xy MPC (variables [ũx ũy] per move) and the baseline's xyz MPC
@@ -132,6 +144,23 @@ class MoveConstraints {
                                     const std::array<double, SetpointPreview::kCapacity>* thrust_d = nullptr,
                                     double thrust_min_n = 0.0, double thrust_max_n = 0.0) {
     update(r, preview, vr, thrust_d, thrust_min_n, thrust_max_n);
+    return first_move<N, M>(mpc, result);
+  }
+  /// schedule: spread: the QP under this step's constraints with the moves' references u_d,j given (the
+  /// xy MPC's, j < Nu); returns all the moves (the QP's when optimal, else the unconstrained optimum).
+  template <int N, int M>
+  const Eigen::VectorXd& solve_moves(TimeVaryingMpc<N, M>& mpc, const std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d,
+                                     QpResult& result) {
+    u_d_ = u_d;
+    right_hand_sides(nullptr, 0.0, 0.0);
+    first_move<N, M>(mpc, result);
+    return result.status == QpStatus::optimal ? qp_.z() : mpc.moves();
+  }
+  /// schedule: spread: the QP's iteration limit (qt_core::spread_qp_iteration_limit), as the core's.
+  void set_qp_iteration_limit(int n) { qp_.max_iterations = n; }
+
+  template <int N, int M>
+  Eigen::Matrix<double, M, 1> first_move(TimeVaryingMpc<N, M>& mpc, QpResult& result) {
     result = qp_.solve(mpc.hessian(), mpc.gradient(), A_, b_, &warm_active_);
     if (result.status == QpStatus::optimal) {
       warm_active_ = qp_.active();  // capacity reserved: no allocation
@@ -183,6 +212,8 @@ class MoveConstraints {
   /// The right-hand sides for this step.
   void update(const Setpoint& r, const SetpointPreview* preview, const VirtualReference& vr,
               const std::array<double, SetpointPreview::kCapacity>* thrust_d, double thrust_min_n, double thrust_max_n);
+  /// The rows' right-hand sides from u_d_ (and the thrust bounds).
+  void right_hand_sides(const std::array<double, SetpointPreview::kCapacity>* thrust_d, double thrust_min_n, double thrust_max_n);
 
   VehicleParams nominal_;
   int nu_ = 0, faces_ = 0, inputs_ = 2;
@@ -209,8 +240,17 @@ class XyMpc {
   /// the preview (setpoints at t + jΔt; without one, the setpoint's Taylor series), eq. 45, eq. 46,
   /// eq. 34 inverted. Then advances ∫x̃, ∫ỹ by Δt·(x̃, ỹ).
   /// With `saturated` (the attitude it asked for was not delivered) ∫x̃, ∫ỹ integrate conditionally.
+  /// schedule: spread: at instant k the step solved at k − 1 for k is applied (after a reset, the vehicle's
+  /// present thrust direction; without a finite one, the fallback: that step's second move, then the last
+  /// command held, flagged `late`), ∫x̃, ∫ỹ advance, and the step for k + 1 is solved from the error
+  /// predicted at k + 1 (x̂ = Ā x̃(k) + B̄(k)(u^c(k) in the tilt disk − u_d(k)), its integrals the ones just
+  /// committed), with U1d and u_d of k + 1 + j from the preview's entry j + 1 (the entry beyond N2 − 1, and
+  /// with a lead beyond Nu − 1, held at the last: what the firmware core is given), for the next instant.
   OuterOutput update(const VehicleState& s, const Setpoint& setpoint, const SetpointPreview* preview,
                      bool saturated = false);
+  /// schedule: spread: the inner updates per MPC period, which set the QP's iteration limit as the
+  /// firmware core's (qt_core::spread_qp_iteration_limit).
+  void set_spread_ticks(int ticks);
   const Eigen::Vector2d& integral() const { return integral_; }
   /// What update wants as its preview: N2 setpoints Δt apart.
   PreviewRequest preview_request() const { return {params_.horizon_N2, params_.dt_s}; }
@@ -218,14 +258,31 @@ class XyMpc {
   void reset() {
     integral_.setZero();
     constraints_.reset();
+    plan_ = Plan{};
+    fallback_.setZero();
+    has_applied_ = false;
   }
+  /// schedule: spread: the step solved for the next instant.
+  struct Plan {
+    Eigen::Vector2d u_c = Eigen::Vector2d::Zero(), u_c_next = Eigen::Vector2d::Zero();
+    QpStatus qp_status = QpStatus::optimal;
+    int qp_iterations = 0;
+    bool tilt_bound = false, ready = false;
+  };
+  const Plan& plan() const { return plan_; }
   /// What a step commits, for a caller that must undo one (its inner loop rejected the update).
   struct State {
     Eigen::Vector2d integral;
     MoveConstraints::Memory constraints;
+    Plan plan;
+    Eigen::Vector2d fallback;
+    bool has_applied;
   };
-  State state() const { return {integral_, constraints_.memory()}; }
-  void restore(const State& s) { integral_ = s.integral, constraints_.restore(s.constraints); }
+  State state() const { return {integral_, constraints_.memory(), plan_, fallback_, has_applied_}; }
+  void restore(const State& s) {
+    integral_ = s.integral, constraints_.restore(s.constraints);
+    plan_ = s.plan, fallback_ = s.fallback, has_applied_ = s.has_applied;
+  }
   const Eigen::MatrixXd& terminal_weight() const { return terminal_; }
 
  private:
@@ -238,6 +295,12 @@ class XyMpc {
   Eigen::Vector2d integral_ = Eigen::Vector2d::Zero();
   // constrained mode (sized by the constructor; update does not allocate)
   MoveConstraints constraints_;
+  // schedule: spread
+  OuterOutput update_spread(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated);
+  Plan plan_;
+  Eigen::Vector2d fallback_ = Eigen::Vector2d::Zero();
+  bool has_applied_ = false;
+  std::array<Eigen::Vector2d, SetpointPreview::kCapacity> next_u_d_{};
 };
 
 /// The setpoint of the j-th step of the horizon: preview->at[j] when given, else the setpoint extrapolated.

@@ -241,7 +241,7 @@ int PilReport::on_update(const std::vector<std::uint8_t>& r, qt_command& out, st
   for (float v : out.euler_ref_rad) finite = finite && std::isfinite(v);
   for (float v : out.euler_ref_unfiltered_rad) finite = finite && std::isfinite(v);
   if (!finite && nonfinite_command_at == 0) nonfinite_command_at = updates;
-  constexpr std::uint32_t known = (static_cast<std::uint32_t>(QT_CMD_YAW_LIMITED) << 1) - 1;  // every qt_command_flags bit
+  constexpr std::uint32_t known = (static_cast<std::uint32_t>(QT_CMD_OUTER_LATE) << 1) - 1;  // every qt_command_flags bit
   if ((out.flags & ~known) != 0 && unknown_flags_at == 0) unknown_flags_at = updates, unknown_flags = out.flags;
   return code;
 }

@@ -66,7 +66,9 @@ enum qt_command_flags {
   QT_CMD_LAW_FAILURE_PHI = 1u << 3,   /* |φ| reached π/2: the Euler-angle law cannot go on */
   QT_CMD_LAW_FAILURE_THETA = 1u << 4, /* |θ| reached π/2 */
   QT_CMD_THRUST_LIMITED = 1u << 5,    /* rotors mode: U1 clamped to the collective range */
-  QT_CMD_YAW_LIMITED = 1u << 6        /* rotors mode: the yaw demand cut to the yaw authority */
+  QT_CMD_YAW_LIMITED = 1u << 6,       /* rotors mode: the yaw demand cut to the yaw authority */
+  QT_CMD_OUTER_LATE = 1u << 7         /* schedule: spread: the MPC's step for this instant had not ended (an
+                                         update between was not called); its fallback flew */
 };
 
 /* The command: collective thrust U1 [N] and body torques τ_B [N m] for the mixer; the same as the paper's
@@ -89,7 +91,7 @@ enum qt_allocation_flags {
 /* The bytes of a blob of this build: a 40-byte header and its float32 values (qt_core/blob.hpp). */
 #define QT_CORE_BLOB_BYTES (40 + 4 * (8 * 16 + 9 + 48 * QT_CORE_N2 + 44 + 4 + 5 + 3 + 1 + 2 * QT_CORE_MAX_TILT_FACES + 2 + 26))
 
-#define QT_CORE_STATE_BYTES 6144
+#define QT_CORE_STATE_BYTES 6912
 /* Room for the parameters a blob decodes to (qt_core::Params): qt_core_init decodes into the instance,
    not onto the caller's stack, and constructs the controller from there only once the blob is accepted. */
 #define QT_CORE_PARAMS_BYTES (QT_CORE_BLOB_BYTES + 512)
@@ -104,8 +106,8 @@ typedef struct {
   /* the controller's state and parameters (qt_core::Cascade<float>), opaque; aligned for any vector unit
      Eigen uses (16 bytes for SSE and NEON, 32 for AVX) */
   QT_CORE_ALIGN unsigned char storage[QT_CORE_STATE_BYTES];
-  /* qt_core_init's working memory: a blob's decoded parameters before it is accepted (a refused blob leaves
-     storage as it was) */
+  /* working memory: qt_core_init's decoded parameters before a blob is accepted (a refused blob leaves
+     storage as it was), then qt_core_update's copy of the setpoint (kept off the caller's stack) */
   QT_CORE_ALIGN unsigned char scratch[QT_CORE_PARAMS_BYTES];
 } qt_core_t;
 

@@ -15,6 +15,7 @@ static_assert(sizeof(Core) <= QT_CORE_STATE_BYTES, "QT_CORE_STATE_BYTES is too s
 static_assert(alignof(Core) <= 32, "the core's storage is aligned to 32 bytes only");
 static_assert(sizeof(CoreParams) <= QT_CORE_PARAMS_BYTES, "QT_CORE_PARAMS_BYTES is too small for the core's parameters");
 static_assert(alignof(CoreParams) <= 32, "the parameters' scratch is aligned to 32 bytes only");
+static_assert(sizeof(qt_core::Reference<float, QT_CORE_N2>) <= QT_CORE_PARAMS_BYTES, "the update's reference lives in the scratch");
 
 static_assert(QT_CORE_BLOB_BYTES == qt_core::blob_bytes<QT_CORE_N2, QT_CORE_NU>(), "QT_CORE_BLOB_BYTES is not the layout's size");
 
@@ -65,7 +66,8 @@ int qt_core_reset(qt_core_t* c, const qt_estimate* e) {
 int qt_core_update(qt_core_t* c, const qt_estimate* e, const qt_setpoint* s, int64_t t_us, qt_command* out) {
   if (!c || !e || !s || !out) return fail(c, QT_CORE_NULL_ARGUMENT);
   if (c->initialised != kInitialised) return fail(c, QT_CORE_NOT_INITIALISED);
-  qt_core::Reference<float, QT_CORE_N2> r;
+  // The reference in the instance's scratch (free once init has decoded the blob), not on the stack.
+  qt_core::Reference<float, QT_CORE_N2>& r = *new (c->scratch) qt_core::Reference<float, QT_CORE_N2>;
   for (int i = 0; i < 3; ++i) {
     r.position_m[i] = s->position_m[i], r.velocity_mps[i] = s->velocity_mps[i];
     r.acceleration_mps2[i] = s->acceleration_mps2[i];

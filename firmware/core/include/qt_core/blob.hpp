@@ -29,6 +29,7 @@ enum BlobFlags : uint32_t {
   kAuthority = 1u << 3,
   kConstrained = 1u << 4,  ///< tilt_handling: constrained
   kMixer = 1u << 5,        ///< the rotor table's mixer (rotors mode)
+  kSpread = 1u << 6,       ///< schedule: spread (the MPC's step solved over the period before its instant)
 };
 
 enum class BlobError : int {
@@ -103,7 +104,7 @@ void write_blob(Params<S, N2, NU> p, uint8_t* out) {
   const uint32_t flags = (p.prefilter_on ? kPrefilterOn : 0u) | (p.outer.small_angle ? kSmallAngle : 0u) |
                          (p.outer.anti_windup_on_limits ? kAntiWindupOnLimits : 0u) |
                          (p.authority.enabled ? kAuthority : 0u) | (p.outer.constrained ? kConstrained : 0u) |
-                         (p.mixer.enabled ? kMixer : 0u);
+                         (p.mixer.enabled ? kMixer : 0u) | (p.outer.spread ? kSpread : 0u);
   put32(out + 0, kBlobMagic), put32(out + 4, kBlobVersion), put32(out + 8, uint32_t(blob_bytes<N2, NU>()));
   put32(out + 16, N2), put32(out + 20, NU), put32(out + 24, flags);
   put32(out + 28, uint32_t(p.inner_period_us)), put32(out + 32, uint32_t(p.outer_period_us));
@@ -136,7 +137,7 @@ BlobError read_blob(const uint8_t* blob, size_t n, Params<S, N2, NU>& p) {
   if (crc32(blob + 16, size - 16) != get32(blob + 12)) return BlobError::bad_checksum;
   if (get32(blob + 16) != uint32_t(N2) || get32(blob + 20) != uint32_t(NU)) return BlobError::wrong_horizon;
   const uint32_t flags = get32(blob + 24);
-  if (flags & ~uint32_t(kPrefilterOn | kSmallAngle | kAntiWindupOnLimits | kAuthority | kConstrained | kMixer))
+  if (flags & ~uint32_t(kPrefilterOn | kSmallAngle | kAntiWindupOnLimits | kAuthority | kConstrained | kMixer | kSpread))
     return BlobError::bad_flags;
   p.prefilter_on = (flags & kPrefilterOn) != 0;
   p.outer.small_angle = (flags & kSmallAngle) != 0;
@@ -144,10 +145,15 @@ BlobError read_blob(const uint8_t* blob, size_t n, Params<S, N2, NU>& p) {
   p.authority.enabled = (flags & kAuthority) != 0;
   p.outer.constrained = (flags & kConstrained) != 0;
   p.mixer.enabled = (flags & kMixer) != 0;
+  p.outer.spread = (flags & kSpread) != 0;
   p.inner_period_us = get32(blob + 28);
   p.outer_period_us = get32(blob + 32);
   if (p.inner_period_us <= 0 || p.outer_period_us <= 0 || p.outer_period_us % p.inner_period_us != 0 ||
       p.inner_period_us > 0x7FFFFFFF || p.outer_period_us > 0x7FFFFFFF)
+    return BlobError::bad_value;
+  // spread: the period must hold the step's work (spread_qp_iteration_limit); a ratio beyond int is refused.
+  if (p.outer.spread && (p.outer_period_us / p.inner_period_us > 0x7FFFFFFF ||
+                         !spread_ticks_ok(static_cast<int>(p.outer_period_us / p.inner_period_us), N2)))
     return BlobError::bad_value;
   const uint8_t* at = blob + kBlobHeaderBytes;
   bool finite = true;

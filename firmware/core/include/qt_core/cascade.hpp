@@ -72,6 +72,7 @@ enum Flags : uint32_t {
   kLawFailureTheta = 1u << 4, ///< |θ̂| reached π/2
   kThrustLimited = 1u << 5,   ///< U1 clamped to the rotors' collective range
   kYawLimited = 1u << 6,      ///< the yaw demand cut to the yaw authority
+  kOuterLate = 1u << 7,       ///< schedule: spread: the MPC's step for this instant had not ended; its fallback flew
 };
 
 template <class S>
@@ -100,7 +101,9 @@ class Cascade {
   Cascade() = default;
   explicit Cascade(const Params<S, N2, NU>& p)
       : authority_(p.authority), mixer_(p.mixer), prefilter_on_(p.prefilter_on), inner_period_us_(p.inner_period_us), outer_period_us_(p.outer_period_us), inner_(p.inner),
-        outer_(p.outer), prefilter_(p.prefilter), inner_dt_(S(p.inner_period_us) * S(1e-6)), lead_s_(p.outer.lead_s) {}
+        outer_(p.outer), prefilter_(p.prefilter), inner_dt_(S(p.inner_period_us) * S(1e-6)), lead_s_(p.outer.lead_s) {
+    outer_.set_spread_ticks(static_cast<int>(p.outer_period_us / p.inner_period_us));
+  }
 
   void reset(const Estimate<S>& e) {
     inner_.reset();
@@ -145,9 +148,25 @@ class Cascade {
       Eigen::Matrix<S, 4, 1> err;
       err << e.position_m.x() - r.position_m.x(), e.velocity_mps.x() - r.velocity_mps.x(),
           e.position_m.y() - r.position_m.y(), e.velocity_mps.y() - r.velocity_mps.y();
-      const OuterResult<S> o =
-          outer_.update(err, thrust, u_d, cos_yaw, sin_yaw, authority_.enabled && (outer_saturated_ || tilt_clamped_),
-                        outer_.needs_present_direction() ? thrust_direction_xy<S>(e.euler_rad) : Vec2<S>::Zero());
+      const bool saturated = authority_.enabled && (outer_saturated_ || tilt_clamped_);
+      const Vec2<S> u_now = outer_.needs_present_direction() ? thrust_direction_xy<S>(e.euler_rad) : Vec2<S>::Zero();
+      OuterResult<S> o;
+      if (!outer_.spread()) {
+        o = outer_.update(err, thrust, u_d, cos_yaw, sin_yaw, saturated, u_now);
+      } else {
+        // The next instant's step: U1d and u_d at k + 1 + j, from the preview's entry j + 1 (the lead's
+        // entry j + 1); an entry beyond what the caller gives (N2 − 1, the lead's NU − 1) is held at the last.
+        S next_thrust[N2];
+        Vec2<S> next_u_d[NU];
+        for (int j = 0; j < N2; ++j) next_thrust[j] = m * (g + r.preview_acceleration_mps2[j + 1 < N2 ? j + 1 : N2 - 1].z());
+        for (int j = 0; j < NU; ++j) {
+          const Vec3<S>& a = lead_s_ > S(0) ? r.lead_acceleration_mps2[j + 1 < NU ? j + 1 : NU - 1]
+                                            : r.preview_acceleration_mps2[j + 1 < N2 ? j + 1 : N2 - 1];
+          next_u_d[j] = (m / (m * (g + a.z()))) * a.template head<2>();
+        }
+        o = outer_.begin_spread(err, thrust[0], u_d[0], next_thrust, next_u_d, cos_yaw, sin_yaw, saturated, u_now);
+        if (o.late) out.flags |= kOuterLate;
+      }
       if (!o.valid) return rejected();  // nothing committed: the MPC runs again at the next update
       target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
       if (!prefilter_on_) prefilter_.reset(target_);
@@ -155,6 +174,8 @@ class Cascade {
       outer_saturated_ = false;
       last_period_ = period(t_us);
       out.flags |= kOuterUpdated;
+    } else if (outer_.spread()) {
+      outer_.work();  // one unit of the next instant's step
     }
     Active<S> x, ar;
     x.q << e.position_m.z(), e.euler_rad;
@@ -164,7 +185,9 @@ class Cascade {
     ar.q_ddot << r.acceleration_mps2.z(), prefilter_.acceleration(target_), r.yaw_acceleration_radps2;
     const InnerCommand<S> in = inner_.update(x, ar, inner_dt_, saturated_);
     if (!std::isfinite(in.thrust_n) || !all_finite(in.torque)) {  // ∫e and the prefilter untouched; the MPC undone
-      outer_.restore(outer_before);
+      // Only a step this update ran is undone: spread, an update between the instants may have ended the
+      // next instant's step, which stays.
+      if (out.flags & kOuterUpdated) outer_.restore(outer_before);
       target_ = target_before;
       if (!prefilter_on_) prefilter_.reset(target_);
       tilt_clamped_ = clamped_before, outer_saturated_ = saturated_before, last_period_ = period_before;

@@ -120,6 +120,10 @@ struct OuterGains {
   /// faces (outward unit normals, inradius face_distance) inscribed in the tilt disk, and |Δu^c| ≤ rate_step
   /// per axis between moves (0: no rate limit); docs/CONSTRAINED_MPC.md.
   bool constrained = false;
+  /// schedule: spread — the step for instant k + 1 is solved from the state predicted at k and applied at
+  /// k + 1, its work spread over the inner updates between (XyMpc::begin_spread, XyMpc::work); false:
+  /// immediate, the paper's (the step for k solved and applied at k).
+  bool spread = false;
   int faces = 16;
   Vec2<S> normals[QT_CORE_MAX_TILT_FACES];
   S face_distance = S(0);
@@ -136,6 +140,8 @@ struct OuterResult {
   /// MPC's state (∫x̃, ∫ỹ, the last command) was left as it was, for the caller to hold (the warm start, a
   /// hint to the QP only, may have moved).
   bool valid = true;
+  /// spread: the step for this instant had not ended; the fallback was applied (XyMpc::begin_spread).
+  bool late = false;
 };
 
 /// The polygon's inradius as the core uses it: in float32 a further 6e-5 (relative) inside the host's,
@@ -149,6 +155,25 @@ template <class S> constexpr S polygon_inset() { return S(0); }
 template <> constexpr float polygon_inset<float>() { return 6e-5f; }
 template <class S> constexpr S polygon_inset_floor() { return S(0); }
 template <> constexpr float polygon_inset_floor<float>() { return 2.5e-5f; }
+
+/// schedule: spread. The work units of one step before its QP (XyMpc::work): the prediction matrix H, one
+/// per block row i of the Hessian and gradient (N2), the weights R and this step's constraints, and the
+/// unconstrained solve or the QP's factorisation; the fallback's unconstrained solve adds one more.
+constexpr int spread_setup_units(int n2) { return n2 + 3; }
+
+/// schedule: spread. The QP's iteration limit in a period of `ticks` inner updates, chosen so that the
+/// step always ends before the next MPC instant when every update is called. The instant's own update does
+/// no solver work and each later one does at most one unit, so ticks − 1 units are available; a step
+/// uses at most spread_setup_units(n2) + 1 (the fallback's solve) plus 2·i + 2 QP advances for i
+/// iterations (DenseQp::advance), so i ≤ (ticks − 4 − spread_setup_units(n2)) / 2 fits, capped at
+/// immediate's 100. Below 12 (2 × the 2·NU variables of N2 = 6, Nu = 3) the period is too short: export
+/// and the double controller refuse it (spread_ticks_ok).
+constexpr int spread_qp_iteration_limit(int ticks, int n2) {
+  const int fit = (ticks - 4 - spread_setup_units(n2)) / 2;
+  return fit < 100 ? fit : 100;
+}
+constexpr int kSpreadMinQpIterations = 12;
+constexpr bool spread_ticks_ok(int ticks, int n2) { return spread_qp_iteration_limit(ticks, n2) >= kSpreadMinQpIterations; }
 
 /// The unconstrained integral MPC with the tilt clamp (the paper's experiments); its one state is ∫x̃, ∫ỹ.
 /// update() allocates nothing and cannot throw.
@@ -182,44 +207,26 @@ class XyMpc {
   /// virtual vehicle at t + jΔt (the constrained QP reads j < NU, the clamp only j = 0); yaw's cosine and
   /// sine; `saturated`: the attitude it asked for was not delivered; `u_now`: the vehicle's present thrust
   /// direction (u_x, u_y), which stands for the last command at the first step after a reset, so that the
-  /// rate limit holds from the first move on.
+  /// rate limit holds from the first move on. schedule: immediate (the whole step at this call).
   OuterResult<S> update(const Eigen::Matrix<S, 4, 1>& error, const S (&thrust)[N2], const Vec2<S> (&u_d)[NU],
                         S cos_yaw, S sin_yaw, bool saturated, const Vec2<S>& u_now = Vec2<S>::Zero()) {
-    Vec6<S> x;
-    x << error[0], error[1], integral_[0], error[2], error[3], integral_[1];
-    H_.setZero();
-    for (int i = 0; i < N2; ++i)
-      for (int l = 0; l <= i; ++l) {
-        const int j = l < NU - 1 ? l : NU - 1;
-        H_.template block<6, 2>(6 * i, 2 * j) += (g_.input_gain * thrust[l]) * g_.columns[i - l];
-      }
-    Eigen::Matrix<S, 2 * NU, 1> gradient = Eigen::Matrix<S, 2 * NU, 1>::Zero();
-    Eigen::Matrix<S, 2 * NU, 2 * NU> hessian = Eigen::Matrix<S, 2 * NU, 2 * NU>::Zero();
-    for (int i = 0; i < N2; ++i) {
-      const Eigen::Matrix<S, 6, 2 * NU> h = H_.template middleRows<6>(6 * i);
-      const Eigen::Matrix<S, 6, 2 * NU> qh = i < N2 - 1 ? Eigen::Matrix<S, 6, 2 * NU>(g_.Q_diag.asDiagonal() * h)
-                                                        : Eigen::Matrix<S, 6, 2 * NU>(g_.terminal * h);
-      hessian.noalias() += h.transpose() * qh;
-      gradient.noalias() += qh.transpose() * (g_.phi[i] * x);
-    }
-    for (int j = 0; j < NU; ++j)
-      for (int c = 0; c < 2; ++c) hessian(2 * j + c, 2 * j + c) += g_.R_diag[c];
+    x_ << error[0], error[1], integral_[0], error[2], error[3], integral_[1];
+    for (int j = 0; j < N2; ++j) thrust_[j] = thrust[j];
+    build_prediction();
+    hessian_.setZero();
+    gradient_.setZero();
+    for (int i = 0; i < N2; ++i) accumulate(i);
+    add_weights();
     OuterResult<S> out;
     bool tilt_bound = false;
     if (g_.constrained) {
       // After a reset the present direction stands for the last command; committed only with this step.
       const Vec2<S> last = has_previous_ ? previous_ : into_polygon(u_now);
       constraints(u_d, last);
-      out.qp_status = qp_.solve(hessian, gradient, A_, b_, rows_, warm_, n_warm_);
+      out.qp_status = qp_.solve(hessian_, gradient_, A_, b_, rows_, warm_, n_warm_);
       out.qp_iterations = qp_.iterations();
       if (out.qp_status == QpStatus::optimal) {
-        n_warm_ = qp_.active_count();
-        for (int k = 0; k < n_warm_; ++k) {
-          warm_[k] = qp_.active()[k];
-          // A face of move 0's polygon, or one of its four rate rows: either holds the first move back.
-          tilt_bound |= warm_[k] < g_.faces || (g_.rate_step > S(0) && warm_[k] >= NU * g_.faces &&
-                                                warm_[k] < NU * g_.faces + 4);
-        }
+        tilt_bound = keep_warm_start();
         out.u_tilde = qp_.z().template head<2>();
       } else {
         n_warm_ = 0;
@@ -227,8 +234,8 @@ class XyMpc {
       }
     }
     if (!g_.constrained || out.qp_status != QpStatus::optimal) {
-      const Eigen::LLT<Eigen::Matrix<S, 2 * NU, 2 * NU>> llt(hessian);
-      out.u_tilde = (-llt.solve(gradient)).template head<2>();
+      llt_.compute(hessian_);
+      out.u_tilde = (-llt_.solve(gradient_)).template head<2>();
     }
     out.u_c = out.u_tilde + u_d[0];
     out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), cos_yaw, sin_yaw, g_.sin_max_tilt, g_.small_angle);
@@ -244,34 +251,210 @@ class XyMpc {
     }
     // Anti-windup: while the tilt limit binds (the clamp scaled the request, or the QP's first move is on
     // the polygon) or the attitude was not delivered, ∫x̃, ∫ỹ integrate conditionally: shrink, never grow.
-    const bool bound = g_.constrained ? tilt_bound : out.attitude.clamped;
-    const bool hold = saturated || (g_.anti_windup_on_limits && bound);
-    for (int c = 0; c < 2; ++c) {
-      const S next = integral_[c] + g_.dt_s * error[2 * c];
-      if (!hold || std::abs(next) <= std::abs(integral_[c])) integral_[c] = next;
-    }
+    integrate(error, saturated || (g_.anti_windup_on_limits && (g_.constrained ? tilt_bound : out.attitude.clamped)));
     return out;
   }
 
-  /// Whether the next update reads `u_now`: the constrained loop's first step after a reset.
-  bool needs_present_direction() const { return g_.constrained && !has_previous_; }
+  /// schedule: spread, at MPC instant k. Applies the step solved for k during the last period (its first
+  /// move; after a reset, the vehicle's present direction `u_now`; if that step has not ended, the fallback
+  /// below), advances ∫x̃, ∫ỹ by Δt·(x̃(k), ỹ(k)), then predicts the error at k + 1 with the MPC's own model
+  /// under the move just applied,
+  ///   x̂(k+1) = Ā x̃(k) + B̄(k) ũ_a(k),  ũ_a(k) = u^c(k) scaled into the tilt disk − u_d(k)   (eq. 39),
+  /// with its integrals the ones just committed, and starts the step for k + 1 from it, which work() does
+  /// over the next updates. error, thrust_now = U1d(k), u_d_now = u_d(k): at k; thrust[j] = U1d(k + 1 + j)
+  /// and u_d[j] at k + 1 + j: the next step's. The fallback, when the step for k has not ended (an inner
+  /// update was not called, or the step's result was not finite): the second move of the step applied at
+  /// k − 1 (its plan shifted by one; after that the last command held), with `late` set and ∫x̃, ∫ỹ held
+  /// conditionally. The returned result is the applied move's (its QP status and iterations those of the
+  /// step that produced it).
+  OuterResult<S> begin_spread(const Eigen::Matrix<S, 4, 1>& error, S thrust_now, const Vec2<S>& u_d_now,
+                              const S (&thrust)[N2], const Vec2<S> (&u_d)[NU], S cos_yaw, S sin_yaw, bool saturated,
+                              const Vec2<S>& u_now) {
+    OuterResult<S> out;
+    bool tilt_bound = false;
+    if (plan_.ready) {
+      out.u_c = plan_.u_c;
+      out.qp_status = plan_.qp_status;
+      out.qp_iterations = plan_.qp_iterations;
+      tilt_bound = plan_.tilt_bound;
+    } else if (!has_applied_) {
+      out.u_c = u_now;  // the first period after a reset: the vehicle's present direction, held
+    } else {
+      out.u_c = fallback_;
+      out.late = true;
+      tilt_bound = true;
+    }
+    out.u_tilde = out.u_c - u_d_now;
+    out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), cos_yaw, sin_yaw, g_.sin_max_tilt, g_.small_angle);
+    if (!std::isfinite(out.attitude.roll_rad) || !std::isfinite(out.attitude.pitch_rad) || !std::isfinite(error[0]) ||
+        !std::isfinite(error[2]) || !std::isfinite(thrust_now)) {
+      out.valid = false;  // nothing committed
+      return out;
+    }
+    if (g_.constrained) {
+      previous_ = into_polygon(out.u_c);
+      has_previous_ = true;
+      if (plan_.ready && plan_.qp_status != QpStatus::optimal) out.attitude.clamped = true;
+    }
+    if (out.late) out.attitude.clamped = true;
+    const Vec6<S> x_now = (Vec6<S>() << error[0], error[1], integral_[0], error[2], error[3], integral_[1]).finished();
+    integrate(error, saturated || (g_.anti_windup_on_limits && (g_.constrained ? tilt_bound : out.attitude.clamped)));
+    fallback_ = plan_.ready ? plan_.u_c_next : out.u_c;
+    has_applied_ = true;
+    plan_.ready = false;
+    // The move as it flies: scaled into the tilt disk, as attitude_from_directions does.
+    Vec2<S> applied = out.u_c;
+    const S horizontal = applied.norm();
+    if (horizontal > g_.sin_max_tilt) applied *= g_.sin_max_tilt / horizontal;
+    x_.noalias() = g_.phi[0] * x_now;
+    x_.noalias() += (g_.input_gain * thrust_now) * (g_.columns[0] * (applied - u_d_now));
+    x_[2] = integral_[0], x_[5] = integral_[1];
+    for (int j = 0; j < N2; ++j) thrust_[j] = thrust[j];
+    for (int j = 0; j < NU; ++j) u_d_[j] = u_d[j];
+    unit_ = 1;
+    return out;
+  }
+
+  /// schedule: spread: one unit of the pending step's work (none when it has ended). Returns whether a unit
+  /// was done; `units_done()` counts them for a test.
+  bool work() {
+    if (unit_ == 0) return false;
+    ++units_done_;
+    const int u = unit_;
+    if (unit_ <= N2 + 3) ++unit_;  // then the QP's advances, until the step ends
+    if (u == 1) {
+      build_prediction();
+      hessian_.setZero();
+      gradient_.setZero();
+    } else if (u <= N2 + 1) {
+      accumulate(u - 2);
+    } else if (u == N2 + 2) {
+      add_weights();
+      if (g_.constrained) constraints(u_d_, previous_);
+    } else if (u == N2 + 3) {
+      if (!g_.constrained) {
+        llt_.compute(hessian_);
+        moves_ = -llt_.solve(gradient_);
+        end_step(QpStatus::optimal, false);
+      } else {
+        qp_.max_iterations = qp_iteration_limit_;
+        qp_.begin(hessian_, gradient_);
+      }
+    } else if (u == kFallbackUnit) {
+      llt_.compute(hessian_);
+      moves_ = -llt_.solve(gradient_);
+      end_step(qp_.status(), true);
+    } else if (qp_.advance(A_, b_, rows_, warm_, n_warm_)) {
+      if (qp_.status() == QpStatus::optimal) {
+        moves_ = qp_.z();
+        end_step(QpStatus::optimal, keep_warm_start());
+      } else {
+        n_warm_ = 0;
+        unit_ = kFallbackUnit;  // the clamped unconstrained optimum, at the next unit
+      }
+    }
+    return true;
+  }
+  /// schedule: spread, the QP's iteration limit for `ticks` inner updates per MPC period.
+  void set_spread_ticks(int ticks) { qp_iteration_limit_ = spread_qp_iteration_limit(ticks, N2); }
+  /// schedule: spread: whether the pending step has ended (its result waits for the next instant).
+  bool step_pending() const { return unit_ != 0; }
+  long units_done() const { return units_done_; }
+  int qp_advances() const { return qp_.advances(); }
+
+  /// Whether the next update reads `u_now`: the constrained loop's first step after a reset, or, spread,
+  /// the first instant after a reset.
+  bool needs_present_direction() const { return g_.spread ? !has_applied_ : g_.constrained && !has_previous_; }
+  bool spread() const { return g_.spread; }
 
   void reset() {
     integral_.setZero();
     has_previous_ = false;
     n_warm_ = 0;
+    plan_ = Plan{};
+    has_applied_ = false;
+    unit_ = 0;
   }
   const Vec2<S>& integral() const { return integral_; }
 
-  /// The state an update changes (the warm start aside, a hint only), for a caller that must undo a step.
-  struct State {
-    Vec2<S> integral, previous;
-    bool has_previous;
+  /// schedule: spread: the step solved for the next instant (its first move u^c and second), once ended.
+  struct Plan {
+    Vec2<S> u_c = Vec2<S>::Zero(), u_c_next = Vec2<S>::Zero();
+    QpStatus qp_status = QpStatus::optimal;
+    int qp_iterations = 0;
+    bool tilt_bound = false, ready = false;
   };
-  State state() const { return {integral_, previous_, has_previous_}; }
-  void restore(const State& s) { integral_ = s.integral, previous_ = s.previous, has_previous_ = s.has_previous; }
+  const Plan& plan() const { return plan_; }
+
+  /// The state an update changes (the warm start aside, a hint only), for a caller that must undo a step;
+  /// spread: an undone instant also discards the step it started (the next update starts it again).
+  struct State {
+    Vec2<S> integral, previous, fallback;
+    bool has_previous, has_applied;
+    Plan plan;
+  };
+  State state() const { return {integral_, previous_, fallback_, has_previous_, has_applied_, plan_}; }
+  void restore(const State& s) {
+    integral_ = s.integral, previous_ = s.previous, has_previous_ = s.has_previous;
+    fallback_ = s.fallback, has_applied_ = s.has_applied, plan_ = s.plan;
+    unit_ = 0;
+  }
 
  private:
+  static constexpr int kFallbackUnit = 1000;
+  /// H of eq. 44 for the thrusts thrust_[j] = U1d(l).
+  void build_prediction() {
+    H_.setZero();
+    for (int i = 0; i < N2; ++i)
+      for (int l = 0; l <= i; ++l) {
+        const int j = l < NU - 1 ? l : NU - 1;
+        H_.template block<6, 2>(6 * i, 2 * j) += (g_.input_gain * thrust_[l]) * g_.columns[i - l];
+      }
+  }
+  /// Block row i of Hᵀ Q̄ H and Hᵀ Q̄ Φ x̃ (eq. 45), added into hessian_ and gradient_ (instance storage:
+  /// the products' temporaries stay off the stack).
+  void accumulate(int i) {
+    if (i < N2 - 1) qh_.noalias() = g_.Q_diag.asDiagonal() * H_.template middleRows<6>(6 * i);
+    else qh_.noalias() = g_.terminal * H_.template middleRows<6>(6 * i);
+    hessian_.noalias() += H_.template middleRows<6>(6 * i).transpose() * qh_;
+    px_.noalias() = g_.phi[i] * x_;
+    gradient_.noalias() += qh_.transpose() * px_;
+  }
+  void add_weights() {
+    for (int j = 0; j < NU; ++j)
+      for (int c = 0; c < 2; ++c) hessian_(2 * j + c, 2 * j + c) += g_.R_diag[c];
+  }
+  /// Keeps the QP's active set as the next warm start; returns whether the first move is held back (a face
+  /// of move 0's polygon, or one of its four rate rows).
+  bool keep_warm_start() {
+    bool tilt_bound = false;
+    n_warm_ = qp_.active_count();
+    for (int k = 0; k < n_warm_; ++k) {
+      warm_[k] = qp_.active()[k];
+      tilt_bound |= warm_[k] < g_.faces ||
+                    (g_.rate_step > S(0) && warm_[k] >= NU * g_.faces && warm_[k] < NU * g_.faces + 4);
+    }
+    return tilt_bound;
+  }
+  /// spread: the step's moves_ become the plan for the next instant (a result that is not finite leaves
+  /// no plan: the instant falls back).
+  void end_step(QpStatus status, bool tilt_bound) {
+    unit_ = 0;
+    plan_.u_c = moves_.template head<2>() + u_d_[0];
+    plan_.u_c_next = NU > 1 ? Vec2<S>(moves_.template segment<2>(NU > 1 ? 2 : 0) + u_d_[NU > 1 ? 1 : 0]) : plan_.u_c;
+    plan_.qp_status = status;
+    plan_.qp_iterations = g_.constrained ? qp_.iterations() : 0;
+    plan_.tilt_bound = status != QpStatus::optimal || tilt_bound;
+    plan_.ready = std::isfinite(plan_.u_c.x()) && std::isfinite(plan_.u_c.y()) && std::isfinite(plan_.u_c_next.x()) &&
+                  std::isfinite(plan_.u_c_next.y());
+  }
+  void integrate(const Eigen::Matrix<S, 4, 1>& error, bool hold) {
+    for (int c = 0; c < 2; ++c) {
+      const S next = integral_[c] + g_.dt_s * error[2 * c];
+      if (!hold || std::abs(next) <= std::abs(integral_[c])) integral_[c] = next;
+    }
+  }
+
   /// u scaled onto the tilt polygon if it lies beyond it (MoveConstraints::commanded on the host).
   Vec2<S> into_polygon(const Vec2<S>& u) const {
     S reach = -std::numeric_limits<S>::infinity();
@@ -295,8 +478,23 @@ class XyMpc {
   }
 
   OuterGains<S, N2> g_;
+  // The step's working memory, in the instance (a flight stack's task has little stack).
   Eigen::Matrix<S, 6 * N2, 2 * NU> H_;
+  Eigen::Matrix<S, 2 * NU, 2 * NU> hessian_;
+  Eigen::Matrix<S, 2 * NU, 1> gradient_, moves_;
+  Eigen::Matrix<S, 6, 2 * NU> qh_;
+  Eigen::LLT<Eigen::Matrix<S, 2 * NU, 2 * NU>> llt_;
+  Vec6<S> x_ = Vec6<S>::Zero(), px_ = Vec6<S>::Zero();
+  S thrust_[N2] = {};
   Vec2<S> integral_ = Vec2<S>::Zero();
+  // schedule: spread
+  Vec2<S> u_d_[NU];
+  Plan plan_;
+  Vec2<S> fallback_ = Vec2<S>::Zero();
+  bool has_applied_ = false;
+  int unit_ = 0;  ///< the next unit of the pending step's work (0: none pending)
+  int qp_iteration_limit_ = 100;
+  long units_done_ = 0;
   // constrained mode
   S face_distance_ = S(0);
   int rows_ = 0;

@@ -37,12 +37,35 @@ class DenseQp {
 
   /// Solves with the first m rows of A, b. `warm`: up to `n_warm` constraint indices to try first.
   QpStatus solve(const MatN& H, const VecN& g, const MatA& A, const VecM& b, int m, const int* warm, int n_warm) {
+    begin(H, g);
+    while (!advance(A, b, m, warm, n_warm)) {
+    }
+    return status_;
+  }
+
+  /// The resumable form of solve(), for a caller that spreads a solve over several calls: begin() factors H
+  /// and starts at the unconstrained minimiser; each advance() then does one unit of work, either a pick
+  /// (the warm candidates and one scan of the m rows for the most violated constraint) or one step towards
+  /// adding the picked constraint (a partial step that drops an active one, or the full step that adds
+  /// it), and returns true once the solve has ended (status()). A solve of i iterations (steps that moved)
+  /// ends within 2·i + 2 advances: picks ≤ additions + 1 ≤ i + 1, and steps ≤ i + 1 (the last may stop at
+  /// the iteration limit or find the problem infeasible without moving). A, b and warm must be the same
+  /// at every advance of one solve.
+  void begin(const MatN& H, const VecN& g) {
     iterations_ = 0;
     q_ = 0;
     for (int i = 0; i < M; ++i) is_active_[i] = false;
     factored_ = 0;
+    warm_next_ = 0;
+    picked_ = -1;
+    finished_ = false;
+    status_ = QpStatus::optimal;
+    g_ = g;
     factor_ = H;
-    if (!cholesky(factor_, N)) return QpStatus::not_convex;
+    if (!cholesky(factor_, N)) {
+      finish(QpStatus::not_convex);
+      return;
+    }
     for (int c = 0; c < N; ++c) {
       VecN w = VecN::Zero();
       w[c] = S(1);
@@ -51,73 +74,59 @@ class DenseQp {
       h_inverse_.col(c) = w;
     }
     z_ = -(h_inverse_ * g);
-    const S inf = std::numeric_limits<S>::infinity();
-    int warm_next = 0;
-    for (;;) {
-      const S z_norm = z_.cwiseAbs().maxCoeff();
-      auto tolerance = [&](int i) {
-        return feasibility_tol * (S(1) + std::abs(b[i]) + A.row(i).cwiseAbs().maxCoeff() * z_norm);
-      };
-      int p = -1;
-      while (warm && warm_next < n_warm) {
-        const int c = warm[warm_next++];
-        if (c < 0 || c >= m || is_active_[c]) continue;
-        const S v = A.row(c).dot(z_) - b[c];
-        if (v > S(0) && v > tolerance(c)) {
-          p = c;
-          break;
-        }
-      }
-      if (p < 0) {
-        S worst = S(0);
-        for (int i = 0; i < m; ++i) {
-          if (is_active_[i]) continue;
-          const S v = A.row(i).dot(z_) - b[i];
-          if (v > worst && v > tolerance(i)) worst = v, p = i;
-        }
-      }
-      if (p < 0) return QpStatus::optimal;
-
-      S u_plus = S(0);
-      h_np_ = -(h_inverse_ * A.row(p).transpose());
-      const S np_hinv_np = -A.row(p).dot(h_np_);
-      for (;;) {
-        if (iterations_ >= max_iterations || !directions()) return fallback(g, QpStatus::iteration_limit);
-        S t1 = inf;
-        int k = -1;
-        for (int j = 0; j < q_; ++j)
-          if (step_r_[j] > S(0)) {
-            const S ratio = lambda_[j] / step_r_[j];
-            if (ratio < t1) t1 = ratio, k = j;
-          }
-        const S zn = -A.row(p).dot(step_z_);
-        const S t2 = q_ < N && zn > S(1e-12) * np_hinv_np ? (A.row(p).dot(z_) - b[p]) / zn : inf;
-        if (t1 == inf && t2 == inf) return QpStatus::infeasible;
-        ++iterations_;
-        const S t = t1 < t2 ? t1 : t2;
-        if (t2 < inf) z_ += t * step_z_;
-        for (int j = 0; j < q_; ++j) lambda_[j] -= t * step_r_[j];
-        u_plus += t;
-        if (t2 <= t1) {
-          normals_.col(q_) = -A.row(p).transpose();
-          append(np_hinv_np);
-          active_[q_] = p;
-          lambda_[q_] = u_plus;
-          ++q_;
-          is_active_[p] = true;
-          break;
-        }
-        is_active_[active_[k]] = false;
-        for (int j = k; j + 1 < q_; ++j) {
-          normals_.col(j) = normals_.col(j + 1);
-          active_[j] = active_[j + 1];
-          lambda_[j] = lambda_[j + 1];
-        }
-        --q_;
-        factored_ = -1;
-      }
-    }
   }
+
+  bool advance(const MatA& A, const VecM& b, int m, const int* warm, int n_warm) {
+    if (finished_) return true;
+    ++advances_;
+    if (picked_ < 0) return pick(A, b, m, warm, n_warm);
+    const int p = picked_;
+    const S inf = std::numeric_limits<S>::infinity();
+    if (iterations_ >= max_iterations || !directions()) {
+      fallback();
+      return finish(QpStatus::iteration_limit);
+    }
+    S t1 = inf;
+    int k = -1;
+    for (int j = 0; j < q_; ++j)
+      if (step_r_[j] > S(0)) {
+        const S ratio = lambda_[j] / step_r_[j];
+        if (ratio < t1) t1 = ratio, k = j;
+      }
+    const S zn = -A.row(p).dot(step_z_);
+    const S t2 = q_ < N && zn > S(1e-12) * np_hinv_np_ ? (A.row(p).dot(z_) - b[p]) / zn : inf;
+    if (t1 == inf && t2 == inf) return finish(QpStatus::infeasible);
+    ++iterations_;
+    const S t = t1 < t2 ? t1 : t2;
+    if (t2 < inf) z_ += t * step_z_;
+    for (int j = 0; j < q_; ++j) lambda_[j] -= t * step_r_[j];
+    u_plus_ += t;
+    if (t2 <= t1) {
+      normals_.col(q_) = -A.row(p).transpose();
+      append(np_hinv_np_);
+      active_[q_] = p;
+      lambda_[q_] = u_plus_;
+      ++q_;
+      is_active_[p] = true;
+      picked_ = -1;  // the next advance picks again
+      return false;
+    }
+    is_active_[active_[k]] = false;
+    for (int j = k; j + 1 < q_; ++j) {
+      normals_.col(j) = normals_.col(j + 1);
+      active_[j] = active_[j + 1];
+      lambda_[j] = lambda_[j + 1];
+    }
+    --q_;
+    factored_ = -1;
+    return false;
+  }
+
+  bool finished() const { return finished_; }
+  QpStatus status() const { return status_; }
+  /// advance() calls that did work since the counter was last cleared (a test's measure of the work per call).
+  int advances() const { return advances_; }
+  void clear_advances() { advances_ = 0; }
 
   const VecN& z() const { return z_; }
   int active_count() const { return q_; }
@@ -192,14 +201,53 @@ class DenseQp {
     reduced_(q_, q_) = std::sqrt(d2);
     factored_ = q_ + 1;
   }
-  QpStatus fallback(const VecN& g, QpStatus s) {
-    z_ = -(h_inverse_ * g);
+  /// One pick: the warm candidates first, then the most violated of the m rows; none: optimal.
+  bool pick(const MatA& A, const VecM& b, int m, const int* warm, int n_warm) {
+    const S z_norm = z_.cwiseAbs().maxCoeff();
+    auto tolerance = [&](int i) {
+      return feasibility_tol * (S(1) + std::abs(b[i]) + A.row(i).cwiseAbs().maxCoeff() * z_norm);
+    };
+    int p = -1;
+    while (warm && warm_next_ < n_warm) {
+      const int c = warm[warm_next_++];
+      if (c < 0 || c >= m || is_active_[c]) continue;
+      const S v = A.row(c).dot(z_) - b[c];
+      if (v > S(0) && v > tolerance(c)) {
+        p = c;
+        break;
+      }
+    }
+    if (p < 0) {
+      S worst = S(0);
+      for (int i = 0; i < m; ++i) {
+        if (is_active_[i]) continue;
+        const S v = A.row(i).dot(z_) - b[i];
+        if (v > worst && v > tolerance(i)) worst = v, p = i;
+      }
+    }
+    if (p < 0) return finish(QpStatus::optimal);
+    picked_ = p;
+    u_plus_ = S(0);
+    h_np_ = -(h_inverse_ * A.row(p).transpose());
+    np_hinv_np_ = -A.row(p).dot(h_np_);
+    return false;
+  }
+  bool finish(QpStatus s) {
+    status_ = s;
+    finished_ = true;
+    return true;
+  }
+  void fallback() {
+    z_ = -(h_inverse_ * g_);
     q_ = 0;
-    return s;
   }
 
   MatN factor_, h_inverse_, normals_, g_active_, reduced_;
-  VecN z_, step_z_, step_r_, h_np_, forward_;
+  VecN z_, step_z_, step_r_, h_np_, forward_, g_;
+  S u_plus_ = S(0), np_hinv_np_ = S(0);
+  int picked_ = -1, warm_next_ = 0, advances_ = 0;
+  bool finished_ = true;
+  QpStatus status_ = QpStatus::optimal;
   S lambda_[N] = {};
   int active_[N] = {};
   bool is_active_[M] = {};
