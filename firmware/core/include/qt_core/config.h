@@ -15,9 +15,9 @@
 /* Room for the controller's state (qt_core::Cascade<float, N2, NU>; qt_core.cpp checks that it fits at
    compile time), per supported pair: its size rounded up to 1 KiB or more. */
 #if QT_CORE_N2 == 6 && QT_CORE_NU == 3
-#define QT_CORE_STATE_BYTES 6144
+#define QT_CORE_STATE_BYTES 6912
 #elif QT_CORE_N2 == 15 && QT_CORE_NU == 5
-#define QT_CORE_STATE_BYTES 15360
+#define QT_CORE_STATE_BYTES 17408
 #else
 #error "qt_core: unsupported horizons QT_CORE_N2, QT_CORE_NU (supported: (6, 3), (15, 5))"
 #endif
