@@ -123,57 +123,15 @@ class Cascade {
   Command<S> update(const Estimate<S>& e, const Reference<S, N2>& r, int64_t t_us) {
     if (!finite(e) || !finite(r)) return rejected();
     Command<S> out;
-    // What an MPC step commits, kept so that a rejection by the inner law below undoes it: a rejected
-    // update leaves the controller as it was, and the MPC runs again at the next one.
-    const typename XyMpc<S, N2, NU>::State outer_before = outer_.state();
-    const Vec2<S> target_before = target_;
-    const bool clamped_before = tilt_clamped_, saturated_before = outer_saturated_;
-    const int64_t period_before = last_period_;
+    // What an MPC step commits, kept (in the instance, off the stack) so that a rejection by the inner law
+    // below undoes it: a rejected update leaves the controller as it was, and the MPC runs again at the
+    // next one.
+    undo_.outer = outer_.state();
+    undo_.target = target_;
+    undo_.clamped = tilt_clamped_, undo_.saturated = outer_saturated_;
+    undo_.period = last_period_;
     if (outer_due(t_us)) {
-      const S cos_yaw = std::cos(e.euler_rad.z()), sin_yaw = std::sin(e.euler_rad.z());
-      const S m = inner_.gains().mass_kg, g = inner_.gains().gravity_mps2;
-      S thrust[N2];
-      thrust[0] = m * (g + r.acceleration_mps2.z());
-      for (int j = 1; j < N2; ++j) thrust[j] = m * (g + r.preview_acceleration_mps2[j].z());
-      Vec2<S> u_d[NU];  // the virtual vehicle's (u_xd, u_yd) at t + jΔt (eq. 35)
-      if (lead_s_ > S(0)) {  // each move's direction from the acceleration lead_s later, at its own thrust (eq. 35 there)
-        for (int j = 0; j < NU; ++j) {
-          const Vec3<S>& a = r.lead_acceleration_mps2[j];
-          u_d[j] = (m / (m * (g + a.z()))) * a.template head<2>();
-        }
-      } else {
-        u_d[0] = (m / thrust[0]) * r.acceleration_mps2.template head<2>();
-        for (int j = 1; j < NU; ++j) u_d[j] = (m / thrust[j]) * r.preview_acceleration_mps2[j].template head<2>();
-      }
-      Eigen::Matrix<S, 4, 1> err;
-      err << e.position_m.x() - r.position_m.x(), e.velocity_mps.x() - r.velocity_mps.x(),
-          e.position_m.y() - r.position_m.y(), e.velocity_mps.y() - r.velocity_mps.y();
-      const bool saturated = authority_.enabled && (outer_saturated_ || tilt_clamped_);
-      const Vec2<S> u_now = outer_.needs_present_direction() ? thrust_direction_xy<S>(e.euler_rad) : Vec2<S>::Zero();
-      OuterResult<S> o;
-      if (!outer_.spread()) {
-        o = outer_.update(err, thrust, u_d, cos_yaw, sin_yaw, saturated, u_now);
-      } else {
-        // The next instant's step: U1d and u_d at k + 1 + j, from the preview's entry j + 1 (the lead's
-        // entry j + 1); an entry beyond what the caller gives (N2 − 1, the lead's NU − 1) is held at the last.
-        S next_thrust[N2];
-        Vec2<S> next_u_d[NU];
-        for (int j = 0; j < N2; ++j) next_thrust[j] = m * (g + r.preview_acceleration_mps2[j + 1 < N2 ? j + 1 : N2 - 1].z());
-        for (int j = 0; j < NU; ++j) {
-          const Vec3<S>& a = lead_s_ > S(0) ? r.lead_acceleration_mps2[j + 1 < NU ? j + 1 : NU - 1]
-                                            : r.preview_acceleration_mps2[j + 1 < N2 ? j + 1 : N2 - 1];
-          next_u_d[j] = (m / (m * (g + a.z()))) * a.template head<2>();
-        }
-        o = outer_.begin_spread(err, thrust[0], u_d[0], next_thrust, next_u_d, cos_yaw, sin_yaw, saturated, u_now);
-        if (o.late) out.flags |= kOuterLate;
-      }
-      if (!o.valid) return rejected();  // nothing committed: the MPC runs again at the next update
-      target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
-      if (!prefilter_on_) prefilter_.reset(target_);
-      tilt_clamped_ = o.attitude.clamped;
-      outer_saturated_ = false;
-      last_period_ = period(t_us);
-      out.flags |= kOuterUpdated;
+      if (!outer_instant(e, r, t_us, out.flags)) return rejected();  // nothing committed: the MPC runs again at the next update
     } else if (outer_.spread()) {
       outer_.work();  // one unit of the next instant's step
     }
@@ -187,10 +145,10 @@ class Cascade {
     if (!std::isfinite(in.thrust_n) || !all_finite(in.torque)) {  // ∫e and the prefilter untouched; the MPC undone
       // Only a step this update ran is undone: spread, an update between the instants may have ended the
       // next instant's step, which stays.
-      if (out.flags & kOuterUpdated) outer_.restore(outer_before);
-      target_ = target_before;
+      if (out.flags & kOuterUpdated) outer_.restore(undo_.outer);
+      target_ = undo_.target;
       if (!prefilter_on_) prefilter_.reset(target_);
-      tilt_clamped_ = clamped_before, outer_saturated_ = saturated_before, last_period_ = period_before;
+      tilt_clamped_ = undo_.clamped, outer_saturated_ = undo_.saturated, last_period_ = undo_.period;
       return rejected();
     }
     prefilter_.step(target_);
@@ -237,6 +195,56 @@ class Cascade {
   int64_t outer_period_us() const { return outer_period_us_; }
 
  private:
+  /// The MPC's instant: its step (immediate) or the step solved before it applied and the next started
+  /// (spread); false: its result is not finite, nothing committed. Out of update's frame (QT_CORE_NOINLINE)
+  /// so that its stack and the inner law's are not added.
+  QT_CORE_NOINLINE bool outer_instant(const Estimate<S>& e, const Reference<S, N2>& r, int64_t t_us, uint32_t& flags) {
+    const S cos_yaw = std::cos(e.euler_rad.z()), sin_yaw = std::sin(e.euler_rad.z());
+    const S m = inner_.gains().mass_kg, g = inner_.gains().gravity_mps2;
+    S thrust[N2];
+    thrust[0] = m * (g + r.acceleration_mps2.z());
+    for (int j = 1; j < N2; ++j) thrust[j] = m * (g + r.preview_acceleration_mps2[j].z());
+    Vec2<S> u_d[NU];  // the virtual vehicle's (u_xd, u_yd) at t + jΔt (eq. 35)
+    if (lead_s_ > S(0)) {  // each move's direction from the acceleration lead_s later, at its own thrust (eq. 35 there)
+      for (int j = 0; j < NU; ++j) {
+        const Vec3<S>& a = r.lead_acceleration_mps2[j];
+        u_d[j] = (m / (m * (g + a.z()))) * a.template head<2>();
+      }
+    } else {
+      u_d[0] = (m / thrust[0]) * r.acceleration_mps2.template head<2>();
+      for (int j = 1; j < NU; ++j) u_d[j] = (m / thrust[j]) * r.preview_acceleration_mps2[j].template head<2>();
+    }
+    Eigen::Matrix<S, 4, 1> err;
+    err << e.position_m.x() - r.position_m.x(), e.velocity_mps.x() - r.velocity_mps.x(),
+        e.position_m.y() - r.position_m.y(), e.velocity_mps.y() - r.velocity_mps.y();
+    const bool saturated = authority_.enabled && (outer_saturated_ || tilt_clamped_);
+    const Vec2<S> u_now = outer_.needs_present_direction() ? thrust_direction_xy<S>(e.euler_rad) : Vec2<S>::Zero();
+    OuterResult<S> o;
+    if (!outer_.spread()) {
+      o = outer_.update(err, thrust, u_d, cos_yaw, sin_yaw, saturated, u_now);
+    } else {
+      // The next instant's step: U1d and u_d at k + 1 + j, from the preview's entry j + 1 (the lead's
+      // entry j + 1); an entry beyond what the caller gives (N2 − 1, the lead's NU − 1) is held at the last.
+      S next_thrust[N2];
+      Vec2<S> next_u_d[NU];
+      for (int j = 0; j < N2; ++j) next_thrust[j] = m * (g + r.preview_acceleration_mps2[j + 1 < N2 ? j + 1 : N2 - 1].z());
+      for (int j = 0; j < NU; ++j) {
+        const Vec3<S>& a = lead_s_ > S(0) ? r.lead_acceleration_mps2[j + 1 < NU ? j + 1 : NU - 1]
+                                          : r.preview_acceleration_mps2[j + 1 < N2 ? j + 1 : N2 - 1];
+        next_u_d[j] = (m / (m * (g + a.z()))) * a.template head<2>();
+      }
+      o = outer_.begin_spread(err, thrust[0], u_d[0], next_thrust, next_u_d, cos_yaw, sin_yaw, saturated, u_now);
+      if (o.late) flags |= kOuterLate;
+    }
+    if (!o.valid) return false;
+    target_ << o.attitude.roll_rad, o.attitude.pitch_rad;
+    if (!prefilter_on_) prefilter_.reset(target_);
+    tilt_clamped_ = o.attitude.clamped;
+    outer_saturated_ = false;
+    last_period_ = period(t_us);
+    flags |= kOuterUpdated;
+    return true;
+  }
   static constexpr int64_t kNone = INT64_MIN;
   int64_t period(int64_t t_us) const { return period_index(t_us, outer_period_us_); }
   static bool finite(const Estimate<S>& e) {
@@ -295,6 +303,12 @@ class Cascade {
   bool tilt_clamped_ = false, outer_saturated_ = false;
   bool saturated_[4] = {false, false, false, false};
   Command<S> held_;
+  struct Undo {
+    typename XyMpc<S, N2, NU>::State outer;
+    Vec2<S> target = Vec2<S>::Zero();
+    bool clamped = false, saturated = false;
+    int64_t period = kNone;
+  } undo_;
 };
 
 }  // namespace qt_core

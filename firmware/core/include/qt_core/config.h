@@ -13,4 +13,13 @@
 #ifndef QT_CORE_MAX_TILT_FACES
 #define QT_CORE_MAX_TILT_FACES 16
 #endif
+/* Keeps a function out of its caller's frame, so that the MPC's step and the inner law, called one after
+   the other, do not add their stack frames (the Crazyflie's controller task has about 1.8 KB of stack). */
+#ifndef QT_CORE_NOINLINE
+#if defined(__GNUC__) || defined(__clang__)
+#define QT_CORE_NOINLINE __attribute__((noinline))
+#else
+#define QT_CORE_NOINLINE
+#endif
+#endif
 #endif

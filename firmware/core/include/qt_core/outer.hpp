@@ -208,8 +208,9 @@ class XyMpc {
   /// sine; `saturated`: the attitude it asked for was not delivered; `u_now`: the vehicle's present thrust
   /// direction (u_x, u_y), which stands for the last command at the first step after a reset, so that the
   /// rate limit holds from the first move on. schedule: immediate (the whole step at this call).
-  OuterResult<S> update(const Eigen::Matrix<S, 4, 1>& error, const S (&thrust)[N2], const Vec2<S> (&u_d)[NU],
-                        S cos_yaw, S sin_yaw, bool saturated, const Vec2<S>& u_now = Vec2<S>::Zero()) {
+  QT_CORE_NOINLINE OuterResult<S> update(const Eigen::Matrix<S, 4, 1>& error, const S (&thrust)[N2],
+                                         const Vec2<S> (&u_d)[NU], S cos_yaw, S sin_yaw, bool saturated,
+                                         const Vec2<S>& u_now = Vec2<S>::Zero()) {
     x_ << error[0], error[1], integral_[0], error[2], error[3], integral_[1];
     for (int j = 0; j < N2; ++j) thrust_[j] = thrust[j];
     build_prediction();
@@ -267,7 +268,7 @@ class XyMpc {
   /// k − 1 (its plan shifted by one; after that the last command held), with `late` set and ∫x̃, ∫ỹ held
   /// conditionally. The returned result is the applied move's (its QP status and iterations those of the
   /// step that produced it).
-  OuterResult<S> begin_spread(const Eigen::Matrix<S, 4, 1>& error, S thrust_now, const Vec2<S>& u_d_now,
+  QT_CORE_NOINLINE OuterResult<S> begin_spread(const Eigen::Matrix<S, 4, 1>& error, S thrust_now, const Vec2<S>& u_d_now,
                               const S (&thrust)[N2], const Vec2<S> (&u_d)[NU], S cos_yaw, S sin_yaw, bool saturated,
                               const Vec2<S>& u_now) {
     OuterResult<S> out;
@@ -317,7 +318,7 @@ class XyMpc {
 
   /// schedule: spread: one unit of the pending step's work (none when it has ended). Returns whether a unit
   /// was done; `units_done()` counts them for a test.
-  bool work() {
+  QT_CORE_NOINLINE bool work() {
     if (unit_ == 0) return false;
     ++units_done_;
     const int u = unit_;
