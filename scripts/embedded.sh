@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # docs/EMBEDDED.md: the firmware core flown processor-in-the-loop (scripts/pil.sh) on the paper's helix and
 # circle, on scenarios/rotor_helix.yaml (rotors with their authority limits) and on
-# scenarios/aggressive_circle.yaml with the constrained MPC (the QP), each for its whole duration; then
-# rotor_helix through the Crazyflie hook (both output modes) and the PX4 hook, and docs/CONSTRAINED_MPC.md's
-# loop with N2 = 15, Nu = 5 (its own firmware build); then the page from its template
+# scenarios/aggressive_circle.yaml with the constrained MPC (the QP), each for its whole duration; then,
+# with the MPC's step spread over the ticks (controller.outer.schedule: spread), 10 s of rotor_helix through
+# the Crazyflie hook (both output modes), the PX4 hook and the core's interface, and docs/CONSTRAINED_MPC.md's
+# loop with N2 = 15, Nu = 5 (its own firmware build) through the core and the Crazyflie hook; the paper's
+# scenarios on the host, immediate and spread, for what the spread costs; then the page from its template
 # (tools/templates/EMBEDDED.md.j2) with the pil.json files in results/embedded/embedded.json. A few minutes
 # after the builds. Installs what it needs (pil.sh does).
 # results/embedded is replaced only under the ownership rule (docs/guarantees.md), as
@@ -39,19 +41,38 @@ build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.
 build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.tilt_handling=constrained \
   --set controller.outer.max_accel_rate_mps3=10.5 --set controller.outer.tilt_faces=8 \
   --out "$stage/aggressive_circle_faces8" "${images[@]}"
-# Through the flight stacks' hooks (the core's own rotor_helix flight above is the `core` column).
+# Through the flight stacks' hooks and the core's interface, the MPC's step spread over the ticks, the first
+# hook_s seconds of rotor_helix: the Force mode, PX4 and the core with the constrained MPC and a tilt limit
+# (saturated_tilt) that its first moves sit on, from the scenario's start 0.7 m off.
+hook_s=10
+saturated_tilt=0.12
 hooks_fw=(--firmware "$fw/qt_pil_an386.elf" --core-image "$fw/qt_hooks_f405.elf")
-build/bin/quadtrack pil scenarios/rotor_helix.yaml --hook crazyflie --cf-output force_torque --out "$stage/hook_cf_ft" "${hooks_fw[@]}"
-build/bin/quadtrack pil scenarios/rotor_helix.yaml --hook crazyflie --cf-output force --out "$stage/hook_cf_force" "${hooks_fw[@]}"
+spread=(--set duration_s=$hook_s --set controller.outer.schedule=spread)
+saturated=(--set controller.outer.tilt_handling=constrained --set controller.outer.max_tilt_rad=$saturated_tilt)
+build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" --hook crazyflie --cf-output force_torque \
+  --out "$stage/hook_cf_ft" "${hooks_fw[@]}"
+build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook crazyflie --cf-output force \
+  --out "$stage/hook_cf_force" "${hooks_fw[@]}"
 # PX4's gyro at 2 kHz, above the core's 1 kHz, with jittered timestamps (the simulation at 0.5 ms, so that
 # each sample sees the plant); at the inner rate a jittered sample can land in its predecessor's period.
-build/bin/quadtrack pil scenarios/rotor_helix.yaml --hook px4 --px4-rates 2000,250,250 --px4-jitter-us 50 \
-  --set simulation.dt_s=0.0005 --out "$stage/hook_px4" "${hooks_fw[@]}"
-# docs/CONSTRAINED_MPC.md's loop: the lead, N2 = 15, Nu = 5, the constrained QP (pil.sh builds its image).
+build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook px4 --px4-rates 2000,250,250 \
+  --px4-jitter-us 50 --set simulation.dt_s=0.0005 --out "$stage/hook_px4" "${hooks_fw[@]}"
+build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook core \
+  --out "$stage/hook_core" "${images[@]}"
+# docs/CONSTRAINED_MPC.md's loop: the lead, N2 = 15, Nu = 5, the constrained QP (pil.sh builds its image),
+# spread, through the core's interface and the Crazyflie hook.
 long=(--set controller.outer.tilt_handling=constrained --set controller.outer.feedforward_lead_s=0.25
       --set controller.outer.horizon_N2=15 --set controller.outer.control_horizon_Nu=5)
-bash scripts/pil.sh scenarios/aggressive_circle.yaml "${long[@]}" --out "$stage/long_horizon"
-"$py" - "$stage" "${worst[*]}" "${long[*]}" <<'PY'
+bash scripts/pil.sh scenarios/aggressive_circle.yaml "${long[@]}" --set controller.outer.schedule=spread --out "$stage/long_horizon"
+bash scripts/pil.sh scenarios/aggressive_circle.yaml "${long[@]}" --set controller.outer.schedule=spread --hook crazyflie \
+  --cf-output force_torque --out "$stage/long_horizon_cf"
+# What the spread costs in tracking: the paper's scenarios on the host in double, immediate and spread.
+for sc in paper_helix paper_circle paper_helix_no_integral circle_uncertainty helix_turbulence; do
+  for schedule in immediate spread; do
+    build/bin/quadtrack run "scenarios/$sc.yaml" --set controller.outer.schedule=$schedule --out "$stage/host_${sc}_$schedule" > /dev/null
+  done
+done
+"$py" - "$stage" "${worst[*]}" "${long[*]}" "$hook_s" "$saturated_tilt" <<'PY'
 import json, os, sys
 sys.path.insert(0, "tools")
 import safeio
@@ -93,21 +114,31 @@ def flight(name, shown):
     j = json.load(open(os.path.join(stage, name, "pil.json")))
     j["name"] = shown
     return j
-core = flight("rotor_helix", "core (qt_core.h)")
-cf_ft, cf_f = flight("hook_cf_ft", "controlModeForceTorque"), flight("hook_cf_force", "controlModeForce")
-px4 = flight("hook_px4", "PX4 module")
+core = flight("hook_core", "core (qt_core.h), constrained")
+cf_ft, cf_f = flight("hook_cf_ft", "controlModeForceTorque"), flight("hook_cf_force", "controlModeForce, constrained")
+px4 = flight("hook_px4", "PX4 module, constrained")
 data["hook_tables"] = [{"title": "Crazyflie (`--hook crazyflie`)", "flights": [cf_ft, cf_f]},
                        {"title": "PX4 (`--hook px4`)", "flights": [px4]},
                        {"title": "The core's interface (`--hook core`)", "flights": [core]}]
 data["hook_flights"] = [cf_ft, cf_f, px4, core]
 st = px4["stack"]
 data["hooks_px4_rates"] = "%g Hz, attitude and local position at %g and %g Hz" % (st["gyro_hz"], st["attitude_hz"], st["local_position_hz"])
-# The targets the MPC's step spread over ticks delivers (its own branch): each stack call and the
-# Crazyflie's stack; the page judges these flights against them.
+# The targets of a tick the MPC never blocks: each stack call and the Crazyflie's stack.
+data["hook_duration_s"] = float(sys.argv[4])
+data["saturated_tilt_rad"] = float(sys.argv[5])
 data["hook_targets"] = {"every_update_max_instructions": 10000, "stack_bytes": 1536}
 lh = flight("long_horizon", "aggressive_circle (constrained, lead 0.25 s, N2 = 15, Nu = 5)")
-lh["sets"] = sys.argv[3]
+lh["sets"] = sys.argv[3] + " --set controller.outer.schedule=spread"
 data["long_horizon"] = lh
+data["long_flights"] = [lh, flight("long_horizon_cf", "through the Crazyflie hook (controlModeForceTorque)")]
+data["long_flights"][0]["name"] = "through the core's interface"
+def host(name):
+    m = json.load(open(os.path.join(stage, name, "metrics.json")))
+    return {"status": m["status"], "ise": m["ise"]["x"] + m["ise"]["y"] + m["ise"]["z"],
+            "rms": (m["rmse"]["x"] ** 2 + m["rmse"]["y"] ** 2 + m["rmse"]["z"] ** 2) ** 0.5}
+data["spread_cost"] = [{"scenario": sc, "immediate": host(f"host_{sc}_immediate"), "spread": host(f"host_{sc}_spread")}
+                       for sc in ("paper_helix", "paper_circle", "paper_helix_no_integral", "circle_uncertainty",
+                                  "helix_turbulence")]
 safeio.write_atomic(os.path.join(stage, "embedded.json"), json.dumps(data, indent=2) + "\n")
 PY
 "$py" tools/safeio.py publish "$stage" "$out" "scripts/embedded.sh"

@@ -243,8 +243,8 @@ TEST(SpreadSchedule, APeriodTooShortToHoldTheStepIsRefused) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("controller.outer.schedule = spread"), std::string::npos) << e.what();
   }
-  sc.inner.rate_hz = 400.0;  // 40 inner periods of 2500 us
-  ASSERT_GE(40, edge);
+  sc.inner.rate_hz = 500.0;  // 50 inner periods of 2000 us
+  ASSERT_GE(50, edge);
   EXPECT_NO_THROW(UnderactuatedHinfCascade(sc.vehicle, sc.inner, sc.outer));
   CoreParams p = firmware_core_params(sc);
   EXPECT_TRUE(p.outer.spread);

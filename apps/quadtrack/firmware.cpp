@@ -311,6 +311,9 @@ int cmd_pil(const PilCommandOptions& o) {
                        {"mpc", constrained ? nlohmann::json(nullptr) : mpc_counts},
                        {"mpc_constrained", constrained ? mpc_counts : nlohmann::json(nullptr)}};
   j["tilt_handling"] = constrained ? "constrained" : "clamp";
+  j["schedule"] = s.outer.schedule == OuterSchedule::spread ? "spread" : "immediate";
+  // spread: the MPC instants whose step had not ended when they came (none when every update is called).
+  j["outer_late_updates"] = via_hook ? hook_controller.outer_late_updates() : core_controller.outer_late_updates();
   j["instructions_note"] = std::string(via_hook ? "per hook call (qt_cf_update, or qt_px4_update with the allocator status "
                                                    "before it when one came), counted with SysTick around it (resolution: one "
                                                    "tick); every_update: every call the stack makes, whether it runs the core "

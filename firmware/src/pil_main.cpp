@@ -112,6 +112,8 @@ uint32_t stack_used() {
 
 }  // namespace
 
+// The harness's own messages and replies are static, not main's locals: the painted stack is then the called
+// path's (the core's, or a hook's as the stack calls it) and main's small frame, not the harness's buffers.
 int main() {
   paint_stack();
   SYST_RVR = 0x00FFFFFF;
@@ -134,7 +136,7 @@ int main() {
       }
       case 2: {
         if (head[3] != sizeof(qt_estimate)) qt_fw::exit(6);
-        qt_estimate e;
+        static qt_estimate e;
         memcpy(&e, buffer, sizeof e);
         const int32_t code = qt_core_reset(&core, &e);
         reply(2, head[2], &code, 4);
@@ -142,8 +144,8 @@ int main() {
       }
       case 3: {
         if (head[3] != sizeof(qt_estimate) + sizeof(qt_setpoint) + 12) qt_fw::exit(6);
-        qt_estimate e;
-        qt_setpoint s;
+        static qt_estimate e;
+        static qt_setpoint s;
         int64_t t_us;
         uint32_t allocation;
         memcpy(&e, buffer, sizeof e);
@@ -151,11 +153,12 @@ int main() {
         memcpy(&t_us, buffer + sizeof e + sizeof s, 8);
         memcpy(&allocation, buffer + sizeof e + sizeof s + 8, 4);
         qt_core_allocation_result(&core, allocation);
-        qt_command c{};
+        static qt_command c;
+        c = qt_command{};
         const uint32_t t0 = ticks();
         const int32_t code = qt_core_update(&core, &e, &s, t_us, &c);
         const uint32_t t1 = ticks();
-        uint8_t out[4 + sizeof(qt_command) + 4];
+        static uint8_t out[4 + sizeof(qt_command) + 4];
         const uint32_t spent = (t0 - t1) & 0x00FFFFFFu;
         memcpy(out, &code, 4);
         memcpy(out + 4, &c, sizeof c);
@@ -178,9 +181,9 @@ int main() {
       case 6: {
         constexpr uint32_t in_bytes = sizeof(qt_cf_setpoint_t) + sizeof(qt_cf_sensors_t) + sizeof(qt_cf_state_t) + 4;
         if (head[3] != in_bytes) qt_fw::exit(6);
-        qt_cf_setpoint_t sp;
-        qt_cf_sensors_t sensors;
-        qt_cf_state_t st;
+        static qt_cf_setpoint_t sp;
+        static qt_cf_sensors_t sensors;
+        static qt_cf_state_t st;
         uint32_t tick;
         const uint8_t* p = buffer;
         memcpy(&sp, p, sizeof sp), p += sizeof sp;
@@ -192,7 +195,7 @@ int main() {
         const int32_t code = qt_cf_update(&cf_hook, &control, &sp, &sensors, &st, tick);
         const uint32_t t1 = ticks();
         const uint32_t spent = (t0 - t1) & 0x00FFFFFFu;
-        uint8_t out[4 + sizeof(qt_cf_control_t) + sizeof(qt_command) + 4];
+        static uint8_t out[4 + sizeof(qt_cf_control_t) + sizeof(qt_command) + 4];
         uint8_t* o = out;
         memcpy(o, &code, 4), o += 4;
         memcpy(o, &control, sizeof control), o += sizeof control;
@@ -205,10 +208,10 @@ int main() {
         constexpr uint32_t in_bytes = sizeof(qt_px4_local_position) + sizeof(qt_px4_attitude) +
                                       sizeof(qt_px4_angular_velocity) + sizeof(qt_px4_trajectory_setpoint) + 4;
         if (head[3] != in_bytes) qt_fw::exit(6);
-        qt_px4_local_position lpos;
-        qt_px4_attitude att;
-        qt_px4_angular_velocity rate;
-        qt_px4_trajectory_setpoint traj;
+        static qt_px4_local_position lpos;
+        static qt_px4_attitude att;
+        static qt_px4_angular_velocity rate;
+        static qt_px4_trajectory_setpoint traj;
         uint32_t status;
         const uint8_t* p = buffer;
         memcpy(&lpos, p, sizeof lpos), p += sizeof lpos;
@@ -223,7 +226,7 @@ int main() {
         const int32_t code = qt_px4_update(&px4_hook, &lpos, &att, &rate, &traj, &thrust, &torque);
         const uint32_t t1 = ticks();
         const uint32_t spent = (t0 - t1) & 0x00FFFFFFu;
-        uint8_t out[4 + sizeof thrust + sizeof torque + sizeof(qt_command) + 4];
+        static uint8_t out[4 + sizeof thrust + sizeof torque + sizeof(qt_command) + 4];
         uint8_t* o = out;
         memcpy(o, &code, 4), o += 4;
         memcpy(o, &thrust, sizeof thrust), o += sizeof thrust;

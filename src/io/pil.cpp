@@ -651,6 +651,7 @@ ControlOutput PilController::update(const VehicleState& s, const Setpoint& r, co
   allocation_ = 0;
   if (code != QT_CORE_OK) throw PilError(std::string("pil: qt_core_update on the target: ") + qt_core_error_string(code));
   every_.add(ticks);
+  if (c.flags & QT_CMD_OUTER_LATE) ++outer_late_;
   if (c.flags & QT_CMD_OUTER_UPDATED) {
     last_period_ = qt_core::period_index(t_us, outer_period_us_);
     mpc_.add(ticks);
@@ -737,6 +738,7 @@ ControlOutput HookPilController::update(const VehicleState& s, const Setpoint& r
   every_.add(h.ticks);
   if (ran) {
     ((h.command.flags & QT_CMD_OUTER_UPDATED) ? mpc_ : inner_).add(h.ticks);
+    if (h.command.flags & QT_CMD_OUTER_LATE) ++outer_late_;
     last_ = control_output(h.command, r);  // the core's references and flags, for the log
     last_.input_rejected = (h.command.flags & QT_CMD_INPUT_REJECTED) != 0;
   } else {

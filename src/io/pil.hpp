@@ -191,6 +191,8 @@ class PilController final : public Controller {
   const InstructionCounts& every_call() const { return every_; }
   const InstructionCounts& mpc_updates() const { return mpc_; }
   const InstructionCounts& inner_updates() const { return inner_; }
+  /// schedule: spread: the MPC instants whose step had not ended, which flew the fallback (QT_CMD_OUTER_LATE).
+  std::uint64_t outer_late_updates() const { return outer_late_; }
 
  private:
   PilSession& session_;
@@ -204,6 +206,7 @@ class PilController final : public Controller {
   std::uint32_t allocation_ = 0;
   CommandHold hold_;
   InstructionCounts every_, mpc_, inner_;
+  std::uint64_t outer_late_ = 0;
 };
 
 /// Which side of the image a flight drives: the core's C interface, or a flight stack's hook.
@@ -248,6 +251,8 @@ class HookPilController final : public Controller {
   const InstructionCounts& every_call() const { return every_; }
   const InstructionCounts& mpc_updates() const { return mpc_; }
   const InstructionCounts& inner_updates() const { return inner_; }
+  /// schedule: spread: the MPC instants whose step had not ended, which flew the fallback (QT_CMD_OUTER_LATE).
+  std::uint64_t outer_late_updates() const { return outer_late_; }
 
  private:
   PilSession& session_;
@@ -265,6 +270,7 @@ class HookPilController final : public Controller {
   qt_px4_torque_setpoint torque_{};
   ControlOutput last_;
   InstructionCounts every_, mpc_, inner_;
+  std::uint64_t outer_late_ = 0;
 };
 
 }  // namespace quadtrack

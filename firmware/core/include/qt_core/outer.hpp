@@ -156,10 +156,13 @@ template <> constexpr float polygon_inset<float>() { return 6e-5f; }
 template <class S> constexpr S polygon_inset_floor() { return S(0); }
 template <> constexpr float polygon_inset_floor<float>() { return 2.5e-5f; }
 
-/// schedule: spread. The work units of one step before its QP (XyMpc::work): the prediction matrix H, one
-/// per block row i of the Hessian and gradient (N2), the weights R and this step's constraints, and the
-/// unconstrained solve or the QP's factorisation; the fallback's unconstrained solve adds one more.
-constexpr int spread_setup_units(int n2) { return n2 + 3; }
+/// schedule: spread. The work units of one step before its QP (XyMpc::work): clearing the Hessian and
+/// gradient, one per block row i of H (N2), one per block row's terms of the Hessian and gradient (N2),
+/// the weights R and this step's constraints, and the unconstrained solve or the QP's factorisation, then
+/// (the QP) H⁻¹ in two halves; the fallback's unconstrained solve adds one more. A unit is at most one
+/// block row's products or half of H⁻¹'s columns, so that at N2 = 15, Nu = 5 one unit and the inner law
+/// stay within a 1 kHz tick's budget (docs/EMBEDDED.md).
+constexpr int spread_setup_units(int n2) { return 2 * n2 + 5; }
 
 /// schedule: spread. The QP's iteration limit in a period of `ticks` inner updates, chosen so that the
 /// step always ends before the next MPC instant when every update is called. The instant's own update does
@@ -322,25 +325,32 @@ class XyMpc {
     if (unit_ == 0) return false;
     ++units_done_;
     const int u = unit_;
-    if (unit_ <= N2 + 3) ++unit_;  // then the QP's advances, until the step ends
+    if (unit_ <= kSetupUnits) ++unit_;  // then the QP's advances, until the step ends
     if (u == 1) {
-      build_prediction();
       hessian_.setZero();
       gradient_.setZero();
     } else if (u <= N2 + 1) {
-      accumulate(u - 2);
-    } else if (u == N2 + 2) {
+      // H's block row i: the rows are independent, and H whole is N2 (N2 + 1) / 2 blocks (120 at N2 = 15),
+      // too many for one unit; the row's terms below, each at its own unit.
+      prediction_row(u - 2);
+    } else if (u <= 2 * N2 + 1) {
+      accumulate(u - N2 - 2);
+    } else if (u == 2 * N2 + 2) {
       add_weights();
       if (g_.constrained) constraints(u_d_, previous_);
-    } else if (u == N2 + 3) {
+    } else if (u == 2 * N2 + 3) {
       if (!g_.constrained) {
         llt_.compute(hessian_);
         moves_ = -llt_.solve(gradient_);
         end_step(QpStatus::optimal, false);
       } else {
         qp_.max_iterations = qp_iteration_limit_;
-        qp_.begin(hessian_, gradient_);
+        if (!qp_.begin_factor(hessian_, gradient_)) unit_ = kSetupUnits + 1;  // not convex: the QP's advance ends it
       }
+    } else if (u == 2 * N2 + 4) {
+      qp_.begin_inverse(0, NU);  // H⁻¹'s first half of its 2·NU columns
+    } else if (u == kSetupUnits) {
+      qp_.begin_inverse(NU, 2 * NU);
     } else if (u == kFallbackUnit) {
       llt_.compute(hessian_);
       moves_ = -llt_.solve(gradient_);
@@ -403,23 +413,40 @@ class XyMpc {
 
  private:
   static constexpr int kFallbackUnit = 1000;
+  static constexpr int kSetupUnits = spread_setup_units(N2);  ///< the last, H⁻¹'s second half
   /// H of eq. 44 for the thrusts thrust_[j] = U1d(l).
   void build_prediction() {
-    H_.setZero();
-    for (int i = 0; i < N2; ++i)
-      for (int l = 0; l <= i; ++l) {
-        const int j = l < NU - 1 ? l : NU - 1;
-        H_.template block<6, 2>(6 * i, 2 * j) += (g_.input_gain * thrust_[l]) * g_.columns[i - l];
-      }
+    for (int i = 0; i < N2; ++i) prediction_row(i);
+  }
+  /// Block row i of H (rows 6i … 6i + 5): the moves l ≤ i, the last one held from Nu − 1 on.
+  void prediction_row(int i) {
+    H_.template middleRows<6>(6 * i).setZero();
+    for (int l = 0; l <= i; ++l) {
+      const int j = l < NU - 1 ? l : NU - 1;
+      H_.template block<6, 2>(6 * i, 2 * j) += (g_.input_gain * thrust_[l]) * g_.columns[i - l];
+    }
   }
   /// Block row i of Hᵀ Q̄ H and Hᵀ Q̄ Φ x̃ (eq. 45), added into hessian_ and gradient_ (instance storage:
   /// the products' temporaries stay off the stack).
+  /// The products are written as loops: Eigen's product of a block of the (6·N2 × 2·NU) H_ takes a blocked
+  /// path whose buffers sit on the stack (664 B at N2 = 15, Nu = 5, more than the rest of the step).
   void accumulate(int i) {
     if (i < N2 - 1) qh_.noalias() = g_.Q_diag.asDiagonal() * H_.template middleRows<6>(6 * i);
     else qh_.noalias() = g_.terminal * H_.template middleRows<6>(6 * i);
-    hessian_.noalias() += H_.template middleRows<6>(6 * i).transpose() * qh_;
+    // Hᵢᵀ Q Hᵢ is symmetric: its upper triangle, mirrored (half the products of the whole).
+    for (int c = 0; c < 2 * NU; ++c)
+      for (int r = 0; r <= c; ++r) {
+        S sum = S(0);
+        for (int k = 0; k < 6; ++k) sum += H_(6 * i + k, r) * qh_(k, c);
+        hessian_(r, c) += sum;
+        if (r != c) hessian_(c, r) += sum;
+      }
     px_.noalias() = g_.phi[i] * x_;
-    gradient_.noalias() += qh_.transpose() * px_;
+    for (int r = 0; r < 2 * NU; ++r) {
+      S sum = S(0);
+      for (int k = 0; k < 6; ++k) sum += qh_(k, r) * px_[k];
+      gradient_[r] += sum;
+    }
   }
   void add_weights() {
     for (int j = 0; j < NU; ++j)

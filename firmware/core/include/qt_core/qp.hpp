@@ -52,6 +52,13 @@ class DenseQp {
   /// the iteration limit or find the problem infeasible without moving). A, b and warm must be the same
   /// at every advance of one solve.
   void begin(const MatN& H, const VecN& g) {
+    if (!begin_factor(H, g)) return;
+    begin_inverse(0, N);
+  }
+  /// begin() in parts, for a caller that spreads it: begin_factor() factors H (false: not convex, the solve
+  /// has ended), then begin_inverse(c0, c1) computes H⁻¹'s columns c0 … c1 − 1; the call that reaches
+  /// column N also starts at the unconstrained minimiser. Called in order over 0 … N, it is begin().
+  bool begin_factor(const MatN& H, const VecN& g) {
     iterations_ = 0;
     q_ = 0;
     for (int i = 0; i < M; ++i) is_active_[i] = false;
@@ -64,16 +71,19 @@ class DenseQp {
     factor_ = H;
     if (!cholesky(factor_, N)) {
       finish(QpStatus::not_convex);
-      return;
+      return false;
     }
-    for (int c = 0; c < N; ++c) {
+    return true;
+  }
+  void begin_inverse(int c0, int c1) {
+    for (int c = c0; c < c1; ++c) {
       VecN w = VecN::Zero();
       w[c] = S(1);
       forward(factor_, N, w);
       backward(factor_, N, w);
       h_inverse_.col(c) = w;
     }
-    z_ = -(h_inverse_ * g);
+    if (c1 == N) z_ = -(h_inverse_ * g_);
   }
 
   bool advance(const MatA& A, const VecM& b, int m, const int* warm, int n_warm) {
