@@ -109,9 +109,9 @@ TEST(PilReport, EveryImpossibleValueIsRefusedWithItsFieldValueAndBound) {
       {"an infinite reference", [&](Forged& f) {
          f.updates.insert(f.updates.begin(), update_reply(60, [&](qt_command& c) { c.euler_ref_unfiltered_rad[1] = -inf; }));
        }, "non-finite command at update 1"},
-      {"flags the core does not define", [](Forged& f) { f.updates.push_back(update_reply(60, [](qt_command& c) { c.flags |= 1u << 7; })); },
-       "the image reported command flags 0x00000081 at update 3, bits qt_core.h does not define"},
-      {"every flag the core defines", [](Forged& f) { f.updates.push_back(update_reply(60, [](qt_command& c) { c.flags = 0x7f; })); }, ""},
+      {"flags the core does not define", [](Forged& f) { f.updates.push_back(update_reply(60, [](qt_command& c) { c.flags |= 1u << 8; })); },
+       "the image reported command flags 0x00000101 at update 3, bits qt_core.h does not define"},
+      {"every flag the core defines", [](Forged& f) { f.updates.push_back(update_reply(60, [](qt_command& c) { c.flags = 0xff; })); }, ""},
       {"flash beyond the part's", [](Forged& f) { f.facts.flash_bytes = 1024 * 1024 + 1; },
        "the core image's flash_bytes 1048577 is outside (0, 1048576], the STM32F405's flash"},
       {"flash all of the part's", [](Forged& f) { f.facts.flash_bytes = 1024 * 1024; }, ""},

@@ -559,7 +559,7 @@ std::vector<Field> declarations() {
        "immediate: the MPC's step for instant k solved and applied at k (the paper); spread: the step for k + 1 solved from the error predicted at k + 1 and applied then, so that the firmware core spreads its work over the inner updates between",
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "spread",
        word<OuterSchedule>({{OuterSchedule::immediate, "immediate"}, {OuterSchedule::spread, "spread"}}, &S::outer, &OuterParams::schedule)
-           .written_if([](const S& s) { return s.outer.schedule == OuterSchedule::spread; })},
+           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
       {"controller.outer.prefilter_bandwidth_radps", "rad/s", "10", number_gt(0, 1e6), "second-order prefilter of φ_d, θ_d (reconstruction)", kHinf, "", "12",
        member(&S::outer, &OuterParams::prefilter_bandwidth_radps).written_if([](const S& s) { return s.outer.prefilter; }).after("max_tilt_rad")},
       {"controller.outer.prefilter", "", "true", boolean_range(),
