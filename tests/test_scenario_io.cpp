@@ -123,6 +123,61 @@ TEST(ScenarioIo, ResolvedScenarioRoundTrips) {
   }
 }
 
+TEST(ScenarioIo, AResolvedFileSwitchedToAnotherControllerKeepsItsOwnControllersKeysUnread) {
+  // GIVEN resolved scenarios whose controller writes keys that only it reads inside a section another
+  // controller shares (controller.outer: attitude_update and schedule of the paper's cascade; Q_z_diag,
+  // R_z of the fully actuated baseline)
+  Scenario paper = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml"));
+  paper.outer.attitude_update = AttitudeUpdate::inner;
+  const std::string paper_yaml = scenario_to_yaml(paper);
+  ASSERT_NE(paper_yaml.find("attitude_update: inner"), std::string::npos);
+  ASSERT_NE(paper_yaml.find("schedule: immediate"), std::string::npos);
+  const Scenario base = load_scenario(std::string(QUADTRACK_SOURCE_DIR "/scenarios/paper_circle.yaml"),
+                                      {"controller.type=fully_actuated_hinf_mpcxyz"});
+  const std::string base_yaml = scenario_to_yaml(base);
+  ASSERT_NE(base_yaml.find("Q_z_diag"), std::string::npos);
+  // WHEN each is switched by --set controller.type to a controller that does not read those keys
+  // THEN it loads (the file's own keys are kept unread, as the file's own sections are), flying the new one
+  for (const char* to : {"geometric_se3", "fully_actuated_hinf_mpcxyz", "cascade_pid"}) {
+    Scenario s;
+    EXPECT_NO_THROW(s = load_scenario_text(paper_yaml, "resolved.yaml", {std::string("controller.type=") + to})) << to;
+    EXPECT_EQ(s.controller, to);
+  }
+  for (const char* to : {"underactuated_hinf", "geometric_se3"}) {
+    Scenario s;
+    EXPECT_NO_THROW(s = load_scenario_text(base_yaml, "resolved.yaml", {std::string("controller.type=") + to})) << to;
+    EXPECT_EQ(s.controller, to);
+  }
+  // AND the same key given by --set for a controller that does not read it is still refused by name,
+  try {
+    load_scenario_text(paper_yaml, "resolved.yaml", {"controller.type=geometric_se3", "controller.outer.attitude_update=mpc"});
+    ADD_FAILURE() << "a --set attitude_update for geometric_se3 was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.outer.attitude_update"), std::string::npos) << e.what();
+  }
+  // AND without a switch the file's controller still refuses a key that is not its own (no keeping then).
+  try {
+    load_scenario_text(base_yaml, "resolved.yaml", {"controller.outer.attitude_update=inner"});
+    ADD_FAILURE() << "attitude_update was accepted for fully_actuated_hinf_mpcxyz";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.outer.attitude_update"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ScenarioIo, AYawSwingAmplitudeAtRateZeroIsRefusedAndAmplitudeZeroIsNoSwing) {
+  const std::string f = std::string(QUADTRACK_SOURCE_DIR "/scenarios/rotorpy_yaw_circle.yaml");
+  // An amplitude at rate 0 would fly ψ_d = yaw_rad + A sin 0, no swing at all: refused, naming the rate.
+  try {
+    load_scenario(f, {"reference.yaw_swing_rate_radps=0"});
+    ADD_FAILURE() << "an amplitude at rate 0 was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("reference.yaw_swing_rate_radps = 0"), std::string::npos) << e.what();
+  }
+  // Just inside the edge: a tiny rate is a (slow) swing, and amplitude 0 with any rate is the documented none.
+  EXPECT_NO_THROW(load_scenario(f, {"reference.yaw_swing_rate_radps=1e-9"}));
+  EXPECT_NO_THROW(load_scenario(f, {"reference.yaw_swing_rad=0"}));
+}
+
 TEST(ScenarioIo, AtomicDirectoryLeavesNothingWhenNotCommittedAndReplacesWhenCommitted) {
   const std::filesystem::path root = quadtrack::test_tmp() / "quadtrack_atomic_test";
   std::filesystem::remove_all(root);

@@ -3,7 +3,7 @@
 // "Fast yaw"). The paper's cascade inverts eq. 34 once per MPC step, with the yaw measured then, and the
 // reconstruction prefilters the resulting φ_d, θ_d. Both are body-frame angles: while the vehicle yaws at
 // ψ̇, holding them for Δt and delaying them by the prefilter's 2/ω turns the thrust direction they stand
-// for by ψ̇·(Δt/2 + 2/ω) away from the MPC's (0.94 rad at ψ̇ = 3.14 rad/s with the paper's Δt = 0.1 s and
+// for by ψ̇·(Δt/2 + 2/ω) away from the MPC's (0.785 rad at ψ̇ = 3.14 rad/s with the paper's Δt = 0.1 s and
 // ω = 10 rad/s). `inner` instead prefilters the MPC's inertial thrust directions u = (u_x, u_y) and inverts
 // eq. 34 at every inner step with the present yaw:
 //   w = Rz(−ψ)·u = (cφ sθ, −sφ),   φ_d = asin(−w_y),   θ_d = asin(w_x / cφ_d),

@@ -62,8 +62,10 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   // "Fast yaw"). The paper's vehicle keeps the paper's cascade, so its pages stay the paper's.
   const VehicleParams table1;
   const bool paper_vehicle = s.vehicle.mass_kg == table1.mass_kg && s.vehicle.inertia_kgm2 == table1.inertia_kgm2;
+  // Only over the paper's update (the default): a scenario that chose inner_feedforward keeps it.
   const bool recommend_inner = !paper_vehicle && s.controller == "underactuated_hinf" &&
-                               s.outer.attitude_inversion == AttitudeInversion::exact;
+                               s.outer.attitude_inversion == AttitudeInversion::exact &&
+                               s.outer.attitude_update == AttitudeUpdate::mpc;
   if (recommend_inner) r.designed.outer.attitude_update = AttitudeUpdate::inner;
 
   nlohmann::json& j = r.json;

@@ -844,7 +844,11 @@ const std::vector<CrossFieldRule>& cross_field_rules() {
       {{"duration_s", "simulation.dt_s"}, "duration_s >= simulation.dt_s (at least one step) and at most 1e8 steps"},
       {{"simulation.log_rate_hz", "duration_s"}, "its period a whole number of simulation steps and at most duration_s (a row after the first)"},
       {{"sensors.delay_s"}, "a whole number of simulation steps, at most 1e6"},
-      {{"initial_state.euler_rad"}, "roll and pitch inside (−π/2, π/2)"},
+      {{"initial_state.euler_rad"}, "roll and pitch within π/2 − 0.001 rad of level (the Euler angles' singularity)"},
+      {{"controller.outer.attitude_update", "controller.outer.attitude_inversion"}, "inner and inner_feedforward need attitude_inversion: exact"},
+      {{"controller.outer.schedule", "controller.outer.dt_s", "controller.inner.rate_hz", "controller.outer.horizon_N2"},
+       "spread: at least 2·horizon_N2 + 33 inner periods in an MPC period, dt_s × rate_hz (45 at N2 = 6, 63 at N2 = 15)"},
+      {{"reference.yaw_swing_rad", "reference.yaw_swing_rate_radps"}, "a non-zero yaw_swing_rad needs a non-zero yaw_swing_rate_radps (an amplitude of 0 is no swing, whatever the rate)"},
       {{"initial_state.body_rate_radps", "initial_state.euler_rate_radps"},
        "one of the two (a --set of one replaces the other given by the file; a file that gives both is refused); "
        "the body rates' Euler rates at the initial attitude finite and inside ±1000 rad/s"},

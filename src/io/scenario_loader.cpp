@@ -133,7 +133,9 @@ void walk(const Context& c, MapReader& r, Scenario& s, const Hooks& h) {
     const Field& f = active_declaration(*first, s);
     const std::string k = f.key.substr(section.empty() ? 0 : section.size() + 1);
     if (!applies(f, s)) {
-      r.refuse_if_present(k);
+      // The file's own controller's key under a --set controller.type that reads another: kept unread.
+      if (c.kept_for_file_controller(f.owners, f.key) && r.self().IsMap() && r.self()[k].IsDefined()) r.allow(k);
+      else r.refuse_if_present(k);
       continue;
     }
     const auto run = [&](const std::map<std::string, Hook>& hooks, MapReader& at) {

@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstdio>
+#include <algorithm>
 #include <map>
 #include <set>
 #include <sstream>
@@ -73,6 +74,12 @@ struct Context {
     for (const std::string& o : owners)
       if (o == controller || (o == file_controller && overridden.count("controller.type") && !set_now)) return true;
     return false;
+  }
+  /// Whether a key that does not apply to the scenario (its only_if fails) is the file's own controller's,
+  /// kept unread because --set controller.type chose a controller that does not own it (reads() above).
+  bool kept_for_file_controller(const std::vector<std::string>& owners, const std::string& key) const {
+    if (owners.empty() || every_controller || std::find(owners.begin(), owners.end(), controller) != owners.end()) return false;
+    return reads(owners, key);
   }
 };
 

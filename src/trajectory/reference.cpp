@@ -166,6 +166,10 @@ void ReferenceParams::validate() const {
   if (!std::isfinite(yaw_rad)) bad("yaw_rad", yaw_rad, "a finite angle");
   if (!std::isfinite(yaw_swing_rad)) bad("yaw_swing_rad", yaw_swing_rad, "a finite angle");
   if (!std::isfinite(yaw_swing_rate_radps)) bad("yaw_swing_rate_radps", yaw_swing_rate_radps, "a finite rate");
+  // An amplitude at rate zero is no swing (A sin 0): refused rather than flown as if it were one. A rate
+  // with amplitude zero is the documented "no swing" (yaw_swing_rad: 0, none).
+  if (yaw_swing_rad != 0.0 && yaw_swing_rate_radps == 0.0)
+    bad("yaw_swing_rate_radps", yaw_swing_rate_radps, "a non-zero rate with yaw_swing_rad set (yaw_swing_rad 0: no swing)");
   switch (type) {
     case ReferenceType::helix:
     case ReferenceType::circle3d:
