@@ -322,6 +322,7 @@ std::vector<std::string> context_of(const Field& f) {
                         "plant.actuator.drag_to_thrust"})
     if (starts(r)) sets.push_back("plant.actuator.mode=rotors");
   if (starts("wind.")) sets.push_back("plant.linear_drag_nspm=[0.1, 0.1, 0.1]");  // a wind needs drag to act on
+  if (starts("reference.yaw_swing_rad")) sets.push_back("reference.yaw_swing_rate_radps=2.5");  // an amplitude needs a rate
   if (starts("controller.outer.tilt_faces") || starts("controller.outer.max_accel_rate"))
     sets.push_back("controller.outer.tilt_handling=constrained");
   return sets;
