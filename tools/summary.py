@@ -83,7 +83,7 @@ def main(d):
                 line += f"; scored alike (H1+H2, H8) a φ or θ ratio stays at {top:.2f}"
         print(line)
     print(f"\nResults: {d}/ (RESULTS.md, figures/, one directory per run; l2gain/, compare/, robustness/, "
-          f"rotor_flight/, constrained_mpc/, sensitivity/). Interactive pages, offline: {d}/report.html. "
+          f"rotor_flight/, constrained_mpc/, yaw_tracking/, sensitivity/). Interactive pages, offline: {d}/report.html. "
           f"Pages: docs/RESULTS.md and the pages it links.")
     return 0
 
