@@ -13,6 +13,7 @@
 #include "math/rotations.hpp"
 #include "model/actuator.hpp"
 #include "model/lagrangian.hpp"
+#include "model/presets.hpp"
 #include "sim/simulator.hpp"
 #include "trajectory/reference.hpp"
 
@@ -197,6 +198,39 @@ TEST(Saturation, OnlyTheEulerAngleLawsReportTheSingularityTheirLawHas) {
       EXPECT_EQ(out.law_failure, nullptr) << c;
     }
   }
+}
+
+}  // namespace
+}  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+TEST(Saturation, TheCollectiveForATorqueIsTheLargestAtWhichTheTorqueMixesWhole) {
+  // GIVEN quad450's rotors (its preset's arm) and roll/pitch torques the mixer must deliver whole
+  const VehiclePreset& q = *find_vehicle_preset("quad450");
+  const RotorAuthority a = *rotor_authority(q.actuator, q.vehicle.arm_length_m);
+  const auto rotor_thrusts = [&](double u, const Eigen::Vector2d& t) {
+    return Eigen::Vector4d(a.allocation_inverse * Eigen::Vector4d(u, t.x(), t.y(), 0.0));
+  };
+  const double mid = 0.5 * (a.thrust_min_n() + a.thrust_max_n());
+  // No torque: every rotor reaches its maximum together, at the full collective.
+  EXPECT_NEAR(a.collective_for_torque_n(Eigen::Vector2d::Zero()), a.thrust_max_n(), 1e-9 * a.thrust_max_n());
+  for (const Eigen::Vector2d& t : {Eigen::Vector2d(0.8, -0.5), Eigen::Vector2d(-0.3, 0.0), Eigen::Vector2d(0.0, 1.1)}) {
+    const double u = a.collective_for_torque_n(t);
+    ASSERT_GT(u, mid) << t.transpose();  // these torques bind above the floor
+    // THEN at u the most loaded rotor is exactly at its maximum (rounding of a 4×4 solve: 1e-9 N),
+    double worst = -1e9;
+    for (int i = 0; i < 4; ++i) worst = std::max(worst, rotor_thrusts(u, t)[i] - a.rotor_max_n[i]);
+    EXPECT_NEAR(worst, 0.0, 1e-9) << t.transpose();
+    // AND 1 mN more collective would push that rotor past it (the edge: u is the largest such collective)
+    bool over = false;
+    for (int i = 0; i < 4; ++i) over = over || rotor_thrusts(u + 1e-3, t)[i] > a.rotor_max_n[i];
+    EXPECT_TRUE(over) << t.transpose();
+  }
+  // AND a torque no collective can mix whole is given the middle of the range, not less (cutting further
+  // gains it nothing: the torque's share is then limited by the rotors' minimum as much as by their maximum)
+  EXPECT_DOUBLE_EQ(a.collective_for_torque_n(Eigen::Vector2d(50.0, 0.0)), mid);
 }
 
 }  // namespace

@@ -200,5 +200,23 @@ TEST(YawTracking, TheFeedforwardAtTheInnerRateRemovesTheCircleLagWithoutAerodyna
   EXPECT_LT(feedforward, 0.5 * inner) << "inner_feedforward " << feedforward << " m, inner " << inner << " m";
 }
 
+
+TEST(YawTracking, CompareFliesTheBaselineAsItsOwnFileWouldWhateverTheCascadesOwnSettings) {
+  // GIVEN the paper's circle read as `compare` reads it (every controller's section) with the paper
+  // cascade's own keys set: attitude_update and schedule, which the schema gives to it alone
+  const std::string f = kScenarios + "paper_circle.yaml";
+  Scenario mine = load_scenario(f, {"controller.outer.attitude_update=inner", "controller.outer.schedule=spread",
+                                    "duration_s=3"}, true);
+  Scenario plain = load_scenario(f, {"duration_s=3"}, true);
+  mine.controller = plain.controller = "fully_actuated_hinf_mpcxyz";
+  // WHEN the baseline flies both
+  // THEN it flies (it refused spread before) and exactly as without them: they are not its keys
+  RunOutput a, b;
+  ASSERT_NO_THROW(a = run_scenario(mine, Record::none));
+  b = run_scenario(plain, Record::none);
+  EXPECT_EQ(a.sim.status.code, ExitCode::ok) << a.sim.status.reason;
+  for (std::size_t i = 0; i < a.metrics.ise.size(); ++i) EXPECT_EQ(a.metrics.ise[i], b.metrics.ise[i]) << i;
+}
+
 }  // namespace
 }  // namespace quadtrack
