@@ -20,7 +20,9 @@ reference:
   yaw_rad: 0
 controller:
   type: underactuated_hinf
-  inner: {omega1: 0.1, omega2: 3, omega3: 9, omega_u: 1.5, gamma: 3, rate_hz: 1000}
+  # No weights: controller.defaults flies the paper's on this vehicle (Table 1's), and the design's on the
+  # presets docs/ROTOR_FLIGHT.md puts under it with --set vehicle.preset=NAME.
+  inner: {rate_hz: 1000}
   outer: {dt_s: 0.1, horizon_N2: 6, control_horizon_Nu: 3, Q_diag: [5, 5, 10, 5, 5, 10], R_diag: [65, 65]}
 disturbances:
   - {type: step, t_s: 5,  moment_nm: [0, 0, 0.03]}

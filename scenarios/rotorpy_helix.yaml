@@ -17,4 +17,7 @@ reference:
   yaw_rad: 0
 controller:
   type: underactuated_hinf
+  # The paper's weights and cascade, as the stored RotorPy flights (docs/data/rotorpy_tracking.json) flew
+  # them: this scenario compares the two simulators, not the weights (a preset's default is the design's).
+  defaults: paper
 simulation: {dt_s: 0.001, log_rate_hz: 100}

@@ -182,8 +182,9 @@ controller:
   EXPECT_THROW(qt::load_scenario_text(both, "t.yaml"), qt::ConfigError);
 }
 
-// The behaviour the design exists for: on the Crazyflie preset the paper's weights diverge within a
-// second from a 0.3 rad roll error, and the designed weights fly the same case to the end.
+// The behaviour the design exists for: on the Crazyflie preset the paper's weights (controller.defaults:
+// paper) diverge within a second from a 0.3 rad roll error, and the designed weights fly the same case to
+// the end. They are the preset's defaults (controller.defaults: auto): the scenario as loaded flies them.
 TEST(Design, DesignedWeightsFlyTheCrazyflieWhereThePaperWeightsDiverge) {
   const std::string text = R"(name: cf
 duration_s: 8
@@ -191,11 +192,75 @@ vehicle: {preset: crazyflie2}
 initial_state: {position_m: [0, 0, 1], euler_rad: [0.3, 0, 0]}
 reference: {type: hover, position_m: [0, 0, 1]}
 )";
-  const qt::Scenario s = qt::load_scenario_text(text, "cf.yaml");
-  EXPECT_NE(qt::run_scenario(s, qt::Record::none).sim.status.code, qt::ExitCode::ok);
-  const qt::DesignReport r = qt::design_weights_report(s, {});
+  const qt::Scenario paper = qt::load_scenario_text(text, "cf.yaml", {"controller.defaults=paper"});
+  ASSERT_FALSE(paper.inner.channels);
+  EXPECT_NE(qt::run_scenario(paper, qt::Record::none).sim.status.code, qt::ExitCode::ok);
+  const qt::DesignReport r = qt::design_weights_report(paper, {});
   const qt::RunOutput flown = qt::run_scenario(r.designed, qt::Record::none);
   EXPECT_EQ(flown.sim.status.code, qt::ExitCode::ok) << flown.sim.status.reason;
   // Within 5 cm of the hover point at the end: the roll error is gone and the integral has settled.
   EXPECT_LT(std::abs(flown.sim.last.state.position_m.z() - 1.0), 0.05);
+
+  // By default the same vehicle flies exactly the design: the same weights (bit for bit: the same
+  // computation from the same paper weights) and the same attitude_update, so the same flight.
+  const qt::Scenario by_default = qt::load_scenario_text(text, "cf.yaml");
+  ASSERT_TRUE(by_default.inner.channels);
+  EXPECT_TRUE(by_default.inner_weights_from_rule);
+  EXPECT_EQ(by_default.inner.channels->omega_u, r.designed.inner.channels->omega_u);
+  EXPECT_EQ(by_default.inner.channels->omega2, r.designed.inner.channels->omega2);
+  EXPECT_EQ(by_default.outer.attitude_update, r.designed.outer.attitude_update);
+  EXPECT_EQ(qt::run_scenario(by_default, qt::Record::none).sim.last.state.position_m,
+            flown.sim.last.state.position_m);
+  // `design` on the defaulted scenario starts from the paper's weights again, so it designs the same
+  // weights (it does not design from its own output: the design is not idempotent, its shape scale
+  // would shrink the channels a second time).
+  const qt::DesignReport again = qt::design_weights_report(by_default, {});
+  EXPECT_EQ(again.designed.inner.channels->omega_u, r.designed.inner.channels->omega_u);
+}
+
+// controller.defaults at its edges: the paper's vehicle keeps the paper's weights and cascade under auto
+// (the paper's pages); a weight the file gives, or an attitude_update it gives, is never replaced; design
+// applies to the paper's vehicle too when asked, without the outer loop's recommendation (which is for
+// another vehicle only, as `design --write`); and a written scenario reloads to the same weights.
+TEST(Design, ControllerDefaultsFillOnlyWhatTheFileLeavesUnset) {
+  const std::string paper_vehicle = R"(name: p
+reference: {type: hover, position_m: [0, 0, 1]}
+)";
+  const qt::Scenario p = qt::load_scenario_text(paper_vehicle, "p.yaml");
+  EXPECT_FALSE(p.inner.channels);
+  EXPECT_FALSE(p.inner_weights_from_rule);
+  EXPECT_EQ(p.outer.attitude_update, qt::AttitudeUpdate::mpc);
+  const qt::Scenario pd = qt::load_scenario_text(paper_vehicle, "p.yaml", {"controller.defaults=design"});
+  ASSERT_TRUE(pd.inner.channels);
+  EXPECT_EQ(pd.outer.attitude_update, qt::AttitudeUpdate::mpc);
+
+  const std::string preset = R"(name: h
+vehicle: {preset: hummingbird}
+reference: {type: hover, position_m: [0, 0, 1]}
+)";
+  const qt::Scenario h = qt::load_scenario_text(preset, "h.yaml");
+  ASSERT_TRUE(h.inner.channels);
+  EXPECT_EQ(h.outer.attitude_update, qt::AttitudeUpdate::inner);
+  // One weight given: the file's weights (the rest the paper's), no design.
+  const qt::Scenario given = qt::load_scenario_text(preset, "h.yaml", {"controller.inner.omega3=0"});
+  EXPECT_FALSE(given.inner.channels);
+  EXPECT_EQ(given.inner.weights.omega3, 0.0);
+  EXPECT_EQ(given.inner.weights.omega_u, 1.5);
+  const qt::Scenario update = qt::load_scenario_text(preset, "h.yaml", {"controller.outer.attitude_update=mpc"});
+  EXPECT_TRUE(update.inner.channels);
+  EXPECT_EQ(update.outer.attitude_update, qt::AttitudeUpdate::mpc);
+  EXPECT_FALSE(update.attitude_update_from_rule);
+  // and `design --write` keeps it too (it replaced an explicit mpc before).
+  EXPECT_EQ(qt::design_weights_report(update, {}).designed.outer.attitude_update, qt::AttitudeUpdate::mpc);
+  EXPECT_EQ(qt::design_weights_report(h, {}).designed.outer.attitude_update, qt::AttitudeUpdate::inner);
+  // The field controllers have their own rules: the key is not theirs, and nothing changes for them.
+  const qt::Scenario se3 = qt::load_scenario_text(preset, "h.yaml", {"controller.type=geometric_se3"});
+  EXPECT_FALSE(se3.inner.channels);
+  // Written back: the weights are written as they flew, and reload bit for bit.
+  const qt::Scenario back = qt::load_scenario_text(qt::scenario_to_yaml(h), "back.yaml");
+  ASSERT_TRUE(back.inner.channels);
+  EXPECT_FALSE(back.inner_weights_from_rule);  // now the file's own
+  EXPECT_EQ(back.inner.channels->omega_u, h.inner.channels->omega_u);
+  EXPECT_EQ(back.inner.channels->gamma, h.inner.channels->gamma);
+  EXPECT_EQ(back.outer.attitude_update, qt::AttitudeUpdate::inner);
 }

@@ -5,9 +5,12 @@ Usage: rotor_cases.py QUADTRACK RESULTS_DIR OUT.json [BEFORE.json]
 
 Cases: scenarios/rotor_{helix,lemniscate,waypoints}.yaml × start errors (reference yaw, yaw error
 +0.2, +3.1, −3.1 rad, roll 0.3 rad, pitch 0.3 rad) × layouts (x, plus) × the registered controllers,
-on the scenarios' own vehicle and on every preset of `quadtrack presets`; and the same for the
-controllers with a `design` (the H∞ structures) with the weights `quadtrack design --write` chose for
-each scenario, layout and vehicle (RESULTS_DIR/designs/).
+on the scenarios' own vehicle and on every preset of `quadtrack presets`, each controller with its
+defaults (the H∞ structures' weights by `controller.defaults: auto`: the paper's on the paper's vehicle,
+the design's on a preset); and the H∞ structures again with the weights they do not fly by default: on
+the paper's vehicle those `quadtrack design --write` chose for each scenario and layout
+(RESULTS_DIR/designs/), on a preset the paper's (`--set controller.defaults=paper`). Which of the two a
+vehicle flies by default comes from `design --json`'s `flies_by_default`, not from this script.
 Every case is one `quadtrack run ... --set ...`; its status and whole-run metrics come from its
 metrics.json, and the tracking error after the start transient (RMS and max of ‖ξ − ξ_d‖ over
 t ≥ 10 s) from its trajectory.csv, which is then deleted (the logs would take ~1.5 GB). BEFORE.json is the
@@ -92,9 +95,12 @@ def design(args):
 
 
 def fly(args):
-    q, root, sc, start, euler, layout, ctl, preset, designed = args
+    """One case; `weights` is "default", "designed" (the file design --write wrote) or "paper"
+    (controller.defaults: paper)."""
+    q, root, sc, start, euler, layout, ctl, preset, weights = args
+    designed = weights == "designed"
     name = (f"{sc}__{layout}__{STARTS.index((start, euler))}__{ctl}" + (f"__{tag(preset)}" if preset else "")
-            + ("__designed" if designed else ""))
+            + ("" if weights == "default" else f"__{weights}"))
     out = os.path.join(root, name)
     yaw = math.remainder(REFERENCE_YAW[sc] + euler[2], 2 * math.pi)  # the initial yaw lies in [-pi, pi]
     e = [euler[0], euler[1], yaw]
@@ -102,10 +108,11 @@ def fly(args):
     source = design_path(root, sc, layout, preset) if designed else f"scenarios/{sc}.yaml"
     cmd = ([q, "run", source, "--out", out,
             "--set", f"initial_state.euler_rad=[{e[0]!r},{e[1]!r},{e[2]!r}]",
-            "--set", f"controller.type={ctl}"] + ([] if designed else case_sets(sc, layout, preset)))
+            "--set", f"controller.type={ctl}"] + ([] if designed else case_sets(sc, layout, preset))
+           + (["--set", "controller.defaults=paper"] if weights == "paper" else []))
     p = subprocess.run(cmd, capture_output=True, text=True)
     base = {"scenario": sc, "start": start, "layout": layout, "controller": ctl,
-            "preset": label(preset), "weights": "designed" if designed else "default"}
+            "preset": label(preset), "weights": weights}
     try:
         with open(os.path.join(out, "metrics.json"), encoding="utf-8") as f:
             m = json.load(f)
@@ -212,8 +219,17 @@ def main(argv):
     os.makedirs(os.path.join(root, "designs"), exist_ok=True)
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as ex:
         designs = list(ex.map(design, [(q, root, sc, lay, v) for v in vehicles for sc in SCENARIOS for lay in LAYOUTS]))
-        jobs = [(q, root, sc, s, e, lay, c, v, d) for d in (False, True) for v in vehicles for sc in SCENARIOS
-                for s, e in STARTS for lay in LAYOUTS for c in (designable if d else ctls)]
+        # Per vehicle, whether its scenarios fly the design by default (every scenario and layout alike).
+        by_default = {}
+        for d in designs:
+            by_default.setdefault(d["preset"], set()).add(bool(d["design"].get("flies_by_default")))
+        if any(len(s) != 1 for s in by_default.values()):
+            raise RuntimeError(f"the scenarios of a vehicle differ in their default weights: {by_default}")
+        other = {name: ("paper" if s == {True} else "designed") for name, s in by_default.items()}
+        jobs = [(q, root, sc, s, e, lay, c, v, "default") for v in vehicles for sc in SCENARIOS
+                for s, e in STARTS for lay in LAYOUTS for c in ctls]
+        jobs += [(q, root, sc, s, e, lay, c, v, other[label(v)]) for v in vehicles for sc in SCENARIOS
+                 for s, e in STARTS for lay in LAYOUTS for c in designable]
         flown = list(ex.map(fly, jobs))
     cases = [k for k in flown if k["preset"] is None and k["weights"] == "default"]
     vehicle_rows = []
@@ -226,10 +242,16 @@ def main(argv):
         for d in designs:
             if d["preset"] == name and d["design"]["channels"] != table[d["layout"]]["channels"]:
                 raise RuntimeError(f"{name}: the design of {d['scenario']} differs from {SCENARIOS[0]}'s")
+        default = summarise([k for k in mine if k["weights"] == "default"], ctls)
+        flown_other = summarise([k for k in mine if k["weights"] == other[name]], designable)
+        # The weights a vehicle flies by default are the default cases themselves, not flown twice.
+        as_default = {c: default[c] for c in designable}
         vehicle_rows.append({"name": name or "scenarios as written", "source": v["source"] if v and not v.get("aero") else "",
                              "aero": bool(v and v.get("aero")), "preset": v["name"] if v else None,
-                             "default": summarise([k for k in mine if k["weights"] == "default"], ctls),
-                             "designed": summarise([k for k in mine if k["weights"] == "designed"], designable),
+                             "default_weights": "designed" if other[name] == "paper" else "paper",
+                             "default": default,
+                             "paper": flown_other if other[name] == "paper" else as_default,
+                             "designed": flown_other if other[name] == "designed" else as_default,
                              "design": table})
     before = None
     if len(argv) == 5:
@@ -238,7 +260,7 @@ def main(argv):
     data = {"rotorpy": beside_rotorpy(q, root), "presets": presets, "scenarios": SCENARIOS, "starts": [s for s, _ in STARTS], "layouts": LAYOUTS, "controllers": ctls,
             "designable": designable, "settled_after_s": SETTLED_AFTER_S, "cases": cases, "counts": counts(cases),
             "counts_before": before, "vehicles": vehicle_rows,
-            "designed_cases": [k for k in flown if k["weights"] == "designed"]}
+            "other_weights_cases": [k for k in flown if k["weights"] != "default"]}
     write_json_atomic(out, data)
     return 0
 

@@ -131,16 +131,33 @@ GeometricSe3Params geometric_se3_params(const Scenario& s) {
   return p;
 }
 
+namespace {
+
+/// The core's refusal of an attitude_update the file never set says where it came from.
+template <class F>
+auto refusing_with_defaults(const Scenario& s, F f) {
+  try {
+    return f();
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    if (!s.attitude_update_from_rule || what.rfind("controller.outer.attitude_update", 0) != 0) throw;
+    throw std::invalid_argument(what + " (the file sets none: inner is controller.defaults: auto's choice for a vehicle "
+                                       "that is not the paper's)");
+  }
+}
+
+}  // namespace
+
 CoreParams firmware_core_params(const Scenario& s) {
   const PlantParams plant = s.plant_params();
   const Actuator actuator(plant.actuator, plant.arm_length_m);
-  return core_params(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator), &actuator);
+  return refusing_with_defaults(s, [&] { return core_params(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator), &actuator); });
 }
 
 CoreExport firmware_core_export(const Scenario& s) {
   const PlantParams plant = s.plant_params();
   const Actuator actuator(plant.actuator, plant.arm_length_m);
-  return core_export(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator), &actuator);
+  return refusing_with_defaults(s, [&] { return core_export(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator), &actuator); });
 }
 
 namespace {

@@ -47,7 +47,9 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   if (s.inner.general && !s.inner.channels)
     throw std::invalid_argument(s.source_file + ": controller.inner.weights: the design starts from eq. 28 weights "
                                 "(controller.inner.omega1.. or controller.inner.channel_weights), not general Q, S, R");
-  const HinfChannelWeights input = s.inner.channels ? *s.inner.channels : HinfChannelWeights::uniform(s.inner.weights);
+  // Weights the defaults' rule chose are not the file's: the design starts from the paper's, as the rule did.
+  const HinfChannelWeights input = s.inner.channels && !s.inner_weights_from_rule ? *s.inner.channels
+                                                                                   : HinfChannelWeights::uniform(s.inner.weights);
   const WeightDesignOptions o = design_options_for(s, options);
   const Vector4d authority = hover_authority(s.vehicle, s.plant.actuator);
   const WeightDesign d = design_hinf_weights(s.vehicle, authority, input, o);
@@ -56,16 +58,16 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   r.designed = s;
   r.designed.inner.channels = d.design;
   r.designed.inner.general = channel_general_weights(d.design);
+  r.designed.inner_weights_from_rule = false;  // the designed scenario's weights are its own (design --write writes them)
   // ---- The outer loop's recommended settings for a vehicle that is not the paper's (Table 1's mass and
   // inertia): eq. 34 inverted at every inner step with the present yaw (controller.outer.attitude_update:
   // inner), which keeps the thrust direction the MPC asked for while the vehicle yaws (docs/CONTROLLERS.md,
   // "Fast yaw"). The paper's vehicle keeps the paper's cascade, so its pages stay the paper's.
-  const VehicleParams table1;
-  const bool paper_vehicle = s.vehicle.mass_kg == table1.mass_kg && s.vehicle.inertia_kgm2 == table1.inertia_kgm2;
-  // Only over the paper's update (the default): a scenario that chose inner_feedforward keeps it.
+  const bool paper_vehicle = is_paper_vehicle(s.vehicle);
+  // Only where the file gives no attitude_update: a scenario that chose one (mpc included) keeps it.
   const bool recommend_inner = !paper_vehicle && s.controller == "underactuated_hinf" &&
                                s.outer.attitude_inversion == AttitudeInversion::exact &&
-                               s.outer.attitude_update == AttitudeUpdate::mpc;
+                               s.outer.attitude_update == AttitudeUpdate::mpc && !s.attitude_update_given;
   if (recommend_inner) r.designed.outer.attitude_update = AttitudeUpdate::inner;
 
   nlohmann::json& j = r.json;
@@ -77,12 +79,14 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
                   {"rate_fraction", o.rate_fraction}, {"motor_time_constant_s", o.motor_time_constant_s},
                   {"inner_rate_hz", o.inner_rate_hz}};
   j["gamma"] = {{"input", d.input.gamma}, {"design", d.design.gamma}};
+  j["flies_by_default"] = s.inner_weights_from_rule;  // controller.defaults chose these weights already
   j["theorem"] = "all conditions of the Theorem hold";
   std::ostringstream os;
   os << s.name << ": H-infinity weights for the vehicle's authority (" << j["actuator"].get<std::string>()
      << " mode, nominal mass " << s.vehicle.mass_kg << " kg";
   if (o.motor_time_constant_s > 0) os << ", motor lag " << o.motor_time_constant_s << " s";
   os << ", inner loop " << o.inner_rate_hz << " Hz)\n"
+     << (s.inner_weights_from_rule ? "the scenario gives no weights and flies these designed ones (controller.defaults); the input is the paper's\n" : "")
      << "criterion: the step response from the error envelope demands at most " << o.authority_fraction
      << " of the authority at hover; fastest pole <= " << d.channels[0].pole_limit << " rad/s\n\n";
   char line[512];
@@ -125,6 +129,30 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
     os << "Outer loop (--write): controller.outer.attitude_update: inner (the vehicle is not the paper's; docs/CONTROLLERS.md, \"Fast yaw\")\n";
   r.text = os.str();
   return r;
+}
+
+bool is_paper_vehicle(const VehicleParams& v) {
+  const VehicleParams table1;
+  return v.mass_kg == table1.mass_kg && v.inertia_kgm2 == table1.inertia_kgm2;
+}
+
+void apply_controller_defaults(Scenario& s, bool weights_given, bool attitude_update_given) {
+  const bool hinf = s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32" ||
+                    s.controller == "fully_actuated_hinf_mpcxyz";
+  if (!hinf) return;
+  const bool design = s.controller_defaults == ControllerDefaults::design ||
+                      (s.controller_defaults == ControllerDefaults::automatic && !is_paper_vehicle(s.vehicle));
+  if (!design || weights_given) return;
+  const DesignReport r = design_weights_report(s, WeightDesignOptions{});
+  s.inner.channels = r.designed.inner.channels;
+  s.inner.general = r.designed.inner.general;
+  s.inner_weights_from_rule = true;
+  // The paper's vehicle under `design` gets the design's weights; its attitude_update the design
+  // recommends only for another vehicle (design_weights_report), so the rule and `design --write` agree.
+  if (!attitude_update_given && r.designed.outer.attitude_update != s.outer.attitude_update) {
+    s.outer.attitude_update = r.designed.outer.attitude_update;
+    s.attitude_update_from_rule = true;
+  }
 }
 
 }  // namespace quadtrack

@@ -24,4 +24,16 @@ WeightDesignOptions design_options_for(const Scenario& s, WeightDesignOptions op
 /// the margin (authority / demand). Throws std::invalid_argument or HinfInfeasible.
 DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions& options);
 
+/// Whether `v` is the paper's vehicle: Table 1's nominal mass and inertia (a preset or a file's own
+/// vehicle that differs in either is another vehicle, whatever its rotors).
+bool is_paper_vehicle(const VehicleParams& v);
+
+/// controller.defaults applied to a loaded scenario (the loader calls it once every key is read): for an
+/// H∞ structure whose file gives no weight key (`weights_given` false) and a rule that picks the design
+/// (`design`, or `auto` on a vehicle that is not the paper's), the weights become `design_weights_report`'s
+/// from the paper's with the default options; and, for underactuated_hinf with the exact inversion whose
+/// file gives no attitude_update (`attitude_update_given` false), the attitude_update it recommends.
+/// Throws as design_weights_report does.
+void apply_controller_defaults(Scenario& s, bool weights_given, bool attitude_update_given);
+
 }  // namespace quadtrack

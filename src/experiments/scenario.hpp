@@ -46,6 +46,9 @@ struct PlantSpec {
   ActuatorParams actuator;
 };
 
+/// controller.defaults (Scenario::controller_defaults).
+enum class ControllerDefaults { automatic, paper, design };
+
 struct Scenario {
   std::string name = "unnamed";
   std::string description;
@@ -63,6 +66,17 @@ struct Scenario {
   Vector3d initial_body_rate_radps = Vector3d::Zero();
   ReferenceParams reference;
   std::string controller = "underactuated_hinf";  ///< controller.type: a name in the registry (experiments/controllers.hpp)
+  /// controller.defaults: what the H∞ structures' weights (and the paper cascade's attitude_update) are when
+  /// the file gives none. `automatic` (the word `auto`): the paper's for the paper's vehicle (Table 1's mass
+  /// and inertia), `quadtrack design`'s rule for any other; `paper`, `design`: that one on any vehicle.
+  ControllerDefaults controller_defaults = ControllerDefaults::automatic;
+  /// Set by the loader when the rule chose the design: the weights in `inner.channels` and the
+  /// attitude_update came from it, not from the file (`design` then starts from the paper's weights again).
+  bool inner_weights_from_rule = false;
+  bool attitude_update_from_rule = false;
+  /// Set by the loader when the file (after --set) gives controller.outer.attitude_update: neither the rule
+  /// nor `design --write` replaces it.
+  bool attitude_update_given = false;
   /// Parameters of registered controllers outside the built-in sections: "controller.<name>.<key>" → value.
   std::map<std::string, double> extra_params;
   InnerParams inner;

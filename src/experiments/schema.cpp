@@ -493,7 +493,14 @@ std::vector<Field> declarations() {
        nested()},
       {"controller.type", "", "underactuated_hinf", choice_of({}), "one of the registered controllers (`quadtrack controllers`)", {}, "", "",
        member(&S::controller)},
-      {"controller.inner", "", "", section("{omega1, ...}"), "the H∞ inner loop", kHinf, "", "",
+      {"controller.defaults", "", "auto", choice_of({"auto", "paper", "design"}),
+       "the H∞ weights when the file gives none, and underactuated_hinf's attitude_update when it gives none: auto, the paper's on "
+       "the paper's vehicle (Table 1's mass and inertia) and `quadtrack design`'s on any other (what `design --write` would write); "
+       "paper or design, that on any vehicle (docs/CONTROLLERS.md, \"Designing the weights\")", kHinf, "", "paper",
+       word<ControllerDefaults>({{ControllerDefaults::automatic, "auto"}, {ControllerDefaults::paper, "paper"}, {ControllerDefaults::design, "design"}},
+                                &S::controller_defaults)},
+      {"controller.inner", "", "", section("{omega1, ...}"), "the H∞ inner loop; its weights' defaults below are the paper's, which a vehicle "
+       "that is not the paper's replaces by the design's (controller.defaults)", kHinf, "", "",
        nested()},
       {"controller.inner.omega1", "", "0.1", number_gt(0, 1e6), "eq. 28 weight on the error rate", kHinf, "", "0.2",
        member(&S::inner, &InnerParams::weights, &HinfWeights::omega1).only_if(eq28_weights)},
@@ -568,7 +575,7 @@ std::vector<Field> declarations() {
       {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
        "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle",
        word<AttitudeInversion>({{AttitudeInversion::exact, "exact"}, {AttitudeInversion::small_angle, "small_angle"}}, &S::outer, &OuterParams::attitude_inversion)},
-      {"controller.outer.attitude_update", "", "mpc", choice_of({"mpc", "inner", "inner_feedforward"}),
+      {"controller.outer.attitude_update", "", "mpc (inner on a vehicle that is not the paper's: controller.defaults)", choice_of({"mpc", "inner", "inner_feedforward"}),
        "when eq. 34 is inverted: mpc, once per MPC step with the yaw measured then, φ_d, θ_d held and prefiltered (the paper's); "
        "inner, at every inner step with the present yaw, from the prefiltered thrust directions (fast yaw); "
        "inner_feedforward, as inner with only the MPC's correction prefiltered and eq. 35's feedforward taken from the setpoint at every inner step "

@@ -191,7 +191,7 @@ METHOD = {
                       'none: "smooth" has no number', "by the MPC every Δt"],
     "ROBUSTNESS.md.j2": ["every number below comes", "over every run that ended"],
     "ROTOR_FLIGHT.md.j2": ["every case is one", "Every case", "every preset is a quad-x",
-                           "is every controller with its default", "of every vehicle here",
+                           "is every controller as the scenario leaves it", "of every vehicle here",
                            "every rotor thrusts", "0 in every RotorPy preset", "experiments never set it",
                            "the force never pushes", "every 1 ms period", "in every ISE", "and has none;",
                            "never as settled"],
