@@ -87,6 +87,26 @@ TEST(YawTracking, TheFirmwareCoreRefusesTheInnerUpdateByName) {
   EXPECT_NO_THROW(core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt));
 }
 
+// The float32 build of the core's law refuses the inner update at load, and the error is the key's own, at
+// its line in the file: it was reported as controller.inner at the inner section's line.
+TEST(YawTracking, TheFloat32LawRefusesTheInnerUpdateAtItsKeysLine) {
+  const std::string text = "name: t\n"
+                           "reference: {type: hover, position_m: [0, 0, 1]}\n"
+                           "controller:\n"
+                           "  type: underactuated_hinf_f32\n"
+                           "  inner: {rate_hz: 1000}\n"
+                           "  outer:\n"
+                           "    attitude_update: inner\n";
+  try {
+    load_scenario_text(text, "t.yaml");
+    FAIL() << "underactuated_hinf_f32 accepted attitude_update: inner";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("t.yaml:7:", 0), 0u) << what;  // line 7: attitude_update's
+    EXPECT_NE(what.find("controller.outer.attitude_update = inner"), std::string::npos) << what;
+  }
+}
+
 const std::string kScenarios = QUADTRACK_SOURCE_DIR "/scenarios/";
 
 double position_rmse(const RunOutput& r) {

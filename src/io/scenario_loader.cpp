@@ -657,9 +657,25 @@ void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
     (void)make_controller(s);
   } catch (const std::exception& e) {
     const std::string what = e.what();
+    YAML::Node n = root.IsMap() && root["controller"].IsDefined() ? root["controller"] : root;
+    if (what.rfind("controller.", 0) == 0) {
+      // A message that starts with its key ("controller.outer.attitude_update = inner: ..."): that key, at
+      // its own line when the file (or a --set) gives it, else at the nearest section that is there.
+      key = what.substr(0, what.find_first_of(" :="));
+      YAML::Node at = root;
+      std::size_t from = 0;
+      while (at.IsMap() && from < key.size()) {
+        const std::size_t dot = key.find('.', from);
+        const YAML::Node next = at[key.substr(from, dot == std::string::npos ? std::string::npos : dot - from)];
+        if (!next.IsDefined()) break;
+        at.reset(next);
+        if (at.Mark().line >= 0) n.reset(at);
+        from = dot == std::string::npos ? key.size() : dot + 1;
+      }
+      throw ConfigError(c.where(n, key) + ": the controller cannot be built from these settings: " + what);
+    }
     if (what.find("dare") != std::string::npos) key = "controller.outer";
     else if (what.find("care") != std::string::npos || what.find("hinf") != std::string::npos) key = "controller.inner";
-    const YAML::Node n = root.IsMap() && root["controller"].IsDefined() ? root["controller"] : root;
     throw ConfigError(c.where(n, key) + ": " + key + ": the controller cannot be built from these settings: " + what);
   }
   // A design that builds may still have no solution: gains that overflow (ω1 = 1e-80), a pole that is not
