@@ -7,6 +7,9 @@
 
 #include "control/cascade.hpp"
 #include "control/controller.hpp"
+#include "control/cascade_pid.hpp"
+#include "control/geometric_se3.hpp"
+#include "control/yaw_braking.hpp"
 #include "experiments/controllers.hpp"
 #include "experiments/runner.hpp"
 #include "io/scenario_loader.hpp"
@@ -231,6 +234,26 @@ TEST(Saturation, TheCollectiveForATorqueIsTheLargestAtWhichTheTorqueMixesWhole) 
   // AND a torque no collective can mix whole is given the middle of the range, not less (cutting further
   // gains it nothing: the torque's share is then limited by the rotors' minimum as much as by their maximum)
   EXPECT_DOUBLE_EQ(a.collective_for_torque_n(Eigen::Vector2d(50.0, 0.0)), mid);
+}
+
+}  // namespace
+}  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+// The field baselines' yaw limit (control/yaw_braking.hpp). Its pieces: the split recomposes R_d with R_tilt
+// carrying R_d's thrust axis; the rate limit is the braking law r² = 2 α d.
+TEST(Saturation, TheYawBrakingSplitRecomposesTheDesiredAttitude) {
+  const Matrix3d R = rotation_body_to_inertial(Vector3d(0.2, -0.1, 0.4));
+  const Matrix3d R_d = rotation_body_to_inertial(Vector3d(-0.15, 0.25, 2.9));
+  const TiltYawSplit s = split_tilt_yaw(R, R_d);
+  // Rotations composed in double: a few ulps of 1 (1e-12 leaves three orders of margin).
+  EXPECT_LT((s.R_tilt * rotation_about_z(s.yaw_rad) - R_d).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((s.R_tilt.col(2) - R_d.col(2)).norm(), 1e-12);
+  // At α = 2 rad/s² a yaw error of 1 rad brakes from 2 rad/s: √(2·2·1).
+  EXPECT_DOUBLE_EQ(yaw_braking_rate_limit(-1.0, 2.0), 2.0);
+  EXPECT_EQ(yaw_braking_rate_limit(1.0, 0.0), 0.0);  // no authority: no yaw rate asked
 }
 
 }  // namespace
