@@ -1,5 +1,7 @@
 #include "control/underactuated_hinf.hpp"
 
+#include <algorithm>
+
 #include "control/controller.hpp"
 #include "math/rotations.hpp"
 
@@ -25,8 +27,11 @@ double rotor_yaw_error_limit(const HinfDesign& design, const VehicleParams& nomi
   const HinfGains k = hinf_gains(design, pm.I_aa, Matrix4d::Zero());
   const double alpha = authority.yaw_torque_max_nm(nominal.mass_kg * nominal.gravity_mps2) / nominal.inertia_kgm2.z();
   const double kd_over_kp = k.K_D(3, 3) / k.K_P(3, 3);
-  if (!(alpha > 0) || !(kd_over_kp > 0)) return std::numeric_limits<double>::infinity();
-  return 2.0 * alpha * kd_over_kp * kd_over_kp;
+  const double infinity = std::numeric_limits<double>::infinity();
+  if (!(kd_over_kp > 0)) return infinity;
+  const double braking = alpha > 0 ? 2.0 * alpha * kd_over_kp * kd_over_kp : infinity;
+  const double lag = authority.motor_time_constant_s > 0 ? kYawLagTurnRad * kd_over_kp / authority.motor_time_constant_s : infinity;
+  return std::min(braking, lag);
 }
 
 UnderactuatedHinf::UnderactuatedHinf(const VehicleParams& nominal, const InnerParams& params)

@@ -58,11 +58,23 @@ GeneralizedForce applied_forces_eq29(const PartitionedModel& pm, const VehicleSt
                                      const Vector4d& q_ddot_c);
 
 /// The yaw error limit on rotors. The law drives the yaw rate towards −(K_P/K_D)·e_ψ (its sliding line,
-/// hover gains of `design`). With |e_ψ| ≤ e_max the commanded yaw rate is at most r = (K_P/K_D)·e_max,
-/// and the vehicle can stop from r within e_max at the yaw authority's acceleration α = τ_z,max(mg)/I_zz
-/// when r²/(2α) ≤ e_max, i.e. for e_max = 2α(K_D/K_P)². A π rad yaw error is then flown at the rate r
-/// instead of a spin-up the rotors cannot brake (docs/CONTROLLERS.md, "Saturation"). Infinity when the
-/// vehicle has no yaw authority at hover or the design no yaw stiffness.
+/// hover gains of `design`), so with |e_ψ| ≤ e_max the yaw rate it asks for is at most r = (K_P/K_D)·e_max.
+/// e_max is the smaller of two limits on r:
+///  * braking: the vehicle can stop from r within e_max at the yaw authority's acceleration
+///    α = τ_z,max(mg)/I_zz when r²/(2α) ≤ e_max, i.e. e_max ≤ 2α(K_D/K_P)²;
+///  * motor lag: r·T_m ≤ kYawLagTurnRad, i.e. e_max ≤ kYawLagTurnRad·(K_D/K_P)/T_m. A torque the law
+///    changes acts about T_m later (the rotors' first-order lag), so at a yaw rate r the body turns by
+///    r·T_m before a braking torque takes hold — and the roll/pitch set-points, the thrust direction seen
+///    from the yawing body, turn by r·T_m before the tilt torque that follows them acts: the tilt is
+///    delivered that angle away from where it is asked (the feed-forward of the set-points' rates cannot
+///    undo a lag the law does not model). On a small vehicle, whose yaw authority is large for its inertia
+///    (the Crazyflie: α ≈ 330 rad/s², braking allows 26 rad) and whose motors are slow for it (72 ms), a
+///    π rad yaw error otherwise spins it up to ~20 rad/s (1.4 rad per T_m), and from a start 3.1 rad off
+///    it turned more than a full revolution past the target and tipped over (docs/ROTOR_FLIGHT.md).
+/// A π rad yaw error is then flown at the rate r instead of a spin-up the rotors cannot brake or the
+/// tilt cannot follow (docs/CONTROLLERS.md, "Saturation"). Infinity when neither limit applies (no yaw
+/// authority at hover and no lag, or no yaw stiffness in the design).
+inline constexpr double kYawLagTurnRad = 0.25;  ///< the turn per motor time constant the limit allows [rad] (14°: cos = 0.97)
 double rotor_yaw_error_limit(const HinfDesign& design, const VehicleParams& nominal, const RotorAuthority& authority);
 
 class UnderactuatedHinf {

@@ -168,6 +168,7 @@ std::optional<RotorAuthority> rotor_authority(const ActuatorParams& p) {
   const auto [lo, hi] = p.collective_thrust_range(1.0);
   RotorAuthority a{lo / 4.0, hi / 4.0, std::numeric_limits<double>::infinity()};
   for (const Rotor& r : p.rotor_table(1.0)) a.drag_to_thrust_m = std::min(a.drag_to_thrust_m, r.drag_to_thrust_m);
+  a.motor_time_constant_s = p.motor_time_constant_s;
   return a;
 }
 

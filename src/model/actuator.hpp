@@ -126,6 +126,9 @@ struct RotorAuthority {
   /// collective range (where the roll/pitch authority is largest, so cutting further buys no torque) and at
   /// most thrust_max_n(); thrust_max_n() when the table is not known.
   double collective_for_torque_n(const Eigen::Vector2d& torque_xy_nm) const;
+  /// T_m of the rotors' first-order lag [s] (0: none), for the yaw error limit of the H∞ structures
+  /// (rotor_yaw_error_limit): a yaw rate r turns the body by r·T_m before a change of torque acts.
+  double motor_time_constant_s = 0.0;
 };
 
 /// The rotors' authority in rotors mode; empty in wrench mode (the paper's actuator, whose controllers
