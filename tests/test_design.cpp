@@ -3,14 +3,23 @@
 // within the limit, the Theorem's conditions) on every preset.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
+#include <iomanip>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "control/hinf_design.hpp"
+#include "control/hinf_gains.hpp"
+#include "control/underactuated_hinf.hpp"
 #include "experiments/design.hpp"
 #include "experiments/runner.hpp"
 #include "io/scenario_loader.hpp"
 #include "io/scenario_writer.hpp"
+#include "math/rotations.hpp"
+#include "model/actuator.hpp"
 #include "model/lagrangian.hpp"
 #include "model/presets.hpp"
 
@@ -198,4 +207,96 @@ reference: {type: hover, position_m: [0, 0, 1]}
   EXPECT_EQ(flown.sim.status.code, qt::ExitCode::ok) << flown.sim.status.reason;
   // Within 5 cm of the hover point at the end: the roll error is gone and the integral has settled.
   EXPECT_LT(std::abs(flown.sim.last.state.position_m.z() - 1.0), 0.05);
+}
+
+namespace {
+
+// The rotor matrix's plant for a preset (tools/rotor_cases.py: the rotor scenario's +40 % mass and inertia,
+// cross inertia 2.5/2/1.5 % of I_xx), here without its disturbance steps.
+std::vector<std::string> preset_overrides(const qt::VehiclePreset& p) {
+  const double ixx = p.vehicle.inertia_kgm2.x();
+  std::ostringstream cross;
+  cross << std::setprecision(17) << "plant.cross_inertia_kgm2={xy: " << 0.025 * ixx << ", xz: " << 0.02 * ixx
+        << ", yz: " << 0.015 * ixx << "}";
+  return {"vehicle.preset=" + p.name, cross.str(), "disturbances=[]"};
+}
+
+struct YawLimitParts {
+  double limit, braking, lag, kp_over_kd;
+};
+
+// rotor_yaw_error_limit's two bounds recomputed from the hover gains (its header's formulas).
+YawLimitParts yaw_limit_parts(const qt::Scenario& s) {
+  const qt::HinfDesign d = qt::inner_design(s.inner);
+  const qt::PartitionedModel pm = qt::partitioned_model(qt::VehicleState{}, s.vehicle);
+  const qt::HinfGains k = qt::hinf_gains(d, pm.I_aa, qt::Matrix4d::Zero());
+  const qt::RotorAuthority a = *qt::rotor_authority(s.plant.actuator);
+  const double alpha = a.yaw_torque_max_nm(s.vehicle.mass_kg * s.vehicle.gravity_mps2) / s.vehicle.inertia_kgm2.z();
+  const double kd_kp = k.K_D(3, 3) / k.K_P(3, 3);
+  return {qt::rotor_yaw_error_limit(d, s.vehicle, a), 2.0 * alpha * kd_kp * kd_kp,
+          qt::kYawLagTurnRad * kd_kp / a.motor_time_constant_s, 1.0 / kd_kp};
+}
+
+}  // namespace
+
+// The yaw error limit on rotors is the smaller of its braking and motor-lag bounds, so the yaw rate the law
+// asks for, r = (K_P/K_D)·e_max, turns the body by at most kYawLagTurnRad in one motor time constant and
+// can be braked within e_max, on every preset with its designed weights. On the paper's vehicle (the rotor
+// scenarios as written, the paper's weights) the braking bound is the smaller, so its runs are those of the
+// braking rule alone; on the Crazyflie the lag bound is (the braking one allows ~26 rad there).
+TEST(Design, TheRotorYawErrorLimitKeepsTheAskedYawRateWithinTheMotorLagAndTheBraking) {
+  const qt::Scenario paper = qt::load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/rotor_lemniscate.yaml");
+  const YawLimitParts p = yaw_limit_parts(paper);
+  EXPECT_EQ(p.limit, p.braking);  // exactly: std::min returns the braking bound itself
+  EXPECT_GT(p.lag, 5.0 * p.braking);
+  for (const qt::VehiclePreset& preset : qt::vehicle_presets()) {
+    const qt::Scenario s = qt::load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/rotor_lemniscate.yaml", preset_overrides(preset));
+    const YawLimitParts q = yaw_limit_parts(qt::design_weights_report(s, {}).designed);
+    EXPECT_EQ(q.limit, std::min(q.braking, q.lag)) << preset.name;
+    // 1e-12 relative: the products of the same doubles in another order.
+    EXPECT_LE(q.kp_over_kd * q.limit * s.plant.actuator.motor_time_constant_s, qt::kYawLagTurnRad * (1 + 1e-12)) << preset.name;
+    if (preset.name == "crazyflie2") {
+      EXPECT_GT(q.braking, 3.14159);  // the braking bound alone does not limit a half-turn error
+      EXPECT_LT(q.limit, 1.0);
+    }
+  }
+}
+
+// The behaviour the lag bound exists for: the designed Crazyflie, on the rotor matrix's lemniscate with its
+// +40 % mass and inertia, started 3.1 rad off in yaw either way. Before the bound both H∞ structures spun up
+// to ~20 rad/s (1.4 rad per 72 ms motor time constant), could not brake — the heavier vehicle's collective
+// leaves less yaw authority than the nominal hover's, and the roll/pitch loops chasing set-points that turn
+// with the yaw take most of the rest — and turned 5.9-7.3 rad past the target (a full revolution and more);
+// two of the four diverged. Now each turns the short way at the planned rate: it ends ok, its peak yaw rate
+// turns the body by at most 2 kYawLagTurnRad per motor time constant (the planned rate plus the overshoot the
+// lag adds to it, measured ~1.5×), and it passes the target by less than 1 rad.
+TEST(Design, TheDesignedCrazyflieTurnsAHalfTurnYawErrorWithoutSpinningPastTheTarget) {
+  const qt::VehiclePreset* cf = nullptr;
+  for (const qt::VehiclePreset& p : qt::vehicle_presets())
+    if (p.name == "crazyflie2") cf = &p;
+  ASSERT_NE(cf, nullptr);
+  for (const char* ctl : {"underactuated_hinf", "fully_actuated_hinf_mpcxyz"}) {
+    for (double yaw : {3.1, -3.1}) {
+      std::vector<std::string> o = preset_overrides(*cf);
+      std::ostringstream e;
+      e << std::setprecision(17) << "initial_state.euler_rad=[0, 0, " << yaw << "]";
+      o.insert(o.end(), {e.str(), "duration_s=4"});
+      const qt::Scenario s = qt::load_scenario(QUADTRACK_SOURCE_DIR "/scenarios/rotor_lemniscate.yaml", o);
+      // As the matrix flies it: `design --write`'s file, then `run --set controller.type=...`.
+      const qt::Scenario flown = qt::load_scenario_text(qt::scenario_to_yaml(qt::design_weights_report(s, {}).designed),
+                                                        "designed.yaml", {std::string("controller.type=") + ctl});
+      const qt::RunOutput run = qt::run_scenario(flown, qt::Record::log_rate);
+      ASSERT_EQ(run.sim.status.code, qt::ExitCode::ok) << ctl << " " << yaw << ": " << run.sim.status.reason;
+      // The reference yaw is 0: the short way from ±3.1 rad goes towards 0 against the sign of the start.
+      double unwrapped = yaw, previous = yaw, past = -1e9, peak_rate = 0;
+      for (const qt::Sample& x : run.sim.record) {
+        unwrapped += qt::wrap_angle(x.state.euler_rad.z() - previous);
+        previous = x.state.euler_rad.z();
+        past = std::max(past, yaw > 0 ? -unwrapped : unwrapped);
+        peak_rate = std::max(peak_rate, std::abs(x.state.euler_rate_radps.z()));
+      }
+      EXPECT_LT(past, 1.0) << ctl << " " << yaw;
+      EXPECT_LT(peak_rate * s.plant.actuator.motor_time_constant_s, 2.0 * qt::kYawLagTurnRad) << ctl << " " << yaw;
+    }
+  }
 }

@@ -70,7 +70,7 @@ GeneralizedForce applied_forces_eq29(const PartitionedModel& pm, const VehicleSt
 ///    undo a lag the law does not model). On a small vehicle, whose yaw authority is large for its inertia
 ///    (the Crazyflie: α ≈ 330 rad/s², braking allows 26 rad) and whose motors are slow for it (72 ms), a
 ///    π rad yaw error otherwise spins it up to ~20 rad/s (1.4 rad per T_m), and from a start 3.1 rad off
-///    it turned more than a full revolution past the target and tipped over (docs/ROTOR_FLIGHT.md).
+///    it turned more than a full revolution past the target and, on the lemniscate, diverged (docs/ROTOR_FLIGHT.md).
 /// A π rad yaw error is then flown at the rate r instead of a spin-up the rotors cannot brake or the
 /// tilt cannot follow (docs/CONTROLLERS.md, "Saturation"). Infinity when neither limit applies (no yaw
 /// authority at hover and no lag, or no yaw stiffness in the design).
