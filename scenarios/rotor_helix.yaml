@@ -24,7 +24,8 @@ reference:
 controller:
   type: underactuated_hinf
   # No weights: controller.defaults flies the paper's on this vehicle (Table 1's), and the design's on the
-  # presets docs/ROTOR_FLIGHT.md puts under it with --set vehicle.preset=NAME.
+  # presets docs/ROTOR_FLIGHT.md puts under it (tools/rotor_cases.py preset_sets, which also sizes the
+  # cross inertia and the steps to the preset: this file's are too large for the Crazyflie).
   inner: {rate_hz: 1000}
   outer: {dt_s: 0.1, horizon_N2: 6, control_horizon_Nu: 3, Q_diag: [5, 5, 10, 5, 5, 10], R_diag: [65, 65]}
 disturbances:

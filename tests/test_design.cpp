@@ -250,7 +250,7 @@ reference: {type: hover, position_m: [0, 0, 1]}
   const qt::Scenario h = qt::load_scenario_text(preset, "h.yaml");
   ASSERT_TRUE(h.inner.channels);
   EXPECT_EQ(h.outer.attitude_update, qt::AttitudeUpdate::inner);
-  // One weight given: the file's weights (the rest the paper's), no design.
+  // One weight given: the file's weights (the rest the paper's), no designed weights.
   const qt::Scenario given = qt::load_scenario_text(preset, "h.yaml", {"controller.inner.omega3=0"});
   EXPECT_FALSE(given.inner.channels);
   EXPECT_EQ(given.inner.weights.omega3, 0.0);
@@ -265,13 +265,54 @@ reference: {type: hover, position_m: [0, 0, 1]}
   // The field controllers have their own rules: the key is not theirs, and nothing changes for them.
   const qt::Scenario se3 = qt::load_scenario_text(preset, "h.yaml", {"controller.type=geometric_se3"});
   EXPECT_FALSE(se3.inner.channels);
-  // Written back: the weights are written as they flew, and reload bit for bit.
-  const qt::Scenario back = qt::load_scenario_text(qt::scenario_to_yaml(h), "back.yaml");
+  // Written back, the rule's choices are not written (as the baselines' bandwidth rules write no gains):
+  // the reload applies the rule again, to the same weights bit for bit, and a --set of the rule on the
+  // written file still acts (it did nothing while the written weights counted as the file's).
+  const std::string written = qt::scenario_to_yaml(h);
+  EXPECT_EQ(written.find("channel_weights"), std::string::npos) << written;
+  EXPECT_EQ(written.find("attitude_update"), std::string::npos) << written;
+  const qt::Scenario back = qt::load_scenario_text(written, "back.yaml");
   ASSERT_TRUE(back.inner.channels);
-  EXPECT_FALSE(back.inner_weights_from_rule);  // now the file's own
+  EXPECT_TRUE(back.inner_weights_from_rule);
   EXPECT_EQ(back.inner.channels->omega_u, h.inner.channels->omega_u);
   EXPECT_EQ(back.inner.channels->gamma, h.inner.channels->gamma);
   EXPECT_EQ(back.outer.attitude_update, qt::AttitudeUpdate::inner);
+  const qt::Scenario back_paper = qt::load_scenario_text(written, "back.yaml", {"controller.defaults=paper"});
+  EXPECT_FALSE(back_paper.inner.channels);
+  EXPECT_EQ(back_paper.outer.attitude_update, qt::AttitudeUpdate::mpc);
+  // A weight given keeps the weights the file's, but not the outer loop's part (design --write writes
+  // inner whatever the weights).
+  EXPECT_EQ(given.outer.attitude_update, qt::AttitudeUpdate::inner);
+  // The vehicle within 1e-9 of Table 1's is the paper's: 0.1 · 7.4 is 0.7400000000000001.
+  EXPECT_FALSE(qt::load_scenario_text(paper_vehicle, "p.yaml", {"vehicle.mass_kg=0.7400000000000001"}).inner.channels);
+  EXPECT_TRUE(qt::load_scenario_text(paper_vehicle, "p.yaml", {"vehicle.mass_kg=0.7401"}).inner.channels);
+}
+
+// What changes the controller of a loaded scenario applies the rule again (compare flies every
+// controller from one file): a file written for geometric_se3 on a preset flies underactuated_hinf with
+// the design and inner, and the float32 law with the design and mpc (it has no inner), as each would
+// loaded from a file of its own type.
+TEST(Design, ControllerDefaultsFollowAChangeOfController) {
+  const std::string text = R"(name: h
+vehicle: {preset: quad450}
+reference: {type: hover, position_m: [0, 0, 1]}
+controller: {type: geometric_se3}
+)";
+  qt::Scenario s = qt::load_scenario_text(text, "h.yaml");
+  EXPECT_FALSE(s.inner.channels);
+  for (const char* type : {"underactuated_hinf", "underactuated_hinf_f32", "fully_actuated_hinf_mpcxyz", "underactuated_hinf"}) {
+    s.controller = type;
+    qt::apply_controller_defaults(s);
+    const qt::Scenario own = qt::load_scenario_text(text, "h.yaml", {std::string("controller.type=") + type});
+    ASSERT_TRUE(s.inner.channels) << type;
+    EXPECT_EQ(s.inner.channels->omega_u, own.inner.channels->omega_u) << type;
+    EXPECT_EQ(s.outer.attitude_update, own.outer.attitude_update) << type;
+  }
+  EXPECT_EQ(s.outer.attitude_update, qt::AttitudeUpdate::inner);
+  s.controller = "cascade_pid";
+  qt::apply_controller_defaults(s);
+  EXPECT_FALSE(s.inner.channels);
+  EXPECT_EQ(s.outer.attitude_update, qt::AttitudeUpdate::mpc);
 }
 
 namespace {

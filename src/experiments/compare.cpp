@@ -1,5 +1,7 @@
 #include "experiments/compare.hpp"
 
+#include "experiments/design.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -14,6 +16,7 @@ namespace quadtrack {
 Scenario with_controller(Scenario s, std::string type, double bw) {
   const ControllerEntry& e = controller_entry(type);
   s.controller = e.name;
+  apply_controller_defaults(s);  // the rule of controller.defaults for this type (the file's was another's)
   if (bw > 0 && e.set_bandwidth) e.set_bandwidth(s, bw);
   return s;
 }

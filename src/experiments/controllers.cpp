@@ -141,8 +141,9 @@ auto refusing_with_defaults(const Scenario& s, F f) {
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
     if (!s.attitude_update_from_rule || what.rfind("controller.outer.attitude_update", 0) != 0) throw;
-    throw std::invalid_argument(what + " (the file sets none: inner is controller.defaults: auto's choice for a vehicle "
-                                       "that is not the paper's)");
+    throw std::invalid_argument(what + " (the file sets none: inner is controller.defaults: " +
+                                (s.controller_defaults == ControllerDefaults::design ? "design" : "auto") +
+                                "'s choice for a vehicle that is not the paper's)");
   }
 }
 

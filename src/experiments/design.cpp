@@ -1,5 +1,6 @@
 #include "experiments/design.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
@@ -58,17 +59,22 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   r.designed = s;
   r.designed.inner.channels = d.design;
   r.designed.inner.general = channel_general_weights(d.design);
-  r.designed.inner_weights_from_rule = false;  // the designed scenario's weights are its own (design --write writes them)
+  // The designed scenario's weights and attitude_update are its own: design --write writes them.
+  r.designed.inner_weights_from_rule = false;
+  r.designed.inner_weights_given = true;
   // ---- The outer loop's recommended settings for a vehicle that is not the paper's (Table 1's mass and
   // inertia): eq. 34 inverted at every inner step with the present yaw (controller.outer.attitude_update:
   // inner), which keeps the thrust direction the MPC asked for while the vehicle yaws (docs/CONTROLLERS.md,
   // "Fast yaw"). The paper's vehicle keeps the paper's cascade, so its pages stay the paper's.
   const bool paper_vehicle = is_paper_vehicle(s.vehicle);
   // Only where the file gives no attitude_update: a scenario that chose one (mpc included) keeps it.
+  // (One whose rule chose inner already has it.)
   const bool recommend_inner = !paper_vehicle && s.controller == "underactuated_hinf" &&
                                s.outer.attitude_inversion == AttitudeInversion::exact &&
                                s.outer.attitude_update == AttitudeUpdate::mpc && !s.attitude_update_given;
   if (recommend_inner) r.designed.outer.attitude_update = AttitudeUpdate::inner;
+  r.designed.attitude_update_from_rule = false;
+  r.designed.attitude_update_given = true;
 
   nlohmann::json& j = r.json;
   j["scenario"] = s.name;
@@ -79,14 +85,18 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
                   {"rate_fraction", o.rate_fraction}, {"motor_time_constant_s", o.motor_time_constant_s},
                   {"inner_rate_hz", o.inner_rate_hz}};
   j["gamma"] = {{"input", d.input.gamma}, {"design", d.design.gamma}};
-  j["flies_by_default"] = s.inner_weights_from_rule;  // controller.defaults chose these weights already
+  // controller.defaults chose these weights already: only with the options the rule designs with.
+  const bool flies = s.inner_weights_from_rule && default_design_options(s, options);
+  j["flies_by_default"] = flies;
   j["theorem"] = "all conditions of the Theorem hold";
   std::ostringstream os;
   os << s.name << ": H-infinity weights for the vehicle's authority (" << j["actuator"].get<std::string>()
      << " mode, nominal mass " << s.vehicle.mass_kg << " kg";
   if (o.motor_time_constant_s > 0) os << ", motor lag " << o.motor_time_constant_s << " s";
   os << ", inner loop " << o.inner_rate_hz << " Hz)\n"
-     << (s.inner_weights_from_rule ? "the scenario gives no weights and flies these designed ones (controller.defaults); the input is the paper's\n" : "")
+     << (flies ? "the scenario gives no weights and flies these designed ones (controller.defaults); the input is the paper's\n"
+         : s.inner_weights_from_rule ? "the scenario gives no weights and flies the design with the default options (controller.defaults), not these; the input is the paper's\n"
+                                     : "")
      << "criterion: the step response from the error envelope demands at most " << o.authority_fraction
      << " of the authority at hover; fastest pole <= " << d.channels[0].pole_limit << " rad/s\n\n";
   char line[512];
@@ -132,27 +142,48 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
 }
 
 bool is_paper_vehicle(const VehicleParams& v) {
+  // Table 1's values to 1 part in 10⁹: a mass computed as 0.1 · 7.4 (0.7400000000000001) is the paper's.
   const VehicleParams table1;
-  return v.mass_kg == table1.mass_kg && v.inertia_kgm2 == table1.inertia_kgm2;
+  auto same = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::abs(b); };
+  return same(v.mass_kg, table1.mass_kg) && same(v.inertia_kgm2.x(), table1.inertia_kgm2.x()) &&
+         same(v.inertia_kgm2.y(), table1.inertia_kgm2.y()) && same(v.inertia_kgm2.z(), table1.inertia_kgm2.z());
 }
 
-void apply_controller_defaults(Scenario& s, bool weights_given, bool attitude_update_given) {
+bool default_design_options(const Scenario& s, const WeightDesignOptions& options) {
+  const WeightDesignOptions a = design_options_for(s, options), b = design_options_for(s, WeightDesignOptions{});
+  return a.envelope == b.envelope && a.authority_fraction == b.authority_fraction && a.lag_fraction == b.lag_fraction &&
+         a.rate_fraction == b.rate_fraction;
+}
+
+void apply_controller_defaults(Scenario& s) {
+  // Undo what an earlier call set: the rule is re-applied to the scenario as it is now.
+  if (s.inner_weights_from_rule) {
+    s.inner.channels.reset();
+    s.inner.general.reset();
+    s.inner_weights_from_rule = false;
+  }
+  if (s.attitude_update_from_rule) {
+    s.outer.attitude_update = AttitudeUpdate::mpc;
+    s.attitude_update_from_rule = false;
+  }
   const bool hinf = s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32" ||
                     s.controller == "fully_actuated_hinf_mpcxyz";
   if (!hinf) return;
+  const bool paper_vehicle = is_paper_vehicle(s.vehicle);
   const bool design = s.controller_defaults == ControllerDefaults::design ||
-                      (s.controller_defaults == ControllerDefaults::automatic && !is_paper_vehicle(s.vehicle));
-  if (!design || weights_given) return;
+                      (s.controller_defaults == ControllerDefaults::automatic && !paper_vehicle);
+  if (!design) return;
+  // The outer loop's part, as design_weights_report recommends it (whatever the weights).
+  if (!paper_vehicle && !s.attitude_update_given && s.controller == "underactuated_hinf" &&
+      s.outer.attitude_inversion == AttitudeInversion::exact && s.outer.attitude_update == AttitudeUpdate::mpc) {
+    s.outer.attitude_update = AttitudeUpdate::inner;
+    s.attitude_update_from_rule = true;
+  }
+  if (s.inner_weights_given) return;
   const DesignReport r = design_weights_report(s, WeightDesignOptions{});
   s.inner.channels = r.designed.inner.channels;
   s.inner.general = r.designed.inner.general;
   s.inner_weights_from_rule = true;
-  // The paper's vehicle under `design` gets the design's weights; its attitude_update the design
-  // recommends only for another vehicle (design_weights_report), so the rule and `design --write` agree.
-  if (!attitude_update_given && r.designed.outer.attitude_update != s.outer.attitude_update) {
-    s.outer.attitude_update = r.designed.outer.attitude_update;
-    s.attitude_update_from_rule = true;
-  }
 }
 
 }  // namespace quadtrack

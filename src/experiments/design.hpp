@@ -28,12 +28,18 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
 /// vehicle that differs in either is another vehicle, whatever its rotors).
 bool is_paper_vehicle(const VehicleParams& v);
 
-/// controller.defaults applied to a loaded scenario (the loader calls it once every key is read): for an
-/// H∞ structure whose file gives no weight key (`weights_given` false) and a rule that picks the design
-/// (`design`, or `auto` on a vehicle that is not the paper's), the weights become `design_weights_report`'s
-/// from the paper's with the default options; and, for underactuated_hinf with the exact inversion whose
-/// file gives no attitude_update (`attitude_update_given` false), the attitude_update it recommends.
+/// controller.defaults applied to a scenario: the loader calls it once every key is read, and whatever
+/// changes the controller type or the vehicle of a loaded scenario calls it again (`compare`). What an
+/// earlier call set is undone first. With a rule that picks the design (`design`, or `auto` on a vehicle
+/// that is not the paper's), for an H∞ structure:
+/// - when the file gives no weight key (Scenario::inner_weights_given), the weights become
+///   `design_weights_report`'s from the paper's with the default options;
+/// - for underactuated_hinf with the exact inversion on a vehicle that is not the paper's, when the file
+///   gives no attitude_update (Scenario::attitude_update_given), `inner`, as `design --write` writes it.
 /// Throws as design_weights_report does.
-void apply_controller_defaults(Scenario& s, bool weights_given, bool attitude_update_given);
+void apply_controller_defaults(Scenario& s);
+
+/// Whether `options` are the default design options for `s` (the ones the rule designs with).
+bool default_design_options(const Scenario& s, const WeightDesignOptions& options);
 
 }  // namespace quadtrack

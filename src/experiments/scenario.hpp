@@ -77,6 +77,8 @@ struct Scenario {
   /// Set by the loader when the file (after --set) gives controller.outer.attitude_update: neither the rule
   /// nor `design --write` replaces it.
   bool attitude_update_given = false;
+  /// Set by the loader when the file (after --set) gives any H∞ weight key: the rule then sets no weight.
+  bool inner_weights_given = false;
   /// Parameters of registered controllers outside the built-in sections: "controller.<name>.<key>" → value.
   std::map<std::string, double> extra_params;
   InnerParams inner;

@@ -494,9 +494,10 @@ std::vector<Field> declarations() {
       {"controller.type", "", "underactuated_hinf", choice_of({}), "one of the registered controllers (`quadtrack controllers`)", {}, "", "",
        member(&S::controller)},
       {"controller.defaults", "", "auto", choice_of({"auto", "paper", "design"}),
-       "the H∞ weights when the file gives none, and underactuated_hinf's attitude_update when it gives none: auto, the paper's on "
-       "the paper's vehicle (Table 1's mass and inertia) and `quadtrack design`'s on any other (what `design --write` would write); "
-       "paper or design, that on any vehicle (docs/CONTROLLERS.md, \"Designing the weights\")", kHinf, "", "paper",
+       "the H∞ weights when the file gives none (with the default design options), and underactuated_hinf's attitude_update when it "
+       "gives none (inner for a vehicle that is not the paper's, whatever the weights): auto, the paper's on the paper's vehicle "
+       "(Table 1's mass and inertia, to 1e-9) and `quadtrack design`'s on any other (what `design --write` would write); "
+       "paper or design, that on any vehicle (docs/CONTROLLERS.md, \"The weights a scenario flies without any\")", kHinf, "", "paper",
        word<ControllerDefaults>({{ControllerDefaults::automatic, "auto"}, {ControllerDefaults::paper, "paper"}, {ControllerDefaults::design, "design"}},
                                 &S::controller_defaults)},
       {"controller.inner", "", "", section("{omega1, ...}"), "the H∞ inner loop; its weights' defaults below are the paper's, which a vehicle "
@@ -521,7 +522,10 @@ std::vector<Field> declarations() {
       {"controller.inner.weights.gamma", "", "—", number_gt(0, 1e12), "general weights: γ (> sqrt(σ_max(R)))", kHinf, "", ""},
       {"controller.inner.channel_weights", "", "—", section("{omega1, omega2, omega3, omega_u: [z, phi, theta, psi], gamma}"),
        "instead of the ω's: eq. 28 weights per channel (what `quadtrack design --write` writes; docs/CONTROLLERS.md)", kHinf, "", "",
-       nested().only_if([](const S& s) { return s.inner.channels.has_value(); })},
+       nested().only_if([](const S& s) { return s.inner.channels.has_value(); })
+           // Weights controller.defaults chose are not written: a reload (or a --set of the rule or the
+           // vehicle on the written file) applies the rule again, as the baselines' bandwidth rules are.
+           .written_if([](const S& s) { return !s.inner_weights_from_rule; })},
       {"controller.inner.channel_weights.omega1", "", "—", list_of(4, number_gt(0, 1e6)), "per channel [z, φ, θ, ψ]", kHinf, "", "",
        channel(&HinfChannelWeights::omega1)},
       {"controller.inner.channel_weights.omega2", "", "—", list_of(4, number_in(0, 1e6)), "per channel [z, φ, θ, ψ]", kHinf, "", "",
@@ -575,14 +579,15 @@ std::vector<Field> declarations() {
       {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
        "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle",
        word<AttitudeInversion>({{AttitudeInversion::exact, "exact"}, {AttitudeInversion::small_angle, "small_angle"}}, &S::outer, &OuterParams::attitude_inversion)},
-      {"controller.outer.attitude_update", "", "mpc (inner on a vehicle that is not the paper's: controller.defaults)", choice_of({"mpc", "inner", "inner_feedforward"}),
+      {"controller.outer.attitude_update", "", "mpc (underactuated_hinf: inner on a vehicle that is not the paper's, controller.defaults)", choice_of({"mpc", "inner", "inner_feedforward"}),
        "when eq. 34 is inverted: mpc, once per MPC step with the yaw measured then, φ_d, θ_d held and prefiltered (the paper's); "
        "inner, at every inner step with the present yaw, from the prefiltered thrust directions (fast yaw); "
        "inner_feedforward, as inner with only the MPC's correction prefiltered and eq. 35's feedforward taken from the setpoint at every inner step "
        "(docs/CONTROLLERS.md, \"Fast yaw\"; neither is in the firmware core)",
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "inner",
        word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}, {AttitudeUpdate::inner_feedforward, "inner_feedforward"}}, &S::outer, &OuterParams::attitude_update)
-           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
+           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })
+           .written_if([](const S& s) { return !s.attitude_update_from_rule; })},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
        "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
        "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "

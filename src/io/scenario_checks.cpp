@@ -1,5 +1,7 @@
 #include "io/scenario_checks.hpp"
 
+#include "experiments/design.hpp"
+
 #include <cmath>
 
 #include "math/rotations.hpp"
@@ -65,6 +67,28 @@ void check_steady_wind(const Context& c, MapReader& wind, const Scenario& s) {
            : "no wind here: it acts only through drag on the airspeed, and plant.linear_drag_nspm " + drag +
                  " acts along the inertial axes whose coefficient is not 0, none of which the wind blows along (" +
                  aero_state + "); give the drag a coefficient along the wind, enable vehicle.aero, or remove the wind");
+}
+
+/// controller.defaults, once every key is read (the rule needs the vehicle, the actuator and the rates):
+/// it fills in only what the file (after --set) leaves unset.
+void apply_defaults(Scenario& s, const YAML::Node& root, const yaml_reading::Context& c) {
+  const YAML::Node ctl = root.IsMap() ? root["controller"] : YAML::Node();
+  const YAML::Node in = ctl.IsMap() ? ctl["inner"] : YAML::Node();
+  const YAML::Node out = ctl.IsMap() ? ctl["outer"] : YAML::Node();
+  bool weights_given = false;
+  if (in.IsMap())
+    for (const char* k : {"omega1", "omega2", "omega3", "omega_u", "gamma", "weights", "channel_weights"})
+      weights_given = weights_given || in[k].IsDefined();
+  const bool update_given = out.IsMap() && out["attitude_update"].IsDefined();
+  s.attitude_update_given = update_given;
+  s.inner_weights_given = weights_given;
+  try {
+    apply_controller_defaults(s);
+  } catch (const std::exception& e) {
+    const YAML::Node n = ctl.IsMap() && ctl["defaults"].IsDefined() ? ctl["defaults"] : (ctl.IsDefined() ? ctl : root);
+    throw ConfigError(c.where(n, "controller.defaults") + ": controller.defaults: the design rule found no weights for this vehicle: " +
+                      e.what() + " (give the weights, or set controller.defaults: paper)");
+  }
 }
 
 }  // namespace quadtrack

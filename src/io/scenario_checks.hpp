@@ -16,4 +16,9 @@ void check_initial_rates(const yaml_reading::Context& c, yaml_reading::MapReader
 /// `wind`: the reader of the wind section, after its keys.
 void check_steady_wind(const yaml_reading::Context& c, yaml_reading::MapReader& wind, const Scenario& s);
 
+/// controller.defaults (experiments/design.hpp, apply_controller_defaults), once every key is read: records
+/// which of the rule's keys the file (after --set) gives, then applies the rule; a design the rule cannot
+/// make is a ConfigError naming controller.defaults. `root`: the scenario's YAML after the overrides.
+void apply_defaults(Scenario& s, const YAML::Node& root, const yaml_reading::Context& c);
+
 }  // namespace quadtrack

@@ -25,7 +25,6 @@
 #include "experiments/controllers.hpp"
 #include "experiments/schema.hpp"
 #include "io/outputs.hpp"
-#include "experiments/design.hpp"
 #include "io/scenario_checks.hpp"
 #include "io/yaml_reader.hpp"
 #include "math/rotations.hpp"
@@ -687,27 +686,6 @@ void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
       const YAML::Node n = root.IsMap() && root["controller"].IsDefined() ? root["controller"] : root;
       throw ConfigError(c.where(n, g.key) + ": " + g.key + ": the design has no solution for these settings: " + why);
     }
-  }
-}
-
-/// controller.defaults, once every key is read (the rule needs the vehicle, the actuator and the rates):
-/// it fills in only what the file (after --set) leaves unset.
-void apply_defaults(Scenario& s, const YAML::Node& root, const Context& c) {
-  const YAML::Node ctl = root.IsMap() ? root["controller"] : YAML::Node();
-  const YAML::Node in = ctl.IsMap() ? ctl["inner"] : YAML::Node();
-  const YAML::Node out = ctl.IsMap() ? ctl["outer"] : YAML::Node();
-  bool weights_given = false;
-  if (in.IsMap())
-    for (const char* k : {"omega1", "omega2", "omega3", "omega_u", "gamma", "weights", "channel_weights"})
-      weights_given = weights_given || in[k].IsDefined();
-  const bool update_given = out.IsMap() && out["attitude_update"].IsDefined();
-  s.attitude_update_given = update_given;
-  try {
-    apply_controller_defaults(s, weights_given, update_given);
-  } catch (const std::exception& e) {
-    const YAML::Node n = ctl.IsMap() && ctl["defaults"].IsDefined() ? ctl["defaults"] : (ctl.IsDefined() ? ctl : root);
-    throw ConfigError(c.where(n, "controller.defaults") + ": controller.defaults: the design rule found no weights for this vehicle: " +
-                      e.what() + " (give the weights, or set controller.defaults: paper)");
   }
 }
 
