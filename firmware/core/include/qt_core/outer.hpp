@@ -158,10 +158,12 @@ template <> constexpr float polygon_inset_floor<float>() { return 2.5e-5f; }
 
 /// schedule: spread. The work units of one step before its QP (XyMpc::work): clearing the Hessian and
 /// gradient, one per block row i of H (N2), one per block row's terms of the Hessian and gradient (N2),
-/// the weights R and this step's constraints, and the unconstrained solve or the QP's factorisation, then
-/// (the QP) H⁻¹ in two halves; the fallback's unconstrained solve adds one more. A unit is at most one
-/// block row's products or half of H⁻¹'s columns, so that at N2 = 15, Nu = 5 one unit and the inner law
-/// stay within a 1 kHz tick's budget (docs/EMBEDDED.md).
+/// the weights R and this step's constraints, and the unconstrained solve or the QP's factorisation with
+/// a fifth of H⁻¹'s columns, then (the QP) the rest of H⁻¹ in two halves; the fallback's unconstrained
+/// solve adds one more. A unit is at most one block row's products or a part of H⁻¹'s columns, and a QP
+/// advance at most one pick or one step (a drop's refactorisation split over two advances,
+/// DenseQp::form_reduced), so that at N2 = 15, Nu = 5 one unit and the inner law stay within a 1 kHz
+/// tick's budget (docs/EMBEDDED.md).
 constexpr int spread_setup_units(int n2) { return 2 * n2 + 5; }
 
 /// schedule: spread. The QP's iteration limit in a period of `ticks` inner updates, chosen so that the
@@ -346,11 +348,12 @@ class XyMpc {
       } else {
         qp_.max_iterations = qp_iteration_limit_;
         if (!qp_.begin_factor(hessian_, gradient_)) unit_ = kSetupUnits + 1;  // not convex: the QP's advance ends it
+        else qp_.begin_inverse(0, kInverseFirst);
       }
     } else if (u == 2 * N2 + 4) {
-      qp_.begin_inverse(0, NU);  // H⁻¹'s first half of its 2·NU columns
+      qp_.begin_inverse(kInverseFirst, kInverseSecond);
     } else if (u == kSetupUnits) {
-      qp_.begin_inverse(NU, 2 * NU);
+      qp_.begin_inverse(kInverseSecond, 2 * NU);  // and the unconstrained minimiser from H⁻¹
     } else if (u == kFallbackUnit) {
       llt_.compute(hessian_);
       moves_ = -llt_.solve(gradient_);
@@ -413,7 +416,12 @@ class XyMpc {
 
  private:
   static constexpr int kFallbackUnit = 1000;
-  static constexpr int kSetupUnits = spread_setup_units(N2);  ///< the last, H⁻¹'s second half
+  static constexpr int kSetupUnits = spread_setup_units(N2);  ///< the last, H⁻¹'s last columns
+  /// H⁻¹'s 2·NU columns over three units: a fifth with the factorisation, then the rest in halves, the
+  /// second with the unconstrained minimiser H⁻¹g (at N2 = 15, Nu = 5: 2, 4 and 4 columns; measured, the
+  /// factorisation costs about two columns and H⁻¹g about a half).
+  static constexpr int kInverseFirst = 2 * NU / 5;
+  static constexpr int kInverseSecond = kInverseFirst + (2 * NU - kInverseFirst) / 2;
   /// H of eq. 44 for the thrusts thrust_[j] = U1d(l).
   void build_prediction() {
     for (int i = 0; i < N2; ++i) prediction_row(i);

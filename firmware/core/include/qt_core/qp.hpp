@@ -63,6 +63,7 @@ class DenseQp {
     q_ = 0;
     for (int i = 0; i < M; ++i) is_active_[i] = false;
     factored_ = 0;
+    formed_ = -1;
     warm_next_ = 0;
     picked_ = -1;
     finished_ = false;
@@ -124,11 +125,14 @@ class DenseQp {
     is_active_[active_[k]] = false;
     for (int j = k; j + 1 < q_; ++j) {
       normals_.col(j) = normals_.col(j + 1);
+      g_active_.col(j) = g_active_.col(j + 1);
       active_[j] = active_[j + 1];
       lambda_[j] = lambda_[j + 1];
     }
     --q_;
-    factored_ = -1;
+    // The reduced matrix of the remaining ones is formed here and factored at the next advance: the two
+    // halves of the refactorisation in two advances, so that neither carries both (docs/EMBEDDED.md).
+    form_reduced();
     return false;
   }
 
@@ -181,9 +185,8 @@ class DenseQp {
       return true;
     }
     if (factored_ != q_) {
-      for (int j = 0; j < q_; ++j) g_active_.col(j) = h_inverse_ * normals_.col(j);
-      for (int i = 0; i < q_; ++i)
-        for (int j = 0; j < q_; ++j) reduced_(i, j) = normals_.col(i).dot(g_active_.col(j));
+      if (formed_ != q_) form_reduced();
+      formed_ = -1;
       if (!cholesky(reduced_, q_)) return false;
       factored_ = q_;
     }
@@ -194,17 +197,26 @@ class DenseQp {
     for (int j = 0; j < q_; ++j) step_z_ -= step_r_[j] * g_active_.col(j);
     return true;
   }
+  /// NᵀH⁻¹N of the q_ active normals into reduced_'s lower triangle, the part cholesky() reads; the
+  /// columns of g_active_ = H⁻¹N are kept with the active set (appended as h_np_, moved on a drop: the
+  /// same numbers H⁻¹n_j would give again, as −(H⁻¹a) and H⁻¹(−a) are the same in IEEE arithmetic).
+  void form_reduced() {
+    for (int j = 0; j < q_; ++j)
+      for (int i = j; i < q_; ++i) reduced_(i, j) = normals_.col(i).dot(g_active_.col(j));
+    factored_ = -1;
+    formed_ = q_;
+  }
   void append(S np_hinv_np) {
     g_active_.col(q_) = h_np_;
     if (factored_ != q_) {
-      factored_ = -1;
+      factored_ = formed_ = -1;
       return;
     }
     S l2 = S(0);
     for (int j = 0; j < q_; ++j) l2 += forward_[j] * forward_[j];
     const S d2 = np_hinv_np - l2;
     if (!(d2 > S(0))) {
-      factored_ = -1;
+      factored_ = formed_ = -1;
       return;
     }
     for (int j = 0; j < q_; ++j) reduced_(q_, j) = forward_[j];
@@ -261,7 +273,9 @@ class DenseQp {
   S lambda_[N] = {};
   int active_[N] = {};
   bool is_active_[M] = {};
-  int q_ = 0, factored_ = 0, iterations_ = 0;
+  /// factored_: the active count reduced_ holds the Cholesky factor for (−1: none); formed_: the count
+  /// whose NᵀH⁻¹N reduced_ holds unfactored (−1: none).
+  int q_ = 0, factored_ = 0, formed_ = -1, iterations_ = 0;
 };
 
 }  // namespace qt_core
