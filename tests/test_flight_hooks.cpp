@@ -175,6 +175,61 @@ TEST(FlightHooks, CrazyflieFailsWithTheRotorTablesOrderForTheMotors) {
   EXPECT_FALSE(fly_crazyflie(QT_CF_FORCE, CfFlip::motor_order));
 }
 
+TEST(FlightHooks, CrazyflieForceTorqueGivesWhatItsRotorsCanAndFeedsBackWhatItGaveUp) {
+  // GIVEN controlModeForceTorque from 0.2 m below and 0.7 m aside the setpoint, 0.4 rad of roll and pitch
+  // and 0.5 rad of yaw off it and tumbling at 4 rad/s: the first commands are beyond the rotors (18 ticks;
+  // a deeper start or a faster tumble leaves the thrust-first mixer no torque and the body is lost).
+  // The firmware's power distribution clips each motor at 0 and shifts all four down at the cap, and reports
+  // nothing back: the hook must give it a wrench the rotors can give and feed the core what its own mixer
+  // gave up, or the integrators wind up while the power distribution clips (docs/EMBEDDED.md).
+  const Vehicle& veh = crazyflie();
+  static qt_cf_hook_t hook;
+  ASSERT_EQ(qt_cf_init(&hook, veh.blob.data(), veh.blob.size(), QT_CF_FORCE_TORQUE), QT_CORE_OK);
+  const double f_max = veh.s.plant.actuator.rotor_thrust_max_n;
+  const double arm = veh.s.vehicle.arm_length_m / std::sqrt(2.0);
+  const double c = veh.s.plant.actuator.drag_to_thrust_m;
+  Eigen::Matrix4d a;  // [U1; τ_B] = A f in the firmware's motor layout M1..M4
+  for (int i = 0; i < 4; ++i) a.col(i) << 1.0, arm * kMotorXY[i][1], -arm * kMotorXY[i][0], kMotorSpin[i] * c;
+  const Eigen::Matrix4d a_inv = a.inverse();
+  auto forces = [&](float u1, const float tau[3]) {
+    return Eigen::Vector4d(a_inv * Eigen::Vector4d(u1, tau[0], tau[1], tau[2]));
+  };
+  Body b;
+  b.p = Eigen::Vector3d(0.7, 0, 0.8);
+  b.eta = Eigen::Vector3d(0.4, -0.4, 0.5);
+  b.w = Eigen::Vector3d(4, -4, 0);
+  qt_cf_setpoint_t sp{};
+  sp.mode_x = sp.mode_y = sp.mode_z = sp.mode_yaw = QT_CF_MODE_ABS;
+  sp.position_m[2] = 1.0f;
+  qt_cf_control_t control{};
+  int infeasible = 0, fed_back = 0;
+  for (uint32_t tick = 1; tick <= 6000 && b.finite(); ++tick) {
+    qt_cf_state_t st{};
+    st.roll_deg = float(kDeg * b.eta.x()), st.pitch_deg = float(-kDeg * b.eta.y()), st.yaw_deg = float(kDeg * b.eta.z());
+    for (int i = 0; i < 3; ++i) st.position_m[i] = float(b.p[i]), st.velocity_mps[i] = float(b.v[i]);
+    qt_cf_sensors_t sensors{};
+    for (int i = 0; i < 3; ++i) sensors.gyro_dps[i] = float(kDeg * b.w[i]);
+    ASSERT_EQ(qt_cf_update(&hook, &control, &sp, &sensors, &st, tick), QT_CF_UPDATED);
+    // THEN every output is inside the rotors' range (float32 rounding of the core's mixer: 1e-4 of f_max) ...
+    const Eigen::Vector4d f = forces(control.thrust_n, control.torque_nm);
+    EXPECT_GE(f.minCoeff(), -1e-4 * f_max) << "tick " << tick;
+    EXPECT_LE(f.maxCoeff(), f_max * (1 + 1e-4)) << "tick " << tick;
+    // ... and each core command the rotors could not give (beyond their range by 1e-3 of f_max, well above
+    // that rounding) is reported to the core before its next update.
+    const Eigen::Vector4d raw = forces(hook.command.thrust_n, hook.command.torque_body_nm);
+    if (raw.minCoeff() < -1e-3 * f_max || raw.maxCoeff() > f_max * (1 + 1e-3)) {
+      ++infeasible;
+      if (hook.allocation != 0) ++fed_back;
+      EXPECT_NE(hook.allocation, 0u) << "tick " << tick << ": the core's command was beyond the rotors and nothing was fed back";
+    }
+    Eigen::Vector4d w = a * f.cwiseMax(0.0).cwiseMin(f_max);  // the firmware's rotors as the stack drives them
+    b.step(veh, w[0], w.tail<3>(), 1e-3);
+  }
+  EXPECT_GT(infeasible, 10) << "the flight never saturated the rotors: the test cannot see the feedback";
+  EXPECT_EQ(fed_back, infeasible);
+  EXPECT_TRUE(recovered(b, 0.0));
+}
+
 TEST(FlightHooks, CrazyflieMotorOrderPutsARollTorqueOnTheLeftMotors) {
   // A positive roll torque raises the left (+y) side: M3 (back-left) and M4 (front-left) above M1, M2.
   const float rotor[4] = {0.12f, 0.10f, 0.10f, 0.12f};  // the table's rotors 1 (front-left) and 4 (back-left) up

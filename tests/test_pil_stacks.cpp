@@ -112,6 +112,53 @@ TEST(PilStacks, RotorAuthorityIsTheCoresAndForceModeGivesBackTheCommand) {
   EXPECT_GT((stacks::crazyflie_forces(control, shifted).torque_nm - back.torque_nm).norm(), 1e-3);
 }
 
+TEST(PilStacks, ForceTorquePowerDistributionShiftsAtTheCapAndClipsAtZero) {
+  // The Crazyflie's controlModeForceTorque as the harness models it (docs/EMBEDDED.md): motor forces from
+  // the wrench, all four shifted down by the largest excess over the cap, then each clipped at 0.
+  const stacks::RotorTable table = table_of(load_scenario(kScenarios + "rotor_helix.yaml"));
+  const double f_max = table.rotor_max_n.maxCoeff();
+  auto through = [&](const Eigen::Vector4d& f) {
+    const Eigen::Vector4d w = table.allocation * f;
+    qt_cf_control_t c{};
+    c.mode = QT_CF_FORCE_TORQUE;
+    c.thrust_n = static_cast<float>(w[0]);
+    for (int i = 0; i < 3; ++i) c.torque_nm[i] = static_cast<float>(w[i + 1]);
+    const BodyCommand b = stacks::crazyflie_force_torque(c, table);
+    return Eigen::Vector4d(table.allocation.inverse() * Eigen::Vector4d(b.thrust_n, b.torque_nm.x(), b.torque_nm.y(), b.torque_nm.z()));
+  };
+  const double tol = 1e-6 * f_max;  // the float32 thrustSi and torques
+  // Inside the range: the motors get what was asked.
+  const Eigen::Vector4d inside(0.3, 0.5, 0.6, 0.4);
+  EXPECT_LT((through(inside * f_max) - inside * f_max).norm(), tol);
+  // One motor 0.2 f_max over the cap: all four 0.2 f_max lower (the torques kept, the thrust lost).
+  const Eigen::Vector4d over(1.2, 0.5, 0.6, 0.4);
+  EXPECT_LT((through(over * f_max) - Eigen::Vector4d(1.0, 0.3, 0.4, 0.2) * f_max).norm(), tol);
+  // Shifted below 0: that motor clipped at 0, the others kept.
+  const Eigen::Vector4d both(1.3, 0.5, 0.2, 0.4);
+  EXPECT_LT((through(both * f_max) - Eigen::Vector4d(1.0, 0.2, 0.0, 0.1) * f_max).norm(), tol);
+}
+
+TEST(PilStacks, TheCarriedSetpointHasNoJerkSnapOrYawAcceleration) {
+  Setpoint r;
+  r.position_m << 1, 2, 3;
+  r.velocity_mps << 0.1, 0.2, 0.3;
+  r.acceleration_mps2 << 1, -1, 0.5;
+  r.jerk_mps3 << 3, 2, 1;
+  r.snap_mps4 << -4, 5, 6;
+  r.yaw_rad = 0.4, r.yaw_rate_radps = 0.2, r.yaw_acceleration_radps2 = 0.7;
+  const Setpoint c = stacks::carried_setpoint(r);
+  EXPECT_EQ(c.position_m, r.position_m);
+  EXPECT_EQ(c.velocity_mps, r.velocity_mps);
+  EXPECT_EQ(c.acceleration_mps2, r.acceleration_mps2);
+  EXPECT_EQ(c.yaw_rad, r.yaw_rad);
+  EXPECT_EQ(c.yaw_rate_radps, r.yaw_rate_radps);
+  EXPECT_EQ(c.jerk_mps3, Eigen::Vector3d::Zero());
+  EXPECT_EQ(c.snap_mps4, Eigen::Vector3d::Zero());
+  EXPECT_EQ(c.yaw_acceleration_radps2, 0.0);
+  // Extrapolated, as a controller without a preview does for its horizon and its lead: the acceleration held.
+  EXPECT_EQ(c.extrapolated(0.6).acceleration_mps2, r.acceleration_mps2);
+}
+
 TEST(CoreHorizons, RefusesAnUnsupportedPairNamingTheKeysAndThePairs) {
   Scenario s = load_scenario(kScenarios + "paper_helix.yaml");
   s.outer.horizon_N2 = 10;

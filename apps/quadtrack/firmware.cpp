@@ -222,9 +222,22 @@ int cmd_pil(const PilCommandOptions& o) {
   const std::vector<std::uint8_t>& blob = p.blob;
   AtomicDirectory target(o.out, "pil", {o.scenario, o.firmware, o.core_image});
 
-  // The references: the double controller, and the same float32 core on this host.
-  const RunOutput host = run_scenario(with_controller(s, "underactuated_hinf"), Record::none);
-  const RunOutput host_f32 = run_scenario(s, Record::none);
+  // The references: the double controller, and the same float32 core on this host, each with the reference
+  // information the flight's core gets: through a hook, what the stack's setpoint carries (no preview, no
+  // jerk or snap: the present acceleration held); through the core's interface, the preview and the
+  // setpoint to snap. With the full preview the double run is flown too, for what a hook's missing
+  // preview costs.
+  const bool carried = hook != PilHook::core;
+  const Scenario host_s = with_controller(s, "underactuated_hinf");
+  auto comparator = [&](const Scenario& sc) {
+    if (!carried) return run_scenario(sc, Record::none);
+    CarriedSetpointController c(make_controller(sc));
+    return run_scenario(sc, Record::none, nullptr, nullptr, &c);
+  };
+  const RunOutput host = comparator(host_s);
+  const RunOutput host_f32 = comparator(s);
+  const std::optional<RunOutput> host_full =
+      carried ? std::optional<RunOutput>(run_scenario(host_s, Record::none)) : std::nullopt;
 
   const auto [flash, ram] = image_sizes(o.core_image);
   std::vector<std::string> soft = soft_double_symbols(o.core_image);
@@ -328,6 +341,23 @@ int cmd_pil(const PilCommandOptions& o) {
   j["ise_host"] = ise_json(host);
   j["ise_host_f32"] = ise_json(host_f32);
   j["position_ise_difference"] = diff;
+  // What the comparators (ise_host, ise_host_f32) were given, and, through a hook, the double run with the
+  // full preview: what the stack's missing preview costs, apart from the float32 and conversion difference.
+  j["comparator_reference"] = carried ? "setpoint_carried" : "full_preview";
+  j["comparator_reference_note"] =
+      carried ? "the stack's setpoint as the hook gets it: position, velocity, acceleration, yaw and yaw rate; no jerk, "
+                "snap, yaw acceleration or preview, so the MPC's horizon and the feedforward lead see the present "
+                "acceleration held, as in the hook"
+              : "the reference's preview at each MPC step and the setpoint to snap (the lead's Taylor series), as "
+                "qt_core's interface takes them";
+  if (host_full) {
+    const double full = position_ise(*host_full);
+    j["ise_host_full_preview"] = ise_json(*host_full);
+    j["missing_preview_ise_change"] = full > 0 ? (ise_host - full) / full : 0.0;
+  } else {
+    j["ise_host_full_preview"] = nullptr;
+    j["missing_preview_ise_change"] = nullptr;
+  }
   j["targets"] = {
       {"inner_p99_instructions", 5000}, {"mpc_p99_instructions", 50000}, {"mpc_constrained_p99_instructions", 150000},
       {"flash_bytes", 65536}, {"ram_bytes", 16384}, {"stack_bytes", 4096}, {"position_ise_difference", 0.01}};
@@ -340,7 +370,10 @@ int cmd_pil(const PilCommandOptions& o) {
             << p.control_horizon_Nu << "): " << j["outcome"].get<std::string>();
   if (!pil.sim.status.reason.empty()) std::cout << " (" << pil.sim.status.reason << " at t = " << pil.sim.status.time_s << " s)";
   std::cout << "\n  position ISE: firmware " << ise_fw
-            << ", host double " << ise_host << " (difference " << 100.0 * diff << " %), host float32 " << position_ise(host_f32)
+            << ", host double " << ise_host << " (difference " << 100.0 * diff << " %), host float32 " << position_ise(host_f32);
+  if (host_full)
+    std::cout << " (the hosts flew the stack's setpoint; the double run with the full preview: " << position_ise(*host_full) << ")";
+  std::cout
             << "\n  instructions per update: every " << counts_text(j["instructions"]["every_update"]) << " max "
             << (j["instructions"]["every_update"].is_null() ? nlohmann::json("none") : j["instructions"]["every_update"]["max"])
             << "; inner " << counts_text(j["instructions"]["inner"]) << "; with the MPC "

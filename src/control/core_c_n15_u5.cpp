@@ -33,6 +33,7 @@
 #define qt_core_outer_due qt_core_outer_due_n15_u5
 #define qt_core_allocation_result qt_core_allocation_result_n15_u5
 #define qt_core_mix qt_core_mix_n15_u5
+#define qt_core_mix_wrench qt_core_mix_wrench_n15_u5
 #define qt_core_periods qt_core_periods_n15_u5
 #define qt_core_rotor_authority qt_core_rotor_authority_n15_u5
 #define qt_core_rotor_limits qt_core_rotor_limits_n15_u5

@@ -715,7 +715,7 @@ ControlOutput HookPilController::update(const VehicleState& s, const Setpoint& r
     if (h.result < 0) throw PilError("pil: qt_cf_update on the target: " + std::string(qt_core_error_string(-h.result)));
     ran = h.result == QT_CF_UPDATED;
     command = options_.crazyflie_output == QT_CF_FORCE ? stacks::crazyflie_forces(cf_control_, options_.rotors)
-                                                       : stacks::crazyflie_force_torque(cf_control_);
+                                                       : stacks::crazyflie_force_torque(cf_control_, options_.rotors);
   } else {
     // The gyro's timestamp: its nominal time from a boot 1 s earlier, off by a seeded uniform jitter.
     jitter_state_ = jitter_state_ * 6364136223846793005ull + 1442695040888963407ull;

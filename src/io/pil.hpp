@@ -15,6 +15,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -210,6 +211,25 @@ class PilController final : public Controller {
 };
 
 /// Which side of the image a flight drives: the core's C interface, or a flight stack's hook.
+/// A controller flown with only what a stack's setpoint carries (stacks::carried_setpoint, and no
+/// preview): the host's comparator of a flight through a hook, so that the double run and the hook's core
+/// have the same reference information and their ISE difference is float32 and the hook's conversions.
+class CarriedSetpointController final : public Controller {
+ public:
+  explicit CarriedSetpointController(std::unique_ptr<Controller> inner) : inner_(std::move(inner)) {}
+  void reset(const VehicleState& estimate, double t_s) override { inner_->reset(estimate, t_s); }
+  PreviewRequest preview_wanted(double) const override { return {}; }
+  ControlOutput update(const VehicleState& estimate, const Setpoint& setpoint, const SetpointPreview*, double t_s) override {
+    return inner_->update(estimate, stacks::carried_setpoint(setpoint), nullptr, t_s);
+  }
+  void allocation_result(const AllocationFeedback& feedback) override { inner_->allocation_result(feedback); }
+  double period_s() const override { return inner_->period_s(); }
+  std::string name() const override { return inner_->name(); }
+
+ private:
+  std::unique_ptr<Controller> inner_;
+};
+
 enum class PilHook { core, crazyflie, px4 };
 /// "core", "crazyflie", "px4".
 const char* to_string(PilHook h);

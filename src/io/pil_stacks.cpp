@@ -12,6 +12,16 @@ const Eigen::Matrix3d kFlip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
 
 }  // namespace
 
+Setpoint carried_setpoint(const Setpoint& r) {
+  Setpoint c;
+  c.position_m = r.position_m;
+  c.velocity_mps = r.velocity_mps;
+  c.acceleration_mps2 = r.acceleration_mps2;
+  c.yaw_rad = r.yaw_rad;
+  c.yaw_rate_radps = r.yaw_rate_radps;
+  return c;
+}
+
 Eigen::Matrix3d rotation_of_euler(const Eigen::Vector3d& e) {
   using Eigen::AngleAxisd;
   using Eigen::Vector3d;
@@ -80,10 +90,23 @@ Eigen::Vector4d rotor_authority(const RotorTable& t) {
   return most;
 }
 
-BodyCommand crazyflie_force_torque(const qt_cf_control_t& c) {
+BodyCommand crazyflie_force_torque(const qt_cf_control_t& c, const RotorTable& t) {
   BodyCommand b;
   b.thrust_n = c.thrust_n;
   b.torque_nm = Eigen::Vector3d(c.torque_nm[0], c.torque_nm[1], c.torque_nm[2]);
+  if (!(t.rotor_max_n.maxCoeff() > 0)) return b;  // no rotor table: the paper's wrench mode, as it is
+  // The power distribution: each motor's force from the thrust and torques, all four shifted down by the
+  // largest excess over the cap, then each clipped at 0 (not a priority mixer: roll, pitch and yaw are
+  // lost with the thrust).
+  Eigen::Vector4d wrench;
+  wrench << b.thrust_n, b.torque_nm;
+  Eigen::Vector4d f = t.allocation.inverse() * wrench;
+  const double excess = (f - t.rotor_max_n).maxCoeff();
+  if (excess > 0) f.array() -= excess;
+  f = f.cwiseMax(0.0);
+  const Eigen::Vector4d w = t.allocation * f;
+  b.thrust_n = w[0];
+  b.torque_nm = w.tail<3>();
   return b;
 }
 

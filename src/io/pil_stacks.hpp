@@ -30,6 +30,13 @@ Eigen::Matrix3d rotation_of_euler(const Eigen::Vector3d& euler_rad);
 /// its own axis, carried into the body frame by the rotations after it.
 Eigen::Vector3d body_rates_of(const Eigen::Vector3d& euler_rad, const Eigen::Vector3d& euler_rate_radps);
 
+/// What a stack's setpoint carries to its hook (the Crazyflie's setpoint_t, PX4's trajectory_setpoint):
+/// position, velocity and acceleration, yaw and its rate; no jerk, snap or yaw acceleration (zero here)
+/// and no preview. A controller given it without a preview extrapolates it, and so holds the present
+/// acceleration over the MPC's horizon and for the feedforward lead, as the hooks do
+/// (qt_hook_hold_acceleration): the reference information of a flight through a hook.
+Setpoint carried_setpoint(const Setpoint& reference);
+
 struct CrazyflieInputs {
   qt_cf_state_t state{};
   qt_cf_sensors_t sensors{};
@@ -57,8 +64,11 @@ struct RotorTable {
 /// their ranges give: each row of A maximised over the box (what PX4's normalised 1 means for this vehicle).
 Eigen::Vector4d rotor_authority(const RotorTable& table);
 
-/// ForceTorque: thrustSi and the torques, as they are.
-BodyCommand crazyflie_force_torque(const qt_cf_control_t& control);
+/// ForceTorque: thrustSi and the torques through the firmware's power distribution as it is documented
+/// (docs/EMBEDDED.md): each motor's force f = A⁻¹ [U1; τ_B], all four shifted down by the largest excess
+/// over the rotor's maximum, then each clipped at 0; the vehicle gets A f. Without a rotor table (all
+/// maxima 0), thrustSi and the torques as they are.
+BodyCommand crazyflie_force_torque(const qt_cf_control_t& control, const RotorTable& table);
 /// Force: each motor's normalised force times its rotor's maximum, M1..M4 = rotors 2, 3, 4, 1, then A f.
 BodyCommand crazyflie_forces(const qt_cf_control_t& control, const RotorTable& table);
 /// PX4: U1 = −z·T_max along FRD z; τ_B = D (xyz ∘ τ_max), D = diag(1, −1, −1) from FRD to FLU.

@@ -10,11 +10,12 @@
 # the polygon for the first periods (checked from the logged attitude references); and the Crazyflie's Force
 # mode flies docs/CONSTRAINED_MPC.md's loop too (lead 0.25 s, N2 = 15, Nu = 5), on the (15, 5) images this
 # script builds beside FIRMWARE_BUILD_DIR when they are missing.
-# controlModeForceTorque starts on the reference: in that mode the Crazyflie's power distribution reports
-# no saturation back, so the core's integrators wind up while the rotors saturate (from the scenario's own
-# start, 0.7 m off, its ISE was 8.6 % above the double run's, which has the allocator's feedback; on the
-# reference, with no rotor saturated, 0.019 %); that difference is the mode's, docs/EMBEDDED.md shows it. The
-# host plays the stack: it converts the plant's state into the stack's messages and the hook's outputs back
+# controlModeForceTorque flies from the scenario's own start too, 0.7 m off, where rotors saturate: the
+# Crazyflie's power distribution (which the host models: each motor clipped at 0, all four shifted down at
+# the cap) reports nothing back, so the hook gives it the wrench the core's mixer delivers and feeds the core
+# what that mixer gave up (before, the integrators wound up: 8.6 % above the double run's ISE over these
+# 2 s). The host's double run flies what the stack's setpoint carries (no preview, jerk or snap), as the
+# hook's core does (pil.json's comparator_reference). The host plays the stack: it converts the plant's state into the stack's messages and the hook's outputs back
 # into the plant's inputs, independently of the hooks' conversions, so a convention error on either side
 # shows as a failed flight. Each pil.json must show: status ok, the hook and the schedule it flew, every
 # stack call counted, no MPC instant late, no soft-double symbol, flash <= 64 KiB (the image a stack links:
@@ -58,8 +59,7 @@ fly() {  # fly NAME HOOK IMAGES_DIR SIZES_IMAGE [pil options...]
     --firmware "$dir/qt_pil_an386.elf" --core-image "$dir/$sizes" > /dev/null
 }
 fly core core "$fw" qt_core_f405.elf "${saturated[@]}"
-fly crazyflie crazyflie "$fw" qt_hooks_f405.elf --cf-output force_torque --set 'initial_state.position_m=[0.5,0,1]' \
-  --set 'initial_state.euler_rad=[0,0,1.0471975511965976]'
+fly crazyflie crazyflie "$fw" qt_hooks_f405.elf --cf-output force_torque
 fly crazyflie_force crazyflie "$fw" qt_hooks_f405.elf --cf-output force "${saturated[@]}"
 fly crazyflie_force_n15 crazyflie "$fw15" qt_hooks_f405.elf --cf-output force "${saturated[@]}" "${long[@]}"
 fly px4 px4 "$fw" qt_hooks_f405.elf --px4-rates 2000,250,250 --px4-jitter-us 50 --set simulation.dt_s=0.0005 "${saturated[@]}"
@@ -82,6 +82,9 @@ for name, hook, saturated, n2 in flights:
     need(j["status"] == "ok", f"status {j['status']} ({j['status_reason']})")
     need(j["hook"] == hook, f"hook {j['hook']}, expected {hook}")
     need(j["schedule"] == "spread", f"schedule {j['schedule']}, expected spread")
+    # The double run it is compared with had the information the stack's setpoint carries, as the hook had.
+    need(j["comparator_reference"] == ("full_preview" if hook == "core" else "setpoint_carried"),
+         f"the comparator flew {j['comparator_reference']}")
     need(j["horizon_N2"] == n2, f"N2 {j['horizon_N2']}, expected {n2}")
     need(j["tilt_handling"] == ("constrained" if saturated else "clamp"), f"tilt handling {j['tilt_handling']}")
     need(j["soft_double_symbols"] == [], f"soft-double helpers linked: {j['soft_double_symbols']}")

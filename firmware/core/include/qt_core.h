@@ -125,6 +125,12 @@ int qt_core_allocation_result(qt_core_t* c, uint32_t allocation_flags);
    table's order, with the priority collective > roll/pitch > yaw; *allocation_flags (may be null) says
    what it had to give up, for qt_core_allocation_result. QT_CORE_NO_MIXER without a rotor table. */
 int qt_core_mix(const qt_core_t* c, const qt_command* command, float rotor_thrust_n[4], uint32_t* allocation_flags);
+/* The wrench those rotor thrusts give: the command's [U1, τ_B] with the collective clamped into its range and
+   roll/pitch, then yaw, scaled as qt_core_mix does, for a stack that takes thrust and torques and distributes
+   them itself (the Crazyflie's controlModeForceTorque), so that its own clipping does not bite and
+   *allocation_flags (may be null) tells the core what was given up. QT_CORE_NO_MIXER without a rotor table. */
+int qt_core_mix_wrench(const qt_core_t* c, const qt_command* command, float* thrust_n, float torque_body_nm[3],
+                       uint32_t* allocation_flags);
 /* The blob's inner and outer (MPC) periods [µs]: a flight stack's hook gates its calls by them. */
 int qt_core_periods(const qt_core_t* c, uint32_t* inner_period_us, uint32_t* outer_period_us);
 /* The rotor table's authority (rotors mode): the largest collective thrust [N] and the largest torque about

@@ -117,6 +117,19 @@ int qt_core_mix(const qt_core_t* c, const qt_command* command, float rotor_thrus
   return QT_CORE_OK;
 }
 
+int qt_core_mix_wrench(const qt_core_t* c, const qt_command* command, float* thrust_n, float torque_body_nm[3], uint32_t* flags) {
+  if (!thrust_n || !torque_body_nm) return QT_CORE_NULL_ARGUMENT;
+  float rotors[4];
+  const int e = qt_core_mix(c, command, rotors, flags);
+  if (e != QT_CORE_OK) return e;
+  const qt_core::Mix<float> m = qt_core::mix(
+      core(c)->mixer(), command->thrust_n,
+      qt_core::Vec3<float>(command->torque_body_nm[0], command->torque_body_nm[1], command->torque_body_nm[2]));
+  *thrust_n = m.thrust_n;
+  for (int i = 0; i < 3; ++i) torque_body_nm[i] = m.torque_body_nm[i];
+  return QT_CORE_OK;
+}
+
 int qt_core_periods(const qt_core_t* c, uint32_t* inner_us, uint32_t* outer_us) {
   if (!c || !inner_us || !outer_us) return QT_CORE_NULL_ARGUMENT;
   if (c->initialised != kInitialised) return QT_CORE_NOT_INITIALISED;

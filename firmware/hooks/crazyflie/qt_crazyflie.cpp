@@ -106,8 +106,15 @@ int qt_cf_update(qt_cf_hook_t* h, qt_cf_control_t* control, const qt_cf_setpoint
   qt_core_update(&h->core, &h->estimate, &r, t_us, &h->command);
   control->mode = h->output;
   if (h->output == QT_CF_FORCE_TORQUE) {
-    control->thrust_n = h->command.thrust_n;
-    for (int i = 0; i < 3; ++i) control->torque_nm[i] = h->command.torque_body_nm[i];
+    // The firmware's power distribution clips each motor at 0 and shifts all four down at the cap, and
+    // reports nothing back: with a rotor table the hook gives it the wrench the core's priority mixer
+    // delivers, which its rotors can give (so the clipping does not bite), and the core what the mixer gave
+    // up, as in Force mode. Without a table (the paper's wrench mode) the command goes as it is.
+    float thrust = h->command.thrust_n, torque[3] = {h->command.torque_body_nm[0], h->command.torque_body_nm[1],
+                                                    h->command.torque_body_nm[2]};
+    if (qt_core_mix_wrench(&h->core, &h->command, &thrust, torque, &h->allocation) != QT_CORE_OK) h->allocation = 0;
+    control->thrust_n = thrust;
+    for (int i = 0; i < 3; ++i) control->torque_nm[i] = torque[i];
     for (float& f : control->normalized_force) f = 0.0f;
   } else {
     float f[4], lo[4], hi[4];

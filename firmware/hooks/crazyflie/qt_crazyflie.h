@@ -15,7 +15,9 @@
    - gyro in deg/s about the body's x forward, y left, z up, not flipped; the core takes Euler rates W⁻¹·ω;
    - position and velocity in SI units, z up: as the core has them; yaw in degrees, not flipped;
    - output ForceTorque: thrust [N] and right-handed body torques [N m] (not the legacy mode, whose yaw is
-     negated); output Force: each motor's thrust as a fraction of that rotor's maximum in the blob's rotor
+     negated); with a rotor table in the blob, the wrench the core's priority mixer delivers (its rotors
+     can give it, so the firmware's clipping power distribution does not bite) and what it gave up fed
+     to the core's anti-windup, as in Force mode; output Force: each motor's thrust as a fraction of that rotor's maximum in the blob's rotor
      table, from the core's own priority mixer, in the firmware's motor order M1..M4 = the crazyflie2
      preset's rotors 2, 3, 4, 1 (front-right, back-right, back-left, front-left).
    Rate gating: the stabilizer calls at 1 kHz, tick 1, 2, ...; the core runs at the ticks where
@@ -90,7 +92,7 @@ typedef struct {
   qt_estimate estimate;
   qt_setpoint setpoint;
   qt_command command;
-  uint32_t allocation; /* what the mixer gave up at the last update (Force mode) */
+  uint32_t allocation; /* what the core's mixer gave up at the last update (with a rotor table) */
 } qt_cf_hook_t;
 
 /* Loads the blob (qt_core_init) for an output mode. Errors: qt_core's, QT_CORE_BAD_VALUE for an unknown

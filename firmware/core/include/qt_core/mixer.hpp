@@ -19,6 +19,10 @@ struct MixerGains {
 template <class S>
 struct Mix {
   Eigen::Matrix<S, 4, 1> rotor_thrust_n = Eigen::Matrix<S, 4, 1>::Zero();
+  /// The wrench those rotors give, A f: the collective as clamped and the torques as scaled, [N], [N m]
+  /// (what a stack whose own power distribution would clip the command is given instead, qt_core_mix_wrench).
+  S thrust_n = S(0);
+  Eigen::Matrix<S, 3, 1> torque_body_nm = Eigen::Matrix<S, 3, 1>::Zero();
   bool thrust_limited = false, roll_pitch_limited = false, yaw_limited = false;
 };
 
@@ -49,6 +53,8 @@ Mix<S> mix(const MixerGains<S>& g, S thrust_n, const Eigen::Matrix<S, 3, 1>& tor
   const V4 yaw = g.allocation_inverse.col(3) * torque_body_nm[2];
   const S s_y = largest_scale(with_rp, yaw);
   const V4 f = with_rp + s_y * yaw;
+  out.thrust_n = u;
+  out.torque_body_nm << s_rp * torque_body_nm[0], s_rp * torque_body_nm[1], s_y * torque_body_nm[2];
   out.thrust_limited = u != thrust_n;
   out.roll_pitch_limited = s_rp < S(1);
   out.yaw_limited = s_y < S(1);
