@@ -4,7 +4,8 @@
 # scenarios/aggressive_circle.yaml with the constrained MPC (the QP), each for its whole duration; then,
 # with the MPC's step spread over the ticks (controller.outer.schedule: spread), 10 s of rotor_helix through
 # the Crazyflie hook (both output modes), the PX4 hook and the core's interface, and docs/CONSTRAINED_MPC.md's
-# loop with N2 = 15, Nu = 5 (its own firmware build) through the core and the Crazyflie hook; the paper's
+# loop with N2 = 15, Nu = 5 (its own firmware build) through the core, the Crazyflie hook (both output modes)
+# and the PX4 hook; the paper's
 # scenarios on the host, immediate and spread, for what the spread costs; then the page from its template
 # (tools/templates/EMBEDDED.md.j2) with the pil.json files in results/embedded/embedded.json. A few minutes
 # after the builds. Installs what it needs (pil.sh does).
@@ -60,12 +61,18 @@ build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook core \
   --out "$stage/hook_core" "${images[@]}"
 # docs/CONSTRAINED_MPC.md's loop: the lead, N2 = 15, Nu = 5, the constrained QP (pil.sh builds its image),
-# spread, through the core's interface and the Crazyflie hook.
+# spread, through the core's interface, the Crazyflie hook in both output modes and the PX4 hook.
 long=(--set controller.outer.tilt_handling=constrained --set controller.outer.feedforward_lead_s=0.25
       --set controller.outer.horizon_N2=15 --set controller.outer.control_horizon_Nu=5)
 bash scripts/pil.sh scenarios/aggressive_circle.yaml "${long[@]}" --set controller.outer.schedule=spread --out "$stage/long_horizon"
 bash scripts/pil.sh scenarios/aggressive_circle.yaml "${long[@]}" --set controller.outer.schedule=spread --hook crazyflie \
   --cf-output force_torque --out "$stage/long_horizon_cf"
+# The Force mode and PX4 need a rotor table (aggressive_circle is in wrench mode): the same settings on the
+# first hook_s seconds of rotor_helix, with the hook flights' tilt limit.
+bash scripts/pil.sh scenarios/rotor_helix.yaml "${long[@]}" "${spread[@]}" --set controller.outer.max_tilt_rad=$saturated_tilt \
+  --hook crazyflie --cf-output force --out "$stage/long_horizon_cf_force"
+bash scripts/pil.sh scenarios/rotor_helix.yaml "${long[@]}" "${spread[@]}" --set controller.outer.max_tilt_rad=$saturated_tilt \
+  --hook px4 --px4-rates 2000,250,250 --px4-jitter-us 50 --set simulation.dt_s=0.0005 --out "$stage/long_horizon_px4"
 # What the spread costs in tracking: the paper's scenarios on the host in double, immediate and spread.
 for sc in paper_helix paper_circle paper_helix_no_integral circle_uncertainty helix_turbulence; do
   for schedule in immediate spread; do
@@ -130,7 +137,9 @@ data["hook_targets"] = {"every_update_max_instructions": 10000, "stack_bytes": 1
 lh = flight("long_horizon", "aggressive_circle (constrained, lead 0.25 s, N2 = 15, Nu = 5)")
 lh["sets"] = sys.argv[3] + " --set controller.outer.schedule=spread"
 data["long_horizon"] = lh
-data["long_flights"] = [lh, flight("long_horizon_cf", "through the Crazyflie hook (controlModeForceTorque)")]
+data["long_flights"] = [lh, flight("long_horizon_cf", "through the Crazyflie hook (controlModeForceTorque)"),
+                        flight("long_horizon_cf_force", "rotor_helix through the Crazyflie hook (controlModeForce)"),
+                        flight("long_horizon_px4", "rotor_helix through the PX4 hook")]
 data["long_flights"][0]["name"] = "through the core's interface"
 def host(name):
     m = json.load(open(os.path.join(stage, name, "metrics.json")))
