@@ -54,6 +54,9 @@ build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" --hook crazyfl
   --out "$stage/hook_cf_ft" "${hooks_fw[@]}"
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook crazyflie --cf-output force \
   --out "$stage/hook_cf_force" "${hooks_fw[@]}"
+# controlModeForce with the force-torque flight's settings: what of its ISE difference is the output mode's.
+build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" --hook crazyflie --cf-output force \
+  --out "$stage/hook_cf_force_clamp" "${hooks_fw[@]}"
 # PX4's gyro at 2 kHz, above the core's 1 kHz, with jittered timestamps (the simulation at 0.5 ms, so that
 # each sample sees the plant); at the inner rate a jittered sample can land in its predecessor's period.
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook px4 --px4-rates 2000,250,250 \
@@ -128,6 +131,7 @@ data["hook_tables"] = [{"title": "Crazyflie (`--hook crazyflie`)", "flights": [c
                        {"title": "PX4 (`--hook px4`)", "flights": [px4]},
                        {"title": "The core's interface (`--hook core`)", "flights": [core]}]
 data["hook_flights"] = [cf_ft, cf_f, px4, core]
+data["cf_force_clamp"] = flight("hook_cf_force_clamp", "controlModeForce, clamp")
 st = px4["stack"]
 data["hooks_px4_rates"] = "%g Hz, attitude and local position at %g and %g Hz" % (st["gyro_hz"], st["attitude_hz"], st["local_position_hz"])
 # The targets of a tick the MPC never blocks: each stack call and the Crazyflie's stack.
