@@ -10,11 +10,15 @@
 # the polygon for the first periods (checked from the logged attitude references); and the Crazyflie's Force
 # mode flies docs/CONSTRAINED_MPC.md's loop too (lead 0.25 s, N2 = 15, Nu = 5), on the (15, 5) images this
 # script builds beside FIRMWARE_BUILD_DIR when they are missing.
-# controlModeForceTorque starts on the reference: in that mode the Crazyflie's power distribution reports
-# no saturation back, so the core's integrators wind up while the rotors saturate (from the scenario's own
-# start, 0.7 m off, its ISE was 8.6 % above the double run's, which has the allocator's feedback; on the
-# reference, with no rotor saturated, 0.019 %); that difference is the mode's, docs/EMBEDDED.md shows it. The
-# host plays the stack: it converts the plant's state into the stack's messages and the hook's outputs back
+# controlModeForceTorque starts on the reference, where no rotor saturates. From the scenario's own start,
+# 0.7 m off, the rotors saturate: the Crazyflie's power distribution (which the host models: each motor
+# clipped at 0, all four shifted down at the cap) reports nothing back, so the hook gives it the wrench the
+# core's mixer delivers and feeds the core what that mixer gave up; its ISE over these 2 s is then 3.3 %
+# above the double run's (8.6 % before the hook mixed), over the 1 % limit, and controlModeForce from the
+# same start flies the same ISE as it (docs/EMBEDDED.md, where the 10 s flights are): what remains is the
+# hook path's under saturation, not the output mode's. The host's double run flies what the stack's
+# setpoint carries (no preview, jerk or snap), as the hook's core does (pil.json's comparator_reference).
+# The host plays the stack: it converts the plant's state into the stack's messages and the hook's outputs back
 # into the plant's inputs, independently of the hooks' conversions, so a convention error on either side
 # shows as a failed flight. Each pil.json must show: status ok, the hook and the schedule it flew, every
 # stack call counted, no MPC instant late, no soft-double symbol, flash <= 64 KiB (the image a stack links:
@@ -82,6 +86,9 @@ for name, hook, saturated, n2 in flights:
     need(j["status"] == "ok", f"status {j['status']} ({j['status_reason']})")
     need(j["hook"] == hook, f"hook {j['hook']}, expected {hook}")
     need(j["schedule"] == "spread", f"schedule {j['schedule']}, expected spread")
+    # The double run it is compared with had the information the stack's setpoint carries, as the hook had.
+    need(j["comparator_reference"] == ("full_preview" if hook == "core" else "setpoint_carried"),
+         f"the comparator flew {j['comparator_reference']}")
     need(j["horizon_N2"] == n2, f"N2 {j['horizon_N2']}, expected {n2}")
     need(j["tilt_handling"] == ("constrained" if saturated else "clamp"), f"tilt handling {j['tilt_handling']}")
     need(j["soft_double_symbols"] == [], f"soft-double helpers linked: {j['soft_double_symbols']}")
