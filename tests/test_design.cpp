@@ -220,6 +220,11 @@ reference: {type: hover, position_m: [0, 0, 1]}
   EXPECT_EQ(by_default.outer.attitude_update, r.designed.outer.attitude_update);
   EXPECT_EQ(qt::run_scenario(by_default, qt::Record::none).sim.last.state.position_m,
             flown.sim.last.state.position_m);
+  // A second load of the vehicle takes the rule's kept design: the same bits as the fresh one.
+  const qt::Scenario again_loaded = qt::load_scenario_text(text, "cf.yaml");
+  EXPECT_EQ(again_loaded.inner.channels->omega_u, r.designed.inner.channels->omega_u);
+  EXPECT_EQ(again_loaded.inner.channels->omega3, r.designed.inner.channels->omega3);
+  EXPECT_EQ(again_loaded.inner.channels->gamma, r.designed.inner.channels->gamma);
   // `design` on the defaulted scenario starts from the paper's weights again, so it designs the same
   // weights (it does not design from its own output: the design is not idempotent, its shape scale
   // would shrink the channels a second time).

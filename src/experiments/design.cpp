@@ -2,6 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <vector>
 #include <sstream>
 #include <stdexcept>
 
@@ -180,9 +184,31 @@ void apply_controller_defaults(Scenario& s) {
     s.attitude_update_from_rule = true;
   }
   if (s.inner_weights_given) return;
-  const DesignReport r = design_weights_report(s, WeightDesignOptions{});
-  s.inner.channels = r.designed.inner.channels;
-  s.inner.general = r.designed.inner.general;
+  // The design takes ~10 ms (a bisection over matrix exponentials per channel), and a process loads the
+  // same vehicle many times (an Env per worker, a reload per --set, a fuzz run): the designed weights are
+  // kept per input they depend on (the nominal vehicle, the authority, the motor lag, the loop rate and the
+  // paper's weights it starts from), so every load of one vehicle gets the bit-identical design.
+  const WeightDesignOptions o = design_options_for(s, WeightDesignOptions{});
+  const Vector4d authority = hover_authority(s.vehicle, s.plant.actuator);
+  const HinfWeights& w = s.inner.weights;
+  std::vector<double> key = {s.vehicle.mass_kg, s.vehicle.gravity_mps2, s.vehicle.inertia_kgm2.x(), s.vehicle.inertia_kgm2.y(),
+                             s.vehicle.inertia_kgm2.z(), authority[0], authority[1], authority[2], authority[3],
+                             o.motor_time_constant_s, o.inner_rate_hz, w.omega1, w.omega2, w.omega3, w.omega_u, w.gamma};
+  static std::mutex mutex;
+  static std::map<std::vector<double>, HinfChannelWeights> designs;
+  std::optional<HinfChannelWeights> found;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (const auto it = designs.find(key); it != designs.end()) found = it->second;
+  }
+  if (!found) {
+    found = *design_weights_report(s, WeightDesignOptions{}).designed.inner.channels;
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (designs.size() >= 256) designs.clear();  // a bound, not a policy: a process flies a few vehicles
+    designs.emplace(std::move(key), *found);
+  }
+  s.inner.channels = *found;
+  s.inner.general = channel_general_weights(*found);
   s.inner_weights_from_rule = true;
 }
 
