@@ -1,7 +1,5 @@
 #include "experiments/compare.hpp"
 
-#include "experiments/design.hpp"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -10,6 +8,7 @@
 #include <sstream>
 
 #include "experiments/controllers.hpp"
+#include "experiments/design.hpp"
 
 namespace quadtrack {
 

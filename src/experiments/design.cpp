@@ -5,9 +5,11 @@
 #include <map>
 #include <mutex>
 #include <optional>
-#include <vector>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
+
+#include "experiments/controllers.hpp"
 
 namespace quadtrack {
 
@@ -40,6 +42,18 @@ std::string poles_text(const std::array<std::complex<double>, 3>& p) {
   return s;
 }
 
+/// The outer loop's recommended setting for a vehicle that is not the paper's (Table 1's mass and
+/// inertia): eq. 34 inverted at every inner step with the present yaw (controller.outer.attitude_update:
+/// inner), which keeps the thrust direction the MPC asked for while the vehicle yaws (docs/CONTROLLERS.md,
+/// "Fast yaw"); only where the file gives no attitude_update (a scenario that chose one, mpc included,
+/// keeps it). The paper's vehicle keeps the paper's cascade, so its pages stay the paper's. Both
+/// `design --write` and controller.defaults apply it.
+bool recommends_inner_update(const Scenario& s) {
+  return !is_paper_vehicle(s.vehicle) && s.controller == "underactuated_hinf" &&
+         s.outer.attitude_inversion == AttitudeInversion::exact && s.outer.attitude_update == AttitudeUpdate::mpc &&
+         !s.attitude_update_given;
+}
+
 }  // namespace
 
 WeightDesignOptions design_options_for(const Scenario& s, WeightDesignOptions o) {
@@ -66,16 +80,8 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   // The designed scenario's weights and attitude_update are its own: design --write writes them.
   r.designed.inner_weights_from_rule = false;
   r.designed.inner_weights_given = true;
-  // ---- The outer loop's recommended settings for a vehicle that is not the paper's (Table 1's mass and
-  // inertia): eq. 34 inverted at every inner step with the present yaw (controller.outer.attitude_update:
-  // inner), which keeps the thrust direction the MPC asked for while the vehicle yaws (docs/CONTROLLERS.md,
-  // "Fast yaw"). The paper's vehicle keeps the paper's cascade, so its pages stay the paper's.
-  const bool paper_vehicle = is_paper_vehicle(s.vehicle);
-  // Only where the file gives no attitude_update: a scenario that chose one (mpc included) keeps it.
-  // (One whose rule chose inner already has it.)
-  const bool recommend_inner = !paper_vehicle && s.controller == "underactuated_hinf" &&
-                               s.outer.attitude_inversion == AttitudeInversion::exact &&
-                               s.outer.attitude_update == AttitudeUpdate::mpc && !s.attitude_update_given;
+  // The outer loop's recommended setting (one whose rule chose inner already has it).
+  const bool recommend_inner = recommends_inner_update(s);
   if (recommend_inner) r.designed.outer.attitude_update = AttitudeUpdate::inner;
   r.designed.attitude_update_from_rule = false;
   r.designed.attitude_update_given = true;
@@ -170,16 +176,12 @@ void apply_controller_defaults(Scenario& s) {
     s.outer.attitude_update = AttitudeUpdate::mpc;
     s.attitude_update_from_rule = false;
   }
-  const bool hinf = s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32" ||
-                    s.controller == "fully_actuated_hinf_mpcxyz";
-  if (!hinf) return;
-  const bool paper_vehicle = is_paper_vehicle(s.vehicle);
+  if (!controller_entry(s.controller).design) return;  // the H∞ structures (the field controllers have their own rules)
   const bool design = s.controller_defaults == ControllerDefaults::design ||
-                      (s.controller_defaults == ControllerDefaults::automatic && !paper_vehicle);
+                      (s.controller_defaults == ControllerDefaults::automatic && !is_paper_vehicle(s.vehicle));
   if (!design) return;
   // The outer loop's part, as design_weights_report recommends it (whatever the weights).
-  if (!paper_vehicle && !s.attitude_update_given && s.controller == "underactuated_hinf" &&
-      s.outer.attitude_inversion == AttitudeInversion::exact && s.outer.attitude_update == AttitudeUpdate::mpc) {
+  if (recommends_inner_update(s)) {
     s.outer.attitude_update = AttitudeUpdate::inner;
     s.attitude_update_from_rule = true;
   }
@@ -202,7 +204,8 @@ void apply_controller_defaults(Scenario& s) {
     if (const auto it = designs.find(key); it != designs.end()) found = it->second;
   }
   if (!found) {
-    found = *design_weights_report(s, WeightDesignOptions{}).designed.inner.channels;
+    // design_weights_report's design (its input is the paper's weights here: none are given), without its report.
+    found = design_hinf_weights(s.vehicle, authority, HinfChannelWeights::uniform(w), o).design;
     const std::lock_guard<std::mutex> lock(mutex);
     if (designs.size() >= 256) designs.clear();  // a bound, not a policy: a process flies a few vehicles
     designs.emplace(std::move(key), *found);

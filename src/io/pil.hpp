@@ -210,7 +210,6 @@ class PilController final : public Controller {
   std::uint64_t outer_late_ = 0;
 };
 
-/// Which side of the image a flight drives: the core's C interface, or a flight stack's hook.
 /// A controller flown with only what a stack's setpoint carries (stacks::carried_setpoint, and no
 /// preview): the host's comparator of a flight through a hook, so that the double run and the hook's core
 /// have the same reference information and their ISE difference is float32 and the hook's conversions.
@@ -230,6 +229,7 @@ class CarriedSetpointController final : public Controller {
   std::unique_ptr<Controller> inner_;
 };
 
+/// Which side of the image a flight drives: the core's C interface, or a flight stack's hook.
 enum class PilHook { core, crazyflie, px4 };
 /// "core", "crazyflie", "px4".
 const char* to_string(PilHook h);

@@ -1,9 +1,8 @@
 #include "io/scenario_checks.hpp"
 
-#include "experiments/design.hpp"
-
 #include <cmath>
 
+#include "experiments/design.hpp"
 #include "math/rotations.hpp"
 
 namespace quadtrack {

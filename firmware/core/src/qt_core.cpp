@@ -38,6 +38,21 @@ qt_core::Estimate<float> estimate_of(const qt_estimate& e) {
   return x;
 }
 
+/// The priority mix of `command` (qt_core_mix, qt_core_mix_wrench), once; *flags (may be null) what it gave up.
+int mixed(const qt_core_t* c, const qt_command* command, qt_core::Mix<float>& m, uint32_t* flags) {
+  if (!c || !command) return QT_CORE_NULL_ARGUMENT;
+  if (c->initialised != kInitialised) return QT_CORE_NOT_INITIALISED;
+  const qt_core::MixerGains<float>& g = core(c)->mixer();
+  if (!g.enabled) return QT_CORE_NO_MIXER;
+  m = qt_core::mix(g, command->thrust_n,
+                   qt_core::Vec3<float>(command->torque_body_nm[0], command->torque_body_nm[1], command->torque_body_nm[2]));
+  if (flags)
+    *flags = (m.thrust_limited ? uint32_t{QT_ALLOC_THRUST_LIMITED} : 0u) |
+             (m.roll_pitch_limited ? uint32_t{QT_ALLOC_ROLL_PITCH_LIMITED} : 0u) |
+             (m.yaw_limited ? uint32_t{QT_ALLOC_YAW_LIMITED} : 0u);
+  return QT_CORE_OK;
+}
+
 }  // namespace
 
 extern "C" {
@@ -103,28 +118,17 @@ int qt_core_allocation_result(qt_core_t* c, uint32_t f) {
 }
 
 int qt_core_mix(const qt_core_t* c, const qt_command* command, float rotor_thrust_n[4], uint32_t* flags) {
-  if (!c || !command || !rotor_thrust_n) return QT_CORE_NULL_ARGUMENT;
-  if (c->initialised != kInitialised) return QT_CORE_NOT_INITIALISED;
-  const qt_core::MixerGains<float>& g = core(c)->mixer();
-  if (!g.enabled) return QT_CORE_NO_MIXER;
-  const qt_core::Mix<float> m = qt_core::mix(
-      g, command->thrust_n, qt_core::Vec3<float>(command->torque_body_nm[0], command->torque_body_nm[1], command->torque_body_nm[2]));
+  if (!rotor_thrust_n) return QT_CORE_NULL_ARGUMENT;
+  qt_core::Mix<float> m;
+  if (const int e = mixed(c, command, m, flags); e != QT_CORE_OK) return e;
   for (int i = 0; i < 4; ++i) rotor_thrust_n[i] = m.rotor_thrust_n[i];
-  if (flags)
-    *flags = (m.thrust_limited ? uint32_t{QT_ALLOC_THRUST_LIMITED} : 0u) |
-             (m.roll_pitch_limited ? uint32_t{QT_ALLOC_ROLL_PITCH_LIMITED} : 0u) |
-             (m.yaw_limited ? uint32_t{QT_ALLOC_YAW_LIMITED} : 0u);
   return QT_CORE_OK;
 }
 
 int qt_core_mix_wrench(const qt_core_t* c, const qt_command* command, float* thrust_n, float torque_body_nm[3], uint32_t* flags) {
   if (!thrust_n || !torque_body_nm) return QT_CORE_NULL_ARGUMENT;
-  float rotors[4];
-  const int e = qt_core_mix(c, command, rotors, flags);
-  if (e != QT_CORE_OK) return e;
-  const qt_core::Mix<float> m = qt_core::mix(
-      core(c)->mixer(), command->thrust_n,
-      qt_core::Vec3<float>(command->torque_body_nm[0], command->torque_body_nm[1], command->torque_body_nm[2]));
+  qt_core::Mix<float> m;
+  if (const int e = mixed(c, command, m, flags); e != QT_CORE_OK) return e;
   *thrust_n = m.thrust_n;
   for (int i = 0; i < 3; ++i) torque_body_nm[i] = m.torque_body_nm[i];
   return QT_CORE_OK;
