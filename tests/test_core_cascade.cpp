@@ -525,3 +525,62 @@ TEST(CoreMixer, IsTheHostAllocatorsPriorityMixer) {
 
 }  // namespace
 }  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+qt_core::MixerGains<float> in_float(const qt_core::MixerGains<double>& g) {
+  qt_core::MixerGains<float> f;
+  f.enabled = g.enabled;
+  f.allocation_inverse = g.allocation_inverse.cast<float>();
+  f.rotor_min = g.rotor_min.cast<float>(), f.rotor_max = g.rotor_max.cast<float>();
+  f.collective_min = static_cast<float>(g.collective_min), f.collective_max = static_cast<float>(g.collective_max);
+  return f;
+}
+
+// At the collective's cap every rotor sits on its limit, so whether a torque "saturates" hangs on the last
+// bit of A⁻¹·U1 unless an excess below kMixerRoundingShare of a rotor's range counts as rounding. The host's
+// double allocator raised roll_pitch_limited on a torque of 1e-16 N·m there and the float core's mixer did
+// not: the MPC's saturation hold then differed, and a Crazyflie hook flight's ISE by 4.5 % from the double
+// run's. Both mixers now say the same on either side of the slack: half of it is rounding, twice it is
+// saturation, in double and in float.
+TEST(CoreMixer, AtTheCollectiveCapARoundingTorqueIsNotSaturation) {
+  for (const char* name : {"hover_rotors", "rotor_helix"}) {
+    Scenario sc = scenario(name);
+    const CoreParams p = params_of(sc);
+    ASSERT_TRUE(p.mixer.enabled) << name;
+    const qt_core::MixerGains<float> pf = in_float(p.mixer);
+    const PlantParams plant = sc.plant_params();
+    const Actuator actuator(plant.actuator, plant.arm_length_m);
+    const double range = p.mixer.rotor_max.maxCoeff() - p.mixer.rotor_min.minCoeff();
+    const double slack = qt_core::kMixerRoundingShare * range;
+    for (int axis = 0; axis < 3; ++axis) {
+      // The torque on this axis whose largest rotor increment is `share` of the slack.
+      const double per_nm = p.mixer.allocation_inverse.col(axis + 1).cwiseAbs().maxCoeff();
+      for (const double share : {1e-10, 0.5, 2.0, 1e3}) {
+        const bool saturates = share > 1.0;
+        for (const double sign : {1.0, -1.0}) {
+          BodyCommand cmd;
+          cmd.thrust_n = 10.0 * p.mixer.collective_max;  // clamped to the cap: every rotor on its maximum
+          cmd.torque_nm = Vector3d::Zero();
+          cmd.torque_nm[axis] = sign * share * slack / per_nm;
+          const ActuatorCommand h = actuator.command(cmd, Vector3d::Zero());
+          const qt_core::Mix<double> md = qt_core::mix(p.mixer, cmd.thrust_n, Eigen::Vector3d(cmd.torque_nm));
+          const qt_core::Mix<float> mf = qt_core::mix(pf, static_cast<float>(cmd.thrust_n), Eigen::Vector3f(cmd.torque_nm.cast<float>()));
+          const bool host = axis < 2 ? h.roll_pitch_limited : h.yaw_limited;
+          const bool core_d = axis < 2 ? md.roll_pitch_limited : md.yaw_limited;
+          const bool core_f = axis < 2 ? mf.roll_pitch_limited : mf.yaw_limited;
+          EXPECT_EQ(host, saturates) << name << " axis " << axis << " share " << share << " sign " << sign;
+          EXPECT_EQ(core_d, saturates) << name << " axis " << axis << " share " << share;
+          EXPECT_EQ(core_f, saturates) << name << " axis " << axis << " share " << share;
+          EXPECT_TRUE(h.thrust_limited && md.thrust_limited && mf.thrust_limited);
+          // Whatever the flag, no rotor leaves its range (the final clamp takes the rounding).
+          for (int i = 0; i < 4; ++i) EXPECT_LE(h.rotor_thrust_cmd_n[i], p.mixer.rotor_max[i]) << name;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace quadtrack

@@ -55,14 +55,16 @@ TEST(Saturation, ASaturatedYawLeavesTheAchievedRollAndPitchTorquesAsCommanded) {
 
 TEST(Saturation, TheYawAuthorityIsWhatTheMixerGives) {
   // The controller-side authority formula against the mixer itself: a yaw request just inside it is
-  // applied whole, one just outside is cut (relative margin 1e-6).
+  // applied whole (relative margin 1e-6), one just outside is cut. Outside by 1e-4: the mixer takes an excess
+  // below qt_core::kMixerRoundingShare of a rotor's range (5e-6 N here) as rounding, and 1e-4 of the
+  // smallest room to a limit here (0.5 N per rotor at U1 = 2 N) is ten times that.
   const ActuatorParams p = rotors(RotorLayout::x);
   const RotorAuthority auth = *rotor_authority(p);
   const Actuator a(p, 0.21);
   for (double u1 : {2.0, 7.2594, 10.0, 15.0}) {
     const double m = auth.yaw_torque_max_nm(u1);
     EXPECT_FALSE(a.command({u1, Vector3d(0, 0, m * (1 - 1e-6))}, Vector3d::Zero()).yaw_limited) << u1;
-    EXPECT_TRUE(a.command({u1, Vector3d(0, 0, m * (1 + 1e-6))}, Vector3d::Zero()).yaw_limited) << u1;
+    EXPECT_TRUE(a.command({u1, Vector3d(0, 0, m * (1 + 1e-4))}, Vector3d::Zero()).yaw_limited) << u1;
   }
   EXPECT_FALSE(rotor_authority(ActuatorParams{}).has_value());  // wrench mode: no authority, the paper's law
 }

@@ -9,6 +9,7 @@
 
 #include "math/number_text.hpp"
 #include "math/rotations.hpp"
+#include "qt_core/mixer.hpp"
 
 namespace quadtrack {
 
@@ -240,11 +241,15 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
   const auto [u_lo, u_hi] = collective_;
   const double thrust = std::clamp(body[0], u_lo, std::max(u_lo, u_hi));
   const Vector4d base = allocation_inverse_.col(0) * thrust;
+  // A rotor past its limit by less than qt_core::kMixerRoundingShare of its range is rounding (the clamp below takes
+  // it), not saturation: at the collective's cap every rotor sits at its limit, and a torque of 1e-16 N·m
+  // would otherwise scale to zero and raise roll_pitch_limited on the last bit of a sum.
   auto largest_scale = [&](const Vector4d& from, const Vector4d& dir) {
     double s = 1.0;
     for (int i = 0; i < 4; ++i) {
-      if (dir[i] > 0 && from[i] + dir[i] > hi[i]) s = std::min(s, std::max(0.0, (hi[i] - from[i]) / dir[i]));
-      if (dir[i] < 0 && from[i] + dir[i] < lo[i]) s = std::min(s, std::max(0.0, (lo[i] - from[i]) / dir[i]));
+      const double slack = qt_core::kMixerRoundingShare * (hi[i] - lo[i]);
+      if (dir[i] > 0 && from[i] + dir[i] > hi[i] + slack) s = std::min(s, std::max(0.0, (hi[i] - from[i]) / dir[i]));
+      if (dir[i] < 0 && from[i] + dir[i] < lo[i] - slack) s = std::min(s, std::max(0.0, (lo[i] - from[i]) / dir[i]));
     }
     return s;
   };

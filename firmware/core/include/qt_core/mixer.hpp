@@ -26,6 +26,12 @@ struct Mix {
   bool thrust_limited = false, roll_pitch_limited = false, yaw_limited = false;
 };
 
+/// The share of a rotor's thrust range by which a mix may pass a limit and count as rounding rather than
+/// saturation: 1e-6, about 8 float ulps of a rotor at its maximum, far below any torque a law asks for.
+/// At the collective's cap every rotor sits on its limit, and without the slack a torque of 1e-16 N·m scaled
+/// to zero and raised roll_pitch_limited on the last bit of a sum, in double and not in float.
+constexpr double kMixerRoundingShare = 1e-6;
+
 template <class S>
 Mix<S> mix(const MixerGains<S>& g, S thrust_n, const Eigen::Matrix<S, 3, 1>& torque_body_nm) {
   using V4 = Eigen::Matrix<S, 4, 1>;
@@ -36,11 +42,13 @@ Mix<S> mix(const MixerGains<S>& g, S thrust_n, const Eigen::Matrix<S, 3, 1>& tor
   auto largest_scale = [&](const V4& from, const V4& dir) {
     S s = S(1);
     for (int i = 0; i < 4; ++i) {
-      if (dir[i] > S(0) && from[i] + dir[i] > g.rotor_max[i]) {
+      // Past a limit by less than kMixerRoundingShare of the range: rounding, clamped below (the host's rule).
+      const S slack = S(kMixerRoundingShare) * (g.rotor_max[i] - g.rotor_min[i]);
+      if (dir[i] > S(0) && from[i] + dir[i] > g.rotor_max[i] + slack) {
         const S r = (g.rotor_max[i] - from[i]) / dir[i];
         s = s < r ? s : (r > S(0) ? r : S(0));
       }
-      if (dir[i] < S(0) && from[i] + dir[i] < g.rotor_min[i]) {
+      if (dir[i] < S(0) && from[i] + dir[i] < g.rotor_min[i] - slack) {
         const S r = (g.rotor_min[i] - from[i]) / dir[i];
         s = s < r ? s : (r > S(0) ? r : S(0));
       }
