@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # docs/CONSTRAINED_MPC.md: scenarios/aggressive_circle.yaml flown with the tilt limit clamped after the
 # unconstrained MPC and inside the MPC's QP (controller.outer.tilt_handling), with two runs of a tight
-# rate limit, 19 runs in a few seconds; and the flight-envelope map (tools/flight_envelope.py), 900 runs
+# rate limit, 19 runs in a few seconds; and the flight-envelope map (tools/flight_envelope.py), 1,020 runs
 # without a log, about half a minute.
 # Run by scripts/reproduce.sh. results/constrained_mpc is replaced only under the ownership rule (docs/guarantees.md): the runs are built in a private staging folder beside it (tools/safeio.py stage), which a
 # failure or an interrupt removes, and published with their manifest (tools/safeio.py publish); a folder
@@ -18,7 +18,7 @@ trap 'rm -rf -- "$stage"' EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
 trap 'exit 129' HUP
-# The flight-envelope map: 900 short runs (--no-log), about half a minute on 2 cores.
+# The flight-envelope map: 1,020 short runs (--no-log), 900 immediate and 120 spread, about 20 s on 2 cores.
 mkdir -p "$stage/envelope"
 "$py" tools/flight_envelope.py build/bin/quadtrack "$stage/envelope" "$stage/envelope.json" docs/figures/flight_envelope.png
 "$py" tools/constrained_mpc.py build/bin/quadtrack "$stage" "$stage/constrained_mpc.json" docs/figures/constrained_mpc.png \

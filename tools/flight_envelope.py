@@ -10,7 +10,10 @@ structures (the proposed MPCxy + underactuated H-infinity, the baseline MPCxyz +
 actuated H-infinity), with the paper's feedforward and horizon; then the proposed structure's constrained
 loop with a 3 s horizon; then, with the anti-windup, every structure and tilt handling with the
 feedforward lead (controller.outer.feedforward_lead_s = LEAD), and both structures' constrained loop with
-the lead and a 1.5 s horizon: one `quadtrack run --no-log` per cell, two at a time. Each cell is "settled" (ended
+the lead and a 1.5 s horizon; last, the proposed structure's constrained loop at the paper's horizon and
+with the lead and the 1.5 s horizon again, with the MPC's step spread over the inner updates
+(controller.outer.schedule: spread, what the firmware core flies behind a 1 kHz hook; OUT.json's
+`spread_summary` beside the immediate rows): one `quadtrack run --no-log` per cell, two at a time. Each cell is "settled" (ended
 ok and settled: metrics.json's `settled`, the position error within 0.1 m over the last quarter of the run),
 "bounded, not settled" (ended ok, but the error over the last quarter exceeds 0.1 m) or "diverged"
 (docs/conventions.md, "Outcomes"). Steady flight on
@@ -22,6 +25,7 @@ import concurrent.futures
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 
@@ -47,6 +51,9 @@ HORIZONS = {"0.6 s": [], "1.5 s": ["controller.outer.horizon_N2=15", "controller
 # anticipates the prefilter's delay and the hold's (docs/CONSTRAINED_MPC.md, "The tracking lag").
 LEAD = 0.25
 STRUCTURES = [("proposed", "underactuated_hinf"), ("baseline", "fully_actuated_hinf_mpcxyz")]
+# controller.outer.schedule: spread is a key of the paper's cascade only (the baseline's MPCxyz has none).
+SPREAD_CONFIGS = [("proposed", "underactuated_hinf", "constrained", "limits", "0.6 s", 0.0),
+                  ("proposed", "underactuated_hinf", "constrained", "limits", "1.5 s", LEAD)]
 MARGIN = 0.9  # the issue's test band: steady tilt at most 90 % of the limit
 
 
@@ -55,7 +62,7 @@ def steady_tilt(r, w):
 
 
 def fly(qt, out_dir, cell):
-    name = "{structure}_{mode}_{anti_windup}_{horizon}_lead{lead}_L{limit}_r{radius}_w{rate}".format(**cell)
+    name = "{structure}_{mode}_{anti_windup}_{horizon}_lead{lead}_{schedule}_L{limit}_r{radius}_w{rate}".format(**cell)
     name = name.replace(" ", "")
     run_dir = os.path.join(out_dir, name)
     sets = [f"controller.type={cell['controller']}", f"controller.outer.tilt_handling={cell['mode']}",
@@ -63,6 +70,8 @@ def fly(qt, out_dir, cell):
             f"reference.radius_m={cell['radius']}",
             f"reference.angular_rate_radps={cell['rate']}", f"initial_state.position_m=[{cell['radius']}, 0, 1]"]
     sets += HORIZONS[cell["horizon"]] + [f"controller.outer.feedforward_lead_s={cell['lead']}"]
+    if cell["schedule"] != "immediate":
+        sets.append(f"controller.outer.schedule={cell['schedule']}")
     cmd = [qt, "run", SCENARIO, "--no-log", "--no-figures", "--out", run_dir]
     for s in sets:
         cmd += ["--set", s]
@@ -87,21 +96,25 @@ def main(argv):
     configs.append(("proposed", "underactuated_hinf", "constrained", "limits", "3 s", 0.0))
     configs += [(st, ctl, m, "limits", "0.6 s", LEAD) for st, ctl in STRUCTURES for m in MODES]
     configs += [(st, ctl, "constrained", "limits", "1.5 s", LEAD) for st, ctl in STRUCTURES]
-    for structure, controller, mode, anti, horizon, lead in configs:
+    planned = [(c, "immediate") for c in configs] + [(c, "spread") for c in SPREAD_CONFIGS]
+    for (structure, controller, mode, anti, horizon, lead), schedule in planned:
         for limit, radius, rate in [(l, r, w) for l in LIMITS for r in RADII for w in RATES]:
             tilt = steady_tilt(radius, rate)
             cells.append({"structure": structure, "controller": controller, "mode": mode, "anti_windup": anti,
-                          "horizon": horizon, "lead": lead, "limit": limit, "radius": radius, "rate": rate,
-                          "steady_tilt_rad": tilt, "feasible": tilt < limit, "margin_ok": tilt <= MARGIN * limit})
+                          "horizon": horizon, "lead": lead, "schedule": schedule, "limit": limit, "radius": radius,
+                          "rate": rate, "steady_tilt_rad": tilt, "feasible": tilt < limit,
+                          "margin_ok": tilt <= MARGIN * limit})
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(lambda c: fly(qt, out_dir, c), cells))
-    summary = []
-    for structure, _, mode, anti, horizon, lead in configs:
-        mine = [c for c in results if c["structure"] == structure and c["mode"] == mode and c["anti_windup"] == anti
+        flown = list(pool.map(lambda c: fly(qt, out_dir, c), cells))
+    results = [c for c in flown if c["schedule"] == "immediate"]
+    spread_cells = [c for c in flown if c["schedule"] != "immediate"]
+
+    def row(cells_of, structure, mode, anti, horizon, lead):
+        mine = [c for c in cells_of if c["structure"] == structure and c["mode"] == mode and c["anti_windup"] == anti
                 and c["horizon"] == horizon and c["lead"] == lead]
         feasible = [c for c in mine if c["feasible"]]
         band = [c for c in mine if c["margin_ok"]]
-        summary.append({
+        return {
             "structure": structure, "mode": mode, "anti_windup": anti, "horizon": horizon, "lead": lead,
             "feasible": len(feasible),
             "feasible_fly": sum(c["verdict"] == "settled" for c in feasible),
@@ -110,9 +123,36 @@ def main(argv):
             "feasible_not_settled": sum(c["verdict"] == "bounded, not settled" for c in feasible),
             "feasible_not_observed": sum(c["verdict"] == "settling not observed" for c in feasible),
             "infeasible_ok": sum(c["verdict"] == "settled" for c in mine if not c["feasible"]),
-        })
+        }
+
+    summary = [row(results, st, m, a, h, l) for st, _, m, a, h, l in configs]
+    # Spread against immediate, cell by cell: the same circle, limit and loop, the schedule alone changed.
+    spread_summary = []
+    for st, _, m, a, h, l in SPREAD_CONFIGS:
+        r = row(spread_cells, st, m, a, h, l)
+        r["immediate"] = row(results, st, m, a, h, l)
+        pairs, r["lost"], r["gained"] = [], [], []
+        keys = ("structure", "mode", "anti_windup", "horizon", "lead", "limit", "radius", "rate")
+        for c in spread_cells:
+            if (c["structure"], c["mode"], c["anti_windup"], c["horizon"], c["lead"]) != (st, m, a, h, l) or not c["feasible"]:
+                continue
+            twin = next(i for i in results if all(i[k] == c[k] for k in keys))
+            was, now = twin["verdict"] == "settled", c["verdict"] == "settled"
+            if was and now:
+                pairs.append(c["position_ise"] / twin["position_ise"])
+            elif was:  # settled immediate, not spread
+                r["lost"].append({k: c[k] for k in ("limit", "radius", "rate", "verdict")})
+            elif now:
+                r["gained"].append({k: c[k] for k in ("limit", "radius", "rate")})
+        pairs.sort()
+        r["both_settled"] = len(pairs)
+        r["ise_ratio_median"] = statistics.median(pairs) if pairs else None
+        r["ise_ratio_max"] = pairs[-1] if pairs else None
+        r["ise_ratio_min"] = pairs[0] if pairs else None
+        spread_summary.append(r)
     data = {"scenario": SCENARIO, "radii_m": RADII, "rates_radps": RATES, "limits_rad": LIMITS, "lead_s": LEAD,
             "margin": MARGIN, "settle_tolerance_m": 0.1, "cells": results, "summary": summary,
+            "spread_cells": spread_cells, "spread_summary": spread_summary,
             "command": f"python3 tools/flight_envelope.py build/bin/quadtrack DIR OUT.json FIGURE.png"}
 
     import matplotlib
