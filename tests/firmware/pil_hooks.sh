@@ -5,18 +5,14 @@
 # and local position at 250 Hz, the simulation at 0.5 ms so that each gyro sample sees the plant), each 2 s
 # of scenarios/rotor_helix.yaml (rotors: the Force mode and PX4's normalisation need the rotor table), all
 # with the MPC's step spread over the inner updates (controller.outer.schedule: spread), which is what keeps
-# each stack call within the tick's budget. The core, the Force mode and PX4 fly the constrained MPC with a
-# tilt limit of SATURATED_TILT_RAD from the scenario's own start, 0.7 m off, so that the QP's moves sit on
-# the polygon for the first periods (checked from the logged attitude references); and the Crazyflie's Force
-# mode flies docs/CONSTRAINED_MPC.md's loop too (lead 0.25 s, N2 = 15, Nu = 5), on the (15, 5) images this
-# script builds beside FIRMWARE_BUILD_DIR when they are missing.
-# controlModeForceTorque starts on the reference, where no rotor saturates. From the scenario's own start,
-# 0.7 m off, the rotors saturate: the Crazyflie's power distribution (which the host models: each motor
-# clipped at 0, all four shifted down at the cap) reports nothing back, so the hook gives it the wrench the
-# core's mixer delivers and feeds the core what that mixer gave up; its ISE over these 2 s is then 3.3 %
-# above the double run's (8.6 % before the hook mixed), over the 1 % limit, and controlModeForce from the
-# same start flies the same ISE as it (docs/EMBEDDED.md, where the 10 s flights are): what remains is the
-# hook path's under saturation, not the output mode's. The host's double run flies what the stack's
+# each stack call within the tick's budget. Every flight flies the constrained MPC with a tilt limit of
+# SATURATED_TILT_RAD from the scenario's own start, 0.7 m off, so that the QP's moves sit on the polygon
+# for the first periods (checked from the logged attitude references); and the
+# Crazyflie's Force mode flies docs/CONSTRAINED_MPC.md's loop too (lead 0.25 s, N2 = 15, Nu = 5), on the
+# (15, 5) images this script builds beside FIRMWARE_BUILD_DIR when they are missing.
+# In controlModeForceTorque the Crazyflie's power distribution (which the host models: each motor clipped at
+# 0, all four shifted down at the cap) reports nothing back, so the hook gives it the wrench the core's
+# mixer delivers and feeds the core what that mixer gave up. The host's double run flies what the stack's
 # setpoint carries (no preview, jerk or snap), as the hook's core does (pil.json's comparator_reference).
 # The host plays the stack: it converts the plant's state into the stack's messages and the hook's outputs back
 # into the plant's inputs, independently of the hooks' conversions, so a convention error on either side
@@ -62,8 +58,7 @@ fly() {  # fly NAME HOOK IMAGES_DIR SIZES_IMAGE [pil options...]
     --firmware "$dir/qt_pil_an386.elf" --core-image "$dir/$sizes" > /dev/null
 }
 fly core core "$fw" qt_core_f405.elf "${saturated[@]}"
-fly crazyflie crazyflie "$fw" qt_hooks_f405.elf --cf-output force_torque --set 'initial_state.position_m=[0.5,0,1]' \
-  --set 'initial_state.euler_rad=[0,0,1.0471975511965976]'
+fly crazyflie crazyflie "$fw" qt_hooks_f405.elf --cf-output force_torque "${saturated[@]}"
 fly crazyflie_force crazyflie "$fw" qt_hooks_f405.elf --cf-output force "${saturated[@]}"
 fly crazyflie_force_n15 crazyflie "$fw15" qt_hooks_f405.elf --cf-output force "${saturated[@]}" "${long[@]}"
 fly px4 px4 "$fw" qt_hooks_f405.elf --px4-rates 2000,250,250 --px4-jitter-us 50 --set simulation.dt_s=0.0005 "${saturated[@]}"
@@ -73,7 +68,7 @@ import csv, json, math, os, sys
 scratch, max_every, max_stack, max_flash, max_ise = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), float(sys.argv[5])
 tilt_limit = float(sys.argv[6])
 failed = []
-flights = (("core", "core", True, 6), ("crazyflie", "crazyflie", False, 6), ("crazyflie_force", "crazyflie", True, 6),
+flights = (("core", "core", True, 6), ("crazyflie", "crazyflie", True, 6), ("crazyflie_force", "crazyflie", True, 6),
            ("crazyflie_force_n15", "crazyflie", True, 15), ("px4", "px4", True, 6))
 for name, hook, saturated, n2 in flights:
     j = json.load(open(os.path.join(scratch, name, "pil.json")))
