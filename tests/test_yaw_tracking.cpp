@@ -240,3 +240,121 @@ TEST(YawTracking, CompareFliesTheBaselineAsItsOwnFileWouldWhateverTheCascadesOwn
 
 }  // namespace
 }  // namespace quadtrack
+
+namespace quadtrack {
+namespace {
+
+// The thrust direction and vertical component of R(φ, θ, ψ)·e_z.
+Eigen::Vector3d body_z(double phi, double theta, double psi) {
+  const double cf = std::cos(phi), sf = std::sin(phi), ct = std::cos(theta), st = std::sin(theta), cp = std::cos(psi),
+               sp = std::sin(psi);
+  return {cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct};
+}
+
+TEST(ReferenceThrust, TiltedIsTheThrustTheAccelerationNeedsAndEq34GivesItsAttitude) {
+  // GIVEN reference accelerations up to 0.9 g sideways, climbing and sinking, at several yaws
+  const VehicleParams nominal;  // Table 1: m = 0.74 kg, g = 9.81
+  const double m = nominal.mass_kg, g = nominal.gravity_mps2;
+  int hover_misses = 0;
+  for (const Eigen::Vector3d a : {Eigen::Vector3d(3.0, 0.0, 0.0), Eigen::Vector3d(-2.0, 5.0, 1.5), Eigen::Vector3d(4.0, -4.0, -2.0),
+                                  Eigen::Vector3d(4.0, 1.0, 4.0)}) {
+    for (const double psi : {0.0, 0.7, -2.4}) {
+      Setpoint r;
+      r.acceleration_mps2 = a;
+      for (const ReferenceThrust mode : {ReferenceThrust::tilted, ReferenceThrust::hover}) {
+        const VirtualReference v = virtual_reference(r, nominal, mode);
+        const AttitudeSetpoint at = attitude_from_directions(v.u_x, v.u_y, psi, 1.5);
+        ASSERT_FALSE(at.clamped);
+        // WHEN the vehicle flies the attitude eq. 34 gives for (u_xd, u_yd), with the thrust the altitude law
+        // gives it there (its vertical component m(g + z̈_d): U1 = m(g + z̈_d)/(cφ cθ))
+        const Eigen::Vector3d b3 = body_z(at.roll_rad, at.pitch_rad, psi);
+        const double thrust = m * (g + a.z()) / b3.z();
+        const Eigen::Vector3d flown = b3 * (thrust / m) - Eigen::Vector3d(0, 0, g);
+        if (mode == ReferenceThrust::tilted) {
+          // THEN with the tilted U1d its acceleration is the reference's on every axis, to rounding (1e-12
+          // on accelerations of order 10 m/s²: asin, sin and cos in series), and U1d is that thrust, so that
+          // the MPC's input gain U1d/m is the one the vehicle flies
+          EXPECT_LT((flown - a).norm(), 1e-12) << a.transpose() << " psi " << psi;
+          EXPECT_NEAR(v.thrust_n, thrust, 1e-12);
+          EXPECT_NEAR(v.thrust_n, m * (a + Eigen::Vector3d(0, 0, g)).norm(), 1e-12);
+        } else {
+          // AND with the paper's hover U1d it flies the reference's horizontal acceleration over cφ cθ (the
+          // cosine of the tilt): too large by more than 1 % wherever the tilt passes 0.15 rad
+          EXPECT_LT((flown.head<2>() - a.head<2>() / b3.z()).norm(), 1e-12);
+          hover_misses += (flown - a).norm() > 0.01 * a.head<2>().norm();
+        }
+      }
+    }
+  }
+  EXPECT_EQ(hover_misses, 12) << "every case here tilts more than 0.15 rad";
+  // AND at zero acceleration the two are the same thrust, to the bit: the paper's hover is both
+  const Setpoint still;
+  EXPECT_EQ(virtual_reference(still, nominal, ReferenceThrust::tilted).thrust_n, virtual_reference(still, nominal).thrust_n);
+}
+
+TEST(ReferenceThrust, TiltedDirectionsAndTheirTimeDerivatives) {
+  // GIVEN a setpoint path with every derivative analytic to snap, its vertical acceleration moving (so that
+  // ṅ and n̈ have z terms as well as horizontal ones)
+  const auto at = [](double t) {
+    Setpoint r;
+    const double w = 1.7, a = 1.6, wz = 2.3, az = 0.6;
+    for (int k = 0; k < 5; ++k) {
+      const double c = std::pow(w, k), cz = std::pow(wz, k);
+      const Eigen::Vector3d v(a * c * std::cos(w * t + k * std::numbers::pi / 2), a * c * std::sin(w * t + k * std::numbers::pi / 2),
+                              az * cz * std::sin(wz * t + k * std::numbers::pi / 2));
+      (k == 0 ? r.position_m : k == 1 ? r.velocity_mps : k == 2 ? r.acceleration_mps2 : k == 3 ? r.jerk_mps3 : r.snap_mps4) = v;
+    }
+    return r;
+  };
+  const VehicleParams nominal;
+  const double g = nominal.gravity_mps2;
+  for (double t : {0.0, 0.4, 1.1, 2.6}) {
+    const DirectionTrajectory d = reference_directions(at(t), g, ReferenceThrust::tilted);
+    // THEN u is the tilted virtual vehicle's (u_xd, u_yd), to rounding,
+    const VirtualReference v = virtual_reference(at(t), nominal, ReferenceThrust::tilted);
+    EXPECT_NEAR(d.u.x(), v.u_x, 1e-15);
+    EXPECT_NEAR(d.u.y(), v.u_y, 1e-15);
+    // AND u̇, ü are central differences of u and u̇ along the path (h = 1e-5: truncation ≈ 1e-10, rounding
+    // ≈ 1e-11; 1e-7 fails a dropped ṅ or n̈ term, each O(0.01) or more here)
+    const double h = 1e-5;
+    const DirectionTrajectory before = reference_directions(at(t - h), g, ReferenceThrust::tilted),
+                              after = reference_directions(at(t + h), g, ReferenceThrust::tilted);
+    EXPECT_LT(((after.u - before.u) / (2 * h) - d.u_dot).norm(), 1e-7) << "t=" << t;
+    EXPECT_LT(((after.u_dot - before.u_dot) / (2 * h) - d.u_ddot).norm(), 1e-7) << "t=" << t;
+    // AND it differs from the hover quotient's by more than the tolerance (the test can tell them apart)
+    EXPECT_GT((reference_directions(at(t), g).u - d.u).norm(), 1e-3) << "t=" << t;
+  }
+  // AND a reference that needs no upward thrust gives no direction: NaN, which the cascade's update rejects
+  Setpoint fall;
+  fall.acceleration_mps2 = Eigen::Vector3d(2.0, 0.0, -g);
+  EXPECT_TRUE(std::isnan(reference_directions(fall, g, ReferenceThrust::tilted).u.x()));
+}
+
+TEST(ReferenceThrust, TheKeyReachesTheControllerAndTheCoreRefusesIt) {
+  // GIVEN the paper's helix (it accelerates), flown with each reference thrust for 3 s
+  const auto fly = [](const char* mode) {
+    const Scenario s = load_scenario(kScenarios + "paper_helix.yaml",
+                                     {"duration_s=3", std::string("controller.outer.reference_thrust=") + mode});
+    const RunOutput r = run_scenario(s, Record::none);
+    EXPECT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;
+    return position_rmse(r);
+  };
+  // THEN the tilted thrust flies another run than the paper's (the key reaches the MPC and the feedforward),
+  const double hover = fly("hover"), tilted = fly("tilted");
+  EXPECT_NE(hover, tilted);
+  // AND hover is the default: a file without the key flies the paper's run to the bit
+  const Scenario plain = load_scenario(kScenarios + "paper_helix.yaml", {"duration_s=3"});
+  EXPECT_EQ(position_rmse(run_scenario(plain, Record::none)), hover);
+  // AND the firmware core, which flies the paper's U1d, refuses tilted by name
+  OuterParams outer;
+  outer.reference_thrust = ReferenceThrust::tilted;
+  try {
+    core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt);
+    FAIL() << "core_params accepted reference_thrust = tilted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.outer.reference_thrust = tilted"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace quadtrack

@@ -9,7 +9,7 @@ the inner loop's weights for the hummingbird, and the outer loop's recommended s
 not the paper's). Then, with aerodynamics off and on (--set vehicle.aero.enabled=...), one `quadtrack run` each of:
 the designed scenario as written; the same with the paper's attitude update (--set
 controller.outer.attitude_update=mpc); the same with the feedforward lead of docs/CONSTRAINED_MPC.md
-(2/prefilter_bandwidth + dt/2 = 0.25 s); the same with attitude_update: inner_feedforward; geometric_se3 and cascade_pid on the scenario file (their own defaults).
+(2/prefilter_bandwidth + dt/2 = 0.25 s); the same with attitude_update: inner_feedforward; that with reference_thrust: tilted; geometric_se3 and cascade_pid on the scenario file (their own defaults).
 The score is the position RMSE over the scenarios' metrics window (t >= 2 s), from each run's metrics.json.
 The mechanism table flies the designed yaw circle (aerodynamics off) with one switch at a time
 (MECHANISM). The figure shows the circle's xy paths and the position error over time.
@@ -44,6 +44,8 @@ CONTROLLERS = [
      ["controller.outer.feedforward_lead_s=0.25"]),
     ("paper_ff", "underactuated_hinf, designed, attitude_update: inner_feedforward", True,
      ["controller.outer.attitude_update=inner_feedforward"]),
+    ("paper_ff_tilted", "underactuated_hinf, designed, inner_feedforward, reference_thrust: tilted", True,
+     ["controller.outer.attitude_update=inner_feedforward", "controller.outer.reference_thrust=tilted"]),
     ("se3", "geometric_se3", False, ["controller.type=geometric_se3"]),
     ("pid", "cascade_pid", False, ["controller.type=cascade_pid"]),
 ]
@@ -129,6 +131,10 @@ def main(argv):
     data["ff_vs_inner"] = by["H7"] / by["H3"]
     circle_aero = data["trajectories"][0]["rows"][1]["runs"]  # the circle, aerodynamics on
     data["ff_circle_aero"] = {"ff": circle_aero["paper_ff"]["rmse_position_mm"], "inner": circle_aero["paper"]["rmse_position_mm"]}
+    # The reference's thrust: inner_feedforward with the paper's U1d and with the tilted one, per trajectory and aerodynamics.
+    data["tilted"] = [{"label": t["label"], "aero": row["aero"], "hover": row["runs"]["paper_ff"]["rmse_position_mm"],
+                       "tilted": row["runs"]["paper_ff_tilted"]["rmse_position_mm"], "se3": row["runs"]["se3"]["rmse_position_mm"]}
+                      for t in data["trajectories"] for row in t["rows"]]
     data["no_swing_vs_se3"] = by["H0, no swing"] / data["trajectories"][0]["rows"][0]["runs"]["se3"]["rmse_position_mm"]
 
     # The figure: the designed circle, aerodynamics off, with the paper's attitude update, inner, inner_feedforward, and geometric_se3.

@@ -557,7 +557,8 @@ def test_make_controller_takes_a_scenario_without_a_reference_when_setpoints_com
     with pytest.raises(quadtrack.ConfigError, match="reference"):
         quadtrack.load_scenario(text)
     bare = quadtrack.load_scenario(text, require_reference=False)
-    assert not bare.has_reference and "reference" not in bare.to_yaml()
+    # No reference section is written (a key of another section may name the reference: reference_thrust).
+    assert not bare.has_reference and not re.search(r"^reference:", bare.to_yaml(), re.M)
     # A run flies the scenario's path: refused, naming the missing key (an Env flies it open loop: below).
     with pytest.raises(quadtrack.ConfigError, match="reference: nothing"):
         quadtrack.run(bare)

@@ -35,7 +35,7 @@ UnderactuatedHinfCascade::UnderactuatedHinfCascade(const VehicleParams& nominal,
       inner_(nominal, inner), outer_(nominal, outer),
       prefilter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz), prefilter_on_(outer.prefilter),
       authority_(authority),
-      inertia_(nominal.inertia_kgm2.asDiagonal()), attitude_update_(outer.attitude_update),
+      inertia_(nominal.inertia_kgm2.asDiagonal()), attitude_update_(outer.attitude_update), reference_thrust_(outer.reference_thrust),
       max_tilt_rad_(outer.max_tilt_rad), direction_filter_(outer.prefilter_bandwidth_radps, 1.0 / inner.rate_hz) {
   if (authority_) {
     Vector4d limit = Vector4d::Constant(std::numeric_limits<double>::infinity());
@@ -123,7 +123,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
   if (attitude_update_ != AttitudeUpdate::mpc) {  // ---- attitude_update: inner(_feedforward): eq. 34 with the present yaw
     DirectionTrajectory u{direction_filter_.value(), direction_filter_.rate(), direction_filter_.acceleration(direction_target_)};
     if (attitude_update_ == AttitudeUpdate::inner_feedforward) {
-      const DirectionTrajectory d = reference_directions(r, nominal_.gravity_mps2);
+      const DirectionTrajectory d = reference_directions(r, nominal_.gravity_mps2, reference_thrust_);
       feedforward = d.u;
       u.u += d.u, u.u_dot += d.u_dot, u.u_ddot += d.u_ddot;
     }

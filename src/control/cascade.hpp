@@ -69,6 +69,7 @@ class UnderactuatedHinfCascade final : public Controller {
   // ---- controller.outer.attitude_update: inner (control/yaw_tracking.hpp). The MPC's thrust directions u
   // (inside the tilt disk) are prefiltered instead of φ_d, θ_d, and eq. 34 is inverted at every inner step.
   AttitudeUpdate attitude_update_ = AttitudeUpdate::mpc;
+  ReferenceThrust reference_thrust_ = ReferenceThrust::hover;  ///< controller.outer.reference_thrust
   double max_tilt_rad_ = 0.6;
   SecondOrderPrefilter direction_filter_;
   Eigen::Vector2d direction_target_ = Eigen::Vector2d::Zero();

@@ -77,10 +77,11 @@ AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw, do
   return out;
 }
 
-VirtualReference led_virtual_reference(const Setpoint& r, const VehicleParams& nominal, double lead_s) {
-  VirtualReference v = virtual_reference(r, nominal);
+VirtualReference led_virtual_reference(const Setpoint& r, const VehicleParams& nominal, double lead_s,
+                                       ReferenceThrust thrust) {
+  VirtualReference v = virtual_reference(r, nominal, thrust);
   if (lead_s > 0) {  // the direction of the acceleration lead_s ahead, at this instant's thrust
-    const VirtualReference ahead = virtual_reference(r.extrapolated(lead_s), nominal);
+    const VirtualReference ahead = virtual_reference(r.extrapolated(lead_s), nominal, thrust);
     v.u_x = ahead.u_x;
     v.u_y = ahead.u_y;
   }
@@ -142,7 +143,7 @@ MpcProblem make_problem(const VehicleParams& nominal, const OuterParams& p) {
 
 MoveConstraints::MoveConstraints(const OuterParams& p, const VehicleParams& nominal, int inputs)
     : nominal_(nominal), nu_(p.control_horizon_Nu), faces_(p.tilt_faces), inputs_(inputs), dt_s_(p.dt_s),
-      lead_s_(p.feedforward_lead_s), rate_step_(p.max_accel_rate_mps3 * p.dt_s / nominal.gravity_mps2) {
+      lead_s_(p.feedforward_lead_s), thrust_(p.reference_thrust), rate_step_(p.max_accel_rate_mps3 * p.dt_s / nominal.gravity_mps2) {
   if (inputs != 2 && inputs != 3) throw std::invalid_argument("MoveConstraints: inputs must be 2 or 3");
   normals_.resize(faces_, 2);
   for (int i = 0; i < faces_; ++i) {
@@ -176,7 +177,8 @@ void MoveConstraints::update(const Setpoint& r, const SetpointPreview* preview, 
   std::array<Eigen::Vector2d, SetpointPreview::kCapacity>& u_d = u_d_;
   u_d[0] = Eigen::Vector2d(vr.u_x, vr.u_y);
   for (int j = 1; j < nu_; ++j) {
-    const VirtualReference v = virtual_reference(previewed_setpoint(r, preview, j, dt_s_).extrapolated(lead_s_), nominal_);
+    const VirtualReference v =
+        virtual_reference(previewed_setpoint(r, preview, j, dt_s_).extrapolated(lead_s_), nominal_, thrust_);
     u_d[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
   }
   right_hand_sides(thrust_d, thrust_min, thrust_max);
@@ -244,9 +246,10 @@ Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview,
 }
 
 double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,
-                        const VehicleParams& nominal) {
-  if (preview && j < preview->count) return virtual_reference(preview->at[static_cast<std::size_t>(j)], nominal).thrust_n;
-  return virtual_reference(now.extrapolated(j * dt_s), nominal).thrust_n;
+                        const VehicleParams& nominal, ReferenceThrust thrust) {
+  if (preview && j < preview->count)
+    return virtual_reference(preview->at[static_cast<std::size_t>(j)], nominal, thrust).thrust_n;
+  return virtual_reference(now.extrapolated(j * dt_s), nominal, thrust).thrust_n;
 }
 
 void XyMpc::set_spread_ticks(int ticks) {
@@ -256,7 +259,7 @@ void XyMpc::set_spread_ticks(int ticks) {
 OuterOutput XyMpc::update_spread(const VehicleState& s, const Setpoint& r, const SetpointPreview* preview, bool saturated) {
   error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
       s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y();
-  const VirtualReference vr = led_virtual_reference(r, nominal_, params_.feedforward_lead_s);
+  const VirtualReference vr = led_virtual_reference(r, nominal_, params_.feedforward_lead_s, params_.reference_thrust);
   const Eigen::Vector2d u_d_now(vr.u_x, vr.u_y);
   const bool constrained = params_.tilt_handling == TiltHandling::constrained;
   OuterOutput out;
@@ -307,14 +310,14 @@ OuterOutput XyMpc::update_spread(const VehicleState& s, const Setpoint& r, const
   const int n2 = params_.horizon_N2, nu = params_.control_horizon_Nu;
   const double lead = params_.feedforward_lead_s;
   for (int j = 0; j < n2; ++j) {
-    const double thrust = previewed_thrust(r, preview, std::min(j + 1, n2 - 1), params_.dt_s, nominal_);
+    const double thrust = previewed_thrust(r, preview, std::min(j + 1, n2 - 1), params_.dt_s, nominal_, params_.reference_thrust);
     B_(1, 0) = gain * thrust;
     B_(4, 1) = gain * thrust;
     mpc_.set_input_matrix(j, B_);
   }
   for (int j = 0; j < nu; ++j) {
     const Setpoint at = previewed_setpoint(r, preview, std::min(j + 1, lead > 0 ? nu - 1 : n2 - 1), params_.dt_s);
-    const VirtualReference v = virtual_reference(lead > 0 ? at.extrapolated(lead) : at, nominal_);
+    const VirtualReference v = virtual_reference(lead > 0 ? at.extrapolated(lead) : at, nominal_, params_.reference_thrust);
     next_u_d_[static_cast<std::size_t>(j)] = Eigen::Vector2d(v.u_x, v.u_y);
   }
   QpStatus status = QpStatus::optimal;
@@ -343,9 +346,9 @@ OuterOutput XyMpc::update(const VehicleState& s, const Setpoint& r, const Setpoi
   error_ << s.position_m.x() - r.position_m.x(), s.velocity_mps.x() - r.velocity_mps.x(), integral_.x(),
       s.position_m.y() - r.position_m.y(), s.velocity_mps.y() - r.velocity_mps.y(), integral_.y();
   const double gain = params_.dt_s / nominal_.mass_kg;
-  const VirtualReference vr = led_virtual_reference(r, nominal_, params_.feedforward_lead_s);
+  const VirtualReference vr = led_virtual_reference(r, nominal_, params_.feedforward_lead_s, params_.reference_thrust);
   for (int j = 0; j < params_.horizon_N2; ++j) {
-    const double thrust = j == 0 ? vr.thrust_n : previewed_thrust(r, preview, j, params_.dt_s, nominal_);
+    const double thrust = j == 0 ? vr.thrust_n : previewed_thrust(r, preview, j, params_.dt_s, nominal_, params_.reference_thrust);
     B_(1, 0) = gain * thrust;
     B_(4, 1) = gain * thrust;
     mpc_.set_input_matrix(j, B_);

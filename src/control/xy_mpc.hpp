@@ -83,6 +83,7 @@ struct OuterParams {
   /// and in the paper's wrench mode nothing at all).
   bool anti_windup_on_limits = true;
   OuterSchedule schedule = OuterSchedule::immediate;  ///< controller.outer.schedule
+  ReferenceThrust reference_thrust = ReferenceThrust::hover;  ///< controller.outer.reference_thrust (virtual_vehicle.hpp)
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
 };
@@ -102,7 +103,8 @@ AttitudeSetpoint attitude_from_directions(double u_x, double u_y, double yaw_rad
 /// The virtual vehicle of eq. 35 at r, with the thrust directions (u_xd, u_yd) of the setpoint lead_s
 /// later (Setpoint::extrapolated): the feedforward that anticipates the attitude prefilter's and the
 /// hold's delay (controller.outer.feedforward_lead_s; docs/CONSTRAINED_MPC.md). lead_s = 0: eq. 35.
-VirtualReference led_virtual_reference(const Setpoint& r, const VehicleParams& nominal, double lead_s);
+VirtualReference led_virtual_reference(const Setpoint& r, const VehicleParams& nominal, double lead_s,
+                                       ReferenceThrust thrust = ReferenceThrust::hover);
 
 /// Eq. 34 forward: the horizontal components (u_x, u_y) of the thrust direction of a vehicle at
 /// euler = (φ, θ, ψ): u_x = cφ sθ cψ + sφ sψ, u_y = cφ sθ sψ − sφ cψ (attitude_from_directions inverts it).
@@ -228,6 +230,7 @@ class MoveConstraints {
   int nu_ = 0, faces_ = 0, inputs_ = 2;
   double dt_s_ = 0.0;
   double lead_s_ = 0.0;         ///< feedforward_lead_s
+  ReferenceThrust thrust_ = ReferenceThrust::hover;  ///< reference_thrust
   double face_distance_ = 0.0;  ///< the polygon's inradius, sin(max_tilt)·(1 − 1e-12)·cos(π/faces)
   double rate_step_ = 0.0;      ///< max_accel_rate·Δt/g; 0: none
   Eigen::MatrixXd normals_;     ///< faces × 2, unit outward normals of the tilt polygon
@@ -317,7 +320,7 @@ Setpoint previewed_setpoint(const Setpoint& now, const SetpointPreview* preview,
 
 /// U1d at the j-th step of the horizon: from preview->at[j] when given, else the setpoint extrapolated.
 double previewed_thrust(const Setpoint& now, const SetpointPreview* preview, int j, double dt_s,
-                        const VehicleParams& nominal);
+                        const VehicleParams& nominal, ReferenceThrust thrust = ReferenceThrust::hover);
 
 /// Terminal weight P for the MPC: `dare` gives P = X − Q with X the DARE solution of (Ā, B̄(hover), Q, R),
 /// so that Q + P = X on the last predicted step (the exact infinite-horizon cost-to-go); `none` gives 0;

@@ -6,8 +6,23 @@
 
 namespace quadtrack {
 
-DirectionTrajectory reference_directions(const Setpoint& r, double g) {
+DirectionTrajectory reference_directions(const Setpoint& r, double g, ReferenceThrust thrust) {
   const Eigen::Vector2d a = r.acceleration_mps2.head<2>(), j = r.jerk_mps3.head<2>(), sn = r.snap_mps4.head<2>();
+  if (thrust == ReferenceThrust::tilted) {
+    const Eigen::Vector3d f = r.acceleration_mps2 + Eigen::Vector3d(0, 0, g);  // the specific thrust the reference needs
+    const double n = f.norm();
+    DirectionTrajectory out;
+    if (!(f.z() > 0.0)) {  // level or below: no thrust direction tilted less than π/2 gives it
+      out.u.setConstant(std::numeric_limits<double>::quiet_NaN());
+      return out;
+    }
+    const double n_dot = f.dot(r.jerk_mps3) / n;
+    const double n_ddot = (r.jerk_mps3.squaredNorm() + f.dot(r.snap_mps4)) / n - n_dot * n_dot / n;
+    out.u = a / n;
+    out.u_dot = j / n - a * (n_dot / (n * n));
+    out.u_ddot = sn / n - j * (2.0 * n_dot / (n * n)) - a * (n_ddot / (n * n)) + a * (2.0 * n_dot * n_dot / (n * n * n));
+    return out;
+  }
   const double d = g + r.acceleration_mps2.z(), jz = r.jerk_mps3.z(), sz = r.snap_mps4.z();
   DirectionTrajectory out;
   if (!(d > 0.0)) {

@@ -15,6 +15,7 @@
 #include <Eigen/Dense>
 
 #include "control/setpoint.hpp"
+#include "control/virtual_vehicle.hpp"
 
 namespace quadtrack {
 
@@ -30,10 +31,14 @@ struct AttitudeTrajectory {
 /// their first two time derivatives from its jerk j and snap σ (D = g + ä_z):
 ///   u̇_d = j_xy/D − ä_xy j_z/D²,   ü_d = σ_xy/D − (2 j_xy j_z + ä_xy σ_z)/D² + 2 ä_xy j_z²/D³.
 /// (controller.outer.attitude_update: inner_feedforward.) D ≤ 0 (free fall or below) gives non-finite values.
+/// With ReferenceThrust::tilted, D is instead n = ‖ä + g e_z‖ (virtual_vehicle.hpp), with ṅ = (ä + g e_z)·j / n
+/// and n̈ = (‖j‖² + (ä + g e_z)·σ) / n − ṅ²/n:
+///   u_d = ä_xy/n,  u̇_d = j_xy/n − ä_xy ṅ/n²,  ü_d = σ_xy/n − 2 j_xy ṅ/n² − ä_xy n̈/n² + 2 ä_xy ṅ²/n³.
 struct DirectionTrajectory {
   Eigen::Vector2d u = Eigen::Vector2d::Zero(), u_dot = Eigen::Vector2d::Zero(), u_ddot = Eigen::Vector2d::Zero();
 };
-DirectionTrajectory reference_directions(const Setpoint& r, double gravity_mps2);
+DirectionTrajectory reference_directions(const Setpoint& r, double gravity_mps2,
+                                         ReferenceThrust thrust = ReferenceThrust::hover);
 
 /// Eq. 34 inverted for the thrust directions u(t) [−] with u̇ [1/s], ü [1/s²] and the yaw ψ [rad], ψ̇ [rad/s],
 /// ψ̈ [rad/s²], as in the header. A u beyond the tilt disk is scaled onto it (radially: its derivatives are

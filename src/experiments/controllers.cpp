@@ -69,11 +69,12 @@ std::vector<ControllerEntry> built_ins() {
   baseline.name = "fully_actuated_hinf_mpcxyz";
   baseline.description = "the paper's comparison structure, MPCxyz + fully actuated NL H∞ (reconstructed)";
   baseline.make = [](const Scenario& s) {
-    // controller.outer.schedule and attitude_update are the paper cascade's keys (their schema owners), not
+    // controller.outer.schedule, attitude_update and reference_thrust are the paper cascade's keys (their schema owners), not
     // the baseline's: `compare`, which reads every section, flies the baseline as its own file would.
     OuterParams outer = s.outer;
     outer.schedule = OuterSchedule::immediate;
     outer.attitude_update = AttitudeUpdate::mpc;
+    outer.reference_thrust = ReferenceThrust::hover;
     return std::make_unique<FullyActuatedHinfMpcXyz>(s.vehicle, s.inner, outer, resolved_z_block(s),
                                                      rotor_authority(s.plant.actuator));
   };

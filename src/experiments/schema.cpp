@@ -588,6 +588,14 @@ std::vector<Field> declarations() {
        word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}, {AttitudeUpdate::inner_feedforward, "inner_feedforward"}}, &S::outer, &OuterParams::attitude_update)
            .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })
            .written_if([](const S& s) { return !s.attitude_update_from_rule; })},
+      {"controller.outer.reference_thrust", "", "hover", choice_of({"hover", "tilted"}),
+       "the virtual vehicle's thrust U1d behind eq. 35's feedforward u_d and the MPC's input gain: hover, m(g + z̈_d), the paper's "
+       "(its attitude in steady state at hover); tilted, m‖ä_d + g e_z‖, the thrust the reference's acceleration needs at its own tilt, "
+       "with which the feedforward asks for the acceleration the reference has (docs/CONTROLLERS.md, \"The reference's thrust\"; "
+       "not in the firmware core)",
+       {"underactuated_hinf", "underactuated_hinf_f32"}, "", "tilted",
+       word<ReferenceThrust>({{ReferenceThrust::hover, "hover"}, {ReferenceThrust::tilted, "tilted"}}, &S::outer, &OuterParams::reference_thrust)
+           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
        "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
        "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "
