@@ -179,7 +179,7 @@ TEST(SpreadSchedule, TheCoreDoesAtMostOneUnitPerUpdateAndIsNeverLate) {
   for (int k = 0; k < 4000; ++k) {
     const Draw d = draw(gen);
     const long units = core.outer().units_done();
-    const int advances = core.outer().qp_advances();
+    const long advances = core.outer().qp_advances();
     if (core.outer_due(k * 1000LL) && core.outer().plan().ready) {
       most_iterations = std::max(most_iterations, core.outer().plan().qp_iterations);
       bound += core.outer().plan().tilt_bound;

@@ -93,8 +93,10 @@ enum qt_allocation_flags {
 
 /* QT_CORE_STATE_BYTES: per horizon pair, in qt_core/config.h */
 /* Room for the parameters a blob decodes to (qt_core::Params): qt_core_init decodes into the instance,
-   not onto the caller's stack, and constructs the controller from there only once the blob is accepted. */
-#define QT_CORE_PARAMS_BYTES (QT_CORE_BLOB_BYTES + 512)
+   not onto the caller's stack, and constructs the controller from there only once the blob is accepted.
+   Params holds the blob's values and, for its 40-byte header, flags and periods: 64 bytes more than the
+   blob at either supported pair, on the Cortex-M4F and on the host (qt_core.cpp checks that it fits). */
+#define QT_CORE_PARAMS_BYTES (QT_CORE_BLOB_BYTES + 128)
 #ifdef __cplusplus
 #define QT_CORE_ALIGN alignas(32)
 #else

@@ -13,12 +13,12 @@
 #define QT_CORE_NU 3
 #endif
 /* Room for the controller's state (qt_core::Cascade<float, N2, NU>; qt_core.cpp checks that it fits at
-   compile time), per supported pair: its size rounded up to 1 KiB or more (at (15, 5) 16,112 B on the
-   Cortex-M4F and on the host: 16 KiB). */
+   compile time), per supported pair: its largest size, on the Cortex-M4F or on the host, rounded up to
+   256 B (at (6, 3) 5,168 B on the Cortex-M4F and 5,184 B on the host; at (15, 5) 10,368 B on both). */
 #if QT_CORE_N2 == 6 && QT_CORE_NU == 3
-#define QT_CORE_STATE_BYTES 6912
+#define QT_CORE_STATE_BYTES 5376
 #elif QT_CORE_N2 == 15 && QT_CORE_NU == 5
-#define QT_CORE_STATE_BYTES 16384
+#define QT_CORE_STATE_BYTES 10496
 #else
 #error "qt_core: unsupported horizons QT_CORE_N2, QT_CORE_NU (supported: (6, 3), (15, 5))"
 #endif

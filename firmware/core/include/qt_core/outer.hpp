@@ -12,9 +12,12 @@
 //
 // The double controller (src/control/xy_mpc.cpp) forms the same matrices from Ā and B̄ directly; the two
 // agree to rounding (test CoreCascade.DoubleIsTheHostCascade).
+#include <stdint.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <new>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -180,6 +183,52 @@ constexpr int spread_qp_iteration_limit(int ticks, int n2) {
 constexpr int kSpreadMinQpIterations = 12;
 constexpr bool spread_ticks_ok(int ticks, int n2) { return spread_qp_iteration_limit(ticks, n2) >= kSpreadMinQpIterations; }
 
+/// The constrained MPC's constraint normals, the rows a_iᵀ of A in a_iᵀ z ≤ b_i over the moves
+/// z = [ũ(0); …; ũ(NU−1)], without A's kRows × 2·NU entries: each row is zero but for one or two entries, and
+/// the rows of one face (or one rate row's axis and sign) on the NU moves are the same numbers two columns
+/// apart, so row(i) is a window of 2·NU entries onto a short pattern:
+///   move j on face f     [0 … 0  n_f  0 … 0]       (2·NU − 2 zeros each side), read from entry 2·NU − 2 − 2j
+///   rate, move j, axis c [0 … 0  −s 0 s  0 … 0]    (s = ±1 at entry 2·NU − 1), read from 2·NU − 1 − 2j − c
+///                        (move 0: only its s, the −s before the window: the last command is in b)
+///   no rate limit        [0 … 0]                   (0 ≤ 1: never violated)
+/// The QP reads the same numbers, in the same order, as from the dense A: its results do not change.
+template <class S, int NU, int M>
+class ConstraintRows {
+ public:
+  using Row = Eigen::Map<const Eigen::Matrix<S, 1, 2 * NU>>;
+  Row row(int i) const { return Row(pattern_ + start_[i]); }
+
+  /// The first faces·NU rows: face f on move j at row j·faces + f; then 4·NU rate rows, for each move j and
+  /// axis c the upper (s = +1) then the lower (s = −1) limit; `rate_limit` false: those rows are zeros.
+  void set(const Vec2<S> (&normals)[QT_CORE_MAX_TILT_FACES], int faces, bool rate_limit) {
+    for (S& v : pattern_) v = S(0);
+    for (int f = 0; f < faces; ++f) {
+      pattern_[f * kFace + 2 * NU - 2] = normals[f].x();
+      pattern_[f * kFace + 2 * NU - 1] = normals[f].y();
+    }
+    for (int k = 0; k < 2; ++k) {
+      const S s = k == 0 ? S(1) : S(-1);
+      pattern_[kRate + k * kRateLength + 2 * NU - 1] = s;
+      pattern_[kRate + k * kRateLength + 2 * NU - 3] = -s;
+    }
+    int row = 0;
+    for (int j = 0; j < NU; ++j)
+      for (int f = 0; f < faces; ++f, ++row) start_[row] = static_cast<uint16_t>(f * kFace + 2 * NU - 2 - 2 * j);
+    for (int j = 0; j < NU; ++j)
+      for (int c = 0; c < 2; ++c)
+        for (int k = 0; k < 2; ++k, ++row)
+          start_[row] = static_cast<uint16_t>(rate_limit ? kRate + k * kRateLength + 2 * NU - 1 - 2 * j - c : kZeros);
+    for (; row < M; ++row) start_[row] = kZeros;
+  }
+
+ private:
+  static constexpr int kFace = 4 * NU - 2, kRateLength = 4 * NU - 1;
+  static constexpr int kRate = QT_CORE_MAX_TILT_FACES * kFace, kZeros = kRate + 2 * kRateLength;
+  static_assert(M <= NU * QT_CORE_MAX_TILT_FACES + 4 * NU, "rows beyond the faces' and the rate limits'");
+  S pattern_[kZeros + 2 * NU] = {};
+  uint16_t start_[M] = {};
+};
+
 /// The unconstrained integral MPC with the tilt clamp (the paper's experiments); its one state is ∫x̃, ∫ỹ.
 /// update() allocates nothing and cannot throw.
 template <class S, int N2, int NU>
@@ -194,18 +243,7 @@ class XyMpc {
     const S inset = std::max(g_.face_distance * polygon_inset<S>(), polygon_inset_floor<S>());
     face_distance_ = g_.face_distance - std::min(inset, S(0.5) * g_.face_distance);
     rows_ = NU * g_.faces + 4 * NU;
-    A_.setZero();
-    b_.setOnes();  // rows that never apply (no rate limit) stay 0 ≤ 1
-    int row = 0;
-    for (int j = 0; j < NU; ++j)
-      for (int i = 0; i < g_.faces; ++i, ++row) A_.template block<1, 2>(row, 2 * j) = g_.normals[i].transpose();
-    for (int j = 0; j < NU; ++j)
-      for (int c = 0; c < 2; ++c)
-        for (int sign = 1; sign >= -1; sign -= 2, ++row) {
-          if (!(g_.rate_step > S(0)) || j == 0) continue;  // move 0's rows are set per step, once there is a command
-          A_(row, 2 * j + c) = S(sign);
-          A_(row, 2 * (j - 1) + c) = S(-sign);
-        }
+    A_.set(g_.normals, g_.faces, g_.rate_step > S(0));
   }
 
   /// error: [x − x_d, ẋ − ẋ_d, y − y_d, ẏ − ẏ_d]; thrust[j] = U1d(t + jΔt); u_d[j] = (u_xd, u_yd) of the
@@ -218,30 +256,32 @@ class XyMpc {
                                          const Vec2<S>& u_now = Vec2<S>::Zero()) {
     x_ << error[0], error[1], integral_[0], error[2], error[3], integral_[1];
     for (int j = 0; j < N2; ++j) thrust_[j] = thrust[j];
+    begin_prediction();
     build_prediction();
     hessian_.setZero();
     gradient_.setZero();
     for (int i = 0; i < N2; ++i) accumulate(i);
     add_weights();
+    Solve& w = begin_solve();
     OuterResult<S> out;
     bool tilt_bound = false;
     if (g_.constrained) {
       // After a reset the present direction stands for the last command; committed only with this step.
       const Vec2<S> last = has_previous_ ? previous_ : into_polygon(u_now);
       constraints(u_d, last);
-      out.qp_status = qp_.solve(hessian_, gradient_, A_, b_, rows_, warm_, n_warm_);
-      out.qp_iterations = qp_.iterations();
+      out.qp_status = w.qp.solve(hessian_, gradient_, A_, w.b, rows_, warm_, n_warm_);
+      out.qp_iterations = w.qp.iterations();
       if (out.qp_status == QpStatus::optimal) {
         tilt_bound = keep_warm_start();
-        out.u_tilde = qp_.z().template head<2>();
+        out.u_tilde = w.qp.z().template head<2>();
       } else {
         n_warm_ = 0;
         tilt_bound = true;  // the fallback clamps
       }
     }
     if (!g_.constrained || out.qp_status != QpStatus::optimal) {
-      llt_.compute(hessian_);
-      out.u_tilde = (-llt_.solve(gradient_)).template head<2>();
+      w.llt.compute(hessian_);
+      out.u_tilde = (-w.llt.solve(gradient_)).template head<2>();
     }
     out.u_c = out.u_tilde + u_d[0];
     out.attitude = attitude_from_directions(out.u_c.x(), out.u_c.y(), cos_yaw, sin_yaw, g_.sin_max_tilt, g_.small_angle);
@@ -329,6 +369,7 @@ class XyMpc {
     const int u = unit_;
     if (unit_ <= kSetupUnits) ++unit_;  // then the QP's advances, until the step ends
     if (u == 1) {
+      begin_prediction();
       hessian_.setZero();
       gradient_.setZero();
     } else if (u <= N2 + 1) {
@@ -339,32 +380,39 @@ class XyMpc {
       accumulate(u - N2 - 2);
     } else if (u == 2 * N2 + 2) {
       add_weights();
+      begin_solve();
       if (g_.constrained) constraints(u_d_, previous_);
     } else if (u == 2 * N2 + 3) {
+      Solve& w = work_.solve;
       if (!g_.constrained) {
-        llt_.compute(hessian_);
-        moves_ = -llt_.solve(gradient_);
+        w.llt.compute(hessian_);
+        moves_ = -w.llt.solve(gradient_);
         end_step(QpStatus::optimal, false);
       } else {
-        qp_.max_iterations = qp_iteration_limit_;
-        if (!qp_.begin_factor(hessian_, gradient_)) unit_ = kSetupUnits + 1;  // not convex: the QP's advance ends it
-        else qp_.begin_inverse(0, kInverseFirst);
+        w.qp.max_iterations = qp_iteration_limit_;
+        if (!w.qp.begin_factor(hessian_, gradient_)) unit_ = kSetupUnits + 1;  // not convex: the QP's advance ends it
+        else w.qp.begin_inverse(0, kInverseFirst);
       }
     } else if (u == 2 * N2 + 4) {
-      qp_.begin_inverse(kInverseFirst, kInverseSecond);
+      work_.solve.qp.begin_inverse(kInverseFirst, kInverseSecond);
     } else if (u == kSetupUnits) {
-      qp_.begin_inverse(kInverseSecond, 2 * NU);  // and the unconstrained minimiser from H⁻¹
+      work_.solve.qp.begin_inverse(kInverseSecond, 2 * NU);  // and the unconstrained minimiser from H⁻¹
     } else if (u == kFallbackUnit) {
-      llt_.compute(hessian_);
-      moves_ = -llt_.solve(gradient_);
-      end_step(qp_.status(), true);
-    } else if (qp_.advance(A_, b_, rows_, warm_, n_warm_)) {
-      if (qp_.status() == QpStatus::optimal) {
-        moves_ = qp_.z();
-        end_step(QpStatus::optimal, keep_warm_start());
-      } else {
-        n_warm_ = 0;
-        unit_ = kFallbackUnit;  // the clamped unconstrained optimum, at the next unit
+      Solve& w = work_.solve;
+      w.llt.compute(hessian_);
+      moves_ = -w.llt.solve(gradient_);
+      end_step(w.qp.status(), true);
+    } else {
+      Solve& w = work_.solve;
+      if (!w.qp.finished()) ++qp_advances_;
+      if (w.qp.advance(A_, w.b, rows_, warm_, n_warm_)) {
+        if (w.qp.status() == QpStatus::optimal) {
+          moves_ = w.qp.z();
+          end_step(QpStatus::optimal, keep_warm_start());
+        } else {
+          n_warm_ = 0;
+          unit_ = kFallbackUnit;  // the clamped unconstrained optimum, at the next unit
+        }
       }
     }
     return true;
@@ -374,7 +422,8 @@ class XyMpc {
   /// schedule: spread: whether the pending step has ended (its result waits for the next instant).
   bool step_pending() const { return unit_ != 0; }
   long units_done() const { return units_done_; }
-  int qp_advances() const { return qp_.advances(); }
+  /// schedule: spread: the QP advances that did work, over every step so far (a test's measure of the work per update).
+  long qp_advances() const { return qp_advances_; }
 
   /// Whether the next update reads `u_now`: the constrained loop's first step after a reset, or, spread,
   /// the first instant after a reset.
@@ -428,31 +477,33 @@ class XyMpc {
   }
   /// Block row i of H (rows 6i … 6i + 5): the moves l ≤ i, the last one held from Nu − 1 on.
   void prediction_row(int i) {
-    H_.template middleRows<6>(6 * i).setZero();
+    Eigen::Matrix<S, 6 * N2, 2 * NU>& H = work_.prediction.H;
+    H.template middleRows<6>(6 * i).setZero();
     for (int l = 0; l <= i; ++l) {
       const int j = l < NU - 1 ? l : NU - 1;
-      H_.template block<6, 2>(6 * i, 2 * j) += (g_.input_gain * thrust_[l]) * g_.columns[i - l];
+      H.template block<6, 2>(6 * i, 2 * j) += (g_.input_gain * thrust_[l]) * g_.columns[i - l];
     }
   }
   /// Block row i of Hᵀ Q̄ H and Hᵀ Q̄ Φ x̃ (eq. 45), added into hessian_ and gradient_ (instance storage:
   /// the products' temporaries stay off the stack).
-  /// The products are written as loops: Eigen's product of a block of the (6·N2 × 2·NU) H_ takes a blocked
+  /// The products are written as loops: Eigen's product of a block of the (6·N2 × 2·NU) H takes a blocked
   /// path whose buffers sit on the stack (664 B at N2 = 15, Nu = 5, more than the rest of the step).
   void accumulate(int i) {
-    if (i < N2 - 1) qh_.noalias() = g_.Q_diag.asDiagonal() * H_.template middleRows<6>(6 * i);
-    else qh_.noalias() = g_.terminal * H_.template middleRows<6>(6 * i);
+    Prediction& w = work_.prediction;
+    if (i < N2 - 1) w.qh.noalias() = g_.Q_diag.asDiagonal() * w.H.template middleRows<6>(6 * i);
+    else w.qh.noalias() = g_.terminal * w.H.template middleRows<6>(6 * i);
     // Hᵢᵀ Q Hᵢ is symmetric: its upper triangle, mirrored (half the products of the whole).
     for (int c = 0; c < 2 * NU; ++c)
       for (int r = 0; r <= c; ++r) {
         S sum = S(0);
-        for (int k = 0; k < 6; ++k) sum += H_(6 * i + k, r) * qh_(k, c);
+        for (int k = 0; k < 6; ++k) sum += w.H(6 * i + k, r) * w.qh(k, c);
         hessian_(r, c) += sum;
         if (r != c) hessian_(c, r) += sum;
       }
-    px_.noalias() = g_.phi[i] * x_;
+    w.px.noalias() = g_.phi[i] * x_;
     for (int r = 0; r < 2 * NU; ++r) {
       S sum = S(0);
-      for (int k = 0; k < 6; ++k) sum += qh_(k, r) * px_[k];
+      for (int k = 0; k < 6; ++k) sum += w.qh(k, r) * w.px[k];
       gradient_[r] += sum;
     }
   }
@@ -464,9 +515,10 @@ class XyMpc {
   /// of move 0's polygon, or one of its four rate rows).
   bool keep_warm_start() {
     bool tilt_bound = false;
-    n_warm_ = qp_.active_count();
+    const DenseQp<S, 2 * NU, kRows>& qp = work_.solve.qp;
+    n_warm_ = qp.active_count();
     for (int k = 0; k < n_warm_; ++k) {
-      warm_[k] = qp_.active()[k];
+      warm_[k] = qp.active()[k];
       tilt_bound |= warm_[k] < g_.faces ||
                     (g_.rate_step > S(0) && warm_[k] >= NU * g_.faces && warm_[k] < NU * g_.faces + 4);
     }
@@ -479,7 +531,7 @@ class XyMpc {
     plan_.u_c = moves_.template head<2>() + u_d_[0];
     plan_.u_c_next = NU > 1 ? Vec2<S>(moves_.template segment<2>(NU > 1 ? 2 : 0) + u_d_[NU > 1 ? 1 : 0]) : plan_.u_c;
     plan_.qp_status = status;
-    plan_.qp_iterations = g_.constrained ? qp_.iterations() : 0;
+    plan_.qp_iterations = g_.constrained ? work_.solve.qp.iterations() : 0;
     plan_.tilt_bound = status != QpStatus::optimal || tilt_bound;
     plan_.ready = std::isfinite(plan_.u_c.x()) && std::isfinite(plan_.u_c.y()) && std::isfinite(plan_.u_c_next.x()) &&
                   std::isfinite(plan_.u_c_next.y());
@@ -500,27 +552,52 @@ class XyMpc {
 
   /// This step's right-hand sides, with `last` the last command (or the present direction after a reset).
   void constraints(const Vec2<S> (&u_d)[NU], const Vec2<S>& last) {
+    Eigen::Matrix<S, kRows, 1>& b = work_.solve.b;
     int row = 0;
     for (int j = 0; j < NU; ++j)
-      for (int i = 0; i < g_.faces; ++i, ++row) b_[row] = face_distance_ - g_.normals[i].dot(u_d[j]);
-    if (!(g_.rate_step > S(0))) return;
+      for (int i = 0; i < g_.faces; ++i, ++row) b[row] = face_distance_ - g_.normals[i].dot(u_d[j]);
+    if (!(g_.rate_step > S(0))) {
+      for (; row < rows_; ++row) b[row] = S(1);  // the rate rows' zeros: 0 ≤ 1, never violated
+      return;
+    }
     for (int j = 0; j < NU; ++j)
       for (int c = 0; c < 2; ++c)
         for (int sign = 1; sign >= -1; sign -= 2, ++row) {
-          if (j == 0) A_(row, c) = S(sign);
           const S before = j > 0 ? u_d[j - 1][c] : last[c];
-          b_[row] = g_.rate_step - S(sign) * (u_d[j][c] - before);
+          b[row] = g_.rate_step - S(sign) * (u_d[j][c] - before);
         }
   }
 
+  /// The step's working memory, in the instance (a flight stack's task has little stack), in two phases
+  /// that are never live at once and so share their bytes: the prediction (H of eq. 44 and the products of
+  /// its block rows) until the Hessian and gradient are summed, then the solve (the QP, its right-hand sides
+  /// and the unconstrained minimiser's Cholesky factor) until the step ends. Each phase starts by
+  /// constructing its member (the other's bytes are dead from then on; nothing in either outlives its step).
+  struct Prediction {
+    Eigen::Matrix<S, 6 * N2, 2 * NU> H;
+    Eigen::Matrix<S, 6, 2 * NU> qh;
+    Vec6<S> px;
+  };
+  struct Solve {
+    DenseQp<S, 2 * NU, kRows> qp;
+    Eigen::Matrix<S, kRows, 1> b;
+    Eigen::LLT<Eigen::Matrix<S, 2 * NU, 2 * NU>> llt;
+  };
+  union Work {
+    Work() : prediction() {}
+    ~Work() {}
+    Prediction prediction;
+    Solve solve;
+  };
+  void begin_prediction() { new (&work_.prediction) Prediction; }
+  Solve& begin_solve() { return *new (&work_.solve) Solve; }
+
   OuterGains<S, N2> g_;
   // The step's working memory, in the instance (a flight stack's task has little stack).
-  Eigen::Matrix<S, 6 * N2, 2 * NU> H_;
+  Work work_;
   Eigen::Matrix<S, 2 * NU, 2 * NU> hessian_;
   Eigen::Matrix<S, 2 * NU, 1> gradient_, moves_;
-  Eigen::Matrix<S, 6, 2 * NU> qh_;
-  Eigen::LLT<Eigen::Matrix<S, 2 * NU, 2 * NU>> llt_;
-  Vec6<S> x_ = Vec6<S>::Zero(), px_ = Vec6<S>::Zero();
+  Vec6<S> x_ = Vec6<S>::Zero();
   S thrust_[N2] = {};
   Vec2<S> integral_ = Vec2<S>::Zero();
   // schedule: spread
@@ -530,13 +607,11 @@ class XyMpc {
   bool has_applied_ = false;
   int unit_ = 0;  ///< the next unit of the pending step's work (0: none pending)
   int qp_iteration_limit_ = 100;
-  long units_done_ = 0;
+  long units_done_ = 0, qp_advances_ = 0;
   // constrained mode
   S face_distance_ = S(0);
   int rows_ = 0;
-  Eigen::Matrix<S, kRows, 2 * NU, Eigen::RowMajor> A_;
-  Eigen::Matrix<S, kRows, 1> b_;
-  DenseQp<S, 2 * NU, kRows> qp_;
+  ConstraintRows<S, NU, kRows> A_;
   int warm_[2 * NU] = {};
   int n_warm_ = 0;
   Vec2<S> previous_ = Vec2<S>::Zero();

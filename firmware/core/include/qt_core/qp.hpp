@@ -8,6 +8,9 @@
 // adds the most violated constraint (warm-start candidates first), drops an active one whose multiplier
 // would turn negative, and keeps the Cholesky factor of NᵀH⁻¹N of the active normals, appending a row per
 // addition and refactoring after a drop. No heap, no exceptions; the iteration count is bounded.
+// The constraints' A is any type whose row(i) is an Eigen row vector of N entries (a dense row-major matrix,
+// or the outer loop's windows onto its few patterns, qt_core::ConstraintRows): the solver reads A a row at a
+// time and holds no copy of it.
 #include <cmath>
 #include <limits>
 
@@ -29,14 +32,14 @@ class DenseQp {
  public:
   using MatN = Eigen::Matrix<S, N, N>;
   using VecN = Eigen::Matrix<S, N, 1>;
-  using MatA = Eigen::Matrix<S, M, N, Eigen::RowMajor>;
   using VecM = Eigen::Matrix<S, M, 1>;
 
   int max_iterations = 100;
   S feasibility_tol = qp_feasibility_tolerance<S>();
 
   /// Solves with the first m rows of A, b. `warm`: up to `n_warm` constraint indices to try first.
-  QpStatus solve(const MatN& H, const VecN& g, const MatA& A, const VecM& b, int m, const int* warm, int n_warm) {
+  template <class Rows>
+  QpStatus solve(const MatN& H, const VecN& g, const Rows& A, const VecM& b, int m, const int* warm, int n_warm) {
     begin(H, g);
     while (!advance(A, b, m, warm, n_warm)) {
     }
@@ -87,9 +90,9 @@ class DenseQp {
     if (c1 == N) z_ = -(h_inverse_ * g_);
   }
 
-  bool advance(const MatA& A, const VecM& b, int m, const int* warm, int n_warm) {
+  template <class Rows>
+  bool advance(const Rows& A, const VecM& b, int m, const int* warm, int n_warm) {
     if (finished_) return true;
-    ++advances_;
     if (picked_ < 0) return pick(A, b, m, warm, n_warm);
     const int p = picked_;
     const S inf = std::numeric_limits<S>::infinity();
@@ -138,9 +141,6 @@ class DenseQp {
 
   bool finished() const { return finished_; }
   QpStatus status() const { return status_; }
-  /// advance() calls that did work since the counter was last cleared (a test's measure of the work per call).
-  int advances() const { return advances_; }
-  void clear_advances() { advances_ = 0; }
 
   const VecN& z() const { return z_; }
   int active_count() const { return q_; }
@@ -224,7 +224,8 @@ class DenseQp {
     factored_ = q_ + 1;
   }
   /// One pick: the warm candidates first, then the most violated of the m rows; none: optimal.
-  bool pick(const MatA& A, const VecM& b, int m, const int* warm, int n_warm) {
+  template <class Rows>
+  bool pick(const Rows& A, const VecM& b, int m, const int* warm, int n_warm) {
     const S z_norm = z_.cwiseAbs().maxCoeff();
     auto tolerance = [&](int i) {
       return feasibility_tol * (S(1) + std::abs(b[i]) + A.row(i).cwiseAbs().maxCoeff() * z_norm);
@@ -267,7 +268,7 @@ class DenseQp {
   MatN factor_, h_inverse_, normals_, g_active_, reduced_;
   VecN z_, step_z_, step_r_, h_np_, forward_, g_;
   S u_plus_ = S(0), np_hinv_np_ = S(0);
-  int picked_ = -1, warm_next_ = 0, advances_ = 0;
+  int picked_ = -1, warm_next_ = 0;
   bool finished_ = true;
   QpStatus status_ = QpStatus::optimal;
   S lambda_[N] = {};
