@@ -47,20 +47,22 @@ build/bin/quadtrack pil scenarios/aggressive_circle.yaml --set controller.outer.
 # (saturated_tilt) that its first moves sit on, from the scenario's start 0.7 m off.
 hook_s=10
 saturated_tilt=0.12
-hooks_fw=(--firmware "$fw/qt_pil_an386.elf" --core-image "$fw/qt_hooks_f405.elf")
+# Each hook's sizes from its own image (the hook over the core, as a stack's firmware links it).
+cf_fw=(--firmware "$fw/qt_pil_an386.elf" --core-image "$fw/qt_crazyflie_f405.elf")
+px4_fw=(--firmware "$fw/qt_pil_an386.elf" --core-image "$fw/qt_px4_f405.elf")
 spread=(--set duration_s=$hook_s --set controller.outer.schedule=spread)
 saturated=(--set controller.outer.tilt_handling=constrained --set controller.outer.max_tilt_rad=$saturated_tilt)
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" --hook crazyflie --cf-output force_torque \
-  --out "$stage/hook_cf_ft" "${hooks_fw[@]}"
+  --out "$stage/hook_cf_ft" "${cf_fw[@]}"
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook crazyflie --cf-output force \
-  --out "$stage/hook_cf_force" "${hooks_fw[@]}"
+  --out "$stage/hook_cf_force" "${cf_fw[@]}"
 # controlModeForce with the force-torque flight's settings: what of its ISE difference is the output mode's.
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" --hook crazyflie --cf-output force \
-  --out "$stage/hook_cf_force_clamp" "${hooks_fw[@]}"
+  --out "$stage/hook_cf_force_clamp" "${cf_fw[@]}"
 # PX4's gyro at 2 kHz, above the core's 1 kHz, with jittered timestamps (the simulation at 0.5 ms, so that
 # each sample sees the plant); at the inner rate a jittered sample can land in its predecessor's period.
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook px4 --px4-rates 2000,250,250 \
-  --px4-jitter-us 50 --set simulation.dt_s=0.0005 --out "$stage/hook_px4" "${hooks_fw[@]}"
+  --px4-jitter-us 50 --set simulation.dt_s=0.0005 --out "$stage/hook_px4" "${px4_fw[@]}"
 build/bin/quadtrack pil scenarios/rotor_helix.yaml "${spread[@]}" "${saturated[@]}" --hook core \
   --out "$stage/hook_core" "${images[@]}"
 # docs/CONSTRAINED_MPC.md's loop: the lead, N2 = 15, Nu = 5, the constrained QP (pil.sh builds its image),

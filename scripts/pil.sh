@@ -36,6 +36,7 @@ fw="$root/build/firmware"
 cmake -S "$root/firmware" -B "$fw" -DCMAKE_TOOLCHAIN_FILE="$root/firmware/cmake/arm-none-eabi.cmake" \
   -DQT_CORE_N2="$n2" -DQT_CORE_NU="$nu" > /dev/null
 cmake --build "$fw" -j"$(nproc)" > /dev/null
+# The sizes from what a stack links: the core alone, or its hook over the core (one hook: a stack links one).
 sizes="$fw/qt_core_f405.elf"
-[ "$hook" = core ] || sizes="$fw/qt_hooks_f405.elf"  # the hooks over the core: what a stack links
+[ "$hook" = core ] || sizes="$fw/qt_${hook}_f405.elf"
 exec "$root/build/bin/quadtrack" pil "$@" --firmware "$fw/qt_pil_an386.elf" --core-image "$sizes"

@@ -532,7 +532,7 @@ int main(int argc, char** argv) {
                       "What the image flies: core (qt_core.h, an exchange per control period), crazyflie (the Crazyflie's "
                       "out-of-tree controller hook, a 1 kHz stabilizer tick from tick 1, in its units) or px4 (the PX4 "
                       "module hook, one call per vehicle_angular_velocity sample, in NED/FRD); --core-image is then "
-                      "the hooks' image (qt_hooks_f405.elf) for the sizes")
+                      "that hook's image (qt_crazyflie_f405.elf, qt_px4_f405.elf) for the sizes")
       ->capture_default_str()->check(CLI::IsMember({"core", "crazyflie", "px4"}));
   pil_cmd->add_option("--cf-output", pil_opts.cf_output,
                       "The Crazyflie hook's output mode: force_torque (controlModeForceTorque: thrust [N] and torques "

@@ -18,7 +18,7 @@
 # into the plant's inputs, independently of the hooks' conversions, so a convention error on either side
 # shows as a failed flight. Each pil.json must show: status ok, the hook and the schedule it flew, every
 # stack call counted, no MPC instant late, no soft-double symbol, flash <= 64 KiB (the image a stack links:
-# the hooks' for a hook, the core's for core), a painted stack and every call's instructions within the
+# its hook's over the core for a hook, the core's for core), a painted stack and every call's instructions within the
 # limits below, and a position ISE within 1 % of the host's double run (flown with the same schedule).
 # Usage: pil_hooks.sh QUADTRACK_BIN SOURCE_DIR FIRMWARE_BUILD_DIR SCRATCH. Exit 77 (skip) without the images
 # (no toolchain), unless QUADTRACK_REQUIRE_ARM=1.
@@ -36,7 +36,7 @@ MAX_FLASH_BYTES=65536
 MAX_POSITION_ISE_DIFFERENCE=0.01
 SATURATED_TILT_RAD=0.12
 
-if [ ! -f "$fw/qt_pil_an386.elf" ] || [ ! -f "$fw/qt_hooks_f405.elf" ] || ! command -v qemu-system-arm > /dev/null; then
+if [ ! -f "$fw/qt_pil_an386.elf" ] || [ ! -f "$fw/qt_crazyflie_f405.elf" ] || [ ! -f "$fw/qt_px4_f405.elf" ] || ! command -v qemu-system-arm > /dev/null; then
   if [ "${QUADTRACK_REQUIRE_ARM:-0}" = 1 ]; then echo "pil_hooks: no PIL image in $fw or no qemu-system-arm" >&2; exit 1; fi
   echo "pil_hooks: no PIL image or QEMU: skipped"
   exit 77
@@ -58,10 +58,10 @@ fly() {  # fly NAME HOOK IMAGES_DIR SIZES_IMAGE [pil options...]
     --firmware "$dir/qt_pil_an386.elf" --core-image "$dir/$sizes" > /dev/null
 }
 fly core core "$fw" qt_core_f405.elf "${saturated[@]}"
-fly crazyflie crazyflie "$fw" qt_hooks_f405.elf --cf-output force_torque "${saturated[@]}"
-fly crazyflie_force crazyflie "$fw" qt_hooks_f405.elf --cf-output force "${saturated[@]}"
-fly crazyflie_force_n15 crazyflie "$fw15" qt_hooks_f405.elf --cf-output force "${saturated[@]}" "${long[@]}"
-fly px4 px4 "$fw" qt_hooks_f405.elf --px4-rates 2000,250,250 --px4-jitter-us 50 --set simulation.dt_s=0.0005 "${saturated[@]}"
+fly crazyflie crazyflie "$fw" qt_crazyflie_f405.elf --cf-output force_torque "${saturated[@]}"
+fly crazyflie_force crazyflie "$fw" qt_crazyflie_f405.elf --cf-output force "${saturated[@]}"
+fly crazyflie_force_n15 crazyflie "$fw15" qt_crazyflie_f405.elf --cf-output force "${saturated[@]}" "${long[@]}"
+fly px4 px4 "$fw" qt_px4_f405.elf --px4-rates 2000,250,250 --px4-jitter-us 50 --set simulation.dt_s=0.0005 "${saturated[@]}"
 "$py" - "$scratch" "$MAX_EVERY_UPDATE_INSTRUCTIONS" "$MAX_STACK_BYTES" "$MAX_FLASH_BYTES" "$MAX_POSITION_ISE_DIFFERENCE" \
   "$SATURATED_TILT_RAD" <<'PY'
 import csv, json, math, os, sys

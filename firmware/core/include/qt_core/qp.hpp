@@ -271,9 +271,11 @@ class DenseQp {
   int picked_ = -1, warm_next_ = 0;
   bool finished_ = true;
   QpStatus status_ = QpStatus::optimal;
-  S lambda_[N] = {};
-  int active_[N] = {};
-  bool is_active_[M] = {};
+  // Set by begin_factor() (is_active_) or as each constraint is added (lambda_, active_), before they are
+  // read: left unset at construction, which the outer loop does at every step (XyMpc::begin_solve).
+  S lambda_[N];
+  int active_[N];
+  bool is_active_[M];
   /// factored_: the active count reduced_ holds the Cholesky factor for (−1: none); formed_: the count
   /// whose NᵀH⁻¹N reduced_ holds unfactored (−1: none).
   int q_ = 0, factored_ = 0, formed_ = -1, iterations_ = 0;
