@@ -17,8 +17,8 @@
 # The host plays the stack: it converts the plant's state into the stack's messages and the hook's outputs back
 # into the plant's inputs, independently of the hooks' conversions, so a convention error on either side
 # shows as a failed flight. Each pil.json must show: status ok, the hook and the schedule it flew, every
-# stack call counted, no MPC instant late, no soft-double symbol, flash <= 64 KiB (the image a stack links:
-# its hook's over the core for a hook, the core's for core), a painted stack and every call's instructions within the
+# stack call counted, no MPC instant late, no soft-double symbol, flash <= 64 KiB and RAM <= 16 KiB (the image
+# a stack links: its hook's over the core for a hook, the core's for core; the (15, 5) flight's at (15, 5)), a painted stack and every call's instructions within the
 # limits below, and a position ISE within 1 % of the host's double run (flown with the same schedule).
 # Usage: pil_hooks.sh QUADTRACK_BIN SOURCE_DIR FIRMWARE_BUILD_DIR SCRATCH. Exit 77 (skip) without the images
 # (no toolchain), unless QUADTRACK_REQUIRE_ARM=1.
@@ -33,6 +33,7 @@ py=/usr/bin/python3
 MAX_EVERY_UPDATE_INSTRUCTIONS=10000
 MAX_STACK_BYTES=1536
 MAX_FLASH_BYTES=65536
+MAX_RAM_BYTES=16384
 MAX_POSITION_ISE_DIFFERENCE=0.01
 SATURATED_TILT_RAD=0.12
 
@@ -63,10 +64,10 @@ fly crazyflie_force crazyflie "$fw" qt_crazyflie_f405.elf --cf-output force "${s
 fly crazyflie_force_n15 crazyflie "$fw15" qt_crazyflie_f405.elf --cf-output force "${saturated[@]}" "${long[@]}"
 fly px4 px4 "$fw" qt_px4_f405.elf --px4-rates 2000,250,250 --px4-jitter-us 50 --set simulation.dt_s=0.0005 "${saturated[@]}"
 "$py" - "$scratch" "$MAX_EVERY_UPDATE_INSTRUCTIONS" "$MAX_STACK_BYTES" "$MAX_FLASH_BYTES" "$MAX_POSITION_ISE_DIFFERENCE" \
-  "$SATURATED_TILT_RAD" <<'PY'
+  "$SATURATED_TILT_RAD" "$MAX_RAM_BYTES" <<'PY'
 import csv, json, math, os, sys
 scratch, max_every, max_stack, max_flash, max_ise = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), float(sys.argv[5])
-tilt_limit = float(sys.argv[6])
+tilt_limit, max_ram = float(sys.argv[6]), int(sys.argv[7])
 failed = []
 flights = (("core", "core", True, 6), ("crazyflie", "crazyflie", True, 6), ("crazyflie_force", "crazyflie", True, 6),
            ("crazyflie_force_n15", "crazyflie", True, 15), ("px4", "px4", True, 6))
@@ -105,6 +106,7 @@ for name, hook, saturated, n2 in flights:
     # p50 (a count that cannot see the work fails here).
     need(inner["p99"] > inner["p50"], "the inner updates' p99 is their p50: the counts cannot see the spread step's work")
     need(0 < j["flash_bytes"] <= max_flash, f"flash {j['flash_bytes']} B, more than {max_flash}")
+    need(0 < j["ram_bytes"] <= max_ram, f"RAM {j['ram_bytes']} B without the stack, more than {max_ram}")
     need(0 < j["stack_bytes"] <= max_stack, f"painted stack {j['stack_bytes']} B, more than {max_stack}")
     need(j["position_ise_difference"] <= max_ise,
          f"position ISE {j['ise_firmware']['position']:.6g} differs by {j['position_ise_difference']:.3%} from the host's double run "
@@ -119,7 +121,7 @@ for name, hook, saturated, n2 in flights:
                 peak = max(peak, math.acos(max(-1.0, min(1.0, math.cos(float(row["phi_ref"])) * math.cos(float(row["theta_ref"]))))))
         need(peak >= 0.9 * tilt_limit * math.cos(math.pi / 16), f"the tilt reference peaked at {peak:.4f} rad: the QP's moves never sat on the polygon")
     print(f"pil_hooks: {name}: every call p50 {every['p50']} p99 {every['p99']} max {every['max']}; inner p99 {inner['p99']}; "
-          f"the MPC instants p99 {mpc['p99']} max {mpc['max']}; stack {j['stack_bytes']} B; flash {j['flash_bytes']} B; "
+          f"the MPC instants p99 {mpc['p99']} max {mpc['max']}; stack {j['stack_bytes']} B; flash {j['flash_bytes']} B; RAM {j['ram_bytes']} B; "
           f"position ISE {j['ise_firmware']['position']:.6g} vs host {j['ise_host']['position']:.6g} ({j['position_ise_difference']:.2e})"
           + (f"; peak tilt reference {peak:.4f} rad" if saturated else ""))
 if failed:
