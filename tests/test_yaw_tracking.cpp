@@ -256,7 +256,7 @@ TEST(ReferenceThrust, TiltedIsTheThrustTheAccelerationNeedsAndEq34GivesItsAttitu
   const VehicleParams nominal;  // Table 1: m = 0.74 kg, g = 9.81
   const double m = nominal.mass_kg, g = nominal.gravity_mps2;
   int hover_misses = 0;
-  for (const Eigen::Vector3d a : {Eigen::Vector3d(3.0, 0.0, 0.0), Eigen::Vector3d(-2.0, 5.0, 1.5), Eigen::Vector3d(4.0, -4.0, -2.0),
+  for (const Eigen::Vector3d& a : {Eigen::Vector3d(3.0, 0.0, 0.0), Eigen::Vector3d(-2.0, 5.0, 1.5), Eigen::Vector3d(4.0, -4.0, -2.0),
                                   Eigen::Vector3d(4.0, 1.0, 4.0)}) {
     for (const double psi : {0.0, 0.7, -2.4}) {
       Setpoint r;
