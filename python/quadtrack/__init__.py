@@ -462,6 +462,9 @@ class Controller:
         self._core = _core.Controller(scenario._core, bool(allocate))
         #: Non-None when the law cannot continue from the last estimate (e.g. |theta| reached pi/2).
         self.law_failure: Optional[str] = None
+        #: True when the last update was rejected (a non-finite estimate, setpoint or result, e.g. a setpoint
+        #: that needs no upward thrust): its command is the last good one, held (metrics.json's rejected_updates).
+        self.input_rejected: bool = False
 
     @property
     def period_s(self) -> float:
@@ -476,6 +479,7 @@ class Controller:
         """Starts from ``state`` at time ``t`` [s] (integral states zeroed, slower loops due)."""
         self._core.reset(_state12(state), _time(t, "reset"))
         self.law_failure = None
+        self.input_rejected = False
 
     def update(self, state: Any, t: float, setpoint: Optional[Mapping[str, Any]] = None) -> dict:
         """One control update at time ``t`` [s].
@@ -490,11 +494,13 @@ class Controller:
         (missing ones are 0; a predicting controller extrapolates them over its horizon).
 
         Returns a dict with the :data:`COMMAND_COLUMNS` (U1_cmd [N], tau_phi/theta/psi_cmd [N m]
-        generalised torques, tau_body_x/y/z_cmd [N m]) and ``setpoint``, the setpoint used.
+        generalised torques, tau_body_x/y/z_cmd [N m]) and ``setpoint``, the setpoint used. When the
+        controller rejects the update, the command is the last good one held and :attr:`input_rejected` is True.
         """
-        cmd, sp, failure = self._core.update(_state12(state), _time(t, "update"),
-                                             None if setpoint is None else _setpoint18(setpoint))
+        cmd, sp, failure, rejected = self._core.update(_state12(state), _time(t, "update"),
+                                                       None if setpoint is None else _setpoint18(setpoint))
         self.law_failure = failure or None
+        self.input_rejected = bool(rejected)
         out: dict[str, Any] = dict(zip(COMMAND_COLUMNS, cmd))
         out["setpoint"] = _setpoint_dict(sp)
         return out

@@ -401,7 +401,8 @@ class PyController {
       controller_->allocation_result(qt::allocation_feedback(last_act_));
       allocated_ = true;
     }
-    return py::make_tuple(command_columns(out), from_setpoint(sp), std::string(out.law_failure ? out.law_failure : ""));
+    return py::make_tuple(command_columns(out), from_setpoint(sp), std::string(out.law_failure ? out.law_failure : ""),
+                          out.input_rejected);
   }
 
   /// (rotor thrust commands [N], saturated, thrust_limited, roll_pitch_limited, yaw_limited) of the

@@ -565,6 +565,26 @@ def test_make_controller_takes_a_scenario_without_a_reference_when_setpoints_com
     assert not bare.with_overrides({"plant.mass_scale": 1.1}).has_reference
 
 
+def test_an_update_the_controller_rejects_is_reported_not_flown_silently():
+    # GIVEN the paper's cascade with eq. 35's feedforward at every inner step (reference_thrust: tilted)
+    s = quadtrack.load_scenario("name: bare\nvehicle: {preset: hummingbird}\n"
+                                "controller: {outer: {attitude_update: inner_feedforward, reference_thrust: tilted}}\n",
+                                require_reference=False)
+    c = quadtrack.make_controller(s)
+    st = _level(1.0)
+    c.reset(st, 0.0)
+    # WHEN a setpoint accelerates sideways in free fall (a_z = -g: no upward thrust gives it, no direction u_d)
+    fall = {"position_m": [0, 0, 1.0], "acceleration_mps2": [2.0, 0.0, -9.81]}
+    out = c.update(st, 0.0, setpoint=fall)
+    # THEN the command is the held one (the weight, level) and the update says it was rejected
+    assert c.input_rejected and out["U1_cmd"] == pytest.approx(0.5 * 9.81, rel=1e-3)
+    # AND a setpoint it can serve is not flagged (the flag is the last update's)
+    c.update(st, c.period_s, setpoint={"position_m": [0, 0, 1.0], "acceleration_mps2": [2.0, 0.0, 0.0]})
+    assert not c.input_rejected
+    c.reset(st, 0.0)
+    assert not c.input_rejected
+
+
 def test_last_allocation_and_env_state_are_in_the_rotor_tables_order_and_spin():
     s = {"name": "hb", "duration_s": 0.2, "vehicle": {"preset": "hummingbird"}, "reference": {"type": "hover", "position_m": [0, 0, 1]}}
     presets = {p["name"]: p for p in json.loads(cli("presets", "--json").stdout)}
