@@ -3,9 +3,11 @@
 // within its rounding budget; the blob refuses every edit.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <regex>
+#include <utility>
 
 #include <qt_core.h>
 #include <qt_core/blob.hpp>
@@ -545,6 +547,11 @@ qt_core::MixerGains<float> in_float(const qt_core::MixerGains<double>& g) {
 // run's. Both mixers now say the same on either side of the slack: half of it is rounding, twice it is
 // saturation, in double and in float.
 TEST(CoreMixer, AtTheCollectiveCapARoundingTorqueIsNotSaturation) {
+  // The slack is at least 8 float ulps of the limits it compares with, also for a narrow range far from 0
+  // (where 1e-6 of the range alone would be a tenth of an ulp), and 1e-6 of the range for reversible rotors.
+  for (const auto& [lo, hi] : {std::pair{0.0f, 5.0f}, std::pair{4.0f, 4.01f}, std::pair{-5.0f, 5.0f}})
+    EXPECT_GE(qt_core::mixer_slack(lo, hi), 8.0f * (std::nextafter(hi, 100.0f) - hi)) << lo << " " << hi;
+  EXPECT_DOUBLE_EQ(qt_core::mixer_slack(-5.0, 5.0), 1e-5);
   for (const char* name : {"hover_rotors", "rotor_helix"}) {
     Scenario sc = scenario(name);
     const CoreParams p = params_of(sc);
@@ -552,8 +559,8 @@ TEST(CoreMixer, AtTheCollectiveCapARoundingTorqueIsNotSaturation) {
     const qt_core::MixerGains<float> pf = in_float(p.mixer);
     const PlantParams plant = sc.plant_params();
     const Actuator actuator(plant.actuator, plant.arm_length_m);
-    const double range = p.mixer.rotor_max.maxCoeff() - p.mixer.rotor_min.minCoeff();
-    const double slack = qt_core::kMixerRoundingShare * range;
+    const double slack = qt_core::mixer_slack(p.mixer.rotor_min.minCoeff(), p.mixer.rotor_max.maxCoeff());
+    ASSERT_EQ(slack, qt_core::kMixerRoundingShare * p.mixer.rotor_max.maxCoeff()) << "a range from 0: 1e-6 of the maximum";
     for (int axis = 0; axis < 3; ++axis) {
       // The torque on this axis whose largest rotor increment is `share` of the slack.
       const double per_nm = p.mixer.allocation_inverse.col(axis + 1).cwiseAbs().maxCoeff();

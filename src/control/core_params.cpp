@@ -58,12 +58,12 @@ CoreParamsFor<N2, NU> core_params_for(const VehicleParams& nominal, const InnerP
     throw std::invalid_argument(std::string("controller.outer.attitude_update = ") +
                                 (outer.attitude_update == AttitudeUpdate::inner ? "inner" : "inner_feedforward") +
                                 ": the firmware core inverts eq. 34 once per MPC step: set controller.outer.attitude_update: mpc "
-                                "to export (it flies with underactuated_hinf on the host)");
+                                "to export or to fly underactuated_hinf_f32 (it flies with underactuated_hinf)");
   }
   if (outer.reference_thrust != ReferenceThrust::hover) {  // not implemented by firmware/core
     throw std::invalid_argument(
         "controller.outer.reference_thrust = tilted: the firmware core's virtual vehicle flies the paper's U1d = m (g + a_z), at hover: "
-        "set controller.outer.reference_thrust: hover to export (tilted flies with underactuated_hinf on the host)");
+        "set controller.outer.reference_thrust: hover to export or to fly underactuated_hinf_f32 (tilted flies with underactuated_hinf)");
   }
   CoreParamsFor<N2, NU> p;
   p.inner_period_us = whole_microseconds(1.0 / inner.rate_hz, "controller.inner.rate_hz", inner.rate_hz);

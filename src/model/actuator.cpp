@@ -198,6 +198,9 @@ Actuator::Actuator(const ActuatorParams& params, double arm_length_m)
   for (int i = 0; i < 4; ++i) {
     thrust_min_n_[i] = rotors_[i].thrust_min_n;
     thrust_max_n_[i] = rotors_[i].thrust_max_n;
+    const double slack = qt_core::mixer_slack(thrust_min_n_[i], thrust_max_n_[i]);
+    rounding_min_n_[i] = thrust_min_n_[i] - slack;
+    rounding_max_n_[i] = thrust_max_n_[i] + slack;
   }
   if (params.mode == ActuatorMode::rotors) collective_ = params.collective_thrust_range(arm_length_m);
 }
@@ -241,15 +244,14 @@ ActuatorCommand Actuator::command_given_w(const BodyCommand& body_cmd, const Mat
   const auto [u_lo, u_hi] = collective_;
   const double thrust = std::clamp(body[0], u_lo, std::max(u_lo, u_hi));
   const Vector4d base = allocation_inverse_.col(0) * thrust;
-  // A rotor past its limit by less than qt_core::kMixerRoundingShare of its range is rounding (the clamp below takes
-  // it), not saturation: at the collective's cap every rotor sits at its limit, and a torque of 1e-16 N·m
+  // A rotor past its limit by less than qt_core::mixer_slack (1e-6 of its range from 0; rounding_min/max_n_)
+  // is rounding (the clamp below takes it), not saturation: at the collective's cap every rotor sits at its limit, and a torque of 1e-16 N·m
   // would otherwise scale to zero and raise roll_pitch_limited on the last bit of a sum.
   auto largest_scale = [&](const Vector4d& from, const Vector4d& dir) {
     double s = 1.0;
     for (int i = 0; i < 4; ++i) {
-      const double slack = qt_core::kMixerRoundingShare * (hi[i] - lo[i]);
-      if (dir[i] > 0 && from[i] + dir[i] > hi[i] + slack) s = std::min(s, std::max(0.0, (hi[i] - from[i]) / dir[i]));
-      if (dir[i] < 0 && from[i] + dir[i] < lo[i] - slack) s = std::min(s, std::max(0.0, (lo[i] - from[i]) / dir[i]));
+      if (dir[i] > 0 && from[i] + dir[i] > rounding_max_n_[i]) s = std::min(s, std::max(0.0, (hi[i] - from[i]) / dir[i]));
+      if (dir[i] < 0 && from[i] + dir[i] < rounding_min_n_[i]) s = std::min(s, std::max(0.0, (lo[i] - from[i]) / dir[i]));
     }
     return s;
   };

@@ -167,6 +167,8 @@ class Actuator {
   ActuatorParams params_;
   RotorTable rotors_;
   Vector4d thrust_min_n_, thrust_max_n_;  ///< each rotor's limits
+  /// The limits widened by qt_core::mixer_slack: an excess within them is rounding, not saturation
+  Vector4d rounding_min_n_, rounding_max_n_;
   std::pair<double, double> collective_{0.0, 0.0};  ///< the zero-torque collective range (rotors mode)
   Eigen::Matrix4d allocation_;          ///< [U1; τ_B] = A f
   Eigen::Matrix4d allocation_inverse_;  ///< f = A⁻¹ [U1; τ_B]

@@ -19,18 +19,30 @@ struct MixerGains {
 template <class S>
 struct Mix {
   Eigen::Matrix<S, 4, 1> rotor_thrust_n = Eigen::Matrix<S, 4, 1>::Zero();
-  /// The wrench those rotors give, A f: the collective as clamped and the torques as scaled, [N], [N m]
+  /// The wrench the mix gives its rotors: the collective as clamped and the torques as scaled, [N], [N m];
+  /// A f up to what the final clamp takes (at most the slack, mixer_slack, per rotor)
   /// (what a stack whose own power distribution would clip the command is given instead, qt_core_mix_wrench).
   S thrust_n = S(0);
   Eigen::Matrix<S, 3, 1> torque_body_nm = Eigen::Matrix<S, 3, 1>::Zero();
   bool thrust_limited = false, roll_pitch_limited = false, yaw_limited = false;
 };
 
-/// The share of a rotor's thrust range by which a mix may pass a limit and count as rounding rather than
-/// saturation: 1e-6, about 8 float ulps of a rotor at its maximum, far below any torque a law asks for.
-/// At the collective's cap every rotor sits on its limit, and without the slack a torque of 1e-16 N·m scaled
-/// to zero and raised roll_pitch_limited on the last bit of a sum, in double and not in float.
+/// The share of a rotor's thrust scale by which a mix may pass a limit and count as rounding rather than
+/// saturation: 1e-6, far below any torque a law asks for. At the collective's cap every rotor sits on its
+/// limit, and without the slack a torque of 1e-16 N·m scaled to zero and raised roll_pitch_limited on the
+/// last bit of a sum, in double and not in float.
 constexpr double kMixerRoundingShare = 1e-6;
+
+/// The slack itself: kMixerRoundingShare of the larger of the rotor's range and its limits' magnitudes, so
+/// that it stays about 8 float ulps of the numbers compared (≥ 2^-23 · 8 · |limit|) also for a narrow range
+/// far from zero; for a range from 0 (every preset) it is 1e-6 of the maximum.
+template <class S>
+S mixer_slack(S rotor_min, S rotor_max) {
+  const S range = rotor_max - rotor_min, a = rotor_max < S(0) ? -rotor_max : rotor_max,
+          b = rotor_min < S(0) ? -rotor_min : rotor_min;
+  const S scale = range > a ? (range > b ? range : b) : (a > b ? a : b);
+  return S(kMixerRoundingShare) * scale;
+}
 
 template <class S>
 Mix<S> mix(const MixerGains<S>& g, S thrust_n, const Eigen::Matrix<S, 3, 1>& torque_body_nm) {
@@ -39,16 +51,21 @@ Mix<S> mix(const MixerGains<S>& g, S thrust_n, const Eigen::Matrix<S, 3, 1>& tor
   const S upper = g.collective_max > g.collective_min ? g.collective_max : g.collective_min;
   const S u = thrust_n < g.collective_min ? g.collective_min : thrust_n > upper ? upper : thrust_n;
   const V4 base = g.allocation_inverse.col(0) * u;
+  // Past a limit by less than the slack: rounding, clamped below (the host's rule). The padded limits once
+  // per mix, not per test.
+  V4 hi_pad, lo_pad;
+  for (int i = 0; i < 4; ++i) {
+    const S slack = mixer_slack(g.rotor_min[i], g.rotor_max[i]);
+    hi_pad[i] = g.rotor_max[i] + slack, lo_pad[i] = g.rotor_min[i] - slack;
+  }
   auto largest_scale = [&](const V4& from, const V4& dir) {
     S s = S(1);
     for (int i = 0; i < 4; ++i) {
-      // Past a limit by less than kMixerRoundingShare of the range: rounding, clamped below (the host's rule).
-      const S slack = S(kMixerRoundingShare) * (g.rotor_max[i] - g.rotor_min[i]);
-      if (dir[i] > S(0) && from[i] + dir[i] > g.rotor_max[i] + slack) {
+      if (dir[i] > S(0) && from[i] + dir[i] > hi_pad[i]) {
         const S r = (g.rotor_max[i] - from[i]) / dir[i];
         s = s < r ? s : (r > S(0) ? r : S(0));
       }
-      if (dir[i] < S(0) && from[i] + dir[i] < g.rotor_min[i] - slack) {
+      if (dir[i] < S(0) && from[i] + dir[i] < lo_pad[i]) {
         const S r = (g.rotor_min[i] - from[i]) / dir[i];
         s = s < r ? s : (r > S(0) ? r : S(0));
       }
