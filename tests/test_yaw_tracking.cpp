@@ -165,20 +165,24 @@ TEST(YawTracking, TheInnerUpdateRemovesWhatTheYawSwingCostsThePaperCascade) {
 }
 
 
+// A tilted, climbing circle of radius `a` with every derivative analytic to snap: (a cos wt, a sin wt,
+// az sin wz t) and its k-th derivatives.
+Setpoint climbing_circle(double t, double a) {
+  Setpoint r;
+  const double w = 1.7, wz = 2.3, az = 0.6;
+  for (int k = 0; k < 5; ++k) {
+    const double c = std::pow(w, k), cz = std::pow(wz, k);
+    const Eigen::Vector3d v(a * c * std::cos(w * t + k * std::numbers::pi / 2), a * c * std::sin(w * t + k * std::numbers::pi / 2),
+                            az * cz * std::sin(wz * t + k * std::numbers::pi / 2));
+    (k == 0 ? r.position_m : k == 1 ? r.velocity_mps : k == 2 ? r.acceleration_mps2 : k == 3 ? r.jerk_mps3 : r.snap_mps4) = v;
+  }
+  return r;
+}
+
 TEST(YawTracking, ReferenceDirectionsAreEq35AndTheirTimeDerivatives) {
   // GIVEN a setpoint path with every derivative analytic to snap (a tilted, climbing circle whose
   // vertical acceleration moves: D = g + z̈ varies, so the quotient rule's j_z and σ_z terms matter)
-  const auto at = [](double t) {
-    Setpoint r;
-    const double w = 1.7, a = 0.8, wz = 2.3, az = 0.6;
-    for (int k = 0; k < 5; ++k) {  // d^k/dt^k of (a cos wt, a sin wt, az sin wz t)
-      const double c = std::pow(w, k), cz = std::pow(wz, k);
-      const Eigen::Vector3d v(a * c * std::cos(w * t + k * std::numbers::pi / 2), a * c * std::sin(w * t + k * std::numbers::pi / 2),
-                              az * cz * std::sin(wz * t + k * std::numbers::pi / 2));
-      (k == 0 ? r.position_m : k == 1 ? r.velocity_mps : k == 2 ? r.acceleration_mps2 : k == 3 ? r.jerk_mps3 : r.snap_mps4) = v;
-    }
-    return r;
-  };
+  const auto at = [](double t) { return climbing_circle(t, 0.8); };
   const VehicleParams nominal;
   for (double t : {0.0, 0.4, 1.1, 2.6}) {
     const DirectionTrajectory d = reference_directions(at(t), nominal.gravity_mps2);
@@ -295,17 +299,7 @@ TEST(ReferenceThrust, TiltedIsTheThrustTheAccelerationNeedsAndEq34GivesItsAttitu
 TEST(ReferenceThrust, TiltedDirectionsAndTheirTimeDerivatives) {
   // GIVEN a setpoint path with every derivative analytic to snap, its vertical acceleration moving (so that
   // ṅ and n̈ have z terms as well as horizontal ones)
-  const auto at = [](double t) {
-    Setpoint r;
-    const double w = 1.7, a = 1.6, wz = 2.3, az = 0.6;
-    for (int k = 0; k < 5; ++k) {
-      const double c = std::pow(w, k), cz = std::pow(wz, k);
-      const Eigen::Vector3d v(a * c * std::cos(w * t + k * std::numbers::pi / 2), a * c * std::sin(w * t + k * std::numbers::pi / 2),
-                              az * cz * std::sin(wz * t + k * std::numbers::pi / 2));
-      (k == 0 ? r.position_m : k == 1 ? r.velocity_mps : k == 2 ? r.acceleration_mps2 : k == 3 ? r.jerk_mps3 : r.snap_mps4) = v;
-    }
-    return r;
-  };
+  const auto at = [](double t) { return climbing_circle(t, 1.6); };
   const VehicleParams nominal;
   const double g = nominal.gravity_mps2;
   for (double t : {0.0, 0.4, 1.1, 2.6}) {
