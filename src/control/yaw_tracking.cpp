@@ -8,30 +8,23 @@ namespace quadtrack {
 
 DirectionTrajectory reference_directions(const Setpoint& r, double g, ReferenceThrust thrust) {
   const Eigen::Vector2d a = r.acceleration_mps2.head<2>(), j = r.jerk_mps3.head<2>(), sn = r.snap_mps4.head<2>();
-  if (thrust == ReferenceThrust::tilted) {
-    const Eigen::Vector3d f = r.acceleration_mps2 + Eigen::Vector3d(0, 0, g);  // the specific thrust the reference needs
-    const double n = f.norm();
-    DirectionTrajectory out;
-    if (!(f.z() > 0.0)) {  // level or below: no thrust direction tilted less than π/2 gives it
-      out.u.setConstant(std::numeric_limits<double>::quiet_NaN());
-      return out;
-    }
-    const double n_dot = f.dot(r.jerk_mps3) / n;
-    const double n_ddot = (r.jerk_mps3.squaredNorm() + f.dot(r.snap_mps4)) / n - n_dot * n_dot / n;
-    out.u = a / n;
-    out.u_dot = j / n - a * (n_dot / (n * n));
-    out.u_ddot = sn / n - j * (2.0 * n_dot / (n * n)) - a * (n_ddot / (n * n)) + a * (2.0 * n_dot * n_dot / (n * n * n));
-    return out;
-  }
-  const double d = g + r.acceleration_mps2.z(), jz = r.jerk_mps3.z(), sz = r.snap_mps4.z();
+  // u = ä_xy / n with n the specific thrust's measure: its vertical part g + z̈ (hover, the paper's) or its
+  // norm ‖ä + g e_z‖ (tilted); one quotient rule for both, with (ṅ, n̈) = (j_z, σ_z) at hover.
+  const Eigen::Vector3d f = r.acceleration_mps2 + Eigen::Vector3d(0, 0, g);
   DirectionTrajectory out;
-  if (!(d > 0.0)) {
+  if (!(f.z() > 0.0)) {  // free fall or below: no thrust direction tilted less than π/2 gives it
     out.u.setConstant(std::numeric_limits<double>::quiet_NaN());
     return out;
   }
-  out.u = a / d;
-  out.u_dot = j / d - a * (jz / (d * d));
-  out.u_ddot = sn / d - (2.0 * jz * j + sz * a) / (d * d) + a * (2.0 * jz * jz / (d * d * d));
+  double n = f.z(), n_dot = r.jerk_mps3.z(), n_ddot = r.snap_mps4.z();
+  if (thrust == ReferenceThrust::tilted) {
+    n = f.norm();
+    n_dot = f.dot(r.jerk_mps3) / n;
+    n_ddot = (r.jerk_mps3.squaredNorm() + f.dot(r.snap_mps4)) / n - n_dot * n_dot / n;
+  }
+  out.u = a / n;
+  out.u_dot = j / n - a * (n_dot / (n * n));
+  out.u_ddot = sn / n - (2.0 * n_dot * j + n_ddot * a) / (n * n) + a * (2.0 * n_dot * n_dot / (n * n * n));
   return out;
 }
 

@@ -4,6 +4,9 @@
 // where the zero-torque distribution keeps every rotor inside its limits), then roll/pitch, then yaw, each
 // lower-priority part scaled by the largest factor in [0, 1] that keeps every rotor inside its limits.
 // f = A⁻¹ [U1; τ_B] with A the rotor table's allocation matrix, exported by the host.
+#include <algorithm>
+#include <cmath>
+
 #include <Eigen/Core>
 
 namespace qt_core {
@@ -38,10 +41,7 @@ constexpr double kMixerRoundingShare = 1e-6;
 /// far from zero; for a range from 0 (every preset) it is 1e-6 of the maximum.
 template <class S>
 S mixer_slack(S rotor_min, S rotor_max) {
-  const S range = rotor_max - rotor_min, a = rotor_max < S(0) ? -rotor_max : rotor_max,
-          b = rotor_min < S(0) ? -rotor_min : rotor_min;
-  const S scale = range > a ? (range > b ? range : b) : (a > b ? a : b);
-  return S(kMixerRoundingShare) * scale;
+  return S(kMixerRoundingShare) * std::max({rotor_max - rotor_min, std::abs(rotor_max), std::abs(rotor_min)});
 }
 
 template <class S>
