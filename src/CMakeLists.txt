@@ -14,7 +14,7 @@ add_library(qt_trajectory trajectory/reference.cpp trajectory/waypoints.cpp)
 target_link_libraries(qt_trajectory PUBLIC qt_model)
 
 add_library(qt_control control/hinf_gains.cpp control/hinf_synthesis.cpp control/hinf_design.cpp control/underactuated_hinf.cpp
-                       control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp
+                       control/xy_mpc.cpp control/prefilter.cpp control/cascade.cpp control/drag_feedforward.cpp
                        control/baseline.cpp control/thrust_attitude.cpp control/cascade_pid.cpp
                        control/geometric_se3.cpp control/virtual_vehicle.cpp control/controller.cpp
                        control/core_params.cpp control/cascade_f32.cpp control/core_horizons.cpp

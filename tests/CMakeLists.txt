@@ -11,7 +11,7 @@ add_executable(quadtrack_tests
   test_hinf.cpp test_mpc.cpp test_closed_loop.cpp test_scenario_io.cpp test_baseline.cpp
   test_hinf_synthesis.cpp test_l2gain.cpp test_controllers.cpp test_sweep.cpp test_wind.cpp test_outputs.cpp test_registry.cpp
   test_saturation.cpp test_design.cpp test_timing.cpp test_qp.cpp test_sensitivity.cpp test_inputs.cpp test_envelope.cpp test_rotorpy.cpp test_inner_core.cpp test_core_cascade.cpp test_core_spread.cpp
-  test_flight_hooks.cpp test_yaw_tracking.cpp test_pil_stacks.cpp)
+  test_flight_hooks.cpp test_yaw_tracking.cpp test_pil_stacks.cpp test_drag_feedforward.cpp)
 target_link_libraries(quadtrack_tests PRIVATE qt_io qt_l2gain qt_core qt_hooks GTest::gtest)
 target_compile_definitions(quadtrack_tests PRIVATE QUADTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(quadtrack_tests DISCOVERY_TIMEOUT 60)

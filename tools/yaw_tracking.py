@@ -9,7 +9,8 @@ the inner loop's weights for the hummingbird, and the outer loop's recommended s
 not the paper's). Then, with aerodynamics off and on (--set vehicle.aero.enabled=...), one `quadtrack run` each of:
 the designed scenario as written; the same with the paper's attitude update (--set
 controller.outer.attitude_update=mpc); the same with the feedforward lead of docs/CONSTRAINED_MPC.md
-(2/prefilter_bandwidth + dt/2 = 0.25 s); the same with attitude_update: inner_feedforward; that with reference_thrust: tilted; geometric_se3 and cascade_pid on the scenario file (their own defaults).
+(2/prefilter_bandwidth + dt/2 = 0.25 s); the same with attitude_update: inner_feedforward; that with reference_thrust: tilted; that with drag_feedforward: true;
+geometric_se3 and cascade_pid on the scenario file (their own defaults), and geometric_se3 with its drag_feedforward: true.
 The score is the position RMSE over the scenarios' metrics window (t >= 2 s), from each run's metrics.json.
 The mechanism table flies the designed yaw circle (aerodynamics off) with one switch at a time
 (MECHANISM). The figure shows the circle's xy paths and the position error over time.
@@ -46,7 +47,12 @@ CONTROLLERS = [
      ["controller.outer.attitude_update=inner_feedforward"]),
     ("paper_ff_tilted", "underactuated_hinf, designed, inner_feedforward, reference_thrust: tilted", True,
      ["controller.outer.attitude_update=inner_feedforward", "controller.outer.reference_thrust=tilted"]),
+    ("paper_drag", "underactuated_hinf, designed, inner_feedforward, tilted, drag_feedforward: true", True,
+     ["controller.outer.attitude_update=inner_feedforward", "controller.outer.reference_thrust=tilted",
+      "controller.outer.drag_feedforward=true"]),
     ("se3", "geometric_se3", False, ["controller.type=geometric_se3"]),
+    ("se3_drag", "geometric_se3, drag_feedforward: true", False,
+     ["controller.type=geometric_se3", "controller.geometric_se3.drag_feedforward=true"]),
     ("pid", "cascade_pid", False, ["controller.type=cascade_pid"]),
 ]
 # The hypotheses of docs/YAW_TRACKING.md, "Why": the designed yaw circle, aerodynamics off, one switch each.
@@ -111,10 +117,24 @@ def main(argv):
                 row["runs"][ckey] = r
             row["paper_vs_se3"] = claims.within(row["runs"]["paper"]["rmse_position_mm"], row["runs"]["se3"]["rmse_position_mm"])
             row["paper_met"] = row["runs"]["paper"]["rmse_position_mm"] <= row["runs"]["se3"]["rmse_position_mm"]
+            # The settings of the drag column against geometric_se3 as the field flies it, and against it with the same feedforward.
+            drag, se3, se3_drag = (row["runs"][k]["rmse_position_mm"] for k in ("paper_drag", "se3", "se3_drag"))
+            row["drag_vs_se3"], row["drag_met"] = claims.within(drag, se3), drag <= se3
+            row["drag_vs_se3_drag"], row["drag_met_drag"] = claims.within(drag, se3_drag), drag <= se3_drag
             rows.append(row)
         data["trajectories"].append({"key": key, "label": label, "scenario": scenario, "extra": extra, "rows": rows})
     data["controllers"] = [{"key": k, "label": lab} for k, lab, _, _ in CONTROLLERS]
     data["verdict"] = claims.all_met(r["paper_met"] for t in data["trajectories"] for r in t["rows"])
+    data["drag_verdict"] = claims.all_met(r["drag_met"] for t in data["trajectories"] for r in t["rows"])
+    data["drag_verdict_drag"] = claims.all_met(r["drag_met_drag"] for t in data["trajectories"] for r in t["rows"])
+    # With aerodynamics off the nominal model has no drag: the drag columns are the runs without it, to the bit.
+    data["drag_off_identical"] = all(row["runs"]["paper_drag"]["rmse_position_mm"] == row["runs"]["paper_ff_tilted"]["rmse_position_mm"]
+                                     and row["runs"]["se3_drag"]["rmse_position_mm"] == row["runs"]["se3"]["rmse_position_mm"]
+                                     for t in data["trajectories"] for row in t["rows"] if not row["aero"])
+    # The drag feedforward on each controller, per trajectory and aerodynamics.
+    data["drag"] = [{"label": t["label"], "aero": row["aero"], **{k: row["runs"][k]["rmse_position_mm"] for k in
+                     ("paper_ff_tilted", "paper_drag", "se3", "se3_drag")}, "vs_se3": row["drag_vs_se3"],
+                     "vs_se3_drag": row["drag_vs_se3_drag"]} for t in data["trajectories"] for row in t["rows"]]
     with open(designed["scenarios/rotorpy_yaw_circle.yaml"], encoding="utf-8") as f:
         text = f.read()
     data["designed_settings"]["attitude_update_inner"] = "attitude_update: inner" in text
@@ -130,7 +150,8 @@ def main(argv):
     data["swing_cost"] = {"mpc": by["H0"] / by["H0, no swing"], "inner": by["H3"] / by["H3, no swing"]}
     data["ff_vs_inner"] = by["H7"] / by["H3"]
     circle_aero = data["trajectories"][0]["rows"][1]["runs"]  # the circle, aerodynamics on
-    data["ff_circle_aero"] = {"ff": circle_aero["paper_ff"]["rmse_position_mm"], "inner": circle_aero["paper"]["rmse_position_mm"]}
+    data["ff_circle_aero"] = {"ff": circle_aero["paper_ff"]["rmse_position_mm"], "inner": circle_aero["paper"]["rmse_position_mm"],
+                              "drag": circle_aero["paper_drag"]["rmse_position_mm"]}
     # The reference's thrust: inner_feedforward with the paper's U1d and with the tilted one, per trajectory and aerodynamics.
     data["tilted"] = [{"label": t["label"], "aero": row["aero"], "hover": row["runs"]["paper_ff"]["rmse_position_mm"],
                        "tilted": row["runs"]["paper_ff_tilted"]["rmse_position_mm"], "se3": row["runs"]["se3"]["rmse_position_mm"]}

@@ -84,9 +84,18 @@ void UnderactuatedHinfCascade::allocation_result(const AllocationFeedback& fb) {
   outer_saturated_ |= fb.roll_pitch_limited;
 }
 
-ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setpoint& r,
-                                               const SetpointPreview* preview, double t) {
-  if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
+ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setpoint& given,
+                                               const SetpointPreview* given_preview, double t) {
+  if (!is_finite(s) || !is_finite(given) || !std::isfinite(t)) return hold_.rejected();
+  // controller.outer.drag_feedforward: the setpoint and the MPC's preview with the drag fed forward.
+  const Setpoint r = drag_ ? drag_->compensated(given) : given;
+  const SetpointPreview* preview = given_preview;
+  if (drag_ && given_preview && mpc_schedule_.due(t)) {
+    drag_preview_->dt_s = given_preview->dt_s;
+    drag_preview_->count = given_preview->count;
+    for (int k = 0; k < given_preview->count; ++k) drag_preview_->at[k] = drag_->compensated(given_preview->at[k]);
+    preview = drag_preview_.get();
+  }
   ControlOutput out;
   // What an MPC step commits, kept so that a rejection by the inner law below undoes it (a rejected update
   // leaves the controller as it was; the MPC runs again at the next one).
@@ -156,7 +165,7 @@ ControlOutput UnderactuatedHinfCascade::update(const VehicleState& s, const Setp
     out.generalized = in.gamma_a;
     out.command = body_command_from_generalized(in.gamma_a, in.trig);  // the estimate's W, not the truth's
   }
-  out.position_ref = r.position_m;
+  out.position_ref = given.position_m;
   out.euler_ref << ar.q[1], ar.q[2], ar.q[3];
   out.euler_ref_unfiltered << attitude_target_, r.yaw_rad;
   if (attitude_update_ != AttitudeUpdate::mpc) {  // the unfiltered u inverted with the present yaw

@@ -21,6 +21,7 @@
 #include <optional>
 
 #include "control/controller.hpp"
+#include "control/drag_feedforward.hpp"
 #include "control/prefilter.hpp"
 #include "control/underactuated_hinf.hpp"
 #include "control/xy_mpc.hpp"
@@ -49,6 +50,12 @@ class UnderactuatedHinfCascade final : public Controller {
   bool outer_saturated() const { return authority_ && (outer_saturated_ || tilt_clamped_); }
 
   const UnderactuatedHinf& inner() const { return inner_; }
+  /// controller.outer.drag_feedforward (the registry sets it): the setpoint and its preview are flown
+  /// with the nominal aerodynamics' force fed forward (control/drag_feedforward.hpp); without it, as given.
+  void set_drag_feedforward(const DragFeedforward& drag) {
+    drag_ = drag;
+    if (!drag_preview_) drag_preview_ = std::make_unique<SetpointPreview>();  // here, so that update never allocates
+  }
 
  private:
   VehicleParams nominal_;
@@ -73,6 +80,8 @@ class UnderactuatedHinfCascade final : public Controller {
   double max_tilt_rad_ = 0.6;
   SecondOrderPrefilter direction_filter_;
   Eigen::Vector2d direction_target_ = Eigen::Vector2d::Zero();
+  std::optional<DragFeedforward> drag_;
+  std::unique_ptr<SetpointPreview> drag_preview_;  ///< the compensated preview (allocated once, with drag_)
 };
 
 /// Inner steps per outer step; throws std::invalid_argument unless outer_dt is a whole multiple of

@@ -65,6 +65,11 @@ CoreParamsFor<N2, NU> core_params_for(const VehicleParams& nominal, const InnerP
         "controller.outer.reference_thrust = tilted: the firmware core's virtual vehicle flies the paper's U1d = m (g + a_z), at hover: "
         "set controller.outer.reference_thrust: hover to export or to fly underactuated_hinf_f32 (tilted flies with underactuated_hinf)");
   }
+  if (outer.drag_feedforward) {  // not implemented by firmware/core
+    throw std::invalid_argument(
+        "controller.outer.drag_feedforward = true: the firmware core feeds no drag forward: "
+        "set controller.outer.drag_feedforward: false to export or to fly underactuated_hinf_f32 (true flies with underactuated_hinf)");
+  }
   CoreParamsFor<N2, NU> p;
   p.inner_period_us = whole_microseconds(1.0 / inner.rate_hz, "controller.inner.rate_hz", inner.rate_hz);
   p.outer_period_us = whole_microseconds(outer.dt_s, "controller.outer.dt_s", outer.dt_s);

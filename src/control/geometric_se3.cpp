@@ -49,8 +49,9 @@ void GeometricSe3::reset(const VehicleState&, double) {
   last_allocation_ = AllocationFeedback{};
 }
 
-ControlOutput GeometricSe3::update(const VehicleState& s, const Setpoint& r, const SetpointPreview*, double t) {
-  if (!is_finite(s) || !is_finite(r) || !std::isfinite(t)) return hold_.rejected();
+ControlOutput GeometricSe3::update(const VehicleState& s, const Setpoint& given, const SetpointPreview*, double t) {
+  if (!is_finite(s) || !is_finite(given) || !std::isfinite(t)) return hold_.rejected();
+  const Setpoint r = drag_ ? drag_->compensated(given) : given;  // controller.geometric_se3.drag_feedforward
   const double dt = 1.0 / p_.rate_hz, m = nominal_.mass_kg;
   const Vector3d g_e3(0, 0, nominal_.gravity_mps2);
   const BodyFrame body(s);

@@ -24,6 +24,7 @@
 #include <optional>
 
 #include "control/controller.hpp"
+#include "control/drag_feedforward.hpp"
 #include "control/yaw_braking.hpp"
 
 namespace quadtrack {
@@ -36,6 +37,7 @@ struct GeometricSe3Params {
   bool integral = true;                    ///< the k_i extension
   double integral_limit_n = 5.0;           ///< |k_i ∫e_x| per axis
   double rate_hz = 1000.0;
+  bool drag_feedforward = false;  ///< the nominal aerodynamics' force fed forward (control/drag_feedforward.hpp)
   /// The motor lag T_m the bandwidths are limited against [s]; 0: none. Not a scenario key: the controller
   /// registry sets it to the plant's motor time constant in `rotors` mode (as the loader does for
   /// cascade_pid's actuator_lag_s) and leaves 0 in `wrench` mode.
@@ -87,6 +89,9 @@ class GeometricSe3 final : public Controller {
   /// The rotors' authority (the registry sets it in rotors mode): R_d's yaw is then limited as above with
   /// α = `fraction` of the yaw acceleration at the commanded thrust. Without it (the paper's wrench mode)
   /// the law is the published one.
+  /// controller.geometric_se3.drag_feedforward (the registry sets it): the setpoint is flown with the
+  /// nominal aerodynamics' force fed forward (control/drag_feedforward.hpp); without it, as given.
+  void set_drag_feedforward(const DragFeedforward& drag) { drag_ = drag; }
   void set_yaw_authority(const RotorAuthority& authority, double fraction = kYawBrakingFraction) {
     yaw_authority_ = authority;
     yaw_braking_fraction_ = fraction;
@@ -103,6 +108,7 @@ class GeometricSe3 final : public Controller {
   AllocationFeedback last_allocation_;
   std::optional<RotorAuthority> yaw_authority_;
   double yaw_braking_fraction_ = kYawBrakingFraction;
+  std::optional<DragFeedforward> drag_;
 };
 
 }  // namespace quadtrack

@@ -84,6 +84,9 @@ struct OuterParams {
   bool anti_windup_on_limits = true;
   OuterSchedule schedule = OuterSchedule::immediate;  ///< controller.outer.schedule
   ReferenceThrust reference_thrust = ReferenceThrust::hover;  ///< controller.outer.reference_thrust (virtual_vehicle.hpp)
+  /// controller.outer.drag_feedforward: the cascade flies the setpoint with the nominal aerodynamics' force
+  /// fed forward (control/drag_feedforward.hpp). The XyMpc itself does not read it.
+  bool drag_feedforward = false;
 
   void validate() const;  ///< throws std::invalid_argument with the offending value
 };

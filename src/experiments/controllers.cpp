@@ -26,6 +26,14 @@ std::vector<ParamInfo> params_of(const std::string& controller) {
   return out;
 }
 
+/// The drag feedforward of the nominal vehicle on the scenario's rotors (their thrust coefficients give the
+/// rotor speeds the rotor terms need; a wrench actuator has none, and then only the parasitic drag is on).
+DragFeedforward drag_feedforward(const Scenario& s) {
+  std::optional<RotorTable> rotors;
+  if (s.plant.actuator.mode == ActuatorMode::rotors) rotors = s.plant.actuator.rotor_table(s.vehicle.arm_length_m);
+  return DragFeedforward(s.vehicle, rotors);
+}
+
 std::vector<ControllerEntry> built_ins() {
   std::vector<ControllerEntry> r;
   auto inner_rate = [](const Scenario& s) { return s.inner.rate_hz; };
@@ -36,7 +44,9 @@ std::vector<ControllerEntry> built_ins() {
   paper.make = [](const Scenario& s) {
     // The rotors' authority (rotors mode) makes the law limit its requests and stop winding up; in the
     // paper's wrench mode there is none and the law is the paper's.
-    return std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator));
+    auto c = std::make_unique<UnderactuatedHinfCascade>(s.vehicle, s.inner, s.outer, rotor_authority(s.plant.actuator));
+    if (s.outer.drag_feedforward) c->set_drag_feedforward(drag_feedforward(s));
+    return c;
   };
   paper.rate_hz = inner_rate;
   paper.params = params_of(paper.name);
@@ -106,6 +116,7 @@ std::vector<ControllerEntry> built_ins() {
   se3.description = "Lee, Leok & McClamroch's geometric tracking law on SE(3), with an optional position integral";
   se3.make = [](const Scenario& s) {
     auto c = std::make_unique<GeometricSe3>(s.vehicle, geometric_se3_params(s));
+    if (s.se3.drag_feedforward) c->set_drag_feedforward(drag_feedforward(s));
     c->set_allocation_anti_windup(s.plant.actuator.mode == ActuatorMode::rotors);
     if (const auto a = rotor_authority(s.plant.actuator, s.vehicle.arm_length_m)) c->set_yaw_authority(*a);
     return c;

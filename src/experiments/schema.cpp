@@ -596,6 +596,13 @@ std::vector<Field> declarations() {
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "tilted",
        word<ReferenceThrust>({{ReferenceThrust::hover, "hover"}, {ReferenceThrust::tilted, "tilted"}}, &S::outer, &OuterParams::reference_thrust)
            .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
+      {"controller.outer.drag_feedforward", "", "false", boolean_range(),
+       "true: the setpoint and the MPC's preview are flown with the force of the nominal aerodynamics (vehicle.aero) along the reference "
+       "fed forward, in the acceleration, jerk and snap the controller is given (nothing while vehicle.aero.enabled is false; "
+       "docs/CONTROLLERS.md, \"Drag feedforward\"; not in the firmware core)",
+       {"underactuated_hinf", "underactuated_hinf_f32"}, "", "true",
+       member(&S::outer, &OuterParams::drag_feedforward)
+           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
        "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
        "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "
@@ -644,6 +651,10 @@ std::vector<Field> declarations() {
        member(&S::se3, &GeometricSe3Params::integral)},
       {"controller.geometric_se3.integral_limit_n", "N", "5", number_in(0, 1e6), "cap of |k_i ∫e_x| per axis", kSe3, "", "4",
        member(&S::se3, &GeometricSe3Params::integral_limit_n)},
+      {"controller.geometric_se3.drag_feedforward", "", "false", boolean_range(),
+       "true: the setpoint is flown with the force of the nominal aerodynamics (vehicle.aero) along the reference fed forward "
+       "(docs/CONTROLLERS.md, \"Drag feedforward\")", kSe3, "", "true",
+       member(&S::se3, &GeometricSe3Params::drag_feedforward)},
       {"controller.geometric_se3.rate_hz", "Hz", "1000", number_gt(0, 1e6), "update rate", kSe3, "", "500",
        member(&S::se3, &GeometricSe3Params::rate_hz)},
 
