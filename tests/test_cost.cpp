@@ -2,6 +2,7 @@
 // does not fit in memory. Each must end as a clear error with the command's staging folder removed, never
 // as std::terminate or a run flown after the machine already failed.
 #include <gtest/gtest.h>
+#include <pthread.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -107,9 +108,12 @@ TEST(Cost, ACountAtTheLimitEndsCleanlyWhateverTheSystemGives) {
 }
 
 TEST(Cost, AThreadThatCannotStartStopsThePoolWithoutTerminate) {
-  // In a child process (the limit is the process's): the first body run lowers RLIMIT_AS to what is mapped,
-  // so the pool's next thread cannot get its stack. Starting 1000 threads takes far longer than the first
-  // one takes to reach its body, so the failure comes while the pool is still starting threads.
+  // In a child process (the limit is the process's): the first body run lowers RLIMIT_AS to what is mapped
+  // plus half a thread's stack, so the pool's next thread cannot get its stack while the heap keeps room
+  // for the pool's own bookkeeping and its error message (at exactly what is mapped, a malloc that has to
+  // grow its arena could fail first and come out as std::bad_alloc, exit 4, on a loaded machine). Starting
+  // 1000 threads takes far longer than the first one takes to reach its body, so the failure comes while
+  // the pool is still starting threads.
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -122,7 +126,13 @@ TEST(Cost, AThreadThatCannotStartStopsThePoolWithoutTerminate) {
           long pages = 0;
           statm >> pages;
           const rlim_t mapped = static_cast<rlim_t>(pages) * static_cast<rlim_t>(::sysconf(_SC_PAGESIZE));
-          rlimit lim{mapped, RLIM_INFINITY};
+          std::size_t stack = 8u << 20;  // pthread's default, which glibc takes from RLIMIT_STACK
+          pthread_attr_t attr;
+          if (::pthread_attr_init(&attr) == 0) {
+            ::pthread_attr_getstacksize(&attr, &stack);
+            ::pthread_attr_destroy(&attr);
+          }
+          rlimit lim{mapped + stack / 2, RLIM_INFINITY};
           ::setrlimit(RLIMIT_AS, &lim);
         }
         ++ran;
@@ -136,6 +146,9 @@ TEST(Cost, AThreadThatCannotStartStopsThePoolWithoutTerminate) {
       if (!named) std::fprintf(stderr, "message: %s\n", what.c_str());
       if (ran.load() >= 100000) std::fprintf(stderr, "every index ran: the pool did not stop\n");
       ::_exit(named && ran.load() < 100000 ? 42 : 3);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "not ResourceExhausted: %s\n", e.what());
+      ::_exit(4);
     } catch (...) {
       ::_exit(4);
     }
