@@ -254,7 +254,11 @@ reference: {type: hover, position_m: [0, 0, 1]}
 )";
   const qt::Scenario h = qt::load_scenario_text(preset, "h.yaml");
   ASSERT_TRUE(h.inner.channels);
-  EXPECT_EQ(h.outer.attitude_update, qt::AttitudeUpdate::inner);
+  // The outer loop's recommended settings, each set by the rule.
+  EXPECT_EQ(h.outer.attitude_update, qt::AttitudeUpdate::inner_feedforward);
+  EXPECT_EQ(h.outer.reference_thrust, qt::ReferenceThrust::tilted);
+  EXPECT_TRUE(h.outer.drag_feedforward);
+  EXPECT_TRUE(h.outer_from_rule.attitude_update && h.outer_from_rule.reference_thrust && h.outer_from_rule.drag_feedforward);
   // One weight given: the file's weights (the rest the paper's), no designed weights.
   const qt::Scenario given = qt::load_scenario_text(preset, "h.yaml", {"controller.inner.omega3=0"});
   EXPECT_FALSE(given.inner.channels);
@@ -263,10 +267,33 @@ reference: {type: hover, position_m: [0, 0, 1]}
   const qt::Scenario update = qt::load_scenario_text(preset, "h.yaml", {"controller.outer.attitude_update=mpc"});
   EXPECT_TRUE(update.inner.channels);
   EXPECT_EQ(update.outer.attitude_update, qt::AttitudeUpdate::mpc);
-  EXPECT_FALSE(update.attitude_update_from_rule);
+  EXPECT_FALSE(update.outer_from_rule.attitude_update);
+  // and with the paper's update given, neither the tilted thrust nor the drag feedforward: they were measured
+  // with inner_feedforward, and with mpc or inner the drag feedforward tracks worse (docs/YAW_TRACKING.md)
+  EXPECT_EQ(update.outer.reference_thrust, qt::ReferenceThrust::hover);
+  EXPECT_FALSE(update.outer.drag_feedforward);
+  const qt::Scenario inner = qt::load_scenario_text(preset, "h.yaml", {"controller.outer.attitude_update=inner"});
+  EXPECT_EQ(inner.outer.reference_thrust, qt::ReferenceThrust::hover);
+  EXPECT_FALSE(inner.outer.drag_feedforward);
+  // A reference_thrust given is the file's; the others are still the rule's.
+  const qt::Scenario hover = qt::load_scenario_text(preset, "h.yaml", {"controller.outer.reference_thrust=hover"});
+  EXPECT_EQ(hover.outer.reference_thrust, qt::ReferenceThrust::hover);
+  EXPECT_FALSE(hover.outer_from_rule.reference_thrust);
+  EXPECT_EQ(hover.outer.attitude_update, qt::AttitudeUpdate::inner_feedforward);
+  EXPECT_TRUE(hover.outer.drag_feedforward);
+  const qt::Scenario no_drag = qt::load_scenario_text(preset, "h.yaml", {"controller.outer.drag_feedforward=false"});
+  EXPECT_FALSE(no_drag.outer.drag_feedforward);
+  EXPECT_EQ(qt::design_weights_report(no_drag, {}).designed.outer.drag_feedforward, false);
   // and `design --write` keeps it too (it replaced an explicit mpc before).
   EXPECT_EQ(qt::design_weights_report(update, {}).designed.outer.attitude_update, qt::AttitudeUpdate::mpc);
-  EXPECT_EQ(qt::design_weights_report(h, {}).designed.outer.attitude_update, qt::AttitudeUpdate::inner);
+  const qt::Scenario designed = qt::design_weights_report(h, {}).designed;
+  EXPECT_EQ(designed.outer.attitude_update, qt::AttitudeUpdate::inner_feedforward);
+  EXPECT_EQ(designed.outer.reference_thrust, qt::ReferenceThrust::tilted);
+  EXPECT_TRUE(designed.outer.drag_feedforward);
+  // design --write writes the three as the file's own
+  const std::string designed_yaml = qt::scenario_to_yaml(designed);
+  for (const char* line : {"attitude_update: inner_feedforward", "reference_thrust: tilted", "drag_feedforward: true"})
+    EXPECT_NE(designed_yaml.find(line), std::string::npos) << line;
   // The field controllers have their own rules: the key is not theirs, and nothing changes for them.
   const qt::Scenario se3 = qt::load_scenario_text(preset, "h.yaml", {"controller.type=geometric_se3"});
   EXPECT_FALSE(se3.inner.channels);
@@ -275,19 +302,24 @@ reference: {type: hover, position_m: [0, 0, 1]}
   // written file still acts (it did nothing while the written weights counted as the file's).
   const std::string written = qt::scenario_to_yaml(h);
   EXPECT_EQ(written.find("channel_weights"), std::string::npos) << written;
-  EXPECT_EQ(written.find("attitude_update"), std::string::npos) << written;
+  for (const char* key : {"attitude_update", "reference_thrust", "drag_feedforward"})
+    EXPECT_EQ(written.find(key), std::string::npos) << key << " in " << written;
   const qt::Scenario back = qt::load_scenario_text(written, "back.yaml");
   ASSERT_TRUE(back.inner.channels);
   EXPECT_TRUE(back.inner_weights_from_rule);
   EXPECT_EQ(back.inner.channels->omega_u, h.inner.channels->omega_u);
   EXPECT_EQ(back.inner.channels->gamma, h.inner.channels->gamma);
-  EXPECT_EQ(back.outer.attitude_update, qt::AttitudeUpdate::inner);
+  EXPECT_EQ(back.outer.attitude_update, qt::AttitudeUpdate::inner_feedforward);
+  EXPECT_EQ(back.outer.reference_thrust, qt::ReferenceThrust::tilted);
+  EXPECT_TRUE(back.outer.drag_feedforward);
   const qt::Scenario back_paper = qt::load_scenario_text(written, "back.yaml", {"controller.defaults=paper"});
   EXPECT_FALSE(back_paper.inner.channels);
   EXPECT_EQ(back_paper.outer.attitude_update, qt::AttitudeUpdate::mpc);
+  EXPECT_EQ(back_paper.outer.reference_thrust, qt::ReferenceThrust::hover);
+  EXPECT_FALSE(back_paper.outer.drag_feedforward);
   // A weight given keeps the weights the file's, but not the outer loop's part (design --write writes
-  // inner whatever the weights).
-  EXPECT_EQ(given.outer.attitude_update, qt::AttitudeUpdate::inner);
+  // it whatever the weights).
+  EXPECT_EQ(given.outer.attitude_update, qt::AttitudeUpdate::inner_feedforward);
   // The vehicle within 1e-9 of Table 1's is the paper's: 0.1 · 7.4 is 0.7400000000000001.
   EXPECT_FALSE(qt::load_scenario_text(paper_vehicle, "p.yaml", {"vehicle.mass_kg=0.7400000000000001"}).inner.channels);
   EXPECT_TRUE(qt::load_scenario_text(paper_vehicle, "p.yaml", {"vehicle.mass_kg=0.7401"}).inner.channels);
@@ -295,7 +327,7 @@ reference: {type: hover, position_m: [0, 0, 1]}
 
 // What changes the controller of a loaded scenario applies the rule again (compare flies every
 // controller from one file): a file written for geometric_se3 on a preset flies underactuated_hinf with
-// the design and inner, and the float32 law with the design and mpc (it has no inner), as each would
+// the design and the recommended outer loop, and the float32 law with the design and the paper's (it has no other), as each would
 // loaded from a file of its own type.
 TEST(Design, ControllerDefaultsFollowAChangeOfController) {
   const std::string text = R"(name: h
@@ -313,11 +345,14 @@ controller: {type: geometric_se3}
     EXPECT_EQ(s.inner.channels->omega_u, own.inner.channels->omega_u) << type;
     EXPECT_EQ(s.outer.attitude_update, own.outer.attitude_update) << type;
   }
-  EXPECT_EQ(s.outer.attitude_update, qt::AttitudeUpdate::inner);
+  EXPECT_EQ(s.outer.attitude_update, qt::AttitudeUpdate::inner_feedforward);
+  EXPECT_TRUE(s.outer.drag_feedforward);
   s.controller = "cascade_pid";
   qt::apply_controller_defaults(s);
   EXPECT_FALSE(s.inner.channels);
   EXPECT_EQ(s.outer.attitude_update, qt::AttitudeUpdate::mpc);
+  EXPECT_EQ(s.outer.reference_thrust, qt::ReferenceThrust::hover);
+  EXPECT_FALSE(s.outer.drag_feedforward);
 }
 
 namespace {

@@ -111,9 +111,9 @@ TEST(DragFeedforward, BothControllersTrackTheCircleWithTheDragTheyNoLongerLagBeh
   };
   for (const auto& [controller, key] : {std::pair{"underactuated_hinf", "controller.outer.drag_feedforward"},
                                         std::pair{"geometric_se3", "controller.geometric_se3.drag_feedforward"}}) {
-    // THEN the feedforward cuts the position RMSE by more than half (measured: 143 → 18 mm and 88 → 25 mm
-    // over 8 s; what remains is what the model leaves out, the tilt and the hubs' rates, and each law's own
-    // tracking): a feedforward of the wrong sign or size doubles the error instead
+    // THEN the feedforward cuts the position RMSE by more than half (measured over these 6 s: 148 → 25 mm
+    // and 96 → 36 mm; what remains is what the model leaves out, the tilt and the hubs' rates, and each
+    // law's own tracking): a feedforward of the wrong sign doubles the error instead (checked by flipping it)
     const double without = fly(controller, key, false, true), with = fly(controller, key, true, true);
     EXPECT_LT(with, 0.5 * without) << controller << ": " << with << " m with, " << without << " m without";
     // AND with the aerodynamics off the key changes nothing, to the bit (the nominal model has no drag)

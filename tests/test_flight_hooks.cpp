@@ -39,7 +39,10 @@ Vehicle vehicle(const std::string& preset, const std::string& extra = "") {
                            "}\ninitial_state: {position_m: [0, 0, 1]}\nreference: {type: hover, position_m: [0, 0, 1]}\n" + extra;
   Vehicle v;
   v.s = design_weights_report(load_scenario_text(text, "hook.yaml"), {}).designed;
-  v.s.outer.attitude_update = AttitudeUpdate::mpc;  // the firmware core flies the paper's update only
+  // The firmware core flies the paper's outer loop only (design --write recommends others for a preset).
+  v.s.outer.attitude_update = AttitudeUpdate::mpc;
+  v.s.outer.reference_thrust = ReferenceThrust::hover;
+  v.s.outer.drag_feedforward = false;
   v.blob = core_blob(firmware_core_params(v.s));
   return v;
 }

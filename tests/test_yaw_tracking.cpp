@@ -141,13 +141,16 @@ TEST(YawTracking, TheDefaultFliesThePaperHelixAsThePaperPageShowsIt) {
 
 TEST(YawTracking, TheInnerUpdateRemovesWhatTheYawSwingCostsThePaperCascade) {
   // GIVEN RotorPy's yaw-swinging circle (±72° at 2.5 rad/s) on the hummingbird, as `design --write` leaves
-  // it (designed weights, attitude_update: inner for a vehicle that is not the paper's), 5 s scored after 2 s
+  // it (designed weights; its outer settings replaced: the paper's U1d, no drag feedforward, and each
+  // attitude update), 5 s scored after 2 s
   Scenario s = load_scenario(kScenarios + "rotorpy_yaw_circle.yaml", {"duration_s=5", "metrics.window_s=[2, 5]"});
   const Scenario designed = design_weights_report(s, WeightDesignOptions{}).designed;
-  ASSERT_EQ(designed.outer.attitude_update, AttitudeUpdate::inner);
+  ASSERT_EQ(designed.outer.attitude_update, AttitudeUpdate::inner_feedforward);
   const auto fly = [&](AttitudeUpdate update, bool swing) {
     Scenario v = designed;
     v.outer.attitude_update = update;
+    v.outer.reference_thrust = ReferenceThrust::hover;
+    v.outer.drag_feedforward = false;
     if (!swing) v.reference.yaw_swing_rad = 0.0;
     const RunOutput r = run_scenario(v, Record::none);
     EXPECT_EQ(r.sim.status.code, ExitCode::ok) << r.sim.status.reason;

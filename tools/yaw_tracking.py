@@ -7,10 +7,12 @@ Each trajectory (scenarios/rotorpy_yaw_circle.yaml, scenarios/rotorpy_minsnap.ya
 circle's yaw swing set on top) is first given `quadtrack design --write`'s scenario (RESULTS_DIR/<name>_designed.yaml:
 the inner loop's weights for the hummingbird, and the outer loop's recommended settings for a vehicle that is
 not the paper's). Then, with aerodynamics off and on (--set vehicle.aero.enabled=...), one `quadtrack run` each of:
-the designed scenario as written; the same with the paper's attitude update (--set
-controller.outer.attitude_update=mpc); the same with the feedforward lead of docs/CONSTRAINED_MPC.md
-(2/prefilter_bandwidth + dt/2 = 0.25 s); the same with attitude_update: inner_feedforward; that with reference_thrust: tilted; that with drag_feedforward: true;
-geometric_se3 and cascade_pid on the scenario file (their own defaults), and geometric_se3 with its drag_feedforward: true.
+the designed scenario as written (attitude_update: inner_feedforward, reference_thrust: tilted,
+drag_feedforward: true); the same with the paper's outer loop (attitude_update: mpc, reference_thrust: hover, no drag
+feedforward); with attitude_update: inner; that with the feedforward lead of docs/CONSTRAINED_MPC.md
+(2/prefilter_bandwidth + dt/2 = 0.25 s); with attitude_update: inner_feedforward; that with reference_thrust: tilted
+(each of these without the drag feedforward); geometric_se3 and cascade_pid on the scenario file (their own defaults),
+and geometric_se3 with its drag_feedforward: true.
 The score is the position RMSE over the scenarios' metrics window (t >= 2 s), from each run's metrics.json.
 The mechanism table flies the designed yaw circle (aerodynamics off) with one switch at a time
 (MECHANISM). The figure shows the circle's xy paths and the position error over time.
@@ -20,6 +22,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -36,20 +39,25 @@ TRAJECTORIES = [
     ("minsnap", "minimum-snap-like waypoints, yaw 0", "scenarios/rotorpy_minsnap.yaml", []),
     ("minsnap_swing", "the same waypoints, yaw ±72° at 2.5 rad/s", "scenarios/rotorpy_minsnap.yaml", SWING),
 ]
-# (key, label, on the designed scenario?, extra --set)
+# (key, label, on the designed scenario?, extra --set). The designed file has the outer loop's recommended settings
+# (attitude_update: inner_feedforward, reference_thrust: tilted, drag_feedforward: true); each other column of the
+# paper's controller sets all three, so that it is the designed weights under that outer loop.
+PAPERS = ["controller.outer.reference_thrust=hover", "controller.outer.drag_feedforward=false"]
 CONTROLLERS = [
     ("paper", "underactuated_hinf, as `design --write` leaves it", True, []),
-    ("paper_mpc", "underactuated_hinf, designed, attitude_update: mpc (the paper's)", True,
-     ["controller.outer.attitude_update=mpc"]),
-    ("paper_lead", "underactuated_hinf, designed, feedforward_lead_s: 0.25", True,
-     ["controller.outer.feedforward_lead_s=0.25"]),
+    ("paper_mpc", "underactuated_hinf, designed, the paper's outer loop (attitude_update: mpc)", True,
+     ["controller.outer.attitude_update=mpc"] + PAPERS),
+    ("paper_inner", "underactuated_hinf, designed, attitude_update: inner", True,
+     ["controller.outer.attitude_update=inner"] + PAPERS),
+    ("paper_inner_drag", "underactuated_hinf, designed, inner, drag_feedforward: true", True,
+     ["controller.outer.attitude_update=inner", "controller.outer.reference_thrust=hover", "controller.outer.drag_feedforward=true"]),
+    ("paper_lead", "underactuated_hinf, designed, inner, feedforward_lead_s: 0.25", True,
+     ["controller.outer.attitude_update=inner", "controller.outer.feedforward_lead_s=0.25"] + PAPERS),
     ("paper_ff", "underactuated_hinf, designed, attitude_update: inner_feedforward", True,
-     ["controller.outer.attitude_update=inner_feedforward"]),
+     ["controller.outer.attitude_update=inner_feedforward"] + PAPERS),
     ("paper_ff_tilted", "underactuated_hinf, designed, inner_feedforward, reference_thrust: tilted", True,
-     ["controller.outer.attitude_update=inner_feedforward", "controller.outer.reference_thrust=tilted"]),
-    ("paper_drag", "underactuated_hinf, designed, inner_feedforward, tilted, drag_feedforward: true", True,
      ["controller.outer.attitude_update=inner_feedforward", "controller.outer.reference_thrust=tilted",
-      "controller.outer.drag_feedforward=true"]),
+      "controller.outer.drag_feedforward=false"]),
     ("se3", "geometric_se3", False, ["controller.type=geometric_se3"]),
     ("se3_drag", "geometric_se3, drag_feedforward: true", False,
      ["controller.type=geometric_se3", "controller.geometric_se3.drag_feedforward=true"]),
@@ -70,6 +78,11 @@ MECHANISM = [
     ("H7", "eq. 34 at every inner step, eq. 35's feedforward from the present setpoint, only the MPC's correction prefiltered (attitude_update: inner_feedforward)",
      ["controller.outer.attitude_update=inner_feedforward"]),
 ]
+
+
+# Every case flies the paper's U1d and no drag feedforward (the designed file's recommended tilted and
+# drag_feedforward are the other columns' subject): the switches are the attitude update's.
+MECHANISM = [(name, what, sets + PAPERS) for name, what, sets in MECHANISM]
 
 
 def read_columns(path, names):
@@ -117,27 +130,28 @@ def main(argv):
                 row["runs"][ckey] = r
             row["paper_vs_se3"] = claims.within(row["runs"]["paper"]["rmse_position_mm"], row["runs"]["se3"]["rmse_position_mm"])
             row["paper_met"] = row["runs"]["paper"]["rmse_position_mm"] <= row["runs"]["se3"]["rmse_position_mm"]
-            # The settings of the drag column against geometric_se3 as the field flies it, and against it with the same feedforward.
-            drag, se3, se3_drag = (row["runs"][k]["rmse_position_mm"] for k in ("paper_drag", "se3", "se3_drag"))
-            row["drag_vs_se3"], row["drag_met"] = claims.within(drag, se3), drag <= se3
-            row["drag_vs_se3_drag"], row["drag_met_drag"] = claims.within(drag, se3_drag), drag <= se3_drag
+            # Against geometric_se3 with the same drag feedforward as the designed file's.
+            paper, se3_drag = row["runs"]["paper"]["rmse_position_mm"], row["runs"]["se3_drag"]["rmse_position_mm"]
+            row["paper_vs_se3_drag"], row["paper_met_drag"] = claims.within(paper, se3_drag), paper <= se3_drag
             rows.append(row)
         data["trajectories"].append({"key": key, "label": label, "scenario": scenario, "extra": extra, "rows": rows})
     data["controllers"] = [{"key": k, "label": lab} for k, lab, _, _ in CONTROLLERS]
     data["verdict"] = claims.all_met(r["paper_met"] for t in data["trajectories"] for r in t["rows"])
-    data["drag_verdict"] = claims.all_met(r["drag_met"] for t in data["trajectories"] for r in t["rows"])
-    data["drag_verdict_drag"] = claims.all_met(r["drag_met_drag"] for t in data["trajectories"] for r in t["rows"])
+    data["verdict_se3_drag"] = claims.all_met(r["paper_met_drag"] for t in data["trajectories"] for r in t["rows"])
     # With aerodynamics off the nominal model has no drag: the drag columns are the runs without it, to the bit.
-    data["drag_off_identical"] = all(row["runs"]["paper_drag"]["rmse_position_mm"] == row["runs"]["paper_ff_tilted"]["rmse_position_mm"]
+    data["drag_off_identical"] = all(row["runs"]["paper"]["rmse_position_mm"] == row["runs"]["paper_ff_tilted"]["rmse_position_mm"]
                                      and row["runs"]["se3_drag"]["rmse_position_mm"] == row["runs"]["se3"]["rmse_position_mm"]
                                      for t in data["trajectories"] for row in t["rows"] if not row["aero"])
     # The drag feedforward on each controller, per trajectory and aerodynamics.
     data["drag"] = [{"label": t["label"], "aero": row["aero"], **{k: row["runs"][k]["rmse_position_mm"] for k in
-                     ("paper_ff_tilted", "paper_drag", "se3", "se3_drag")}, "vs_se3": row["drag_vs_se3"],
-                     "vs_se3_drag": row["drag_vs_se3_drag"]} for t in data["trajectories"] for row in t["rows"]]
+                     ("paper_ff_tilted", "paper", "se3", "se3_drag")}, "vs_se3": row["paper_vs_se3"],
+                     "vs_se3_drag": row["paper_vs_se3_drag"]} for t in data["trajectories"] for row in t["rows"]]
     with open(designed["scenarios/rotorpy_yaw_circle.yaml"], encoding="utf-8") as f:
         text = f.read()
-    data["designed_settings"]["attitude_update_inner"] = "attitude_update: inner" in text
+    # What the designed file says of the outer loop's three recommended keys (read from the file written).
+    # (`design --write` writes each key of controller.outer on a line of its own, "    key: value".)
+    data["designed_settings"] = {k: (lambda m: m.group(1) if m else None)(re.search(r"^    %s: (\S+)$" % k, text, re.M))
+                                 for k in ("attitude_update", "reference_thrust", "drag_feedforward")}
 
     circle = designed["scenarios/rotorpy_yaw_circle.yaml"]
     for name, what, sets in MECHANISM:
@@ -150,8 +164,8 @@ def main(argv):
     data["swing_cost"] = {"mpc": by["H0"] / by["H0, no swing"], "inner": by["H3"] / by["H3, no swing"]}
     data["ff_vs_inner"] = by["H7"] / by["H3"]
     circle_aero = data["trajectories"][0]["rows"][1]["runs"]  # the circle, aerodynamics on
-    data["ff_circle_aero"] = {"ff": circle_aero["paper_ff"]["rmse_position_mm"], "inner": circle_aero["paper"]["rmse_position_mm"],
-                              "drag": circle_aero["paper_drag"]["rmse_position_mm"]}
+    data["ff_circle_aero"] = {"ff": circle_aero["paper_ff"]["rmse_position_mm"], "inner": circle_aero["paper_inner"]["rmse_position_mm"],
+                              "drag": circle_aero["paper"]["rmse_position_mm"]}
     # The reference's thrust: inner_feedforward with the paper's U1d and with the tilted one, per trajectory and aerodynamics.
     data["tilted"] = [{"label": t["label"], "aero": row["aero"], "hover": row["runs"]["paper_ff"]["rmse_position_mm"],
                        "tilted": row["runs"]["paper_ff_tilted"]["rmse_position_mm"], "se3": row["runs"]["se3"]["rmse_position_mm"]}
@@ -161,9 +175,9 @@ def main(argv):
     # The figure: the designed circle, aerodynamics off, with the paper's attitude update, inner, inner_feedforward, and geometric_se3.
     traces = []
     for k, (label, scen, sets) in enumerate((
-            ("underactuated_hinf, attitude_update: mpc (the paper's)", circle, ["controller.outer.attitude_update=mpc"]),
-            ("underactuated_hinf, attitude_update: inner", circle, ["controller.outer.attitude_update=inner"]),
-            ("underactuated_hinf, attitude_update: inner_feedforward", circle, ["controller.outer.attitude_update=inner_feedforward"]),
+            ("underactuated_hinf, attitude_update: mpc (the paper's)", circle, ["controller.outer.attitude_update=mpc"] + PAPERS),
+            ("underactuated_hinf, attitude_update: inner", circle, ["controller.outer.attitude_update=inner"] + PAPERS),
+            ("underactuated_hinf, attitude_update: inner_feedforward", circle, ["controller.outer.attitude_update=inner_feedforward"] + PAPERS),
             ("geometric_se3", "scenarios/rotorpy_yaw_circle.yaml", ["controller.type=geometric_se3"]))):
         d = os.path.join(out_dir, f"figure{k}")
         run(qt, scen, d, sets, log=True)

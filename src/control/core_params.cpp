@@ -54,22 +54,21 @@ CoreParamsFor<N2, NU> core_params_for(const VehicleParams& nominal, const InnerP
        << ": the firmware core's float32 QP resolves rate limits of 0.01 m/s^3 and more (or 0: none)";
     throw std::invalid_argument(os.str());
   }
-  if (outer.attitude_update != AttitudeUpdate::mpc) {  // not implemented by firmware/core
-    throw std::invalid_argument(std::string("controller.outer.attitude_update = ") +
-                                (outer.attitude_update == AttitudeUpdate::inner ? "inner" : "inner_feedforward") +
-                                ": the firmware core inverts eq. 34 once per MPC step: set controller.outer.attitude_update: mpc "
-                                "to export or to fly underactuated_hinf_f32 (it flies with underactuated_hinf)");
-  }
-  if (outer.reference_thrust != ReferenceThrust::hover) {  // not implemented by firmware/core
-    throw std::invalid_argument(
-        "controller.outer.reference_thrust = tilted: the firmware core's virtual vehicle flies the paper's U1d = m (g + a_z), at hover: "
-        "set controller.outer.reference_thrust: hover to export or to fly underactuated_hinf_f32 (tilted flies with underactuated_hinf)");
-  }
-  if (outer.drag_feedforward) {  // not implemented by firmware/core
-    throw std::invalid_argument(
-        "controller.outer.drag_feedforward = true: the firmware core feeds no drag forward: "
-        "set controller.outer.drag_feedforward: false to export or to fly underactuated_hinf_f32 (true flies with underactuated_hinf)");
-  }
+  // Settings firmware/core does not implement, refused together (a scenario with several learns of them all at
+  // once); the message starts with the first key, at whose line the loader reports it.
+  std::string refused;
+  const auto refuse = [&](const std::string& why) { refused += (refused.empty() ? "" : "; and ") + why; };
+  if (outer.attitude_update != AttitudeUpdate::mpc)
+    refuse(std::string("controller.outer.attitude_update = ") + attitude_update_word(outer.attitude_update) +
+           ": the firmware core inverts eq. 34 once per MPC step: set controller.outer.attitude_update: mpc");
+  if (outer.reference_thrust != ReferenceThrust::hover)
+    refuse("controller.outer.reference_thrust = tilted: the firmware core's virtual vehicle flies the paper's U1d = m (g + a_z), "
+           "at hover: set controller.outer.reference_thrust: hover");
+  if (outer.drag_feedforward)
+    refuse("controller.outer.drag_feedforward = true: the firmware core feeds no drag forward: set controller.outer.drag_feedforward: false");
+  if (!refused.empty())
+    throw std::invalid_argument(refused + " to export or to fly underactuated_hinf_f32 (underactuated_hinf flies "
+                                          "these settings)");
   CoreParamsFor<N2, NU> p;
   p.inner_period_us = whole_microseconds(1.0 / inner.rate_hz, "controller.inner.rate_hz", inner.rate_hz);
   p.outer_period_us = whole_microseconds(outer.dt_s, "controller.outer.dt_s", outer.dt_s);

@@ -39,7 +39,7 @@ void OuterParams::validate() const {
     os << "attitude_inversion = small_angle: expected exact with tilt_handling = constrained (the constraints "
           "bound the exact inversion's tilt)";
   } else if (attitude_update != AttitudeUpdate::mpc && attitude_inversion == AttitudeInversion::small_angle) {
-    os << "attitude_update = " << (attitude_update == AttitudeUpdate::inner ? "inner" : "inner_feedforward")
+    os << "attitude_update = " << attitude_update_word(attitude_update)
        << ": expected attitude_inversion = exact (the inner-rate inversion is the exact one)";
   } else if (!std::isfinite(feedforward_lead_s) || feedforward_lead_s < 0 || feedforward_lead_s > 1) {
     // The lead is a Taylor series of the setpoint: meant for the attitude path's delay (0.25 s with the

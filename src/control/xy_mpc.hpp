@@ -42,6 +42,10 @@ enum class AttitudeInversion { exact, small_angle };
 /// eq. 35 taken from the present setpoint at every inner step (its rate and acceleration from the
 /// setpoint's jerk and snap: reference_directions in control/yaw_tracking.hpp).
 enum class AttitudeUpdate { mpc, inner, inner_feedforward };
+/// The scenario's word for it.
+inline const char* attitude_update_word(AttitudeUpdate u) {
+  return u == AttitudeUpdate::mpc ? "mpc" : u == AttitudeUpdate::inner ? "inner" : "inner_feedforward";
+}
 
 /// When the MPC's step is solved (the firmware core's side: qt_core/outer.hpp, XyMpc::begin_spread): `immediate` solves the step for
 /// instant k at k from the error sampled then and applies it at once (the paper); `spread` samples the error

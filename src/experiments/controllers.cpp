@@ -145,15 +145,20 @@ GeometricSe3Params geometric_se3_params(const Scenario& s) {
 
 namespace {
 
-/// The core's refusal of an attitude_update the file never set says where it came from.
+/// The core's refusal of an outer key the file never set says where its value came from.
 template <class F>
 auto refusing_with_defaults(const Scenario& s, F f) {
   try {
     return f();
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
-    if (!s.attitude_update_from_rule || what.rfind("controller.outer.attitude_update", 0) != 0) throw;
-    throw std::invalid_argument(what + " (the file sets none: inner is controller.defaults: " +
+    std::string from_rule;
+    for (const auto& [set, key] : {std::pair{s.outer_from_rule.attitude_update, "controller.outer.attitude_update"},
+                                   std::pair{s.outer_from_rule.reference_thrust, "controller.outer.reference_thrust"},
+                                   std::pair{s.outer_from_rule.drag_feedforward, "controller.outer.drag_feedforward"}})
+      if (set && what.find(std::string(key) + " =") != std::string::npos) from_rule += (from_rule.empty() ? "" : ", ") + std::string(key);
+    if (from_rule.empty()) throw;
+    throw std::invalid_argument(what + " (the file sets none of " + from_rule + ": the values are controller.defaults: " +
                                 (s.controller_defaults == ControllerDefaults::design ? "design" : "auto") +
                                 "'s choice for a vehicle that is not the paper's)");
   }

@@ -42,16 +42,48 @@ std::string poles_text(const std::array<std::complex<double>, 3>& p) {
   return s;
 }
 
-/// The outer loop's recommended setting for a vehicle that is not the paper's (Table 1's mass and
-/// inertia): eq. 34 inverted at every inner step with the present yaw (controller.outer.attitude_update:
-/// inner), which keeps the thrust direction the MPC asked for while the vehicle yaws (docs/CONTROLLERS.md,
-/// "Fast yaw"); only where the file gives no attitude_update (a scenario that chose one, mpc included,
-/// keeps it). The paper's vehicle keeps the paper's cascade, so its pages stay the paper's. Both
-/// `design --write` and controller.defaults apply it.
-bool recommends_inner_update(const Scenario& s) {
-  return !is_paper_vehicle(s.vehicle) && s.controller == "underactuated_hinf" &&
-         s.outer.attitude_inversion == AttitudeInversion::exact && s.outer.attitude_update == AttitudeUpdate::mpc &&
-         !s.attitude_update_given;
+/// The outer loop's recommended settings for a vehicle that is not the paper's (Table 1's mass and
+/// inertia), set on `s`; returns the keys it set. Each only where the file gives none (a scenario that
+/// chose one, the paper's value included, keeps it), and the last two only with inner_feedforward, with
+/// which they were measured (with `inner` or `mpc` the drag feedforward takes away the part of the drag
+/// that their later feedforward cancelled by accident, and tracks worse: docs/YAW_TRACKING.md):
+/// - controller.outer.attitude_update: inner_feedforward (with the exact inversion): eq. 34 inverted at
+///   every inner step with the present yaw, eq. 35's feedforward from the present setpoint (docs/CONTROLLERS.md, "Fast yaw");
+/// - controller.outer.reference_thrust: tilted, the thrust the reference's acceleration needs ("The reference's thrust");
+/// - controller.outer.drag_feedforward: true, the nominal aerodynamics fed forward ("Drag feedforward"; nothing
+///   while vehicle.aero is off).
+/// docs/YAW_TRACKING.md measures them. The paper's vehicle keeps the paper's cascade, so its pages stay the
+/// paper's. Both `design --write` and controller.defaults apply it.
+Scenario::OuterKeys recommend_outer(Scenario& s) {
+  Scenario::OuterKeys set;
+  if (is_paper_vehicle(s.vehicle) || s.controller != "underactuated_hinf") return set;
+  if (!s.outer_given.attitude_update && s.outer.attitude_inversion == AttitudeInversion::exact &&
+      s.outer.attitude_update == AttitudeUpdate::mpc) {
+    s.outer.attitude_update = AttitudeUpdate::inner_feedforward;
+    set.attitude_update = true;
+  }
+  if (s.outer.attitude_update != AttitudeUpdate::inner_feedforward) return set;
+  if (!s.outer_given.reference_thrust && s.outer.reference_thrust == ReferenceThrust::hover) {
+    s.outer.reference_thrust = ReferenceThrust::tilted;
+    set.reference_thrust = true;
+  }
+  if (!s.outer_given.drag_feedforward && !s.outer.drag_feedforward) {
+    s.outer.drag_feedforward = true;
+    set.drag_feedforward = true;
+  }
+  return set;
+}
+
+/// The keys of `keys` with the values `s` has, as `design` reports them: "controller.outer.attitude_update: inner_feedforward, ...".
+std::string outer_keys_text(const Scenario& s, const Scenario::OuterKeys& keys) {
+  std::vector<std::string> parts;
+  if (keys.attitude_update) parts.push_back(std::string("controller.outer.attitude_update: ") + attitude_update_word(s.outer.attitude_update));
+  if (keys.reference_thrust)
+    parts.push_back(std::string("controller.outer.reference_thrust: ") + (s.outer.reference_thrust == ReferenceThrust::tilted ? "tilted" : "hover"));
+  if (keys.drag_feedforward) parts.push_back(std::string("controller.outer.drag_feedforward: ") + (s.outer.drag_feedforward ? "true" : "false"));
+  std::string out;
+  for (const std::string& p : parts) out += (out.empty() ? "" : ", ") + p;
+  return out;
 }
 
 }  // namespace
@@ -80,11 +112,13 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   // The designed scenario's weights and attitude_update are its own: design --write writes them.
   r.designed.inner_weights_from_rule = false;
   r.designed.inner_weights_given = true;
-  // The outer loop's recommended setting (one whose rule chose inner already has it).
-  const bool recommend_inner = recommends_inner_update(s);
-  if (recommend_inner) r.designed.outer.attitude_update = AttitudeUpdate::inner;
-  r.designed.attitude_update_from_rule = false;
-  r.designed.attitude_update_given = true;
+  // The outer loop's recommended settings (those the rule chose already are the scenario's values).
+  const Scenario::OuterKeys set = recommend_outer(r.designed);
+  const Scenario::OuterKeys recommended{set.attitude_update || s.outer_from_rule.attitude_update,
+                                        set.reference_thrust || s.outer_from_rule.reference_thrust,
+                                        set.drag_feedforward || s.outer_from_rule.drag_feedforward};
+  r.designed.outer_from_rule = {};
+  r.designed.outer_given = {true, true, true};
 
   nlohmann::json& j = r.json;
   j["scenario"] = s.name;
@@ -143,10 +177,12 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   }
   os << "  gamma " << d.design.gamma << " (gamma / max omega_u as in the input weights; gamma cancels from the gains)\n"
      << "The Theorem's conditions hold (synthesize_hinf).\n";
-  const char* update = r.designed.outer.attitude_update == AttitudeUpdate::inner ? "inner" : "mpc";
-  j["outer"] = {{"attitude_update", update}};
-  if (recommend_inner)
-    os << "Outer loop (--write): controller.outer.attitude_update: inner (the vehicle is not the paper's; docs/CONTROLLERS.md, \"Fast yaw\")\n";
+  j["outer"] = {{"attitude_update", attitude_update_word(r.designed.outer.attitude_update)},
+                {"reference_thrust", r.designed.outer.reference_thrust == ReferenceThrust::tilted ? "tilted" : "hover"},
+                {"drag_feedforward", r.designed.outer.drag_feedforward}};
+  if (recommended.any())
+    os << "Outer loop (--write): " << outer_keys_text(r.designed, recommended)
+       << " (the vehicle is not the paper's; docs/CONTROLLERS.md, \"Fast yaw\", \"The reference's thrust\", \"Drag feedforward\")\n";
   r.text = os.str();
   return r;
 }
@@ -172,19 +208,16 @@ void apply_controller_defaults(Scenario& s) {
     s.inner.general.reset();
     s.inner_weights_from_rule = false;
   }
-  if (s.attitude_update_from_rule) {
-    s.outer.attitude_update = AttitudeUpdate::mpc;
-    s.attitude_update_from_rule = false;
-  }
+  if (s.outer_from_rule.attitude_update) s.outer.attitude_update = AttitudeUpdate::mpc;
+  if (s.outer_from_rule.reference_thrust) s.outer.reference_thrust = ReferenceThrust::hover;
+  if (s.outer_from_rule.drag_feedforward) s.outer.drag_feedforward = false;
+  s.outer_from_rule = {};
   if (!controller_entry(s.controller).design) return;  // the H∞ structures (the field controllers have their own rules)
   const bool design = s.controller_defaults == ControllerDefaults::design ||
                       (s.controller_defaults == ControllerDefaults::automatic && !is_paper_vehicle(s.vehicle));
   if (!design) return;
   // The outer loop's part, as design_weights_report recommends it (whatever the weights).
-  if (recommends_inner_update(s)) {
-    s.outer.attitude_update = AttitudeUpdate::inner;
-    s.attitude_update_from_rule = true;
-  }
+  s.outer_from_rule = recommend_outer(s);
   if (s.inner_weights_given) return;
   // The design takes ~10 ms (a bisection over matrix exponentials per channel), and a process loads the
   // same vehicle many times (an Env per worker, a reload per --set, a fuzz run): the designed weights are

@@ -34,8 +34,10 @@ bool is_paper_vehicle(const VehicleParams& v);
 /// that is not the paper's), for an H∞ structure:
 /// - when the file gives no weight key (Scenario::inner_weights_given), the weights become
 ///   `design_weights_report`'s from the paper's with the default options;
-/// - for underactuated_hinf with the exact inversion on a vehicle that is not the paper's, when the file
-///   gives no attitude_update (Scenario::attitude_update_given), `inner`, as `design --write` writes it.
+/// - for underactuated_hinf on a vehicle that is not the paper's, the outer loop's recommended settings,
+///   each where the file gives none (Scenario::outer_given), as `design --write` writes them:
+///   attitude_update `inner_feedforward` (with the exact inversion), reference_thrust `tilted`,
+///   drag_feedforward `true` (Scenario::outer_from_rule says which it set).
 /// Throws as design_weights_report does.
 void apply_controller_defaults(Scenario& s);
 

@@ -70,13 +70,22 @@ struct Scenario {
   /// the file gives none. `automatic` (the word `auto`): the paper's for the paper's vehicle (Table 1's mass
   /// and inertia), `quadtrack design`'s rule for any other; `paper`, `design`: that one on any vehicle.
   ControllerDefaults controller_defaults = ControllerDefaults::automatic;
-  /// Set by the loader when the rule chose the design: the weights in `inner.channels` and the
-  /// attitude_update came from it, not from the file (`design` then starts from the paper's weights again).
+  /// Set by the loader when the rule chose the design: the weights in `inner.channels` came from it, not
+  /// from the file (`design` then starts from the paper's weights again).
   bool inner_weights_from_rule = false;
-  bool attitude_update_from_rule = false;
-  /// Set by the loader when the file (after --set) gives controller.outer.attitude_update: neither the rule
-  /// nor `design --write` replaces it.
-  bool attitude_update_given = false;
+  /// The outer loop's keys the rule recommends for a vehicle that is not the paper's (experiments/design.hpp,
+  /// apply_controller_defaults), one flag each.
+  struct OuterKeys {
+    bool attitude_update = false;   ///< controller.outer.attitude_update
+    bool reference_thrust = false;  ///< controller.outer.reference_thrust
+    bool drag_feedforward = false;  ///< controller.outer.drag_feedforward
+    bool any() const { return attitude_update || reference_thrust || drag_feedforward; }
+  };
+  /// Set by the loader: which of them the rule chose (not the file; scenario.yaml does not write them).
+  OuterKeys outer_from_rule;
+  /// Set by the loader when the file (after --set) gives the key: neither the rule nor `design --write`
+  /// replaces it.
+  OuterKeys outer_given;
   /// Set by the loader when the file (after --set) gives any H∞ weight key: the rule then sets no weight.
   bool inner_weights_given = false;
   /// Parameters of registered controllers outside the built-in sections: "controller.<name>.<key>" → value.

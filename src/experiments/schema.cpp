@@ -579,7 +579,7 @@ std::vector<Field> declarations() {
       {"controller.outer.attitude_inversion", "", "exact", choice_of({"exact", "small_angle"}),
        "φ_d, θ_d from the thrust directions: eq. 34 inverted exactly, or its linearisation about hover (a hypothesis switch, docs/SENSITIVITY.md)", kHinf, "", "small_angle",
        word<AttitudeInversion>({{AttitudeInversion::exact, "exact"}, {AttitudeInversion::small_angle, "small_angle"}}, &S::outer, &OuterParams::attitude_inversion)},
-      {"controller.outer.attitude_update", "", "mpc (underactuated_hinf: inner on a vehicle that is not the paper's, controller.defaults)", choice_of({"mpc", "inner", "inner_feedforward"}),
+      {"controller.outer.attitude_update", "", "mpc (underactuated_hinf: inner_feedforward on a vehicle that is not the paper's, controller.defaults)", choice_of({"mpc", "inner", "inner_feedforward"}),
        "when eq. 34 is inverted: mpc, once per MPC step with the yaw measured then, φ_d, θ_d held and prefiltered (the paper's); "
        "inner, at every inner step with the present yaw, from the prefiltered thrust directions (fast yaw); "
        "inner_feedforward, as inner with only the MPC's correction prefiltered and eq. 35's feedforward taken from the setpoint at every inner step "
@@ -587,22 +587,24 @@ std::vector<Field> declarations() {
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "inner",
        word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}, {AttitudeUpdate::inner_feedforward, "inner_feedforward"}}, &S::outer, &OuterParams::attitude_update)
            .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })
-           .written_if([](const S& s) { return !s.attitude_update_from_rule; })},
-      {"controller.outer.reference_thrust", "", "hover", choice_of({"hover", "tilted"}),
+           .written_if([](const S& s) { return !s.outer_from_rule.attitude_update; })},
+      {"controller.outer.reference_thrust", "", "hover (underactuated_hinf: tilted on a vehicle that is not the paper's, controller.defaults)", choice_of({"hover", "tilted"}),
        "the virtual vehicle's thrust U1d behind eq. 35's feedforward u_d and the MPC's input gain: hover, m(g + z̈_d), the paper's "
        "(its attitude in steady state at hover); tilted, m‖ä_d + g e_z‖, the thrust the reference's acceleration needs at its own tilt, "
        "with which the feedforward asks for the acceleration the reference has (docs/CONTROLLERS.md, \"The reference's thrust\"; "
        "not in the firmware core)",
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "tilted",
        word<ReferenceThrust>({{ReferenceThrust::hover, "hover"}, {ReferenceThrust::tilted, "tilted"}}, &S::outer, &OuterParams::reference_thrust)
-           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
-      {"controller.outer.drag_feedforward", "", "false", boolean_range(),
+           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })
+           .written_if([](const S& s) { return !s.outer_from_rule.reference_thrust; })},
+      {"controller.outer.drag_feedforward", "", "false (underactuated_hinf: true on a vehicle that is not the paper's, controller.defaults)", boolean_range(),
        "true: the setpoint and the MPC's preview are flown with the force of the nominal aerodynamics (vehicle.aero) along the reference "
        "fed forward, in the acceleration, jerk and snap the controller is given (nothing while vehicle.aero.enabled is false; "
        "docs/CONTROLLERS.md, \"Drag feedforward\"; not in the firmware core)",
        {"underactuated_hinf", "underactuated_hinf_f32"}, "", "true",
        member(&S::outer, &OuterParams::drag_feedforward)
-           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })},
+           .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })
+           .written_if([](const S& s) { return !s.outer_from_rule.drag_feedforward; })},
       {"controller.outer.anti_windup", "", "limits", choice_of({"limits", "allocator"}),
        "limits: the MPC's integral states integrate conditionally while its own tilt (or, constrained, rate or thrust) limit binds "
        "or the allocator reports saturation; allocator: only the latter (before 2026-12; in wrench mode, never). "

@@ -78,8 +78,8 @@ void apply_defaults(Scenario& s, const YAML::Node& root, const yaml_reading::Con
   if (in.IsMap())
     for (const char* k : {"omega1", "omega2", "omega3", "omega_u", "gamma", "weights", "channel_weights"})
       weights_given = weights_given || in[k].IsDefined();
-  const bool update_given = out.IsMap() && out["attitude_update"].IsDefined();
-  s.attitude_update_given = update_given;
+  const auto given = [&](const char* key) { return out.IsMap() && out[key].IsDefined(); };
+  s.outer_given = {given("attitude_update"), given("reference_thrust"), given("drag_feedforward")};
   s.inner_weights_given = weights_given;
   try {
     apply_controller_defaults(s);

@@ -38,7 +38,7 @@ struct VehicleParams {
   double arm_length_m = 0.21;
   double gravity_mps2 = 9.81;
   Vector3d inertia_kgm2{0.004, 0.004, 0.0084};  ///< [Ixx, Iyy, Izz]
-  AeroParams aero;  ///< the plant's aerodynamics (the controllers do not model them)
+  AeroParams aero;  ///< the plant's aerodynamics (the controllers model them only with drag_feedforward)
 
   /// Throws std::invalid_argument naming the offending value.
   void validate() const;
