@@ -172,6 +172,38 @@ def main(argv):
                       for t in data["trajectories"] for row in t["rows"]]
     data["no_swing_vs_se3"] = by["H0, no swing"] / data["trajectories"][0]["rows"][0]["runs"]["se3"]["rmse_position_mm"]
 
+    # What remains on the waypoints without aerodynamics: the designed run and geometric_se3's, logged, split at
+    # the instant the reference stops (the last sample at which it still moves), with the attitude errors
+    # against each controller's own references and the largest pitch/roll error in the 0.3 s after the stop.
+    data["remains"] = []
+    for key, label, scenario, extra in TRAJECTORIES[1:]:
+        row = {"label": label}
+        for who, path, sets in (("paper", designed[scenario], []), ("se3", scenario, ["controller.type=geometric_se3"])):
+            d = os.path.join(out_dir, f"remains_{key}_{who}")
+            r = run(qt, path, d, extra + sets + ["vehicle.aero.enabled=false"], log=True)
+            tr = read_columns(os.path.join(d, "trajectory.csv"), ["t", "x", "y", "z", "x_ref", "y_ref", "z_ref",
+                                                                   "phi", "theta", "phi_ref", "theta_ref"])
+            final = [tr[c][-1] for c in ("x_ref", "y_ref", "z_ref")]
+            stop = max(t for k, t in enumerate(tr["t"]) if any(abs(tr[c][k] - f) > 1e-9 for c, f in zip(("x_ref", "y_ref", "z_ref"), final)))
+            def window(a, b):
+                e = [(tr["x"][k] - tr["x_ref"][k]) ** 2 + (tr["y"][k] - tr["y_ref"][k]) ** 2 + (tr["z"][k] - tr["z_ref"][k]) ** 2
+                     for k, t in enumerate(tr["t"]) if a <= t < b]
+                return 1000 * math.sqrt(sum(e) / len(e))
+            t0, t1 = r["window_s"] if r["window_s"] else (2.0, tr["t"][-1])
+            peak = max(max(abs(tr["phi"][k] - tr["phi_ref"][k]), abs(tr["theta"][k] - tr["theta_ref"][k]))
+                       for k, t in enumerate(tr["t"]) if stop <= t <= stop + 0.3)
+            row[who] = {"moving_mm": window(t0, stop), "stopped_mm": window(stop, t1 + 1e-9), "all_mm": r["rmse_position_mm"],
+                        "attitude_rad": r["rmse_attitude_rad"], "peak_after_stop_rad": peak}
+            row["stop_s"], row["window_start_s"] = stop, t0
+            # The reference's jerk just before it stops: third differences of the logged reference.
+            k = tr["t"].index(stop)
+            dt = tr["t"][1] - tr["t"][0]
+            acc = lambda j: [(tr[c][j + 1] - 2 * tr[c][j] + tr[c][j - 1]) / dt ** 2 for c in ("x_ref", "y_ref", "z_ref")]
+            row["jerk_before_stop_mps3"] = math.sqrt(sum(((a1 - a0) / dt) ** 2 for a0, a1 in zip(acc(k - 3), acc(k - 2))))
+        row["overshoot_ratio"] = row["paper"]["peak_after_stop_rad"] / row["se3"]["peak_after_stop_rad"]
+        row["attitude_worse"] = all(row["paper"]["attitude_rad"][c] > row["se3"]["attitude_rad"][c] for c in ("phi", "theta", "psi"))
+        data["remains"].append(row)
+
     # The figure: the designed circle, aerodynamics off, with the paper's attitude update, inner, inner_feedforward, and geometric_se3.
     traces = []
     for k, (label, scen, sets) in enumerate((

@@ -484,7 +484,7 @@ std::vector<Field> declarations() {
       {"reference.position_m", "m", "[0, 0, 1]", position, "hover: the point held", {}, "", "[0, 0, 1.5]",
        member(&S::reference, &ReferenceParams::position_m).only_if(reference_is({ReferenceType::hover}))},
       {"reference.points", "", "—", section("a list of {t_s, position_m}"),
-       "waypoints: a C⁴ minimum-jerk spline through timed points, at rest at the first and last, held outside", {}, "", "",
+       "waypoints: a minimum-jerk spline through timed points, C⁴ from the first to the last, at rest at both (zero velocity and acceleration), held outside (its jerk steps to 0 there)", {}, "", "",
        Binding{}.only_if(reference_is({ReferenceType::waypoints}))},
       {"reference.points[].t_s", "s", "— (required)", number_in(-1e9, 1e9), "waypoint time, strictly increasing", {}, "", ""},
       {"reference.points[].position_m", "m", "— (required)", position, "waypoint position", {}, "", ""},

@@ -46,7 +46,8 @@ struct ReferenceParams {
   Eigen::Vector2d amplitude_m = Eigen::Vector2d(1.0, 0.5);
   // hover
   Eigen::Vector3d position_m = Eigen::Vector3d(0.0, 0.0, 1.0);
-  // waypoints: a C⁴ minimum-jerk spline through timed points, at rest at the first and last
+  // waypoints: a minimum-jerk spline through timed points, C⁴ from the first to the last, at rest at both
+  // (zero velocity and acceleration; the jerk is free there, so it steps to 0 where the hold begins)
   std::vector<Waypoint> points;
 
   void validate() const;  ///< throws std::invalid_argument naming the parameter
