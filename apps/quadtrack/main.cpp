@@ -305,7 +305,9 @@ int main(int argc, char** argv) {
       "design", "Choose the inner loop's H-infinity weights (omega1, omega2, omega3, omega_u per channel, gamma) for the "
                 "scenario's vehicle: the step response from the error envelope stays within the actuator's authority at "
                 "hover, the poles within the motor lag's and the loop rate's limits, and the Theorem's conditions hold. "
-                "Prints the gains' poles and the margin to authority per channel (docs/CONTROLLERS.md).");
+                "Prints the gains' poles and the margin to authority per channel (docs/CONTROLLERS.md). For underactuated_hinf on a "
+                "vehicle that is not the paper's it also recommends the outer loop's settings the file does not give "
+                "(controller.outer.attitude_update: inner_feedforward and, with it, reference_thrust: tilted and drag_feedforward: true).");
   add_scenario_options(design, des.scenario, des.sets);
   // At most 10 (m or rad): the design's weights scale as (budget / envelope)^(1/2), and from 100 m the
   // Theorem's conditions fail in the paper's vehicle (at 1e300 the weights underflow to an unstable loop).
@@ -317,7 +319,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
   design->add_option("--rate-fraction", des.rate_fraction, "Fastest pole <= this x inner-loop rate [rad/s per Hz]")
       ->capture_default_str()->check(kRealNumber)->check(within(qt::number_gt(0)));
-  design->add_option("--write", des.write, "Write the scenario with the designed weights (controller.inner.channel_weights) to this YAML file");
+  design->add_option("--write", des.write, "Write the scenario with the designed weights (controller.inner.channel_weights) and the recommended outer settings to this YAML file");
   design->add_flag("--json", des.json, "Print as JSON");
 
   qt::L2Options l2;

@@ -180,9 +180,15 @@ DesignReport design_weights_report(const Scenario& s, const WeightDesignOptions&
   j["outer"] = {{"attitude_update", attitude_update_word(r.designed.outer.attitude_update)},
                 {"reference_thrust", r.designed.outer.reference_thrust == ReferenceThrust::tilted ? "tilted" : "hover"},
                 {"drag_feedforward", r.designed.outer.drag_feedforward}};
-  if (recommended.any())
+  if (recommended.any()) {
+    std::string sections;
+    for (const auto& [on, name] : {std::pair{recommended.attitude_update, "\"Fast yaw\""},
+                                   std::pair{recommended.reference_thrust, "\"The reference's thrust\""},
+                                   std::pair{recommended.drag_feedforward, "\"Drag feedforward\""}})
+      if (on) sections += (sections.empty() ? "" : ", ") + std::string(name);
     os << "Outer loop (--write): " << outer_keys_text(r.designed, recommended)
-       << " (the vehicle is not the paper's; docs/CONTROLLERS.md, \"Fast yaw\", \"The reference's thrust\", \"Drag feedforward\")\n";
+       << " (the vehicle is not the paper's; docs/CONTROLLERS.md, " << sections << ")\n";
+  }
   r.text = os.str();
   return r;
 }

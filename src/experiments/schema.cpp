@@ -494,8 +494,9 @@ std::vector<Field> declarations() {
       {"controller.type", "", "underactuated_hinf", choice_of({}), "one of the registered controllers (`quadtrack controllers`)", {}, "", "",
        member(&S::controller)},
       {"controller.defaults", "", "auto", choice_of({"auto", "paper", "design"}),
-       "the H∞ weights when the file gives none (with the default design options), and underactuated_hinf's attitude_update when it "
-       "gives none (inner for a vehicle that is not the paper's, whatever the weights): auto, the paper's on the paper's vehicle "
+       "the H∞ weights when the file gives none (with the default design options), and underactuated_hinf's outer settings, each "
+       "where the file gives none, on a vehicle that is not the paper's, whatever the weights (attitude_update inner_feedforward and, "
+       "when it is inner_feedforward, reference_thrust tilted and drag_feedforward true): auto, the paper's on the paper's vehicle "
        "(Table 1's mass and inertia, to 1e-9) and `quadtrack design`'s on any other (what `design --write` would write); "
        "paper or design, that on any vehicle (docs/CONTROLLERS.md, \"The weights a scenario flies without any\")", kHinf, "", "paper",
        word<ControllerDefaults>({{ControllerDefaults::automatic, "auto"}, {ControllerDefaults::paper, "paper"}, {ControllerDefaults::design, "design"}},
@@ -588,7 +589,7 @@ std::vector<Field> declarations() {
        word<AttitudeUpdate>({{AttitudeUpdate::mpc, "mpc"}, {AttitudeUpdate::inner, "inner"}, {AttitudeUpdate::inner_feedforward, "inner_feedforward"}}, &S::outer, &OuterParams::attitude_update)
            .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })
            .written_if([](const S& s) { return !s.outer_from_rule.attitude_update; })},
-      {"controller.outer.reference_thrust", "", "hover (underactuated_hinf: tilted on a vehicle that is not the paper's, controller.defaults)", choice_of({"hover", "tilted"}),
+      {"controller.outer.reference_thrust", "", "hover (underactuated_hinf: tilted with inner_feedforward on a vehicle that is not the paper's, controller.defaults)", choice_of({"hover", "tilted"}),
        "the virtual vehicle's thrust U1d behind eq. 35's feedforward u_d and the MPC's input gain: hover, m(g + z̈_d), the paper's "
        "(its attitude in steady state at hover); tilted, m‖ä_d + g e_z‖, the thrust the reference's acceleration needs at its own tilt, "
        "with which the feedforward asks for the acceleration the reference has (docs/CONTROLLERS.md, \"The reference's thrust\"; "
@@ -597,7 +598,7 @@ std::vector<Field> declarations() {
        word<ReferenceThrust>({{ReferenceThrust::hover, "hover"}, {ReferenceThrust::tilted, "tilted"}}, &S::outer, &OuterParams::reference_thrust)
            .only_if([](const S& s) { return s.controller == "underactuated_hinf" || s.controller == "underactuated_hinf_f32"; })
            .written_if([](const S& s) { return !s.outer_from_rule.reference_thrust; })},
-      {"controller.outer.drag_feedforward", "", "false (underactuated_hinf: true on a vehicle that is not the paper's, controller.defaults)", boolean_range(),
+      {"controller.outer.drag_feedforward", "", "false (underactuated_hinf: true with inner_feedforward on a vehicle that is not the paper's, controller.defaults)", boolean_range(),
        "true: the setpoint and the MPC's preview are flown with the force of the nominal aerodynamics (vehicle.aero) along the reference "
        "fed forward, in the acceleration, jerk and snap the controller is given (nothing while vehicle.aero.enabled is false; "
        "docs/CONTROLLERS.md, \"Drag feedforward\"; not in the firmware core)",
