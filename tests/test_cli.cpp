@@ -392,6 +392,20 @@ TEST(Cli, CompareRunsEveryControllerOnEveryScenario) {
   fs::remove_all(out);
 }
 
+TEST(Cli, CompareRefusesAControllerItsFileCannotBuildNamingTheFileBeforeAnyRun) {
+  // GIVEN a scenario that gives an outer loop the firmware core does not fly, compared against the float32 core
+  const fs::path out = scratch("compare_refused");
+  const Result r = run("compare " + kScenarios + "rotorpy_minsnap.yaml --no-tune --no-figures --no-vertices "
+                       "--set controller.outer.attitude_update=inner_feedforward "
+                       "--controllers underactuated_hinf,underactuated_hinf_f32 --out " + out.string());
+  // THEN it is refused as bad input (exit 2), naming the file, the controller and the key, and nothing is written
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("rotorpy_minsnap.yaml: --controllers underactuated_hinf_f32: the controller cannot be built"),
+            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("controller.outer.attitude_update = inner_feedforward"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(Cli, CompareFliesTheVerticesOfAScenariosUncertaintySet) {
   // circle_uncertainty has a 4-parameter box: the scenario as written plus 2^4 vertices, per controller,
   // of which the 6 whose inertia no rigid body has are not flown (as sweep does not fly them).

@@ -81,6 +81,13 @@ int cmd_compare(const CompareOptions& o) {
     for (const ComparisonVariant& var : variants) {
       for (std::string c : controllers) {
         Scenario v = with_controller(var.scenario, c, bandwidth(c));
+        if (var.label == kAsWritten) {  // before any run: a controller these settings cannot build, named with the file
+          try {
+            (void)make_controller(v);
+          } catch (const std::exception& e) {
+            throw ConfigError(s.source_file + ": --controllers " + c + ": the controller cannot be built from these settings: " + e.what());
+          }
+        }
         batch.push_back(v);
         rows.push_back({s.name, c, nullptr, var.label, var.factors});
       }
