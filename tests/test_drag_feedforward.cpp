@@ -121,15 +121,32 @@ TEST(DragFeedforward, BothControllersTrackTheCircleWithTheDragTheyNoLongerLagBeh
   }
 }
 
-TEST(DragFeedforward, TheFirmwareCoreRefusesItByName) {
-  OuterParams outer;
-  outer.drag_feedforward = true;
-  try {
-    core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt);
-    FAIL() << "core_params accepted drag_feedforward = true";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("controller.outer.drag_feedforward = true"), std::string::npos) << e.what();
+TEST(DragFeedforward, TheFirmwareCoreRefusesEachOuterSettingItLacksInOneMessage) {
+  // The core flies the paper's outer loop: the rule's three settings for a preset are refused, each by
+  // name, in one message that starts with the first (the loader reports it at that key's line).
+  const auto refusal = [](bool update, bool tilted, bool drag) -> std::string {
+    OuterParams outer;
+    if (update) outer.attitude_update = AttitudeUpdate::inner_feedforward;
+    if (tilted) outer.reference_thrust = ReferenceThrust::tilted;
+    outer.drag_feedforward = drag;
+    try {
+      core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const char* keys[] = {"controller.outer.attitude_update = inner_feedforward", "controller.outer.reference_thrust = tilted",
+                        "controller.outer.drag_feedforward = true"};
+  const std::string all = refusal(true, true, true);
+  EXPECT_EQ(all.rfind(keys[0], 0), 0u) << all;
+  for (const char* k : keys) EXPECT_NE(all.find(k), std::string::npos) << k << " not in: " << all;
+  // AND each alone is refused naming only itself, and the paper's outer loop is accepted
+  for (int i = 0; i < 3; ++i) {
+    const std::string one = refusal(i == 0, i == 1, i == 2);
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(one.find(keys[j]) != std::string::npos, i == j) << one;
   }
+  EXPECT_EQ(refusal(false, false, false), "");
 }
 
 }  // namespace

@@ -342,15 +342,7 @@ TEST(ReferenceThrust, TheKeyReachesTheControllerAndTheCoreRefusesIt) {
   // AND hover is the default: a file without the key flies the paper's run to the bit
   const Scenario plain = load_scenario(kScenarios + "paper_helix.yaml", {"duration_s=3"});
   EXPECT_EQ(position_rmse(run_scenario(plain, Record::none)), hover);
-  // AND the firmware core, which flies the paper's U1d, refuses tilted by name
-  OuterParams outer;
-  outer.reference_thrust = ReferenceThrust::tilted;
-  try {
-    core_params(VehicleParams{}, InnerParams{}, outer, std::nullopt);
-    FAIL() << "core_params accepted reference_thrust = tilted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("controller.outer.reference_thrust = tilted"), std::string::npos) << e.what();
-  }
+  // (the firmware core's refusal of tilted: DragFeedforward.TheFirmwareCoreRefusesEachOuterSettingItLacksInOneMessage)
 }
 
 }  // namespace
