@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "math/rotations.hpp"
+
 namespace quadtrack {
 
 DragFeedforward::DragFeedforward(const VehicleParams& nominal, const std::optional<RotorTable>& rotors) : nominal_(nominal) {
@@ -24,10 +26,9 @@ DragFeedforward::DragFeedforward(const VehicleParams& nominal, const std::option
 Vector3d DragFeedforward::force(const Setpoint& r) const {
   const AeroParams& a = nominal_.aero;
   if (!a.enabled) return Vector3d::Zero();
-  const double c = std::cos(r.yaw_rad), s = std::sin(r.yaw_rad);
   // The reference's velocity in the level frame of its yaw.
-  const Vector3d v(c * r.velocity_mps.x() + s * r.velocity_mps.y(), -s * r.velocity_mps.x() + c * r.velocity_mps.y(),
-                   r.velocity_mps.z());
+  const Matrix3d level = rotation_body_to_inertial(Vector3d(0.0, 0.0, r.yaw_rad));
+  const Vector3d v = level.transpose() * r.velocity_mps;
   Vector3d d = -v.norm() * a.parasitic_drag.cwiseProduct(v);
   if (a.rotor_terms()) {
     const double thrust = nominal_.mass_kg * (r.acceleration_mps2 + Vector3d(0, 0, nominal_.gravity_mps2)).norm();
@@ -35,7 +36,7 @@ Vector3d DragFeedforward::force(const Setpoint& r) const {
     d -= speed_sum * Vector3d(a.rotor_drag * v.x(), a.rotor_drag * v.y(), a.induced_inflow * v.z());
     d.z() += 4.0 * a.translational_lift * (v.x() * v.x() + v.y() * v.y());
   }
-  return Vector3d(c * d.x() - s * d.y(), s * d.x() + c * d.y(), d.z());
+  return level * d;
 }
 
 Setpoint DragFeedforward::compensated(const Setpoint& r) const {

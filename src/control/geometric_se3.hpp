@@ -86,12 +86,12 @@ class GeometricSe3 final : public Controller {
   void allocation_result(const AllocationFeedback& fb) override {
     if (anti_windup_) last_allocation_ = fb;
   }
-  /// The rotors' authority (the registry sets it in rotors mode): R_d's yaw is then limited as above with
-  /// α = `fraction` of the yaw acceleration at the commanded thrust. Without it (the paper's wrench mode)
-  /// the law is the published one.
   /// controller.geometric_se3.drag_feedforward (the registry sets it): the setpoint is flown with the
   /// nominal aerodynamics' force fed forward (control/drag_feedforward.hpp); without it, as given.
   void set_drag_feedforward(const DragFeedforward& drag) { drag_ = drag; }
+  /// The rotors' authority (the registry sets it in rotors mode): R_d's yaw is then limited as above with
+  /// α = `fraction` of the yaw acceleration at the commanded thrust. Without it (the paper's wrench mode)
+  /// the law is the published one.
   void set_yaw_authority(const RotorAuthority& authority, double fraction = kYawBrakingFraction) {
     yaw_authority_ = authority;
     yaw_braking_fraction_ = fraction;
