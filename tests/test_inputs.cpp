@@ -261,21 +261,59 @@ TEST(Inputs, YamlIsReadAsItsCoreSchemaSaysNeverGuessed) {
 // 5. Cost grows gently with input size.
 
 TEST(Inputs, TheBandedSplineSolvesTheSameSystemAsADenseOne) {
-  // Through 5 points the banded solve must give the C⁴ minimum-jerk spline: positions at the knots,
-  // derivatives 1..4 continuous across them, at rest at both ends. Tolerance 1e-9: a well-conditioned
-  // 30x30 solve, rounding only.
+  // Through 5 points the banded solve must give the spline the conditions define: positions at the knots,
+  // derivatives 1..2k−2 continuous across them (C⁴ minimum jerk, k = 3; C⁶ minimum snap, k = 4), and
+  // derivatives 1..k−1 zero at both ends. Tolerance 1e-9 on positions: a well-conditioned 30x30 or 40x40
+  // solve, rounding only; 1e-5 relative on a derivative's jump across a knot sampled 1e-9 s either side,
+  // which the next derivative moves by about 2e-9 relative, far below it.
   std::vector<Waypoint> pts{{0.0, {0, 0, 1}}, {1.0, {1, 0, 1}}, {2.5, {1, 2, 1.5}}, {3.0, {0, 1, 1}}, {5.0, {0, 0, 2}}};
-  const MinimumJerkSpline sp(pts, 0.0);
-  for (const Waypoint& w : pts) EXPECT_LT((sp.sample(w.t_s).position[0] - w.position_m).norm(), 1e-9) << w.t_s;
-  for (std::size_t i = 1; i + 1 < pts.size(); ++i)
-    for (int d = 1; d <= 4; ++d) {
-      const double t = pts[i].t_s, h = 1e-9;
-      const double scale = std::max(1.0, sp.sample(t - h).position[d].norm());
-      EXPECT_LT((sp.sample(t - h).position[d] - sp.sample(t + h).position[d]).norm() / scale, 1e-5) << "knot " << i << " d " << d;
+  for (const SplineOrder order : {SplineOrder::minimum_jerk, SplineOrder::minimum_snap}) {
+    const int k = order == SplineOrder::minimum_snap ? 4 : 3;
+    const WaypointSpline sp(pts, 0.0, order);
+    for (const Waypoint& w : pts) EXPECT_LT((sp.sample(w.t_s).position[0] - w.position_m).norm(), 1e-9) << w.t_s;
+    for (std::size_t i = 1; i + 1 < pts.size(); ++i)
+      for (int d = 1; d <= 4; ++d) {  // the sample carries derivatives up to 4: both orders' continuity there
+        const double t = pts[i].t_s, h = 1e-9;
+        const double scale = std::max(1.0, sp.sample(t - h).position[d].norm());
+        EXPECT_LT((sp.sample(t - h).position[d] - sp.sample(t + h).position[d]).norm() / scale, 1e-5) << "k " << k << " knot " << i << " d " << d;
+      }
+    for (int d = 1; d <= k - 1; ++d) {
+      EXPECT_LT(sp.sample(1e-12).position[d].norm(), 1e-6) << "k " << k << " d " << d;
+      EXPECT_LT(sp.sample(5.0 - 1e-12).position[d].norm(), 1e-6) << "k " << k << " d " << d;
     }
-  for (int d = 1; d <= 2; ++d) {
-    EXPECT_LT(sp.sample(1e-12).position[d].norm(), 1e-6);
-    EXPECT_LT(sp.sample(5.0 - 1e-12).position[d].norm(), 1e-6);
+    // Just outside the edge: the first derivative left free at the ends is not zero there (the jerk of the
+    // minimum-jerk spline, the snap of the minimum-snap one): the conditions are exactly k − 1 deep.
+    EXPECT_GT(sp.sample(1e-12).position[k].norm(), 1e-2) << "k " << k;
+  }
+}
+
+TEST(Inputs, AWaypointYawIsTheSameSplineAddedToTheConstantYaw) {
+  // reference.points[].yaw_rad (RotorPy's MinSnap yaw_angles): the yaw is yaw_rad plus the spline of the same
+  // order through the points' yaws, so it passes through them, is at rest at both ends to the same depth
+  // as the position, and its rate is the derivative of its angle; x, y, z do not change to the bit.
+  std::vector<Waypoint> pts{{0.0, {0, 0, 1}, 0.0}, {1.0, {1, 0, 1}, 1.2}, {2.5, {1, 2, 1.5}, -1.2}, {3.0, {0, 1, 1}, 0.4}, {5.0, {0, 0, 2}, 0.0}};
+  std::vector<Waypoint> flat = pts;
+  for (Waypoint& w : flat) w.yaw_rad = 0.0;
+  for (const SplineOrder order : {SplineOrder::minimum_jerk, SplineOrder::minimum_snap}) {
+    const int k = order == SplineOrder::minimum_snap ? 4 : 3;
+    const WaypointSpline yawing(pts, 0.5, order), level(flat, 0.5, order);
+    for (const Waypoint& w : pts) EXPECT_NEAR(yawing.sample(w.t_s).yaw[0], 0.5 + w.yaw_rad, 1e-9) << w.t_s;  // rounding of the solve
+    for (int d = 1; d <= k - 1; ++d) {
+      EXPECT_LT(std::abs(yawing.sample(1e-12).yaw[d]), 1e-6) << "k " << k << " d " << d;
+      EXPECT_LT(std::abs(yawing.sample(5.0 - 1e-12).yaw[d]), 1e-6) << "k " << k << " d " << d;
+    }
+    EXPECT_EQ(yawing.sample(-1.0).yaw[0], 0.5);  // held before the first point and after the last
+    EXPECT_EQ(yawing.sample(9.0).yaw[0], 0.5);
+    for (double t = 0.05; t < 5.0; t += 0.37) {
+      const ReferenceSample a = yawing.sample(t), b = level.sample(t);
+      for (int d = 0; d < 5; ++d) EXPECT_EQ(a.position[d], b.position[d]) << "t " << t << " d " << d;
+      for (int d = 0; d < 4; ++d) {  // central difference, h = 1e-5: truncation ~h² times the next-but-one derivative
+        const double h = 1e-5, fd = (yawing.sample(t + h).yaw[d] - yawing.sample(t - h).yaw[d]) / (2 * h);
+        EXPECT_NEAR(a.yaw[d + 1], fd, 1e-4 * std::max(1.0, std::abs(fd))) << "t " << t << " d " << d;
+      }
+      EXPECT_EQ(b.yaw[0], 0.5);  // no yaw given: the constant yaw, its derivatives zero, to the bit
+      for (int d = 1; d < 5; ++d) EXPECT_EQ(b.yaw[d], 0.0);
+    }
   }
 }
 
@@ -291,6 +329,9 @@ TEST(Inputs, ASweepSharesOneSplineInsteadOfSolvingItPerSample) {
   Scenario moved = sample;
   moved.reference.points[3].position_m.x() += 1;
   EXPECT_NE(make_reference(moved.reference).get(), built.get());  // changed points: solved again
+  Scenario snap = sample;
+  snap.reference.spline = SplineOrder::minimum_snap;
+  EXPECT_NE(make_reference(snap.reference).get(), built.get());  // another spline through the same points
 }
 
 // --------------------------------------------------------------------------------------------------
@@ -318,6 +359,10 @@ std::vector<std::string> context_of(const Field& f) {
     sets.push_back("reference.type=helix");
   else if (starts("reference.z_amplitude_m")) sets.push_back("reference.type=circle3d");
   else if (starts("reference.amplitude_m")) sets.push_back("reference.type=lemniscate");
+  else if (starts("reference.spline")) {  // waypoints need their points
+    sets.push_back("reference.type=waypoints");
+    sets.push_back("reference.points=[{t_s: 0, position_m: [0, 0, 1]}, {t_s: 1, position_m: [1, 0, 1]}]");
+  }
   for (const char* r : {"plant.actuator.layout", "plant.actuator.rotor_thrust", "plant.actuator.motor_time",
                         "plant.actuator.drag_to_thrust"})
     if (starts(r)) sets.push_back("plant.actuator.mode=rotors");

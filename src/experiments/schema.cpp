@@ -483,11 +483,21 @@ std::vector<Field> declarations() {
        member(&S::reference, &ReferenceParams::amplitude_m).only_if(reference_is({ReferenceType::lemniscate})).after("radius_m")},
       {"reference.position_m", "m", "[0, 0, 1]", position, "hover: the point held", {}, "", "[0, 0, 1.5]",
        member(&S::reference, &ReferenceParams::position_m).only_if(reference_is({ReferenceType::hover}))},
-      {"reference.points", "", "—", section("a list of {t_s, position_m}"),
-       "waypoints: a minimum-jerk spline through timed points, C⁴ from the first to the last, at rest at both (zero velocity and acceleration), held outside (its jerk steps to 0 there)", {}, "", "",
+      {"reference.points", "", "—", section("a list of {t_s, position_m, yaw_rad}"),
+       "waypoints: a spline through timed points (reference.spline), at rest at the first and the last, held outside", {}, "", "",
        Binding{}.only_if(reference_is({ReferenceType::waypoints}))},
+      {"reference.spline", "", "minimum_jerk", choice_of({"minimum_jerk", "minimum_snap"}),
+       "waypoints: minimum_jerk, quintics C⁴ from the first point to the last with zero velocity and acceleration at both (the "
+       "jerk steps to 0 where the hold begins); minimum_snap, septics C⁶ with zero jerk there too (the snap steps): RotorPy's "
+       "MinSnap without its midpoint speed bound", {}, "", "minimum_snap",
+       word<SplineOrder>({{SplineOrder::minimum_jerk, "minimum_jerk"}, {SplineOrder::minimum_snap, "minimum_snap"}}, &S::reference, &ReferenceParams::spline)
+           .only_if(reference_is({ReferenceType::waypoints}))
+           .written_if([](const S& s) { return s.reference.spline != SplineOrder::minimum_jerk; })},
       {"reference.points[].t_s", "s", "— (required)", number_in(-1e9, 1e9), "waypoint time, strictly increasing", {}, "", ""},
       {"reference.points[].position_m", "m", "— (required)", position, "waypoint position", {}, "", ""},
+      {"reference.points[].yaw_rad", "rad", "— (none)", number_in(-1e3, 1e3),
+       "waypoint yaw, on every point or on none (RotorPy's MinSnap yaw_angles): the yaw is reference.yaw_rad plus the "
+       "spline of reference.spline through them (zero rate at both ends, held outside)", {}, "", ""},
 
       {"controller", "", "", section("{type, ...}"), "the controller and its sections", {}, "", "",
        nested()},

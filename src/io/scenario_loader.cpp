@@ -359,6 +359,13 @@ void read_waypoints(const Context& c, MapReader& r, ReferenceParams& rp) {
       fail(c, w.node("t_s"), path + ".t_s", show(w.node("t_s")), "a time after the previous point's " + num(rp.points.back().t_s) + " s");
     if (!w.has("position_m")) fail(c, pts[k], path + ".position_m", "nothing", "a list of 3 numbers [m]");
     wp.position_m = w.vector<3>("position_m", Vector3d::Zero());
+    if (k == 0) rp.points_yaw_given = w.has("yaw_rad");  // a yaw on every point or on none, as the first
+    const bool y = rp.points_yaw_given;
+    if (w.has("yaw_rad") != y)
+      fail(c, y ? pts[k] : w.node("yaw_rad"), path + ".yaw_rad", y ? "nothing" : show(w.node("yaw_rad")),
+           std::string(y ? "a yaw [rad], as reference.points[0] gives one" : "no yaw, as reference.points[0] gives none") +
+               " (give yaw_rad on every point or on none)");
+    if (y) wp.yaw_rad = w.number("yaw_rad", 0.0);
     w.finish();
     rp.points.push_back(wp);
   }

@@ -180,6 +180,7 @@ std::string scenario_to_yaml(const Scenario& s) {
     for (const Waypoint& w : s.reference.points) {
       e << YAML::Flow << YAML::BeginMap << YAML::Key << "t_s" << YAML::Value << w.t_s << YAML::Key << "position_m" << YAML::Value;
       seq(e, w.position_m);
+      if (s.reference.points_yaw_given) e << YAML::Key << "yaw_rad" << YAML::Value << w.yaw_rad;
       e << YAML::EndMap;
     }
     e << YAML::EndSeq;

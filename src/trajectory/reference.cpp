@@ -195,6 +195,7 @@ void ReferenceParams::validate() const {
         const std::string key = "points[" + std::to_string(i) + "]";
         if (!std::isfinite(points[i].t_s)) bad(key + ".t_s", points[i].t_s, "a finite time");
         if (!points[i].position_m.allFinite()) bad(key + ".position_m", 0.0, "finite values");
+        if (!std::isfinite(points[i].yaw_rad)) bad(key + ".yaw_rad", points[i].yaw_rad, "a finite yaw");
         if (i > 0 && !(points[i].t_s > points[i - 1].t_s))
           bad(key + ".t_s", points[i].t_s, "times strictly increasing");
       }
@@ -206,15 +207,20 @@ std::shared_ptr<const Reference> make_reference(const ReferenceParams& p) {
   p.validate();
   if (p.type == ReferenceType::waypoints) {
     const auto same = [&] {
-      if (!p.built_spline || p.built_yaw_rad != p.yaw_rad || p.built_points.size() != p.points.size()) return false;
+      if (!p.built_spline || p.built_yaw_rad != p.yaw_rad || p.built_order != p.spline ||
+          p.built_points.size() != p.points.size())
+        return false;
       for (std::size_t i = 0; i < p.points.size(); ++i)
-        if (p.points[i].t_s != p.built_points[i].t_s || p.points[i].position_m != p.built_points[i].position_m) return false;
+        if (p.points[i].t_s != p.built_points[i].t_s || p.points[i].position_m != p.built_points[i].position_m ||
+            p.points[i].yaw_rad != p.built_points[i].yaw_rad)
+          return false;
       return true;
     };
     if (!same()) {
-      p.built_spline = std::make_shared<MinimumJerkSpline>(p.points, p.yaw_rad);
+      p.built_spline = std::make_shared<WaypointSpline>(p.points, p.yaw_rad, p.spline);
       p.built_points = p.points;
       p.built_yaw_rad = p.yaw_rad;
+      p.built_order = p.spline;
     }
     return with_yaw_swing(p.built_spline, p);
   }

@@ -20,7 +20,13 @@ enum class ReferenceType { helix, circle3d, lemniscate, hover, waypoints };
 struct Waypoint {
   double t_s = 0.0;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;  ///< the point's yaw, added to ReferenceParams::yaw_rad (RotorPy's MinSnap yaw_angles)
 };
+
+/// The waypoints' spline (reference.spline): minimising the integral of the squared jerk (quintics, C⁴,
+/// at rest at both ends with the jerk free) or snap (septics, C⁶, also zero jerk at both ends: RotorPy's
+/// MinSnap).
+enum class SplineOrder { minimum_jerk, minimum_snap };
 
 /// Parameters of every reference type (only the fields of `type` are used).
 class Reference;
@@ -28,8 +34,8 @@ class Reference;
 struct ReferenceParams {
   ReferenceType type = ReferenceType::hover;
   double yaw_rad = 0.0;  ///< constant yaw, all types
-  /// A yaw swing on top of every type's yaw: ψ_d(t) = yaw_rad + A sin(ω_ψ t) (plus the spline's own yaw for
-  /// waypoints), with its analytic derivatives A ω_ψ^k sin(ω_ψ t + kπ/2). A = 0 (the default): no swing.
+  /// A yaw swing on top of every type's yaw: ψ_d(t) = yaw_rad + A sin(ω_ψ t) (plus the spline through the
+  /// points' yaw_rad for waypoints), with its analytic derivatives A ω_ψ^k sin(ω_ψ t + kπ/2). A = 0 (the default): no swing.
   double yaw_swing_rad = 0.0;         ///< A [rad]
   double yaw_swing_rate_radps = 0.0;  ///< ω_ψ [rad/s]
   // helix: x = cx + r cos(ωt + φ0), y = cy + r sin(ωt + φ0), z = z0 + c t
@@ -46,9 +52,12 @@ struct ReferenceParams {
   Eigen::Vector2d amplitude_m = Eigen::Vector2d(1.0, 0.5);
   // hover
   Eigen::Vector3d position_m = Eigen::Vector3d(0.0, 0.0, 1.0);
-  // waypoints: a minimum-jerk spline through timed points, C⁴ from the first to the last, at rest at both
-  // (zero velocity and acceleration; the jerk is free there, so it steps to 0 where the hold begins)
+  // waypoints: a spline through timed points, held outside. minimum_jerk: C⁴ from the first to the last,
+  // at rest at both (zero velocity and acceleration; the jerk is free there, so it steps to 0 where the
+  // hold begins). minimum_snap: C⁶, also zero jerk at both (the snap steps there).
   std::vector<Waypoint> points;
+  bool points_yaw_given = false;  ///< the points give their yaw_rad (all of them: the loader refuses some)
+  SplineOrder spline = SplineOrder::minimum_jerk;
 
   void validate() const;  ///< throws std::invalid_argument naming the parameter
 
@@ -57,6 +66,7 @@ struct ReferenceParams {
   mutable std::shared_ptr<const Reference> built_spline;
   mutable std::vector<Waypoint> built_points;
   mutable double built_yaw_rad = 0.0;
+  mutable SplineOrder built_order = SplineOrder::minimum_jerk;
 };
 
 class Reference {
