@@ -10,6 +10,8 @@ outcome() is the Python side of metrics.hpp's outcome_words(), the one vocabular
 (docs/conventions.md, "Outcomes"); the test holds the two equal on real runs.
 """
 
+import math
+
 REGISTRY = {}
 
 
@@ -84,8 +86,15 @@ def share_phrase(fraction):
 @claim
 def within(value, limit):
     """Whether a measured value meets a "at most" target, with both numbers: "met (2,320 ≤ 5,000)" or
-    "**missed** (6,000 > 5,000)"."""
-    v, lim = "{:,.0f}".format(value), "{:,.0f}".format(limit)
+    "**missed** (6,000 > 5,000)". Each number has two significant digits of the smaller one (whole numbers
+    from 10 up), and more while two different values would print the same, so the printed numbers never
+    contradict the word ("met (0.22 ≤ 0.47)", "**missed** (0.2204 > 0.2203)", never "missed (0 > 0)")."""
+    small = min(abs(value), abs(limit)) or max(abs(value), abs(limit))
+    decimals = max(0, 1 - math.floor(math.log10(small))) if small > 0 else 0
+    text = lambda x: "{:,.{}f}".format(x, decimals)
+    while value != limit and text(value) == text(limit) and decimals < 17:
+        decimals += 1
+    v, lim = text(value), text(limit)
     return "met (%s ≤ %s)" % (v, lim) if value <= limit else "**missed** (%s > %s)" % (v, lim)
 
 
