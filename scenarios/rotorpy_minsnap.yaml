@@ -1,7 +1,9 @@
-# The waypoints of RotorPy's MinSnap example (python/examples/rotorpy_environment.py; rotorpy/trajectories/
-# minsnap.py at 9b760b8 allocates each segment's time as its length over v_avg = 1 m/s: four segments of
-# √1.5 ≈ 1.2247 s), as quadtrack's C⁴ minimum-jerk spline through the same points at the same times, at rest
-# at both ends and held at the last point; yaw 0 as MinSnap's default. On the hummingbird preset.
+# RotorPy's MinSnap example (python/examples/rotorpy_environment.py; rotorpy/trajectories/minsnap.py at
+# 9b760b8): its waypoints at its time allocation (each segment's length over v_avg = 1 m/s: four segments of
+# √1.5 ≈ 1.2247 s), through quadtrack's minimum-snap spline (reference.spline: minimum_snap), which is
+# MinSnap's polynomial: degree 7, zero velocity, acceleration and jerk at both ends, held at the last point
+# (tests/outputs/test_minsnap_oracle.py solves MinSnap's problem with cvxopt and compares); yaw 0 as
+# MinSnap's default. On the hummingbird preset.
 # docs/YAW_TRACKING.md flies it with aerodynamics off and on, and with the circle's yaw swing on top
 # (--set reference.yaw_swing_rad=1.2566370614359172 --set reference.yaw_swing_rate_radps=2.5).
 name: rotorpy_minsnap
@@ -16,6 +18,7 @@ reference:
     - {t_s: 2.449489742783178, position_m: [0, 1, 1]}
     - {t_s: 3.674234614174767, position_m: [-1, 0.5, 0.5]}
     - {t_s: 4.898979485566356, position_m: [0, 0, 0]}
+  spline: minimum_snap
   yaw_rad: 0
 controller:
   type: underactuated_hinf

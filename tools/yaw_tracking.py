@@ -3,8 +3,9 @@
 
 Usage: yaw_tracking.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png
 
-Each trajectory (scenarios/rotorpy_yaw_circle.yaml, scenarios/rotorpy_minsnap.yaml, and the latter with the
-circle's yaw swing set on top) is first given `quadtrack design --write`'s scenario (RESULTS_DIR/<name>_designed.yaml:
+Each trajectory (scenarios/rotorpy_yaw_circle.yaml, scenarios/rotorpy_minsnap.yaml, scenarios/rotorpy_minsnap_yaw.yaml;
+and two that are not RotorPy's: the MinSnap waypoints with the circle's yaw swing set on top, and through quadtrack's
+minimum-jerk spline) is first given `quadtrack design --write`'s scenario (RESULTS_DIR/<name>_designed.yaml:
 the inner loop's weights for the hummingbird, and the outer loop's recommended settings for a vehicle that is
 not the paper's). Then, with aerodynamics off and on (--set vehicle.aero.enabled=...), one `quadtrack run` each of:
 the designed scenario as written (attitude_update: inner_feedforward, reference_thrust: tilted,
@@ -33,11 +34,15 @@ from pagedata import write_json_atomic  # noqa: E402
 import figstyle  # noqa: E402
 
 SWING = ["reference.yaw_swing_rad=1.2566370614359172", "reference.yaw_swing_rate_radps=2.5"]
-# (key, label, scenario file, extra --set on every run of it)
+# (key, label, scenario file, extra --set on every run of it, one of RotorPy's trajectories?). The target counts
+# RotorPy's; the other two rows are harder variants of ours, shown with their own verdicts.
 TRAJECTORIES = [
-    ("yaw_circle", "circle, yaw ±72° at 2.5 rad/s", "scenarios/rotorpy_yaw_circle.yaml", []),
-    ("minsnap", "minimum-snap-like waypoints, yaw 0", "scenarios/rotorpy_minsnap.yaml", []),
-    ("minsnap_swing", "the same waypoints, yaw ±72° at 2.5 rad/s", "scenarios/rotorpy_minsnap.yaml", SWING),
+    ("yaw_circle", "circle, yaw ±72° at 2.5 rad/s", "scenarios/rotorpy_yaw_circle.yaml", [], True),
+    ("minsnap", "MinSnap, yaw 0", "scenarios/rotorpy_minsnap.yaml", [], True),
+    ("minsnap_yaw", "MinSnap, yaw 0, ±72°, 0 at the waypoints", "scenarios/rotorpy_minsnap_yaw.yaml", [], True),
+    ("minsnap_swing", "MinSnap's waypoints with the circle's yaw ±72° at 2.5 rad/s (not RotorPy's)", "scenarios/rotorpy_minsnap.yaml", SWING, False),
+    ("minjerk", "MinSnap's waypoints through the minimum-jerk spline, yaw 0 (not RotorPy's)", "scenarios/rotorpy_minsnap.yaml",
+     ["reference.spline=minimum_jerk"], False),
 ]
 # (key, label, on the designed scenario?, extra --set). The designed file has the outer loop's recommended settings
 # (attitude_update: inner_feedforward, reference_thrust: tilted, drag_feedforward: true); each other column of the
@@ -112,7 +117,7 @@ def main(argv):
     safeio.refuse_unless_owned(figure, "yaw_tracking.py", "choose another FIGURE.png, or move it away yourself")
     data = {"trajectories": [], "mechanism": [], "designed_settings": {}}
     designed = {}
-    for key, label, scenario, extra in TRAJECTORIES:
+    for key, label, scenario, extra, rotorpy in TRAJECTORIES:
         path = os.path.join(out_dir, f"{key}_designed.yaml")
         if scenario not in designed:
             subprocess.run([qt, "design", scenario, "--write", path], check=True, stdout=subprocess.DEVNULL)
@@ -134,10 +139,12 @@ def main(argv):
             paper, se3_drag = row["runs"]["paper"]["rmse_position_mm"], row["runs"]["se3_drag"]["rmse_position_mm"]
             row["paper_vs_se3_drag"], row["paper_met_drag"] = claims.within(paper, se3_drag), paper <= se3_drag
             rows.append(row)
-        data["trajectories"].append({"key": key, "label": label, "scenario": scenario, "extra": extra, "rows": rows})
+        data["trajectories"].append({"key": key, "label": label, "scenario": scenario, "extra": extra, "rotorpy": rotorpy, "rows": rows})
     data["controllers"] = [{"key": k, "label": lab} for k, lab, _, _ in CONTROLLERS]
-    data["verdict"] = claims.all_met(r["paper_met"] for t in data["trajectories"] for r in t["rows"])
-    data["verdict_se3_drag"] = claims.all_met(r["paper_met_drag"] for t in data["trajectories"] for r in t["rows"])
+    ours = [t for t in data["trajectories"] if t["rotorpy"]]
+    data["verdict"] = claims.all_met(r["paper_met"] for t in ours for r in t["rows"])
+    data["verdict_se3_drag"] = claims.all_met(r["paper_met_drag"] for t in ours for r in t["rows"])
+    data["verdict_every_row"] = claims.all_met(r["paper_met"] for t in data["trajectories"] for r in t["rows"])
     # With aerodynamics off the nominal model has no drag: the drag columns are the runs without it, to the bit.
     data["drag_off_identical"] = all(row["runs"]["paper"]["rmse_position_mm"] == row["runs"]["paper_ff_tilted"]["rmse_position_mm"]
                                      and row["runs"]["se3_drag"]["rmse_position_mm"] == row["runs"]["se3"]["rmse_position_mm"]
@@ -172,12 +179,15 @@ def main(argv):
                       for t in data["trajectories"] for row in t["rows"]]
     data["no_swing_vs_se3"] = by["H0, no swing"] / data["trajectories"][0]["rows"][0]["runs"]["se3"]["rmse_position_mm"]
 
-    # What remains on the waypoints without aerodynamics: the designed run and geometric_se3's, logged, split at
-    # the instant the reference stops (the last sample at which it still moves), with the attitude errors
-    # against each controller's own references and the largest pitch/roll error in the 0.3 s after the stop.
+    # What the rows that are not met show (aerodynamics off). First the two splines through MinSnap's
+    # waypoints: the designed run and geometric_se3's, logged, split at the instant the reference stops (the
+    # last sample at which it still moves), with the attitude errors against each controller's own references
+    # and the largest pitch/roll error in the 0.3 s after the stop.
+    by_key = {t[0]: t for t in TRAJECTORIES}
     data["remains"] = []
-    for key, label, scenario, extra in TRAJECTORIES[1:]:
-        row = {"label": label}
+    for key in ("minjerk", "minsnap"):
+        _, label, scenario, extra, _ = by_key[key]
+        row = {"key": key, "label": label}
         for who, path, sets in (("paper", designed[scenario], []), ("se3", scenario, ["controller.type=geometric_se3"])):
             d = os.path.join(out_dir, f"remains_{key}_{who}")
             r = run(qt, path, d, extra + sets + ["vehicle.aero.enabled=false"], log=True)
@@ -201,8 +211,38 @@ def main(argv):
             acc = lambda j: [(tr[c][j + 1] - 2 * tr[c][j] + tr[c][j - 1]) / dt ** 2 for c in ("x_ref", "y_ref", "z_ref")]
             row["jerk_before_stop_mps3"] = math.sqrt(sum(((a1 - a0) / dt) ** 2 for a0, a1 in zip(acc(k - 3), acc(k - 2))))
         row["overshoot_ratio"] = row["paper"]["peak_after_stop_rad"] / row["se3"]["peak_after_stop_rad"]
-        row["attitude_worse"] = all(row["paper"]["attitude_rad"][c] > row["se3"]["attitude_rad"][c] for c in ("phi", "theta", "psi"))
+        row["after_stop_ratio"] = row["paper"]["stopped_mm"] / row["se3"]["stopped_mm"]
         data["remains"].append(row)
+
+    # Then the circle's yaw swing on MinSnap's waypoints: it starts at its full rate A·ω_ψ with the vehicle at
+    # rest. The same runs from the initial yaw rate A·ω_ψ (the swing's own at t = 0), and the designed
+    # file with the yaw's ω_u divided by 2 and by 4 (its pole b = 1/(I ω_u²) four and sixteen times faster),
+    # each with what `design` says a step from the yaw envelope then demands of the yaw authority.
+    _, label, scenario, extra, _ = by_key["minsnap_swing"]
+    swing_rate = float(extra[0].split("=")[1]) * float(extra[1].split("=")[1])
+    start = [f"initial_state.euler_rate_radps=[0, 0, {swing_rate!r}]", "vehicle.aero.enabled=false"]
+    swing_row = next(t for t in data["trajectories"] if t["key"] == "minsnap_swing")["rows"][0]
+    design_json = lambda path, sets: json.loads(subprocess.run(
+        [qt, "design", path, "--json"] + [a for x in sets for a in ("--set", x)], check=True, capture_output=True, text=True).stdout)
+    channels = design_json(designed[scenario], [])["channels"]
+    psi = channels["psi"]
+    omega_u = [channels[c]["input"]["weights"]["omega_u"] for c in ("z", "phi", "theta", "psi")]  # the file's own
+    swing = {"label": label, "rate_radps": swing_rate,
+             "paper": swing_row["runs"]["paper"], "se3": swing_row["runs"]["se3"],
+             "yaw_poles_radps": [p[0] for p in psi["input"]["poles"]], "yaw_b_radps": 1.0 / (psi["inertia"] * omega_u[3] ** 2),
+             "yaw_margin": psi["input"]["margin"],
+             "yaw_envelope_rad": psi["envelope"]}
+    for who, path, sets in (("paper_start", designed[scenario], []), ("se3_start", scenario, ["controller.type=geometric_se3"])):
+        swing[who] = run(qt, path, os.path.join(out_dir, f"swing_{who}"), extra + sets + start)
+    swing["start_vs_se3"] = claims.within(swing["paper_start"]["rmse_position_mm"], swing["se3_start"]["rmse_position_mm"])
+    swing["probes"] = []
+    for div in (2, 4):
+        sets = ["controller.inner.channel_weights.omega_u=[%s]" % ", ".join(repr(w) for w in omega_u[:3] + [omega_u[3] / div])]
+        r = run(qt, designed[scenario], os.path.join(out_dir, f"swing_omega_u_{div}"), extra + sets + ["vehicle.aero.enabled=false"])
+        probe = design_json(designed[scenario], sets)["channels"]["psi"]["input"]
+        swing["probes"].append({"divisor": div, "omega_u": omega_u[3] / div, "b_radps": 1.0 / (psi["inertia"] * (omega_u[3] / div) ** 2),
+                                "margin": probe["margin"], "run": r, "vs_se3": claims.within(r["rmse_position_mm"], swing["se3"]["rmse_position_mm"])})
+    data["swing"] = swing
 
     # The figure: the designed circle, aerodynamics off, with the paper's attitude update, inner, inner_feedforward, and geometric_se3.
     traces = []
