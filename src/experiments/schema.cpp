@@ -453,9 +453,9 @@ std::vector<Field> declarations() {
        nested().written_if([](const S& s) { return s.reference_given; })},
       {"reference.type", "", "— (required)", choice_of({"helix", "circle3d", "lemniscate", "hover", "waypoints"}), "the path", {}, "", "",
        word<ReferenceType>({{ReferenceType::helix, "helix"}, {ReferenceType::circle3d, "circle3d"}, {ReferenceType::lemniscate, "lemniscate"}, {ReferenceType::hover, "hover"}, {ReferenceType::waypoints, "waypoints"}}, &S::reference, &ReferenceParams::type)},
-      {"reference.yaw_rad", "rad", "0", number_in(-1e3, 1e3), "constant yaw, every type", {}, "", "0.5",
+      {"reference.yaw_rad", "rad", "0", number_in(-kMaxAngleRad, kMaxAngleRad), "constant yaw, every type", {}, "", "0.5",
        member(&S::reference, &ReferenceParams::yaw_rad).after("points")},
-      {"reference.yaw_swing_rad", "rad", "0", number_in(-1e3, 1e3),
+      {"reference.yaw_swing_rad", "rad", "0", number_in(-kMaxAngleRad, kMaxAngleRad),
        "every type: yaw swing amplitude A, ψ_d = yaw_rad + A sin(ω_ψ t) with its analytic rate and acceleration (0: none, the paper's)", {}, "", "1.2566",
        member(&S::reference, &ReferenceParams::yaw_swing_rad).written_if([](const S& s) { return s.reference.yaw_swing_rad != 0.0; }).after("yaw_rad")},
       {"reference.yaw_swing_rate_radps", "rad/s", "0", number_in(-kMaxRateRadps, kMaxRateRadps),
@@ -495,7 +495,7 @@ std::vector<Field> declarations() {
            .written_if([](const S& s) { return s.reference.spline != SplineOrder::minimum_jerk; })},
       {"reference.points[].t_s", "s", "— (required)", number_in(-1e9, 1e9), "waypoint time, strictly increasing", {}, "", ""},
       {"reference.points[].position_m", "m", "— (required)", position, "waypoint position", {}, "", ""},
-      {"reference.points[].yaw_rad", "rad", "— (none)", number_in(-1e3, 1e3),
+      {"reference.points[].yaw_rad", "rad", "— (none)", number_in(-kMaxAngleRad, kMaxAngleRad),
        "waypoint yaw, on every point or on none (RotorPy's MinSnap yaw_angles): the yaw is reference.yaw_rad plus the "
        "spline of reference.spline through them (zero rate at both ends, held outside)", {}, "", ""},
 

@@ -132,6 +132,7 @@ std::string markdown_cell(const std::string& text);
 /// Physical limits shared by several keys (they keep every derived quantity finite; docs/… state why).
 inline constexpr double kMaxPositionM = 1e6;      ///< |positions| and distances: 1000 km
 inline constexpr double kMaxRateRadps = 1e3;      ///< |angular rates| of references
+inline constexpr double kMaxAngleRad = 1e3;       ///< |yaws| of references: the constant, the swing, the waypoints' spline
 inline constexpr double kMaxForceN = 1e6;         ///< |disturbance forces| and moments
 inline constexpr double kMaxSpeedMps = 1e4;
 

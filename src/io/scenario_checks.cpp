@@ -1,8 +1,11 @@
 #include "io/scenario_checks.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "experiments/design.hpp"
+#include "experiments/schema.hpp"
 #include "math/rotations.hpp"
 
 namespace quadtrack {
@@ -87,6 +90,50 @@ void apply_defaults(Scenario& s, const YAML::Node& root, const yaml_reading::Con
     const YAML::Node n = ctl.IsMap() && ctl["defaults"].IsDefined() ? ctl["defaults"] : (ctl.IsDefined() ? ctl : root);
     throw ConfigError(c.where(n, "controller.defaults") + ": controller.defaults: the design rule found no weights for this vehicle: " +
                       e.what() + " (give the weights, or set controller.defaults: paper)");
+  }
+}
+
+void check_reference_path(const Scenario& s, const Reference& reference, const YAML::Node& ref_node, const Context& c) {
+  // The reference is flown and scored over the whole run: its position and first four derivatives must
+  // be finite there, or a run would be scored against NaN (written as zeros). Sampled at up to 2000
+  // evenly spaced times, both ends and, for waypoints, the middle of every segment (where a badly spaced
+  // spline rings); each sample is a few multiplications.
+  const long n = std::clamp<long>(std::lround(s.duration_s / s.sim_dt_s), 1, 2000);
+  std::vector<double> times;
+  times.reserve(static_cast<std::size_t>(n) + 1 + s.reference.points.size());
+  for (long k = 0; k <= n; ++k) times.push_back(s.duration_s * static_cast<double>(k) / static_cast<double>(n));
+  if (s.reference.type == ReferenceType::waypoints)
+    for (std::size_t i = 0; i + 1 < s.reference.points.size(); ++i)
+      times.push_back(0.5 * (s.reference.points[i].t_s + s.reference.points[i + 1].t_s));
+  static const char* kOrder[] = {"position", "velocity", "acceleration", "jerk", "snap"};
+  for (const double t : times) {
+    const ReferenceSample r = reference.sample(t);
+    // A waypoint spline through badly spaced points stays finite but rings far outside any path
+    // (10^23 m between points 1 m apart): its position must stay within the declared range.
+    if (r.position[0].allFinite() && r.position[0].cwiseAbs().maxCoeff() > kMaxPositionM)
+      throw ConfigError(c.where(ref_node, "reference") + ": reference: its position at t = " + num(t) + " s is " +
+                        num(r.position[0].cwiseAbs().maxCoeff()) + " m from the origin; expected a path within " +
+                        num(kMaxPositionM) + " m (waypoints this close in time to a distant point make the spline ring: "
+                        "space them further apart)");
+    // So can the spline through the waypoints' yaws (without the constant yaw_rad and the swing): it must
+    // stay within the range the points' yaw_rad is declared in.
+    if (s.reference.points_yaw_given && s.reference.built_spline) {
+      const double own = s.reference.built_spline->sample(t).yaw[0] - s.reference.yaw_rad;
+      if (std::isfinite(own) && std::abs(own) > kMaxAngleRad)
+        throw ConfigError(c.where(ref_node, "reference.points") + ": reference.points: the spline through their yaw_rad is " +
+                          num(own) + " rad at t = " + num(t) + " s; expected a yaw within " + num(kMaxAngleRad) +
+                          " rad, the range of reference.points[].yaw_rad (yaws this close in time make the spline ring: "
+                          "space the waypoints further apart)");
+    }
+    for (int d = 0; d < 5; ++d) {
+      if (r.position[d].allFinite() && std::isfinite(r.yaw[d]) && r.position[d].cwiseAbs().maxCoeff() < 1e150 &&
+          std::abs(r.yaw[d]) < 1e150)
+        continue;
+      throw ConfigError(c.where(ref_node, "reference") + ": reference: its " + kOrder[d] + " at t = " + num(t) +
+                        " s is not finite (or beyond 1e150); expected a path whose position and first four "
+                        "derivatives stay finite over the run: lower angular_rate_radps, radius_m or amplitude_m, "
+                        "or space the waypoints further apart");
+    }
   }
 }
 

@@ -348,7 +348,7 @@ void read_plant(const Context& c, MapReader& top, Scenario& s, const Loading& l)
 void read_waypoints(const Context& c, MapReader& r, ReferenceParams& rp) {
   const YAML::Node pts = r.node("points");
   if (!pts.IsSequence() || pts.size() == 0)
-    fail(c, pts, r.key("points"), show(pts), "a list of {t_s, position_m} with at least one point");
+    fail(c, pts, r.key("points"), show(pts), "a list of {t_s, position_m[, yaw_rad]} with at least one point");
   for (std::size_t k = 0; k < pts.size(); ++k) {
     const std::string path = r.key("points") + "[" + num(k) + "]";
     MapReader w(c, pts[k], path);
@@ -627,37 +627,7 @@ void check_design(const Scenario& s, const YAML::Node& root, const Context& c) {
     const std::string key = what.rfind("reference", 0) == 0 ? what.substr(0, what.find_first_of(" :")) : "reference";
     throw ConfigError(c.where(ref_node, key) + ": " + what);
   }
-  // The reference is flown and scored over the whole run: its position and first four derivatives must
-  // be finite there, or a run would be scored against NaN (written as zeros). Sampled at up to 2000
-  // evenly spaced times, both ends and, for waypoints, the middle of every segment (where a badly spaced
-  // spline rings); each sample is a few multiplications.
-  {
-    const long n = std::clamp<long>(std::lround(s.duration_s / s.sim_dt_s), 1, 2000);
-    std::vector<double> times;
-    times.reserve(static_cast<std::size_t>(n) + 1 + s.reference.points.size());
-    for (long k = 0; k <= n; ++k) times.push_back(s.duration_s * static_cast<double>(k) / static_cast<double>(n));
-    if (s.reference.type == ReferenceType::waypoints)
-      for (std::size_t i = 0; i + 1 < s.reference.points.size(); ++i)
-        times.push_back(0.5 * (s.reference.points[i].t_s + s.reference.points[i + 1].t_s));
-    static const char* kOrder[] = {"position", "velocity", "acceleration", "jerk", "snap"};
-    for (const double t : times) {
-      const ReferenceSample r = reference->sample(t);
-      // A waypoint spline through badly spaced points stays finite but rings far outside any path
-      // (10^23 m between points 1 m apart): its position must stay within the declared range.
-      if (r.position[0].allFinite() && r.position[0].cwiseAbs().maxCoeff() > kMaxPositionM)
-        throw ConfigError(c.where(ref_node, "reference") + ": reference: its position at t = " + num(t) + " s is " +
-                          num(r.position[0].cwiseAbs().maxCoeff()) + " m from the origin; expected a path within " +
-                          num(kMaxPositionM) + " m (waypoints this close in time to a distant point make the spline ring: "
-                          "space them further apart)");
-      for (int d = 0; d < 5; ++d) {
-        if (r.position[d].allFinite() && std::isfinite(r.yaw[d]) && r.position[d].cwiseAbs().maxCoeff() < 1e150) continue;
-        throw ConfigError(c.where(ref_node, "reference") + ": reference: its " + kOrder[d] + " at t = " + num(t) +
-                          " s is not finite (or beyond 1e150); expected a path whose position and first four "
-                          "derivatives stay finite over the run: lower angular_rate_radps, radius_m or amplitude_m, "
-                          "or space the waypoints further apart");
-      }
-    }
-  }
+  check_reference_path(s, *reference, ref_node, c);
   std::string key = "controller";
   try {
     (void)make_controller(s);
