@@ -1,6 +1,6 @@
-# RotorPy's MinSnap example (python/examples/rotorpy_environment.py; rotorpy/trajectories/minsnap.py at
-# 9b760b8): its waypoints at its time allocation (each segment's length over v_avg = 1 m/s: four segments of
-# √1.5 ≈ 1.2247 s), through quadtrack's minimum-snap spline (reference.spline: minimum_snap), which is
+# RotorPy's MinSnap (rotorpy/trajectories/minsnap.py at 9b760b8) through the waypoints of quadtrack's
+# python/examples/rotorpy_environment.py, which flies RotorPy's Environment: MinSnap's time allocation
+# (each segment's length over v_avg = 1 m/s: four segments of √1.5 ≈ 1.2247 s), through quadtrack's minimum-snap spline (reference.spline: minimum_snap), which is
 # MinSnap's polynomial: degree 7, zero velocity, acceleration and jerk at both ends, held at the last point
 # (tests/outputs/test_minsnap_oracle.py solves MinSnap's problem with cvxopt and compares); yaw 0 as
 # MinSnap's default. On the hummingbird preset.

@@ -1,5 +1,5 @@
-# RotorPy's MinSnap example with a yaw at every waypoint (MinSnap's yaw_angles, which RotorPy's data
-# collection example draws per waypoint): 0, +72°, −72°, +72°, 0, the yaw circle's ±0.4π. The yaw is the same
+# scenarios/rotorpy_minsnap.yaml with a yaw at every waypoint (MinSnap's yaw_angles, which RotorPy's data
+# collection example draws per waypoint): 0, +72°, −72°, +72°, 0, our values, the yaw circle's ±0.4π. The yaw is the same
 # minimum-snap spline as the position (reference.spline: minimum_snap), at rest at both ends, so its rate
 # peaks between the points (3.4 rad/s) and is zero at the start. Otherwise scenarios/rotorpy_minsnap.yaml.
 # docs/YAW_TRACKING.md flies it with aerodynamics off and on.

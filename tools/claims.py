@@ -89,10 +89,11 @@ def within(value, limit):
     "**missed** (6,000 > 5,000)". Each number has two significant digits of the smaller one (whole numbers
     from 10 up), and more while two different values would print the same, so the printed numbers never
     contradict the word ("met (0.22 ≤ 0.47)", "**missed** (0.2204 > 0.2203)", never "missed (0 > 0)")."""
-    small = min(abs(value), abs(limit)) or max(abs(value), abs(limit))
+    finite = [abs(x) for x in (value, limit) if math.isfinite(x)]
+    small = (min(finite) or max(finite)) if finite else 0.0
     decimals = max(0, 1 - math.floor(math.log10(small))) if small > 0 else 0
     text = lambda x: "{:,.{}f}".format(x, decimals)
-    while value != limit and text(value) == text(limit) and decimals < 17:
+    while value != limit and text(value) == text(limit) and decimals < 1100:  # two doubles differ by the 1075th decimal
         decimals += 1
     v, lim = text(value), text(limit)
     return "met (%s ≤ %s)" % (v, lim) if value <= limit else "**missed** (%s > %s)" % (v, lim)

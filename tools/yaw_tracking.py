@@ -4,7 +4,7 @@
 Usage: yaw_tracking.py QUADTRACK RESULTS_DIR OUT.json FIGURE.png
 
 Each trajectory (scenarios/rotorpy_yaw_circle.yaml, scenarios/rotorpy_minsnap.yaml, scenarios/rotorpy_minsnap_yaw.yaml;
-and two that are not RotorPy's: the MinSnap waypoints with the circle's yaw swing set on top, and through quadtrack's
+and two that are not RotorPy's: the same waypoints with the circle's yaw swing set on top, and through quadtrack's
 minimum-jerk spline) is first given `quadtrack design --write`'s scenario (RESULTS_DIR/<name>_designed.yaml:
 the inner loop's weights for the hummingbird, and the outer loop's recommended settings for a vehicle that is
 not the paper's). Then, with aerodynamics off and on (--set vehicle.aero.enabled=...), one `quadtrack run` each of:
@@ -40,8 +40,8 @@ TRAJECTORIES = [
     ("yaw_circle", "circle, yaw ±72° at 2.5 rad/s", "scenarios/rotorpy_yaw_circle.yaml", [], True),
     ("minsnap", "MinSnap, yaw 0", "scenarios/rotorpy_minsnap.yaml", [], True),
     ("minsnap_yaw", "MinSnap, yaw 0, ±72°, 0 at the waypoints", "scenarios/rotorpy_minsnap_yaw.yaml", [], True),
-    ("minsnap_swing", "MinSnap's waypoints with the circle's yaw ±72° at 2.5 rad/s (not RotorPy's)", "scenarios/rotorpy_minsnap.yaml", SWING, False),
-    ("minjerk", "MinSnap's waypoints through the minimum-jerk spline, yaw 0 (not RotorPy's)", "scenarios/rotorpy_minsnap.yaml",
+    ("minsnap_swing", "rotorpy_minsnap's waypoints with the circle's yaw ±72° at 2.5 rad/s (not RotorPy's)", "scenarios/rotorpy_minsnap.yaml", SWING, False),
+    ("minjerk", "rotorpy_minsnap's waypoints through the minimum-jerk spline, yaw 0 (not RotorPy's)", "scenarios/rotorpy_minsnap.yaml",
      ["reference.spline=minimum_jerk"], False),
 ]
 # (key, label, on the designed scenario?, extra --set). The designed file has the outer loop's recommended settings
@@ -179,7 +179,7 @@ def main(argv):
                       for t in data["trajectories"] for row in t["rows"]]
     data["no_swing_vs_se3"] = by["H0, no swing"] / data["trajectories"][0]["rows"][0]["runs"]["se3"]["rmse_position_mm"]
 
-    # What the rows that are not met show (aerodynamics off). First the two splines through MinSnap's
+    # What the rows that are not met show (aerodynamics off). First the two splines through rotorpy_minsnap's
     # waypoints: the designed run and geometric_se3's, logged, split at the instant the reference stops (the
     # last sample at which it still moves), with the attitude errors against each controller's own references
     # and the largest pitch/roll error in the 0.3 s after the stop.
@@ -214,7 +214,7 @@ def main(argv):
         row["after_stop_ratio"] = row["paper"]["stopped_mm"] / row["se3"]["stopped_mm"]
         data["remains"].append(row)
 
-    # Then the circle's yaw swing on MinSnap's waypoints: it starts at its full rate A·ω_ψ with the vehicle at
+    # Then the circle's yaw swing on those waypoints: it starts at its full rate A·ω_ψ with the vehicle at
     # rest. The same runs from the initial yaw rate A·ω_ψ (the swing's own at t = 0), and the designed
     # file with the yaw's ω_u divided by 2 and by 4 (its pole b = 1/(I ω_u²) four and sixteen times faster),
     # each with what `design` says a step from the yaw envelope then demands of the yaw authority.

@@ -11,6 +11,7 @@
 import glob
 import hashlib
 import json
+import math
 import os
 import re
 import subprocess
@@ -53,14 +54,17 @@ def test_within_and_all_met_at_their_edges():
     assert claims.within(150000, 150000) == "met (150,000 ≤ 150,000)"
     assert claims.within(150001, 150000) == "**missed** (150,001 > 150,000)"
     assert claims.within(20.13, 24.68) == "met (20 ≤ 25)"
-    # Below 10: two significant digits of the smaller number, never "met (0 ≤ 0)"; and more digits just
-    # outside a tie, so that the numbers agree with the word.
+    # Below 10: two significant digits of the smaller number (two small numbers never print as "0 ≤ 0");
+    # and more digits just outside a tie, so that the numbers agree with the word.
     assert claims.within(0.22, 0.47) == "met (0.22 ≤ 0.47)"
     assert claims.within(5.26, 0.60) == "**missed** (5.26 > 0.60)"
     assert claims.within(0.2204, 0.2203) == "**missed** (0.2204 > 0.2203)"
     assert claims.within(0.2203, 0.2203) == "met (0.22 ≤ 0.22)"
     assert claims.within(0.0, 0.0) == "met (0 ≤ 0)"
     assert claims.within(0.0, 3e-5) == "met (0.000000 ≤ 0.000030)"  # a zero takes the other's digits
+    assert claims.within(1e-20, 1.0000001e-20) == "met (%s ≤ %s)" % ("{:.27f}".format(1e-20), "{:.27f}".format(1.0000001e-20))
+    assert claims.within(math.inf, 1.0) == "**missed** (inf > 1.0)"  # no digits to take from an infinity
+    assert claims.within(math.inf, math.inf) == "met (inf ≤ inf)"
     assert claims.all_met([True] * 9) == "every target is met (9 of 9)"
     assert claims.all_met([True] * 8 + [False]) == "8 of 9 targets are met"
     assert claims.all_met([]) == "0 of 0 targets are met"  # nothing checked is not "every target met"

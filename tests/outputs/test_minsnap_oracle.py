@@ -9,6 +9,8 @@ code) and solves it two ways:
 - the equality-constrained part by its KKT system (numpy), which our spline must equal to rounding;
 - the whole problem, with the midpoint speed bound, by cvxopt's QP solver (what MinSnap calls), which
   our spline equals to the solver's tolerance wherever the bound is inactive, as on MinSnap's example.
+A third test flies unequal segments from a late start with a yaw at every point (the yaw is the same
+spline, plus reference.yaw_rad), against the KKT oracle of x, y, z and ψ.
 Our spline is read from `quadtrack run`'s trajectory.csv (x_ref, y_ref, z_ref at 1 kHz, 9 significant
 digits), so the test holds the shipped binary's reference, not a re-implementation of it.
 
@@ -98,13 +100,13 @@ def solve_with_speed_bound(P, A, b, G, v_max):
     return np.array(sol["x"]).ravel()
 
 
-def evaluate(coeffs, T, t):
-    """The piecewise polynomial at times t (held at the last point after the end)."""
-    knots = np.concatenate([[0.0], np.cumsum(T)])
+def evaluate(coeffs, T, t, start=0.0):
+    """The piecewise polynomial at times t (held at the first point before `start`, at the last after the end)."""
+    knots = start + np.concatenate([[0.0], np.cumsum(T)])
     out = np.empty_like(t)
     for j, tj in enumerate(t):
-        i = min(np.searchsorted(knots, tj, side="right") - 1, len(T) - 1)
-        tau = min(tj - knots[i], T[i])
+        i = min(max(np.searchsorted(knots, tj, side="right") - 1, 0), len(T) - 1)
+        tau = min(max(tj - knots[i], 0.0), T[i])
         out[j] = row(tau, 0) @ coeffs[N * i:N * i + N]
     return out
 
@@ -119,16 +121,17 @@ def oracle(v_max=None):
     return T, axes
 
 
-def our_reference(tmp_path, spline):
-    out = tmp_path / spline
-    r = subprocess.run([BIN, "run", MINSNAP, "--out", str(out), "--no-figures", "--set", "duration_s=5.5",
+def our_reference(tmp_path, spline, scenario=MINSNAP, duration=5.5, columns="xyz"):
+    out = tmp_path / (spline + os.path.basename(scenario))
+    r = subprocess.run([BIN, "run", str(scenario), "--out", str(out), "--no-figures", "--set", f"duration_s={duration}",
                         "--set", "simulation.log_rate_hz=1000", "--set", f"reference.spline={spline}"],
                        capture_output=True, text=True, timeout=300, cwd=SRC)
     assert r.returncode == 0, r.stdout + r.stderr
     with open(out / "trajectory.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(x["t"]) for x in rows])
-    return t, np.array([[float(x[c + "_ref"]) for c in "xyz"] for x in rows])
+    names = {"x": "x_ref", "y": "y_ref", "z": "z_ref", "psi": "psi_ref"}
+    return t, np.array([[float(x[names[c]]) for c in (["x", "y", "z", "psi"] if columns == "xyzpsi" else list(columns))] for x in rows])
 
 
 def deviation(t, ours, T, axes):
@@ -179,3 +182,28 @@ def test_just_outside_the_edges_the_comparison_fails(tmp_path):
     t, snap = our_reference(tmp_path, "minimum_snap")
     T, axes = oracle(v_max=0.5)
     assert deviation(t, snap, T, axes) > 1e-3
+
+
+@needs_bin
+def test_unequal_segments_a_late_start_and_the_yaw_are_minsnaps_too(tmp_path):
+    # MinSnap's example has four equal segments from t = 0; here the segments are 0.8, 2.1 and 1.3 s from
+    # t = 0.5 s (the scaling between segments of quadtrack's banded solve), with a yaw at every point and a
+    # constant reference.yaw_rad of 0.1 rad added: x, y, z and ψ against the KKT oracle of each, the same
+    # 1e-8 bound (9 significant digits of values up to 2.5).
+    times = np.array([0.5, 1.3, 3.4, 4.7])
+    points = np.array([[0, 0, 1], [1, -0.5, 1.5], [2.5, 1, 1], [0, 0, 2]], dtype=float)
+    yaws = np.array([0.0, 1.0, -0.7, 0.4])
+    lines = ["name: oracle", "duration_s: 5.5", "vehicle: {preset: hummingbird}",
+             "initial_state: {position_m: [0, 0, 1]}", "reference:", "  type: waypoints", "  yaw_rad: 0.1", "  points:"]
+    lines += ["    - {t_s: %r, position_m: [%r, %r, %r], yaw_rad: %r}" % (t, *p, y) for t, p, y in zip(times, points, yaws)]
+    scenario = tmp_path / "unequal.yaml"
+    scenario.write_text("\n".join(lines) + "\n")
+    t, ours = our_reference(tmp_path, "minimum_snap", scenario, columns="xyzpsi")
+    T = np.diff(times)
+    for a, values in enumerate([points[:, 0], points[:, 1], points[:, 2], yaws]):
+        P, A, b, _ = problem(values, T)
+        want = evaluate(solve_equalities(P, A, b), T, t, start=times[0]) + (0.1 if a == 3 else 0.0)
+        assert np.max(np.abs(ours[:, a] - want)) < 1e-8, a
+    # Just outside: the same points at MinSnap's equal segments (a time-scaling fault would look like this).
+    P, A, b, _ = problem(points[:, 0], np.full(3, T.mean()))
+    assert np.max(np.abs(ours[:, 0] - evaluate(solve_equalities(P, A, b), np.full(3, T.mean()), t, start=times[0]))) > 1e-3
