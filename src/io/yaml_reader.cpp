@@ -203,6 +203,14 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c,
     if (p.empty()) throw ConfigError(shown + ": empty segment in the dotted key");
     parts.push_back(p);
   }
+  // The messages' spelling of a list entry, points[1], is not the key's: a --set gives the index as a
+  // segment of its own. Said so, with the key it means, rather than taken for a key named "points[1]".
+  if (key.find('[') != std::string::npos) {
+    std::string dotted;
+    for (const char ch : key) dotted += ch == '[' ? std::string(".") : ch == ']' ? std::string() : std::string(1, ch);
+    throw ConfigError(shown + ": a --set gives a list entry's index as a dotted segment: " + printable(dotted) + "=" +
+                      printable(text, 60));
+  }
   // yaml-cpp shares one node between an anchor and its aliases, and assigning to a node changes it in
   // every place that shares it. So a shared node on the way is first replaced, at this place only, by a
   // copy of itself: in a mapping by removing the key and adding it again, in a list by rebuilding the
