@@ -150,6 +150,37 @@ TEST(Design, DesignedWeightsStayWithinAuthorityAndPoleLimitOnEveryPreset) {
   }
 }
 
+TEST(Design, DesigningTheDesignsOutputChangesNoWeight) {
+  // The design scales a shape onto its limits, so the limits of the designed weights are 1 to rounding:
+  // designing them again keeps every weight to the bit (it shifted the hummingbird's yaw ω2, ω3 by an ulp).
+  // Just outside: a shape 1e-9 beyond the authority limit is scaled back onto it, not kept.
+  const qt::HinfChannelWeights paper = qt::HinfChannelWeights::uniform(qt::HinfWeights{});
+  for (const qt::VehiclePreset& p : qt::vehicle_presets()) {
+    qt::WeightDesignOptions o;
+    o.motor_time_constant_s = p.actuator.motor_time_constant_s;
+    const Eigen::Vector4d authority = qt::hover_authority(p.vehicle, p.actuator);
+    const qt::WeightDesign once = qt::design_hinf_weights(p.vehicle, authority, paper, o);
+    const qt::WeightDesign twice = qt::design_hinf_weights(p.vehicle, authority, once.design, o);
+    EXPECT_EQ(twice.design.omega1, once.design.omega1) << p.name;
+    EXPECT_EQ(twice.design.omega2, once.design.omega2) << p.name;
+    EXPECT_EQ(twice.design.omega3, once.design.omega3) << p.name;
+    EXPECT_EQ(twice.design.omega_u, once.design.omega_u) << p.name;
+    EXPECT_EQ(twice.design.gamma, once.design.gamma) << p.name;
+    for (int i = 0; i < 4; ++i) {
+      const std::size_t c = static_cast<std::size_t>(i);
+      if (once.channels[c].lambda == 1.0) continue;  // a channel the design did not scale sits on no limit
+      qt::HinfChannelWeights wider = once.design;
+      const double grow = 1.0 + 1e-9;  // the shape's poles 1e-9 faster: its limit is 1/(1 + 1e-9)
+      wider.omega2[i] *= grow;
+      wider.omega3[i] *= grow * grow;
+      const qt::WeightDesign back = qt::design_hinf_weights(p.vehicle, authority, wider, o);
+      EXPECT_LT(back.channels[c].lambda, 1.0) << p.name << " channel " << i;
+      // Scaled back onto the limit: the designed ω2 again, to a few ulp (1e-14 relative).
+      EXPECT_NEAR(back.design.omega2[i], once.design.omega2[i], 1e-14 * once.design.omega2[i]) << p.name << " channel " << i;
+    }
+  }
+}
+
 // Weights a vehicle cannot hover with, and ω3 = 0, are refused with the reason.
 TEST(Design, RefusesNoAuthorityAndNoIntegralAction) {
   const qt::VehicleParams v;
@@ -226,8 +257,7 @@ reference: {type: hover, position_m: [0, 0, 1]}
   EXPECT_EQ(again_loaded.inner.channels->omega3, r.designed.inner.channels->omega3);
   EXPECT_EQ(again_loaded.inner.channels->gamma, r.designed.inner.channels->gamma);
   // `design` on the defaulted scenario starts from the paper's weights again, so it designs the same
-  // weights (it does not design from its own output: the design is not idempotent, its shape scale
-  // would shrink the channels a second time).
+  // weights (from its own output it would too: Design.DesigningTheDesignsOutputChangesNoWeight).
   const qt::DesignReport again = qt::design_weights_report(by_default, {});
   EXPECT_EQ(again.designed.inner.channels->omega_u, r.designed.inner.channels->omega_u);
 }

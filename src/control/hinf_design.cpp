@@ -148,7 +148,10 @@ WeightDesign design_hinf_weights(const VehicleParams& nominal, const Vector4d& a
     const double disc = sum * sum - 4.0 * product;
     const double p_fast = disc >= 0 ? 0.5 * (sum + std::sqrt(disc)) : std::sqrt(product);
     const double budget = o.authority_fraction * d.authority;
-    d.lambda = std::min({1.0, pole_limit / p_fast, std::sqrt(budget / (2.0 * d.inertia * product * d.envelope))});
+    // A limit within rounding of 1 keeps the shape as given: a shape this design scaled onto a limit
+    // evaluates it to 1 ± a few ulp, so designing the design's output again changes no weight.
+    const auto kept = [](double scale) { return scale >= 1.0 - 1e-12 ? 1.0 : scale; };
+    d.lambda = std::min({1.0, kept(pole_limit / p_fast), kept(std::sqrt(budget / (2.0 * d.inertia * product * d.envelope)))});
     HinfWeights v = w;
     v.omega2 = d.lambda * w.omega2;
     v.omega3 = d.lambda * d.lambda * w.omega3;

@@ -17,7 +17,8 @@
 //     a loop crossing over at p keeps 90° − atan(p·T_m) of phase margin, 45° at lag_fraction = 1; the rate
 //     bound keeps p·Δt small for the inner loop's sampling (0.2 at rate_fraction = 0.2);
 //  2. λ = min(1, p_max/|p_fast|, √(a / (2 I·p1·p2·e))): the shape poles within the pole limit, and the
-//     shape alone (b → 0, where the step demand is I·p1 p2·e) using at most half the authority;
+//     shape alone (b → 0, where the step demand is I·p1 p2·e) using at most half the authority (a
+//     limit within 1e-12 of 1 counts as 1, so the design of its own output keeps every weight);
 //  3. b = the largest b ≤ p_max whose step response from the envelope (e(0) = e, ė(0) = ∫e(0) = 0)
 //     demands at most the authority: max_t I·|ë(t)| ≤ authority_fraction · a (bisection on the exact
 //     response of the linear loop; the demand is increasing in b);
