@@ -13,28 +13,23 @@ namespace quadtrack {
 
 namespace {
 using Basis = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, WaypointSpline::kMaxCoefficients>;
-// d-th derivative of the basis [1 s s² … s^(n−1)] w.r.t. s.
-Basis basis(int n, double s, int d) {
-  Basis b = Basis::Zero(n);
-  for (int k = d; k < n; ++k) {
+// d-th derivative of the basis [1 s s² … s^(n−1)] w.r.t. s, into a zeroed row of n entries.
+template <typename Row>
+Row filled(Row b, double s, int d) {
+  for (int k = d; k < b.size(); ++k) {
     double f = 1.0;
     for (int j = 0; j < d; ++j) f *= (k - j);
     b[k] = f * std::pow(s, k - d);
   }
   return b;
 }
+Basis basis(int n, double s, int d) { return filled(Basis(Basis::Zero(n)), s, d); }
 
 // The same basis at a fixed size N, for sampling: a fixed-size product sums in the order the minimum-jerk
 // spline always has (so its samples stay the same to the bit).
 template <int N>
 Eigen::Matrix<double, 1, N> fixed_basis(double s, int d) {
-  Eigen::Matrix<double, 1, N> b = Eigen::Matrix<double, 1, N>::Zero();
-  for (int k = d; k < N; ++k) {
-    double f = 1.0;
-    for (int j = 0; j < d; ++j) f *= (k - j);
-    b[k] = f * std::pow(s, k - d);
-  }
-  return b;
+  return filled(Eigen::Matrix<double, 1, N>(Eigen::Matrix<double, 1, N>::Zero()), s, d);
 }
 
 template <int N>
