@@ -177,7 +177,17 @@ def main(argv):
     data["tilted"] = [{"label": t["label"], "aero": row["aero"], "hover": row["runs"]["paper_ff"]["rmse_position_mm"],
                        "tilted": row["runs"]["paper_ff_tilted"]["rmse_position_mm"], "se3": row["runs"]["se3"]["rmse_position_mm"]}
                       for t in data["trajectories"] for row in t["rows"]]
-    data["no_swing_vs_se3"] = by["H0, no swing"] / data["trajectories"][0]["rows"][0]["runs"]["se3"]["rmse_position_mm"]
+    # geometric_se3 on the same circle without the swing, beside H0 without it.
+    se3_no_swing = run(qt, "scenarios/rotorpy_yaw_circle.yaml", os.path.join(out_dir, "mechanism_se3_no_swing"),
+                       ["controller.type=geometric_se3", "reference.yaw_swing_rad=0", "vehicle.aero.enabled=false"])
+    data["no_swing"] = {"h0_mm": by["H0, no swing"], "se3_mm": se3_no_swing["rmse_position_mm"],
+                        "ratio": by["H0, no swing"] / se3_no_swing["rmse_position_mm"], "se3_command": se3_no_swing["command"]}
+    att = {m["name"]: m["rmse_attitude_rad"] for m in data["mechanism"]}
+    data["inner_tracking_max_rad"] = max(att[h][c] for h in ("H0", "H3") for c in ("phi", "theta"))
+    data["yaw_error_rad"] = {"H0": att["H0"]["psi"], "H3": att["H3"]["psi"]}
+    data["lead_circle_aero"] = {"lead": circle_aero["paper_lead"]["rmse_position_mm"], "inner": circle_aero["paper_inner"]["rmse_position_mm"]}
+    data["outside"] = {"trajectories": sum(1 for t in data["trajectories"] if not t["rotorpy"]),
+                       "rows": sum(len(t["rows"]) for t in data["trajectories"] if not t["rotorpy"])}
 
     # What the rows that are not met show (aerodynamics off). First the two splines through rotorpy_minsnap's
     # waypoints: the designed run and geometric_se3's, logged, split at the instant the reference stops (the
@@ -210,7 +220,6 @@ def main(argv):
             dt = tr["t"][1] - tr["t"][0]
             acc = lambda j: [(tr[c][j + 1] - 2 * tr[c][j] + tr[c][j - 1]) / dt ** 2 for c in ("x_ref", "y_ref", "z_ref")]
             row["jerk_before_stop_mps3"] = math.sqrt(sum(((a1 - a0) / dt) ** 2 for a0, a1 in zip(acc(k - 3), acc(k - 2))))
-        row["overshoot_ratio"] = row["paper"]["peak_after_stop_rad"] / row["se3"]["peak_after_stop_rad"]
         row["after_stop_ratio"] = row["paper"]["stopped_mm"] / row["se3"]["stopped_mm"]
         data["remains"].append(row)
 

@@ -96,15 +96,24 @@ void apply_defaults(Scenario& s, const YAML::Node& root, const yaml_reading::Con
 void check_reference_path(const Scenario& s, const Reference& reference, const YAML::Node& ref_node, const Context& c) {
   // The reference is flown and scored over the whole run: its position and first four derivatives must
   // be finite there, or a run would be scored against NaN (written as zeros). Sampled at up to 2000
-  // evenly spaced times, both ends and, for waypoints, the middle of every segment (where a badly spaced
-  // spline rings); each sample is a few multiplications.
+  // evenly spaced times and both ends; a waypoint spline, which can ring between samples that far apart,
+  // also at every simulation step inside its segments that the run flies (up to kFlownSamples in all,
+  // then evenly within each segment) and the middle of every segment. Each sample is a few multiplications.
+  constexpr double kFlownSamples = 2e5;
   const long n = std::clamp<long>(std::lround(s.duration_s / s.sim_dt_s), 1, 2000);
   std::vector<double> times;
   times.reserve(static_cast<std::size_t>(n) + 1 + s.reference.points.size());
   for (long k = 0; k <= n; ++k) times.push_back(s.duration_s * static_cast<double>(k) / static_cast<double>(n));
-  if (s.reference.type == ReferenceType::waypoints)
-    for (std::size_t i = 0; i + 1 < s.reference.points.size(); ++i)
-      times.push_back(0.5 * (s.reference.points[i].t_s + s.reference.points[i + 1].t_s));
+  if (s.reference.type == ReferenceType::waypoints) {
+    const std::vector<Waypoint>& p = s.reference.points;
+    const double flown = std::min(p.empty() ? 0.0 : p.back().t_s, s.duration_s) - std::max(p.empty() ? 0.0 : p.front().t_s, 0.0);
+    const double step = std::max(s.sim_dt_s, flown / kFlownSamples);  // the run's own instants, or as close as the budget allows
+    for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+      times.push_back(0.5 * (p[i].t_s + p[i + 1].t_s));
+      const double a = std::max(p[i].t_s, 0.0), b = std::min(p[i + 1].t_s, s.duration_s);
+      for (double k = std::ceil(a / step); k * step <= b; k += 1.0) times.push_back(k * step);
+    }
+  }
   static const char* kOrder[] = {"position", "velocity", "acceleration", "jerk", "snap"};
   for (const double t : times) {
     const ReferenceSample r = reference.sample(t);
@@ -122,8 +131,8 @@ void check_reference_path(const Scenario& s, const Reference& reference, const Y
       if (std::isfinite(own) && std::abs(own) > kMaxAngleRad)
         throw ConfigError(c.where(ref_node, "reference.points") + ": reference.points: the spline through their yaw_rad is " +
                           num(own) + " rad at t = " + num(t) + " s; expected a yaw within " + num(kMaxAngleRad) +
-                          " rad, the range of reference.points[].yaw_rad (yaws this close in time make the spline ring: "
-                          "space the waypoints further apart)");
+                          " rad, the range of reference.points[].yaw_rad (the spline swings past its points, the further the "
+                          "closer they are in time and the larger their yaws: space them further apart, or give smaller yaws)");
     }
     for (int d = 0; d < 5; ++d) {
       if (r.position[d].allFinite() && std::isfinite(r.yaw[d]) && r.position[d].cwiseAbs().maxCoeff() < 1e150 &&

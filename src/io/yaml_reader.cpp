@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/depthguard.h>
 
+#include <algorithm>
 #include <cctype>
 #include <string_view>
 
@@ -203,14 +204,27 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c,
     if (p.empty()) throw ConfigError(shown + ": empty segment in the dotted key");
     parts.push_back(p);
   }
-  // The messages' spelling of a list entry, points[1], is not the key's: a --set gives the index as a
-  // segment of its own. Said so, with the key it means, rather than taken for a key named "points[1]".
-  if (key.find('[') != std::string::npos) {
-    std::string dotted;
-    for (const char ch : key) dotted += ch == '[' ? std::string(".") : ch == ']' ? std::string() : std::string(1, ch);
-    throw ConfigError(shown + ": a --set gives a list entry's index as a dotted segment: " + printable(dotted) + "=" +
-                      printable(text, 60));
-  }
+  // Every key is letters, digits and underscores: a segment of a mapping with anything else is refused
+  // below, as the --set's, rather than read as a key the file lacks. The messages' spelling of a list entry, points[1],
+  // is not the key's (a --set gives the index as a segment of its own): said so, with the key it means.
+  const auto word = [](const std::string& p) {
+    return !p.empty() && std::all_of(p.begin(), p.end(), [](unsigned char ch) { return std::isalnum(ch) || ch == '_'; });
+  };
+  // name[i][j] as "name.i.j", or "" when p is not of that form.
+  const auto as_dotted = [&](const std::string& p) -> std::string {
+    const std::size_t open = p.find('[');
+    if (open == std::string::npos || !word(p.substr(0, open))) return "";
+    std::string out = p.substr(0, open);
+    for (std::size_t at = open; at < p.size();) {
+      const std::size_t close = p.find(']', at);
+      if (p[at] != '[' || close == std::string::npos || close == at + 1) return "";
+      const std::string index = p.substr(at + 1, close - at - 1);
+      if (!std::all_of(index.begin(), index.end(), [](unsigned char ch) { return std::isdigit(ch); })) return "";
+      out += "." + index;
+      at = close + 1;
+    }
+    return out;
+  };
   // yaml-cpp shares one node between an anchor and its aliases, and assigning to a node changes it in
   // every place that shares it. So a shared node on the way is first replaced, at this place only, by a
   // copy of itself: in a mapping by removing the key and adding it again, in a list by rebuilding the
@@ -244,6 +258,22 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c,
     }
     if (cur.IsDefined() && !cur.IsNull() && !cur.IsMap())
       throw ConfigError(shown + ": '" + printable(p) + "' is below a value that is not a mapping");
+    if (!word(p)) {  // a key in a mapping: its spelling as a list entry, or no key at all
+      std::string suggestion;
+      for (const std::string& q : parts) {
+        const std::string d = word(q) ? q : as_dotted(q);
+        if (d.empty()) {
+          suggestion.clear();
+          break;
+        }
+        suggestion += (suggestion.empty() ? "" : ".") + d;
+      }
+      if (!suggestion.empty() && !as_dotted(p).empty())
+        throw ConfigError(shown + ": a --set gives a list entry's index as a dotted segment: " + printable(suggestion) + "=" +
+                          printable(text, 60));
+      throw ConfigError(shown + ": '" + printable(p) + "' is not a key: keys are letters, digits and underscores, and a "
+                        "list entry's index is a dotted segment of its own (e.g. disturbances.0.t_s)");
+    }
     const bool present = cur.IsMap() && cur[p].IsDefined();
     if (last && present && !c.overridden.count(key)) c.replaced.insert(key);  // the file's, not an earlier --set's
     if (present && shared(cur[p])) {
