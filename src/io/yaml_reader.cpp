@@ -210,20 +210,18 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c,
   const auto word = [](const std::string& p) {
     return !p.empty() && std::all_of(p.begin(), p.end(), [](unsigned char ch) { return std::isalnum(ch) || ch == '_'; });
   };
-  // name[i][j] as "name.i.j", or "" when p is not of that form.
-  const auto as_dotted = [&](const std::string& p) -> std::string {
+  // Whether p is name[i][j]..., the messages' spelling of a list entry (dotted() gives the key's).
+  const auto indexed = [&](const std::string& p) {
     const std::size_t open = p.find('[');
-    if (open == std::string::npos || !word(p.substr(0, open))) return "";
-    std::string out = p.substr(0, open);
+    if (open == std::string::npos || !word(p.substr(0, open))) return false;
     for (std::size_t at = open; at < p.size();) {
       const std::size_t close = p.find(']', at);
-      if (p[at] != '[' || close == std::string::npos || close == at + 1) return "";
-      const std::string index = p.substr(at + 1, close - at - 1);
-      if (!std::all_of(index.begin(), index.end(), [](unsigned char ch) { return std::isdigit(ch); })) return "";
-      out += "." + index;
+      if (p[at] != '[' || close == std::string::npos || close == at + 1) return false;
+      for (std::size_t k = at + 1; k < close; ++k)
+        if (!std::isdigit(static_cast<unsigned char>(p[k]))) return false;
       at = close + 1;
     }
-    return out;
+    return true;
   };
   // yaml-cpp shares one node between an anchor and its aliases, and assigning to a node changes it in
   // every place that shares it. So a shared node on the way is first replaced, at this place only, by a
@@ -259,17 +257,8 @@ void apply_override(YAML::Node& root, const std::string& assignment, Context& c,
     if (cur.IsDefined() && !cur.IsNull() && !cur.IsMap())
       throw ConfigError(shown + ": '" + printable(p) + "' is below a value that is not a mapping");
     if (!word(p)) {  // a key in a mapping: its spelling as a list entry, or no key at all
-      std::string suggestion;
-      for (const std::string& q : parts) {
-        const std::string d = word(q) ? q : as_dotted(q);
-        if (d.empty()) {
-          suggestion.clear();
-          break;
-        }
-        suggestion += (suggestion.empty() ? "" : ".") + d;
-      }
-      if (!suggestion.empty() && !as_dotted(p).empty())
-        throw ConfigError(shown + ": a --set gives a list entry's index as a dotted segment: " + printable(suggestion) + "=" +
+      if (indexed(p) && std::all_of(parts.begin(), parts.end(), [&](const std::string& q) { return word(q) || indexed(q); }))
+        throw ConfigError(shown + ": a --set gives a list entry's index as a dotted segment: " + printable(dotted(key)) + "=" +
                           printable(text, 60));
       throw ConfigError(shown + ": '" + printable(p) + "' is not a key: keys are letters, digits and underscores, and a "
                         "list entry's index is a dotted segment of its own (e.g. disturbances.0.t_s)");

@@ -38,8 +38,9 @@ void sample_segment(const WaypointSpline::Coefficients& c, const WaypointSpline:
   const Eigen::Matrix<double, N, 3> cf = c.topRows<N>();
   for (int d = 0; d < 5; ++d) {
     const Eigen::Matrix<double, 1, N> b = fixed_basis<N>(s, d);
-    r.position[d] = (b * cf).transpose() / std::pow(T, d);
-    if (yaw) r.yaw[d] += b.dot(yaw->topRows<N>().transpose()) / std::pow(T, d);
+    const double Td = std::pow(T, d);
+    r.position[d] = (b * cf).transpose() / Td;
+    if (yaw) r.yaw[d] += b.dot(yaw->topRows<N>().transpose()) / Td;
   }
 }
 }  // namespace

@@ -121,7 +121,7 @@ def oracle(v_max=None):
     return T, axes
 
 
-def our_reference(tmp_path, spline, scenario=MINSNAP, duration=5.5, columns="xyz"):
+def our_reference(tmp_path, spline, scenario=MINSNAP, duration=5.5, columns=("x_ref", "y_ref", "z_ref")):
     out = tmp_path / (spline + os.path.basename(scenario))
     r = subprocess.run([BIN, "run", str(scenario), "--out", str(out), "--no-figures", "--set", f"duration_s={duration}",
                         "--set", "simulation.log_rate_hz=1000", "--set", f"reference.spline={spline}"],
@@ -130,8 +130,7 @@ def our_reference(tmp_path, spline, scenario=MINSNAP, duration=5.5, columns="xyz
     with open(out / "trajectory.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(x["t"]) for x in rows])
-    names = {"x": "x_ref", "y": "y_ref", "z": "z_ref", "psi": "psi_ref"}
-    return t, np.array([[float(x[names[c]]) for c in (["x", "y", "z", "psi"] if columns == "xyzpsi" else list(columns))] for x in rows])
+    return t, np.array([[float(x[c]) for c in columns] for x in rows])
 
 
 def deviation(t, ours, T, axes):
@@ -198,7 +197,7 @@ def test_unequal_segments_a_late_start_and_the_yaw_are_minsnaps_too(tmp_path):
     lines += ["    - {t_s: %r, position_m: [%r, %r, %r], yaw_rad: %r}" % (t, *p, y) for t, p, y in zip(times, points, yaws)]
     scenario = tmp_path / "unequal.yaml"
     scenario.write_text("\n".join(lines) + "\n")
-    t, ours = our_reference(tmp_path, "minimum_snap", scenario, columns="xyzpsi")
+    t, ours = our_reference(tmp_path, "minimum_snap", scenario, columns=("x_ref", "y_ref", "z_ref", "psi_ref"))
     T = np.diff(times)
     for a, values in enumerate([points[:, 0], points[:, 1], points[:, 2], yaws]):
         P, A, b, _ = problem(values, T)
